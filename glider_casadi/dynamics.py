@@ -46,6 +46,15 @@ def input_names(vehicle: Vehicle) -> tuple[str, ...]:
     return tuple(name for name in INPUT_ORDER if present[name])
 
 
+LIMIT_PARAMETERS = {
+    "net_buoyancy": ("mass.ballast.net_buoyancy_range[0]", "mass.ballast.net_buoyancy_range[1]"),
+    "movable_mass_x": ("mass.movable.x_range[0]", "mass.movable.x_range[1]"),
+    "roll_mass_angle": ("mass.movable.roll_angle_range[0]", "mass.movable.roll_angle_range[1]"),
+    "elevator": ("horizontal_tail.control_max_deflection",),
+    "rudder": ("vertical_tail.control_max_deflection",),
+}
+
+
 def input_limits(vehicle: Vehicle) -> dict[str, tuple[float, float]]:
     """Actuator ranges by input name [SI units, rad]."""
     mass = vehicle.mass
@@ -230,6 +239,9 @@ class GliderModel:
         # solvers built on this model by trim/linearize, reused across calls
         self.cache: dict[str, Any] = {}
         self.p = vehicle_mod.parameter_values(vehicle)
+        self.p.setflags(write=False)
+        self._limit_index = {name: tuple(self.param_names.index(k) for k in LIMIT_PARAMETERS[name])
+                             for name in self.input_names}
         sym = getattr(ca, symbolic)
         x = sym.sym("x", 12)
         u = sym.sym("u", len(self.input_names))
@@ -286,9 +298,69 @@ class GliderModel:
             merged[name] = value
         return np.array([merged[name] for name in self.input_names], dtype=float)
 
-    def input_limits(self) -> dict[str, tuple[float, float]]:
-        """Actuator ranges by input name."""
-        return input_limits(self.vehicle)
+    def input_limits(self, p=None) -> dict[str, tuple[float, float]]:
+        """Actuator ranges by input name [SI, rad], read from the parameter vector ``p``
+        (default ``self.p``), so a vehicle varied through ``p`` has its own limits."""
+        p = self.p if p is None else p
+        out = {}
+        for name in self.input_names:
+            entries = [float(p[i]) for i in self._limit_index[name]]
+            out[name] = (entries[0], entries[1]) if len(entries) == 2 else (-entries[0], entries[0])
+        return out
+
+    def input_bounds(self, p=None) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper actuator bounds as vectors in ``input_names`` order."""
+        limits = self.input_limits(p)
+        return (np.array([limits[n][0] for n in self.input_names]),
+                np.array([limits[n][1] for n in self.input_names]))
+
+    def value(self, name: str, p=None) -> float:
+        """One named parameter [SI] of ``p`` (default ``self.p``), e.g. 'max_angle_of_attack'."""
+        return float((self.p if p is None else p)[self.param_index(name)])
+
+    def check_p(self, p) -> np.ndarray:
+        """``p`` as a float vector of this model's length with finite entries (default ``self.p``)."""
+        if p is None:
+            return self.p
+        try:
+            arr = np.asarray(p, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(f"p must be a vector of {len(self.param_names)} numbers, got {type(p).__name__}") from None
+        if arr.shape != (len(self.param_names),):
+            raise ModelError(f"p must have {len(self.param_names)} entries (model.param_names), got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            bad = [self.param_names[i] for i in np.where(~np.isfinite(arr))[0][:5]]
+            raise ModelError(f"p must be finite, got non-finite entries {bad}")
+        return arr
+
+    def vehicle_at(self, p=None) -> Vehicle:
+        """The validated numeric vehicle of parameter vector ``p`` (cached for the last few p)."""
+        p = self.check_p(p)
+        if p is self.p:
+            return self.vehicle
+        key = p.tobytes()
+        cache = self.cache.setdefault("vehicle_at", {})
+        vehicle = cache.get(key)
+        if vehicle is None:
+            vehicle = vehicle_mod.with_parameters(self.vehicle, p)
+            if len(cache) > 64:
+                cache.clear()
+            cache[key] = vehicle
+        return vehicle
+
+    def changed_parameters(self, p) -> dict[str, float]:
+        """Entries of ``p`` that differ from the model's own vehicle, by dotted name."""
+        p = self.check_p(p)
+        return {self.param_names[i]: float(p[i]) for i in np.where(p != self.p)[0]}
+
+    def describe_vehicle(self, p=None) -> str:
+        """The vehicle's name, with the parameters ``p`` changes (e.g. 'utp-tapered [wing.taper=0.5]')."""
+        changed = self.changed_parameters(p)
+        if not changed:
+            return self.vehicle.name
+        items = [f"{k}={v:.6g}" for k, v in list(changed.items())[:4]]
+        more = f", +{len(changed) - 4} more" if len(changed) > 4 else ""
+        return f"{self.vehicle.name} [{', '.join(items)}{more}]"
 
     def parameters_of(self, vehicle: Vehicle) -> np.ndarray:
         """Parameter vector of another vehicle with this model's structure."""

@@ -5,7 +5,7 @@ CO, Fossen sign) and ``forces(nu, elevator, rudder)`` (6-vector tau_hyd in body 
 
 * :class:`GeometryHydrodynamics` builds everything from the geometry: strip-wise lift and drag
   on wings and tails (Helmbold/DATCOM lift slope, taper-dependent Oswald factor, NACA profile
-  drag at the reference Reynolds number, flap effectiveness, wing downwash at the tail), hull
+  drag at each strip's chord Reynolds number at the flow speed, flap effectiveness, wing downwash at the tail), hull
   axial drag (Hoerner) and viscous cross-flow (Jorgensen), Lamb's hull added mass and strip
   added mass of the surfaces. Damping derivatives follow from the strip kinematics
   v_i = nu1 + nu2 x r_i, so pitch, yaw and roll damping are exact strip integrals.
@@ -32,6 +32,8 @@ from glider_casadi.vehicle import LiftingSurface, Vehicle, section_thickness
 
 # regularisation of |v| in divisions [m/s]; changes forces by O(1e-18) relative at glide speeds
 SPEED_EPS = 1e-9
+# Reynolds number below which no friction law holds; C_f is held smoothly near its value there
+RE_FLOOR = 1e3
 MAX_THICKNESS_CHORD = 0.3  # chordwise position of maximum thickness of NACA 00xx sections
 
 
@@ -39,6 +41,8 @@ MAX_THICKNESS_CHORD = 0.3  # chordwise position of maximum thickness of NACA 00x
 def skin_friction(reynolds, law: str):
     """Flat-plate skin-friction coefficient C_f(Re) [-]: 'laminar' (Blasius 1.328/sqrt(Re)),
     'turbulent' (Prandtl-Schlichting 0.455/log10(Re)^2.58) or 'ittc' (0.075/(log10 Re - 2)^2)."""
+    # smooth floor: Re + F exp(-Re/F) equals Re to 3e-7 F above 15 F, and stays >= F near V = 0
+    reynolds = reynolds + RE_FLOOR * ca.exp(-reynolds / RE_FLOOR)
     if law == "laminar":
         return 1.328 / ca.sqrt(reynolds)
     if law == "turbulent":
@@ -317,11 +321,18 @@ class GeometryHydrodynamics(Hydrodynamics):
         """Derived coefficients of each surface by name."""
         return {name: surface_coefficients(self.vehicle, surf, vert) for name, surf, vert in self._surfaces()}
 
-    def hull_drag_coefficient(self):
-        """Hull axial drag coefficient on frontal area at the reference speed [-]."""
+    def hull_drag_coefficient(self, speed=None):
+        """Hull axial drag coefficient on frontal area at ``speed`` [m/s] (default the reference speed) [-]."""
         v = self.vehicle
+        speed = v.reference_speed if speed is None else speed
         return v.hull.drag_factor * hull_axial_drag_coefficient(
-            v.hull.length, v.hull.diameter, v.reference_speed, v.kinematic_viscosity, v.hull.skin_friction)
+            v.hull.length, v.hull.diameter, speed, v.kinematic_viscosity, v.hull.skin_friction)
+
+    def reynolds_speed(self, nu1):
+        """Speed [m/s] that sets the Reynolds numbers: |nu1| (smooth) or the frozen reference speed."""
+        if self.structure.reynolds_speed == "reference":
+            return self.vehicle.reference_speed
+        return ca.sqrt(ca.sumsqr(nu1) + SPEED_EPS**2)
 
     def downwash_gradient(self):
         """d(epsilon)/d(alpha) at the horizontal tail = 2 a_w/(pi A_w) [-]."""
@@ -351,6 +362,7 @@ class GeometryHydrodynamics(Hydrodynamics):
         # downwash at the tail from the wing, as a flow rotation epsilon = de/da * alpha_body
         u, w = nu1[0], nu1[2]
         half_sin2a = u * w / (u**2 + w**2 + SPEED_EPS**2)
+        re_speed = self.reynolds_speed(nu1)
         for name, surf, vert in self._surfaces():
             c = coeffs[name]
             shift = 0.0
@@ -366,7 +378,7 @@ class GeometryHydrodynamics(Hydrodynamics):
             for s_, chord, weight, side in geometry.surface_strips(surf, vert):
                 r, n, _ = _surface_frames(surf, vert, s_, side)
                 # profile drag at the strip's own chord Reynolds number (tips are at lower Re)
-                cd0 = surf.profile_drag_factor * profile_drag(chord, thickness, v.reference_speed,
+                cd0 = surf.profile_drag_factor * profile_drag(chord, thickness, re_speed,
                                                               v.kinematic_viscosity, surf.skin_friction)
                 elements.append((r, n, nu1 + ca.cross(nu2, r), c.panel_lift_slope * chord * weight,
                                  cd0 * chord * weight))
@@ -381,7 +393,7 @@ class GeometryHydrodynamics(Hydrodynamics):
         hull = v.hull
         r_h = ca.vertcat(hull.x_center, 0, 0)
         vel_h = nu1 + ca.cross(nu2, r_h)
-        f_ax = -0.5 * rho * geometry.hull_frontal_area(hull) * self.hull_drag_coefficient() * vel_h[0] * ca.sqrt(
+        f_ax = -0.5 * rho * geometry.hull_frontal_area(hull) * self.hull_drag_coefficient(re_speed) * vel_h[0] * ca.sqrt(
             vel_h[0] ** 2 + SPEED_EPS**2)
         f_h = ca.vertcat(f_ax, 0, 0)
         force = force + f_h

@@ -14,7 +14,7 @@ import numpy as np
 
 from glider_casadi.dynamics import STATE_NAMES, GliderModel
 from glider_casadi.errors import LinearizationError
-from glider_casadi.trim import TrimPoint
+from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 REDUCTIONS = {
     "full": STATE_NAMES,
@@ -95,12 +95,12 @@ def linearize(model: GliderModel, trim: TrimPoint, reduce: str = "full",
     use for spirals, whose heading and position are cyclic), 'longitudinal' [u, w, q, theta] or
     'lateral' [v, p, r, phi] (wings-level glides of a symmetric vehicle only). ``inputs`` selects
     input columns by name (default: the actuators acting on the reduction, see
-    :func:`default_inputs`).
+    :func:`default_inputs`). ``p`` defaults to ``trim.p``; another ``p`` is refused unless the
+    trim is an equilibrium under it too.
     """
     if reduce not in REDUCTIONS:
         raise LinearizationError(f"reduce must be one of {sorted(REDUCTIONS)}, got {reduce!r}")
-    if tuple(trim.input_names) != tuple(model.input_names):
-        raise LinearizationError(f"trim inputs {trim.input_names} do not match the model's {model.input_names}")
+    p = parameters_of_trim(model, trim, p, LinearizationError)
     inputs = default_inputs(model, reduce) if inputs is None else tuple(inputs)
     unknown = [n for n in inputs if n not in model.input_names]
     if unknown:

@@ -14,20 +14,22 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi.dynamics import STATE_NAMES, GliderModel
-from glider_casadi.errors import SimulationError
+from glider_casadi.errors import GliderError, SimulationError
 from glider_casadi.stability import LqrDesign
-from glider_casadi.trim import TrimPoint
+from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """Time history: t [s] (N), x (N x 12) states, u (N x m) inputs applied from t[i] to t[i+1]."""
+    """Time history: t [s] (N), x (N x 12) states, u (N x m) inputs applied from t[i] to t[i+1];
+    p: the parameter vector simulated."""
 
     t: np.ndarray
     x: np.ndarray
     u: np.ndarray
     state_names: tuple[str, ...]
     input_names: tuple[str, ...]
+    p: np.ndarray
 
     def state(self, name: str) -> np.ndarray:
         """Time history of one state by name."""
@@ -66,18 +68,36 @@ def _integrator(model: GliderModel, dt: float, rtol: float, atol: float) -> ca.F
     return model.cache[key]
 
 
-def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint) -> Callable[[float, np.ndarray], np.ndarray]:
-    """Closed-loop control law u(t, x) = u_trim - K (x_s - x_trim,s) on the design's states and inputs."""
-    lin = design.linear_model
-    s_idx = [STATE_NAMES.index(s) for s in lin.state_names]
-    u_idx = [model.input_names.index(n) for n in lin.input_names]
+@dataclass(frozen=True)
+class FeedbackLaw:
+    """u(t, x) = u_trim - K (x_s - x_trim,s) on the design's states and inputs; ``p`` is the
+    trim's parameter vector, which :func:`simulate` uses unless told otherwise."""
 
-    def law(t: float, x: np.ndarray) -> np.ndarray:
-        u = trim.u.copy()
-        u[u_idx] = trim.u[u_idx] - design.K @ (x[s_idx] - trim.x[s_idx])
+    K: np.ndarray
+    trim: TrimPoint
+    state_index: tuple[int, ...]
+    input_index: tuple[int, ...]
+
+    @property
+    def p(self) -> np.ndarray:
+        return self.trim.p
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        s_idx, u_idx = list(self.state_index), list(self.input_index)
+        u = self.trim.u.copy()
+        u[u_idx] = self.trim.u[u_idx] - self.K @ (x[s_idx] - self.trim.x[s_idx])
         return u
 
-    return law
+
+def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint | None = None) -> FeedbackLaw:
+    """Closed-loop LQR law about ``trim`` (default the trim the design was linearised at)."""
+    lin = design.linear_model
+    trim = lin.trim if trim is None else trim
+    parameters_of_trim(model, trim, None, SimulationError)
+    if trim is not lin.trim:
+        parameters_of_trim(model, trim, lin.trim.p, SimulationError)  # same vehicle as the design
+    return FeedbackLaw(np.asarray(design.K, float), trim, tuple(STATE_NAMES.index(s) for s in lin.state_names),
+                       tuple(model.input_names.index(n) for n in lin.input_names))
 
 
 def input_schedule(model: GliderModel, base_u, changes: list[tuple[float, dict[str, float]]]
@@ -101,7 +121,7 @@ def input_schedule(model: GliderModel, base_u, changes: list[tuple[float, dict[s
     return law
 
 
-def simulate(model: GliderModel, x0, t_final: float, *, u=None,
+def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, u=None,
              control: Callable[[float, np.ndarray], np.ndarray] | None = None,
              dt: float = 0.1, saturate: bool = True, p=None,
              rtol: float = 1e-9, atol: float = 1e-11) -> SimulationResult:
@@ -109,7 +129,9 @@ def simulate(model: GliderModel, x0, t_final: float, *, u=None,
 
     ``u``: constant input vector; or ``control(t, x) -> u`` for schedules (open loop, see
     :func:`input_schedule`) and feedback (closed loop, see :func:`lqr_law`). Inputs are saturated at the actuator
-    limits when ``saturate``. Raises SimulationError on integrator failure or non-finite states.
+    limits when ``saturate``. ``x0`` may be a TrimPoint (its state and ``p``); ``p`` defaults to
+    the trim's (of ``x0`` or of the control law), else the model's. Raises SimulationError on
+    integrator failure or non-finite states.
     """
     if (u is None) == (control is None):
         raise SimulationError("give exactly one of u (constant input) or control(t, x)")
@@ -117,16 +139,22 @@ def simulate(model: GliderModel, x0, t_final: float, *, u=None,
         raise SimulationError(f"t_final and dt must be positive, got t_final={t_final}, dt={dt}")
     if t_final < dt:
         raise SimulationError(f"t_final must be at least one step dt = {dt} s, got {t_final}")
+    if p is None:
+        source = x0 if isinstance(x0, TrimPoint) else control
+        p = getattr(source, "p", None)
+    if isinstance(x0, TrimPoint):
+        x0 = x0.x
     x0 = np.asarray(x0, float)
     if x0.shape != (12,):
         raise SimulationError(f"x0 must have the 12 states {STATE_NAMES}, got shape {x0.shape}")
     n_u = len(model.input_names)
-    p = model.p if p is None else np.asarray(p, float)
+    try:
+        p = model.check_p(p)
+    except GliderError as exc:
+        raise SimulationError(str(exc)) from None
     steps = int(round(t_final / dt))
     sim = _integrator(model, dt, rtol, atol)
-    limits = model.input_limits()
-    lo = np.array([limits[n][0] for n in model.input_names])
-    hi = np.array([limits[n][1] for n in model.input_names])
+    lo, hi = model.input_bounds(p)
     xs = np.zeros((steps + 1, 12))
     us = np.zeros((steps + 1, len(model.input_names)))
     xs[0] = x0
@@ -143,4 +171,4 @@ def simulate(model: GliderModel, x0, t_final: float, *, u=None,
             raise SimulationError(f"integration failed at t = {k * dt:.3g} s: {str(exc).splitlines()[0]}") from None
         if not np.all(np.isfinite(xs[k + 1])):
             raise SimulationError(f"non-finite state at t = {(k + 1) * dt:.3g} s")
-    return SimulationResult(np.arange(steps + 1) * dt, xs, us, STATE_NAMES, tuple(model.input_names))
+    return SimulationResult(np.arange(steps + 1) * dt, xs, us, STATE_NAMES, tuple(model.input_names), p)

@@ -16,8 +16,7 @@ import numpy as np
 from glider_casadi.dynamics import GliderModel, mass_properties
 from glider_casadi.errors import LinearizationError
 from glider_casadi.linearize import LinearModel, linearize
-from glider_casadi.trim import TrimPoint
-from glider_casadi.vehicle import with_parameters
+from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 # typical excursions used to compare eigenvector components of mixed units
 STATE_SCALES = {"N": 1.0, "E": 1.0, "D": 1.0, "phi": 0.1, "theta": 0.1, "psi": 0.1,
@@ -155,15 +154,16 @@ def _residual_jacobian(model: GliderModel):
 
 
 def stability_margins(model: GliderModel, trim: TrimPoint, p=None) -> StabilityMargins:
-    """G_H, G_V (correct and as printed in the paper), Routh tests and the eigenvalue verdict."""
+    """G_H, G_V (correct and as printed in the paper), Routh tests and the eigenvalue verdict;
+    ``p`` defaults to ``trim.p`` (another p must keep the trim an equilibrium)."""
     if trim.kind != "glide":
         raise LinearizationError("straight-line margins are defined at a wings-level glide, got a spiral")
-    p = model.p if p is None else p
+    p = parameters_of_trim(model, trim, p, LinearizationError)
     d_total, d_hyd = (np.array(m) for m in _residual_jacobian(model)(trim.x, trim.u, p))
     _, iv, iw, _, iq, ir = range(6)  # u, v, w, p, q, r
     Yv, Yr, Nv, Nr = d_total[1, iv], d_total[1, ir], d_total[5, iv], d_total[5, ir]
     Zw, Zq, Mw, Mq = d_total[2, iw], d_total[2, iq], d_total[4, iw], d_total[4, iq]
-    props = mass_properties(with_parameters(model.vehicle, p), trim.control("net_buoyancy"),
+    props = mass_properties(model.vehicle_at(p), trim.control("net_buoyancy"),
                             trim.controls.get("movable_mass_x"), trim.control("roll_mass_angle"))
     m = float(props.mass)
     u0 = trim.x[6]

@@ -45,7 +45,9 @@ LONGITUDINAL_ROWS = (0, 2, 4)
 class TrimPoint:
     """A verified steady motion.
 
-    x: 12-state vector (N = E = D = psi = 0); u: input vector (``input_names``); angles [rad],
+    x: 12-state vector (N = E = D = psi = 0); u: input vector (``input_names``); p: the model
+    parameter vector the trim was solved with (``linearize``, ``stability_margins``, ``simulate``
+    and ``lqr_law`` use it); vehicle_name names the parameters p changes; angles [rad],
     speeds [m/s], yaw_rate [rad/s], turn_radius [m] (None for a glide), controls by name (SI);
     residual_norm: scaled ||F||; status, iterations, solve_time_s of the solver that produced it.
     """
@@ -55,6 +57,7 @@ class TrimPoint:
     x: np.ndarray
     u: np.ndarray
     input_names: tuple[str, ...]
+    p: np.ndarray
     speed: float
     alpha: float
     beta: float
@@ -142,10 +145,12 @@ def sink_rate_of(x) -> Any:
 
 def _scales(model: GliderModel, speed: float, p: np.ndarray) -> np.ndarray:
     """Residual scale factors: forces by 1/2 rho V^2 vol^(2/3), moments by that times L."""
-    v = model.vehicle
-    volume = v.mass.neutral_mass / v.water_density
-    force = 0.5 * v.water_density * max(speed, 0.05) ** 2 * volume ** (2 / 3)
-    return np.array([force] * 3 + [force * v.hull.length] * 3)
+    rho = model.value("water_density", p)
+    mass = model.value("mass.static_mass", p)
+    if "mass.movable.mass" in model.param_names:
+        mass += model.value("mass.movable.mass", p)
+    force = 0.5 * rho * max(speed, 0.05) ** 2 * (mass / rho) ** (2 / 3)
+    return np.array([force] * 3 + [force * model.value("hull.length", p)] * 3)
 
 
 # ----------------------------------------------------------------------------- solvers (built once)
@@ -197,12 +202,12 @@ class _TrimSolvers:
         newton = {"abstol": 1e-14, "max_iter": 60, "error_on_fail": False}
         self.glide_newton = ca.rootfinder("glide_newton", "newton", r_glide, newton)
         self.spiral_newton = ca.rootfinder("spiral_newton", "newton", r_spiral, newton)
-        # hydrodynamic polar at V = 1 (straight flight): body force and moment incl. Munk
+        # hydrodynamic polar per V^2 of straight flight at speed V: body force and moment incl. Munk
         alpha = ca.SX.sym("alpha")
+        v_polar = ca.SX.sym("v_polar")
         u_sym = ca.SX.sym("u_polar", nu)
-        x_unit = steady_state(1.0, alpha, 0, 0, 0, 0)
-        tau, cor, _, _ = model.terms(x_unit, u_sym, p)
-        self.polar = ca.Function("polar", [alpha, u_sym, p], [tau + cor])
+        tau, cor, _, _ = model.terms(steady_state(v_polar, alpha, 0, 0, 0, 0), u_sym, p)
+        self.polar = ca.Function("polar", [alpha, u_sym, p, v_polar], [(tau + cor) / v_polar**2])
         self.residual_raw = ca.Function("steady_residual_raw", [w, p], [model.F(x, u, p)])
         self._maps: dict[tuple[str, int], ca.Function] = {}
 
@@ -220,6 +225,40 @@ def _solvers(model: GliderModel) -> _TrimSolvers:
     return model.cache["trim"]
 
 
+def _parameters(model: GliderModel, p) -> np.ndarray:
+    """The parameter vector to solve with (default the model's), checked as a valid vehicle."""
+    p = model.check_p(p)
+    model.vehicle_at(p)  # validates the vehicle (cached per p)
+    return p
+
+
+def trim_residual_norm(model: GliderModel, trim: TrimPoint, p=None) -> float:
+    """Scaled force residual of ``trim`` under parameter vector ``p`` (default ``trim.p``) [-]."""
+    p = trim.p if p is None else model.check_p(p)
+    scale = _scales(model, trim.speed, p)
+    return float(np.linalg.norm(model.residual(trim.x, trim.u, p) / scale))
+
+
+def parameters_of_trim(model: GliderModel, trim: TrimPoint, p=None, error=ModelError) -> np.ndarray:
+    """The parameter vector to use at ``trim``: ``trim.p``, or ``p`` if it makes the trim's residual
+    vanish too (scaled residual <= 10 RESIDUAL_TOL); otherwise raise ``error``."""
+    if not isinstance(trim, TrimPoint):
+        raise error(f"expected a TrimPoint, got {type(trim).__name__}")
+    if tuple(trim.input_names) != tuple(model.input_names) or trim.p.shape != model.p.shape:
+        raise error(f"the trim's inputs and parameters do not match this model: trim of '{trim.vehicle_name}' has "
+                    f"inputs {trim.input_names} and {trim.p.size} parameters, the model of '{model.vehicle.name}' "
+                    f"{model.input_names} and {model.p.size}")
+    if p is None:
+        return trim.p
+    p = model.check_p(p)
+    norm = trim_residual_norm(model, trim, p)
+    if not norm <= 10 * RESIDUAL_TOL:
+        raise error(f"p does not describe the vehicle this trim was solved for: its scaled residual under p is "
+                    f"{norm:.3g} (expected <= {10 * RESIDUAL_TOL:g}); omit p to use trim.p "
+                    f"({model.describe_vehicle(trim.p)})")
+    return p
+
+
 def _as_model(vehicle_or_model: Vehicle | GliderModel) -> GliderModel:
     if isinstance(vehicle_or_model, GliderModel):
         return vehicle_or_model
@@ -231,7 +270,7 @@ def _as_model(vehicle_or_model: Vehicle | GliderModel) -> GliderModel:
 # ----------------------------------------------------------------------------- polar and envelope
 @dataclass(frozen=True)
 class GlidePolar:
-    """Straight-flight hydrodynamics at V = 1 m/s over an angle-of-attack grid (per V^2).
+    """Straight-flight hydrodynamics over an angle-of-attack grid, per V^2 at one speed.
 
     alpha [rad]; lift, drag [N s^2/m^2]; moment [N s^2/m] about the CO including the Munk term;
     flight_path_angle [rad] of the steady glide at each alpha (negative for alpha > 0).
@@ -245,15 +284,19 @@ class GlidePolar:
 
 
 def glide_polar(model: GliderModel, controls: dict[str, float] | None = None,
-                alphas: np.ndarray | None = None, p: np.ndarray | None = None) -> GlidePolar:
-    """Lift, drag and pitch moment per V^2 of straight flight (elevator as in ``controls``)."""
+                alphas: np.ndarray | None = None, p: np.ndarray | None = None, speed=None) -> GlidePolar:
+    """Lift, drag and pitch moment per V^2 of straight flight (elevator as in ``controls``) at
+    ``speed`` [m/s] (scalar or one per alpha; default the reference speed), which sets the
+    Reynolds numbers."""
     solvers = _solvers(model)
-    a_max = model.vehicle.max_angle_of_attack
+    p = _parameters(model, p)
+    a_max = model.value("max_angle_of_attack", p)
     alphas = np.linspace(-a_max, a_max, 241) if alphas is None else np.asarray(alphas, float)
+    speed = model.value("reference_speed", p) if speed is None else speed
+    speeds = np.broadcast_to(np.asarray(speed, float), alphas.shape)
     u = model.input_vector(**(controls or {}))
-    p = model.p if p is None else p
     fm = solvers.mapped("polar", len(alphas))
-    out = np.array(fm(alphas[None, :], u, p))
+    out = np.array(fm(alphas[None, :], u, p, speeds[None, :]))
     force_x, force_z, moment = out[0], out[2], out[4]
     drag = -(force_x * np.cos(alphas) + force_z * np.sin(alphas))
     lift = force_x * np.sin(alphas) - force_z * np.cos(alphas)
@@ -311,7 +354,7 @@ def _pitch_trim_x(model: GliderModel, state_x: np.ndarray, controls: dict[str, f
     """Movable-mass x that zeroes the pitch moment at a given state (moment is affine in x)."""
     if "movable_mass_x" not in model.input_names:
         return None
-    lo, hi = model.input_limits()["movable_mass_x"]
+    lo, hi = model.input_limits(p)["movable_mass_x"]
     m_lo = model.residual(state_x, model.input_vector(**{**controls, "movable_mass_x": lo}), p)[4]
     m_hi = model.residual(state_x, model.input_vector(**{**controls, "movable_mass_x": hi}), p)[4]
     if m_hi == m_lo:
@@ -322,7 +365,7 @@ def _pitch_trim_x(model: GliderModel, state_x: np.ndarray, controls: dict[str, f
 def _check_elevator_can_trim(model: GliderModel, state_x: np.ndarray, controls: dict[str, float], p,
                              gamma: float, speed: float) -> None:
     """Raise TrimInfeasibleError when no elevator angle in range zeroes the pitch moment."""
-    lo, hi = model.input_limits()["elevator"]
+    lo, hi = model.input_limits(p)["elevator"]
     m_lo = model.residual(state_x, model.input_vector(**{**controls, "elevator": lo}), p)[4]
     m_hi = model.residual(state_x, model.input_vector(**{**controls, "elevator": hi}), p)[4]
     if np.sign(m_lo) == np.sign(m_hi):
@@ -337,10 +380,10 @@ def glide_envelope(vehicle_or_model: Vehicle | GliderModel, elevator: float = 0.
     """Admissible flight-path angles and speeds of wings-level glides (elevator held);
     ``p``: parameter vector of another vehicle with the model's structure."""
     model = _as_model(vehicle_or_model)
-    p = model.p if p is None else np.asarray(p, float)
+    p = _parameters(model, p)
     controls = {"elevator": elevator} if "elevator" in model.input_names else {}
     polar = glide_polar(model, controls, p=p)
-    g = model.vehicle.gravity
+    g = model.value("gravity", p)
     ratio = np.abs(polar.lift) / np.maximum(polar.drag, 1e-300)
     i_best = int(np.argmax(np.where(polar.alpha > 0, ratio, 0)))
     # refine the best L/D on a fine grid around the coarse maximum
@@ -348,7 +391,7 @@ def glide_envelope(vehicle_or_model: Vehicle | GliderModel, elevator: float = 0.
     fine = glide_polar(model, controls, np.linspace(polar.alpha[i_best] - step, polar.alpha[i_best] + step, 401), p=p)
     fine_ratio = np.abs(fine.lift) / np.maximum(fine.drag, 1e-300)
     j_best = int(np.argmax(fine_ratio))
-    lo_b, hi_b = model.input_limits()["net_buoyancy"]
+    lo_b, hi_b = model.input_limits(p)["net_buoyancy"]
     alphas, gammas, vmax, limits = [], [], [], []
     for dive in (True, False):
         idx = _small_alpha_branch(polar, dive)
@@ -359,7 +402,7 @@ def glide_envelope(vehicle_or_model: Vehicle | GliderModel, elevator: float = 0.
             v_ballast = math.sqrt(max(m0_cap, 0.0) * g / force)
             v_ok, reason = v_ballast, "ballast"
             if "movable_mass_x" in model.input_names:
-                xlo, xhi = model.input_limits()["movable_mass_x"]
+                xlo, xhi = model.input_limits(p)["movable_mass_x"]
                 speeds = np.linspace(v_ballast, 0.0, 25)[:-1]
                 v_ok, reason = 0.0, "movable mass"
                 for k, v in enumerate(speeds):
@@ -383,8 +426,8 @@ def glide_envelope(vehicle_or_model: Vehicle | GliderModel, elevator: float = 0.
 
 
 # ----------------------------------------------------------------------------- helpers
-def _check_limit(model: GliderModel, name: str, value: float, what: str) -> None:
-    lo, hi = model.input_limits()[name]
+def _check_limit(model: GliderModel, name: str, value: float, what: str, p: np.ndarray) -> None:
+    lo, hi = model.input_limits(p)[name]
     if not lo - 1e-9 <= value <= hi + 1e-9:
         unit = "kg" if name == "net_buoyancy" else ("m" if name == "movable_mass_x" else "deg")
         conv = (lambda z: z) if unit != "deg" else math.degrees
@@ -408,7 +451,7 @@ def _controls_dict(model: GliderModel, u: np.ndarray) -> dict[str, float]:
     return {name: float(u[i]) for i, name in enumerate(model.input_names)}
 
 
-def _check_controls(model: GliderModel, controls: dict[str, float | None]) -> dict[str, float]:
+def _check_controls(model: GliderModel, controls: dict[str, float | None], p: np.ndarray) -> dict[str, float]:
     """Drop None entries; reject inputs the vehicle does not have and values out of range."""
     out = {}
     for name, value in controls.items():
@@ -421,7 +464,7 @@ def _check_controls(model: GliderModel, controls: dict[str, float | None]) -> di
                              f"(inputs: {list(model.input_names)}), got {_describe(model, {name: value})}")
         if not math.isfinite(value):
             raise TrimInfeasibleError(f"{name} must be finite, got {value}")
-        lo, hi = model.input_limits()[name]
+        lo, hi = model.input_limits(p)[name]
         if not lo - 1e-9 <= value <= hi + 1e-9:
             angle = name in ("roll_mass_angle", "elevator", "rudder")
             conv, unit = (math.degrees, "deg") if angle else ((lambda z: z), INPUT_UNITS[name])
@@ -456,6 +499,14 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
             f"these controls give no turn (yaw rate {yaw:.3g} rad/s): with the roll mass centred and the rudder "
             "neutral the steady motion is a straight glide; use a glide trim, or give a roll-mass angle or rudder")
     radius = None if kind == "glide" else h_speed / abs(yaw)
+    lo, hi = model.input_bounds(p)
+    outside = [n for n, v, a, b in zip(model.input_names, w[6:], lo, hi) if not a - 1e-9 <= v <= b + 1e-9]
+    a_max = model.value("max_angle_of_attack", p)
+    if outside or abs(w[1]) > a_max + 1e-9:
+        raise TrimInfeasibleError(
+            f"{kind} trim rejected: it needs {_describe(model, _controls_dict(model, w[6:]))} at angle of attack "
+            f"{math.degrees(w[1]):.3g} deg, beyond the limits of this vehicle "
+            f"({', '.join(outside) or 'max_angle_of_attack'} out of range)")
     for name, target in (targets or {}).items():
         value = {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": float(w[0])}[name]
         goal = math.sin(target) if name == "flight_path_angle" else target
@@ -466,7 +517,7 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
                 last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
     u = np.array(w[6:], dtype=float)
     return TrimPoint(
-        kind=kind, vehicle_name=model.vehicle.name, x=x, u=u, input_names=model.input_names,
+        kind=kind, vehicle_name=model.describe_vehicle(p), x=x, u=u, input_names=model.input_names, p=p,
         speed=float(w[0]), alpha=float(w[1]), beta=float(w[2]), phi=float(w[3]), theta=float(w[4]),
         flight_path_angle=math.asin(max(-1.0, min(1.0, sin_gamma))), yaw_rate=yaw, turn_radius=radius,
         horizontal_speed=h_speed, sink_rate=sink, controls=_controls_dict(model, u),
@@ -475,12 +526,12 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     )
 
 
-def _bounds(model: GliderModel, fixed: dict[int, float], kind: str):
+def _bounds(model: GliderModel, fixed: dict[int, float], kind: str, p: np.ndarray):
     """Variable bounds: fixed entries pinned, controls within actuator limits."""
-    a_max = model.vehicle.max_angle_of_attack
+    a_max = model.value("max_angle_of_attack", p)
     lbw = [SPEED_BOUNDS[0], -a_max, -BETA_MAX, -ANGLE_MAX, -ANGLE_MAX, -YAW_RATE_MAX]
     ubw = [SPEED_BOUNDS[1], a_max, BETA_MAX, ANGLE_MAX, ANGLE_MAX, YAW_RATE_MAX]
-    limits = model.input_limits()
+    limits = model.input_limits(p)
     for name in model.input_names:
         lo, hi = limits[name]
         lbw.append(lo)
@@ -497,7 +548,7 @@ def _ipopt(model: GliderModel, kind: str, w0: np.ndarray, fixed: dict[int, float
            gamma: float | None, radius: float | None, direction: float, u_ref: np.ndarray,
            weights: np.ndarray):
     s = _solvers(model)
-    lbw, ubw = _bounds(model, dict(fixed), kind)
+    lbw, ubw = _bounds(model, dict(fixed), kind, p)
     w0 = np.clip(w0, lbw, ubw)
     scale = _scales(model, w0[0], p)
     params = np.concatenate([p, scale, [radius or 0.0, direction], u_ref, weights])
@@ -537,7 +588,7 @@ def _newton(model: GliderModel, kind: str, guess: np.ndarray, u: np.ndarray, p: 
         w = np.concatenate([[sol[0], sol[1], 0, 0, sol[2], 0], u])
     else:
         w = np.concatenate([sol, u])
-    inside = (SPEED_BOUNDS[0] <= w[0] <= SPEED_BOUNDS[1] and abs(w[1]) <= model.vehicle.max_angle_of_attack
+    inside = (SPEED_BOUNDS[0] <= w[0] <= SPEED_BOUNDS[1] and abs(w[1]) <= model.value("max_angle_of_attack", p)
               and abs(w[2]) <= BETA_MAX and abs(w[3]) <= ANGLE_MAX and abs(w[4]) <= ANGLE_MAX)
     return w, bool(ok and inside)
 
@@ -551,7 +602,7 @@ def _w_of(trim: TrimPoint) -> np.ndarray:
 def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, controls: dict[str, float],
                          free: set[str], p: np.ndarray) -> np.ndarray:
     """Exact-polar initial guess for an inverse glide; raises TrimInfeasibleError outside the envelope."""
-    polar = glide_polar(model, controls, p=p)
+    polar = glide_polar(model, controls, p=p, speed=speed)
     dive = gamma < 0
     idx = _small_alpha_branch(polar, dive)
     g_branch = polar.flight_path_angle[idx]
@@ -565,19 +616,19 @@ def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, control
     alpha = float(np.interp(gamma, g_branch[order], polar.alpha[idx][order]))
     # refine alpha on the exact polar (Newton on gamma(alpha) from the interpolated value)
     for _ in range(4):
-        local = glide_polar(model, controls, np.array([alpha - 1e-6, alpha, alpha + 1e-6]), p=p)
+        local = glide_polar(model, controls, np.array([alpha - 1e-6, alpha, alpha + 1e-6]), p=p, speed=speed)
         slope = (local.flight_path_angle[2] - local.flight_path_angle[0]) / 2e-6
         if slope == 0:
             break
         alpha -= (local.flight_path_angle[1] - gamma) / slope
-    exact = glide_polar(model, controls, np.array([alpha]), p=p)
+    exact = glide_polar(model, controls, np.array([alpha]), p=p, speed=speed)
     force = math.hypot(exact.lift[0], exact.drag[0])
-    g = model.vehicle.gravity
+    g = model.value("gravity", p)
     m0 = math.copysign(speed**2 * force / g, -gamma)
     theta = gamma + alpha
     guess_u = model.input_vector(**controls)
     if "net_buoyancy" in free:
-        lo, hi = model.input_limits()["net_buoyancy"]
+        lo, hi = model.input_limits(p)["net_buoyancy"]
         if not lo <= m0 <= hi:
             cap = hi if m0 > 0 else -lo
             vmax = math.sqrt(max(cap, 0) * g / force)
@@ -591,7 +642,7 @@ def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, control
         xp = _pitch_trim_x(model, x, _controls_dict(model, guess_u), p)
         if xp is not None:
             _check_limit(model, "movable_mass_x", xp,
-                         f"pitch trim at {math.degrees(gamma):.3f} deg and {speed:.4g} m/s")
+                         f"pitch trim at {math.degrees(gamma):.3f} deg and {speed:.4g} m/s", p)
             guess_u[model.input_index("movable_mass_x")] = xp
     if "elevator" in free and "movable_mass_x" not in free:
         _check_elevator_can_trim(model, x, _controls_dict(model, guess_u), p, gamma, speed)
@@ -607,19 +658,22 @@ def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray) -> np
                                   "m0 != 0; positive dives, negative climbs)")
     polar = glide_polar(model, controls, p=p)
     idx = _small_alpha_branch(polar, dive=m0 > 0)
-    speed = np.sqrt(abs(m0) * model.vehicle.gravity / np.hypot(polar.lift[idx], polar.drag[idx]))
-    theta = polar.alpha[idx] + polar.flight_path_angle[idx]
+    speed = np.sqrt(abs(m0) * model.value("gravity", p) / np.hypot(polar.lift[idx], polar.drag[idx]))
+    for _ in range(2):  # the force per V^2 depends weakly on V through the Reynolds numbers
+        at_speed = glide_polar(model, controls, polar.alpha[idx], p=p, speed=speed)
+        speed = np.sqrt(abs(m0) * model.value("gravity", p) / np.hypot(at_speed.lift, at_speed.drag))
+    theta = polar.alpha[idx] + at_speed.flight_path_angle
     zeros = np.zeros_like(speed)
     w = np.vstack([speed, polar.alpha[idx], zeros, zeros, theta, zeros, np.tile(u[:, None], (1, len(idx)))])
     pitch = np.array(_solvers(model).mapped("residual_raw", len(idx))(w, p))[4]
     crossing = np.where(np.sign(pitch[1:]) != np.sign(pitch[:-1]))[0]
     if not crossing.size:
-        a_max = math.degrees(model.vehicle.max_angle_of_attack)
+        a_max = math.degrees(model.value("max_angle_of_attack", p))
         raise TrimInfeasibleError(
             f"no wings-level glide with {_describe(model, controls)}: the pitch moment does not balance at "
             f"any angle of attack up to the best L/D ({math.degrees(polar.alpha[idx[-1]]):.3g} deg, limit "
             f"max_angle_of_attack = {a_max:.3g} deg); move the sliding mass towards the glide direction "
-            f"(it ranges {model.input_limits().get('movable_mass_x', 'fixed')})")
+            f"(it ranges {model.input_limits(p).get('movable_mass_x', 'fixed')})")
     return w[:, int(crossing[0])]
 
 
@@ -657,9 +711,9 @@ def solve_steady_glide(
     """
     t0 = time.perf_counter()
     model = _as_model(vehicle_or_model)
-    p = model.p if p is None else np.asarray(p, float)
+    p = _parameters(model, p)
     given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
-                                     "elevator": elevator})
+                                     "elevator": elevator}, p)
     inverse = flight_path_angle is not None or speed is not None
     if inverse:
         if flight_path_angle is None or speed is None:
@@ -692,7 +746,7 @@ def solve_steady_glide(
         for i, name in enumerate(model.input_names):
             if name not in free_set:
                 fixed[6 + i] = model.input_vector(**held)[i]
-        limits = model.input_limits()
+        limits = model.input_limits(p)
         u_ref = model.input_vector(**held)
         weights = np.array([1.0 / max(limits[n][1] - limits[n][0], 1e-9) for n in model.input_names])
         w, status, iters = _ipopt_or_fail(model, "glide", w0, fixed, p, flight_path_angle, None, 1.0, u_ref, weights)
@@ -774,10 +828,10 @@ def solve_steady_spiral(
     """
     t0 = time.perf_counter()
     model = _as_model(vehicle_or_model)
-    p = model.p if p is None else np.asarray(p, float)
+    p = _parameters(model, p)
     given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
                                      "roll_mass_angle": roll_mass_angle, "rudder": rudder,
-                                     "elevator": elevator})
+                                     "elevator": elevator}, p)
     if turn_radius is None and yaw_rate is None:
         if "net_buoyancy" not in given:
             raise TrimInfeasibleError("a forward spiral needs net_buoyancy (and a roll-mass angle or rudder); "
@@ -816,11 +870,11 @@ def solve_steady_spiral(
             "or give speed to free the net buoyancy)")
     held = {k: v for k, v in given.items() if k not in free}
     glide = solve_steady_glide(model, flight_path_angle=flight_path_angle,
-                               speed=speed if speed is not None else model.vehicle.reference_speed,
+                               speed=speed if speed is not None else model.value("reference_speed", p),
                                elevator=held.get("elevator"), p=p)
     w_start = _w_of(glide)
     u_base = model.input_vector(**{**glide.controls, **held})
-    lo, hi = model.input_limits()[turn_input]
+    lo, hi = model.input_limits(p)[turn_input]
     k_turn = model.input_index(turn_input)
     # probe which sign of the turn input turns in the requested direction
     u_probe = u_base.copy()

@@ -352,7 +352,9 @@ class Vehicle:
     used; otherwise the geometry build-up (which needs ``wing``; tails are optional).
 
     water_density [kg/m^3]; kinematic_viscosity [m^2/s]; gravity [m/s^2]; reference_speed [m/s]
-    sets the Reynolds numbers of the build-up and the speed at which derivatives are reported;
+    is the speed at which derivatives and coefficients are reported; reynolds_speed: "actual"
+    (default: the build-up's Reynolds numbers follow the flow speed |nu1|, smoothly) or
+    "reference" (frozen at reference_speed, so forces scale exactly with V^2);
     max_angle_of_attack [rad] bounds every trim: the coefficient models have no stall, so
     steady motions beyond it are outside their validity and reported as infeasible.
     ``sources`` maps a dotted field name to its provenance ("paper: ...", "derived: ...",
@@ -371,6 +373,7 @@ class Vehicle:
     gravity: float = 9.81
     reference_speed: float = 0.3
     max_angle_of_attack: float = math.radians(12.0)
+    reynolds_speed: str = "actual"
     description: str = ""
     sources: tuple[tuple[str, str], ...] = ()
 
@@ -379,6 +382,9 @@ class Vehicle:
         _check_interval("kinematic_viscosity", self.kinematic_viscosity, 1e-7, 1e-4, "m^2/s", lo_open=True)
         _check_interval("gravity", self.gravity, 9.7, 9.9, "m/s^2")
         _check_interval("reference_speed", self.reference_speed, 0.01, 5.0, "m/s")
+        _require(self.reynolds_speed in ("actual", "reference"), "reynolds_speed",
+                 "'actual' (Reynolds numbers follow the flow speed) or 'reference' (frozen at reference_speed)",
+                 self.reynolds_speed)
         if _is_number(self.max_angle_of_attack):
             _check_interval("max_angle_of_attack_deg", math.degrees(self.max_angle_of_attack), 2.0, 30.0, "deg")
         for name in ("wing", "horizontal_tail", "vertical_tail"):

@@ -296,17 +296,38 @@ def test_wing_only_heave_damping(presets, geometry_preset_name):
     assert d["X_w"] == pytest.approx(0.0, abs=1e-12)
 
 
-def test_wing_only_drag_derivative(presets, geometry_preset_name):
-    """X_u = -rho V (S_F C_D,F + S_exp C_d0) -- factor rho, not rho/2 (physics.md §4(a))."""
-    vehicle = _wing_only(presets[geometry_preset_name])
+def _log_friction_slope(law, reynolds):
+    """d ln C_f / d ln Re of the friction laws: Blasius -1/2, Prandtl-Schlichting -2.58/ln Re,
+    ITTC-57 -2/(log10 Re - 2)/ln 10."""
+    if law == "laminar":
+        return -0.5
+    if law == "turbulent":
+        return -2.58 / math.log(reynolds)
+    return -2.0 / ((math.log10(reynolds) - 2) * math.log(10))
+
+
+@pytest.mark.parametrize("reynolds_speed", ["reference", "actual"])
+def test_wing_only_drag_derivative(presets, geometry_preset_name, reynolds_speed):
+    """X_u = -rho V (S_F C_D,F (1 + k_h/2) + S_exp C_d0 (1 + k_w/2)) with k = d ln C_f/d ln Re when the
+    Reynolds numbers follow the speed (k = 0 when frozen): D = 1/2 rho S C_d(V) V^2 differentiated
+    by hand -- factor rho, not rho/2 (physics.md §4(a))."""
+    vehicle = dataclasses.replace(_wing_only(presets[geometry_preset_name]), reynolds_speed=reynolds_speed)
     _, c, rho, speed, _ = _closed_form_setup(vehicle)
     hull = vehicle.hull
     hull_cd = _num(hydro.hull_axial_drag_coefficient(hull.length, hull.diameter, speed, vehicle.kinematic_viscosity,
                                                      hull.skin_friction)) * getattr(hull, "drag_factor", 1.0)
-    drag_area = math.pi * hull.diameter**2 / 4 * hull_cd + _profile_area(vehicle, vehicle.wing, False)
+    hull_area = math.pi * hull.diameter**2 / 4 * hull_cd
+    wing_area = _profile_area(vehicle, vehicle.wing, False)
+    drag_area = hull_area + wing_area
+    if reynolds_speed == "actual":
+        k_hull = _log_friction_slope(hull.skin_friction, speed * hull.length / vehicle.kinematic_viscosity)
+        k_wing = _log_friction_slope(vehicle.wing.skin_friction, 1.0)
+    else:
+        k_hull = k_wing = 0.0
     d = hydro.damping_derivatives(vehicle)
     rtol = 1e-9 if vehicle.wing.taper == 1 else QUAD_RTOL
-    assert d["X_u"] == pytest.approx(-rho * speed * drag_area, rel=rtol)
+    expected = -rho * speed * (hull_area * (1 + k_hull / 2) + wing_area * (1 + k_wing / 2))
+    assert d["X_u"] == pytest.approx(expected, rel=max(rtol, 1e-7))
     assert d["X_uu"] == pytest.approx(-0.5 * rho * drag_area, rel=rtol)
 
 
