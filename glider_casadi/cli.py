@@ -20,7 +20,7 @@ from glider_casadi.errors import GliderError, LinearizationError, ModelError
 from glider_casadi.geometry import hull_volume
 from glider_casadi.hydro import derived_coefficients
 from glider_casadi.linearize import linearize
-from glider_casadi.optimize import optimize_glide_design
+from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.stability import bryson_weights, design_lqr
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
 from glider_casadi.vehicle import load_vehicle, preset_names, vehicle_warnings

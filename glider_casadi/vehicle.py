@@ -679,6 +679,34 @@ def _rebuild(obj: Any, values: list) -> Any:
     return values.pop(0)
 
 
+_FIELD_UNITS = {
+    "span": "m", "root_chord": "m", "taper": "-", "sweep": "rad", "x": "m", "z": "m", "exposed_root_offset": "m",
+    "control_chord_fraction": "-", "control_max_deflection": "rad", "efficiency": "-",
+    "section_lift_slope_factor": "-", "profile_drag_factor": "-", "length": "m", "diameter": "m",
+    "x_center": "m", "crossflow_drag_coefficient": "-", "crossflow_efficiency": "-", "drag_factor": "-",
+    "mass": "kg", "x_range": "m", "x_nominal": "m", "axis_z": "m", "eccentric_radius": "m",
+    "roll_angle_range": "rad", "inertia": "kg m^2", "net_buoyancy_range": "kg", "position": "m",
+    "static_mass": "kg", "static_cg": "m", "static_inertia": "kg m^2", "buoyancy_center": "m",
+    "K_D0": "kg/m", "K_D": "kg/m", "K_L0": "kg/m", "K_L": "kg/m", "K_beta": "kg/m", "K_M0": "kg", "K_M": "kg",
+    "K_MR": "kg", "K_MY": "kg", "K_p": "kg s", "K_q": "kg s", "K_r": "kg s", "added_mass": "kg, kg m, kg m^2",
+    "water_density": "kg/m^3", "kinematic_viscosity": "m^2/s", "gravity": "m/s^2", "reference_speed": "m/s",
+    "max_angle_of_attack": "rad",
+}
+
+
+def parameter_unit(name: str) -> str:
+    """SI unit of a dotted parameter name (e.g. 'wing.sweep' -> 'rad', 'mass.static_cg[2]' -> 'm')."""
+    field_name = re.sub(r"\[\d+\]", "", name).split(".")[-1]
+    if field_name not in _FIELD_UNITS:
+        raise VehicleValidationError(f"unknown parameter {name!r}")
+    return _FIELD_UNITS[field_name]
+
+
+def is_angle_parameter(name: str) -> bool:
+    """Whether a dotted parameter is an angle [rad] (given in degrees at the human edge)."""
+    return re.sub(r"\[\d+\]", "", name).split(".")[-1] in _ANGLE_FIELDS
+
+
 def with_parameters(vehicle: Vehicle, p: Any) -> Vehicle:
     """Copy of ``vehicle`` whose numeric leaves are replaced by the entries of ``p``.
 
@@ -710,5 +738,6 @@ __all__ = [
     "Hull", "LiftingSurface", "MovableMass", "Ballast", "MassBudget", "KCoefficients", "Vehicle",
     "load_vehicle", "save_vehicle", "loads_vehicle", "dumps_vehicle", "preset_names",
     "vehicle_from_dict", "vehicle_to_dict", "parameter_names", "parameter_values",
-    "with_parameters", "with_changes", "section_thickness", "vehicle_warnings",
+    "with_parameters", "with_changes", "section_thickness", "vehicle_warnings", "parameter_unit",
+    "is_angle_parameter",
 ]

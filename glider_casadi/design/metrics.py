@@ -1,0 +1,329 @@
+"""One registry of named quantities at a steady motion, shared by sweeps, the optimiser,
+reports and the CLI.
+
+A metric has a name, a unit and a description, and is either
+
+* *smooth*: a CasADi expression of the steady-motion variables w = [V, alpha, beta, phi,
+  theta, Omega, u] and the parameter vector p (one Function per set of names, built once per
+  model and evaluated numerically from it; the optimiser uses the same expressions), or
+* *linear*: evaluated numerically from a verified :class:`TrimPoint` through the exact
+  linearisation (eigenvalues, stability margins, LQR gains).
+
+Users add their own with :func:`register_metric`.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from glider_casadi import geometry
+from glider_casadi.dynamics import INPUT_ORDER, INPUT_UNITS, GliderModel
+from glider_casadi.errors import GliderError, ModelError
+from glider_casadi.trim import TrimPoint, sink_rate_of, steady_state
+from glider_casadi.vehicle import with_parameters
+
+KINDS = ("glide", "spiral")
+SURFACES = ("wing", "horizontal_tail", "vertical_tail")
+
+
+@dataclass(frozen=True)
+class PointSymbols:
+    """Symbolic steady motion handed to smooth metric builders.
+
+    model; w (6 + n_u) steady variables; x (12) state; u inputs; p parameters; vehicle: the
+    model's vehicle with CasADi entries (geometry as expressions of p); sink [m/s] positive down.
+    """
+
+    model: GliderModel
+    w: Any
+    x: Any
+    u: Any
+    p: Any
+    vehicle: Any
+    sink: Any
+
+    @property
+    def speed(self):
+        return self.w[0]
+
+    @property
+    def horizontal_speed(self):
+        return ca.sqrt(ca.fmax(self.w[0] ** 2 - self.sink**2, 1e-12))
+
+    def control(self, name: str):
+        """Input by name; 0 for actuators the vehicle does not have."""
+        return self.u[self.model.input_names.index(name)] if name in self.model.input_names else 0.0
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A named quantity [unit]; exactly one of ``expression(PointSymbols) -> CasADi scalar`` and
+    ``evaluate(model, trim) -> float`` is given; ``kinds`` lists the motions it is defined for."""
+
+    name: str
+    unit: str
+    description: str
+    expression: Callable[[PointSymbols], Any] | None = None
+    evaluate: Callable[[GliderModel, TrimPoint], float] | None = None
+    kinds: tuple[str, ...] = KINDS
+
+    @property
+    def smooth(self) -> bool:
+        return self.expression is not None
+
+
+_REGISTRY: dict[str, Metric] = {}
+_LOCK = threading.Lock()
+
+
+def register_metric(name: str, unit: str, description: str, *, expression=None, evaluate=None,
+                    kinds: tuple[str, ...] = KINDS, replace: bool = False) -> Metric:
+    """Add a metric to the registry (``expression`` for smooth CasADi metrics, ``evaluate`` for
+    numeric ones); ``replace=True`` overrides an existing name."""
+    if (expression is None) == (evaluate is None):
+        raise ModelError(f"metric {name!r} needs exactly one of expression= or evaluate=")
+    if not kinds or any(k not in KINDS for k in kinds):
+        raise ModelError(f"metric {name!r}: kinds must be among {KINDS}, got {kinds}")
+    metric = Metric(name, unit, description, expression, evaluate, tuple(kinds))
+    with _LOCK:
+        if name in _REGISTRY and not replace:
+            raise ModelError(f"metric {name!r} is already registered (pass replace=True to override)")
+        _REGISTRY[name] = metric
+    return metric
+
+
+# ----------------------------------------------------------------------------- smooth metrics
+def _flow_force(s: PointSymbols):
+    """Hydrodynamic force (tau_hyd + Munk/Coriolis force) resolved along and across the velocity
+    [N]: (drag, lift magnitude)."""
+    tau, coriolis, _, _ = s.model.terms(s.x, s.u, s.p)
+    force = tau[0:3] + coriolis[0:3]
+    v_hat = s.x[6:9] / s.speed
+    along = ca.dot(force, v_hat)
+    lift = ca.sqrt(ca.fmax(ca.sumsqr(force - along * v_hat), 1e-30))
+    return -along, lift
+
+
+def _surface_area(name: str):
+    def area(s: PointSymbols):
+        surf = getattr(s.vehicle, name)
+        return geometry.reference_area(surf, name == "vertical_tail")
+    return area
+
+
+def _surface_aspect(name: str):
+    def aspect(s: PointSymbols):
+        surf = getattr(s.vehicle, name)
+        return geometry.effective_aspect_ratio(surf, name == "vertical_tail")
+    return aspect
+
+
+def _min_chord_reynolds(s: PointSymbols):
+    surfaces = [getattr(s.vehicle, n) for n in SURFACES if getattr(s.model.vehicle, n) is not None]
+    if not surfaces:
+        return ca.SX(np.nan)
+    tip = surfaces[0].root_chord * surfaces[0].taper
+    for surf in surfaces[1:]:
+        tip = ca.fmin(tip, surf.root_chord * surf.taper)
+    return s.speed * tip / s.vehicle.kinematic_viscosity
+
+
+def _register_builtin() -> None:
+    smooth = [
+        ("speed", "m/s", "speed through the water |nu1|", lambda s: s.w[0]),
+        ("alpha", "rad", "angle of attack", lambda s: s.w[1]),
+        ("beta", "rad", "sideslip angle", lambda s: s.w[2]),
+        ("phi", "rad", "roll angle", lambda s: s.w[3]),
+        ("theta", "rad", "pitch angle", lambda s: s.w[4]),
+        ("yaw_rate", "rad/s", "yaw rate about the vertical, positive turning to starboard", lambda s: s.w[5]),
+        ("flight_path_angle", "rad", "flight-path angle, negative descending", lambda s: ca.asin(-s.sink / s.w[0])),
+        ("sink_rate", "m/s", "depth rate, positive down", lambda s: s.sink),
+        ("horizontal_speed", "m/s", "speed over ground in the horizontal plane", lambda s: s.horizontal_speed),
+        ("lift_to_drag", "-", "hydrodynamic lift over drag (forces across/along the velocity, incl. Munk)",
+         lambda s: (lambda d, lift: lift / d)(*_flow_force(s))),
+        ("glide_ratio", "-", "horizontal distance per depth change, horizontal_speed / |sink_rate|",
+         lambda s: s.horizontal_speed / ca.fabs(s.sink)),
+        ("min_chord_reynolds", "-", "smallest chord Reynolds number of the lifting surfaces (tip chord at "
+         "the trim speed)", _min_chord_reynolds),
+    ]
+    for name, unit, desc, expr in smooth:
+        register_metric(name, unit, desc, expression=expr)
+    register_metric("turn_radius", "m", "turn radius of the helix, signed: positive turning to starboard",
+                    expression=lambda s: s.horizontal_speed / s.w[5], kinds=("spiral",))
+    register_metric("depth_per_turn", "m", "depth change per full turn, positive descending",
+                    expression=lambda s: 2 * math.pi * s.sink / ca.fabs(s.w[5]), kinds=("spiral",))
+    for name in INPUT_ORDER:
+        register_metric(name, INPUT_UNITS[name], f"control input {name}",
+                        expression=(lambda n: lambda s: s.control(n))(name))
+    for surf in SURFACES:
+        register_metric(f"{surf}.area", "m^2", f"{surf} reference planform area", expression=_surface_area(surf))
+        register_metric(f"{surf}.aspect_ratio", "-", f"{surf} effective aspect ratio", expression=_surface_aspect(surf))
+    linear = [
+        ("max_real_eigenvalue", "1/s", "largest real part of the eigenvalues of the reduced 8-state model "
+         "(negative: stable)", _max_real_eigenvalue, KINDS),
+        ("slowest_mode_damping_ratio", "-", "damping ratio of the slowest mode (reduced model)",
+         lambda m, t: _slowest(m, t)[0], KINDS),
+        ("slowest_mode_time_constant", "s", "time constant 1/|Re| of the slowest mode (reduced model)",
+         lambda m, t: _slowest(m, t)[1], KINDS),
+        ("G_H", "-", "horizontal-plane (sway-yaw) stability margin 1 - N_v Y_r/(N_r Y_v)",
+         lambda m, t: _margins(m, t).G_H, ("glide",)),
+        ("G_V", "-", "vertical-plane (heave-pitch) stability margin 1 - M_w Z_q/(M_q Z_w)",
+         lambda m, t: _margins(m, t).G_V, ("glide",)),
+        ("residual_norm", "-", "scaled force residual of the verified trim", lambda m, t: t.residual_norm, KINDS),
+    ]
+    for name, unit, desc, fun, kinds in linear:
+        register_metric(name, unit, desc, evaluate=fun, kinds=kinds)
+
+
+def _reduced(model: GliderModel, trim: TrimPoint):
+    from glider_casadi.linearize import linearize
+
+    return linearize(model, trim, "reduced", inputs=())
+
+
+def _max_real_eigenvalue(model: GliderModel, trim: TrimPoint) -> float:
+    return float(np.max(np.linalg.eigvals(_reduced(model, trim).A).real))
+
+
+def _slowest(model: GliderModel, trim: TrimPoint) -> tuple[float, float]:
+    eig = np.linalg.eigvals(_reduced(model, trim).A)
+    eig = eig[np.abs(eig) > 1e-9]
+    lam = eig[np.argmax(eig.real)]
+    return float(-lam.real / abs(lam)), float(1 / abs(lam.real)) if lam.real != 0 else math.inf
+
+
+def _margins(model: GliderModel, trim: TrimPoint):
+    from glider_casadi.stability import stability_margins
+
+    return stability_margins(model, trim)
+
+
+_LQR_PATTERN = re.compile(r"^lqr_gain\[(\w+),(\w+)\]$")
+
+
+def _lqr_metric(name: str) -> Metric | None:
+    """``lqr_gain[INPUT,STATE]``: entry of the LQR gain (paper weights Q = I, R = I) of the
+    longitudinal model with that input, at a glide [input unit per state unit]."""
+    match = _LQR_PATTERN.match(name)
+    if match is None:
+        return None
+    input_name, state = match.groups()
+
+    def evaluate(model: GliderModel, trim: TrimPoint) -> float:
+        from glider_casadi.linearize import linearize
+        from glider_casadi.stability import design_lqr, paper_weights
+
+        lin = linearize(model, trim, "longitudinal", inputs=(input_name,))
+        design = design_lqr(lin, *paper_weights(lin))
+        return float(design.K[0, lin.state_index(state)])
+
+    return Metric(name, f"{INPUT_UNITS.get(input_name, '?')} per state unit",
+                  f"LQR gain from {state} to {input_name} (longitudinal model, Q = I, R = 1)",
+                  evaluate=evaluate, kinds=("glide",))
+
+
+def get_metric(name: str) -> Metric:
+    """The registered metric ``name`` (or a pattern metric ``lqr_gain[INPUT,STATE]``)."""
+    with _LOCK:
+        metric = _REGISTRY.get(name)
+    if metric is None:
+        metric = _lqr_metric(name)
+    if metric is None:
+        raise ModelError(f"unknown metric {name!r}; known: {', '.join(metric_names())} and lqr_gain[INPUT,STATE]")
+    return metric
+
+
+def metric_names() -> list[str]:
+    """Names of every registered metric."""
+    with _LOCK:
+        return list(_REGISTRY)
+
+
+def default_metrics(model: GliderModel, kind: str) -> tuple[str, ...]:
+    """The metrics a sweep records unless told otherwise: every trim quantity and control of the
+    vehicle, glide performance, surface sizes, the slowest mode and (glides) G_H, G_V."""
+    out = ["speed", "alpha", "beta", "phi", "theta", "flight_path_angle", "yaw_rate", "sink_rate",
+           "horizontal_speed", "lift_to_drag", "glide_ratio"]
+    if kind == "spiral":
+        out += ["turn_radius", "depth_per_turn"]
+    out += list(model.input_names)
+    out += [f"{s}.{q}" for s in SURFACES if getattr(model.vehicle, s) is not None for q in ("area", "aspect_ratio")]
+    out += ["min_chord_reynolds", "max_real_eigenvalue", "slowest_mode_damping_ratio", "slowest_mode_time_constant",
+            "residual_norm"]
+    if kind == "glide":
+        out += ["G_H", "G_V"]
+    return tuple(out)
+
+
+def resolve_metrics(model: GliderModel, kind: str, names) -> tuple[Metric, ...]:
+    """Metrics by name, checked against the motion kind and the vehicle's surfaces and inputs."""
+    names = default_metrics(model, kind) if names is None else tuple(names)
+    if len(set(names)) != len(names):
+        raise ModelError(f"metrics must not repeat, got {list(names)}")
+    out = []
+    for name in names:
+        metric = get_metric(name)
+        if kind not in metric.kinds:
+            raise ModelError(f"metric {name!r} is defined for {metric.kinds} only, not for a {kind}")
+        surface = name.split(".")[0]
+        if surface in SURFACES and getattr(model.vehicle, surface) is None:
+            raise ModelError(f"metric {name!r}: vehicle '{model.vehicle.name}' has no {surface}")
+        out.append(metric)
+    return tuple(out)
+
+
+def smooth_metric_function(model: GliderModel, names: tuple[str, ...]) -> ca.Function:
+    """``(w, p) -> values`` of the smooth metrics ``names``, built once per model and name set."""
+    key = ("metrics", names)
+    function = model.cache.get(key)
+    if function is None:
+        w = ca.SX.sym("w", 6 + len(model.input_names))
+        p = ca.SX.sym("p", len(model.param_names))
+        symbols = point_symbols(model, w, p)
+        values = [ca.SX(get_metric(n).expression(symbols)) for n in names]
+        function = ca.Function("metrics", [w, p], [ca.vertcat(*values) if values else ca.SX(0, 1)])
+        model.cache[key] = function
+    return function
+
+
+def point_symbols(model: GliderModel, w, p) -> PointSymbols:
+    """Symbols of a steady motion w under parameters p (SX or MX), for metric expressions."""
+    x = steady_state(*[w[i] for i in range(6)])
+    vehicle = with_parameters(model.vehicle, p)
+    return PointSymbols(model, w, x, w[6:], p, vehicle, sink_rate_of(x))
+
+
+def evaluate_metrics(model: GliderModel, trims: list[TrimPoint], metrics: tuple[Metric, ...]
+                     ) -> tuple[np.ndarray, list[str]]:
+    """Values (n_trims x n_metrics) of ``metrics`` at verified trims, and per trim the errors of
+    metrics that could not be evaluated there (their values are NaN)."""
+    out = np.full((len(trims), len(metrics)), np.nan)
+    errors = [""] * len(trims)
+    if not trims:
+        return out, errors
+    smooth = [i for i, m in enumerate(metrics) if m.smooth]
+    if smooth:
+        function = smooth_metric_function(model, tuple(metrics[i].name for i in smooth))
+        w = np.array([np.concatenate([[t.speed, t.alpha, t.beta, t.phi, t.theta, t.yaw_rate], t.u]) for t in trims])
+        p = np.array([t.p for t in trims])
+        out[:, smooth] = np.array(function.map(len(trims))(w.T, p.T)).T
+    for k, trim in enumerate(trims):
+        for i, metric in enumerate(metrics):
+            if metric.smooth:
+                continue
+            try:
+                out[k, i] = metric.evaluate(model, trim)
+            except GliderError as exc:
+                errors[k] += f"metric {metric.name}: {exc}; "
+    return out, errors
+
+
+_register_builtin()
