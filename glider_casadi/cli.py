@@ -1,7 +1,7 @@
 """The ``glider-casadi`` command line.
 
 Subcommands: ``vehicles``, ``show``, ``trim glide``, ``trim spiral``, ``linearize``, ``lqr``,
-``optimize-wing``, ``reproduce-paper``. Degrees at this edge, SI/radians inside.
+``optimize-wing``, ``sweep``, ``plot-sweep``, ``reproduce-paper``. Degrees at this edge, SI/radians inside.
 Every error from glider_casadi is printed as one line on stderr with exit status 2.
 """
 
@@ -234,6 +234,116 @@ def _cmd_optimize(args) -> int:
     return 0
 
 
+OPERATING_ANGLES = ("flight_path_angle", "roll_mass_angle", "rudder", "elevator")
+
+
+def _sweep_value(model, name: str, text: str) -> tuple[str, float]:
+    """A CLI grid/--set entry in SI: angles (operating-point angles, vehicle angle parameters,
+    names ending in _deg) are given in degrees."""
+    from glider_casadi.vehicle import is_angle_parameter
+
+    base = name[:-4] if name.endswith("_deg") else name
+    try:
+        value = float(text)
+    except ValueError:
+        raise ModelError(f"{name} must be a number, got {text!r}") from None
+    angle = base in OPERATING_ANGLES or (base in model.param_names and is_angle_parameter(base))
+    return base, math.radians(value) if angle else value
+
+
+def _cmd_sweep(args) -> int:
+    import time
+
+    from glider_casadi.design.sweep import OPERATING_OPTIONS, sweep
+
+    model = build_model(load_vehicle(args.vehicle))
+    grid: dict[str, np.ndarray] = {}
+    for item in args.grid:
+        try:
+            name, spec = item.split("=")
+            start, stop, count = spec.split(":")
+            start_si, stop_si = (_sweep_value(model, name, v)[1] for v in (start, stop))
+            n = int(count)
+        except ValueError:
+            raise ModelError(f"--grid takes NAME=START:STOP:N (e.g. wing.taper=0.3:1:8), got {item!r}") from None
+        base = _sweep_value(model, name, start)[0]
+        if base in grid:
+            raise ModelError(f"--grid names {base} twice")
+        if n < 1:
+            raise ModelError(f"--grid {base}: N must be at least 1, got {n}")
+        grid[base] = np.linspace(start_si, stop_si, n)
+    op: dict[str, Any] = {"kind": args.kind}
+    for item in args.set or []:
+        name, sep, text = item.partition("=")
+        if not sep:
+            raise ModelError(f"--set takes NAME=VALUE, got {item!r}")
+        if name in OPERATING_OPTIONS[args.kind]:
+            op[name] = (tuple(text.split(",")) if name == "free"
+                        else {"port": -1, "starboard": 1}.get(text, None) if name == "direction" else text)
+            if op[name] is None:
+                raise ModelError(f"--set direction takes port or starboard, got {text!r}")
+            continue
+        base, value = _sweep_value(model, name, text)
+        op[base] = value
+    p = model.p.copy()
+    for name in [k for k in op if k in model.param_names]:
+        p[model.param_index(name)] = op.pop(name)
+    metrics = None if not args.metrics else [m.strip() for m in args.metrics.split(",") if m.strip()]
+    client, cluster = None, None
+    if args.dask:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ModelError("--dask needs dask.distributed: pip install 'glider_casadi[dask]'") from None
+        if args.dask == "local":
+            cluster = LocalCluster(n_workers=max(args.workers, 2), threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            client = Client(cluster)
+        else:
+            client = Client(args.dask)
+    t0 = time.perf_counter()
+    try:
+        ds = sweep(model, grid, operating_point=op, metrics=metrics, workers=1 if client else args.workers,
+                   client=client, checkpoint=args.out, resume=args.resume, progress=not args.json, p=p)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    summary = {"out": str(args.out), "vehicle": ds.attrs["vehicle"], "kind": args.kind,
+               "dims": {n: int(ds.sizes[n]) for n in grid}, "n_points": int(np.prod([ds.sizes[n] for n in grid])),
+               "n_failed": int(ds.attrs["n_failed"]), "metrics": json.loads(ds.attrs["metrics"]),
+               "time_s": time.perf_counter() - t0}
+    _print_json_or_table(summary, args.json)
+    return 0
+
+
+def _cmd_plot_sweep(args) -> int:
+    from glider_casadi.design.sweep import open_sweep
+    from glider_casadi.plotting import plot_sweep
+
+    ds = open_sweep(args.file)
+    for name in [args.x] + ([args.y] if args.y else []):
+        if name not in ds.dims:
+            raise ModelError(f"{name!r} is not a dimension of {args.file} (dimensions: {list(ds.dims)})")
+    if args.var not in ds.data_vars or args.var in ("failure", "chunk_done"):
+        raise ModelError(f"--var must be a metric of {args.file}: {json.loads(ds.attrs.get('metrics', '[]'))}, "
+                         f"got {args.var!r}")
+    selection = {}
+    for item in args.at or []:
+        name, _, text = item.partition("=")
+        if name not in ds.dims:
+            raise ModelError(f"--at {name!r} is not a dimension of {args.file} ({list(ds.dims)})")
+        selection[name] = float(text)
+    ds = ds.sel(selection, method="nearest") if selection else ds
+    extra = [d for d in ds[args.var].dims if d not in (args.x, args.y)]
+    if extra:
+        raise ModelError(f"the sweep has further dimensions {extra}: choose a slice with --at NAME=VALUE (SI)")
+    path = plot_sweep(args.out, ds, args.x, args.var, args.y)
+    print(path)
+    return 0
+
+
 def _cmd_reproduce(args) -> int:
     from studies.reproduce_paper import main as reproduce
 
@@ -289,6 +399,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wing-area", type=float, help="hold the wing planform area fixed [m^2]")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_optimize)
+    p = sub.add_parser("sweep", help="trims and metrics over a grid of parameters and operating points (NetCDF)")
+    p.add_argument("--vehicle", required=True, help="preset name or TOML path")
+    p.add_argument("--kind", choices=("glide", "spiral"), required=True, help="steady motion at every point")
+    p.add_argument("--grid", nargs="+", action="extend", required=True, metavar="NAME=START:STOP:N",
+                   help="swept parameter or operating-point quantity (angles in deg), e.g. wing.taper=0.3:1:8")
+    p.add_argument("--set", nargs="+", action="extend", metavar="NAME=VALUE",
+                   help="fixed targets/controls (flight_path_angle=-25 speed=0.3, free=a,b, direction=port) "
+                        "or vehicle parameters; angles in deg")
+    p.add_argument("--metrics", help="comma-separated metric names (default: the kind's standard set)")
+    p.add_argument("--out", required=True, help="NetCDF file (also the checkpoint for --resume)")
+    p.add_argument("--workers", type=int, default=1, help="forked worker processes (default 1)")
+    p.add_argument("--dask", metavar="ADDRESS|local", help="run on a Dask scheduler, or a local 2-process cluster")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    p.set_defaults(func=_cmd_sweep)
+    p = sub.add_parser("plot-sweep", help="contour/carpet plot of a sweep variable")
+    p.add_argument("file", help="NetCDF file written by 'sweep'")
+    p.add_argument("--x", required=True, help="dimension on the x axis")
+    p.add_argument("--y", help="dimension on the y axis (omit for a curve)")
+    p.add_argument("--var", required=True, help="metric to plot")
+    p.add_argument("--at", nargs="+", metavar="NAME=VALUE", help="slice of further dimensions (SI, nearest)")
+    p.add_argument("--out", required=True, help="PNG path")
+    p.set_defaults(func=_cmd_plot_sweep)
     p = sub.add_parser("reproduce-paper", help="the seed-paper study: report, figures, JSON")
     p.add_argument("--out", default="results/paper", help="output folder (default results/paper)")
     p.add_argument("--quick", action="store_true", help="short runs for a smoke test (< 60 s)")

@@ -90,3 +90,54 @@ def _save(fig, path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _axis(ds, name: str) -> tuple[np.ndarray, str]:
+    """Coordinate values and label, angles shown in degrees."""
+    unit = ds[name].attrs.get("units", "-")
+    values = np.asarray(ds[name].values, float)
+    if unit == "rad":
+        return np.degrees(values), f"{name} [deg]"
+    return values, f"{name} [{unit}]"
+
+
+def plot_sweep(path: str | Path, ds, x: str, var: str, y: str | None = None) -> Path:
+    """A sweep variable over one (curve) or two (filled contours) grid dimensions of a 1-D/2-D
+    ``xarray.Dataset`` slice; failed points are hatched (2-D) or marked (1-D), with the units."""
+    data = ds[var]
+    failed = ds["failure"].astype(str) != ""
+    xs, xlabel = _axis(ds, x)
+    values = np.asarray(data.values, float)
+    unit = data.attrs.get("units", "-")
+    shown, vlabel = (np.degrees(values), f"{var} [deg]") if unit == "rad" else (values, f"{var} [{unit}]")
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    if y is None:
+        ax.plot(xs, shown, "o-")
+        bad = np.asarray(failed.values)
+        if bad.any():
+            floor = np.nanmin(shown) if np.isfinite(shown).any() else 0.0
+            ax.plot(xs[bad], np.full(int(bad.sum()), floor), "rx", label="no trim")
+            ax.legend()
+        ax.set_ylabel(vlabel)
+    else:
+        ys, ylabel = _axis(ds, y)
+        grid = data.transpose(y, x)
+        z = np.asarray(grid.values, float)
+        z = np.degrees(z) if unit == "rad" else z
+        bad = np.asarray(failed.transpose(y, x).values)
+        if np.isfinite(z).sum() >= 4 and np.nanmax(z) > np.nanmin(z):
+            filled = ax.contourf(xs, ys, np.ma.masked_invalid(z), levels=14, cmap="viridis")
+            ax.contour(xs, ys, np.ma.masked_invalid(z), levels=filled.levels, colors="k", linewidths=0.4)
+            fig.colorbar(filled, ax=ax, label=vlabel)
+        else:
+            mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(z), shading="nearest")
+            fig.colorbar(mesh, ax=ax, label=vlabel)
+        if bad.any():
+            ax.contourf(xs, ys, bad.astype(float), levels=[0.5, 1.5], colors="none", hatches=["xx"])
+            ax.plot([], [], "s", mfc="none", mec="k", label="no trim (hatched)")
+            ax.legend(loc="upper right", fontsize=8)
+        ax.set_ylabel(ylabel)
+    ax.set_xlabel(xlabel)
+    ax.set_title(f"{var} — {ds.attrs.get('vehicle', '')} ({ds.attrs.get('kind', '')})")
+    ax.grid(True, alpha=0.3)
+    return _save(fig, path)

@@ -332,6 +332,10 @@ def _make_spec(model, grid, operating_point, metrics, solve, p, chunk_size) -> S
         names.append(name)
         values.append(tuple(float(v) for v in arr))
     metric_names = tuple(m.name for m in resolve_metrics(model, kind, metrics))
+    clash = [n for n in metric_names if n in names]
+    if clash and metrics is not None:
+        raise ModelError(f"metrics {clash} are grid coordinates of this sweep already; drop them from metrics")
+    metric_names = tuple(n for n in metric_names if n not in names)
     if not (isinstance(chunk_size, int) and chunk_size >= 1):
         raise ModelError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     base_p = model.check_p(p)

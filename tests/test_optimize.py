@@ -8,40 +8,10 @@ import numpy as np
 import pytest
 
 from glider_casadi.errors import ModelError, VehicleValidationError
-from glider_casadi.optimize import optimize_glide_design
-from glider_casadi.sweep import sweep
+from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.trim import RESIDUAL_TOL, solve_steady_glide
 
 GAMMA = math.radians(-25.0)
-
-
-def _glide(model, p, warm):
-    return solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3, p=p, warm_start=warm)
-
-
-def test_sweep_grid_order_values_and_failures(model_of):
-    model = model_of("utp-tapered")
-    result = sweep(model, {"wing.root_chord": [0.08, 0.12], "wing.taper": [0.5, 1.0, 1.5]}, _glide)
-    assert result.values.shape == (6, 2)
-    np.testing.assert_array_equal(result.values[:, 1], [0.5, 1.0, 1.5, 0.5, 1.0, 1.5])  # last name fastest
-    # taper 1.5 is not a valid vehicle: recorded, not raised
-    assert [i for i, _ in result.failures] == [2, 5]
-    assert all("taper" in msg for _, msg in result.failures)
-    assert result.succeeded.tolist() == [True, True, False, True, True, False]
-    net = result.field("net_buoyancy")
-    assert np.isnan(net[2]) and np.all(np.isfinite(net[result.succeeded]))
-    for k, trim in enumerate(result.trims):
-        if trim is not None:
-            assert trim.residual_norm <= RESIDUAL_TOL
-            # each point equals an independent cold solve with that vehicle's parameters
-            p = model.p.copy()
-            p[model.param_index("wing.root_chord")], p[model.param_index("wing.taper")] = result.values[k]
-            cold = solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3, p=p)
-            assert trim.control("net_buoyancy") == pytest.approx(cold.control("net_buoyancy"), rel=1e-8)
-    # a larger wing needs more net buoyancy for the same speed at this steep angle (more drag)
-    assert net[3] > net[0]
-    with pytest.raises(ModelError, match="neither a TrimPoint field nor a control"):
-        result.field("no_such_thing")
 
 
 @pytest.mark.parametrize("objective", ["speed", "net_buoyancy"])
