@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from glider_casadi import plotting
+from glider_casadi.design.sweep import sweep as design_sweep
 from glider_casadi.dynamics import GliderModel, build_model, mass_properties, restoring_forces
 from glider_casadi.errors import GliderError
 from glider_casadi.frames import rot_zyx
@@ -346,22 +347,16 @@ def run_study(out_dir: Path, quick: bool = False) -> dict[str, Any]:
     m0_ref = ref.control("net_buoyancy")
     sweep: dict[str, dict[str, list]] = {}
     failures: list[str] = []
+    forward = ("flight_path_angle", "speed", "sink_rate", "horizontal_speed")
     for k in GLIDERS:
         lo, hi = models[k].input_limits()["movable_mass_x"]
-        rows = {"movable_mass_x_m": [], "flight_path_angle_deg": [], "speed_m_s": [], "sink_rate_m_s": [],
-                "horizontal_speed_m_s": []}
-        for xp in np.linspace(lo, hi, n_x):
-            try:
-                g = solve_steady_glide(models[k], net_buoyancy=m0_ref, movable_mass_x=float(xp), elevator=0.0)
-            except GliderError as exc:
-                failures.append(f"{k} x_p={xp:.4f}: {exc}")
-                continue
-            rows["movable_mass_x_m"].append(float(xp))
-            rows["flight_path_angle_deg"].append(math.degrees(g.flight_path_angle))
-            rows["speed_m_s"].append(g.speed)
-            rows["sink_rate_m_s"].append(g.sink_rate)
-            rows["horizontal_speed_m_s"].append(g.horizontal_speed)
-        sweep[k] = rows
+        ds = design_sweep(models[k], {"movable_mass_x": np.linspace(lo, hi, n_x)}, metrics=forward, progress=False,
+                      operating_point={"kind": "glide", "net_buoyancy": m0_ref, "elevator": 0.0})
+        ok = ds["failure"].values == ""
+        failures += [f"{k} x_p={x:.4f}: {f}" for x, f in zip(ds["movable_mass_x"].values[~ok], ds["failure"].values[~ok])]
+        sweep[k] = {"movable_mass_x_m": ds["movable_mass_x"].values[ok].tolist(),
+                    "flight_path_angle_deg": np.degrees(ds["flight_path_angle"].values[ok]).tolist(),
+                    **{f"{name}_m_s": ds[name].values[ok].tolist() for name in forward[1:]}}
     figures.append(plotting.plot_curves(
         out_dir / "fig17_sink_rate_vs_glide_angle.png",
         {f"{k} wing": (-np.array(sweep[k]["flight_path_angle_deg"]), sweep[k]["sink_rate_m_s"]) for k in GLIDERS},
@@ -380,16 +375,16 @@ def run_study(out_dir: Path, quick: bool = False) -> dict[str, Any]:
     curves = {}
     for k in GLIDERS:
         lo, hi = models[k].input_limits()["movable_mass_x"]
+        ds = design_sweep(models[k], {"net_buoyancy": m0_grid, "movable_mass_x": np.linspace(lo, hi, n_x)},
+                      operating_point={"kind": "glide", "elevator": 0.0}, metrics=("flight_path_angle", "speed"),
+                      progress=False)
         for m0 in m0_grid:
-            gam, spd = [], []
-            for xp in np.linspace(lo, hi, n_x):
-                try:
-                    g = solve_steady_glide(models[k], net_buoyancy=float(m0), movable_mass_x=float(xp), elevator=0.0)
-                except GliderError as exc:
-                    failures.append(f"{k} m0={m0:.3f} x_p={xp:.4f}: {exc}")
-                    continue
-                gam.append(-math.degrees(g.flight_path_angle))
-                spd.append(g.speed)
+            row = ds.sel(net_buoyancy=m0)
+            ok = row["failure"].values == ""
+            failures += [f"{k} m0={m0:.3f} x_p={x:.4f}: {f}"
+                         for x, f in zip(row["movable_mass_x"].values[~ok], row["failure"].values[~ok])]
+            gam = (-np.degrees(row["flight_path_angle"].values[ok])).tolist()
+            spd = row["speed"].values[ok].tolist()
             polar[k][f"{m0:.3f}"] = {"glide_angle_deg": gam, "speed_m_s": spd}
             curves[f"{k}, m0 = {1000 * m0:.0f} g"] = (gam, spd)
     figures.append(plotting.plot_curves(out_dir / "glide_polar_speed_vs_glide_angle.png", curves,

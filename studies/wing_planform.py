@@ -23,22 +23,29 @@ import numpy as np
 
 from glider_casadi import plotting
 from glider_casadi.dynamics import build_model
-from glider_casadi.errors import GliderError
 from glider_casadi.geometry import planform_area
-from glider_casadi.optimize import optimize_glide_design
-from glider_casadi.stability import stability_margins
-from glider_casadi.sweep import sweep
+from glider_casadi.design.optimize import optimize_glide_design
+from glider_casadi.design.sweep import sweep
 from glider_casadi.trim import glide_envelope, solve_steady_glide
-from glider_casadi.vehicle import load_vehicle, with_parameters
+from glider_casadi.vehicle import load_vehicle
 
 GAMMA = math.radians(-25.0)  # as the paper study's operating point
 SPEED = 0.3  # paper's speed [m/s]
 OPT_BOUNDS = (("wing.taper", (0.3, 1.0)), ("wing.root_chord", (0.05, 0.25)))  # optimiser's design box
 
 
-def _operating_glide(model, p, warm):
-    """The glide at the operating point for parameter vector p (warm-started)."""
-    return solve_steady_glide(model, flight_path_angle=GAMMA, speed=SPEED, p=p, warm_start=warm)
+GLIDE = {"kind": "glide", "flight_path_angle": GAMMA, "speed": SPEED}
+METRICS = ("net_buoyancy", "G_H", "G_V", "wing.area", "max_real_eigenvalue")
+
+
+def _fixed_area_glide(area: float):
+    """A sweep solver that sets the root chord from the taper so the wing keeps ``area`` [m^2]."""
+    def solve(model, *, p, **kwargs):
+        p = p.copy()
+        span = p[model.param_index("wing.span")]
+        p[model.param_index("wing.root_chord")] = 2 * area / (span * (1 + p[model.param_index("wing.taper")]))
+        return solve_steady_glide(model, p=p, **kwargs)
+    return solve
 
 
 def taper_sweep(quick: bool = False) -> dict[str, Any]:
@@ -46,42 +53,26 @@ def taper_sweep(quick: bool = False) -> dict[str, Any]:
     vehicle = load_vehicle("utp-tapered")
     model = build_model(vehicle)
     tapers = np.linspace(0.3, 1.0, 4 if quick else 15)
-    span, chord0 = vehicle.wing.span, vehicle.wing.root_chord
-    area_fixed = float(planform_area(span, chord0, 1.0))  # the rectangular wing's area
+    span = vehicle.wing.span
+    area_fixed = float(planform_area(span, vehicle.wing.root_chord, 1.0))  # the rectangular wing's area
     out: dict[str, Any] = {"tapers": tapers.tolist(), "fixed_area_m2": area_fixed, "cases": {}}
-    for label in ("fixed span and root chord", "fixed span and area"):
-        rows = {"taper": [], "root_chord_m": [], "area_m2": [], "max_lift_to_drag": [], "min_glide_angle_deg": [],
-                "net_buoyancy_for_0.3_m_s_kg": [], "G_H": [], "G_V": [], "failures": []}
-        points = []
-        for taper in tapers:
-            chord = chord0 if label.startswith("fixed span and root") else 2 * area_fixed / (span * (1 + taper))
-            points.append((taper, chord))
-        for taper, chord in points:
+    for label, solve in (("fixed span and root chord", None), ("fixed span and area", _fixed_area_glide(area_fixed))):
+        ds = sweep(model, {"wing.taper": tapers}, operating_point=GLIDE, metrics=METRICS, solve=solve, progress=False)
+        ok = ds["failure"].values == ""
+        rows = {"taper": tapers[ok].tolist(), "area_m2": ds["wing.area"].values[ok].tolist(),
+                "root_chord_m": (2 * ds["wing.area"].values[ok] / (span * (1 + tapers[ok]))).tolist(),
+                "net_buoyancy_for_0.3_m_s_kg": ds["net_buoyancy"].values[ok].tolist(),
+                "G_H": ds["G_H"].values[ok].tolist(), "G_V": ds["G_V"].values[ok].tolist(),
+                "max_real_eigenvalue_1_s": ds["max_real_eigenvalue"].values[ok].tolist(),
+                "max_lift_to_drag": [], "min_glide_angle_deg": [],
+                "failures": [f"taper {t:.3f}: {f}" for t, f in zip(tapers[~ok], ds["failure"].values[~ok])]}
+        for taper, chord in zip(rows["taper"], rows["root_chord_m"]):
             p = model.p.copy()
-            p[model.param_index("wing.taper")] = taper
-            p[model.param_index("wing.root_chord")] = chord
-            try:
-                with_parameters(model.vehicle, p)
-                trim = solve_steady_glide(model, flight_path_angle=GAMMA, speed=SPEED, p=p)
-                margins = stability_margins(model, trim, p=p)
-                envelope = glide_envelope(model, p=p)
-            except GliderError as exc:
-                rows["failures"].append(f"taper {taper:.3f}: {exc}")
-                continue
-            rows["taper"].append(float(taper))
-            rows["root_chord_m"].append(float(chord))
-            rows["area_m2"].append(float(planform_area(span, chord, taper)))
+            p[model.param_index("wing.taper")], p[model.param_index("wing.root_chord")] = taper, chord
+            envelope = glide_envelope(model, p=p)
             rows["max_lift_to_drag"].append(envelope.max_lift_to_drag)
             rows["min_glide_angle_deg"].append(math.degrees(envelope.min_glide_angle))
-            rows["net_buoyancy_for_0.3_m_s_kg"].append(trim.control("net_buoyancy"))
-            rows["G_H"].append(margins.G_H)
-            rows["G_V"].append(margins.G_V)
         out["cases"][label] = rows
-    # the same first case through the sweep module (warm starts), as a cross-check
-    swept = sweep(model, {"wing.taper": tapers}, _operating_glide)
-    out["sweep_check_max_difference_kg"] = float(np.nanmax(np.abs(
-        swept.field("net_buoyancy")[swept.succeeded]
-        - np.array(out["cases"]["fixed span and root chord"]["net_buoyancy_for_0.3_m_s_kg"]))))
     best = optimize_glide_design(model, design=dict(OPT_BOUNDS),
                                  flight_path_angle=GAMMA, objective="net_buoyancy", speed=SPEED,
                                  wing_area=area_fixed)

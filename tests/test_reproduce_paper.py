@@ -97,7 +97,17 @@ def test_wing_planform_study_quick(tmp_path):
     assert "Optimum at fixed area" in (tmp_path / "wing_planform.md").read_text()
     fixed_area = results["cases"]["fixed span and area"]
     np.testing.assert_allclose(fixed_area["area_m2"], results["fixed_area_m2"], rtol=1e-12)
-    # the sweep module's warm-started trims equal the cold solves
-    assert results["sweep_check_max_difference_kg"] < 1e-9
+    # the swept (warm-started) trims equal cold solves of the same wings
+    import math
+
+    import glider_casadi as gc
+    model = gc.build_model(gc.load_vehicle("utp-tapered"))
+    for case in results["cases"].values():
+        for k in (0, -1):
+            p = model.p.copy()
+            p[model.param_index("wing.taper")] = case["taper"][k]
+            p[model.param_index("wing.root_chord")] = case["root_chord_m"][k]
+            cold = gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3, p=p)
+            assert case["net_buoyancy_for_0.3_m_s_kg"][k] == pytest.approx(cold.control("net_buoyancy"), rel=1e-9)
     # the optimum at fixed area is no worse than any swept fixed-area taper
     assert results["optimum_fixed_area"]["net_buoyancy_kg"] <= min(fixed_area["net_buoyancy_for_0.3_m_s_kg"]) + 1e-9
