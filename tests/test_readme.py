@@ -32,14 +32,40 @@ CLI_EXAMPLES = _cli_examples()
 
 def test_readme_has_the_examples():
     names = {c[0] for c in CLI_EXAMPLES}
-    assert {"vehicles", "show", "trim", "linearize", "lqr", "optimize-wing", "reproduce-paper"} <= names
+    assert {"vehicles", "show", "trim", "linearize", "lqr", "optimize-wing", "sweep", "plot-sweep",
+            "reproduce-paper"} <= names
 
 
-@pytest.mark.parametrize("args", CLI_EXAMPLES, ids=[" ".join(c)[:60] for c in CLI_EXAMPLES])
+SWEEP_COMMANDS = ("sweep", "plot-sweep")
+
+
+@pytest.mark.parametrize("args", [c for c in CLI_EXAMPLES if c[0] not in SWEEP_COMMANDS],
+                         ids=[" ".join(c)[:60] for c in CLI_EXAMPLES if c[0] not in SWEEP_COMMANDS])
 def test_readme_cli_example_runs(args, tmp_path, capsys):
     if args[0] == "reproduce-paper":
         args = ["reproduce-paper", "--out", str(tmp_path), "--quick"]
     assert main(args) == 0, capsys.readouterr().err
+
+
+def test_readme_sweep_examples_run_in_order(tmp_path, monkeypatch, capsys):
+    """Each sweep writes the file its plot-sweep lines read (run in a scratch folder)."""
+    monkeypatch.chdir(tmp_path)
+    sweeps = [c for c in CLI_EXAMPLES if c[0] in SWEEP_COMMANDS]
+    assert [c[0] for c in sweeps].count("sweep") >= 2 and "plot-sweep" in [c[0] for c in sweeps]
+    for args in sweeps:
+        assert main(args) == 0, capsys.readouterr().err
+        if args[0] == "plot-sweep":
+            assert (tmp_path / args[args.index("--out") + 1]).stat().st_size > 10_000
+
+
+def test_readme_sweep_python_example_answers(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    block = re.findall(r"```python\n(.*?)```", README, re.S)[1]
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
+    printed = capsys.readouterr().out.strip()
+    assert printed in README  # the answer quoted in the README is what the example prints
+    assert float(namespace["answer"]["max_real_eigenvalue"]) <= -0.049
 
 
 def test_readme_python_example_runs():
