@@ -7,14 +7,17 @@ reduced to the requested state set. Never finite differences.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
-import control
 import numpy as np
 
 from glider_casadi.dynamics import STATE_NAMES, GliderModel
 from glider_casadi.errors import LinearizationError
 from glider_casadi.trim import TrimPoint, parameters_of_trim
+
+if TYPE_CHECKING:
+    import control
 
 REDUCTIONS = {
     "full": STATE_NAMES,
@@ -45,6 +48,8 @@ class LinearModel:
 
     def to_statespace(self) -> control.StateSpace:
         """python-control StateSpace with named states and inputs; outputs are the states."""
+        import control  # imported on use: python-control takes about a second to import
+
         n = len(self.state_names)
         return control.ss(self.A, self.B, np.eye(n), np.zeros((n, len(self.input_names))),
                           states=list(self.state_names), inputs=list(self.input_names),

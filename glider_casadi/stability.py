@@ -10,7 +10,6 @@ import dataclasses
 from dataclasses import dataclass
 
 import casadi as ca
-import control
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel, mass_properties
@@ -256,6 +255,8 @@ def design_lqr(linear_model: LinearModel, Q, R) -> LqrDesign:
     if not np.allclose(R, R.T) or np.linalg.eigvalsh(0.5 * (R + R.T)).min() <= 0:
         raise LinearizationError(f"R must be symmetric positive definite, got {R.tolist()}")
     try:
+        import control  # imported on use: python-control takes about a second to import
+
         K, P, eig = control.lqr(a, b, Q, R)
     except Exception as exc:  # python-control raises several types for unstabilisable pairs
         raise LinearizationError(f"LQR design failed ({type(exc).__name__}: {exc}); is (A, B) stabilisable?") from None

@@ -202,6 +202,19 @@ class _TrimSolvers:
         newton = {"abstol": 1e-14, "max_iter": 60, "error_on_fail": False}
         self.glide_newton = ca.rootfinder("glide_newton", "newton", r_glide, newton)
         self.spiral_newton = ca.rootfinder("spiral_newton", "newton", r_spiral, newton)
+        # Newton on the square inverse glide: unknowns alpha, theta and two free controls that
+        # the selection matrix places in u (held controls in u_held); speed and sin(gamma) given
+        z = ca.SX.sym("z_inverse", 4)
+        v_given, sin_gamma = ca.SX.sym("v_given"), ca.SX.sym("sin_gamma")
+        u_held, select = ca.SX.sym("u_held", nu), ca.SX.sym("select", nu, 2)
+        w_inverse = ca.vertcat(v_given, z[0], 0, 0, z[1], 0, u_held + select @ z[2:4])
+        x_inverse = steady_state(v_given, z[0], 0, 0, z[1], 0)
+        r_inverse = ca.vertcat(self.residual(w_inverse, p, scale)[list(LONGITUDINAL_ROWS)],
+                               -sink_rate_of(x_inverse) / v_given - sin_gamma)
+        inverse_fixed = ca.vertcat(p, scale, v_given, sin_gamma, u_held, ca.vec(select))
+        self.glide_inverse_newton = ca.rootfinder(
+            "glide_inverse_newton", "newton", ca.Function("glide_inverse_residual", [z, inverse_fixed], [r_inverse]),
+            newton)
         # hydrodynamic polar per V^2 of straight flight at speed V: body force and moment incl. Munk
         alpha = ca.SX.sym("alpha")
         v_polar = ca.SX.sym("v_polar")
@@ -588,9 +601,34 @@ def _newton(model: GliderModel, kind: str, guess: np.ndarray, u: np.ndarray, p: 
         w = np.concatenate([[sol[0], sol[1], 0, 0, sol[2], 0], u])
     else:
         w = np.concatenate([sol, u])
-    inside = (SPEED_BOUNDS[0] <= w[0] <= SPEED_BOUNDS[1] and abs(w[1]) <= model.value("max_angle_of_attack", p)
-              and abs(w[2]) <= BETA_MAX and abs(w[3]) <= ANGLE_MAX and abs(w[4]) <= ANGLE_MAX)
-    return w, bool(ok and inside)
+    return w, bool(ok and _inside(model, w, p))
+
+
+def _newton_inverse_glide(model: GliderModel, w0: np.ndarray, free_index: list[int], gamma: float,
+                          p: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Square inverse glide by Newton from w0 (speed and the held controls fixed at w0's);
+    returns (w, ok) with ok only for a converged root inside the speed, angle and actuator box."""
+    s = _solvers(model)
+    n_u = len(model.input_names)
+    select = np.zeros((n_u, 2))
+    select[free_index, [0, 1]] = 1.0
+    u_held = w0[6:].copy()
+    u_held[free_index] = 0.0
+    fixed = np.concatenate([p, _scales(model, w0[0], p), [w0[0], math.sin(gamma)], u_held, select.ravel(order="F")])
+    z = np.array(s.glide_inverse_newton(np.concatenate([[w0[1], w0[4]], w0[6:][free_index]]), fixed)).ravel()
+    w = w0.copy()
+    w[1], w[4] = z[0], z[1]
+    w[6:][free_index] = z[2:]
+    ok = bool(s.glide_inverse_newton.stats().get("success", False) and np.all(np.isfinite(z)))
+    return w, ok and _inside(model, w, p)
+
+
+def _inside(model: GliderModel, w: np.ndarray, p: np.ndarray) -> bool:
+    """Whether steady variables w lie in the solvers' box: speed, angles and actuator limits."""
+    lo, hi = model.input_bounds(p)
+    return bool(SPEED_BOUNDS[0] <= w[0] <= SPEED_BOUNDS[1] and abs(w[1]) <= model.value("max_angle_of_attack", p)
+                and abs(w[2]) <= BETA_MAX and abs(w[3]) <= ANGLE_MAX and abs(w[4]) <= ANGLE_MAX
+                and np.all(w[6:] >= lo - 1e-12) and np.all(w[6:] <= hi + 1e-12))
 
 
 # ----------------------------------------------------------------------------- glide
@@ -749,9 +787,16 @@ def solve_steady_glide(
         limits = model.input_limits(p)
         u_ref = model.input_vector(**held)
         weights = np.array([1.0 / max(limits[n][1] - limits[n][0], 1e-9) for n in model.input_names])
+        targets = {"flight_path_angle": flight_path_angle, "speed": speed}
+        if len(free_set) == 2:  # square: Newton, IPOPT only if it leaves the admissible box
+            free_index = [model.input_index(n) for n in sorted(free_set)]
+            start = np.concatenate([[speed], w0[1:6], u_ref])  # the target speed, the held controls
+            start[6:][free_index] = w0[6:][free_index]
+            w, ok = _newton_inverse_glide(model, start, free_index, flight_path_angle, p)
+            if ok:
+                return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=targets)
         w, status, iters = _ipopt_or_fail(model, "glide", w0, fixed, p, flight_path_angle, None, 1.0, u_ref, weights)
-        return _finish(model, "glide", w, p, status, iters, t0, "ipopt",
-                       targets={"flight_path_angle": flight_path_angle, "speed": speed})
+        return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=targets)
     if "net_buoyancy" not in given:
         raise TrimInfeasibleError("a glide needs either (flight_path_angle, speed) or net_buoyancy, got neither")
     u = model.input_vector(**given)

@@ -546,7 +546,7 @@ def test_trim_failed_error_carries_status_and_last_iterate(slocum, monkeypatch):
     monkeypatch.setattr(trim_mod, "RESIDUAL_TOL", 0.0)
     with pytest.raises(TrimFailedError, match="exceeds") as exc:
         solve_steady_glide(slocum, flight_path_angle=DEG(-25.0), speed=0.3)
-    assert exc.value.status == "Solve_Succeeded"
+    assert exc.value.status == "Newton_Converged"  # the square inverse glide is solved by Newton
     assert set(exc.value.last_iterate) == set(STEADY_NAMES) | set(slocum.input_names)
     ref = lg01_closed_form(DEG(-25.0), 0.3, slocum.vehicle.coefficients)
     np.testing.assert_allclose(exc.value.last_iterate["alpha"], ref["alpha"], rtol=1e-6)

@@ -1,0 +1,181 @@
+"""Problems shared by the cases: presets, reference trims, the trim accuracy metric, and the
+baselines' formulation of steady motions.
+
+Units: angles [rad], speeds [m/s], yaw rate [rad/s], net buoyancy [kg], positions [m], time [s].
+Steady-motion variables (the baselines' unknowns) are w = [V, alpha, beta, phi, theta, yaw_rate,
+u...] with the inputs in ``model.input_names`` order; the 12-state vector of w is
+``glider_casadi.trim.steady_state``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import control
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import fsolve
+
+import glider_casadi as gc
+from benchmarks.harness import Accuracy
+from glider_casadi.trim import RESIDUAL_TOL, TrimPoint, _scales, steady_state
+
+PRESETS = ("slocum-like", "utp-tapered")
+SPEED = {"slocum-like": 0.3, "utp-tapered": 0.3}  # [m/s] of the reference glide
+FLIGHT_PATH_ANGLE = math.radians(-25.0)
+NEIGHBOUR_FLIGHT_PATH_ANGLE = math.radians(-26.0)  # warm start of the -25 deg trims
+NAIVE_ALPHA = math.radians(2.0)  # angle of attack of the naive (cold) initial guess
+PITCH_CONTROLS = ("net_buoyancy", "movable_mass_x")  # the glide's free controls
+STEADY_NAMES = ("speed", "alpha", "beta", "phi", "theta", "yaw_rate")
+# scipy root-finders' relative step tolerance (xtol): meets RESIDUAL_TOL with margin
+ROOT_XTOL = 1e-10
+# integrator tolerances of simulations (glider_casadi.simulate's defaults)
+SIM_RTOL, SIM_ATOL = 1e-9, 1e-11
+# state perturbation from the trim for simulations: theta [rad], u [m/s]
+PERTURBATION = {"theta": math.radians(3.0), "u": 0.03}
+
+TRIM_ACCURACY = Accuracy("scaled residual", RESIDUAL_TOL)
+_KINEMATIC_ROWS = [0, 1, 2, 5]  # N_dot, E_dot, D_dot, psi_dot of xdot
+
+
+class Preset:
+    """One vehicle preset: its model (built once), its reference glides and the CasADi function
+    ``raw(x, u) = [F(x, u, p); N_dot, E_dot, D_dot, psi_dot]`` the baselines and the accuracy
+    metric use."""
+
+    def __init__(self, name: str):
+        self.name = name
+        self.model = gc.build_model(gc.load_vehicle(name))
+        m = self.model
+        self.speed = SPEED[name]
+        x = ca.SX.sym("x", 12)
+        u = ca.SX.sym("u", len(m.input_names))
+        w = ca.SX.sym("w", 6 + len(m.input_names))
+        raw = ca.vertcat(m.F(x, u, m.p), m.f(x, u, m.p)[_KINEMATIC_ROWS])
+        self.raw = ca.Function("raw", [x, u], [raw])
+        self.raw_w = ca.Function("raw_w", [w], [self.raw(steady_state(*ca.vertsplit(w[:6])), w[6:])])
+        self.glide = gc.solve_steady_glide(m, flight_path_angle=FLIGHT_PATH_ANGLE, speed=self.speed)
+        self.neighbour_glide = gc.solve_steady_glide(m, flight_path_angle=NEIGHBOUR_FLIGHT_PATH_ANGLE,
+                                                     speed=self.speed)
+        self.pitch_controls = {n: self.glide.control(n) for n in PITCH_CONTROLS}
+
+    def indices(self, names) -> tuple[int, ...]:
+        """Positions of steady variables and inputs (by name) in w."""
+        return tuple(STEADY_NAMES.index(n) if n in STEADY_NAMES else 6 + self.model.input_index(n) for n in names)
+
+    def accuracy(self, x, u, flight_path_angle: float | None = None, turn_radius: float | None = None) -> float:
+        """Scaled residual of a steady motion at state x and input u: the norm of
+        F / ``_scales`` at the speed |nu1| with the target errors of :func:`equations` appended."""
+        speed = float(np.linalg.norm(np.asarray(x, float)[6:9]))
+        raw = np.array(self.raw(x, u)).ravel()
+        return float(np.linalg.norm(equations(raw, speed, _scales(self.model, speed, self.model.p), range(6),
+                                              flight_path_angle, turn_radius)))
+
+    def trim_accuracy(self, trim: TrimPoint, flight_path_angle: float | None = None,
+                      turn_radius: float | None = None) -> float:
+        """:meth:`accuracy` of a TrimPoint."""
+        return self.accuracy(trim.x, trim.u, flight_path_angle, turn_radius)
+
+    def naive_w(self, flight_path_angle: float, turn_radius: float | None = None,
+                controls: dict[str, float] | None = None) -> np.ndarray:
+        """Naive initial guess: reference speed, alpha = 2 deg, theta = gamma + alpha, wings level,
+        yaw rate V cos(gamma) / R of the requested turn (0 for a glide), nominal controls
+        overridden by ``controls``."""
+        yaw_rate = 0.0 if turn_radius is None else self.speed * math.cos(flight_path_angle) / turn_radius
+        steady = [self.speed, NAIVE_ALPHA, 0.0, 0.0, flight_path_angle + NAIVE_ALPHA, yaw_rate]
+        return np.concatenate([steady, self.model.input_vector(**(controls or {}))])
+
+    @functools.cached_property
+    def iosys(self) -> control.NonlinearIOSystem:
+        """python-control system xdot = model.f(x, u, p) (12 states, the model's inputs, no outputs)."""
+        return control.nlsys(lambda t, x, u, params: self.model.xdot(x, u), None, states=12,
+                             inputs=len(self.model.input_names), outputs=0, name=self.name)
+
+
+@functools.cache
+def preset(name: str) -> Preset:
+    """The :class:`Preset` of a name, built once per process."""
+    return Preset(name)
+
+
+def equations(raw: np.ndarray, speed: float, scale: np.ndarray, rows, flight_path_angle: float | None,
+              turn_radius: float | None) -> np.ndarray:
+    """Steady-motion equations from ``raw`` = [F; N_dot, E_dot, D_dot, psi_dot]: the force rows
+    ``rows`` of F / ``scale``, then sin(gamma) - sin(gamma_target) with sin(gamma) = -D_dot / V if
+    a flight-path angle is given, then 1 - R psi_dot / V_h (a starboard turn of radius R,
+    V_h = |[N_dot, E_dot]|) if a turn radius is given; all dimensionless."""
+    out = [raw[:6][list(rows)] / scale[list(rows)]]
+    n_dot, e_dot, d_dot, psi_dot = raw[6:]
+    if flight_path_angle is not None:
+        out.append([-d_dot / speed - math.sin(flight_path_angle)])
+    if turn_radius is not None:
+        out.append([1.0 - turn_radius * psi_dot / math.hypot(n_dot, e_dot)])
+    return np.concatenate(out)
+
+
+def w_of(trim: TrimPoint) -> np.ndarray:
+    """Steady variables w of a TrimPoint."""
+    return np.concatenate([[getattr(trim, n) for n in STEADY_NAMES], trim.u])
+
+
+def x_of(w: np.ndarray) -> np.ndarray:
+    """12-state vector of steady variables w."""
+    return np.array(steady_state(*w[:6])).ravel()
+
+
+@dataclass(frozen=True)
+class SteadyProblem:
+    """A square steady-motion problem for scipy root-finders.
+
+    The entries ``free`` of w are unknown, the others held at ``held``; the equations are the
+    force rows ``rows`` and the targets (see :func:`equations`), with F scaled by ``_scales`` at
+    the speed of the initial guess.
+    """
+
+    preset: Preset
+    held: np.ndarray
+    free: tuple[int, ...]
+    rows: tuple[int, ...]
+    flight_path_angle: float | None = None
+    turn_radius: float | None = None
+
+    def w(self, z: np.ndarray) -> np.ndarray:
+        """Steady variables with the unknowns set to z."""
+        w = self.held.copy()
+        w[list(self.free)] = z
+        return w
+
+    def residual(self, z: np.ndarray, scale: np.ndarray) -> np.ndarray:
+        """The problem's equations at unknowns z."""
+        w = self.w(z)
+        raw = np.array(self.preset.raw_w(w)).ravel()
+        return equations(raw, w[0], scale, self.rows, self.flight_path_angle, self.turn_radius)
+
+    def fsolve(self, z0: np.ndarray) -> np.ndarray:
+        """w solved by ``scipy.optimize.fsolve`` (MINPACK hybrd, finite-difference Jacobian) from z0."""
+        model = self.preset.model
+        scale = _scales(model, self.w(z0)[0], model.p)
+        return self.w(fsolve(self.residual, z0, args=(scale,), xtol=ROOT_XTOL))
+
+    def accuracy(self, w: np.ndarray) -> float:
+        """:meth:`Preset.accuracy` of a solution w (all six force rows and the targets)."""
+        return self.preset.accuracy(x_of(w), w[6:], self.flight_path_angle, self.turn_radius)
+
+
+def perturbed(model: gc.GliderModel, trim: TrimPoint) -> np.ndarray:
+    """The trim's state with ``PERTURBATION`` added."""
+    x = trim.x.copy()
+    for name, delta in PERTURBATION.items():
+        x[model.state_index(name)] += delta
+    return x
+
+
+def solve_ivp_model(model: gc.GliderModel, x0: np.ndarray, u: np.ndarray, t_final: float, method: str,
+                    rtol: float = SIM_RTOL, atol: float = SIM_ATOL, **kwargs):
+    """``scipy.integrate.solve_ivp`` of xdot = model.f(x, u, p) from x0 over [0, t_final] [s]
+    (no Jacobian supplied); ``kwargs`` go to solve_ivp."""
+    return solve_ivp(lambda t, x: model.xdot(x, u), (0.0, t_final), x0, method=method,
+                     rtol=rtol, atol=atol, **kwargs)
