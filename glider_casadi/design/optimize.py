@@ -111,10 +111,10 @@ def optimize_glide_design(model: GliderModel, *, design: dict[str, tuple[float, 
     if not 0 < abs(flight_path_angle) < math.radians(85):
         raise TrimInfeasibleError(f"flight-path angle must be nonzero and below 85 deg, got "
                                   f"{math.degrees(flight_path_angle):.3g} deg")
-    p0 = model.p if p is None else np.asarray(p, float)
+    p0 = model.check_p(p)
     index = _check_design(model, design, p0)
     pitch = _pitch_input(model)
-    limits = model.input_limits()
+    limits = model.input_limits(p0)
     if net_buoyancy is not None:
         lo_b, hi_b = limits["net_buoyancy"]
         if not (math.isfinite(net_buoyancy) and lo_b <= net_buoyancy <= hi_b):
@@ -140,7 +140,7 @@ def optimize_glide_design(model: GliderModel, *, design: dict[str, tuple[float, 
     nlp, area_fn = _design_nlp(model, tuple(index), pitch, objective, wing_area is not None)
     solver = _Bound(nlp, np.concatenate([p0, [wing_area or 1.0, -math.copysign(1.0, flight_path_angle)]]))
     lbg = [0, 0, 0, math.sin(flight_path_angle)] + ([1.0] if wing_area is not None else [])
-    a_max = model.vehicle.max_angle_of_attack
+    a_max = model.value("max_angle_of_attack", p0)
     lbz = [SPEED_BOUNDS[0], -a_max, -ANGLE_MAX, *limits["net_buoyancy"][:1], limits[pitch][0]]
     ubz = [SPEED_BOUNDS[1], a_max, ANGLE_MAX, limits["net_buoyancy"][1], limits[pitch][1]]
     if objective == "speed":
@@ -229,7 +229,7 @@ class _Bound:
 
 def _guess(model, gamma, speed, net_buoyancy, pitch, p0, index) -> np.ndarray:
     """Initial point from an inverse glide of the starting design (exact when ``speed`` is given)."""
-    v_guess = speed if speed is not None else model.vehicle.reference_speed
+    v_guess = speed if speed is not None else model.value("reference_speed", p0)
     trim = solve_steady_glide(model, flight_path_angle=gamma, speed=v_guess, p=p0,
                               free=("net_buoyancy", pitch))
     w = [trim.speed, trim.alpha, trim.theta, trim.control("net_buoyancy"), trim.control(pitch)]
