@@ -21,7 +21,8 @@ from scipy.optimize import fsolve
 
 import glider_casadi as gc
 from benchmarks.harness import Accuracy
-from glider_casadi.trim import RESIDUAL_TOL, TrimPoint, _scales, steady_state
+from glider_casadi.trim import RESIDUAL_TOL, TrimPoint, steady_state
+from glider_casadi.trim.solvers import _scales
 
 PRESETS = ("slocum-like", "utp-tapered")
 SPEED = {"slocum-like": 0.3, "utp-tapered": 0.3}  # [m/s] of the reference glide

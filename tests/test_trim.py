@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import glider_casadi.trim as trim_mod
+import glider_casadi.trim.solvers as trim_mod
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import (
     GliderError,

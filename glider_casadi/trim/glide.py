@@ -1,0 +1,193 @@
+"""Wings-level steady glides: inverse (angle and speed given) and forward (controls given)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from glider_casadi.dynamics import GliderModel
+from glider_casadi.errors import ModelError, TrimInfeasibleError
+from glider_casadi.vehicle import Vehicle
+from glider_casadi.trim.point import SPEED_BOUNDS, TrimPoint, steady_state
+from glider_casadi.trim.solvers import (_as_model, _check_controls, _check_limit, _controls_dict, _describe,
+                                        _finish, _ipopt_or_fail, _newton, _newton_inverse_glide, _parameters,
+                                        _solvers, _w_of)
+from glider_casadi.trim.envelope import _check_elevator_can_trim, _pitch_trim_x, _small_alpha_branch, glide_polar
+
+
+def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, controls: dict[str, float],
+                         free: set[str], p: np.ndarray) -> np.ndarray:
+    """Exact-polar initial guess for an inverse glide; raises TrimInfeasibleError outside the envelope."""
+    polar = glide_polar(model, controls, p=p, speed=speed)
+    dive = gamma < 0
+    idx = _small_alpha_branch(polar, dive)
+    g_branch = polar.flight_path_angle[idx]
+    gmin = float(np.min(np.abs(polar.flight_path_angle[idx])))
+    if abs(gamma) < gmin:
+        raise TrimInfeasibleError(
+            f"flight-path angle {math.degrees(gamma):.3f} deg is shallower than the minimum glide angle "
+            f"{math.degrees(gmin):.3f} deg for this vehicle (hydrodynamically admissible: |gamma| in [{math.degrees(gmin):.3f}, 85) deg; the ballast range and the "
+            f"sliding-mass rail may restrict this further, see glide_envelope)")
+    order = np.argsort(g_branch)
+    alpha = float(np.interp(gamma, g_branch[order], polar.alpha[idx][order]))
+    # refine alpha on the exact polar (Newton on gamma(alpha) from the interpolated value)
+    for _ in range(4):
+        local = glide_polar(model, controls, np.array([alpha - 1e-6, alpha, alpha + 1e-6]), p=p, speed=speed)
+        slope = (local.flight_path_angle[2] - local.flight_path_angle[0]) / 2e-6
+        if slope == 0:
+            break
+        alpha -= (local.flight_path_angle[1] - gamma) / slope
+    exact = glide_polar(model, controls, np.array([alpha]), p=p, speed=speed)
+    force = math.hypot(exact.lift[0], exact.drag[0])
+    g = model.value("gravity", p)
+    m0 = math.copysign(speed**2 * force / g, -gamma)
+    theta = gamma + alpha
+    guess_u = model.input_vector(**controls)
+    if "net_buoyancy" in free:
+        lo, hi = model.input_limits(p)["net_buoyancy"]
+        if not lo <= m0 <= hi:
+            cap = hi if m0 > 0 else -lo
+            vmax = math.sqrt(max(cap, 0) * g / force)
+            raise TrimInfeasibleError(
+                f"speed {speed:.4g} m/s at flight-path angle {math.degrees(gamma):.3f} deg needs net buoyancy "
+                f"{m0:.4g} kg, outside the ballast range [{lo:.4g}, {hi:.4g}] kg; admissible speed at "
+                f"this angle is at most {vmax:.4g} m/s")
+        guess_u[model.input_index("net_buoyancy")] = m0
+    x = np.array(steady_state(speed, alpha, 0, 0, theta, 0)).ravel()
+    if "movable_mass_x" in free and "elevator" not in free:
+        xp = _pitch_trim_x(model, x, _controls_dict(model, guess_u), p)
+        if xp is not None:
+            _check_limit(model, "movable_mass_x", xp,
+                         f"pitch trim at {math.degrees(gamma):.3f} deg and {speed:.4g} m/s", p)
+            guess_u[model.input_index("movable_mass_x")] = xp
+    if "elevator" in free and "movable_mass_x" not in free:
+        _check_elevator_can_trim(model, x, _controls_dict(model, guess_u), p, gamma, speed)
+    return np.concatenate([[speed, alpha, 0, 0, theta, 0], guess_u])
+
+
+def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Initial guess of a forward glide: the polar point whose pitch moment balances."""
+    controls = _controls_dict(model, u)
+    m0 = controls["net_buoyancy"]
+    if m0 == 0:
+        raise TrimInfeasibleError("net buoyancy 0 kg gives no steady glide (a buoyancy glider needs "
+                                  "m0 != 0; positive dives, negative climbs)")
+    polar = glide_polar(model, controls, p=p)
+    idx = _small_alpha_branch(polar, dive=m0 > 0)
+    speed = np.sqrt(abs(m0) * model.value("gravity", p) / np.hypot(polar.lift[idx], polar.drag[idx]))
+    for _ in range(2):  # the force per V^2 depends weakly on V through the Reynolds numbers
+        at_speed = glide_polar(model, controls, polar.alpha[idx], p=p, speed=speed)
+        speed = np.sqrt(abs(m0) * model.value("gravity", p) / np.hypot(at_speed.lift, at_speed.drag))
+    theta = polar.alpha[idx] + at_speed.flight_path_angle
+    zeros = np.zeros_like(speed)
+    w = np.vstack([speed, polar.alpha[idx], zeros, zeros, theta, zeros, np.tile(u[:, None], (1, len(idx)))])
+    pitch = np.array(_solvers(model).mapped("residual_raw", len(idx))(w, p))[4]
+    crossing = np.where(np.sign(pitch[1:]) != np.sign(pitch[:-1]))[0]
+    if not crossing.size:
+        a_max = math.degrees(model.value("max_angle_of_attack", p))
+        raise TrimInfeasibleError(
+            f"no wings-level glide with {_describe(model, controls)}: the pitch moment does not balance at "
+            f"any angle of attack up to the best L/D ({math.degrees(polar.alpha[idx[-1]]):.3g} deg, limit "
+            f"max_angle_of_attack = {a_max:.3g} deg); move the sliding mass towards the glide direction "
+            f"(it ranges {model.input_limits(p).get('movable_mass_x', 'fixed')})")
+    return w[:, int(crossing[0])]
+
+
+def solve_steady_glide(
+    vehicle_or_model: Vehicle | GliderModel,
+    *,
+    flight_path_angle: float | None = None,
+    speed: float | None = None,
+    net_buoyancy: float | None = None,
+    movable_mass_x: float | None = None,
+    elevator: float | None = None,
+    free: tuple[str, ...] | None = None,
+    p: np.ndarray | None = None,
+    warm_start: TrimPoint | None = None,
+) -> TrimPoint:
+    """Wings-level steady glide of the full 6-DOF model (physics.md §6).
+
+    Inverse: give ``flight_path_angle`` [rad, negative descending] and ``speed`` [m/s]; the
+    controls in ``free`` are solved for (default: net buoyancy and movable-mass position, or
+    net buoyancy and elevator for a vehicle without a sliding mass); the other controls are held
+    at the given or nominal values. With more free controls than needed, the solution closest to
+    the nominal controls (scaled by their ranges) is returned.
+    Forward: give ``net_buoyancy`` [kg] (and optionally ``movable_mass_x`` [m], ``elevator`` [rad])
+    and no targets; returns the glide they produce.
+    ``p``: parameter vector of another vehicle with the model's structure (sweeps);
+    ``warm_start``: a nearby glide used as the initial guess instead of the polar.
+
+    Raises
+    ------
+    TrimInfeasibleError
+        Outside the envelope (angle shallower than the minimum glide angle, speed beyond the
+        ballast range, pitch trim beyond the movable-mass rail), with the admissible range.
+    TrimFailedError
+        Solver failure (status and last iterate attached) or residual above tolerance.
+    """
+    t0 = time.perf_counter()
+    model = _as_model(vehicle_or_model)
+    p = _parameters(model, p)
+    given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
+                                     "elevator": elevator}, p)
+    inverse = flight_path_angle is not None or speed is not None
+    if inverse:
+        if flight_path_angle is None or speed is None:
+            shown = None if flight_path_angle is None else f"{math.degrees(flight_path_angle):.4g} deg"
+            raise TrimInfeasibleError("an inverse glide needs both flight_path_angle and speed, got "
+                                      f"flight_path_angle={shown}, speed={speed}")
+        if not SPEED_BOUNDS[0] <= speed <= SPEED_BOUNDS[1]:
+            raise TrimInfeasibleError(f"speed must be in [{SPEED_BOUNDS[0]}, {SPEED_BOUNDS[1]}] m/s, got {speed}")
+        if not 0 < abs(flight_path_angle) < math.radians(85):
+            raise TrimInfeasibleError(
+                f"flight-path angle must be nonzero and steeper than 0 but below 85 deg in magnitude "
+                f"(a buoyancy glider has no level steady flight), got {math.degrees(flight_path_angle):.3g} deg")
+        if free is None:
+            second = "movable_mass_x" if "movable_mass_x" in model.input_names else "elevator"
+            free = tuple(n for n in ("net_buoyancy", second) if n in model.input_names and n not in given)
+        free_set = set(free)
+        for name in free_set:
+            if name not in ("net_buoyancy", "movable_mass_x", "elevator") or name not in model.input_names:
+                raise ModelError(f"free controls of a glide must be among the vehicle's "
+                                 f"{[n for n in ('net_buoyancy', 'movable_mass_x', 'elevator') if n in model.input_names]}, got {name!r}")
+        if len(free_set) < 2:
+            raise TrimInfeasibleError(
+                f"an inverse glide with flight path and speed given needs two free controls, got {sorted(free_set)}: "
+                "do not hold both the sliding mass and the elevator (free=('net_buoyancy', 'elevator') or "
+                "CLI --free net_buoyancy,elevator)")
+        held = {k: v for k, v in given.items() if k not in free_set}
+        w0 = (_w_of(warm_start) if warm_start is not None
+              else _glide_guess_inverse(model, flight_path_angle, speed, held, free_set, p))
+        fixed = {0: speed}
+        for i, name in enumerate(model.input_names):
+            if name not in free_set:
+                fixed[6 + i] = model.input_vector(**held)[i]
+        limits = model.input_limits(p)
+        u_ref = model.input_vector(**held)
+        weights = np.array([1.0 / max(limits[n][1] - limits[n][0], 1e-9) for n in model.input_names])
+        targets = {"flight_path_angle": flight_path_angle, "speed": speed}
+        if len(free_set) == 2:  # square: Newton, IPOPT only if it leaves the admissible box
+            free_index = [model.input_index(n) for n in sorted(free_set)]
+            start = np.concatenate([[speed], w0[1:6], u_ref])  # the target speed, the held controls
+            start[6:][free_index] = w0[6:][free_index]
+            w, ok = _newton_inverse_glide(model, start, free_index, flight_path_angle, p)
+            if ok:
+                return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=targets)
+        w, status, iters = _ipopt_or_fail(model, "glide", w0, fixed, p, flight_path_angle, None, 1.0, u_ref, weights)
+        return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=targets)
+    if "net_buoyancy" not in given:
+        raise TrimInfeasibleError("a glide needs either (flight_path_angle, speed) or net_buoyancy, got neither")
+    u = model.input_vector(**given)
+    w0 = _glide_guess_forward(model, u, p) if warm_start is None else np.concatenate([_w_of(warm_start)[:6], u])
+    w, ok = _newton(model, "glide", w0[[0, 1, 4]], u, p)
+    if not ok and warm_start is not None:
+        w0 = _glide_guess_forward(model, u, p)
+        w, ok = _newton(model, "glide", w0[[0, 1, 4]], u, p)
+    status, iters, solver = "Newton_Converged", 0, "newton"
+    if not ok:
+        fixed = {6 + i: u[i] for i in range(len(u))}
+        w, status, iters = _ipopt_or_fail(model, "glide", w0, fixed, p, None, None, 1.0, u, np.zeros(len(u)))
+        solver = "ipopt"
+    return _finish(model, "glide", w, p, status, iters, t0, solver)

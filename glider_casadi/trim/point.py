@@ -1,0 +1,125 @@
+"""A verified steady motion (TrimPoint) and the kinematics of steady motions (physics.md §6, §7)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from glider_casadi.frames import gravity_direction, rot_zyx
+
+
+RESIDUAL_TOL = 1e-9
+SPEC_TOL = 1e-9
+MIN_YAW_RATE = 1e-9  # [rad/s]: a "spiral" slower than this is a straight glide
+STEADY_NAMES = ("speed", "alpha", "beta", "phi", "theta", "yaw_rate")
+BETA_MAX = math.radians(20.0)
+ANGLE_MAX = math.radians(80.0)
+YAW_RATE_MAX = 2.0
+SPEED_BOUNDS = (0.01, 5.0)
+LONGITUDINAL_ROWS = (0, 2, 4)
+
+
+@dataclass(frozen=True)
+class TrimPoint:
+    """A verified steady motion.
+
+    x: 12-state vector (N = E = D = psi = 0); u: input vector (``input_names``); p: the model
+    parameter vector the trim was solved with (``linearize``, ``stability_margins``, ``simulate``
+    and ``lqr_law`` use it); vehicle_name names the parameters p changes; angles [rad],
+    speeds [m/s], yaw_rate [rad/s], turn_radius [m] (None for a glide), controls by name (SI);
+    residual_norm: scaled ||F||; status, iterations, solve_time_s of the solver that produced it.
+    """
+
+    kind: str
+    vehicle_name: str
+    x: np.ndarray
+    u: np.ndarray
+    input_names: tuple[str, ...]
+    p: np.ndarray
+    speed: float
+    alpha: float
+    beta: float
+    phi: float
+    theta: float
+    flight_path_angle: float
+    yaw_rate: float
+    turn_radius: float | None
+    horizontal_speed: float
+    sink_rate: float
+    controls: dict[str, float]
+    residual_norm: float
+    status: str
+    iterations: int
+    solve_time_s: float
+    solver: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def depth_per_turn(self) -> float | None:
+        """Depth descended per full turn [m] (None for a glide)."""
+        if self.turn_radius is None or abs(self.yaw_rate) < MIN_YAW_RATE:
+            return None
+        return 2 * math.pi * self.sink_rate / abs(self.yaw_rate)
+
+    def track(self, t) -> np.ndarray:
+        """Position [N, E, D] [m] of the CO at times t [s] along the steady motion, starting
+        at the origin with heading 0 (a helix for a spiral, a straight line for a glide)."""
+        t = np.atleast_1d(np.asarray(t, float))
+        v_ned = np.array(rot_zyx(self.phi, self.theta, 0.0) @ ca.DM(self.x[6:9])).ravel()
+        z0 = v_ned[0] + 1j * v_ned[1]
+        if abs(self.yaw_rate) < 1e-12:
+            z = z0 * t
+        else:
+            z = z0 * (np.exp(1j * self.yaw_rate * t) - 1) / (1j * self.yaw_rate)
+        return np.column_stack([z.real, z.imag, v_ned[2] * t])
+
+    def control(self, name: str) -> float:
+        """Control value by name; 0 for actuators the vehicle does not have (flaps, roll mass)."""
+        return self.controls.get(name, 0.0)
+
+    def to_json(self) -> dict[str, Any]:
+        """The trim as JSON-ready data with the documented keys (angles in degrees)."""
+        deg = math.degrees
+        return {
+            "status": self.status,
+            "kind": self.kind,
+            "vehicle": self.vehicle_name,
+            "speed_m_s": self.speed,
+            "alpha_deg": deg(self.alpha),
+            "beta_deg": deg(self.beta),
+            "phi_deg": deg(self.phi),
+            "theta_deg": deg(self.theta),
+            "flight_path_angle_deg": deg(self.flight_path_angle),
+            "yaw_rate_rad_s": self.yaw_rate,
+            "turn_radius_m": self.turn_radius,
+            "horizontal_speed_m_s": self.horizontal_speed,
+            "sink_rate_m_s": self.sink_rate,
+            "net_buoyancy_kg": self.control("net_buoyancy"),
+            "movable_mass_x_m": self.controls.get("movable_mass_x", None),
+            "roll_mass_angle_deg": deg(self.control("roll_mass_angle")),
+            "elevator_deg": deg(self.control("elevator")),
+            "rudder_deg": deg(self.control("rudder")),
+            "residual_norm": self.residual_norm,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+            "depth_per_turn_m": self.depth_per_turn,
+            **self.extra,
+        }
+
+
+# ----------------------------------------------------------------------------- kinematics
+def steady_state(speed, alpha, beta, phi, theta, yaw_rate):
+    """12-state vector of a steady motion (position and heading zero) as a CasADi column."""
+    nu1 = speed * ca.vertcat(ca.cos(alpha) * ca.cos(beta), ca.sin(beta), ca.sin(alpha) * ca.cos(beta))
+    nu2 = yaw_rate * gravity_direction(phi, theta)
+    return ca.vertcat(0, 0, 0, phi, theta, 0, nu1, nu2)
+
+
+def sink_rate_of(x) -> Any:
+    """Depth rate D_dot = -u s(theta) + v c(theta) s(phi) + w c(theta) c(phi) [m/s], positive down."""
+    phi, theta, u, v, w = x[3], x[4], x[6], x[7], x[8]
+    return -u * ca.sin(theta) + v * ca.cos(theta) * ca.sin(phi) + w * ca.cos(theta) * ca.cos(phi)

@@ -1,0 +1,357 @@
+"""The trim solvers of one model, built once: residual functions, IPOPT NLPs, Newton root-finders;
+bounds, the acceptance test (``_finish``) and the helpers every trim shares.
+
+A trim is returned only after its scaled residual ||F|| (forces / (1/2 rho V^2 vol^(2/3)),
+moments / that times the hull length) is below ``RESIDUAL_TOL`` and its targets and limits hold.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model
+from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
+from glider_casadi.vehicle import Vehicle
+from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
+                                      SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, sink_rate_of,
+                                      steady_state)
+
+
+def _scales(model: GliderModel, speed: float, p: np.ndarray) -> np.ndarray:
+    """Residual scale factors: forces by 1/2 rho V^2 vol^(2/3), moments by that times L."""
+    rho = model.value("water_density", p)
+    mass = model.value("mass.static_mass", p)
+    if "mass.movable.mass" in model.param_names:
+        mass += model.value("mass.movable.mass", p)
+    force = 0.5 * rho * max(speed, 0.05) ** 2 * (mass / rho) ** (2 / 3)
+    return np.array([force] * 3 + [force * model.value("hull.length", p)] * 3)
+
+
+# ----------------------------------------------------------------------------- solvers (built once)
+class _TrimSolvers:
+    """CasADi functions and solvers of one model, built on first use."""
+
+    def __init__(self, model: GliderModel):
+        self.model = model
+        nu = len(model.input_names)
+        self.n_u = nu
+        w = ca.SX.sym("w", 6 + nu)
+        p = ca.SX.sym("p", len(model.param_names))
+        scale = ca.SX.sym("scale", 6)
+        target = ca.SX.sym("target", 2)  # [turn radius, direction]
+        u_ref = ca.SX.sym("u_ref", nu)
+        weight = ca.SX.sym("weight", nu)
+        x = steady_state(*[w[i] for i in range(6)])
+        u = w[6:]
+        residual = model.F(x, u, p) / scale
+        sink = sink_rate_of(x)
+        speed = w[0]
+        h_speed = ca.sqrt(ca.fmax(speed**2 - sink**2, 1e-12))
+        self.x_of = ca.Function("steady_x", [w], [x])
+        self.residual = ca.Function("steady_residual", [w, p, scale], [residual])
+        self.derived = ca.Function("steady_derived", [w], [sink, h_speed, -sink / speed])
+        objective = ca.sumsqr(weight * (u - u_ref))
+        params = ca.vertcat(p, scale, target, u_ref, weight)
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
+                "ipopt.constr_viol_tol": 1e-12, "ipopt.max_iter": 300,
+                "ipopt.fixed_variable_treatment": "make_parameter", "ipopt.sb": "yes"}
+        glide_g = ca.vertcat(residual[list(LONGITUDINAL_ROWS)], -sink / speed)
+        self.glide_nlp = ca.nlpsol("glide_trim", "ipopt",
+                                   {"x": w, "p": params, "f": objective, "g": glide_g}, opts)
+        radius_row = h_speed - target[0] * target[1] * w[5]
+        spiral_g = ca.vertcat(residual, -sink / speed, radius_row)
+        self.spiral_nlp = ca.nlpsol("spiral_trim", "ipopt",
+                                    {"x": w, "p": params, "f": objective, "g": spiral_g}, opts)
+        # Newton root-finders of the forward (square) problems: unknowns are the steady states
+        ctrl = ca.SX.sym("ctrl", nu)
+        fixed = ca.vertcat(p, scale, ctrl)
+        s_glide = ca.SX.sym("s_glide", 3)  # V, alpha, theta
+        w_glide = ca.vertcat(s_glide[0], s_glide[1], 0, 0, s_glide[2], 0, ctrl)
+        r_glide = ca.Function("glide_forward_residual", [s_glide, fixed],
+                              [self.residual(w_glide, p, scale)[list(LONGITUDINAL_ROWS)]])
+        s_spiral = ca.SX.sym("s_spiral", 6)
+        w_spiral = ca.vertcat(s_spiral, ctrl)
+        r_spiral = ca.Function("spiral_forward_residual", [s_spiral, fixed],
+                               [self.residual(w_spiral, p, scale)])
+        newton = {"abstol": 1e-14, "max_iter": 60, "error_on_fail": False}
+        self.glide_newton = ca.rootfinder("glide_newton", "newton", r_glide, newton)
+        self.spiral_newton = ca.rootfinder("spiral_newton", "newton", r_spiral, newton)
+        # Newton on the square inverse glide: unknowns alpha, theta and two free controls that
+        # the selection matrix places in u (held controls in u_held); speed and sin(gamma) given
+        z = ca.SX.sym("z_inverse", 4)
+        v_given, sin_gamma = ca.SX.sym("v_given"), ca.SX.sym("sin_gamma")
+        u_held, select = ca.SX.sym("u_held", nu), ca.SX.sym("select", nu, 2)
+        w_inverse = ca.vertcat(v_given, z[0], 0, 0, z[1], 0, u_held + select @ z[2:4])
+        x_inverse = steady_state(v_given, z[0], 0, 0, z[1], 0)
+        r_inverse = ca.vertcat(self.residual(w_inverse, p, scale)[list(LONGITUDINAL_ROWS)],
+                               -sink_rate_of(x_inverse) / v_given - sin_gamma)
+        inverse_fixed = ca.vertcat(p, scale, v_given, sin_gamma, u_held, ca.vec(select))
+        self.glide_inverse_newton = ca.rootfinder(
+            "glide_inverse_newton", "newton", ca.Function("glide_inverse_residual", [z, inverse_fixed], [r_inverse]),
+            newton)
+        # hydrodynamic polar per V^2 of straight flight at speed V: body force and moment incl. Munk
+        alpha = ca.SX.sym("alpha")
+        v_polar = ca.SX.sym("v_polar")
+        u_sym = ca.SX.sym("u_polar", nu)
+        tau, cor, _, _ = model.terms(steady_state(v_polar, alpha, 0, 0, 0, 0), u_sym, p)
+        self.polar = ca.Function("polar", [alpha, u_sym, p, v_polar], [(tau + cor) / v_polar**2])
+        self.residual_raw = ca.Function("steady_residual_raw", [w, p], [model.F(x, u, p)])
+        self._maps: dict[tuple[str, int], ca.Function] = {}
+
+    def mapped(self, name: str, n: int) -> ca.Function:
+        """``getattr(self, name).map(n)``, built once per size."""
+        key = (name, n)
+        if key not in self._maps:
+            self._maps[key] = getattr(self, name).map(n)
+        return self._maps[key]
+
+
+def _solvers(model: GliderModel) -> _TrimSolvers:
+    if "trim" not in model.cache:
+        model.cache["trim"] = _TrimSolvers(model)
+    return model.cache["trim"]
+
+
+def _parameters(model: GliderModel, p) -> np.ndarray:
+    """The parameter vector to solve with (default the model's), checked as a valid vehicle."""
+    p = model.check_p(p)
+    model.vehicle_at(p)  # validates the vehicle (cached per p)
+    return p
+
+
+def trim_residual_norm(model: GliderModel, trim: TrimPoint, p=None) -> float:
+    """Scaled force residual of ``trim`` under parameter vector ``p`` (default ``trim.p``) [-]."""
+    p = trim.p if p is None else model.check_p(p)
+    scale = _scales(model, trim.speed, p)
+    return float(np.linalg.norm(model.residual(trim.x, trim.u, p) / scale))
+
+
+def parameters_of_trim(model: GliderModel, trim: TrimPoint, p=None, error=ModelError) -> np.ndarray:
+    """The parameter vector to use at ``trim``: ``trim.p``, or ``p`` if it makes the trim's residual
+    vanish too (scaled residual <= 10 RESIDUAL_TOL); otherwise raise ``error``."""
+    if not isinstance(trim, TrimPoint):
+        raise error(f"expected a TrimPoint, got {type(trim).__name__}")
+    if tuple(trim.input_names) != tuple(model.input_names) or trim.p.shape != model.p.shape:
+        raise error(f"the trim's inputs and parameters do not match this model: trim of '{trim.vehicle_name}' has "
+                    f"inputs {trim.input_names} and {trim.p.size} parameters, the model of '{model.vehicle.name}' "
+                    f"{model.input_names} and {model.p.size}")
+    if p is None:
+        return trim.p
+    p = model.check_p(p)
+    norm = trim_residual_norm(model, trim, p)
+    if not norm <= 10 * RESIDUAL_TOL:
+        raise error(f"p does not describe the vehicle this trim was solved for: its scaled residual under p is "
+                    f"{norm:.3g} (expected <= {10 * RESIDUAL_TOL:g}); omit p to use trim.p "
+                    f"({model.describe_vehicle(trim.p)})")
+    return p
+
+
+def _as_model(vehicle_or_model: Vehicle | GliderModel) -> GliderModel:
+    if isinstance(vehicle_or_model, GliderModel):
+        return vehicle_or_model
+    if isinstance(vehicle_or_model, Vehicle):
+        return build_model(vehicle_or_model)
+    raise ModelError(f"expected a Vehicle or GliderModel, got {type(vehicle_or_model).__name__}")
+
+
+# ----------------------------------------------------------------------------- helpers
+def _check_limit(model: GliderModel, name: str, value: float, what: str, p: np.ndarray) -> None:
+    lo, hi = model.input_limits(p)[name]
+    if not lo - 1e-9 <= value <= hi + 1e-9:
+        unit = "kg" if name == "net_buoyancy" else ("m" if name == "movable_mass_x" else "deg")
+        conv = (lambda z: z) if unit != "deg" else math.degrees
+        raise TrimInfeasibleError(
+            f"{what} needs {name} = {conv(value):.4g} {unit}, outside the actuator range "
+            f"[{conv(lo):.4g}, {conv(hi):.4g}] {unit}")
+
+
+def _describe(model: GliderModel, controls: dict[str, float]) -> str:
+    """Human-readable controls (angles in degrees)."""
+    parts = []
+    for name, value in controls.items():
+        if name in ("roll_mass_angle", "elevator", "rudder"):
+            parts.append(f"{name} = {math.degrees(value):.3g} deg")
+        else:
+            parts.append(f"{name} = {value:.4g} {'kg' if name == 'net_buoyancy' else 'm'}")
+    return ", ".join(parts)
+
+
+def _controls_dict(model: GliderModel, u: np.ndarray) -> dict[str, float]:
+    return {name: float(u[i]) for i, name in enumerate(model.input_names)}
+
+
+def _check_controls(model: GliderModel, controls: dict[str, float | None], p: np.ndarray) -> dict[str, float]:
+    """Drop None entries; reject inputs the vehicle does not have and values out of range."""
+    out = {}
+    for name, value in controls.items():
+        if value is None:
+            continue
+        if name not in model.input_names:
+            if value == 0.0:
+                continue
+            raise ModelError(f"vehicle '{model.vehicle.name}' has no actuator '{name}' "
+                             f"(inputs: {list(model.input_names)}), got {_describe(model, {name: value})}")
+        if not math.isfinite(value):
+            raise TrimInfeasibleError(f"{name} must be finite, got {value}")
+        lo, hi = model.input_limits(p)[name]
+        if not lo - 1e-9 <= value <= hi + 1e-9:
+            angle = name in ("roll_mass_angle", "elevator", "rudder")
+            conv, unit = (math.degrees, "deg") if angle else ((lambda z: z), INPUT_UNITS[name])
+            raise TrimInfeasibleError(f"{name} = {conv(value):.4g} {unit} is outside the actuator range "
+                                      f"[{conv(lo):.4g}, {conv(hi):.4g}] {unit}")
+        out[name] = float(value)
+    return out
+
+
+def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status: str,
+            iterations: int, t0: float, solver: str, extra: dict | None = None,
+            targets: dict[str, float] | None = None) -> TrimPoint:
+    """Verify a steady motion and wrap it as a TrimPoint.
+
+    Raises TrimFailedError if the scaled force residual exceeds RESIDUAL_TOL or a requested
+    target (``flight_path_angle`` [rad], ``turn_radius`` [m], ``yaw_rate`` [rad/s], ``speed``
+    [m/s]) is missed by more than SPEC_TOL (relative)."""
+    s = _solvers(model)
+    scale = _scales(model, w[0], p)
+    res = np.array(s.residual(w, p, scale)).ravel()
+    norm = float(np.linalg.norm(res))
+    if not np.all(np.isfinite(res)) or norm > RESIDUAL_TOL:
+        raise TrimFailedError(
+            f"{kind} trim rejected: scaled residual {norm:.3g} exceeds {RESIDUAL_TOL:g} "
+            f"(solver {solver}, status {status})", status=status,
+            last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
+    x = np.array(s.x_of(w)).ravel()
+    sink, h_speed, sin_gamma = (float(v) for v in s.derived(w))
+    yaw = float(w[5])
+    if kind == "spiral" and abs(yaw) < MIN_YAW_RATE:
+        raise TrimInfeasibleError(
+            f"these controls give no turn (yaw rate {yaw:.3g} rad/s): with the roll mass centred and the rudder "
+            "neutral the steady motion is a straight glide; use a glide trim, or give a roll-mass angle or rudder")
+    radius = None if kind == "glide" else h_speed / abs(yaw)
+    lo, hi = model.input_bounds(p)
+    outside = [n for n, v, a, b in zip(model.input_names, w[6:], lo, hi) if not a - 1e-9 <= v <= b + 1e-9]
+    a_max = model.value("max_angle_of_attack", p)
+    if outside or abs(w[1]) > a_max + 1e-9:
+        raise TrimInfeasibleError(
+            f"{kind} trim rejected: it needs {_describe(model, _controls_dict(model, w[6:]))} at angle of attack "
+            f"{math.degrees(w[1]):.3g} deg, beyond the limits of this vehicle "
+            f"({', '.join(outside) or 'max_angle_of_attack'} out of range)")
+    for name, target in (targets or {}).items():
+        value = {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": float(w[0])}[name]
+        goal = math.sin(target) if name == "flight_path_angle" else target
+        if value is None or not abs(value - goal) <= SPEC_TOL * max(1.0, abs(goal)):
+            raise TrimFailedError(
+                f"{kind} trim rejected: {name} target {target:.6g} missed (got {value}) with solver {solver}, "
+                f"status {status}", status=status,
+                last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
+    u = np.array(w[6:], dtype=float)
+    return TrimPoint(
+        kind=kind, vehicle_name=model.describe_vehicle(p), x=x, u=u, input_names=model.input_names, p=p,
+        speed=float(w[0]), alpha=float(w[1]), beta=float(w[2]), phi=float(w[3]), theta=float(w[4]),
+        flight_path_angle=math.asin(max(-1.0, min(1.0, sin_gamma))), yaw_rate=yaw, turn_radius=radius,
+        horizontal_speed=h_speed, sink_rate=sink, controls=_controls_dict(model, u),
+        residual_norm=norm, status=status, iterations=iterations, solve_time_s=time.perf_counter() - t0,
+        solver=solver, extra=extra or {},
+    )
+
+
+def _bounds(model: GliderModel, fixed: dict[int, float], kind: str, p: np.ndarray):
+    """Variable bounds: fixed entries pinned, controls within actuator limits."""
+    a_max = model.value("max_angle_of_attack", p)
+    lbw = [SPEED_BOUNDS[0], -a_max, -BETA_MAX, -ANGLE_MAX, -ANGLE_MAX, -YAW_RATE_MAX]
+    ubw = [SPEED_BOUNDS[1], a_max, BETA_MAX, ANGLE_MAX, ANGLE_MAX, YAW_RATE_MAX]
+    limits = model.input_limits(p)
+    for name in model.input_names:
+        lo, hi = limits[name]
+        lbw.append(lo)
+        ubw.append(hi)
+    if kind == "glide":
+        for i in (2, 3, 5):
+            fixed.setdefault(i, 0.0)
+    for i, value in fixed.items():
+        lbw[i] = ubw[i] = value
+    return np.array(lbw), np.array(ubw)
+
+
+def _ipopt(model: GliderModel, kind: str, w0: np.ndarray, fixed: dict[int, float], p: np.ndarray,
+           gamma: float | None, radius: float | None, direction: float, u_ref: np.ndarray,
+           weights: np.ndarray):
+    s = _solvers(model)
+    lbw, ubw = _bounds(model, dict(fixed), kind, p)
+    w0 = np.clip(w0, lbw, ubw)
+    scale = _scales(model, w0[0], p)
+    params = np.concatenate([p, scale, [radius or 0.0, direction], u_ref, weights])
+    n_f = 3 if kind == "glide" else 6
+    lbg = np.zeros(n_f + 1 + (kind == "spiral"))
+    ubg = lbg.copy()
+    if gamma is None:
+        lbg[n_f], ubg[n_f] = -np.inf, np.inf
+    else:
+        lbg[n_f] = ubg[n_f] = math.sin(gamma)
+    if kind == "spiral" and radius is None:
+        lbg[-1], ubg[-1] = -np.inf, np.inf
+    nlp = s.glide_nlp if kind == "glide" else s.spiral_nlp
+    sol = nlp(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
+    stats = nlp.stats()
+    return np.array(sol["x"]).ravel(), stats.get("return_status", "unknown"), int(stats.get("iter_count", 0))
+
+
+def _ipopt_or_fail(model, kind, *args, **kwargs):
+    w, status, iters = _ipopt(model, kind, *args, **kwargs)
+    if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+        raise TrimFailedError(
+            f"IPOPT did not find the {kind} trim: status {status} after {iters} iterations",
+            status=status, last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
+    return w, status, iters
+
+
+def _newton(model: GliderModel, kind: str, guess: np.ndarray, u: np.ndarray, p: np.ndarray):
+    """Forward problem by Newton; returns (w, ok)."""
+    s = _solvers(model)
+    scale = _scales(model, guess[0], p)
+    fixed = np.concatenate([p, scale, u])
+    solver = s.glide_newton if kind == "glide" else s.spiral_newton
+    sol = np.array(solver(guess, fixed)).ravel()
+    ok = solver.stats().get("success", False) and np.all(np.isfinite(sol))
+    if kind == "glide":
+        w = np.concatenate([[sol[0], sol[1], 0, 0, sol[2], 0], u])
+    else:
+        w = np.concatenate([sol, u])
+    return w, bool(ok and _inside(model, w, p))
+
+
+def _newton_inverse_glide(model: GliderModel, w0: np.ndarray, free_index: list[int], gamma: float,
+                          p: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Square inverse glide by Newton from w0 (speed and the held controls fixed at w0's);
+    returns (w, ok) with ok only for a converged root inside the speed, angle and actuator box."""
+    s = _solvers(model)
+    n_u = len(model.input_names)
+    select = np.zeros((n_u, 2))
+    select[free_index, [0, 1]] = 1.0
+    u_held = w0[6:].copy()
+    u_held[free_index] = 0.0
+    fixed = np.concatenate([p, _scales(model, w0[0], p), [w0[0], math.sin(gamma)], u_held, select.ravel(order="F")])
+    z = np.array(s.glide_inverse_newton(np.concatenate([[w0[1], w0[4]], w0[6:][free_index]]), fixed)).ravel()
+    w = w0.copy()
+    w[1], w[4] = z[0], z[1]
+    w[6:][free_index] = z[2:]
+    ok = bool(s.glide_inverse_newton.stats().get("success", False) and np.all(np.isfinite(z)))
+    return w, ok and _inside(model, w, p)
+
+
+def _inside(model: GliderModel, w: np.ndarray, p: np.ndarray) -> bool:
+    """Whether steady variables w lie in the solvers' box: speed, angles and actuator limits."""
+    lo, hi = model.input_bounds(p)
+    return bool(SPEED_BOUNDS[0] <= w[0] <= SPEED_BOUNDS[1] and abs(w[1]) <= model.value("max_angle_of_attack", p)
+                and abs(w[2]) <= BETA_MAX and abs(w[3]) <= ANGLE_MAX and abs(w[4]) <= ANGLE_MAX
+                and np.all(w[6:] >= lo - 1e-12) and np.all(w[6:] <= hi + 1e-12))
+
+
+# ----------------------------------------------------------------------------- glide
+def _w_of(trim: TrimPoint) -> np.ndarray:
+    """Steady-motion variables [V, alpha, beta, phi, theta, Omega, u] of a trim."""
+    return np.concatenate([[trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate], trim.u])

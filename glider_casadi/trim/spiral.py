@@ -1,0 +1,192 @@
+"""Steady spirals: forward by Newton continuation from the glide, inverse by continuation in the turn input."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from glider_casadi.dynamics import GliderModel, mass_properties
+from glider_casadi.errors import TrimFailedError, TrimInfeasibleError
+from glider_casadi.vehicle import Vehicle, with_parameters
+from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, YAW_RATE_MAX
+from glider_casadi.trim.solvers import (_as_model, _check_controls, _controls_dict, _describe, _finish, _ipopt,
+                                        _ipopt_or_fail, _newton, _parameters, _solvers, _w_of)
+from glider_casadi.trim.glide import solve_steady_glide
+
+
+# ----------------------------------------------------------------------------- spiral
+def _continue_spiral(model: GliderModel, w_start: np.ndarray, u_target: np.ndarray, p: np.ndarray,
+                     steps: int = 12) -> tuple[np.ndarray, int]:
+    """Newton continuation from a steady motion at w_start's controls to u_target."""
+    w = w_start.copy()
+    u0 = w_start[6:].copy()
+    total = 0
+    for k in range(1, steps + 1):
+        u = u0 + (u_target - u0) * k / steps
+        w_new, ok = _newton(model, "spiral", w[:6], u, p)
+        total += 1
+        if not ok:
+            fixed = {6 + i: u[i] for i in range(len(u))}
+            w_new, status, _ = _ipopt(model, "spiral", np.concatenate([w[:6], u]), fixed, p, None, None,
+                                      1.0, u, np.zeros(len(u)))
+            if status == "Infeasible_Problem_Detected":
+                last = _controls_dict(model, u0 + (u_target - u0) * (k - 1) / steps)
+                raise TrimInfeasibleError(
+                    f"no steady spiral exists for {_describe(model, _controls_dict(model, u))}: the spiral "
+                    f"branch ends (speed falls, alpha rises towards stall) between "
+                    f"{_describe(model, last)} and that; admissible inputs stop near the former")
+            if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+                raise TrimFailedError(
+                    f"spiral continuation failed at step {k}/{steps} towards "
+                    f"{_controls_dict(model, u_target)}: IPOPT status {status}", status=status,
+                    last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w_new))))
+        w = w_new
+    return w, total
+
+
+def solve_steady_spiral(
+    vehicle_or_model: Vehicle | GliderModel,
+    *,
+    net_buoyancy: float | None = None,
+    movable_mass_x: float | None = None,
+    roll_mass_angle: float | None = None,
+    rudder: float | None = None,
+    elevator: float | None = None,
+    turn_radius: float | None = None,
+    yaw_rate: float | None = None,
+    flight_path_angle: float | None = None,
+    speed: float | None = None,
+    direction: int = 1,
+    p: np.ndarray | None = None,
+    warm_start: TrimPoint | None = None,
+) -> TrimPoint:
+    """Steady spiral (helix about the vertical) of the full 6-DOF model (physics.md §7).
+
+    Forward: give ``net_buoyancy`` and the turn inputs (``roll_mass_angle`` [rad] and/or
+    ``rudder`` [rad]; optionally ``movable_mass_x`` [m], ``elevator``); solved by Newton
+    continuation from the glide with the same buoyancy.
+    Inverse: give ``turn_radius`` [m] (or ``yaw_rate`` [rad/s]) and ``flight_path_angle`` [rad];
+    ``direction`` +1 turns to starboard (yaw rate > 0), -1 to port. The turn actuator (roll
+    mass, else rudder) and the pitch actuator (movable mass, else elevator) are solved for;
+    net buoyancy is held (given, or that of the glide at the same angle and the reference
+    speed), or freed too when ``speed`` is given. The trivial Omega = 0 glide is excluded by
+    the radius constraint. ``warm_start``: a nearby forward spiral to continue from.
+    """
+    t0 = time.perf_counter()
+    model = _as_model(vehicle_or_model)
+    p = _parameters(model, p)
+    given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
+                                     "roll_mass_angle": roll_mass_angle, "rudder": rudder,
+                                     "elevator": elevator}, p)
+    if turn_radius is None and yaw_rate is None:
+        if "net_buoyancy" not in given:
+            raise TrimInfeasibleError("a forward spiral needs net_buoyancy (and a roll-mass angle or rudder); "
+                                      "an inverse spiral needs turn_radius or yaw_rate and flight_path_angle")
+        u = model.input_vector(**given)
+        if warm_start is not None and warm_start.kind == "spiral":
+            try:
+                w, steps = _continue_spiral(model, _w_of(warm_start), u, p, steps=2)
+                return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation",
+                               extra=_paper_radius(model, w, p))
+            except (TrimFailedError, TrimInfeasibleError):
+                pass  # fall back to continuation from the glide
+        lateral = {k: v for k, v in given.items() if k in ("roll_mass_angle", "rudder")}
+        glide = solve_steady_glide(model, **{k: v for k, v in given.items() if k not in lateral}, p=p)
+        w, steps = _continue_spiral(model, _w_of(glide), u, p)
+        return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation",
+                       extra=_paper_radius(model, w, p))
+    # inverse
+    if flight_path_angle is None:
+        raise TrimInfeasibleError("an inverse spiral needs flight_path_angle with turn_radius/yaw_rate")
+    if direction not in (1, -1):
+        raise TrimInfeasibleError(f"direction must be +1 (starboard) or -1 (port), got {direction}")
+    if turn_radius is not None and not (turn_radius > 0 and math.isfinite(turn_radius)):
+        raise TrimInfeasibleError(f"turn_radius must be positive and finite [m], got {turn_radius}")
+    if yaw_rate is not None and not 0 < abs(yaw_rate) <= YAW_RATE_MAX:
+        raise TrimInfeasibleError(f"yaw_rate magnitude must be in (0, {YAW_RATE_MAX}] rad/s, got {yaw_rate}")
+    turn_input = next((n for n in ("roll_mass_angle", "rudder") if n in model.input_names), None)
+    if turn_input is None:
+        raise TrimInfeasibleError(f"vehicle '{model.vehicle.name}' has no roll mass or rudder to turn with")
+    pitch_input = next(n for n in ("movable_mass_x", "elevator", "net_buoyancy") if n in model.input_names)
+    free = {turn_input, pitch_input} | ({"net_buoyancy"} if speed is not None else set())
+    clash = sorted(set(given) & free)
+    if clash:
+        raise TrimInfeasibleError(
+            f"an inverse spiral solves for {sorted(free)}; do not also give {clash} (hold other controls, "
+            "or give speed to free the net buoyancy)")
+    held = {k: v for k, v in given.items() if k not in free}
+    glide = solve_steady_glide(model, flight_path_angle=flight_path_angle,
+                               speed=speed if speed is not None else model.value("reference_speed", p),
+                               elevator=held.get("elevator"), p=p)
+    w_start = _w_of(glide)
+    u_base = model.input_vector(**{**glide.controls, **held})
+    lo, hi = model.input_limits(p)[turn_input]
+    k_turn = model.input_index(turn_input)
+    # probe which sign of the turn input turns in the requested direction
+    u_probe = u_base.copy()
+    u_probe[k_turn] = 0.05 * (hi if hi > 0 else lo)
+    w_probe, _ = _continue_spiral(model, w_start, u_probe, p, steps=2)
+    limit = hi if np.sign(w_probe[5]) * np.sign(u_probe[k_turn]) * direction > 0 else lo
+    # continuation in the turn input at the requested flight-path angle (pitch input free)
+    # until the turn is at least as tight as requested
+    fixed_base = {0: speed} if speed is not None else {}
+    for i, name in enumerate(model.input_names):
+        if name not in free:
+            fixed_base[6 + i] = u_base[i]
+    w_prev, reached = w_start, False
+    best_radius, best_rate, best_input, ended = math.inf, 0.0, 0.0, ""
+    for frac in np.linspace(1.0 / 24, 1.0, 24):
+        fixed_step = {**fixed_base, 6 + k_turn: frac * limit}
+        w_step, status, _ = _ipopt(model, "spiral", np.concatenate([w_prev[:6], w_prev[6:]]), fixed_step, p,
+                                   flight_path_angle, None, float(direction), u_base, np.zeros(len(u_base)))
+        if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+            ended = (f" (no steady spiral at this flight-path angle beyond {turn_input} = "
+                     f"{math.degrees(best_input):.3g} deg: IPOPT {status})")
+            break
+        w_prev = w_step
+        _, h_speed, _ = (float(v) for v in _solvers(model).derived(w_prev))
+        radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
+        if radius_now < best_radius:
+            best_radius, best_input = radius_now, frac * limit
+        best_rate = max(best_rate, abs(w_prev[5]))
+        if (turn_radius is not None and radius_now <= turn_radius) or (
+                yaw_rate is not None and abs(w_prev[5]) >= abs(yaw_rate)):
+            reached = True
+            break
+    if not reached:
+        if turn_radius is not None:
+            raise TrimInfeasibleError(
+                f"turn radius {turn_radius:.4g} m is tighter than the {turn_input} range allows: the tightest "
+                f"turn at this flight-path angle is {best_radius:.4g} m, at {turn_input} = "
+                f"{math.degrees(best_input):.3g} deg{ended} (admissible radius >= {best_radius:.4g} m)")
+        raise TrimInfeasibleError(
+            f"yaw rate {abs(yaw_rate):.4g} rad/s is beyond the {turn_input} range: the fastest turn at this "
+            f"flight-path angle is {best_rate:.4g} rad/s{ended}")
+    fixed = {**fixed_base, **({5: direction * abs(yaw_rate)} if yaw_rate is not None else {})}
+    w, status, iters = _ipopt_or_fail(model, "spiral", w_prev, fixed, p, flight_path_angle, turn_radius,
+                                      float(direction), u_base, np.zeros(len(u_base)))
+    if np.sign(w[5]) != direction:
+        raise TrimFailedError(f"spiral solve converged to a turn in the wrong direction (yaw rate {w[5]:.4g} rad/s)",
+                              status=status)
+    targets = {"flight_path_angle": flight_path_angle}
+    targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
+                                      ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
+                    if v is not None})
+    return _finish(model, "spiral", w, p, status, iters, t0, "ipopt", extra=_paper_radius(model, w, p),
+                   targets=targets)
+
+
+def _paper_radius(model: GliderModel, w: np.ndarray, p: np.ndarray) -> dict[str, float]:
+    """The seed paper's R = m V^2 / L beside the true radius (physics.md §7; not a valid estimate)."""
+    s = _solvers(model)
+    x = np.array(s.x_of(w)).ravel()
+    tau = np.array(model.terms(x, w[6:], p)[0]).ravel()
+    alpha = w[1]
+    lift = tau[0] * math.sin(alpha) - tau[2] * math.cos(alpha)
+    controls = _controls_dict(model, w[6:])
+    props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
+                            controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
+    mass = float(props.mass)
+    return {"paper_turn_radius_m": float(mass * w[0] ** 2 / lift) if lift != 0 else None, "lift_n": float(lift)}
