@@ -8,7 +8,8 @@ from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, si
 from glider_casadi.stability import (LqrDesign, bryson_weights, design_lqr, modes, paper_weights,
                                      stability_margins)
 from glider_casadi.trim import TrimPoint, glide_envelope, solve_steady_glide, solve_steady_spiral
-from glider_casadi.vehicle import Vehicle, load_vehicle, preset_names, save_vehicle
+from glider_casadi.vehicle import Vehicle
+from glider_casadi.vehicles import load_vehicle, preset_names, save_vehicle
 
 __all__ = [
     "GlideDesign", "GliderModel", "LinearModel", "LqrDesign", "SimulationResult", "TrimPoint",

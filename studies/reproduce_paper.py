@@ -37,7 +37,8 @@ from glider_casadi.simulate import lqr_law, simulate
 from glider_casadi.stability import bryson_weights, design_lqr, modes, paper_weights, stability_margins
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
 from glider_casadi.linearize import LinearModel
-from glider_casadi.vehicle import load_vehicle, with_changes, with_parameters
+from glider_casadi.vehicle import with_changes, with_parameters
+from glider_casadi.vehicles import load_vehicle
 
 GLIDERS = {"rectangular": "utp-rectangular", "tapered": "utp-tapered"}
 OPERATING_SPEED = 0.3  # paper, "Motion Simulation": steady forward speed 0.3 m/s

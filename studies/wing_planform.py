@@ -27,7 +27,7 @@ from glider_casadi.geometry import planform_area
 from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.design.sweep import sweep
 from glider_casadi.trim import glide_envelope, solve_steady_glide
-from glider_casadi.vehicle import load_vehicle
+from glider_casadi.vehicles import load_vehicle
 
 GAMMA = math.radians(-25.0)  # as the paper study's operating point
 SPEED = 0.3  # paper's speed [m/s]

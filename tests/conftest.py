@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from glider_casadi.dynamics import build_model
-from glider_casadi.vehicle import load_vehicle
+from glider_casadi.vehicles import load_vehicle
 
 PRESETS = ("slocum-like", "utp-rectangular", "utp-tapered")
 GEOMETRY_PRESETS = ("utp-rectangular", "utp-tapered")

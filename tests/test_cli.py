@@ -54,7 +54,7 @@ def test_show_text(capsys):
 
 
 def test_show_accepts_a_toml_path(tmp_path, presets, capsys):
-    from glider_casadi.vehicle import save_vehicle
+    from glider_casadi.vehicles import save_vehicle
 
     path = save_vehicle(presets["utp-rectangular"], tmp_path / "mine.toml")
     assert _run(["show", str(path), "--json"]) == 0

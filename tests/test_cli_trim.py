@@ -14,7 +14,7 @@ import pytest
 
 from glider_casadi import cli
 from glider_casadi.trim import RESIDUAL_TOL
-from glider_casadi.vehicle import load_vehicle, save_vehicle
+from glider_casadi.vehicles import load_vehicle, save_vehicle
 
 SUCCESS_STATUSES = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"}
 TRIM_KEYS = {"status", "speed_m_s", "alpha_deg", "beta_deg", "phi_deg", "theta_deg", "flight_path_angle_deg",

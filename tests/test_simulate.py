@@ -19,7 +19,7 @@ from glider_casadi.linearize import linearize
 from glider_casadi.simulate import SimulationResult, lqr_law, simulate
 from glider_casadi.stability import bryson_weights, design_lqr
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
-from glider_casadi.vehicle import load_vehicle
+from glider_casadi.vehicles import load_vehicle
 
 DEG = math.radians
 IDX = {name: i for i, name in enumerate(STATE_NAMES)}

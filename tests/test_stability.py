@@ -27,7 +27,8 @@ from glider_casadi.stability import (
     stability_margins,
 )
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
-from glider_casadi.vehicle import load_vehicle, with_changes
+from glider_casadi.vehicle import with_changes
+from glider_casadi.vehicles import load_vehicle
 
 DEG = math.radians
 PRESETS = ("slocum-like", "utp-rectangular", "utp-tapered")

@@ -14,20 +14,9 @@ from hypothesis import strategies as st
 
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError, UnknownVehicleError, VehicleValidationError
-from glider_casadi.vehicle import (
-    dumps_vehicle,
-    load_vehicle,
-    loads_vehicle,
-    parameter_names,
-    parameter_values,
-    preset_names,
-    save_vehicle,
-    section_thickness,
-    vehicle_from_dict,
-    vehicle_to_dict,
-    with_changes,
-    with_parameters,
-)
+from glider_casadi.vehicle import parameter_names, parameter_values, section_thickness, with_changes, with_parameters
+from glider_casadi.vehicles import (dumps_vehicle, load_vehicle, loads_vehicle, preset_names, save_vehicle,
+                                    vehicle_from_dict, vehicle_to_dict)
 
 PRESETS = ("slocum-like", "utp-rectangular", "utp-tapered")
 

@@ -29,7 +29,8 @@ from glider_casadi.design.metrics import Metric, evaluate_metrics, resolve_metri
 from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
-from glider_casadi.vehicle import dumps_vehicle, loads_vehicle, parameter_unit
+from glider_casadi.vehicle import parameter_unit
+from glider_casadi.vehicles import dumps_vehicle, loads_vehicle
 
 DEFAULT_CHUNK = 64
 PROGRESS_MIN_POINTS = 50

@@ -1,0 +1,235 @@
+"""Vehicle files: dict <-> dataclass conversion, TOML text, and the shipped presets (the
+``*.toml`` files of this folder).
+
+TOML files give angles in degrees under keys ending in ``_deg`` (the human edge), or in
+radians under ``_rad`` (written when no double in degrees converts back exactly, so the round
+trip is lossless). Every value is validated by the dataclasses of :mod:`glider_casadi.vehicle`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import tomllib
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
+from glider_casadi.vehicle import (_ANGLE_FIELDS, Ballast, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget,
+                                   MovableMass, Vehicle)
+
+PRESET_DIR = Path(__file__).parent
+
+# ----------------------------------------------------------------------------- dict <-> dataclass
+_NESTED = {
+    Vehicle: {"hull": Hull, "wing": LiftingSurface, "horizontal_tail": LiftingSurface,
+              "vertical_tail": LiftingSurface, "coefficients": KCoefficients, "mass": MassBudget},
+    MassBudget: {"movable": MovableMass, "ballast": Ballast},
+}
+
+
+def _to_float(path: str, value: Any) -> float:
+    try:
+        return float(value)
+    except OverflowError:
+        raise VehicleValidationError(f"{path} must be a number representable as a double, got {value!r}") from None
+
+
+def _convert(path: str, value: Any, annotation: str) -> Any:
+    """Check the TOML type of one value against the dataclass annotation and convert."""
+    ann = annotation.replace(" ", "")
+    if ann == "str":
+        _require(isinstance(value, str), path, "a string", value)
+        return value
+    if ann == "bool":
+        _require(isinstance(value, bool), path, "true or false", value)
+        return value
+    if ann == "float":
+        _require(_is_number(value), path, "a number", value)
+        return _to_float(path, value)
+    if ann in ("Vec3", "tuple[float,float]"):
+        n = 3 if ann == "Vec3" else 2
+        _require(isinstance(value, list) and len(value) == n and all(_is_number(v) for v in value),
+                 path, f"a list of {n} numbers", value)
+        return tuple(_to_float(path, v) for v in value)
+    if ann in ("Mat3", "tuple[tuple[float,...],...]"):
+        n = 3 if ann == "Mat3" else 6
+        _require(isinstance(value, list) and len(value) == n
+                 and all(isinstance(r, list) and len(r) == n and all(_is_number(v) for v in r)
+                         for r in value), path, f"a {n}x{n} list of lists of numbers", value)
+        return tuple(tuple(_to_float(path, v) for v in r) for r in value)
+    raise AssertionError(f"unsupported annotation {annotation}")  # programming error
+
+
+def _build(cls: type, data: Any, path: str) -> Any:
+    """Dataclass ``cls`` from a TOML table, with type checks, angle keys and nested tables."""
+    _require(isinstance(data, dict), path, "a table", data)
+    known = {f.name: f for f in fields(cls)}
+    nested = _NESTED.get(cls, {})
+    toml_names = {(f"{n}_deg" if n in _ANGLE_FIELDS else n): n for n in known}
+    toml_names.update({f"{n}_rad": n for n in known if n in _ANGLE_FIELDS})
+    unknown = sorted(set(data) - set(toml_names))
+    if unknown:
+        raise VehicleValidationError(
+            f"{path}: unknown key(s) {unknown}; expected some of {sorted(toml_names)}")
+    kwargs = {}
+    for key, value in data.items():
+        name = toml_names[key]
+        where = key if path == "vehicle" else f"{path}.{key}"
+        if name in kwargs:
+            raise VehicleValidationError(f"{path}: give {name}_deg or {name}_rad, not both")
+        if name in nested:
+            kwargs[name] = _build(nested[name], value, where)
+            continue
+        if cls is Vehicle and name == "sources":
+            _require(isinstance(value, dict) and all(isinstance(v, str) for v in value.values()),
+                     "sources", "a table of strings", value)
+            kwargs[name] = tuple(sorted(value.items()))
+            continue
+        converted = _convert(where, value, str(known[name].type))
+        if name in _ANGLE_FIELDS and key.endswith("_deg"):
+            converted = (tuple(math.radians(v) for v in converted) if isinstance(converted, tuple)
+                         else math.radians(converted))
+        kwargs[name] = converted
+    missing = [n for n, f in known.items()
+               if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+               and n not in kwargs]
+    if missing:
+        pretty = [f"{m}_deg" if m in _ANGLE_FIELDS else m for m in missing]
+        raise VehicleValidationError(f"{path}: missing required key(s) {pretty}")
+    return cls(**kwargs)
+
+
+def vehicle_from_dict(data: dict) -> Vehicle:
+    """Build and validate a :class:`Vehicle` from a TOML-shaped dict.
+
+    Raises
+    ------
+    VehicleValidationError
+        Naming the field, the expected type or range, and the value given.
+    """
+    return _build(Vehicle, data, "vehicle")
+
+
+def _degrees_exact(rad: float) -> float | None:
+    """Degrees value that converts back to exactly ``rad``, or None when no double does."""
+    deg = math.degrees(rad)
+    for _ in range(8):
+        back = math.radians(deg)
+        if back == rad:
+            return deg
+        deg = math.nextafter(deg, math.inf if back < rad else -math.inf)
+    return None
+
+
+def _angle_entry(name: str, value: Any) -> tuple[str, Any]:
+    """TOML key and value of an angle field: degrees when exact, else radians (lossless)."""
+    values = list(value) if isinstance(value, tuple) else [value]
+    degrees = [_degrees_exact(v) for v in values]
+    if any(d is None for d in degrees):
+        return f"{name}_rad", (values if isinstance(value, tuple) else value)
+    return f"{name}_deg", (degrees if isinstance(value, tuple) else degrees[0])
+
+
+def _to_plain(obj: Any) -> Any:
+    if dataclasses.is_dataclass(obj):
+        out = {}
+        for f in fields(obj):
+            value = getattr(obj, f.name)
+            if value is None or f.name == "sources":
+                continue
+            if f.name in _ANGLE_FIELDS:
+                key, value = _angle_entry(f.name, value)
+            else:
+                key = f.name
+            out[key] = _to_plain(value)
+        return out
+    if isinstance(obj, tuple):
+        return [_to_plain(v) for v in obj]
+    return obj
+
+
+def vehicle_to_dict(vehicle: Vehicle) -> dict:
+    """TOML-shaped dict of a vehicle (inverse of :func:`vehicle_from_dict`)."""
+    out = _to_plain(vehicle)
+    if vehicle.sources:
+        out["sources"] = dict(vehicle.sources)
+    return out
+
+
+# ----------------------------------------------------------------------------- TOML text
+_TOML_ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(float(value))
+    if isinstance(value, str):
+        return '"' + "".join(_TOML_ESCAPES.get(ch, ch if ch >= " " and ch != "\x7f" else f"\\u{ord(ch):04x}")
+                             for ch in value) + '"'
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(type(value))  # pragma: no cover
+
+
+def _toml_table(lines: list[str], header: str, table: dict) -> None:
+    scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
+    if header:
+        lines.append(f"\n[{header}]")
+    for key, value in scalars.items():
+        name = key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else _toml_value(key)
+        lines.append(f"{name} = {_toml_value(value)}")
+    for key, value in table.items():
+        if isinstance(value, dict):
+            _toml_table(lines, f"{header}.{key}" if header else key, value)
+
+
+def dumps_vehicle(vehicle: Vehicle) -> str:
+    """TOML text of a vehicle; :func:`loads_vehicle` reads it back to an equal vehicle."""
+    lines: list[str] = [f"# glider_casadi vehicle '{vehicle.name}'. Angles in degrees (keys *_deg) or radians (*_rad), all else SI."]
+    _toml_table(lines, "", vehicle_to_dict(vehicle))
+    return "\n".join(lines) + "\n"
+
+
+def loads_vehicle(text: str) -> Vehicle:
+    """Vehicle from TOML text."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise VehicleValidationError(f"vehicle file is not valid TOML: {exc}") from None
+    return vehicle_from_dict(data)
+
+
+def save_vehicle(vehicle: Vehicle, path: str | Path) -> Path:
+    """Write a vehicle as TOML to ``path``; returns the path."""
+    path = Path(path)
+    path.write_text(dumps_vehicle(vehicle))
+    return path
+
+
+def preset_names() -> list[str]:
+    """Names of the shipped presets."""
+    return sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
+
+
+def load_vehicle(name_or_path: str | Path) -> Vehicle:
+    """Load a preset by name (see :func:`preset_names`) or a vehicle TOML file by path."""
+    candidate = Path(name_or_path)
+    if isinstance(name_or_path, str) and name_or_path in preset_names():
+        candidate = PRESET_DIR / f"{name_or_path}.toml"
+    if not candidate.is_file():
+        raise UnknownVehicleError(
+            f"vehicle must be a preset name {preset_names()} or an existing TOML file, got {str(name_or_path)!r}")
+    try:
+        text = candidate.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UnknownVehicleError(f"vehicle file {str(candidate)!r} cannot be read as UTF-8 TOML: {exc}") from None
+    return loads_vehicle(text)
+
+
+__all__ = ["load_vehicle", "save_vehicle", "loads_vehicle", "dumps_vehicle", "preset_names", "vehicle_from_dict",
+           "vehicle_to_dict", "PRESET_DIR"]
