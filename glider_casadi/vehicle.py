@@ -511,6 +511,32 @@ def with_parameters(vehicle: Vehicle, p: Any) -> Vehicle:
     return _rebuild(vehicle, values)
 
 
+_TOKEN = re.compile(r"[A-Za-z_]\w*|\[\d+\]")
+
+
+def _apply_changes(obj: Any, changes: dict[tuple[str, ...], float]) -> Any:
+    """``obj`` with the leaves at the token paths of ``changes`` replaced; each changed
+    dataclass is rebuilt once (so its validation runs on the final values)."""
+    if () in changes:
+        return changes[()]
+    groups: dict[str, dict[tuple[str, ...], float]] = {}
+    for tokens, value in changes.items():
+        groups.setdefault(tokens[0], {})[tokens[1:]] = value
+    if dataclasses.is_dataclass(obj):
+        return dataclasses.replace(obj, **{k: _apply_changes(getattr(obj, k), sub) for k, sub in groups.items()})
+    items = list(obj)
+    for key, sub in groups.items():
+        items[int(key[1:-1])] = _apply_changes(items[int(key[1:-1])], sub)
+    return tuple(items)
+
+
+def with_changed_leaves(vehicle: Vehicle, changes: dict[str, float]) -> Vehicle:
+    """Copy of ``vehicle`` with the named parameter entries changed, validated: only the
+    sub-structures that hold a change (and their parents) are rebuilt, so this costs a fraction
+    of :func:`with_parameters` when a few entries change. Names must be parameter names."""
+    return _apply_changes(vehicle, {tuple(_TOKEN.findall(name)): float(value) for name, value in changes.items()})
+
+
 def with_changes(vehicle: Vehicle, **dotted: float) -> Vehicle:
     """Copy of ``vehicle`` with dotted parameters changed, e.g. ``{'wing.root_chord': 0.1}``.
 
@@ -529,5 +555,5 @@ __all__ = [
     "Hull", "LiftingSurface", "MovableMass", "Ballast", "MassBudget", "KCoefficients", "Vehicle",
     "parameter_names", "parameter_values",
     "with_parameters", "with_changes", "section_thickness", "vehicle_warnings", "parameter_unit",
-    "is_angle_parameter",
+    "is_angle_parameter", "with_changed_leaves",
 ]

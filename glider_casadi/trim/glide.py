@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -11,16 +12,23 @@ from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ModelError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import SPEED_BOUNDS, TrimPoint, steady_state
-from glider_casadi.trim.solvers import (_as_model, _check_controls, _check_limit, _controls_dict, _describe,
-                                        _finish, _ipopt_or_fail, _newton, _newton_inverse_glide, _parameters,
-                                        _solvers, _w_of)
+from glider_casadi.trim.solvers import (_as_model, _check_controls, _check_limit, _controls_dict, _describe, _finish,
+                                        _ipopt_or_fail, _newton, _parameters, _solvers, _w_of, square_newton)
 from glider_casadi.trim.envelope import _check_elevator_can_trim, _pitch_trim_x, _small_alpha_branch, glide_polar
 
 
+COARSE_POLAR_POINTS = 25  # angle-of-attack points of the cheap first guess
+
+
 def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, controls: dict[str, float],
-                         free: set[str], p: np.ndarray) -> np.ndarray:
-    """Exact-polar initial guess for an inverse glide; raises TrimInfeasibleError outside the envelope."""
-    polar = glide_polar(model, controls, p=p, speed=speed)
+                         free: set[str], p: np.ndarray, coarse: bool = False) -> np.ndarray:
+    """Polar-based initial guess for an inverse glide; raises TrimInfeasibleError outside the envelope.
+
+    ``coarse``: a cheap guess from a 25-point polar without refinement (its infeasibility verdicts
+    are provisional: the caller re-decides them on the exact polar)."""
+    a_max = model.value("max_angle_of_attack", p)
+    alphas = np.linspace(-a_max, a_max, COARSE_POLAR_POINTS) if coarse else None
+    polar = glide_polar(model, controls, alphas, p=p, speed=speed)
     dive = gamma < 0
     idx = _small_alpha_branch(polar, dive)
     g_branch = polar.flight_path_angle[idx]
@@ -33,7 +41,7 @@ def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, control
     order = np.argsort(g_branch)
     alpha = float(np.interp(gamma, g_branch[order], polar.alpha[idx][order]))
     # refine alpha on the exact polar (Newton on gamma(alpha) from the interpolated value)
-    for _ in range(4):
+    for _ in range(0 if coarse else 4):
         local = glide_polar(model, controls, np.array([alpha - 1e-6, alpha, alpha + 1e-6]), p=p, speed=speed)
         slope = (local.flight_path_angle[2] - local.flight_path_angle[0]) / 2e-6
         if slope == 0:
@@ -95,6 +103,76 @@ def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray) -> np
     return w[:, int(crossing[0])]
 
 
+@dataclass(frozen=True)
+class GlideRequest:
+    """A checked glide request: inverse (flight path and speed given) or forward (controls given).
+
+    free_set: controls solved for (inverse); held: the held controls by name; u_ref: input vector
+    of the held/given controls (nominal elsewhere); free_vars: entries of w the solve finds;
+    rows: the glide equations imposed (3 force rows, plus sin gamma when inverse); square: as many
+    unknowns as equations (Newton); targets: re-checked by the acceptance test.
+    """
+
+    inverse: bool
+    speed: float | None
+    sin_gamma: float
+    free_set: frozenset[str]
+    held: dict[str, float]
+    u_ref: np.ndarray
+    free_vars: tuple[int, ...]
+    rows: tuple[int, ...]
+    square: bool
+    targets: dict[str, float]
+
+    def start(self, w0: np.ndarray) -> np.ndarray:
+        """Newton start from guess w0: its free entries with the request's speed and controls."""
+        start = np.concatenate([[self.speed if self.inverse else w0[0]], w0[1:6], self.u_ref])
+        start[list(self.free_vars)] = np.asarray(w0)[list(self.free_vars)]
+        return start
+
+
+def glide_request(model: GliderModel, p: np.ndarray, *, flight_path_angle: float | None = None,
+                  speed: float | None = None, net_buoyancy: float | None = None, movable_mass_x: float | None = None,
+                  elevator: float | None = None, free: tuple[str, ...] | None = None) -> GlideRequest:
+    """Check a glide request against the vehicle of ``p`` and resolve its free and held controls
+    (arguments as :func:`solve_steady_glide`); raises a GliderError naming what is wrong."""
+    given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
+                                     "elevator": elevator}, p)
+    if flight_path_angle is None and speed is None:
+        if "net_buoyancy" not in given:
+            raise TrimInfeasibleError("a glide needs either (flight_path_angle, speed) or net_buoyancy, got neither")
+        return GlideRequest(False, None, 0.0, frozenset(), given, model.input_vector(**given), (0, 1, 4), (0, 1, 2),
+                            True, {})
+    if flight_path_angle is None or speed is None:
+        shown = None if flight_path_angle is None else f"{math.degrees(flight_path_angle):.4g} deg"
+        raise TrimInfeasibleError("an inverse glide needs both flight_path_angle and speed, got "
+                                  f"flight_path_angle={shown}, speed={speed}")
+    if not SPEED_BOUNDS[0] <= speed <= SPEED_BOUNDS[1]:
+        raise TrimInfeasibleError(f"speed must be in [{SPEED_BOUNDS[0]}, {SPEED_BOUNDS[1]}] m/s, got {speed}")
+    if not 0 < abs(flight_path_angle) < math.radians(85):
+        raise TrimInfeasibleError(
+            f"flight-path angle must be nonzero and steeper than 0 but below 85 deg in magnitude "
+            f"(a buoyancy glider has no level steady flight), got {math.degrees(flight_path_angle):.3g} deg")
+    pitch_controls = [n for n in ("net_buoyancy", "movable_mass_x", "elevator") if n in model.input_names]
+    if free is None:
+        second = "movable_mass_x" if "movable_mass_x" in model.input_names else "elevator"
+        free = tuple(n for n in ("net_buoyancy", second) if n in model.input_names and n not in given)
+    free_set = frozenset(free)
+    for name in free_set:
+        if name not in pitch_controls:
+            raise ModelError(f"free controls of a glide must be among the vehicle's {pitch_controls}, got {name!r}")
+    if len(free_set) < 2:
+        raise TrimInfeasibleError(
+            f"an inverse glide with flight path and speed given needs two free controls, got {sorted(free_set)}: "
+            "do not hold both the sliding mass and the elevator (free=('net_buoyancy', 'elevator') or "
+            "CLI --free net_buoyancy,elevator)")
+    held = {k: v for k, v in given.items() if k not in free_set}
+    free_vars = (1, 4) + tuple(6 + model.input_index(n) for n in sorted(free_set))
+    return GlideRequest(True, float(speed), math.sin(flight_path_angle), free_set, held, model.input_vector(**held),
+                        free_vars, (0, 1, 2, 3), len(free_set) == 2,
+                        {"flight_path_angle": flight_path_angle, "speed": speed})
+
+
 def solve_steady_glide(
     vehicle_or_model: Vehicle | GliderModel,
     *,
@@ -130,56 +208,32 @@ def solve_steady_glide(
     t0 = time.perf_counter()
     model = _as_model(vehicle_or_model)
     p = _parameters(model, p)
-    given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
-                                     "elevator": elevator}, p)
-    inverse = flight_path_angle is not None or speed is not None
-    if inverse:
-        if flight_path_angle is None or speed is None:
-            shown = None if flight_path_angle is None else f"{math.degrees(flight_path_angle):.4g} deg"
-            raise TrimInfeasibleError("an inverse glide needs both flight_path_angle and speed, got "
-                                      f"flight_path_angle={shown}, speed={speed}")
-        if not SPEED_BOUNDS[0] <= speed <= SPEED_BOUNDS[1]:
-            raise TrimInfeasibleError(f"speed must be in [{SPEED_BOUNDS[0]}, {SPEED_BOUNDS[1]}] m/s, got {speed}")
-        if not 0 < abs(flight_path_angle) < math.radians(85):
-            raise TrimInfeasibleError(
-                f"flight-path angle must be nonzero and steeper than 0 but below 85 deg in magnitude "
-                f"(a buoyancy glider has no level steady flight), got {math.degrees(flight_path_angle):.3g} deg")
-        if free is None:
-            second = "movable_mass_x" if "movable_mass_x" in model.input_names else "elevator"
-            free = tuple(n for n in ("net_buoyancy", second) if n in model.input_names and n not in given)
-        free_set = set(free)
-        for name in free_set:
-            if name not in ("net_buoyancy", "movable_mass_x", "elevator") or name not in model.input_names:
-                raise ModelError(f"free controls of a glide must be among the vehicle's "
-                                 f"{[n for n in ('net_buoyancy', 'movable_mass_x', 'elevator') if n in model.input_names]}, got {name!r}")
-        if len(free_set) < 2:
-            raise TrimInfeasibleError(
-                f"an inverse glide with flight path and speed given needs two free controls, got {sorted(free_set)}: "
-                "do not hold both the sliding mass and the elevator (free=('net_buoyancy', 'elevator') or "
-                "CLI --free net_buoyancy,elevator)")
-        held = {k: v for k, v in given.items() if k not in free_set}
-        w0 = (_w_of(warm_start) if warm_start is not None
-              else _glide_guess_inverse(model, flight_path_angle, speed, held, free_set, p))
-        fixed = {0: speed}
-        for i, name in enumerate(model.input_names):
-            if name not in free_set:
-                fixed[6 + i] = model.input_vector(**held)[i]
+    req = glide_request(model, p, flight_path_angle=flight_path_angle, speed=speed, net_buoyancy=net_buoyancy,
+                        movable_mass_x=movable_mass_x, elevator=elevator, free=free)
+    if req.inverse:
+        w0 = _w_of(warm_start) if warm_start is not None else None
+        if w0 is None and req.square:  # cheap first: a coarse polar guess and Newton
+            try:
+                w0 = _glide_guess_inverse(model, flight_path_angle, speed, req.held, req.free_set, p, coarse=True)
+            except TrimInfeasibleError:
+                w0 = None  # decided again on the exact polar below
+        if req.square:  # Newton from the warm start or the cheap guess, then from the exact-polar guess
+            for exact in (False, True):
+                if exact or w0 is None:
+                    w0 = _glide_guess_inverse(model, flight_path_angle, speed, req.held, req.free_set, p)
+                w, ok = square_newton(model, "glide", req.start(w0), req.free_vars, req.rows, p,
+                                      sin_gamma=req.sin_gamma)
+                if ok:
+                    return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=req.targets)
+        elif w0 is None:
+            w0 = _glide_guess_inverse(model, flight_path_angle, speed, req.held, req.free_set, p)
         limits = model.input_limits(p)
-        u_ref = model.input_vector(**held)
         weights = np.array([1.0 / max(limits[n][1] - limits[n][0], 1e-9) for n in model.input_names])
-        targets = {"flight_path_angle": flight_path_angle, "speed": speed}
-        if len(free_set) == 2:  # square: Newton, IPOPT only if it leaves the admissible box
-            free_index = [model.input_index(n) for n in sorted(free_set)]
-            start = np.concatenate([[speed], w0[1:6], u_ref])  # the target speed, the held controls
-            start[6:][free_index] = w0[6:][free_index]
-            w, ok = _newton_inverse_glide(model, start, free_index, flight_path_angle, p)
-            if ok:
-                return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=targets)
-        w, status, iters = _ipopt_or_fail(model, "glide", w0, fixed, p, flight_path_angle, None, 1.0, u_ref, weights)
-        return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=targets)
-    if "net_buoyancy" not in given:
-        raise TrimInfeasibleError("a glide needs either (flight_path_angle, speed) or net_buoyancy, got neither")
-    u = model.input_vector(**given)
+        fixed = {0: speed, **{6 + i: req.u_ref[i] for i, n in enumerate(model.input_names) if n not in req.free_set}}
+        w, status, iters = _ipopt_or_fail(model, "glide", w0, fixed, p, flight_path_angle, None, 1.0, req.u_ref,
+                                          weights)
+        return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=req.targets)
+    u = req.u_ref
     w0 = _glide_guess_forward(model, u, p) if warm_start is None else np.concatenate([_w_of(warm_start)[:6], u])
     w, ok = _newton(model, "glide", w0[[0, 1, 4]], u, p)
     if not ok and warm_start is not None:

@@ -54,6 +54,9 @@ class _TrimSolvers:
         self.x_of = ca.Function("steady_x", [w], [x])
         self.residual = ca.Function("steady_residual", [w, p, scale], [residual])
         self.derived = ca.Function("steady_derived", [w], [sink, h_speed, -sink / speed])
+        # everything the acceptance test needs, in one call
+        self.check = ca.Function("steady_check", [w, p, scale], [residual, x, ca.vertcat(sink, h_speed, -sink / speed)],
+                                 ["w", "p", "scale"], ["residual", "x", "derived"])
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
@@ -66,33 +69,12 @@ class _TrimSolvers:
         spiral_g = ca.vertcat(residual, -sink / speed, radius_row)
         self.spiral_nlp = ca.nlpsol("spiral_trim", "ipopt",
                                     {"x": w, "p": params, "f": objective, "g": spiral_g}, opts)
-        # Newton root-finders of the forward (square) problems: unknowns are the steady states
-        ctrl = ca.SX.sym("ctrl", nu)
-        fixed = ca.vertcat(p, scale, ctrl)
-        s_glide = ca.SX.sym("s_glide", 3)  # V, alpha, theta
-        w_glide = ca.vertcat(s_glide[0], s_glide[1], 0, 0, s_glide[2], 0, ctrl)
-        r_glide = ca.Function("glide_forward_residual", [s_glide, fixed],
-                              [self.residual(w_glide, p, scale)[list(LONGITUDINAL_ROWS)]])
-        s_spiral = ca.SX.sym("s_spiral", 6)
-        w_spiral = ca.vertcat(s_spiral, ctrl)
-        r_spiral = ca.Function("spiral_forward_residual", [s_spiral, fixed],
-                               [self.residual(w_spiral, p, scale)])
-        newton = {"abstol": 1e-14, "max_iter": 60, "error_on_fail": False}
-        self.glide_newton = ca.rootfinder("glide_newton", "newton", r_glide, newton)
-        self.spiral_newton = ca.rootfinder("spiral_newton", "newton", r_spiral, newton)
-        # Newton on the square inverse glide: unknowns alpha, theta and two free controls that
-        # the selection matrix places in u (held controls in u_held); speed and sin(gamma) given
-        z = ca.SX.sym("z_inverse", 4)
-        v_given, sin_gamma = ca.SX.sym("v_given"), ca.SX.sym("sin_gamma")
-        u_held, select = ca.SX.sym("u_held", nu), ca.SX.sym("select", nu, 2)
-        w_inverse = ca.vertcat(v_given, z[0], 0, 0, z[1], 0, u_held + select @ z[2:4])
-        x_inverse = steady_state(v_given, z[0], 0, 0, z[1], 0)
-        r_inverse = ca.vertcat(self.residual(w_inverse, p, scale)[list(LONGITUDINAL_ROWS)],
-                               -sink_rate_of(x_inverse) / v_given - sin_gamma)
-        inverse_fixed = ca.vertcat(p, scale, v_given, sin_gamma, u_held, ca.vec(select))
-        self.glide_inverse_newton = ca.rootfinder(
-            "glide_inverse_newton", "newton", ca.Function("glide_inverse_residual", [z, inverse_fixed], [r_inverse]),
-            newton)
+        # the equations g(w) of each kind, for the square Newton solves (rows chosen per problem)
+        self.equations = {
+            "glide": ca.Function("glide_equations", [w, p, scale, target], [glide_g]),
+            "spiral": ca.Function("spiral_equations", [w, p, scale, target], [spiral_g]),
+        }
+        self._newtons: dict[tuple[str, int], ca.Function] = {}
         # hydrodynamic polar per V^2 of straight flight at speed V: body force and moment incl. Munk
         alpha = ca.SX.sym("alpha")
         v_polar = ca.SX.sym("v_polar")
@@ -101,6 +83,26 @@ class _TrimSolvers:
         self.polar = ca.Function("polar", [alpha, u_sym, p, v_polar], [(tau + cor) / v_polar**2])
         self.residual_raw = ca.Function("steady_residual_raw", [w, p], [model.F(x, u, p)])
         self._maps: dict[tuple[str, int], ca.Function] = {}
+
+    def newton(self, kind: str, k: int) -> ca.Function:
+        """Newton root-finder of a square problem with k unknowns z: the rows ``select_rows`` (k x m)
+        of g(w_base + select_vars z) - goal = 0 (g the glide or spiral equations), built once per
+        (kind, k). Inputs: z0, [p, scale, target, w_base, vec(select_vars), vec(select_rows), goal]."""
+        key = (kind, k)
+        if key not in self._newtons:
+            equations = self.equations[kind]
+            n_w, m = equations.size1_in(0), equations.size1_out(0)
+            z = ca.SX.sym("z", k)
+            p = ca.SX.sym("p", equations.size1_in(1))
+            scale, target = ca.SX.sym("scale", 6), ca.SX.sym("target", 2)
+            w_base, goal = ca.SX.sym("w_base", n_w), ca.SX.sym("goal", m)
+            select_vars, select_rows = ca.SX.sym("select_vars", n_w, k), ca.SX.sym("select_rows", k, m)
+            rows = select_rows @ (equations(w_base + select_vars @ z, p, scale, target) - goal)
+            fixed = ca.vertcat(p, scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
+            residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
+            self._newtons[key] = ca.rootfinder(f"{kind}_newton_{k}", "newton", residual,
+                                               {"abstol": 1e-14, "max_iter": 60, "error_on_fail": False})
+        return self._newtons[key]
 
     def mapped(self, name: str, n: int) -> ca.Function:
         """``getattr(self, name).map(n)``, built once per size."""
@@ -209,23 +211,24 @@ def _check_controls(model: GliderModel, controls: dict[str, float | None], p: np
 
 def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status: str,
             iterations: int, t0: float, solver: str, extra: dict | None = None,
-            targets: dict[str, float] | None = None) -> TrimPoint:
+            targets: dict[str, float] | None = None, checked: tuple | None = None) -> TrimPoint:
     """Verify a steady motion and wrap it as a TrimPoint.
 
     Raises TrimFailedError if the scaled force residual exceeds RESIDUAL_TOL or a requested
     target (``flight_path_angle`` [rad], ``turn_radius`` [m], ``yaw_rate`` [rad/s], ``speed``
-    [m/s]) is missed by more than SPEC_TOL (relative)."""
-    s = _solvers(model)
-    scale = _scales(model, w[0], p)
-    res = np.array(s.residual(w, p, scale)).ravel()
+    [m/s]) is missed by more than SPEC_TOL (relative), TrimInfeasibleError outside the limits.
+    ``checked``: the outputs of the fused check function at (w, p) when already evaluated
+    (batches)."""
+    if checked is None:
+        checked = _solvers(model).check(w, p, _scales(model, w[0], p))
+    res, x, derived = (np.array(v, dtype=float).ravel() for v in checked)
     norm = float(np.linalg.norm(res))
     if not np.all(np.isfinite(res)) or norm > RESIDUAL_TOL:
         raise TrimFailedError(
             f"{kind} trim rejected: scaled residual {norm:.3g} exceeds {RESIDUAL_TOL:g} "
             f"(solver {solver}, status {status})", status=status,
             last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
-    x = np.array(s.x_of(w)).ravel()
-    sink, h_speed, sin_gamma = (float(v) for v in s.derived(w))
+    sink, h_speed, sin_gamma = (float(v) for v in derived)
     yaw = float(w[5])
     if kind == "spiral" and abs(yaw) < MIN_YAW_RATE:
         raise TrimInfeasibleError(
@@ -309,38 +312,45 @@ def _ipopt_or_fail(model, kind, *args, **kwargs):
     return w, status, iters
 
 
-def _newton(model: GliderModel, kind: str, guess: np.ndarray, u: np.ndarray, p: np.ndarray):
-    """Forward problem by Newton; returns (w, ok)."""
+def square_newton(model: GliderModel, kind: str, w0: np.ndarray, free: list[int], rows: list[int], p: np.ndarray,
+                  sin_gamma: float = 0.0, radius: float = 0.0, direction: float = 1.0) -> tuple[np.ndarray, bool]:
+    """Solve the rows ``rows`` of the ``kind`` equations (glide: 3 longitudinal force rows, sin gamma;
+    spiral: 6 force rows, sin gamma, radius) for the entries ``free`` of w, the others held at w0's
+    values; targets sin_gamma and radius [m] with turn ``direction``. Returns (w, ok), ok only for a
+    converged root inside the speed, angle and actuator box."""
+    free, rows = list(free), list(rows)
+    if len(free) != len(rows):
+        raise ModelError(f"a square Newton solve needs as many unknowns as equations, got {len(free)} and {len(rows)}")
     s = _solvers(model)
-    scale = _scales(model, guess[0], p)
-    fixed = np.concatenate([p, scale, u])
-    solver = s.glide_newton if kind == "glide" else s.spiral_newton
-    sol = np.array(solver(guess, fixed)).ravel()
-    ok = solver.stats().get("success", False) and np.all(np.isfinite(sol))
-    if kind == "glide":
-        w = np.concatenate([[sol[0], sol[1], 0, 0, sol[2], 0], u])
-    else:
-        w = np.concatenate([sol, u])
-    return w, bool(ok and _inside(model, w, p))
-
-
-def _newton_inverse_glide(model: GliderModel, w0: np.ndarray, free_index: list[int], gamma: float,
-                          p: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Square inverse glide by Newton from w0 (speed and the held controls fixed at w0's);
-    returns (w, ok) with ok only for a converged root inside the speed, angle and actuator box."""
-    s = _solvers(model)
-    n_u = len(model.input_names)
-    select = np.zeros((n_u, 2))
-    select[free_index, [0, 1]] = 1.0
-    u_held = w0[6:].copy()
-    u_held[free_index] = 0.0
-    fixed = np.concatenate([p, _scales(model, w0[0], p), [w0[0], math.sin(gamma)], u_held, select.ravel(order="F")])
-    z = np.array(s.glide_inverse_newton(np.concatenate([[w0[1], w0[4]], w0[6:][free_index]]), fixed)).ravel()
-    w = w0.copy()
-    w[1], w[4] = z[0], z[1]
-    w[6:][free_index] = z[2:]
-    ok = bool(s.glide_inverse_newton.stats().get("success", False) and np.all(np.isfinite(z)))
+    n_w, m = len(w0), (4 if kind == "glide" else 8)
+    select_vars = np.zeros((n_w, len(free)))
+    select_vars[free, range(len(free))] = 1.0
+    select_rows = np.zeros((len(rows), m))
+    select_rows[range(len(rows)), rows] = 1.0
+    base = np.array(w0, float)
+    base[free] = 0.0
+    goal = np.zeros(m)
+    goal[3 if kind == "glide" else 6] = sin_gamma
+    fixed = np.concatenate([p, _scales(model, w0[0], p), [radius, direction], base, select_vars.ravel(order="F"),
+                            select_rows.ravel(order="F"), goal])
+    solver = s.newton(kind, len(free))
+    z = np.array(solver(np.asarray(w0, float)[free], fixed)).ravel()
+    w = base.copy()
+    w[free] = z
+    ok = bool(solver.stats().get("success", False) and np.all(np.isfinite(z)))
     return w, ok and _inside(model, w, p)
+
+
+GLIDE_STATE_VARS = [0, 1, 4]  # V, alpha, theta of a wings-level glide
+SPIRAL_STATE_VARS = [0, 1, 2, 3, 4, 5]  # V, alpha, beta, phi, theta, Omega
+
+
+def _newton(model: GliderModel, kind: str, guess: np.ndarray, u: np.ndarray, p: np.ndarray):
+    """Forward problem (controls u given) by Newton from the guessed steady states; (w, ok)."""
+    if kind == "glide":
+        w0 = np.concatenate([[guess[0], guess[1], 0, 0, guess[2], 0], u])
+        return square_newton(model, "glide", w0, GLIDE_STATE_VARS, [0, 1, 2], p)
+    return square_newton(model, "spiral", np.concatenate([guess, u]), SPIRAL_STATE_VARS, list(range(6)), p)
 
 
 def _inside(model: GliderModel, w: np.ndarray, p: np.ndarray) -> bool:

@@ -11,7 +11,7 @@ from glider_casadi.dynamics import GliderModel, mass_properties
 from glider_casadi.errors import TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle, with_parameters
 from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, YAW_RATE_MAX
-from glider_casadi.trim.solvers import (_as_model, _check_controls, _controls_dict, _describe, _finish, _ipopt,
+from glider_casadi.trim.solvers import (square_newton, _as_model, _check_controls, _controls_dict, _describe, _finish, _ipopt,
                                         _ipopt_or_fail, _newton, _parameters, _solvers, _w_of)
 from glider_casadi.trim.glide import solve_steady_glide
 
@@ -137,11 +137,17 @@ def solve_steady_spiral(
             fixed_base[6 + i] = u_base[i]
     w_prev, reached = w_start, False
     best_radius, best_rate, best_input, ended = math.inf, 0.0, 0.0, ""
+    step_free = [i for i in range(6 + len(u_base)) if i not in fixed_base and i != 6 + k_turn]
+    gamma_rows = list(range(7))  # the six force rows and the flight-path angle
     for frac in np.linspace(1.0 / 24, 1.0, 24):
         fixed_step = {**fixed_base, 6 + k_turn: frac * limit}
-        w_step, status, _ = _ipopt(model, "spiral", np.concatenate([w_prev[:6], w_prev[6:]]), fixed_step, p,
-                                   flight_path_angle, None, float(direction), u_base, np.zeros(len(u_base)))
-        if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+        w_step, ok = square_newton(model, "spiral", _pinned(w_prev, fixed_step), step_free, gamma_rows, p,
+                                   sin_gamma=math.sin(flight_path_angle))
+        status = "Newton_Converged"
+        if not ok:  # IPOPT with the box as bounds decides whether the branch ends here
+            w_step, status, _ = _ipopt(model, "spiral", w_prev, fixed_step, p, flight_path_angle, None,
+                                       float(direction), u_base, np.zeros(len(u_base)))
+        if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"):
             ended = (f" (no steady spiral at this flight-path angle beyond {turn_input} = "
                      f"{math.degrees(best_input):.3g} deg: IPOPT {status})")
             break
@@ -165,8 +171,15 @@ def solve_steady_spiral(
             f"yaw rate {abs(yaw_rate):.4g} rad/s is beyond the {turn_input} range: the fastest turn at this "
             f"flight-path angle is {best_rate:.4g} rad/s{ended}")
     fixed = {**fixed_base, **({5: direction * abs(yaw_rate)} if yaw_rate is not None else {})}
-    w, status, iters = _ipopt_or_fail(model, "spiral", w_prev, fixed, p, flight_path_angle, turn_radius,
-                                      float(direction), u_base, np.zeros(len(u_base)))
+    final_free = [i for i in range(6 + len(u_base)) if i not in fixed]
+    w, ok = square_newton(model, "spiral", _pinned(w_prev, fixed), final_free,
+                          gamma_rows + ([7] if turn_radius is not None else []), p,
+                          sin_gamma=math.sin(flight_path_angle), radius=turn_radius or 0.0, direction=float(direction))
+    solver, status, iters = "newton", "Newton_Converged", 0
+    if not ok or np.sign(w[5]) != direction:
+        w, status, iters = _ipopt_or_fail(model, "spiral", w_prev, fixed, p, flight_path_angle, turn_radius,
+                                          float(direction), u_base, np.zeros(len(u_base)))
+        solver = "ipopt"
     if np.sign(w[5]) != direction:
         raise TrimFailedError(f"spiral solve converged to a turn in the wrong direction (yaw rate {w[5]:.4g} rad/s)",
                               status=status)
@@ -174,8 +187,16 @@ def solve_steady_spiral(
     targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
                                       ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
                     if v is not None})
-    return _finish(model, "spiral", w, p, status, iters, t0, "ipopt", extra=_paper_radius(model, w, p),
+    return _finish(model, "spiral", w, p, status, iters, t0, solver, extra=_paper_radius(model, w, p),
                    targets=targets)
+
+
+def _pinned(w: np.ndarray, fixed: dict[int, float]) -> np.ndarray:
+    """Copy of w with the entries ``fixed`` set."""
+    out = np.array(w, float)
+    for i, value in fixed.items():
+        out[i] = value
+    return out
 
 
 def _paper_radius(model: GliderModel, w: np.ndarray, p: np.ndarray) -> dict[str, float]:
