@@ -227,10 +227,13 @@ class GliderModel:
         The vehicle's numeric parameter vector; ``param_names`` names its entries.
     """
 
-    def __init__(self, vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True):
+    def __init__(self, vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True, compiled: bool = False):
         if symbolic not in ("SX", "MX"):
             raise ModelError(f"symbolic must be 'SX' or 'MX', got {symbolic!r}")
+        if not isinstance(compiled, bool):
+            raise ModelError(f"compiled must be True or False, got {compiled!r}")
         self.vehicle = vehicle
+        self.compiled = compiled
         self.symbolic = symbolic
         self.viscous = viscous
         self.state_names = STATE_NAMES
@@ -384,9 +387,12 @@ class GliderModel:
         return np.array(self.M(u, self.p if p is None else p))
 
 
-def build_model(vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True) -> GliderModel:
+def build_model(vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True, compiled: bool = False) -> GliderModel:
     """Build the CasADi 6-DOF model of ``vehicle`` (``symbolic`` 'SX' or 'MX').
 
-    ``viscous=False`` gives the ideal-fluid model (no lift, drag or damping).
+    ``viscous=False`` gives the ideal-fluid model (no lift, drag or damping). ``compiled=True``
+    generates and compiles the batched Newton kernels to C on first use (a few seconds each,
+    cached on disk, see :mod:`glider_casadi.trim.newton`); without a C compiler the interpreted
+    kernels are used and ``model.cache["compiled_fallback"]`` says why.
     """
-    return GliderModel(vehicle, symbolic=symbolic, viscous=viscous)
+    return GliderModel(vehicle, symbolic=symbolic, viscous=viscous, compiled=compiled)

@@ -153,8 +153,11 @@ def test_resume_after_keyboard_interrupt_equals_clean_run(model_of, base_sweep, 
     resumed = gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4,
                        checkpoint=path, resume=True, solve=interrupting)
     assert calls["n"] == 5 + 1 + 5  # chunk 0 was not recomputed: 5 points of chunks 1 and 2 after the retry
+    clean = gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4,
+                     solve=lambda model, **kwargs: solve_steady_glide(model, **kwargs))  # same chains, no interrupt
     for name in METRICS:
-        np.testing.assert_array_equal(resumed[name].values, base_sweep[name].values)
+        np.testing.assert_array_equal(resumed[name].values, clean[name].values)
+        np.testing.assert_allclose(resumed[name].values, base_sweep[name].values, rtol=1e-9, atol=1e-12)
     with pytest.raises(ModelError, match="exists: pass resume=True"):
         gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4, checkpoint=path)
     with pytest.raises(ModelError, match="different sweep"):

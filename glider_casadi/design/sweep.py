@@ -29,6 +29,8 @@ from glider_casadi.design.metrics import Metric, evaluate_metrics, resolve_metri
 from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
+from glider_casadi.trim.batch import solve_glide_batch
+from glider_casadi.trim.glide import glide_request
 from glider_casadi.vehicle import parameter_unit
 from glider_casadi.vehicles import dumps_vehicle, loads_vehicle
 
@@ -102,9 +104,7 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
     metrics = resolve_metrics(model, spec.kind, spec.metrics)
     solve = spec.solve or SOLVERS[spec.kind]
     op = dict(spec.operating_point)
-    trims: list[TrimPoint | None] = []
-    failures: list[str] = []
-    warm: TrimPoint | None = None
+    points = []
     for flat in indices:
         position = np.unravel_index(flat, spec.shape)
         p = base_p.copy()
@@ -114,11 +114,17 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
                 p[idx] = values[j]
             else:
                 targets[name] = values[j]
-        trim, message = _solve_point(model, solve, p, targets, warm)
-        trims.append(trim)
-        failures.append(message)
-        if trim is not None:
-            warm = trim
+        points.append((p, targets))
+    if spec.solve is None and spec.kind == "glide":
+        trims, failures = _glide_chunk(model, points)
+    else:
+        trims, failures, warm = [], [], None
+        for p, targets in points:
+            trim, message = _solve_point(model, solve, p, targets, warm)
+            trims.append(trim)
+            failures.append(message)
+            if trim is not None:
+                warm = trim
     solved = [t for t in trims if t is not None]
     values, metric_errors = evaluate_metrics(model, solved, metrics)
     out = np.full((len(indices), len(metrics)), np.nan)
@@ -127,6 +133,33 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
     for row, error in zip(rows, metric_errors):
         failures[row] = error.rstrip("; ")
     return k, out, failures
+
+
+def _glide_chunk(model: GliderModel, points: list[tuple[np.ndarray, dict]]):
+    """Glides of a chunk by the batched Newton (square requests), the rest one by one."""
+    requests, messages = [], []
+    for p, targets in points:
+        try:
+            model.vehicle_at(p)
+            request = glide_request(model, p, **targets)
+        except GliderError as exc:
+            requests.append(None)
+            messages.append(f"{type(exc).__name__}: {exc}")
+            continue
+        requests.append(request if request.square else None)
+        messages.append("" if request.square else "one by one")
+    results = solve_glide_batch(model, requests, np.array([p for p, _ in points]), [t for _, t in points])
+    trims, failures, warm = [], [], None
+    for (p, targets), result, message in zip(points, results, messages):
+        if message == "one by one":  # more free controls than equations: the single solver (IPOPT)
+            result, message = _solve_point(model, solve_steady_glide, p, targets, warm)
+        elif isinstance(result, GliderError):
+            result, message = None, f"{type(result).__name__}: {result}"
+        trims.append(result)
+        failures.append(message)
+        if result is not None:
+            warm = result
+    return trims, failures
 
 
 def _solve_point(model: GliderModel, solve: Solver, p: np.ndarray, targets: dict, warm: TrimPoint | None):

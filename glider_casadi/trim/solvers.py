@@ -14,8 +14,9 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model
-from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
+from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
+from glider_casadi.trim.newton import NewtonKernel, compile_function, newton_step_function
 from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
                                       SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, sink_rate_of,
                                       steady_state)
@@ -84,11 +85,11 @@ class _TrimSolvers:
         self.residual_raw = ca.Function("steady_residual_raw", [w, p], [model.F(x, u, p)])
         self._maps: dict[tuple[str, int], ca.Function] = {}
 
-    def newton(self, kind: str, k: int) -> ca.Function:
-        """Newton root-finder of a square problem with k unknowns z: the rows ``select_rows`` (k x m)
-        of g(w_base + select_vars z) - goal = 0 (g the glide or spiral equations), built once per
-        (kind, k). Inputs: z0, [p, scale, target, w_base, vec(select_vars), vec(select_rows), goal]."""
-        key = (kind, k)
+    def square_residual(self, kind: str, k: int) -> ca.Function:
+        """``(z, fixed) -> rows``: the rows ``select_rows`` (k x m) of g(w_base + select_vars z) - goal
+        (g the glide or spiral equations) for k unknowns z, with fixed = [p, scale, target, w_base,
+        vec(select_vars), vec(select_rows), goal] (see :func:`newton_fixed`); built once per (kind, k)."""
+        key = ("residual", kind, k)
         if key not in self._newtons:
             equations = self.equations[kind]
             n_w, m = equations.size1_in(0), equations.size1_out(0)
@@ -99,9 +100,29 @@ class _TrimSolvers:
             select_vars, select_rows = ca.SX.sym("select_vars", n_w, k), ca.SX.sym("select_rows", k, m)
             rows = select_rows @ (equations(w_base + select_vars @ z, p, scale, target) - goal)
             fixed = ca.vertcat(p, scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
-            residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
-            self._newtons[key] = ca.rootfinder(f"{kind}_newton_{k}", "newton", residual,
+            self._newtons[key] = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
+        return self._newtons[key]
+
+    def newton(self, kind: str, k: int) -> ca.Function:
+        """CasADi Newton root-finder of :meth:`square_residual` (single solves)."""
+        key = ("rootfinder", kind, k)
+        if key not in self._newtons:
+            self._newtons[key] = ca.rootfinder(f"{kind}_newton_{k}", "newton", self.square_residual(kind, k),
                                                {"abstol": 1e-14, "max_iter": 60, "error_on_fail": False})
+        return self._newtons[key]
+
+    def kernel(self, kind: str, k: int) -> NewtonKernel:
+        """Vectorised Newton kernel of :meth:`square_residual` (batches), compiled to C when the
+        model was built with ``compiled=True`` and a compiler exists (else interpreted)."""
+        key = ("kernel", kind, k)
+        if key not in self._newtons:
+            step = newton_step_function(f"{kind}_newton_step_{k}", self.square_residual(kind, k))
+            if self.model.compiled:
+                try:
+                    step = compile_function(step)
+                except GliderError as exc:
+                    self.model.cache["compiled_fallback"] = str(exc)
+            self._newtons[key] = NewtonKernel(step)
         return self._newtons[key]
 
     def mapped(self, name: str, n: int) -> ca.Function:
@@ -321,7 +342,21 @@ def square_newton(model: GliderModel, kind: str, w0: np.ndarray, free: list[int]
     free, rows = list(free), list(rows)
     if len(free) != len(rows):
         raise ModelError(f"a square Newton solve needs as many unknowns as equations, got {len(free)} and {len(rows)}")
-    s = _solvers(model)
+    z0, fixed, base = newton_fixed(model, kind, w0, free, rows, p, sin_gamma, radius, direction)
+    solver = _solvers(model).newton(kind, len(free))
+    z = np.array(solver(z0, fixed)).ravel()
+    w = base.copy()
+    w[free] = z
+    ok = bool(solver.stats().get("success", False) and np.all(np.isfinite(z)))
+    return w, ok and _inside(model, w, p)
+
+
+def newton_fixed(model: GliderModel, kind: str, w0: np.ndarray, free, rows, p: np.ndarray, sin_gamma: float = 0.0,
+                 radius: float = 0.0, direction: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Start z0, the ``fixed`` vector of :meth:`_TrimSolvers.square_residual` and the base w (free
+    entries zero) of a square problem: the ``rows`` of the ``kind`` equations solved for the
+    entries ``free`` of w."""
+    free, rows = list(free), list(rows)
     n_w, m = len(w0), (4 if kind == "glide" else 8)
     select_vars = np.zeros((n_w, len(free)))
     select_vars[free, range(len(free))] = 1.0
@@ -333,12 +368,7 @@ def square_newton(model: GliderModel, kind: str, w0: np.ndarray, free: list[int]
     goal[3 if kind == "glide" else 6] = sin_gamma
     fixed = np.concatenate([p, _scales(model, w0[0], p), [radius, direction], base, select_vars.ravel(order="F"),
                             select_rows.ravel(order="F"), goal])
-    solver = s.newton(kind, len(free))
-    z = np.array(solver(np.asarray(w0, float)[free], fixed)).ravel()
-    w = base.copy()
-    w[free] = z
-    ok = bool(solver.stats().get("success", False) and np.all(np.isfinite(z)))
-    return w, ok and _inside(model, w, p)
+    return np.asarray(w0, float)[free], fixed, base
 
 
 GLIDE_STATE_VARS = [0, 1, 4]  # V, alpha, theta of a wings-level glide

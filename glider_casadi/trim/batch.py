@@ -1,0 +1,123 @@
+"""Batched glides: many square glide problems solved together by one vectorised Newton.
+
+Each point is a :class:`GlideRequest` with its own parameter vector. Points are solved in
+rounds: a point whose nearest solved neighbour (in the given order) is known starts from that
+neighbour's solution; all such points of a round share one mapped Newton iteration with
+per-point convergence masks, and are accepted only by the same verification as a single trim.
+Points that do not converge in the batch are solved one by one (warm-started, then cold, so
+their failures carry the single solver's reason). The result depends only on the points and
+their order, never on how many processes run them.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from glider_casadi.dynamics import GliderModel
+from glider_casadi.errors import GliderError
+from glider_casadi.trim.glide import GlideRequest, solve_steady_glide
+from glider_casadi.trim.point import TrimPoint
+from glider_casadi.trim.solvers import _finish, _inside, _scales, _solvers, newton_fixed
+
+
+def solve_glide_batch(model: GliderModel, requests: list[GlideRequest | None], ps: np.ndarray,
+                      arguments: list[dict]) -> list[TrimPoint | GliderError | None]:
+    """Trims of the glide ``requests`` (None: skipped) under the rows of ``ps``; ``arguments``
+    are each point's keyword arguments of :func:`solve_steady_glide` (for the one-by-one
+    fallback). Returns per point a verified TrimPoint, the GliderError that refused it, or None
+    for a skipped point."""
+    n = len(requests)
+    results: list[TrimPoint | GliderError | None] = [None] * n
+    pending = [i for i in range(n) if requests[i] is not None]
+    if not pending:
+        return results
+    solved: dict[int, np.ndarray] = {}
+
+    def single(i: int, warm: TrimPoint | None) -> None:
+        try:
+            trim = solve_steady_glide(model, p=ps[i], warm_start=warm, **arguments[i])
+        except GliderError as exc:
+            if warm is None:
+                results[i] = exc
+                return
+            return single(i, None)
+        results[i] = trim
+        solved[i] = _w(trim)
+
+    single(pending.pop(0), None)  # the seed: one ordinary cold solve
+    while pending:
+        starts = {i: _nearest(i, solved) for i in pending}
+        batch = [i for i in pending if starts[i] is not None]
+        if not batch:
+            break
+        converged = _newton_round(model, requests, ps, batch, starts, solved)
+        for i in batch:
+            trim = converged.get(i)
+            if isinstance(trim, TrimPoint):
+                results[i] = trim
+                solved[i] = _w(trim)
+        remaining = [i for i in pending if i not in converged]
+        if len(remaining) == len(pending):
+            break
+        pending = remaining
+    for i in pending:  # one by one: warm from the nearest solved point, then cold
+        nearest = _nearest(i, solved)
+        single(i, results[nearest] if nearest is not None else None)
+    return results
+
+
+def _w(trim: TrimPoint) -> np.ndarray:
+    return np.concatenate([[trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate], trim.u])
+
+
+def _nearest(i: int, solved: dict[int, np.ndarray]) -> int | None:
+    """The solved point closest to i in order (earlier first on ties)."""
+    if not solved:
+        return None
+    return min(solved, key=lambda j: (abs(j - i), j > i))
+
+
+def _newton_round(model: GliderModel, requests, ps, batch, starts, solved) -> dict[int, TrimPoint]:
+    """One vectorised Newton over ``batch`` (grouped by problem size); the verified trims by point."""
+    t0 = time.perf_counter()
+    out: dict[int, TrimPoint] = {}
+    groups: dict[int, list[int]] = {}
+    for i in batch:
+        groups.setdefault(len(requests[i].free_vars), []).append(i)
+    s = _solvers(model)
+    for k, members in groups.items():
+        z0, fixed, bases = [], [], []
+        for i in members:
+            req = requests[i]
+            start = req.start(solved[starts[i]])
+            z, f, base = newton_fixed(model, "glide", start, req.free_vars, req.rows, ps[i], sin_gamma=req.sin_gamma)
+            z0.append(z)
+            fixed.append(f)
+            bases.append(base)
+        z, ok, iterations = s.kernel("glide", k).solve(np.array(z0).T, np.array(fixed).T)
+        accepted = []
+        for col, i in enumerate(members):
+            w = bases[col].copy()
+            w[list(requests[i].free_vars)] = z[:, col]
+            if ok[col] and _inside(model, w, ps[i]):
+                accepted.append((col, i, w))
+        if not accepted:
+            continue
+        ws = np.array([w for _, _, w in accepted]).T
+        pmat = np.array([ps[i] for _, i, _ in accepted]).T
+        scales = np.array([_scales(model, w[0], ps[i]) for _, i, w in accepted]).T
+        res, xs, derived = (np.array(v) for v in s.mapped("check", len(accepted))(ws, pmat, scales))
+        elapsed = (time.perf_counter() - t0) / max(len(batch), 1)
+        for j, (col, i, w) in enumerate(accepted):
+            try:
+                out[i] = _finish(model, "glide", w, ps[i], "Newton_Converged", int(iterations[col]),
+                                 time.perf_counter() - elapsed, "newton-batch", targets=requests[i].targets,
+                                 checked=(res[:, j], xs[:, j], derived[:, j]))
+            except GliderError:
+                continue  # left to the one-by-one solve, which classifies it
+    return out
+
+
+__all__ = ["solve_glide_batch"]

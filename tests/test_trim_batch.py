@@ -1,0 +1,90 @@
+"""Batched trims (vectorised Newton with per-point masks) and the compiled C path."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import glider_casadi as gc
+from glider_casadi.dynamics import build_model
+from glider_casadi.errors import GliderError
+from glider_casadi.trim.batch import solve_glide_batch
+from glider_casadi.trim.glide import glide_request
+from glider_casadi.trim.newton import NewtonKernel, compile_function, compiler, newton_step_function
+
+GAMMA = math.radians(-25.0)
+
+
+def test_kernel_solves_closed_form_roots_with_masks():
+    """x^2 = c, y = x^3 from x = y = 1: x = sqrt(c); a column with no real root (c < 0) fails alone."""
+    x, c = ca.SX.sym("x", 2), ca.SX.sym("c")
+    kernel = NewtonKernel(newton_step_function("toy", ca.Function("r", [x, c], [ca.vertcat(x[0] ** 2 - c,
+                                                                                          x[1] - x[0] ** 3)])))
+    cs = np.array([[1.0, 2.0, 9.0, -1.0]])
+    z, ok, iterations = kernel.solve(np.ones((2, 4)), cs)
+    assert ok.tolist() == [True, True, True, False]
+    np.testing.assert_allclose(z[0, :3], np.sqrt(cs[0, :3]), rtol=1e-14)
+    np.testing.assert_allclose(z[1, :3], np.sqrt(cs[0, :3]) ** 3, rtol=1e-13)
+    assert iterations[0] == 0 and iterations[2] > iterations[1]
+
+
+def _points(model, rng, n=12):
+    ps, args = [], []
+    for k in range(n):
+        p = model.p.copy()
+        p[model.param_index("wing.root_chord")] *= 1 + rng.uniform(-0.3, 0.3)
+        p[model.param_index("wing.taper")] = rng.uniform(0.3, 1.0)
+        ps.append(p)
+        gamma = math.radians(-3.0) if k == 5 else GAMMA + rng.uniform(-0.2, 0.2)  # k = 5: too shallow
+        args.append({"flight_path_angle": gamma, "speed": 0.3 + rng.uniform(-0.05, 0.05)})
+    args.append({"net_buoyancy": 0.1, "movable_mass_x": 0.02})  # a forward glide in the same batch
+    ps.append(model.p.copy())
+    return np.array(ps), args
+
+
+def test_batch_equals_single_solves_including_failures(model_of, rng):
+    model = model_of("utp-tapered")
+    ps, args = _points(model, rng)
+    requests = [glide_request(model, p, **a) for p, a in zip(ps, args)]
+    results = solve_glide_batch(model, requests, ps, args)
+    solvers = {r.solver for r in results if isinstance(r, gc.TrimPoint)}
+    assert "newton-batch" in solvers  # the vectorised path did the work
+    for result, p, a in zip(results, ps, args):
+        try:
+            single = gc.solve_steady_glide(model, p=p, **a)
+        except GliderError as exc:
+            assert isinstance(result, type(exc)) and str(result) == str(exc)
+            continue
+        assert isinstance(result, gc.TrimPoint), result
+        np.testing.assert_allclose(result.u, single.u, rtol=1e-9, atol=1e-13)
+        np.testing.assert_allclose(result.x, single.x, rtol=1e-9, atol=1e-13)
+        np.testing.assert_array_equal(result.p, p)
+        assert result.residual_norm <= gc.trim.RESIDUAL_TOL
+    assert isinstance(results[5], gc.errors.TrimInfeasibleError)
+
+
+@pytest.mark.skipif(compiler() is None, reason="no C compiler on this machine: the compiled path is not available")
+def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng):
+    monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))
+    interpreted = build_model(presets["utp-tapered"])
+    compiled = build_model(presets["utp-tapered"], compiled=True)
+    ps, args = _points(interpreted, rng, n=6)
+    requests = [glide_request(interpreted, p, **a) for p, a in zip(ps, args)]
+    a = solve_glide_batch(interpreted, requests, ps, args)
+    b = solve_glide_batch(compiled, requests, ps, args)
+    assert "compiled_fallback" not in compiled.cache
+    assert any(p.suffix == ".so" for p in tmp_path.iterdir())  # cached on disk
+    for x, y in zip(a, b):
+        if isinstance(x, gc.TrimPoint):
+            np.testing.assert_allclose(y.u, x.u, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(y.x, x.x, rtol=1e-12, atol=1e-15)
+        else:
+            assert type(x) is type(y)
+    step = compiled.cache["trim"].square_residual("glide", 4)
+    kernel = newton_step_function("check", step)
+    ext = compile_function(kernel)  # cached: no second compilation
+    z, fixed = np.full(4, 0.1), np.random.default_rng(3).uniform(0.1, 1.0, step.size1_in(1))
+    np.testing.assert_allclose(np.array(ext(z, fixed)[0]), np.array(kernel(z, fixed)[0]), rtol=1e-12, atol=1e-14)
