@@ -1,12 +1,14 @@
 """Nonlinear time responses with a CasADi integrator (CVODES), open and closed loop.
 
-Inputs are held constant over each output step (zero-order hold, step ``dt``); a closed-loop
-LQR law u = u_trim - K (x - x_trim) on the design's states is evaluated at every step and
-saturated at the actuator limits.
+Constant inputs and open-loop schedules are integrated in one integrator call per constant
+segment, with the output grid as the integrator's grid (no restart at every output). A feedback
+law (e.g. LQR u = u_trim - K (x - x_trim)) is held over each step ``dt`` (zero-order hold at the
+controller's rate: one call per hold interval) and saturated at the actuator limits.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -56,16 +58,21 @@ class SimulationResult:
         return np.linalg.norm(self.x[:, 6:9], axis=1)
 
 
-def _integrator(model: GliderModel, dt: float, rtol: float, atol: float) -> ca.Function:
-    key = ("integrator", dt, rtol, atol)
-    if key not in model.cache:
+def _integrator(model: GliderModel, dt: float, n: int, rtol: float, atol: float) -> ca.Function:
+    """CVODES from t = 0 with outputs at dt, 2 dt, ..., n dt (one call integrates a whole segment
+    of constant input), built once per (dt, n, tolerances)."""
+    key = ("integrator", dt, n, rtol, atol)
+    cache = model.cache.setdefault("integrators", {})
+    if key not in cache:
+        if len(cache) > 32:
+            cache.clear()
         x = ca.SX.sym("x", 12)
         u = ca.SX.sym("u", len(model.input_names))
         p = ca.SX.sym("p", len(model.param_names))
         dae = {"x": x, "p": ca.vertcat(u, p), "ode": model.f(x, u, p)}
-        model.cache[key] = ca.integrator("simulate", "cvodes", dae, 0.0, dt,
-                                         {"reltol": rtol, "abstol": atol, "max_num_steps": 100000})
-    return model.cache[key]
+        cache[key] = ca.integrator("simulate", "cvodes", dae, 0.0, list(dt * np.arange(1, n + 1)),
+                                   {"reltol": rtol, "abstol": atol, "max_num_steps": 100000})
+    return cache[key]
 
 
 @dataclass(frozen=True)
@@ -100,25 +107,36 @@ def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint | None = None
                        tuple(model.input_names.index(n) for n in lin.input_names))
 
 
-def input_schedule(model: GliderModel, base_u, changes: list[tuple[float, dict[str, float]]]
-                   ) -> Callable[[float, np.ndarray], np.ndarray]:
+@dataclass(frozen=True)
+class InputSchedule:
+    """Open-loop piecewise-constant inputs: ``base`` until the first change time, then each
+    change's inputs from its time on. :func:`simulate` integrates each constant segment in one
+    integrator call (changes take effect at the first output time at or after them)."""
+
+    base: np.ndarray
+    times: tuple[float, ...]
+    inputs: tuple[np.ndarray, ...]
+
+    def __call__(self, t: float, x: np.ndarray | None = None) -> np.ndarray:
+        u = self.base
+        for t_step, u_step in zip(self.times, self.inputs):
+            if t >= t_step - 1e-12:
+                u = u_step
+        return u.copy()
+
+
+def input_schedule(model: GliderModel, base_u, changes: list[tuple[float, dict[str, float]]]) -> InputSchedule:
     """Open-loop schedule: ``base_u`` until the first change; each ``(t, {name: value})`` sets the
     named inputs from time t [s] on (steps). Use as ``simulate(..., control=input_schedule(...))``."""
-    base = np.asarray(base_u, float).copy()
-    steps = sorted(changes, key=lambda c: c[0])
-    for _, values in steps:
-        for name in values:
-            model.input_index(name)
-
-    def law(t: float, x: np.ndarray) -> np.ndarray:
-        u = base.copy()
-        for t_step, values in steps:
-            if t >= t_step - 1e-12:
-                for name, value in values.items():
-                    u[model.input_index(name)] = value
-        return u
-
-    return law
+    u = np.asarray(base_u, float).copy()
+    times, inputs = [], []
+    for t_step, values in sorted(changes, key=lambda c: c[0]):
+        u = u.copy()
+        for name, value in values.items():
+            u[model.input_index(name)] = value
+        times.append(float(t_step))
+        inputs.append(u)
+    return InputSchedule(np.asarray(base_u, float).copy(), tuple(times), tuple(inputs))
 
 
 def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, u=None,
@@ -153,22 +171,36 @@ def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, 
     except GliderError as exc:
         raise SimulationError(str(exc)) from None
     steps = int(round(t_final / dt))
-    sim = _integrator(model, dt, rtol, atol)
     lo, hi = model.input_bounds(p)
     xs = np.zeros((steps + 1, 12))
     us = np.zeros((steps + 1, len(model.input_names)))
     xs[0] = x0
-    for k in range(steps + 1):
+
+    def inputs_at(k: int) -> np.ndarray:
         uk = np.asarray(control(k * dt, xs[k]) if control is not None else u, float)
         if uk.shape != (n_u,):
             raise SimulationError(f"inputs must have {n_u} entries {model.input_names}, got shape {uk.shape}")
-        us[k] = np.clip(uk, lo, hi) if saturate else uk
-        if k == steps:
-            break
+        return np.clip(uk, lo, hi) if saturate else uk
+
+    # segments of constant input: the whole run, the schedule's pieces, or each dt (feedback)
+    if control is None:
+        bounds = [0, steps]
+    elif isinstance(control, InputSchedule):
+        changes = sorted({min(steps, max(0, math.ceil(t / dt - 1e-9))) for t in control.times})
+        bounds = sorted({0, steps, *changes})
+    else:
+        bounds = list(range(steps + 1))
+    for start, stop in zip(bounds[:-1], bounds[1:]):
+        us[start:stop] = inputs_at(start)
+        sim = _integrator(model, dt, stop - start, rtol, atol)
         try:
-            xs[k + 1] = np.array(sim(x0=xs[k], p=np.concatenate([us[k], p]))["xf"]).ravel()
+            out = np.array(sim(x0=xs[start], p=np.concatenate([us[start], p]))["xf"]).T
         except RuntimeError as exc:
-            raise SimulationError(f"integration failed at t = {k * dt:.3g} s: {str(exc).splitlines()[0]}") from None
-        if not np.all(np.isfinite(xs[k + 1])):
-            raise SimulationError(f"non-finite state at t = {(k + 1) * dt:.3g} s")
+            raise SimulationError(f"integration failed after t = {start * dt:.3g} s: "
+                                  f"{str(exc).splitlines()[0]}") from None
+        xs[start + 1:stop + 1] = out
+        if not np.all(np.isfinite(out)):
+            bad = start + 1 + int(np.argmax(~np.all(np.isfinite(out), axis=1)))
+            raise SimulationError(f"non-finite state at t = {bad * dt:.3g} s")
+    us[steps] = inputs_at(steps)
     return SimulationResult(np.arange(steps + 1) * dt, xs, us, STATE_NAMES, tuple(model.input_names), p)
