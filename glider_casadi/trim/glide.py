@@ -75,17 +75,20 @@ def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, control
     return np.concatenate([[speed, alpha, 0, 0, theta, 0], guess_u])
 
 
-def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Initial guess of a forward glide: the polar point whose pitch moment balances."""
+def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray, coarse: bool = False) -> np.ndarray:
+    """Initial guess of a forward glide: the polar point whose pitch moment balances; raises
+    TrimInfeasibleError when none does. ``coarse``: a cheap 25-point polar and one speed update
+    (provisional verdicts: the caller re-decides them on the full polar)."""
     controls = _controls_dict(model, u)
     m0 = controls["net_buoyancy"]
     if m0 == 0:
         raise TrimInfeasibleError("net buoyancy 0 kg gives no steady glide (a buoyancy glider needs "
                                   "m0 != 0; positive dives, negative climbs)")
-    polar = glide_polar(model, controls, p=p)
+    a_max = model.value("max_angle_of_attack", p)
+    polar = glide_polar(model, controls, np.linspace(-a_max, a_max, COARSE_POLAR_POINTS) if coarse else None, p=p)
     idx = _small_alpha_branch(polar, dive=m0 > 0)
     speed = np.sqrt(abs(m0) * model.value("gravity", p) / np.hypot(polar.lift[idx], polar.drag[idx]))
-    for _ in range(2):  # the force per V^2 depends weakly on V through the Reynolds numbers
+    for _ in range(1 if coarse else 2):  # the force per V^2 depends weakly on V through the Reynolds numbers
         at_speed = glide_polar(model, controls, polar.alpha[idx], p=p, speed=speed)
         speed = np.sqrt(abs(m0) * model.value("gravity", p) / np.hypot(at_speed.lift, at_speed.drag))
     theta = polar.alpha[idx] + at_speed.flight_path_angle
@@ -234,9 +237,16 @@ def solve_steady_glide(
                                           weights)
         return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=req.targets)
     u = req.u_ref
-    w0 = _glide_guess_forward(model, u, p) if warm_start is None else np.concatenate([_w_of(warm_start)[:6], u])
-    w, ok = _newton(model, "glide", w0[[0, 1, 4]], u, p)
-    if not ok and warm_start is not None:
+    w0 = np.concatenate([_w_of(warm_start)[:6], u]) if warm_start is not None else None
+    if w0 is None:  # cheap first: a coarse polar guess
+        try:
+            w0 = _glide_guess_forward(model, u, p, coarse=True)
+        except TrimInfeasibleError:
+            w0 = None  # decided again on the full polar below
+    ok = False
+    if w0 is not None:
+        w, ok = _newton(model, "glide", w0[[0, 1, 4]], u, p)
+    if not ok:
         w0 = _glide_guess_forward(model, u, p)
         w, ok = _newton(model, "glide", w0[[0, 1, 4]], u, p)
     status, iters, solver = "Newton_Converged", 0, "newton"
