@@ -13,9 +13,9 @@ import time
 import casadi as ca
 import numpy as np
 
-from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model
+from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, mass_properties
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
-from glider_casadi.vehicle import Vehicle
+from glider_casadi.vehicle import Vehicle, with_parameters
 from glider_casadi.trim.newton import NewtonKernel, compile_function, newton_step_function
 from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
                                       SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, sink_rate_of,
@@ -55,6 +55,13 @@ class _TrimSolvers:
         self.x_of = ca.Function("steady_x", [w], [x])
         self.residual = ca.Function("steady_residual", [w, p, scale], [residual])
         self.derived = ca.Function("steady_derived", [w], [sink, h_speed, -sink / speed])
+        # the seed paper's turn-radius estimate m V^2 / L (lift of tau_hyd, rigid-body mass)
+        tau = model.terms(x, u, p)[0]
+        controls = dict(zip(model.input_names, ca.vertsplit(u)))
+        props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
+                                controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
+        self.paper_terms = ca.Function("paper_terms", [w, p], [tau[0] * ca.sin(w[1]) - tau[2] * ca.cos(w[1]),
+                                                               props.mass])
         # everything the acceptance test needs, in one call
         self.check = ca.Function("steady_check", [w, p, scale], [residual, x, ca.vertcat(sink, h_speed, -sink / speed)],
                                  ["w", "p", "scale"], ["residual", "x", "derived"])

@@ -7,9 +7,9 @@ import time
 
 import numpy as np
 
-from glider_casadi.dynamics import GliderModel, mass_properties
+from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import TrimFailedError, TrimInfeasibleError
-from glider_casadi.vehicle import Vehicle, with_parameters
+from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, YAW_RATE_MAX
 from glider_casadi.trim.solvers import (square_newton, _as_model, _check_controls, _controls_dict, _describe, _finish, _ipopt,
                                         _ipopt_or_fail, _newton, _parameters, _solvers, _w_of)
@@ -86,6 +86,10 @@ def solve_steady_spiral(
                                       "an inverse spiral needs turn_radius or yaw_rate and flight_path_angle")
         u = model.input_vector(**given)
         if warm_start is not None and warm_start.kind == "spiral":
+            w, ok = _newton(model, "spiral", _w_of(warm_start)[:6], u, p)  # straight from the neighbour
+            if ok:
+                return _finish(model, "spiral", w, p, "Newton_Converged", 1, t0, "newton",
+                               extra=_paper_radius(model, w, p))
             try:
                 w, steps = _continue_spiral(model, _w_of(warm_start), u, p, steps=2)
                 return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation",
@@ -201,13 +205,5 @@ def _pinned(w: np.ndarray, fixed: dict[int, float]) -> np.ndarray:
 
 def _paper_radius(model: GliderModel, w: np.ndarray, p: np.ndarray) -> dict[str, float]:
     """The seed paper's R = m V^2 / L beside the true radius (physics.md §7; not a valid estimate)."""
-    s = _solvers(model)
-    x = np.array(s.x_of(w)).ravel()
-    tau = np.array(model.terms(x, w[6:], p)[0]).ravel()
-    alpha = w[1]
-    lift = tau[0] * math.sin(alpha) - tau[2] * math.cos(alpha)
-    controls = _controls_dict(model, w[6:])
-    props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
-                            controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
-    mass = float(props.mass)
-    return {"paper_turn_radius_m": float(mass * w[0] ** 2 / lift) if lift != 0 else None, "lift_n": float(lift)}
+    lift, mass = (float(v) for v in _solvers(model).paper_terms(w, p))
+    return {"paper_turn_radius_m": float(mass * w[0] ** 2 / lift) if lift != 0 else None, "lift_n": lift}
