@@ -71,12 +71,12 @@ class _TrimSolvers:
                 "ipopt.constr_viol_tol": 1e-12, "ipopt.max_iter": 300,
                 "ipopt.fixed_variable_treatment": "make_parameter", "ipopt.sb": "yes"}
         glide_g = ca.vertcat(residual[list(LONGITUDINAL_ROWS)], -sink / speed)
-        self.glide_nlp = ca.nlpsol("glide_trim", "ipopt",
-                                   {"x": w, "p": params, "f": objective, "g": glide_g}, opts)
         radius_row = h_speed - target[0] * target[1] * w[5]
         spiral_g = ca.vertcat(residual, -sink / speed, radius_row)
-        self.spiral_nlp = ca.nlpsol("spiral_trim", "ipopt",
-                                    {"x": w, "p": params, "f": objective, "g": spiral_g}, opts)
+        # IPOPT problems, built on first use (most trims are square and never need them)
+        self._nlp_specs = {"glide": {"x": w, "p": params, "f": objective, "g": glide_g},
+                           "spiral": {"x": w, "p": params, "f": objective, "g": spiral_g}}
+        self._nlp_options = opts
         # the equations g(w) of each kind, for the square Newton solves (rows chosen per problem)
         self.equations = {
             "glide": ca.Function("glide_equations", [w, p, scale, target], [glide_g]),
@@ -91,6 +91,13 @@ class _TrimSolvers:
         self.polar = ca.Function("polar", [alpha, u_sym, p, v_polar], [(tau + cor) / v_polar**2])
         self.residual_raw = ca.Function("steady_residual_raw", [w, p], [model.F(x, u, p)])
         self._maps: dict[tuple[str, int], ca.Function] = {}
+
+    def nlp(self, kind: str) -> ca.Function:
+        """The IPOPT trim NLP of a glide or spiral (fixed variables through their bounds)."""
+        key = ("nlp", kind)
+        if key not in self._newtons:
+            self._newtons[key] = ca.nlpsol(f"{kind}_trim", "ipopt", self._nlp_specs[kind], self._nlp_options)
+        return self._newtons[key]
 
     def square_residual(self, kind: str, k: int) -> ca.Function:
         """``(z, fixed) -> rows``: the rows ``select_rows`` (k x m) of g(w_base + select_vars z) - goal
@@ -325,7 +332,7 @@ def _ipopt(model: GliderModel, kind: str, w0: np.ndarray, fixed: dict[int, float
         lbg[n_f] = ubg[n_f] = math.sin(gamma)
     if kind == "spiral" and radius is None:
         lbg[-1], ubg[-1] = -np.inf, np.inf
-    nlp = s.glide_nlp if kind == "glide" else s.spiral_nlp
+    nlp = s.nlp(kind)
     sol = nlp(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
     stats = nlp.stats()
     return np.array(sol["x"]).ravel(), stats.get("return_status", "unknown"), int(stats.get("iter_count", 0))
