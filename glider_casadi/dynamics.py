@@ -239,6 +239,7 @@ class GliderModel:
         self.state_names = STATE_NAMES
         self.input_names = input_names(vehicle)
         self.param_names = tuple(vehicle_mod.parameter_names(vehicle))
+        self._param_position = {name: i for i, name in enumerate(self.param_names)}
         # solvers built on this model by trim/linearize, reused across calls
         self.cache: dict[str, Any] = {}
         self.p = vehicle_mod.parameter_values(vehicle)
@@ -275,9 +276,10 @@ class GliderModel:
 
     def param_index(self, name: str) -> int:
         """Index of a parameter by dotted name (e.g. 'wing.root_chord')."""
-        if name not in self.param_names:
+        index = self._param_position.get(name)
+        if index is None:
             raise ModelError(f"parameter {name!r} is not in this model; see model.param_names")
-        return self.param_names.index(name)
+        return index
 
     def state_vector(self, **values: float) -> np.ndarray:
         """12-vector from named states; unnamed states are 0."""

@@ -576,11 +576,11 @@ def test_solvers_are_built_once_per_model():
     assert "trim" not in model.cache
     first = solve_steady_glide(model, flight_path_angle=DEG(-25.0), speed=0.3)
     cached = model.cache["trim"]
-    nlp, newton = cached.nlp("glide"), cached.newton("glide", 4)
+    nlp, newton = cached.nlp("glide"), cached.kernel("glide", 4)
     second = solve_steady_glide(model, flight_path_angle=DEG(-30.0), speed=0.25)
     solve_steady_spiral(model, net_buoyancy=first.control("net_buoyancy"), roll_mass_angle=0.1)
     assert model.cache["trim"] is cached
-    assert model.cache["trim"].nlp("glide") is nlp and model.cache["trim"].newton("glide", 4) is newton
+    assert model.cache["trim"].nlp("glide") is nlp and model.cache["trim"].kernel("glide", 4) is newton
     check_trim(model, second)
 
 

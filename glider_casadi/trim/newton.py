@@ -40,11 +40,44 @@ def newton_step_function(name: str, residual: ca.Function) -> ca.Function:
                        ["z", "fixed"], ["z_next", "residual"])
 
 
+class BufferedFunction:
+    """Low-overhead calls of a dense CasADi Function through its evaluation buffer (a few
+    microseconds instead of tens per call); one buffer per thread, so it is safe to share."""
+
+    def __init__(self, function: ca.Function):
+        self.function = function
+        self._local = threading.local()
+
+    def _state(self):
+        state = getattr(self._local, "state", None)
+        if state is None:
+            f = self.function
+            buffer, evaluate = f.buffer()
+            args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+            results = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+            for i, a in enumerate(args):
+                buffer.set_arg(i, memoryview(a))
+            for i, r in enumerate(results):
+                buffer.set_res(i, memoryview(r))
+            state = self._local.state = (buffer, evaluate, args, results)
+        return state
+
+    def __call__(self, *inputs) -> list[np.ndarray]:
+        """Outputs (copies, flattened column-major) for dense inputs."""
+        _, evaluate, args, results = self._state()
+        for arg, value in zip(args, inputs):
+            arg[:] = np.ravel(value, order="F")
+        evaluate()
+        return [r.copy() for r in results]
+
+
 class NewtonKernel:
-    """Batched Newton on one step Function (interpreted or compiled); maps cached per batch size."""
+    """Newton on one step Function (interpreted or compiled): single columns through the
+    evaluation buffer, batches through maps cached per batch size."""
 
     def __init__(self, step: ca.Function):
         self.step = step
+        self.single = BufferedFunction(step)
         self._maps: dict[int, ca.Function] = {}
         self._lock = threading.Lock()
 
@@ -55,6 +88,21 @@ class NewtonKernel:
                     self._maps.clear()
                 self._maps[n] = self.step if n == 1 else self.step.map(n)
             return self._maps[n]
+
+    def solve_one(self, z0: np.ndarray, fixed: np.ndarray, max_iter: int = MAX_ITER) -> tuple[np.ndarray, bool, int]:
+        """Newton from one start z0 (k,) with parameters ``fixed``: (z, converged, iterations)."""
+        z = np.array(z0, dtype=float)
+        for iteration in range(max_iter):
+            z_next, norm = self.single(z, fixed)
+            if norm[0] <= RESIDUAL_STOP:
+                return z, True, iteration
+            if not np.isfinite(z_next).all():
+                return z, False, iteration
+            tiny = np.abs(z_next - z).max() <= STEP_STOP * (1 + np.abs(z).max())
+            z = z_next
+            if tiny:
+                return z, True, iteration + 1
+        return z, False, max_iter
 
     def solve(self, z0: np.ndarray, fixed: np.ndarray, max_iter: int = MAX_ITER
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -73,8 +121,12 @@ class NewtonKernel:
             active = np.where(~done)[0]
             if active.size == 0:
                 break
-            z_next, norm = self._mapped(active.size)(z[:, active], fixed[:, active])
-            z_next, norm = np.array(z_next).reshape(z.shape[0], -1), np.array(norm).ravel()
+            if active.size == 1:
+                z_next, norm = self.single(z[:, active[0]], fixed[:, active[0]])
+                z_next, norm = z_next.reshape(-1, 1), norm
+            else:
+                z_next, norm = self._mapped(active.size)(z[:, active], fixed[:, active])
+                z_next, norm = np.array(z_next).reshape(z.shape[0], -1), np.array(norm).ravel()
             small = norm <= RESIDUAL_STOP
             ok[active[small]] = done[active[small]] = True
             moving = active[~small]

@@ -16,7 +16,7 @@ import numpy as np
 from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, mass_properties
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle, with_parameters
-from glider_casadi.trim.newton import NewtonKernel, compile_function, newton_step_function
+from glider_casadi.trim.newton import BufferedFunction, NewtonKernel, compile_function, newton_step_function
 from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
                                       SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, sink_rate_of,
                                       steady_state)
@@ -117,26 +117,32 @@ class _TrimSolvers:
             self._newtons[key] = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
         return self._newtons[key]
 
-    def newton(self, kind: str, k: int) -> ca.Function:
-        """CasADi Newton root-finder of :meth:`square_residual` (single solves)."""
-        key = ("rootfinder", kind, k)
-        if key not in self._newtons:
-            self._newtons[key] = ca.rootfinder(f"{kind}_newton_{k}", "newton", self.square_residual(kind, k),
-                                               {"abstol": 1e-14, "max_iter": 60, "error_on_fail": False})
-        return self._newtons[key]
-
     def kernel(self, kind: str, k: int) -> NewtonKernel:
-        """Vectorised Newton kernel of :meth:`square_residual` (batches), compiled to C when the
-        model was built with ``compiled=True`` and a compiler exists (else interpreted)."""
+        """Newton kernel of :meth:`square_residual` (single solves and batches), compiled to C
+        when the model was built with ``compiled=True`` and a compiler exists (else interpreted)."""
         key = ("kernel", kind, k)
         if key not in self._newtons:
-            step = newton_step_function(f"{kind}_newton_step_{k}", self.square_residual(kind, k))
-            if self.model.compiled:
-                try:
-                    step = compile_function(step)
-                except GliderError as exc:
-                    self.model.cache["compiled_fallback"] = str(exc)
-            self._newtons[key] = NewtonKernel(step)
+            self._newtons[key] = NewtonKernel(self.compiled(
+                newton_step_function(f"{kind}_newton_step_{k}", self.square_residual(kind, k))))
+        return self._newtons[key]
+
+    def compiled(self, function: ca.Function) -> ca.Function:
+        """``function`` compiled to C if the model asks for it and it can be (else itself; the
+        reason is kept in ``model.cache['compiled_fallback']``)."""
+        if not self.model.compiled:
+            return function
+        try:
+            return compile_function(function)
+        except GliderError as exc:
+            self.model.cache["compiled_fallback"] = str(exc)
+            return function
+
+    @property
+    def fast_check(self) -> BufferedFunction:
+        """The fused check function through its buffer (compiled when asked for)."""
+        key = ("fast_check",)
+        if key not in self._newtons:
+            self._newtons[key] = BufferedFunction(self.compiled(self.check))
         return self._newtons[key]
 
     def mapped(self, name: str, n: int) -> ca.Function:
@@ -255,7 +261,7 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     ``checked``: the outputs of the fused check function at (w, p) when already evaluated
     (batches)."""
     if checked is None:
-        checked = _solvers(model).check(w, p, _scales(model, w[0], p))
+        checked = _solvers(model).fast_check(w, p, _scales(model, w[0], p))
     res, x, derived = (np.array(v, dtype=float).ravel() for v in checked)
     norm = float(np.linalg.norm(res))
     if not np.all(np.isfinite(res)) or norm > RESIDUAL_TOL:
@@ -357,12 +363,10 @@ def square_newton(model: GliderModel, kind: str, w0: np.ndarray, free: list[int]
     if len(free) != len(rows):
         raise ModelError(f"a square Newton solve needs as many unknowns as equations, got {len(free)} and {len(rows)}")
     z0, fixed, base = newton_fixed(model, kind, w0, free, rows, p, sin_gamma, radius, direction)
-    solver = _solvers(model).newton(kind, len(free))
-    z = np.array(solver(z0, fixed)).ravel()
+    z, converged, _ = _solvers(model).kernel(kind, len(free)).solve_one(z0, fixed)
     w = base.copy()
     w[free] = z
-    ok = bool(solver.stats().get("success", False) and np.all(np.isfinite(z)))
-    return w, ok and _inside(model, w, p)
+    return w, converged and _inside(model, w, p)
 
 
 def newton_fixed(model: GliderModel, kind: str, w0: np.ndarray, free, rows, p: np.ndarray, sin_gamma: float = 0.0,
