@@ -91,6 +91,11 @@ def sweep_grid(settings: Settings) -> list[dict]:
     name = f"sweep-{n * n}-glides [utp-tapered]"
     rows = compare(name, settings, project, [baseline], TRIM_ACCURACY)
     rows[0]["note"] = f"{n * n / rows[0]['project']:.0f} points/s on one core (batched), per sweep CPU time"
+    compiled = gc.build_model(gc.load_vehicle("utp-tapered"), compiled=True)
+    project = Candidate("project", lambda: gc.sweep(compiled, grid, operating_point=OPERATING_POINT, metrics=metrics,
+                                                    progress=False), lambda ds, _: _sweep_accuracy(ds))
+    rows += compare(f"sweep-{n * n}-glides [compiled, utp-tapered]", settings, project, [baseline], TRIM_ACCURACY)
+    rows[-1]["note"] = f"{n * n / rows[-1]['project']:.0f} points/s on one core (batched, compiled kernels)"
     serial, forked = measure(settings, [
         Candidate("serial", lambda: gc.sweep(model, grid, operating_point=OPERATING_POINT, metrics=metrics,
                                              progress=False, chunk_size=max(1, n * n // 8))),

@@ -50,11 +50,12 @@ def glide_inverse(settings: Settings) -> list[dict]:
                                 GLIDE_ROWS, flight_path_angle=FLIGHT_PATH_ANGLE)
         for label, warm, baseline, w0 in (("cold", None, "scipy-fsolve", problem.held),
                                           ("warm", p.neighbour_glide, "scipy-fsolve-warm", w_of(p.neighbour_glide))):
-            project = Candidate("project", lambda: gc.solve_steady_glide(
-                p.model, flight_path_angle=FLIGHT_PATH_ANGLE, speed=p.speed, warm_start=warm),
-                lambda t, _: p.trim_accuracy(t, FLIGHT_PATH_ANGLE))
-            rows += compare(f"glide-inverse-{label} [{name}]", settings, project,
-                            [_fsolve_candidate(baseline, problem, w0)], TRIM_ACCURACY)
+            for variant, model in (("", p.model), ("compiled, ", p.compiled_model)):
+                project = Candidate("project", lambda: gc.solve_steady_glide(
+                    model, flight_path_angle=FLIGHT_PATH_ANGLE, speed=p.speed, warm_start=warm),
+                    lambda t, _: p.trim_accuracy(t, FLIGHT_PATH_ANGLE))
+                rows += compare(f"glide-inverse-{label} [{variant}{name}]", settings, project,
+                                [_fsolve_candidate(baseline, problem, w0)], TRIM_ACCURACY)
     return rows
 
 

@@ -90,6 +90,12 @@ class Preset:
         return np.concatenate([steady, self.model.input_vector(**(controls or {}))])
 
     @functools.cached_property
+    def compiled_model(self) -> gc.GliderModel:
+        """The same vehicle built with ``compiled=True`` (C kernels, compiled on first use and
+        cached on disk; the interpreted ones when there is no compiler)."""
+        return gc.build_model(gc.load_vehicle(self.name), compiled=True)
+
+    @functools.cached_property
     def iosys(self) -> control.NonlinearIOSystem:
         """python-control system xdot = model.f(x, u, p) (12 states, the model's inputs, no outputs)."""
         return control.nlsys(lambda t, x, u, params: self.model.xdot(x, u), None, states=12,

@@ -176,6 +176,25 @@ def glide_request(model: GliderModel, p: np.ndarray, *, flight_path_angle: float
                         {"flight_path_angle": flight_path_angle, "speed": speed})
 
 
+NAIVE_ALPHA = math.radians(2.0)  # [rad] angle of attack of the naive start of inverse glides
+
+
+def _naive_inverse_start(req: GlideRequest, gamma: float) -> np.ndarray:
+    """Small-angle start: alpha = 2 deg towards the glide, theta = gamma + alpha, held controls."""
+    alpha = math.copysign(NAIVE_ALPHA, -gamma)
+    return np.concatenate([[req.speed, alpha, 0, 0, gamma + alpha, 0], req.u_ref])
+
+
+def _on_small_alpha_branch(model: GliderModel, w: np.ndarray, p: np.ndarray) -> bool:
+    """Whether a glide lies on the branch from alpha = 0 to the best L/D (|gamma| falls as |alpha|
+    grows), the branch the polar-based solves select; the other root of the same gamma is beyond
+    the best L/D."""
+    controls = _controls_dict(model, w[6:])
+    step = 1e-4 * math.copysign(1.0, w[1])
+    local = glide_polar(model, controls, np.array([w[1] - step, w[1] + step]), p=p, speed=w[0])
+    return bool(abs(local.flight_path_angle[1]) < abs(local.flight_path_angle[0]))
+
+
 def solve_steady_glide(
     vehicle_or_model: Vehicle | GliderModel,
     *,
@@ -215,7 +234,12 @@ def solve_steady_glide(
                         movable_mass_x=movable_mass_x, elevator=elevator, free=free)
     if req.inverse:
         w0 = _w_of(warm_start) if warm_start is not None else None
-        if w0 is None and req.square:  # cheap first: a coarse polar guess and Newton
+        if w0 is None and req.square:  # cheapest first: Newton from a naive small-angle start
+            w, ok = square_newton(model, "glide", _naive_inverse_start(req, flight_path_angle), req.free_vars,
+                                  req.rows, p, sin_gamma=req.sin_gamma)
+            if ok and _on_small_alpha_branch(model, w, p):
+                return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=req.targets)
+        if w0 is None and req.square:  # then a coarse polar guess and Newton
             try:
                 w0 = _glide_guess_inverse(model, flight_path_angle, speed, req.held, req.free_set, p, coarse=True)
             except TrimInfeasibleError:
