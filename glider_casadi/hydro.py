@@ -28,6 +28,7 @@ import numpy as np
 
 from glider_casadi import geometry
 from glider_casadi.frames import body_from_flow, flow_angles, skew
+from glider_casadi.sections import section_polar
 from glider_casadi.vehicle import LiftingSurface, Vehicle, section_thickness
 
 # regularisation of |v| in divisions [m/s]; changes forces by O(1e-18) relative at glide speeds
@@ -129,7 +130,9 @@ class SurfaceCoefficients:
     the hull between the exposed roots (a_ref S - a_panel S_exp, acting on the centreline);
     profile_drag [-] on the MAC (for reporting; the force model evaluates each strip at its own
     chord); oswald [-]; added_mass_factor K3D [-]; control_effectiveness tau [-];
-    reynolds [-] at the reference speed on the MAC.
+    reynolds [-] at the reference speed on the MAC; effective_angle_factor [-]: the finite-wing
+    slope over the section slope (thin-airfoil, no viscous factor), the lifting-line ratio of
+    the angle a section of the finite wing sees to the geometric angle (used with polars).
     """
 
     area: Any
@@ -145,6 +148,7 @@ class SurfaceCoefficients:
     added_mass_factor: Any
     control_effectiveness: Any
     reynolds: Any
+    effective_angle_factor: Any
 
 
 def surface_coefficients(vehicle: Vehicle, surface: LiftingSurface, vertical: bool) -> SurfaceCoefficients:
@@ -177,6 +181,8 @@ def surface_coefficients(vehicle: Vehicle, surface: LiftingSurface, vertical: bo
         added_mass_factor=finite_span_added_mass_factor(aspect),
         control_effectiveness=flap_effectiveness(surface.control_chord_fraction),
         reynolds=vehicle.reference_speed * mac / vehicle.kinematic_viscosity,
+        effective_angle_factor=datcom_lift_slope(section_lift_slope(t, 1.0), aspect, sweep_t)
+        / section_lift_slope(t, 1.0),
     )
 
 
@@ -256,11 +262,23 @@ def _lift_area(panel_slope_area, v_x, v_n, shift, speed):
     return la_v / speed, la_v
 
 
+def _polar_lift_area(polar_info, v_x, v_n, shift, speed):
+    """Lift and profile-drag areas [m^2] of a strip with a section polar: C_l and C_d at the
+    effective angle factor x (alpha + shift) and the strip's chord Reynolds number, times c ds."""
+    polar, chord_area, factor, reynolds, drag_factor = polar_info
+    alpha_eff = factor * (ca.atan2(v_n, v_x) + shift)
+    la = polar.cl(alpha_eff, reynolds) * chord_area
+    return la, la * speed, drag_factor * polar.cd(alpha_eff, reynolds) * chord_area
+
+
 def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shift):
     """Force and moment [N, N m] of one surface from its elements.
 
     ``elements``: list of (r, n, velocity, slope x area [m^2/rad], profile-drag area C_d0 dS
-    [m^2]) with mirror elements adjacent. Lift of each element is normal to its in-plane velocity (chord and
+    [m^2], polar) with mirror elements adjacent; ``polar`` (or None for the thin-airfoil lift
+    a sin(a) cos(a)) is (SectionPolar, c ds [m^2], effective angle factor, chord Reynolds number,
+    profile-drag factor),
+    and then lift and profile drag come from the section's C_l and C_d. Lift of each element is normal to its in-plane velocity (chord and
     normal components; spanwise flow ignored), drag along it. Induced drag of the surface is
     q S C_L^2/(pi e A) with C_L referred to the reference area, shared out in proportion to each
     element's lift, so carried-over lift and local rates are counted consistently.
@@ -268,10 +286,13 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
     e1 = ca.DM([1, 0, 0])
     local = []
     total_lift_area = 0
-    for r, n, vel, slope_area, profile_drag_area in elements:
+    for r, n, vel, slope_area, profile_drag_area, polar in elements:
         v_x, v_n = vel[0], ca.dot(vel, n)
         speed = ca.sqrt(v_x**2 + v_n**2 + SPEED_EPS**2)
-        la, la_v = _lift_area(slope_area, v_x, v_n, shift, speed)
+        if polar is None:
+            la, la_v = _lift_area(slope_area, v_x, v_n, shift, speed)
+        else:
+            la, la_v, profile_drag_area = _polar_lift_area(polar, v_x, v_n, shift, speed)
         local.append((r, n, v_x, v_n, speed, la, la_v, profile_drag_area))
         total_lift_area = total_lift_area + la
     cl_ref = total_lift_area / coeffs.area
@@ -375,18 +396,22 @@ class GeometryHydrodynamics(Hydrodynamics):
                 shift = c.control_effectiveness * rudder
             elements = []
             thickness = section_thickness(surf.section, "section")
+            polar = section_polar(surf.section) if getattr(self.structure, name).section_model == "polar" else None
             for s_, chord, weight, side in geometry.surface_strips(surf, vert):
                 r, n, _ = _surface_frames(surf, vert, s_, side)
                 # profile drag at the strip's own chord Reynolds number (tips are at lower Re)
                 cd0 = surf.profile_drag_factor * profile_drag(chord, thickness, re_speed,
                                                               v.kinematic_viscosity, surf.skin_friction)
+                strip_polar = None if polar is None else (
+                    polar, chord * weight, c.effective_angle_factor, re_speed * chord / v.kinematic_viscosity,
+                    surf.profile_drag_factor)
                 elements.append((r, n, nu1 + ca.cross(nu2, r), c.panel_lift_slope * chord * weight,
-                                 cd0 * chord * weight))
+                                 cd0 * chord * weight, strip_polar))
             if vert:  # single-sided fin: pad so elements pair up for the symmetric summation
-                elements = [e for el in elements for e in (el, (el[0], el[1], el[2], 0.0, 0.0))]
+                elements = [e for el in elements for e in (el, (el[0], el[1], el[2], 0.0, 0.0, None))]
             r0, n0, _ = _surface_frames(surf, vert, 0.0, 1.0)
-            carry = (r0, n0, nu1 + ca.cross(nu2, r0), c.carryover_lift, 0.0)
-            elements += [carry, (r0, n0, carry[2], 0.0, 0.0)]
+            carry = (r0, n0, nu1 + ca.cross(nu2, r0), c.carryover_lift, 0.0, None)
+            elements += [carry, (r0, n0, carry[2], 0.0, 0.0, None)]
             f, m = _surface_forces(rho, surf.efficiency, c, elements, shift)
             force, moment = force + f, moment + m
         # hull: axial drag at the hull centre and viscous cross-flow strips

@@ -149,7 +149,10 @@ class LiftingSurface:
     value with thickness correction (physics.md §4(c)); profile_drag_factor [-] multiplies the
     Hoerner profile drag (C_d0 is uncertain by +-50 % at glider Reynolds numbers, physics.md §12);
     skin_friction: law of the profile drag, "laminar" (default: chord Reynolds numbers of gliders
-    are 1e4-1e5), "turbulent" or "ittc".
+    are 1e4-1e5), "turbulent" or "ittc". section_model: "thin-airfoil" (lift slope a0 times the
+    viscous factor, Hoerner profile drag) or "polar" (the section's C_l and C_d over angle and
+    chord Reynolds number from :mod:`glider_casadi.sections`; the profile-drag factor still
+    applies, the lift-slope factor and the friction law do not).
     """
 
     span: float
@@ -166,8 +169,12 @@ class LiftingSurface:
     section_lift_slope_factor: float = 0.8
     profile_drag_factor: float = 1.0
     skin_friction: str = "laminar"
+    section_model: str = "thin-airfoil"
 
     def validate(self, name: str) -> None:
+        _require(self.section_model in ("thin-airfoil", "polar"), f"{name}.section_model",
+                 "'thin-airfoil' (linear lift, Hoerner profile drag) or 'polar' (NeuralFoil C_l, C_d tables)",
+                 self.section_model)
         _check_positive(f"{name}.span", self.span, "m")
         _check_positive(f"{name}.root_chord", self.root_chord, "m")
         _check_interval(f"{name}.taper", self.taper, 0.0, 1.0, "-", lo_open=True)

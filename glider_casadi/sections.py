@@ -1,0 +1,174 @@
+"""Section polars: C_l, C_d, C_m of a lifting surface's 2-D section as smooth functions of the
+angle of attack and the chord Reynolds number.
+
+Tables over (alpha, Re) come from NeuralFoil (XFOIL-trained, MIT; ``pip install
+glider_casadi[neuralfoil]``) for NACA 4-digit sections. The tables of the presets' sections ship
+in ``glider_casadi/section_tables/`` (regenerate them with ``python -m glider_casadi.sections
+NACA0012 NACA0016``); other sections are generated on first use and cached on disk.
+
+:class:`SectionPolar` turns a table into CasADi B-spline interpolants (interpolating at the
+table's nodes, twice differentiable) over (alpha, log10 Re). Between 16 and 26 deg the
+coefficients blend (C2 smoothstep) into flat-plate values (C_l = sin 2a, C_d = C_d,min + 2 sin^2 a), so
+every angle, including reversed flow, has bounded forces; Reynolds numbers are held at the
+table's range.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from glider_casadi.errors import VehicleValidationError
+from glider_casadi.vehicle import section_thickness
+
+TABLE_DIR = Path(__file__).parent / "section_tables"
+ALPHA_DEG = np.arange(-30.0, 30.5, 1.0)  # table angles [deg]
+LOG10_RE = np.linspace(4.0, 6.5, 16)  # table Reynolds numbers 1e4 ... 3.2e6
+BLEND_FROM = math.radians(16.0)  # [rad] |alpha| where the blend into flat-plate values begins
+BLEND_TO = math.radians(26.0)  # [rad] |alpha| from which the coefficients are the flat plate's
+
+
+def naca4_coordinates(section: str, n: int = 161) -> np.ndarray:
+    """Closed-trailing-edge coordinates (x, y)/c of a NACA 4-digit section, upper surface from the
+    trailing edge to the leading edge, then the lower surface back (cosine spacing)."""
+    digits = section.upper().removeprefix("NACA")
+    section_thickness(section, "section")  # validates the name
+    m, p, t = int(digits[0]) / 100, int(digits[1]) / 10, int(digits[2:]) / 100
+    x = (1 - np.cos(np.linspace(0.0, np.pi, n))) / 2
+    yt = 5 * t * (0.2969 * np.sqrt(x) - 0.1260 * x - 0.3516 * x**2 + 0.2843 * x**3 - 0.1036 * x**4)
+    if m > 0:
+        front = x < p
+        yc = np.where(front, m / p**2 * (2 * p * x - x**2), m / (1 - p) ** 2 * ((1 - 2 * p) + 2 * p * x - x**2))
+        slope = np.where(front, 2 * m / p**2 * (p - x), 2 * m / (1 - p) ** 2 * (p - x))
+    else:
+        yc, slope = np.zeros_like(x), np.zeros_like(x)
+    theta = np.arctan(slope)
+    upper = np.column_stack([x - yt * np.sin(theta), yc + yt * np.cos(theta)])
+    lower = np.column_stack([x + yt * np.sin(theta), yc - yt * np.cos(theta)])
+    return np.vstack([upper[::-1], lower[1:]])
+
+
+def generate_table(section: str, alpha_deg=ALPHA_DEG, log10_re=LOG10_RE, model_size: str = "xlarge") -> dict:
+    """A NeuralFoil table of ``section``: CL, CD, CM and the analysis confidence, each
+    (n_alpha x n_re), with the grids and the generator's name and version."""
+    try:
+        import neuralfoil
+    except ImportError:
+        raise VehicleValidationError(
+            f"section {section!r} has no shipped polar table and NeuralFoil is not installed: "
+            "pip install 'glider_casadi[neuralfoil]'") from None
+    coordinates = naca4_coordinates(section)
+    alpha, log_re = np.meshgrid(np.asarray(alpha_deg, float), np.asarray(log10_re, float), indexing="ij")
+    out = neuralfoil.get_aero_from_coordinates(coordinates, alpha=alpha.ravel(), Re=10 ** log_re.ravel(),
+                                               model_size=model_size)
+    shape = alpha.shape
+    return {
+        "section": section.upper(), "alpha_deg": np.asarray(alpha_deg, float).tolist(),
+        "log10_re": np.asarray(log10_re, float).tolist(),
+        **{key: np.asarray(out[src], float).reshape(shape).tolist()
+           for key, src in (("CL", "CL"), ("CD", "CD"), ("CM", "CM"), ("confidence", "analysis_confidence"))},
+        "generator": f"neuralfoil {getattr(neuralfoil, '__version__', '?')} ({model_size}), NACA 4-digit "
+                     "coordinates with 161 cosine-spaced points",
+    }
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ.get("GLIDER_CASADI_CACHE", Path.home() / ".cache" / "glider_casadi")) / "section_tables"
+
+
+def load_table(section: str) -> dict:
+    """The polar table of a section: shipped, else cached on disk, else generated (NeuralFoil)."""
+    name = section.upper()
+    for folder in (TABLE_DIR, _cache_dir()):
+        path = folder / f"{name}.json"
+        if path.exists():
+            return json.loads(path.read_text())
+    table = generate_table(name)
+    folder = _cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / f"{name}.json.tmp"
+    tmp.write_text(json.dumps(table))
+    os.replace(tmp, folder / f"{name}.json")
+    return table
+
+
+@dataclass(frozen=True)
+class SectionPolar:
+    """Smooth C_l, C_d, C_m [-] of one section at angle of attack ``alpha`` [rad] and chord
+    Reynolds number ``reynolds`` [-] (floats or CasADi expressions)."""
+
+    section: str
+    cl_table: ca.Function
+    cd_table: ca.Function
+    cm_table: ca.Function
+    alpha_range: tuple[float, float]
+    re_range: tuple[float, float]
+    cd_min: float
+
+    @classmethod
+    def from_table(cls, table: dict) -> SectionPolar:
+        alpha = np.radians(np.asarray(table["alpha_deg"], float))
+        log_re = np.asarray(table["log10_re"], float)
+        grid = [alpha, log_re]
+
+        def spline(key: str) -> ca.Function:
+            values = np.asarray(table[key], float)
+            if values.shape != (alpha.size, log_re.size) or not np.all(np.isfinite(values)):
+                raise VehicleValidationError(f"polar table of {table.get('section')!r}: {key} must be a finite "
+                                             f"{alpha.size} x {log_re.size} array")
+            return ca.interpolant(f"{table['section']}_{key}", "bspline", grid, values.ravel(order="F"))
+
+        return cls(table["section"], spline("CL"), spline("CD"), spline("CM"), (alpha[0], alpha[-1]),
+                   (10 ** log_re[0], 10 ** log_re[-1]), float(np.min(table["CD"])))
+
+    def _arguments(self, alpha, reynolds):
+        a = ca.fmin(ca.fmax(alpha, self.alpha_range[0]), self.alpha_range[1])
+        log_re = ca.log10(ca.fmin(ca.fmax(reynolds, self.re_range[0]), self.re_range[1]))
+        t = ca.fmin(ca.fmax((ca.fabs(alpha) - BLEND_FROM) / (BLEND_TO - BLEND_FROM), 0), 1)
+        blend = t**3 * (10 - 15 * t + 6 * t**2)  # C2 smoothstep: exactly the table below BLEND_FROM
+        return ca.vertcat(a, log_re), blend
+
+    def cl(self, alpha, reynolds):
+        """Lift coefficient [-]."""
+        args, blend = self._arguments(alpha, reynolds)
+        return (1 - blend) * self.cl_table(args) + blend * ca.sin(2 * alpha)
+
+    def cd(self, alpha, reynolds):
+        """Profile drag coefficient [-]."""
+        args, blend = self._arguments(alpha, reynolds)
+        return (1 - blend) * self.cd_table(args) + blend * (self.cd_min + 2 * ca.sin(alpha) ** 2)
+
+    def cm(self, alpha, reynolds):
+        """Quarter-chord pitching moment coefficient [-] (nose-up positive)."""
+        args, blend = self._arguments(alpha, reynolds)
+        return (1 - blend) * self.cm_table(args) - blend * 0.5 * ca.sin(alpha)  # flat plate: C_N = 2 sin a at mid-chord
+
+
+@lru_cache(maxsize=32)
+def section_polar(section: str) -> SectionPolar:
+    """The :class:`SectionPolar` of a NACA 4-digit section, built once per process."""
+    return SectionPolar.from_table(load_table(section))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Regenerate the shipped tables: ``python -m glider_casadi.sections NACA0012 NACA0016``."""
+    names = sys.argv[1:] if argv is None else argv
+    TABLE_DIR.mkdir(exist_ok=True)
+    for name in names:
+        table = generate_table(name)
+        (TABLE_DIR / f"{name.upper()}.json").write_text(json.dumps(table))
+        print(f"wrote {TABLE_DIR / (name.upper() + '.json')}: {len(table['alpha_deg'])} angles x "
+              f"{len(table['log10_re'])} Reynolds numbers ({table['generator']})")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
