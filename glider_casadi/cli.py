@@ -119,9 +119,9 @@ def _trim_from_args(args):
             direction=-1 if args.direction == "port" else 1)
     free = tuple(args.free.split(",")) if getattr(args, "free", None) else None
     return model, solve_steady_glide(
-        model, flight_path_angle=rad(args.flight_path_angle), speed=args.speed,
+        model, flight_path_angle=rad(args.flight_path_angle), speed=args.speed, pitch=rad(getattr(args, "pitch", None)),
         net_buoyancy=args.net_buoyancy, movable_mass_x=args.movable_mass_x, elevator=rad(args.elevator),
-        free=free)
+        free=free, moment_balance=not getattr(args, "no_moment_balance", False))
 
 
 def _print_json_or_table(data: dict, as_json: bool) -> None:
@@ -145,8 +145,11 @@ def _add_trim_arguments(p: argparse.ArgumentParser, spiral: bool) -> None:
     p.add_argument("--movable-mass-x", type=float, help="sliding-mass x position in the body frame [m]")
     p.add_argument("--elevator", type=float, help="elevator angle [deg], positive nose-down")
     if not spiral:
-        p.add_argument("--free", help="controls solved for by an inverse glide, comma-separated "
-                                      "(default net_buoyancy,movable_mass_x), e.g. net_buoyancy,elevator")
+        p.add_argument("--pitch", type=float, help="pitch angle [deg] (with any consistent other targets)")
+        p.add_argument("--free", help="controls solved for, comma-separated (default: as many as needed of "
+                                      "net_buoyancy,movable_mass_x,elevator), e.g. net_buoyancy,elevator")
+        p.add_argument("--no-moment-balance", action="store_true",
+                       help="impose surge and heave only (the operators' steady-flight model)")
     if spiral:
         p.add_argument("--roll-mass-angle", type=float, help="roll-mass angle about body x [deg]")
         p.add_argument("--rudder", type=float, help="rudder angle [deg], positive nose-to-starboard")

@@ -39,13 +39,13 @@ PROGRESS_MIN_POINTS = 50
 CHECKPOINT_INTERVAL_S = 1.0
 # operating-point quantities a grid or operating_point may hold, by kind (SI, radians)
 OPERATING_QUANTITIES = {
-    "glide": {"flight_path_angle": "rad", "speed": "m/s", "net_buoyancy": "kg", "movable_mass_x": "m",
+    "glide": {"flight_path_angle": "rad", "speed": "m/s", "pitch": "rad", "net_buoyancy": "kg", "movable_mass_x": "m",
               "elevator": "rad"},
     "spiral": {"flight_path_angle": "rad", "speed": "m/s", "net_buoyancy": "kg", "movable_mass_x": "m",
                "roll_mass_angle": "rad", "rudder": "rad", "elevator": "rad", "turn_radius": "m",
                "yaw_rate": "rad/s"},
 }
-OPERATING_OPTIONS = {"glide": ("free",), "spiral": ("direction",)}
+OPERATING_OPTIONS = {"glide": ("free", "moment_balance"), "spiral": ("direction",)}
 SOLVERS = {"glide": solve_steady_glide, "spiral": solve_steady_spiral}
 
 Solver = Callable[..., TrimPoint]
@@ -139,6 +139,11 @@ def _glide_chunk(model: GliderModel, points: list[tuple[np.ndarray, dict]]):
     """Glides of a chunk by the batched Newton (square requests), the rest one by one."""
     requests, messages = [], []
     for p, targets in points:
+        if targets.get("pitch") is not None or not targets.get("moment_balance", True) or (
+                ("flight_path_angle" in targets) != ("speed" in targets)):
+            requests.append(None)  # a general target set: the single solver
+            messages.append("one by one")
+            continue
         try:
             model.vehicle_at(p)
             request = glide_request(model, p, **targets)

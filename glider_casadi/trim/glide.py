@@ -9,10 +9,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel
-from glider_casadi.errors import ModelError, TrimInfeasibleError
+from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
-from glider_casadi.trim.point import SPEED_BOUNDS, TrimPoint, steady_state
-from glider_casadi.trim.solvers import (_as_model, _check_controls, _check_limit, _controls_dict, _describe, _finish,
+from glider_casadi.trim.point import SPEED_BOUNDS, STEADY_NAMES, TrimPoint, steady_state
+from glider_casadi.trim.solvers import (_as_model, _ipopt, _check_controls, _check_limit, _controls_dict, _describe, _finish,
                                         _ipopt_or_fail, _newton, _parameters, _solvers, _w_of, square_newton)
 from glider_casadi.trim.envelope import _check_elevator_can_trim, _pitch_trim_x, _small_alpha_branch, glide_polar
 
@@ -195,19 +195,121 @@ def _on_small_alpha_branch(model: GliderModel, w: np.ndarray, p: np.ndarray) -> 
     return bool(abs(local.flight_path_angle[1]) < abs(local.flight_path_angle[0]))
 
 
+PITCH_CONTROLS = ("net_buoyancy", "movable_mass_x", "elevator")
+GLIDE_QUANTITIES = ("flight_path_angle", "speed", "pitch")
+
+
+def _general_glide(model: GliderModel, p: np.ndarray, t0: float, *, flight_path_angle, speed, pitch, given,
+                   free, moment_balance: bool) -> TrimPoint:
+    """A glide from any consistent set of targets: unknown alpha, and speed and pitch unless given;
+    the force rows (all three, or surge and heave without the moment balance) and sin(gamma) if
+    given; the remaining unknowns are free controls (chosen in the order net buoyancy, sliding
+    mass, elevator unless ``free`` names them). Newton from small-angle starts, IPOPT if none
+    converges inside the limits."""
+    if speed is not None and not SPEED_BOUNDS[0] <= speed <= SPEED_BOUNDS[1]:
+        raise TrimInfeasibleError(f"speed must be in [{SPEED_BOUNDS[0]}, {SPEED_BOUNDS[1]}] m/s, got {speed}")
+    for name, value in (("flight_path_angle", flight_path_angle), ("pitch", pitch)):
+        if value is not None and not (math.isfinite(value) and abs(value) < math.radians(85)):
+            raise TrimInfeasibleError(f"{name} must be finite and below 85 deg in magnitude, got {value}")
+    if flight_path_angle is not None and pitch is not None:
+        raise TrimInfeasibleError(
+            "flight_path_angle and pitch together are inconsistent targets: both fix the angle of attack "
+            "(gamma = theta - alpha, and cot|gamma| = L/D(alpha)) and neither fixes the speed; give speed or "
+            "net_buoyancy instead of one of them")
+    rows = [0, 1, 2] if moment_balance else [0, 1]
+    unbalanced = () if moment_balance else (4,)  # the pitch-moment row of F
+    if flight_path_angle is not None:
+        rows.append(3)
+    states = [1] + ([0] if speed is None else []) + ([4] if pitch is None else [])
+    needed = len(rows) - len(states)
+    available = [n for n in PITCH_CONTROLS if n in model.input_names and n not in given]
+    fixed_names = [n for n, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("pitch", pitch))
+                   if v is not None] + sorted(given)
+    if len(fixed_names) < 2:
+        missing = [n for n in GLIDE_QUANTITIES + PITCH_CONTROLS if n not in fixed_names and
+                   (n in GLIDE_QUANTITIES or n in model.input_names)]
+        raise TrimInfeasibleError(
+            f"a glide needs two targets, got {fixed_names or 'none'}: an inverse glide needs both flight_path_angle "
+            f"and speed, a forward glide net_buoyancy; other pairs such as pitch and net_buoyancy work too "
+            f"(give one more of {missing})")
+    if needed < 0 or needed > len(available):
+        raise TrimInfeasibleError(
+            f"this glide is over-specified: {len(rows)} equations "
+            f"({'three force rows' if moment_balance else 'surge and heave rows'}"
+            f"{' and the flight-path angle' if flight_path_angle is not None else ''}) but fixing {fixed_names} "
+            f"leaves {len(states)} unknown states and {len(available)} free controls {available}; drop one of "
+            f"{fixed_names}")
+    free = tuple(available[:needed]) if free is None else tuple(free)
+    bad = [n for n in free if n not in available]
+    if bad:
+        raise ModelError(f"free controls must be among the vehicle's pitch controls that are not given "
+                         f"{available}, got {bad}")
+    if len(free) != needed:
+        raise TrimInfeasibleError(
+            f"fixing {fixed_names} leaves {len(states)} unknown states for {len(rows)} equations: free exactly "
+            f"{needed} of {available}, got {list(free)}")
+    free_vars = states + [6 + model.input_index(n) for n in free]
+    u_held = model.input_vector(**given)
+    targets = {k: v for k, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("pitch", pitch))
+               if v is not None}
+    sign = (-math.copysign(1.0, flight_path_angle) if flight_path_angle is not None
+            else math.copysign(1.0, given["net_buoyancy"]) if given.get("net_buoyancy")
+            else -math.copysign(1.0, pitch) if pitch else 1.0)
+    v0 = speed if speed is not None else model.value("reference_speed", p)
+    sin_gamma = 0.0 if flight_path_angle is None else math.sin(flight_path_angle)
+    beyond, first = None, None
+    for alpha_deg in (2.0, 5.0, 0.5, 9.0):
+        alpha0 = sign * math.radians(alpha_deg)
+        theta0 = pitch if pitch is not None else (
+            flight_path_angle + alpha0 if flight_path_angle is not None else alpha0 - sign * math.radians(25))
+        start = np.concatenate([[v0, alpha0, 0, 0, theta0, 0], u_held])
+        first = start if first is None else first
+        w, ok = square_newton(model, "glide", start, free_vars, rows, p, sin_gamma=sin_gamma)
+        if ok and _on_small_alpha_branch(model, w, p):
+            return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=targets,
+                           extra={"branch": "small-alpha"}, unbalanced_rows=unbalanced)
+        if ok and beyond is None:
+            beyond = w
+    if beyond is not None:
+        return _finish(model, "glide", beyond, p, "Newton_Converged", 0, t0, "newton", targets=targets,
+                       extra={"branch": "beyond the best L/D (no small-alpha root found)"}, unbalanced_rows=unbalanced)
+    fixed = {i: first[i] for i in range(6 + len(model.input_names)) if i not in free_vars}
+    w, status, iters = _ipopt(model, "glide", first, fixed, p, flight_path_angle, None, 1.0, u_held,
+                              np.zeros(len(u_held)), moment_balance=moment_balance)
+    if status == "Infeasible_Problem_Detected":
+        raise TrimInfeasibleError(f"no steady glide with {targets} and {_describe(model, given) or 'nominal controls'} "
+                                  f"exists within the actuator and angle-of-attack limits (IPOPT: {status})")
+    if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+        raise TrimFailedError(f"no glide found for {targets}: IPOPT status {status}", status=status,
+                              last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
+    return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=targets,
+                   extra={"branch": "small-alpha" if _on_small_alpha_branch(model, w, p) else "beyond the best L/D"},
+                   unbalanced_rows=unbalanced)
+
+
 def solve_steady_glide(
     vehicle_or_model: Vehicle | GliderModel,
     *,
     flight_path_angle: float | None = None,
     speed: float | None = None,
+    pitch: float | None = None,
     net_buoyancy: float | None = None,
     movable_mass_x: float | None = None,
     elevator: float | None = None,
     free: tuple[str, ...] | None = None,
     p: np.ndarray | None = None,
     warm_start: TrimPoint | None = None,
+    moment_balance: bool = True,
 ) -> TrimPoint:
     """Wings-level steady glide of the full 6-DOF model (physics.md §6).
+
+    Any consistent set of targets from {``flight_path_angle``, ``speed``, ``pitch`` [rad]} and
+    the controls {``net_buoyancy``, ``movable_mass_x``, ``elevator``} is accepted (e.g. ``pitch``
+    and ``net_buoyancy`` with the sliding mass free, or with ``moment_balance=False`` the
+    steady-flight model of glider operators: surge and heave balance only); the free controls
+    are chosen automatically (net buoyancy, sliding mass, elevator) or by ``free``; over- and
+    under-specified requests say what to add or drop. Glides off the classic forms carry
+    ``extra["branch"]`` (small-alpha, or beyond the best L/D).
 
     Inverse: give ``flight_path_angle`` [rad, negative descending] and ``speed`` [m/s]; the
     controls in ``free`` are solved for (default: net buoyancy and movable-mass position, or
@@ -230,6 +332,12 @@ def solve_steady_glide(
     t0 = time.perf_counter()
     model = _as_model(vehicle_or_model)
     p = _parameters(model, p)
+    classic = pitch is None and moment_balance and ((flight_path_angle is None) == (speed is None))
+    if not classic:
+        given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
+                                         "elevator": elevator}, p)
+        return _general_glide(model, p, t0, flight_path_angle=flight_path_angle, speed=speed, pitch=pitch,
+                              given=given, free=free, moment_balance=moment_balance)
     req = glide_request(model, p, flight_path_angle=flight_path_angle, speed=speed, net_buoyancy=net_buoyancy,
                         movable_mass_x=movable_mass_x, elevator=elevator, free=free)
     if req.inverse:

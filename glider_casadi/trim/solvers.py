@@ -252,17 +252,23 @@ def _check_controls(model: GliderModel, controls: dict[str, float | None], p: np
 
 def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status: str,
             iterations: int, t0: float, solver: str, extra: dict | None = None,
-            targets: dict[str, float] | None = None, checked: tuple | None = None) -> TrimPoint:
+            targets: dict[str, float] | None = None, checked: tuple | None = None,
+            unbalanced_rows: tuple[int, ...] = ()) -> TrimPoint:
     """Verify a steady motion and wrap it as a TrimPoint.
 
     Raises TrimFailedError if the scaled force residual exceeds RESIDUAL_TOL or a requested
     target (``flight_path_angle`` [rad], ``turn_radius`` [m], ``yaw_rate`` [rad/s], ``speed``
-    [m/s]) is missed by more than SPEC_TOL (relative), TrimInfeasibleError outside the limits.
+    [m/s], ``pitch`` [rad]) is missed by more than SPEC_TOL (relative), TrimInfeasibleError outside the limits.
     ``checked``: the outputs of the fused check function at (w, p) when already evaluated
-    (batches)."""
+    (batches). ``unbalanced_rows``: rows of F not imposed (the pitch moment, row 4, of a glide
+    without moment balance); they are left out of the residual norm and reported in ``extra``."""
     if checked is None:
         checked = _solvers(model).fast_check(w, p, _scales(model, w[0], p))
     res, x, derived = (np.array(v, dtype=float).ravel() for v in checked)
+    extra = dict(extra or {})
+    if unbalanced_rows:
+        extra["unbalanced_residual"] = {int(i): float(res[i]) for i in unbalanced_rows}
+        res = np.delete(res, list(unbalanced_rows))
     norm = float(np.linalg.norm(res))
     if not np.all(np.isfinite(res)) or norm > RESIDUAL_TOL:
         raise TrimFailedError(
@@ -285,7 +291,8 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
             f"{math.degrees(w[1]):.3g} deg, beyond the limits of this vehicle "
             f"({', '.join(outside) or 'max_angle_of_attack'} out of range)")
     for name, target in (targets or {}).items():
-        value = {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": float(w[0])}[name]
+        value = {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": float(w[0]),
+                 "pitch": float(w[4])}[name]
         goal = math.sin(target) if name == "flight_path_angle" else target
         if value is None or not abs(value - goal) <= SPEC_TOL * max(1.0, abs(goal)):
             raise TrimFailedError(
@@ -323,7 +330,9 @@ def _bounds(model: GliderModel, fixed: dict[int, float], kind: str, p: np.ndarra
 
 def _ipopt(model: GliderModel, kind: str, w0: np.ndarray, fixed: dict[int, float], p: np.ndarray,
            gamma: float | None, radius: float | None, direction: float, u_ref: np.ndarray,
-           weights: np.ndarray):
+           weights: np.ndarray, moment_balance: bool = True):
+    """IPOPT trim from w0 with the entries ``fixed`` pinned (targets: sin gamma, radius); without
+    the ``moment_balance`` the pitch-moment row of a glide is left free."""
     s = _solvers(model)
     lbw, ubw = _bounds(model, dict(fixed), kind, p)
     w0 = np.clip(w0, lbw, ubw)
@@ -338,6 +347,8 @@ def _ipopt(model: GliderModel, kind: str, w0: np.ndarray, fixed: dict[int, float
         lbg[n_f] = ubg[n_f] = math.sin(gamma)
     if kind == "spiral" and radius is None:
         lbg[-1], ubg[-1] = -np.inf, np.inf
+    if kind == "glide" and not moment_balance:
+        lbg[2], ubg[2] = -np.inf, np.inf
     nlp = s.nlp(kind)
     sol = nlp(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
     stats = nlp.stats()
