@@ -104,16 +104,18 @@ def routh_hurwitz(coefficients) -> tuple[bool, list[float]]:
     rows = [c[0::2].copy(), c[1::2].copy()]
     width = len(rows[0])
     rows = [np.pad(r, (0, width - len(r))) for r in rows]
+    zero_pivot = False
     for _ in range(n - 1):
         a, b = rows[-2], rows[-1]
-        if b[0] == 0:
-            return False, [r[0] for r in rows]
+        pivot = b[0]
+        if pivot == 0:  # a root on or across the imaginary axis: not stable; go on by the epsilon method
+            zero_pivot, pivot = True, 1e-100
         new = np.zeros(width)
         for j in range(width - 1):
-            new[j] = (b[0] * a[j + 1] - a[0] * b[j + 1]) / b[0]
+            new[j] = (pivot * a[j + 1] - a[0] * b[j + 1]) / pivot
         rows.append(new)
     first = [float(r[0]) for r in rows[: n + 1]]
-    return bool(all(v > 0 for v in first)), first
+    return bool(not zero_pivot and all(v > 0 for v in first)), first
 
 
 @dataclass(frozen=True)
