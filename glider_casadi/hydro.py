@@ -28,6 +28,7 @@ import numpy as np
 
 from glider_casadi import geometry
 from glider_casadi.frames import body_from_flow, flow_angles, skew
+from glider_casadi.errors import VehicleValidationError
 from glider_casadi.sections import section_polar
 from glider_casadi.vehicle import LiftingSurface, Vehicle, section_thickness
 
@@ -509,6 +510,23 @@ def _num(value) -> float:
     return float(np.array(ca.DM(value)).item())
 
 
+def section_summary(section: str, reynolds: float) -> dict[str, Any]:
+    """The section polar at one chord Reynolds number: lift slope near zero (+-2 deg fit)
+    [1/rad], C_d0, C_l,max and its angle [deg] up to 16 deg; None values when the section has no
+    table and NeuralFoil is not installed."""
+    try:
+        polar = section_polar(section)
+    except VehicleValidationError as exc:
+        return {"reynolds": reynolds, "available": False, "reason": str(exc)}
+    small = np.radians(np.linspace(-2, 2, 9))
+    slope = float(np.polyfit(small, [float(polar.cl(a, reynolds)) for a in small], 1)[0])
+    angles = np.radians(np.arange(0.0, 16.01, 0.25))
+    cls = np.array([float(polar.cl(a, reynolds)) for a in angles])
+    return {"reynolds": reynolds, "available": True, "lift_slope_near_zero_per_rad": slope,
+            "lift_slope_over_2pi": slope / (2 * np.pi), "cd0": float(polar.cd(0.0, reynolds)),
+            "cl_max": float(cls.max()), "alpha_cl_max_deg": float(np.degrees(angles[int(np.argmax(cls))]))}
+
+
 def derived_coefficients(vehicle: Vehicle) -> dict[str, Any]:
     """Every derived coefficient of a vehicle as plain floats, keyed with units.
 
@@ -545,6 +563,8 @@ def derived_coefficients(vehicle: Vehicle) -> dict[str, Any]:
                 "induced_drag_factor_k": _num(1 / (np.pi * c.oswald * c.aspect_ratio)),
                 "added_mass_factor_k3d": _num(c.added_mass_factor),
                 "control_effectiveness_tau": _num(c.control_effectiveness),
+                "section_model": getattr(vehicle, name).section_model,
+                "section_at_reference_reynolds": section_summary(getattr(vehicle, name).section, _num(c.reynolds)),
             }
         out["surfaces"] = surfaces
         if vehicle.horizontal_tail is not None:

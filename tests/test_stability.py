@@ -335,3 +335,9 @@ def test_modes_are_consistent_with_eigenvalues(model_of, glide_of, name, reduce)
         assert shares == sorted(shares, reverse=True) and sum(shares) <= 1 + 1e-12
     if reduce == "full":
         assert sum(m.name == "cyclic (position/heading)" for m in ms) == 4
+
+
+def test_routh_zero_pivot_keeps_the_whole_first_column():
+    """s^3 + s^2 - s - 1 = (s - 1)(s + 1)^2: a zero pivot; the verdict is unstable, the column complete."""
+    ok, first = routh_hurwitz([1.0, 1.0, -1.0, -1.0])
+    assert not ok and first == [1.0, 1.0, 0.0, -1.0]
