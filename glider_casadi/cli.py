@@ -116,7 +116,7 @@ def _trim_from_args(args):
             model, net_buoyancy=args.net_buoyancy, movable_mass_x=args.movable_mass_x,
             roll_mass_angle=rad(args.roll_mass_angle), rudder=rad(args.rudder), elevator=rad(args.elevator),
             turn_radius=args.turn_radius, flight_path_angle=rad(args.flight_path_angle), speed=args.speed,
-            direction=-1 if args.direction == "port" else 1)
+            bank_angle=rad(getattr(args, "bank_angle", None)), direction=-1 if args.direction == "port" else 1)
     free = tuple(args.free.split(",")) if getattr(args, "free", None) else None
     return model, solve_steady_glide(
         model, flight_path_angle=rad(args.flight_path_angle), speed=args.speed, pitch=rad(getattr(args, "pitch", None)),
@@ -154,6 +154,7 @@ def _add_trim_arguments(p: argparse.ArgumentParser, spiral: bool) -> None:
         p.add_argument("--roll-mass-angle", type=float, help="roll-mass angle about body x [deg]")
         p.add_argument("--rudder", type=float, help="rudder angle [deg], positive nose-to-starboard")
         p.add_argument("--turn-radius", type=float, help="turning radius [m] (inverse spiral)")
+        p.add_argument("--bank-angle", type=float, help="bank (roll) angle phi [deg], positive starboard down")
         p.add_argument("--direction", choices=("starboard", "port"), default="starboard",
                        help="turn direction of an inverse spiral (default starboard)")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -238,7 +239,7 @@ def _cmd_optimize(args) -> int:
     return 0
 
 
-OPERATING_ANGLES = ("flight_path_angle", "roll_mass_angle", "rudder", "elevator")
+OPERATING_ANGLES = ("flight_path_angle", "roll_mass_angle", "rudder", "elevator", "pitch", "bank_angle")
 
 
 def _sweep_value(model, name: str, text: str) -> tuple[str, float]:

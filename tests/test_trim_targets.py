@@ -71,3 +71,31 @@ def test_cli_pitch_target(capsys):
 
     out = json.loads(capsys.readouterr().out)
     assert out["theta_deg"] == pytest.approx(-20.0, abs=1e-9) and out["branch"] == "small-alpha"
+
+
+@pytest.mark.parametrize("name", sorted(FORWARD))
+def test_every_spiral_target_set_round_trips(model_of, name):
+    """A forward spiral fed back as (flight-path angle, roll-mass angle) with the ballast free, as
+    (bank angle, ballast) with the roll mass free, as (speed, roll-mass angle) and as (yaw rate,
+    ballast): the same spiral every time."""
+    model = model_of(name)
+    xm = FORWARD[name]["movable_mass_x"]
+    roll = math.radians(20.0)
+    forward = gc.solve_steady_spiral(model, net_buoyancy=0.1, movable_mass_x=xm, roll_mass_angle=roll)
+    for request in ({"flight_path_angle": forward.flight_path_angle, "roll_mass_angle": roll, "movable_mass_x": xm},
+                    {"bank_angle": forward.phi, "net_buoyancy": 0.1, "movable_mass_x": xm},
+                    {"speed": forward.speed, "roll_mass_angle": roll, "movable_mass_x": xm},
+                    {"yaw_rate": abs(forward.yaw_rate), "direction": int(np.sign(forward.yaw_rate)),
+                     "net_buoyancy": 0.1, "movable_mass_x": xm}):
+        trim = gc.solve_steady_spiral(model, **request)
+        np.testing.assert_allclose(trim.u, forward.u, rtol=1e-8, atol=1e-11, err_msg=str(request))
+        np.testing.assert_allclose(trim.x, forward.x, rtol=1e-8, atol=1e-11, err_msg=str(request))
+
+
+def test_spiral_requests_that_cannot_turn_or_are_over_specified(model_of):
+    model = model_of("slocum-like")
+    with pytest.raises(TrimInfeasibleError, match="give no turn"):
+        gc.solve_steady_spiral(model, flight_path_angle=math.radians(-25), net_buoyancy=0.1)
+    with pytest.raises(TrimInfeasibleError, match="over-specified"):
+        gc.solve_steady_spiral(model, flight_path_angle=math.radians(-25), speed=0.3, bank_angle=0.2,
+                               net_buoyancy=0.1, movable_mass_x=0.0, roll_mass_angle=0.3)

@@ -43,9 +43,9 @@ OPERATING_QUANTITIES = {
               "elevator": "rad"},
     "spiral": {"flight_path_angle": "rad", "speed": "m/s", "net_buoyancy": "kg", "movable_mass_x": "m",
                "roll_mass_angle": "rad", "rudder": "rad", "elevator": "rad", "turn_radius": "m",
-               "yaw_rate": "rad/s"},
+               "yaw_rate": "rad/s", "bank_angle": "rad"},
 }
-OPERATING_OPTIONS = {"glide": ("free", "moment_balance"), "spiral": ("direction",)}
+OPERATING_OPTIONS = {"glide": ("free", "moment_balance"), "spiral": ("direction", "free")}
 SOLVERS = {"glide": solve_steady_glide, "spiral": solve_steady_spiral}
 
 Solver = Callable[..., TrimPoint]

@@ -58,7 +58,9 @@ def solve_steady_spiral(
     yaw_rate: float | None = None,
     flight_path_angle: float | None = None,
     speed: float | None = None,
+    bank_angle: float | None = None,
     direction: int = 1,
+    free: tuple[str, ...] | None = None,
     p: np.ndarray | None = None,
     warm_start: TrimPoint | None = None,
 ) -> TrimPoint:
@@ -73,6 +75,11 @@ def solve_steady_spiral(
     net buoyancy is held (given, or that of the glide at the same angle and the reference
     speed), or freed too when ``speed`` is given. The trivial Omega = 0 glide is excluded by
     the radius constraint. ``warm_start``: a nearby forward spiral to continue from.
+    General targets: any other consistent set of {``flight_path_angle``, ``speed``,
+    ``bank_angle`` (roll angle phi [rad], positive starboard-down), ``yaw_rate``} and the
+    controls, e.g. a flight-path angle and a roll-mass angle with the ballast free (the free
+    controls: net buoyancy, the pitch input, the turn input, in that order, or ``free``); solved
+    by Newton continuation from the glide at the same longitudinal targets.
     """
     t0 = time.perf_counter()
     model = _as_model(vehicle_or_model)
@@ -80,6 +87,19 @@ def solve_steady_spiral(
     given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
                                      "roll_mass_angle": roll_mass_angle, "rudder": rudder,
                                      "elevator": elevator}, p)
+    classic_forward = (turn_radius is None and yaw_rate is None and flight_path_angle is None and speed is None
+                       and bank_angle is None and free is None)
+    classic_inverse = (turn_radius is not None or yaw_rate is not None) and flight_path_angle is not None \
+        and bank_angle is None and free is None
+    if not (classic_forward or classic_inverse):
+        if turn_radius is not None or (yaw_rate is not None and flight_path_angle is None and speed is None
+                                       and "net_buoyancy" not in given):
+            raise TrimInfeasibleError(
+                "an inverse spiral needs flight_path_angle with turn_radius/yaw_rate (optionally speed); a yaw rate "
+                "also goes with net_buoyancy or speed, and other target sets take yaw_rate or bank_angle")
+        return _general_spiral(model, p, t0, given=given, flight_path_angle=flight_path_angle, speed=speed,
+                               bank_angle=bank_angle, yaw_rate=None if yaw_rate is None else direction * abs(yaw_rate),
+                               free=free)
     if turn_radius is None and yaw_rate is None:
         if "net_buoyancy" not in given:
             raise TrimInfeasibleError("a forward spiral needs net_buoyancy (and a roll-mass angle or rudder); "
@@ -193,6 +213,84 @@ def solve_steady_spiral(
                     if v is not None})
     return _finish(model, "spiral", w, p, status, iters, t0, solver, extra=_paper_radius(model, w, p),
                    targets=targets)
+
+
+SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "elevator", "roll_mass_angle", "rudder")
+TURN_INPUTS = ("roll_mass_angle", "rudder")
+CONTINUATION_STEPS = 12
+
+
+def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict[str, float], flight_path_angle,
+                    speed, bank_angle, yaw_rate, free) -> TrimPoint:
+    """A spiral from any consistent target set (see :func:`solve_steady_spiral`): Newton
+    continuation in the turning targets (turn inputs, bank angle, yaw rate scaled from 0) from the
+    glide at the longitudinal targets, the free controls found at every step."""
+    fixed_states = {i: v for i, v in ((0, speed), (3, bank_angle), (5, yaw_rate)) if v is not None}
+    rows = list(range(6)) + ([6] if flight_path_angle is not None else [])
+    unknown_states = [i for i in range(6) if i not in fixed_states]
+    needed = len(rows) - len(unknown_states)
+    available = [n for n in SPIRAL_CONTROL_ORDER if n in model.input_names and n not in given]
+    named = [n for n, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("bank_angle", bank_angle),
+                            ("yaw_rate", yaw_rate)) if v is not None] + sorted(given)
+    if needed < 0 or needed > len(available):
+        raise TrimInfeasibleError(f"this spiral is over-specified: {len(rows)} equations, {len(unknown_states)} unknown "
+                                  f"states and the free controls {available} after fixing {named}; drop one of {named}")
+    if free is None:  # the turn input first when the turn itself is a target, then buoyancy and pitch
+        lateral_target = bank_angle is not None or yaw_rate is not None
+        turn = [n for n in TURN_INPUTS if n in available][:1] if lateral_target and not (
+            set(given) & set(TURN_INPUTS)) else []
+        free = tuple((turn + [n for n in available if n not in turn])[:needed])
+    free = tuple(free)
+    if [n for n in free if n not in available] or len(free) != needed:
+        raise TrimInfeasibleError(f"fixing {named} leaves {len(unknown_states)} unknown states for {len(rows)} "
+                                  f"equations: free exactly {needed} of {available}, got {list(free)}")
+    turning = {**{6 + model.input_index(n): v for n, v in given.items() if n in TURN_INPUTS},
+               **{i: v for i, v in fixed_states.items() if i in (3, 5)}}
+    if not any(turning.values()):
+        raise TrimInfeasibleError(f"these targets {named} give no turn: give a roll-mass angle or rudder, a bank "
+                                  "angle or a yaw rate (or use a glide trim)")
+    glide = solve_steady_glide(model, p=p, **_glide_targets(model, given, flight_path_angle, speed, free))
+    w = np.concatenate([[glide.speed, glide.alpha, 0, 0, glide.theta, 0], model.input_vector(
+        **{**glide.controls, **{n: v for n, v in given.items() if n not in TURN_INPUTS}})])
+    free_vars = unknown_states + [6 + model.input_index(n) for n in free]
+    sin_gamma = 0.0 if flight_path_angle is None else math.sin(flight_path_angle)
+    base = {i: v for i, v in fixed_states.items() if i not in turning}
+    fraction, step, steps = 0.0, 1.0 / CONTINUATION_STEPS, 0
+    while fraction < 1.0 - 1e-12:
+        target = min(1.0, fraction + step)
+        pinned = _pinned(w, {**base, **{i: target * v for i, v in turning.items()}})
+        w_new, ok = square_newton(model, "spiral", pinned, free_vars, rows, p, sin_gamma=sin_gamma)
+        steps += 1
+        if ok:
+            w, fraction = w_new, target
+            step = min(2 * step, 0.25)
+        elif step > 1e-3:
+            step /= 2
+        else:
+            raise TrimInfeasibleError(
+                f"no steady spiral with {named}: the branch from the glide ends at {100 * fraction:.0f} % of the "
+                f"turning targets ({_describe(model, _controls_dict(model, w[6:]))}, bank "
+                f"{math.degrees(w[3]):.3g} deg, yaw rate {w[5]:.3g} rad/s)")
+    targets = {k: v for k, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("yaw_rate", yaw_rate))
+               if v is not None}
+    trim = _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation",
+                   extra=_paper_radius(model, w, p), targets=targets)
+    if bank_angle is not None and not abs(trim.phi - bank_angle) <= 1e-9:
+        raise TrimFailedError(f"spiral rejected: bank angle target {bank_angle:.6g} missed (got {trim.phi:.6g})")
+    return trim
+
+
+def _glide_targets(model: GliderModel, given: dict[str, float], flight_path_angle, speed, free) -> dict:
+    """Targets of the glide a general spiral starts from: its longitudinal targets, completed
+    with the reference speed when they alone do not make a glide."""
+    longitudinal = {n: v for n, v in given.items() if n not in TURN_INPUTS}
+    targets = {**longitudinal, **({"flight_path_angle": flight_path_angle} if flight_path_angle is not None else {}),
+               **({"speed": speed} if speed is not None else {})}
+    if len(targets) < 2 and "speed" not in targets:
+        targets["speed"] = model.value("reference_speed")
+    if len(targets) < 2:
+        targets["flight_path_angle"] = math.radians(-25.0)
+    return targets
 
 
 def _pinned(w: np.ndarray, fixed: dict[int, float]) -> np.ndarray:
