@@ -19,7 +19,6 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,170 +34,27 @@ from glider_casadi.hydro import GeometryHydrodynamics, damping_derivatives
 from glider_casadi.linearize import linearize
 from glider_casadi.simulate import lqr_law, simulate
 from glider_casadi.stability import bryson_weights, design_lqr, modes, paper_weights, stability_margins
-from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
+from glider_casadi.trim import TrimPoint
 from glider_casadi.linearize import LinearModel
-from glider_casadi.vehicle import with_changes, with_parameters
+from glider_casadi.vehicle import with_changes
 from glider_casadi.vehicles import load_vehicle
 
-GLIDERS = {"rectangular": "utp-rectangular", "tapered": "utp-tapered"}
-OPERATING_SPEED = 0.3  # paper, "Motion Simulation": steady forward speed 0.3 m/s
-OPERATING_GAMMA = math.radians(-25.0)  # assumed: the paper gives no glide angle
-SPIRAL_ROLL = math.radians(45.0)  # assumed roll-mass angle of the Fig. 19 comparison
-PERTURBATION = {"w": 0.02, "theta": math.radians(5.0)}  # closed-loop initial offset from trim
-RANGE_ENERGY_J = 1.0e6  # assumed buoyancy-engine energy budget for the range comparison
-PUMP_EFFICIENCY = 0.5  # assumed
-DIVE_DEPTH_M = 100.0  # assumed yo depth
-
-# The paper's own numbers, quoted with where they stand.
-PAPER = {
-    "surge_velocity_tapered_pct": (17.0, "Figs. 9-10 text; Conclusion: 'surge velocity of a tapered wing glider is 17% more'"),
-    "heave_velocity_tapered_pct": (15.0, "Figs. 11-12 text: 'heave velocity ... tapered wings is 15% higher'"),
-    "pitch_angle_tapered_pct": (14.0, "Fig. 15 text: 'tapered wing glider has a 14% steeper pitch angle'"),
-    "pitch_moment_rectangular_higher": (True, "Figs. 13-14 text and Conclusion: rectangular 'more dynamic stability because of a higher pitch moment'"),
-    "spiral_radius_rectangular_smaller": (True, "Fig. 19 text and Conclusion: rectangular has 'a smaller spiral turning radius'"),
-    "range_tapered_pct": (15.0, "Fig. 18 text: 'horizontal range and sink rate of a tapered wing glider is 15% more'"),
-    "sink_rate_tapered_pct": (15.0, "Fig. 18 text (same sentence)"),
-    "k_RW": ([0.1166, -0.0042, 0.0080, 0.0276], "section 'Motion Simulation', LQR gains, Q = I, R = 1"),
-    "k_TW": ([0.1496, -0.0034, 0.0075, 0.0275], "section 'Motion Simulation', LQR gains, Q = I, R = 1"),
-    "mass_kg": (40.0, "section 'Motion Simulation': 'The weight of the glider is 40 kg'"),
-}
-# assumed parameter groups -> (dotted parameter names, gliders they are changed on)
-SENSITIVITY = {
-    "wing chord (root_chord)": (("wing.root_chord",), ("rectangular", "tapered")),
-    "CG height (static CG z)": (("mass.static_cg[2]",), ("rectangular", "tapered")),
-    "drag coefficients (profile and hull drag factors)": (
-        ("wing.profile_drag_factor", "hull.drag_factor", "horizontal_tail.profile_drag_factor",
-         "vertical_tail.profile_drag_factor"), ("rectangular", "tapered")),
-    "taper ratio of the tapered wing": (("wing.taper",), ("tapered",)),
-    "wing position (quarter-chord x)": (("wing.x",), ("rectangular", "tapered")),
-    "hull cross-flow drag coefficient": (("hull.crossflow_drag_coefficient",), ("rectangular", "tapered")),
-    "fin size (vertical_tail span)": (("vertical_tail.span",), ("rectangular", "tapered")),
-}
-SENSITIVITY_BAND = 0.3
-HULL_LIFT_SLOPE_CLOSED_BODY = 0.0  # potential lift of a closed body (physics.md §4(c))
-MATERIAL = 0.05  # a "higher"/"smaller" claim needs a difference of at least 5 %
-NO_DIFFERENCE_PCT = 100 * MATERIAL  # percentage claims: a smaller |difference| is "no material difference"
-
-
-# ----------------------------------------------------------------------------- small computations
-def percent_difference(value: float, reference: float) -> float:
-    """100 (value/reference - 1) [%]: how much larger ``value`` is than ``reference``."""
-    if reference == 0:
-        raise ValueError("reference must be nonzero")
-    return 100.0 * (value / reference - 1.0)
-
-
-def circle_radius_from_track(north: np.ndarray, east: np.ndarray) -> float:
-    """Radius [m] of the least-squares circle through a horizontal track (Kasa fit)."""
-    a = np.column_stack([2 * north, 2 * east, np.ones_like(north)])
-    b = north**2 + east**2
-    cn, ce, c = np.linalg.lstsq(a, b, rcond=None)[0]
-    return float(math.sqrt(c + cn**2 + ce**2))
-
-
-def percentage_verdict(paper_pct: float, ours_pct: float) -> tuple[str, str]:
-    """'holds' if same sign and within +-50 % of the paper's magnitude; else 'does not hold'."""
-    if abs(ours_pct) < NO_DIFFERENCE_PCT:
-        return "does not hold", f"no material difference ({ours_pct:+.1f} %, below {NO_DIFFERENCE_PCT:g} %)"
-    if np.sign(ours_pct) != np.sign(paper_pct):
-        return "does not hold", f"opposite direction ({ours_pct:+.1f} % vs {paper_pct:+.1f} %)"
-    if abs(ours_pct - paper_pct) <= 0.5 * abs(paper_pct):
-        return "holds", f"same direction, similar size ({ours_pct:+.1f} % vs {paper_pct:+.1f} %)"
-    return "does not hold", f"same direction but {ours_pct:+.1f} % vs the paper's {paper_pct:+.1f} %"
+from glider_casadi.geometry import mean_aerodynamic_chord
+from glider_casadi.hydro import profile_drag, section_lift_slope
+from glider_casadi.sections import section_polar
+from glider_casadi.vehicle import section_thickness
+from studies.paper_decisive import CLAIMS, COMPARISONS, decisive_claims
+from studies.paper_claims import (
+    GLIDERS, OPERATING_SPEED, OPERATING_GAMMA, SPIRAL_ROLL, PERTURBATION, RANGE_ENERGY_J, PUMP_EFFICIENCY,
+    DIVE_DEPTH_M, PAPER, SENSITIVITY, SENSITIVITY_BAND, HULL_LIFT_SLOPE_CLOSED_BODY, MATERIAL,
+    NO_DIFFERENCE_PCT, circle_radius_from_track, PairMetrics,
+    pair_metrics, claim_verdicts)
 
 
 def _progress(step: int, total: int, text: str, t0: float) -> None:
     print(f"[{step}/{total}] {text} ({time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
 
 
-# ----------------------------------------------------------------------------- metrics of one pair
-@dataclass
-class PairMetrics:
-    """The claim metrics for one (rectangular, tapered) pair of parameter vectors."""
-
-    glide: dict[str, TrimPoint]          # same controls (tapered forward with the rectangular's)
-    own: dict[str, TrimPoint]            # each at the operating point
-    spiral: dict[str, TrimPoint]
-    pitch_mode_decay: dict[str, float]   # Re of the least-damped heave-pitch (non-surge) mode [1/s]
-    pitch_derivs: dict[str, dict[str, float]]  # hydrodynamic derivatives at the own trim [SI]
-
-    def claim_values(self) -> dict[str, float]:
-        r, t = self.glide["rectangular"], self.glide["tapered"]
-        range_r = DIVE_DEPTH_M / math.tan(abs(r.flight_path_angle))
-        range_t = DIVE_DEPTH_M / math.tan(abs(t.flight_path_angle))
-        return {
-            "surge_velocity_tapered_pct": percent_difference(t.x[6], r.x[6]),
-            "heave_velocity_tapered_pct": percent_difference(t.x[8], r.x[8]),
-            "pitch_angle_tapered_pct": percent_difference(abs(t.theta), abs(r.theta)),
-            "pitch_damping_rect_over_tapered": self.pitch_derivs["rectangular"]["M_q"] / self.pitch_derivs["tapered"]["M_q"],
-            "pitch_mode_decay_rectangular": self.pitch_mode_decay["rectangular"],
-            "pitch_mode_decay_tapered": self.pitch_mode_decay["tapered"],
-            "heave_velocity_rectangular_m_s": r.x[8],
-            "heave_velocity_tapered_m_s": t.x[8],
-            "spiral_radius_rectangular_m": self.spiral["rectangular"].turn_radius,
-            "spiral_radius_tapered_m": self.spiral["tapered"].turn_radius,
-            "range_tapered_pct": percent_difference(range_t, range_r),
-            "sink_rate_tapered_pct": percent_difference(t.sink_rate, r.sink_rate),
-        }
-
-
-def _pitch_derivatives(model: GliderModel, trim: TrimPoint, p: np.ndarray) -> dict[str, float]:
-    """Hydrodynamic derivatives at the trim (Z_w, Z_q, M_w, M_q) and control/drag derivatives in
-    straight flow at the reference speed (Z_ds, M_ds, X_u)."""
-    at_trim = stability_margins(model, trim, p=p).derivatives
-    level = damping_derivatives(with_parameters(model.vehicle, p))
-    out = {k: at_trim[f"{k}_hydro"] for k in ("Z_w", "Z_q", "M_w", "M_q")}
-    out.update({k: level[k] for k in ("M_ds", "Z_ds", "X_u")})
-    return out
-
-
-def _pitch_mode_decay(lin: LinearModel) -> float:
-    """Real part [1/s] of the least-damped longitudinal mode that is not the surge mode."""
-    pitch = [md.eigenvalue.real for md in modes(lin) if md.name.startswith("heave-pitch")]
-    return float(max(pitch)) if pitch else float("nan")
-
-
-def pair_metrics(models: dict[str, GliderModel], params: dict[str, np.ndarray]) -> PairMetrics:
-    """Trims, spirals and stability indicators of both gliders for given parameter vectors."""
-    own = {k: solve_steady_glide(models[k], flight_path_angle=OPERATING_GAMMA, speed=OPERATING_SPEED,
-                                 elevator=0.0, p=params[k]) for k in GLIDERS}
-    ref = own["rectangular"].controls
-    same = {"rectangular": own["rectangular"],
-            "tapered": solve_steady_glide(models["tapered"], net_buoyancy=ref["net_buoyancy"],
-                                          movable_mass_x=ref["movable_mass_x"], elevator=0.0, p=params["tapered"])}
-    spiral = {k: solve_steady_spiral(models[k], net_buoyancy=ref["net_buoyancy"], movable_mass_x=ref["movable_mass_x"],
-                                     roll_mass_angle=SPIRAL_ROLL, p=params[k]) for k in GLIDERS}
-    decay = {k: _pitch_mode_decay(linearize(models[k], own[k], "longitudinal", ("elevator",), p=params[k]))
-             for k in GLIDERS}
-    derivs = {k: _pitch_derivatives(models[k], own[k], params[k]) for k in GLIDERS}
-    return PairMetrics(same, own, spiral, decay, derivs)
-
-
-def claim_verdicts(values: dict[str, float]) -> dict[str, tuple[str, str]]:
-    """Verdict and reason for each paper claim from the metric values."""
-    out = {}
-    for key in ("surge_velocity_tapered_pct", "heave_velocity_tapered_pct", "pitch_angle_tapered_pct",
-                "range_tapered_pct", "sink_rate_tapered_pct"):
-        out[key] = percentage_verdict(PAPER[key][0], values[key])
-    ratio = values["pitch_damping_rect_over_tapered"]
-    d_r, d_t = values["pitch_mode_decay_rectangular"], values["pitch_mode_decay_tapered"]
-    evidence = (f"pitch damping M_q at trim rect/tapered = {ratio:.3f} (material above {1 + MATERIAL:.2f}); "
-                f"least-damped heave-pitch mode Re = {d_r:.4f} (rect) vs {d_t:.4f} (tapered) 1/s")
-    holds = ratio > 1 + MATERIAL and d_r < d_t * (1 + MATERIAL)
-    out["pitch_moment_rectangular_higher"] = ("holds" if holds else "does not hold", evidence)
-    r_r, r_t = values["spiral_radius_rectangular_m"], values["spiral_radius_tapered_m"]
-    smaller = r_r < r_t * (1 - MATERIAL)
-    out["spiral_radius_rectangular_smaller"] = (
-        ("holds" if smaller else "does not hold"),
-        f"true radius R = V_h/|Omega| at the same controls: {r_r:.2f} m (rect) vs {r_t:.2f} m (tapered), "
-        f"rectangular {percent_difference(r_r, r_t):+.1f} %; 'smaller' needs at least {100 * MATERIAL:.0f} %")
-    heave = out["heave_velocity_tapered_pct"]
-    out["heave_velocity_tapered_pct"] = (heave[0], heave[1] + f"; body w {1000 * values['heave_velocity_rectangular_m_s']:.1f}"
-                                         f" vs {1000 * values['heave_velocity_tapered_m_s']:.1f} mm/s")
-    return out
-
-
-# ----------------------------------------------------------------------------- paper-form model
 def paper_longitudinal_model(model: GliderModel, trim: TrimPoint) -> tuple[np.ndarray, np.ndarray]:
     """The paper's eq. 16 as printed: M x_dot = C_d x + D u with X_w, X_q in the heave row, the
     strip formulas X_u = -rho v S_H C_DH, X_w, Z_q = M_w = -rho v S_w C_LW x_w, M_q = ... x_w^2,
@@ -415,12 +271,39 @@ def run_study(out_dir: Path, quick: bool = False) -> dict[str, Any]:
 
     paper_form = {k: _paper_form_gain(models[k], base.own[k]) for k in GLIDERS}
     results["claims"] = claim_rows(values, verdicts, lqr_paper, paper_form, results["sensitivity"])
+    print("[7/8] decisive comparisons: paper vs fair pair, uncertainty band", file=sys.stderr, flush=True)
+    results["decisive"] = decisive_claims(vehicles, quick)
+    figures.append(_section_polar_figure(out_dir, vehicles).name)
     results["claim_values"] = values
     results["figures"] = figures
     results["assumptions"] = {k: dict(v.sources) for k, v in vehicles.items()}
     _progress(8, total, "report", t0)
     results["runtime_s"] = time.perf_counter() - t0
     return results
+
+
+def _section_polar_figure(out_dir: Path, vehicles) -> Path:
+    """C_l and C_d of the wing section at each glider's MAC Reynolds number at the operating
+    speed: the thin-airfoil model (lift slope with the viscous factor, Hoerner drag) and the
+    NeuralFoil polar."""
+    alphas = np.radians(np.linspace(-12, 12, 97))
+    lift, drag = {}, {}
+    for k, vehicle in vehicles.items():
+        wing = vehicle.wing
+        mac = float(mean_aerodynamic_chord(wing.root_chord, wing.taper))
+        re = OPERATING_SPEED * mac / vehicle.kinematic_viscosity
+        t = section_thickness(wing.section)
+        polar = section_polar(wing.section)
+        a0 = section_lift_slope(t, wing.section_lift_slope_factor)
+        cd_thin = float(profile_drag(mac, t, OPERATING_SPEED, vehicle.kinematic_viscosity, wing.skin_friction))
+        deg = np.degrees(alphas)
+        lift[f"{k}: polar, Re {re:.2g}"] = (deg, [float(polar.cl(a, re)) for a in alphas])
+        drag[f"{k}: polar, Re {re:.2g}"] = (deg, [float(polar.cd(a, re)) for a in alphas])
+        lift[f"{k}: thin airfoil"] = (deg, a0 * alphas)
+        drag[f"{k}: thin airfoil"] = (deg, np.full_like(alphas, cd_thin))
+    return plotting.plot_panels(out_dir / "section_polar_naca0016.png", [
+        (lift, "section lift coefficient C_l [-]", f"{vehicles['rectangular'].wing.section} lift at the operating Re"),
+        (drag, "section drag coefficient C_d [-]", "profile drag")], "angle of attack [deg]", marker="-")
 
 
 def claim_rows(values: dict[str, float], verdicts: dict[str, tuple[str, str]], lqr_paper,
@@ -634,7 +517,8 @@ def write_report(results: dict[str, Any], out_dir: Path) -> Path:
                        ("movable_mass_x_m", "sliding mass x [m]"), ("residual_norm", "trim residual (scaled)")):
         lines.append(f"| {label} | {_fmt(tr['same_controls']['rectangular'][key])} | "
                      f"{_fmt(tr['same_controls']['tapered'][key])} | {_fmt(tr['own_operating_point']['tapered'][key])} |")
-    lines += ["", "## The paper's claims", "",
+    lines += _decisive_lines(results)
+    lines += ["", "## The paper's claims in detail (paper comparison, thin-airfoil sections)", "",
               "| claim | paper (source) | ours | verdict | reason | robust to the assumed parameters (+-30 %) |",
               "|---|---|---|---|---|---|"]
     for row in results["claims"]:
@@ -708,6 +592,63 @@ def write_report(results: dict[str, Any], out_dir: Path) -> Path:
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+CLAIM_TEXT = {
+    "surge_velocity_tapered_pct": "surge velocity higher with the tapered wing",
+    "heave_velocity_tapered_pct": "heave velocity higher with the tapered wing",
+    "pitch_angle_tapered_pct": "pitch angle steeper with the tapered wing",
+    "pitch_moment_rectangular_higher": "rectangular: higher pitch moment, more dynamic stability",
+    "spiral_radius_rectangular_smaller": "rectangular: smaller spiral radius (constant flight-path angle)",
+    "range_tapered_pct": "horizontal range higher with the tapered wing",
+    "sink_rate_tapered_pct": "sink rate higher with the tapered wing",
+}
+
+
+def _decisive_lines(results: dict[str, Any]) -> list[str]:
+    """The main claims table: both comparisons, both section models, three-way verdicts."""
+    d = results["decisive"]
+    lines = ["", "## The paper's claims: two comparisons, three-way verdicts", "",
+             "Paper comparison: " + COMPARISONS["paper"] + "; fair comparison: " + COMPARISONS["fair"] + ". In both the "
+             "tapered glider flies with the rectangular glider's controls (the spiral: both at the operating flight-path "
+             "angle and the same roll-mass angle, as the paper states it). A verdict is **unresolved** when it flips inside "
+             "the model-uncertainty band: " + ", ".join(d["band"]) + ". Downwash is not varied (not a model parameter).", "",
+             "| wing | rectangular | tapered, paper comparison | tapered, fair comparison |", "|---|---|---|---|"]
+    wings = {c: d["results"][c]["baseline (thin-airfoil)"]["wing"] for c in COMPARISONS}
+    for key, label in (("area_m2", "wing area [m^2]"), ("aspect_ratio", "aspect ratio [-]"),
+                       ("root_chord_m", "root chord [m]"), ("taper", "taper [-]")):
+        lines.append(f"| {label} | {_fmt(wings['paper']['rectangular'][key])} | {_fmt(wings['paper']['tapered'][key])} | "
+                     f"{_fmt(wings['fair']['tapered'][key])} |")
+    lines += ["", "| claim | paper | verdict, paper comparison | verdict, fair comparison | thin-airfoil: paper / fair | "
+              "NeuralFoil polar: paper / fair | flips with |", "|---|---|---|---|---|---|---|"]
+    polar_label = "NeuralFoil polar sections"
+    for claim in CLAIMS:
+        cells = []
+        for label in ("baseline (thin-airfoil)", polar_label):
+            pair = []
+            for c in COMPARISONS:
+                run = d["results"][c].get(label, {})
+                pair.append(run["verdicts"][claim][0] if "verdicts" in run else "trim failed")
+            cells.append(" / ".join(pair))
+        flips = "; ".join(f"{c}: {', '.join(d['verdicts'][c][claim]['flips_with'])}" for c in COMPARISONS
+                          if d["verdicts"][c][claim]["flips_with"]) or "nothing in the band"
+        lines.append(f"| {CLAIM_TEXT[claim]} | {_fmt(PAPER[claim][0])} | **{d['verdicts']['paper'][claim]['verdict']}** | "
+                     f"**{d['verdicts']['fair'][claim]['verdict']}** | {cells[0]} | {cells[1]} | {flips} |")
+    lines += ["", "Values of every run: tapered vs rectangular [%] and radii [m]:", "",
+              "| comparison | surge | heave | pitch | range | sink rate | R rect / R tapered, constant gamma |",
+              "|---|---|---|---|---|---|---|"]
+    for c in COMPARISONS:
+        for label, run in d["results"][c].items():
+            if "values" not in run:
+                lines.append(f"| {c}, {label} | {run['error']} | | | | | |")
+                continue
+            v = run["values"]
+            lines.append(f"| {c}, {label} | " + " | ".join(f"{v[k]:+.1f}" for k in (
+                "surge_velocity_tapered_pct", "heave_velocity_tapered_pct", "pitch_angle_tapered_pct",
+                "range_tapered_pct", "sink_rate_tapered_pct"))
+                + f" | {v['spiral_radius_constant_gamma_rectangular_m']:.2f} / "
+                  f"{v['spiral_radius_constant_gamma_tapered_m']:.2f} |")
+    return lines
 
 
 def _jsonable(value: Any) -> Any:

@@ -12,6 +12,7 @@ import pytest
 matplotlib.use("Agg")
 
 from glider_casadi.cli import main as cli_main  # noqa: E402
+from studies import paper_claims as claims  # noqa: E402
 from studies import reproduce_paper as study  # noqa: E402
 
 CLAIM_IDS = {"surge_velocity_tapered_pct", "heave_velocity_tapered_pct", "pitch_angle_tapered_pct",
@@ -60,23 +61,23 @@ def test_cli_reproduce_paper_quick(tmp_path):
 
 
 def test_percent_difference_known_values():
-    assert study.percent_difference(1.17, 1.0) == pytest.approx(17.0, rel=1e-12)
-    assert study.percent_difference(0.85, 1.0) == pytest.approx(-15.0, rel=1e-12)
+    assert claims.percent_difference(1.17, 1.0) == pytest.approx(17.0, rel=1e-12)
+    assert claims.percent_difference(0.85, 1.0) == pytest.approx(-15.0, rel=1e-12)
     with pytest.raises(ValueError):
-        study.percent_difference(1.0, 0.0)
+        claims.percent_difference(1.0, 0.0)
 
 
 def test_circle_radius_from_track_recovers_known_circle():
     t = np.linspace(0.0, 1.5 * math.pi, 50)
     north, east = 3.0 + 7.5 * np.cos(t), -2.0 + 7.5 * np.sin(t)
-    assert study.circle_radius_from_track(north, east) == pytest.approx(7.5, rel=1e-10)
+    assert claims.circle_radius_from_track(north, east) == pytest.approx(7.5, rel=1e-10)
 
 
 @pytest.mark.parametrize(("paper", "ours", "verdict"), [
     (17.0, 16.0, "holds"), (17.0, 4.0, "does not hold"), (17.0, -3.0, "does not hold"),
     (15.0, 0.1, "does not hold"), (-10.0, -12.0, "holds")])
 def test_percentage_verdict(paper, ours, verdict):
-    assert study.percentage_verdict(paper, ours)[0] == verdict
+    assert claims.percentage_verdict(paper, ours)[0] == verdict
 
 
 def test_paper_rotation_matrix_is_not_orthogonal_but_ours_is():
@@ -111,3 +112,22 @@ def test_wing_planform_study_quick(tmp_path):
             assert case["net_buoyancy_for_0.3_m_s_kg"][k] == pytest.approx(cold.control("net_buoyancy"), rel=1e-9)
     # the optimum at fixed area is no worse than any swept fixed-area taper
     assert results["optimum_fixed_area"]["net_buoyancy_kg"] <= min(fixed_area["net_buoyancy_for_0.3_m_s_kg"]) + 1e-9
+
+
+def test_quick_study_gives_both_comparisons_and_three_way_verdicts(quick_run):
+    out, results = quick_run
+    decisive = results["decisive"]
+    assert set(decisive["verdicts"]) == {"paper", "fair"}
+    for comparison, verdicts in decisive["verdicts"].items():
+        assert set(verdicts) == set(study.CLAIMS)
+        for claim, row in verdicts.items():
+            assert row["verdict"] in ("holds", "does not hold", "unresolved")
+            assert (row["verdict"] == "unresolved") == bool(row["flips_with"])
+    wings = decisive["results"]["fair"]["baseline (thin-airfoil)"]["wing"]
+    assert wings["tapered"]["area_m2"] == pytest.approx(wings["rectangular"]["area_m2"], rel=1e-12)
+    paper_wings = decisive["results"]["paper"]["baseline (thin-airfoil)"]["wing"]
+    assert paper_wings["tapered"]["area_m2"] == pytest.approx(0.75 * paper_wings["rectangular"]["area_m2"], rel=1e-9)
+    assert "NeuralFoil polar sections" in decisive["results"]["paper"]
+    assert (out / "section_polar_naca0016.png").stat().st_size > 10_000
+    report = (out / "report.md").read_text()
+    assert "two comparisons, three-way verdicts" in report and "unresolved" in report
