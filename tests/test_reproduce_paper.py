@@ -13,6 +13,7 @@ matplotlib.use("Agg")
 
 from glider_casadi.cli import main as cli_main  # noqa: E402
 from studies import paper_claims as claims  # noqa: E402
+from studies.paper_decisive import CLAIMS  # noqa: E402
 from studies import reproduce_paper as study  # noqa: E402
 
 CLAIM_IDS = {"surge_velocity_tapered_pct", "heave_velocity_tapered_pct", "pitch_angle_tapered_pct",
@@ -119,7 +120,7 @@ def test_quick_study_gives_both_comparisons_and_three_way_verdicts(quick_run):
     decisive = results["decisive"]
     assert set(decisive["verdicts"]) == {"paper", "fair"}
     for comparison, verdicts in decisive["verdicts"].items():
-        assert set(verdicts) == set(study.CLAIMS)
+        assert set(verdicts) == set(CLAIMS)
         for claim, row in verdicts.items():
             assert row["verdict"] in ("holds", "does not hold", "unresolved")
             assert (row["verdict"] == "unresolved") == bool(row["flips_with"])
