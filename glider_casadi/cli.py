@@ -18,6 +18,8 @@ import numpy as np
 from glider_casadi.dynamics import build_model, input_limits, input_names, mass_properties
 from glider_casadi.errors import GliderError, LinearizationError, ModelError
 from glider_casadi.geometry import hull_volume
+from glider_casadi.io import dumps as strict_json
+from glider_casadi.io import json_ready
 from glider_casadi.hydro import derived_coefficients
 from glider_casadi.linearize import linearize
 from glider_casadi.design.optimize import optimize_glide_design
@@ -25,18 +27,6 @@ from glider_casadi.stability import bryson_weights, design_lqr
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
 from glider_casadi.vehicle import vehicle_warnings
 from glider_casadi.vehicles import load_vehicle, preset_names
-
-
-def _floatify(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _floatify(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_floatify(v) for v in value]
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return value
 
 
 def vehicle_summary(name_or_path: str) -> dict[str, Any]:
@@ -62,7 +52,7 @@ def vehicle_summary(name_or_path: str) -> dict[str, Any]:
     limits = {(f"{k}_{units[k]}" if k in units else f"{k}_deg"):
               (list(rng) if k in units else [round(math.degrees(v), 9) for v in rng])
               for k, rng in input_limits(vehicle).items()}
-    return _floatify({
+    return json_ready({
         "name": vehicle.name,
         "description": vehicle.description,
         "inputs": list(input_names(vehicle)),
@@ -100,7 +90,7 @@ def _cmd_vehicles(args) -> int:
 def _cmd_show(args) -> int:
     summary = vehicle_summary(args.vehicle)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(strict_json(summary))
     else:
         _print_tree(summary)
     return 0
@@ -126,9 +116,9 @@ def _trim_from_args(args):
 
 def _print_json_or_table(data: dict, as_json: bool) -> None:
     if as_json:
-        print(json.dumps(_floatify(data), indent=2))
+        print(strict_json(data))
     else:
-        _print_tree(_floatify(data))
+        _print_tree(json_ready(data))
 
 
 def _cmd_trim(args) -> int:

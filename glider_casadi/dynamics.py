@@ -10,6 +10,8 @@ equilibria and for the free response, physics.md §5). The model is built once p
 
 from __future__ import annotations
 
+import functools
+import threading
 from dataclasses import dataclass
 from typing import Any
 
@@ -208,8 +210,27 @@ def dynamics_terms(vehicle: Vehicle, x, u, structure: Vehicle | None = None, vis
     return DynamicsTerms(mass_matrix, tau, coriolis, restoring, residual, kin, energy)
 
 
+def synchronized(function):
+    """Run ``function(model, ...)`` holding the model's lock: cached CasADi solvers (IPOPT,
+    integrators, evaluation buffers' owners) are not safe to run concurrently, so threads sharing
+    a model take turns (re-entrant, so nested calls work). A first argument that is not a
+    GliderModel (a Vehicle) runs unlocked: it builds its own model."""
+    @functools.wraps(function)
+    def locked(model, *args, **kwargs):
+        lock = getattr(model, "lock", None)
+        if lock is None:
+            return function(model, *args, **kwargs)
+        with lock:
+            return function(model, *args, **kwargs)
+    return locked
+
+
 class GliderModel:
     """Compiled 6-DOF model of one vehicle structure.
+
+    Safe to share across threads: the public solvers (trims, linearisation, simulation, sweeps)
+    hold ``model.lock`` while they run, so one model serves one call at a time; for parallel
+    work use processes (``sweep(workers=...)``) or one model per thread.
 
     Attributes
     ----------
@@ -234,6 +255,7 @@ class GliderModel:
             raise ModelError(f"compiled must be True or False, got {compiled!r}")
         self.vehicle = vehicle
         self.compiled = compiled
+        self.lock = threading.RLock()
         self.symbolic = symbolic
         self.viscous = viscous
         self.state_names = STATE_NAMES

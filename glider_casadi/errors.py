@@ -48,5 +48,10 @@ class LinearizationError(GliderError, ValueError):
     """A linearisation or controller design request is inconsistent."""
 
 
+class ControlDesignError(LinearizationError):
+    """A controller could not be designed or failed its verification (closed-loop stability,
+    Riccati residual)."""
+
+
 class SimulationError(GliderError, RuntimeError):
     """A time integration failed or produced non-finite states."""

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from glider_casadi.dynamics import STATE_NAMES, GliderModel
+from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import LinearizationError
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
@@ -78,6 +78,7 @@ def _jacobians(model: GliderModel) -> ca.Function:
     return model.cache["jacobians"]
 
 
+@synchronized
 def full_jacobians(model: GliderModel, x, u, p=None) -> tuple[np.ndarray, np.ndarray]:
     """A = df/dx (12 x 12) and B = df/du of the model at any (x, u) [SI]."""
     a, b, _ = _jacobians(model)(x, u, model.p if p is None else p)
@@ -94,6 +95,7 @@ def default_inputs(model: GliderModel, reduce: str) -> tuple[str, ...]:
     return tuple(n for n in model.input_names if n in wanted)
 
 
+@synchronized
 def linearize(model: GliderModel, trim: TrimPoint, reduce: str = "full",
               inputs: tuple[str, ...] | None = None, p=None) -> LinearModel:
     """Linear model at ``trim``: ``reduce`` 'full' (12 states), 'reduced' (8: nu, phi, theta;

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from glider_casadi.dynamics import STATE_NAMES, GliderModel
+from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
 from glider_casadi.stability import LqrDesign
 from glider_casadi.trim import TrimPoint, parameters_of_trim
@@ -139,6 +139,7 @@ def input_schedule(model: GliderModel, base_u, changes: list[tuple[float, dict[s
     return InputSchedule(np.asarray(base_u, float).copy(), tuple(times), tuple(inputs))
 
 
+@synchronized
 def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, u=None,
              control: Callable[[float, np.ndarray], np.ndarray] | None = None,
              dt: float = 0.1, saturate: bool = True, p=None,

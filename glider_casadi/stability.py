@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from glider_casadi.dynamics import GliderModel, mass_properties
-from glider_casadi.errors import LinearizationError
+from glider_casadi.dynamics import GliderModel, mass_properties, synchronized
+from glider_casadi.errors import ControlDesignError, LinearizationError
 from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
@@ -154,6 +154,7 @@ def _residual_jacobian(model: GliderModel):
     return model.cache["residual_jacobian"]
 
 
+@synchronized
 def stability_margins(model: GliderModel, trim: TrimPoint, p=None) -> StabilityMargins:
     """G_H, G_V (correct and as printed in the paper), Routh tests and the eigenvalue verdict;
     ``p`` defaults to ``trim.p`` (another p must keep the trim an equilibrium)."""
@@ -240,8 +241,13 @@ def bryson_weights(linear_model: LinearModel, max_state: dict[str, float] | None
     return q, r
 
 
+RICCATI_TOL = 1e-8  # relative Riccati residual a verified LQR design must reach
+
+
 def design_lqr(linear_model: LinearModel, Q, R) -> LqrDesign:
-    """Continuous LQR (python-control ``lqr``) with checks on weights and the Riccati residual."""
+    """Continuous LQR (python-control ``lqr``), returned only when verified: finite gains, relative
+    Riccati residual <= RICCATI_TOL and every closed-loop eigenvalue in the open left half-plane
+    (else ControlDesignError)."""
     a, b = linear_model.A, linear_model.B
     n, m = b.shape
     Q = np.atleast_2d(np.asarray(Q, float))
@@ -261,11 +267,23 @@ def design_lqr(linear_model: LinearModel, Q, R) -> LqrDesign:
 
         K, P, eig = control.lqr(a, b, Q, R)
     except Exception as exc:  # python-control raises several types for unstabilisable pairs
-        raise LinearizationError(f"LQR design failed ({type(exc).__name__}: {exc}); is (A, B) stabilisable?") from None
+        raise ControlDesignError(f"LQR design failed ({type(exc).__name__}: {exc}); is (A, B) stabilisable?") from None
     K, P = np.asarray(K), np.asarray(P)
     res = a.T @ P + P @ a - P @ b @ np.linalg.solve(R, b.T @ P) + Q
     rel = float(np.linalg.norm(res) / max(1.0, np.linalg.norm(Q), np.linalg.norm(P)))
-    return LqrDesign(K, P, Q, R, np.linalg.eigvals(a - b @ K), rel, linear_model)
+    closed = np.linalg.eigvals(a - b @ K)
+    if not (np.all(np.isfinite(K)) and np.all(np.isfinite(closed))):
+        raise ControlDesignError(f"LQR design gave non-finite gains or closed-loop eigenvalues (R = {R.tolist()}); "
+                                 "choose weights of moderate size")
+    if not rel <= RICCATI_TOL:
+        raise ControlDesignError(f"LQR design rejected: the relative Riccati residual is {rel:.3g}, expected "
+                                 f"<= {RICCATI_TOL:g} (ill-conditioned weights: Q norm {np.linalg.norm(Q):.3g}, "
+                                 f"R norm {np.linalg.norm(R):.3g})")
+    worst = float(np.max(closed.real))
+    if not worst < 0:
+        raise ControlDesignError(f"LQR design rejected: the closed loop is not stable (largest real part {worst:.3g} "
+                                 "1/s, expected < 0); check the weights and that (A, B) is stabilisable")
+    return LqrDesign(K, P, Q, R, closed, rel, linear_model)
 
 
 __all__ = ["Mode", "modes", "routh_hurwitz", "StabilityMargins", "stability_margins", "LqrDesign",

@@ -15,7 +15,6 @@ designs are made at each glider's own trim at the operating point.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -30,6 +29,7 @@ from glider_casadi.dynamics import GliderModel, build_model, mass_properties, re
 from glider_casadi.errors import GliderError
 from glider_casadi.frames import rot_zyx
 from glider_casadi.geometry import hull_volume
+from glider_casadi.io import dumps as strict_json
 from glider_casadi.hydro import GeometryHydrodynamics, damping_derivatives
 from glider_casadi.linearize import linearize
 from glider_casadi.simulate import lqr_law, simulate
@@ -474,26 +474,12 @@ def sensitivity(models, vehicles, base_verdicts, quick: bool) -> list[dict[str, 
     return rows
 
 
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def main(out_dir: str | Path = "results/paper", quick: bool = False) -> dict[str, Any]:
     """Run the study and write figures, report.md and results.json to ``out_dir``."""
     out_dir = Path(out_dir)
     results = run_study(out_dir, quick=quick)
     write_report(results, out_dir)
-    (out_dir / "results.json").write_text(json.dumps(_jsonable(results), indent=2))
+    (out_dir / "results.json").write_text(strict_json(results))
     print(f"wrote {out_dir / 'report.md'}, {out_dir / 'results.json'} and {len(results['figures'])} figures",
           file=sys.stderr)
     return results

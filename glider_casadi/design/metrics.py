@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi import geometry
-from glider_casadi.dynamics import INPUT_ORDER, INPUT_UNITS, GliderModel
+from glider_casadi.dynamics import INPUT_ORDER, INPUT_UNITS, GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.trim import TrimPoint, sink_rate_of, steady_state
 from glider_casadi.vehicle import with_parameters
@@ -301,6 +301,7 @@ def point_symbols(model: GliderModel, w, p) -> PointSymbols:
     return PointSymbols(model, w, x, w[6:], p, vehicle, sink_rate_of(x))
 
 
+@synchronized
 def evaluate_metrics(model: GliderModel, trims: list[TrimPoint], metrics: tuple[Metric, ...]
                      ) -> tuple[np.ndarray, list[str]]:
     """Values (n_trims x n_metrics) of ``metrics`` at verified trims, and per trim the errors of

@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi import geometry
-from glider_casadi.dynamics import GliderModel
+from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.linearize import linearize
 from glider_casadi.trim import ANGLE_MAX, SPEED_BOUNDS, TrimPoint, sink_rate_of, solve_steady_glide, steady_state
@@ -83,6 +83,7 @@ def _check_design(model: GliderModel, design: dict[str, tuple[float, float]], p0
     return index
 
 
+@synchronized
 def optimize_glide_design(model: GliderModel, *, design: dict[str, tuple[float, float]],
                           flight_path_angle: float, objective: str = "speed",
                           net_buoyancy: float | None = None, speed: float | None = None,

@@ -13,7 +13,6 @@ import hashlib
 import json
 import math
 import os
-import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -26,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from glider_casadi.design.metrics import Metric, evaluate_metrics, resolve_metrics
-from glider_casadi.dynamics import GliderModel, build_model
+from glider_casadi.dynamics import GliderModel, build_model, synchronized
 from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
 from glider_casadi.trim.batch import solve_glide_batch
@@ -97,6 +96,7 @@ class SweepSpec:
 
 
 # ----------------------------------------------------------------------------- solving one chunk
+@synchronized
 def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.ndarray, list[str]]:
     """Solve chunk ``k`` as one warm-start chain: (k, values (n x n_metrics), failure messages)."""
     indices = spec.chunk(k)
@@ -185,17 +185,15 @@ def _solve_point(model: GliderModel, solve: Solver, p: np.ndarray, targets: dict
 
 
 @lru_cache(maxsize=8)
-def _worker_model(vehicle_toml: str, symbolic: str, viscous: bool) -> tuple[GliderModel, threading.Lock]:
-    """The model of a worker process, rebuilt once per vehicle (not pickled per point), with the
-    lock that serialises its solvers between the worker's threads."""
-    return build_model(loads_vehicle(vehicle_toml), symbolic=symbolic, viscous=viscous), threading.Lock()
+def _worker_model(vehicle_toml: str, symbolic: str, viscous: bool) -> GliderModel:
+    """The model of a worker process, rebuilt once per vehicle (not pickled per point); its lock
+    serialises the worker's threads."""
+    return build_model(loads_vehicle(vehicle_toml), symbolic=symbolic, viscous=viscous)
 
 
 def _remote_chunk(spec: SweepSpec, k: int):
     """Dask task: solve chunk k on the worker's cached model."""
-    model, lock = _worker_model(spec.vehicle_toml, spec.symbolic, spec.viscous)
-    with lock:
-        return solve_chunk(model, spec, k)
+    return solve_chunk(_worker_model(spec.vehicle_toml, spec.symbolic, spec.viscous), spec, k)
 
 
 _FORKED: dict[str, Any] = {}  # the parent's model, inherited by forked workers (set in each child only)

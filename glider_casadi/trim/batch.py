@@ -15,13 +15,14 @@ import time
 
 import numpy as np
 
-from glider_casadi.dynamics import GliderModel
+from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.glide import GlideRequest, solve_steady_glide
 from glider_casadi.trim.point import TrimPoint
 from glider_casadi.trim.solvers import _finish, _inside, _scales, _solvers, newton_fixed
 
 
+@synchronized
 def solve_glide_batch(model: GliderModel, requests: list[GlideRequest | None], ps: np.ndarray,
                       arguments: list[dict]) -> list[TrimPoint | GliderError | None]:
     """Trims of the glide ``requests`` (None: skipped) under the rows of ``ps``; ``arguments``

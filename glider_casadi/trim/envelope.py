@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from glider_casadi.dynamics import GliderModel
+from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import steady_state
@@ -30,6 +30,7 @@ class GlidePolar:
     flight_path_angle: np.ndarray
 
 
+@synchronized
 def glide_polar(model: GliderModel, controls: dict[str, float] | None = None,
                 alphas: np.ndarray | None = None, p: np.ndarray | None = None, speed=None) -> GlidePolar:
     """Lift, drag and pitch moment per V^2 of straight flight (elevator as in ``controls``) at
@@ -122,6 +123,7 @@ def _check_elevator_can_trim(model: GliderModel, state_x: np.ndarray, controls: 
             "over the whole range); move the sliding mass or free it")
 
 
+@synchronized
 def glide_envelope(vehicle_or_model: Vehicle | GliderModel, elevator: float = 0.0,
                    n_alpha: int = 120, p: np.ndarray | None = None) -> GlideEnvelope:
     """Admissible flight-path angles and speeds of wings-level glides (elevator held);

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from glider_casadi.dynamics import GliderModel
+from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import SPEED_BOUNDS, STEADY_NAMES, TrimPoint, steady_state
@@ -287,6 +287,7 @@ def _general_glide(model: GliderModel, p: np.ndarray, t0: float, *, flight_path_
                    unbalanced_rows=unbalanced)
 
 
+@synchronized
 def solve_steady_glide(
     vehicle_or_model: Vehicle | GliderModel,
     *,

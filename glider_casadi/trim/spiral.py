@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from glider_casadi.dynamics import GliderModel
+from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, YAW_RATE_MAX
@@ -46,6 +46,7 @@ def _continue_spiral(model: GliderModel, w_start: np.ndarray, u_target: np.ndarr
     return w, total
 
 
+@synchronized
 def solve_steady_spiral(
     vehicle_or_model: Vehicle | GliderModel,
     *,
