@@ -37,6 +37,13 @@ class SimulationResult:
         """Time history of one state by name."""
         return self.x[:, self.state_names.index(name)]
 
+    def wrapped(self, name: str) -> np.ndarray:
+        """An Euler angle (phi, theta, psi) wrapped to (-pi, pi] [rad]; ``state`` keeps the
+        unwrapped integration state (continuous heading of a spiral)."""
+        if name not in ("phi", "theta", "psi"):
+            raise SimulationError(f"wrapped angles are phi, theta, psi, got {name!r}")
+        return -((-self.state(name) + math.pi) % (2 * math.pi) - math.pi)
+
     def input(self, name: str) -> np.ndarray:
         """Time history of one input by name."""
         return self.u[:, self.input_names.index(name)]
@@ -58,10 +65,10 @@ class SimulationResult:
         return np.linalg.norm(self.x[:, 6:9], axis=1)
 
 
-def _integrator(model: GliderModel, dt: float, n: int, rtol: float, atol: float) -> ca.Function:
-    """CVODES from t = 0 with outputs at dt, 2 dt, ..., n dt (one call integrates a whole segment
-    of constant input), built once per (dt, n, tolerances)."""
-    key = ("integrator", dt, n, rtol, atol)
+def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: float) -> ca.Function:
+    """CVODES from t = 0 with outputs at the times ``grid`` [s] (one call integrates a whole
+    segment of constant input), built once per (grid, tolerances)."""
+    key = ("integrator", grid, rtol, atol)
     cache = model.cache.setdefault("integrators", {})
     if key not in cache:
         if len(cache) > 32:
@@ -70,7 +77,7 @@ def _integrator(model: GliderModel, dt: float, n: int, rtol: float, atol: float)
         u = ca.SX.sym("u", len(model.input_names))
         p = ca.SX.sym("p", len(model.param_names))
         dae = {"x": x, "p": ca.vertcat(u, p), "ode": model.f(x, u, p)}
-        cache[key] = ca.integrator("simulate", "cvodes", dae, 0.0, list(dt * np.arange(1, n + 1)),
+        cache[key] = ca.integrator("simulate", "cvodes", dae, 0.0, list(grid),
                                    {"reltol": rtol, "abstol": atol, "max_num_steps": 100000})
     return cache[key]
 
@@ -125,6 +132,9 @@ class InputSchedule:
         return u.copy()
 
 
+MAX_OUTPUT_STEPS = 1_000_000  # default guard on t_final / dt
+
+
 def input_schedule(model: GliderModel, base_u, changes: list[tuple[float, dict[str, float]]]) -> InputSchedule:
     """Open-loop schedule: ``base_u`` until the first change; each ``(t, {name: value})`` sets the
     named inputs from time t [s] on (steps). Use as ``simulate(..., control=input_schedule(...))``."""
@@ -143,21 +153,27 @@ def input_schedule(model: GliderModel, base_u, changes: list[tuple[float, dict[s
 def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, u=None,
              control: Callable[[float, np.ndarray], np.ndarray] | None = None,
              dt: float = 0.1, saturate: bool = True, p=None,
-             rtol: float = 1e-9, atol: float = 1e-11) -> SimulationResult:
+             rtol: float = 1e-9, atol: float = 1e-11, max_steps: int = MAX_OUTPUT_STEPS) -> SimulationResult:
     """Integrate the nonlinear model from ``x0`` for ``t_final`` seconds.
 
     ``u``: constant input vector; or ``control(t, x) -> u`` for schedules (open loop, see
     :func:`input_schedule`) and feedback (closed loop, see :func:`lqr_law`). Inputs are saturated at the actuator
     limits when ``saturate``. ``x0`` may be a TrimPoint (its state and ``p``); ``p`` defaults to
-    the trim's (of ``x0`` or of the control law), else the model's. Raises SimulationError on
-    integrator failure or non-finite states.
+    the trim's (of ``x0`` or of the control law), else the model's. The output grid is 0, dt,
+    2 dt, ... and ends exactly at ``t_final``; at most ``max_steps`` output steps (a guard against
+    runaway requests). Raises SimulationError on bad inputs, integrator failure or non-finite
+    states.
     """
     if (u is None) == (control is None):
         raise SimulationError("give exactly one of u (constant input) or control(t, x)")
-    if not (t_final > 0 and dt > 0):
-        raise SimulationError(f"t_final and dt must be positive, got t_final={t_final}, dt={dt}")
+    for name, value in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol)):
+        if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
+            raise SimulationError(f"{name} must be positive and finite, got {value!r}")
     if t_final < dt:
         raise SimulationError(f"t_final must be at least one step dt = {dt} s, got {t_final}")
+    if t_final / dt > max_steps:
+        raise SimulationError(f"t_final / dt = {t_final / dt:.3g} output steps exceeds max_steps = {max_steps}; "
+                              "use a larger dt or raise max_steps")
     if p is None:
         source = x0 if isinstance(x0, TrimPoint) else control
         p = getattr(source, "p", None)
@@ -166,19 +182,25 @@ def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, 
     x0 = np.asarray(x0, float)
     if x0.shape != (12,):
         raise SimulationError(f"x0 must have the 12 states {STATE_NAMES}, got shape {x0.shape}")
+    if not np.all(np.isfinite(x0)):
+        raise SimulationError(f"x0 must be finite, got {x0.tolist()}")
     n_u = len(model.input_names)
     try:
         p = model.check_p(p)
     except GliderError as exc:
         raise SimulationError(str(exc)) from None
-    steps = int(round(t_final / dt))
+    full = int(math.floor(t_final / dt + 1e-9))
+    times = np.arange(full + 1) * dt
+    if t_final - times[-1] > 1e-9 * dt:
+        times = np.append(times, t_final)  # a last, shorter step ends exactly at t_final
+    steps = len(times) - 1
     lo, hi = model.input_bounds(p)
     xs = np.zeros((steps + 1, 12))
     us = np.zeros((steps + 1, len(model.input_names)))
     xs[0] = x0
 
     def inputs_at(k: int) -> np.ndarray:
-        uk = np.asarray(control(k * dt, xs[k]) if control is not None else u, float)
+        uk = np.asarray(control(times[k], xs[k]) if control is not None else u, float)
         if uk.shape != (n_u,):
             raise SimulationError(f"inputs must have {n_u} entries {model.input_names}, got shape {uk.shape}")
         return np.clip(uk, lo, hi) if saturate else uk
@@ -187,21 +209,21 @@ def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, 
     if control is None:
         bounds = [0, steps]
     elif isinstance(control, InputSchedule):
-        changes = sorted({min(steps, max(0, math.ceil(t / dt - 1e-9))) for t in control.times})
+        changes = sorted({int(min(steps, np.searchsorted(times, t - 1e-9 * dt))) for t in control.times})
         bounds = sorted({0, steps, *changes})
     else:
         bounds = list(range(steps + 1))
     for start, stop in zip(bounds[:-1], bounds[1:]):
         us[start:stop] = inputs_at(start)
-        sim = _integrator(model, dt, stop - start, rtol, atol)
+        sim = _integrator(model, tuple(np.round(times[start + 1:stop + 1] - times[start], 12)), rtol, atol)
         try:
             out = np.array(sim(x0=xs[start], p=np.concatenate([us[start], p]))["xf"]).T
         except RuntimeError as exc:
-            raise SimulationError(f"integration failed after t = {start * dt:.3g} s: "
+            raise SimulationError(f"integration failed after t = {times[start]:.3g} s: "
                                   f"{str(exc).splitlines()[0]}") from None
         xs[start + 1:stop + 1] = out
         if not np.all(np.isfinite(out)):
             bad = start + 1 + int(np.argmax(~np.all(np.isfinite(out), axis=1)))
-            raise SimulationError(f"non-finite state at t = {bad * dt:.3g} s")
+            raise SimulationError(f"non-finite state at t = {times[bad]:.3g} s")
     us[steps] = inputs_at(steps)
-    return SimulationResult(np.arange(steps + 1) * dt, xs, us, STATE_NAMES, tuple(model.input_names), p)
+    return SimulationResult(times, xs, us, STATE_NAMES, tuple(model.input_names), p)

@@ -209,3 +209,30 @@ def test_wrong_length_arguments_raise_simulation_error(utp, utp_glide, which):
     u = utp_glide.u if which == "x0" else utp_glide.u[:2]
     with pytest.raises(SimulationError, match=which):
         simulate(utp, x0, 2.0, u=u, dt=1.0)
+
+
+def test_guards_exact_final_time_and_wrapped_angles(presets):
+    import math as _math
+
+    import glider_casadi as gc
+    from glider_casadi.errors import SimulationError
+
+    model = gc.build_model(presets["slocum-like"])
+    trim = gc.solve_steady_spiral(model, net_buoyancy=0.1, movable_mass_x=0.0, roll_mass_angle=_math.radians(20))
+    odd = gc.simulate(model, trim, 10.25, u=trim.u, dt=1.0)
+    assert odd.t[-1] == 10.25 and odd.t[-2] == 10.0
+    even = gc.simulate(model, trim, 10.25, u=trim.u, dt=0.25)
+    np.testing.assert_allclose(odd.x[-1], even.x[-1], rtol=1e-7, atol=1e-8)  # same physics at the exact end
+    for bad, match in (({"t_final": _math.inf}, "positive and finite"), ({"t_final": 1e5, "dt": 1e-3}, "max_steps"),
+                       ({"dt": -1.0}, "positive and finite"), ({"rtol": _math.nan}, "positive and finite")):
+        kwargs = {"t_final": 10.0, "dt": 1.0, **bad}
+        with pytest.raises(SimulationError, match=match):
+            gc.simulate(model, trim.x, kwargs.pop("t_final"), u=trim.u, **kwargs)
+    with pytest.raises(SimulationError, match="finite"):
+        gc.simulate(model, np.full(12, np.nan), 1.0, u=trim.u)
+    period = 2 * _math.pi / abs(trim.yaw_rate)
+    run = gc.simulate(model, trim, 1.6 * period, u=trim.u, dt=period / 40)
+    assert abs(run.state("psi")[-1]) > 2 * _math.pi  # the state is continuous
+    wrapped = run.wrapped("psi")
+    assert np.all(wrapped > -_math.pi) and np.all(wrapped <= _math.pi)
+    np.testing.assert_allclose(np.exp(1j * wrapped), np.exp(1j * run.state("psi")), atol=1e-12)
