@@ -595,3 +595,14 @@ def test_casadi_is_not_leaked_into_trim_points(slocum):
     t = glide_at(slocum, -25.0)
     assert isinstance(t.x, np.ndarray) and isinstance(t.u, np.ndarray)
     assert not isinstance(t.speed, (ca.DM, ca.SX, ca.MX)) and isinstance(t.speed, float)
+
+
+def test_inverse_spiral_probes_both_turn_input_signs(slocum):
+    """Climbing spirals reverse their turn direction near 30 deg of roll mass: the 171.2 m starboard
+    spiral at +43.08 deg needs the sign the small-input probe does not pick (fuzz regression)."""
+    for direction in (1, -1):
+        trim = solve_steady_spiral(slocum, turn_radius=171.2, flight_path_angle=DEG(43.08), direction=direction)
+        assert trim.turn_radius == pytest.approx(171.2, rel=1e-9)
+        assert np.sign(trim.yaw_rate) == direction
+        assert abs(trim.control("roll_mass_angle")) > DEG(30.0)
+        check_trim(slocum, trim)

@@ -153,38 +153,45 @@ def solve_steady_spiral(
     u_probe = u_base.copy()
     u_probe[k_turn] = 0.05 * (hi if hi > 0 else lo)
     w_probe, _ = _continue_spiral(model, w_start, u_probe, p, steps=2)
-    limit = hi if np.sign(w_probe[5]) * np.sign(u_probe[k_turn]) * direction > 0 else lo
-    # continuation in the turn input at the requested flight-path angle (pitch input free)
-    # until the turn is at least as tight as requested
+    first = hi if np.sign(w_probe[5]) * np.sign(u_probe[k_turn]) * direction > 0 else lo
+    # continuation in the turn input at the requested flight-path angle (pitch input free) until
+    # the turn is at least as tight as requested and in the requested direction; both signs of
+    # the turn input are tried (climbing spirals reverse their turn direction at large inputs)
     fixed_base = {0: speed} if speed is not None else {}
     for i, name in enumerate(model.input_names):
         if name not in free:
             fixed_base[6 + i] = u_base[i]
-    w_prev, reached = w_start, False
     best_radius, best_rate, best_input, ended = math.inf, 0.0, 0.0, ""
     step_free = [i for i in range(6 + len(u_base)) if i not in fixed_base and i != 6 + k_turn]
     gamma_rows = list(range(7))  # the six force rows and the flight-path angle
-    for frac in np.linspace(1.0 / 24, 1.0, 24):
-        fixed_step = {**fixed_base, 6 + k_turn: frac * limit}
-        w_step, ok = square_newton(model, "spiral", _pinned(w_prev, fixed_step), step_free, gamma_rows, p,
-                                   sin_gamma=math.sin(flight_path_angle))
-        status = "Newton_Converged"
-        if not ok:  # IPOPT with the box as bounds decides whether the branch ends here
-            w_step, status, _ = _ipopt(model, "spiral", w_prev, fixed_step, p, flight_path_angle, None,
-                                       float(direction), u_base, np.zeros(len(u_base)))
-        if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"):
-            ended = (f" (no steady spiral at this flight-path angle beyond {turn_input} = "
-                     f"{math.degrees(best_input):.3g} deg: IPOPT {status})")
-            break
-        w_prev = w_step
-        _, h_speed, _ = (float(v) for v in _solvers(model).derived(w_prev))
-        radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
-        if radius_now < best_radius:
-            best_radius, best_input = radius_now, frac * limit
-        best_rate = max(best_rate, abs(w_prev[5]))
-        if (turn_radius is not None and radius_now <= turn_radius) or (
-                yaw_rate is not None and abs(w_prev[5]) >= abs(yaw_rate)):
-            reached = True
+    reached = False
+    for limit in (first, lo if first == hi else hi):
+        w_prev = w_start
+        for frac in np.linspace(1.0 / 24, 1.0, 24):
+            fixed_step = {**fixed_base, 6 + k_turn: frac * limit}
+            w_step, ok = square_newton(model, "spiral", _pinned(w_prev, fixed_step), step_free, gamma_rows, p,
+                                       sin_gamma=math.sin(flight_path_angle))
+            status = "Newton_Converged"
+            if not ok:  # IPOPT with the box as bounds decides whether the branch ends here
+                w_step, status, _ = _ipopt(model, "spiral", w_prev, fixed_step, p, flight_path_angle, None,
+                                           float(direction), u_base, np.zeros(len(u_base)))
+            if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"):
+                ended = (f" (no steady spiral at this flight-path angle beyond {turn_input} = "
+                         f"{math.degrees(frac * limit):.3g} deg: IPOPT {status})")
+                break
+            w_prev = w_step
+            if np.sign(w_prev[5]) != direction:
+                continue  # turning the other way at this input
+            _, h_speed, _ = (float(v) for v in _solvers(model).derived(w_prev))
+            radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
+            if radius_now < best_radius:
+                best_radius, best_input = radius_now, frac * limit
+            best_rate = max(best_rate, abs(w_prev[5]))
+            if (turn_radius is not None and radius_now <= turn_radius) or (
+                    yaw_rate is not None and abs(w_prev[5]) >= abs(yaw_rate)):
+                reached = True
+                break
+        if reached:
             break
     if not reached:
         if turn_radius is not None:
