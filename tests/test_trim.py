@@ -606,3 +606,9 @@ def test_inverse_spiral_probes_both_turn_input_signs(slocum):
         assert np.sign(trim.yaw_rate) == direction
         assert abs(trim.control("roll_mass_angle")) > DEG(30.0)
         check_trim(slocum, trim)
+
+
+def test_tiny_net_buoyancy_is_infeasible_not_failed(slocum):
+    """1e-12 kg would glide at about 1e-6 m/s: outside the envelope, said so (fuzz regression)."""
+    with pytest.raises(TrimInfeasibleError, match=r"inside the solvers' limits \(speed 0.01"):
+        solve_steady_glide(slocum, net_buoyancy=1e-12)

@@ -385,6 +385,11 @@ def solve_steady_glide(
     status, iters, solver = "Newton_Converged", 0, "newton"
     if not ok:
         fixed = {6 + i: u[i] for i in range(len(u))}
-        w, status, iters = _ipopt_or_fail(model, "glide", w0, fixed, p, None, None, 1.0, u, np.zeros(len(u)))
+        a_max = math.degrees(model.value("max_angle_of_attack", p))
+        w, status, iters = _ipopt_or_fail(
+            model, "glide", w0, fixed, p, None, None, 1.0, u, np.zeros(len(u)),
+            infeasible=f"no wings-level glide with {_describe(model, req.held)} inside the solvers' limits (speed "
+                       f"{SPEED_BOUNDS[0]}-{SPEED_BOUNDS[1]} m/s, |alpha| <= max_angle_of_attack = {a_max:.3g} deg): "
+                       f"the polar puts it near {w0[0]:.3g} m/s and alpha {math.degrees(w0[1]):.3g} deg")
         solver = "ipopt"
     return _finish(model, "glide", w, p, status, iters, t0, solver)

@@ -355,8 +355,12 @@ def _ipopt(model: GliderModel, kind: str, w0: np.ndarray, fixed: dict[int, float
     return np.array(sol["x"]).ravel(), stats.get("return_status", "unknown"), int(stats.get("iter_count", 0))
 
 
-def _ipopt_or_fail(model, kind, *args, **kwargs):
+def _ipopt_or_fail(model, kind, *args, infeasible: str | None = None, **kwargs):
+    """:func:`_ipopt`, raising TrimFailedError unless it converged; ``infeasible``: the message
+    of the TrimInfeasibleError raised instead when IPOPT proves the problem infeasible."""
     w, status, iters = _ipopt(model, kind, *args, **kwargs)
+    if infeasible is not None and status == "Infeasible_Problem_Detected":
+        raise TrimInfeasibleError(f"{infeasible} (IPOPT: {status})")
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
         raise TrimFailedError(
             f"IPOPT did not find the {kind} trim: status {status} after {iters} iterations",
