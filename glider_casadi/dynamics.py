@@ -369,7 +369,8 @@ class GliderModel:
         cache = self.cache.setdefault("vehicle_at", {})
         vehicle = cache.get(key)
         if vehicle is None:  # rebuild (and validate) only what p changes
-            vehicle = vehicle_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p))
+            vehicle = vehicle_mod.check_layout(
+                vehicle_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)))
             if len(cache) > 64:
                 cache.clear()
             cache[key] = vehicle

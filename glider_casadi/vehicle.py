@@ -75,10 +75,8 @@ def _check_inertia(name: str, inertia: Any) -> None:
         eig = np.linalg.eigvalsh(0.5 * (mat + mat.T))
         _require(bool(np.all(eig > 0)), name,
                  f"positive definite [kg m^2] (eigenvalues {np.round(eig, 6).tolist()})", inertia)
-        # physical inertia tensors satisfy the triangle inequality I1 + I2 >= I3
-        e = np.sort(eig)
-        _require(e[0] + e[1] >= e[2] * (1 - 1e-9), name,
-                 "a physical inertia (principal moments satisfy I1 + I2 >= I3) [kg m^2]", inertia)
+        # the triangle inequality I1 + I2 >= I3 is a warning (vehicle_warnings): published
+        # data sets break it
 
 
 def section_thickness(section: str, name: str = "section") -> float:
@@ -331,7 +329,7 @@ class KCoefficients:
     munk_in_coefficients: bool = False
 
     def __post_init__(self):
-        _check_nonneg("coefficients.K_D0", self.K_D0, "kg/m")
+        _check_positive("coefficients.K_D0", self.K_D0, "kg/m")
         _check_nonneg("coefficients.K_D", self.K_D, "kg/m")
         _check_positive("coefficients.K_L", self.K_L, "kg/m")
         for name in ("K_L0", "K_M0", "K_M", "K_q", "K_beta", "K_MR", "K_p", "K_MY", "K_r"):
@@ -348,6 +346,9 @@ class KCoefficients:
             eig = np.linalg.eigvalsh(mat)
             _require(bool(np.all(eig >= -1e-12 * max(1.0, eig.max()))), "coefficients.added_mass",
                      f"positive semi-definite (eigenvalues {np.round(eig, 6).tolist()})", self.added_mass)
+            _require(bool(np.all(np.diag(mat)[:3] > 0)), "coefficients.added_mass",
+                     "a matrix with positive translational added masses (a body in water always has them)",
+                     self.added_mass)
 
 
 @dataclass(frozen=True)
@@ -399,6 +400,11 @@ class Vehicle:
             raise VehicleValidationError(
                 "wing must be given when no [coefficients] table is (the geometry build-up needs a "
                 "wing), got neither")
+        if self.coefficients is not None and any(getattr(self, s) is not None for s in SURFACE_NAMES):
+            raise VehicleValidationError(
+                "[coefficients] and lifting surfaces exclude each other (the K-coefficient model ignores the "
+                f"geometry of {[s for s in SURFACE_NAMES if getattr(self, s) is not None]}): give one of them")
+
 
     @property
     def hydro_kind(self) -> str:
@@ -408,6 +414,74 @@ class Vehicle:
     def source(self, key: str) -> str:
         """Provenance note of a dotted field name, '' when none is recorded."""
         return dict(self.sources).get(key, "")
+
+
+SURFACE_NAMES = ("wing", "horizontal_tail", "vertical_tail")
+ENVELOPE_TOL = 0.05  # positions may lie this fraction of the hull's semi-axes outside its envelope
+DISPLACEMENT_RANGE = (0.5, 2.0)  # hull-envelope displacement over the mass budget, outside: an error
+SPAN_PER_LENGTH = 10.0  # largest surface span over hull length
+
+
+def _numeric(obj: Any) -> bool:
+    """Whether every leaf of a dataclass tree is a number (not a CasADi symbol)."""
+    if dataclasses.is_dataclass(obj):
+        return all(_numeric(getattr(obj, f.name)) for f in fields(obj)
+                   if f.name != "sources" and not isinstance(getattr(obj, f.name), (str, bool, type(None))))
+    if isinstance(obj, tuple):
+        return all(_numeric(v) for v in obj)
+    return _is_number(obj)
+
+
+def _inside_hull(hull: Hull, point, tol: float = ENVELOPE_TOL) -> bool:
+    """Whether a body-frame point [m] lies in the hull's spheroid envelope grown by ``tol``."""
+    x, y, z = point
+    a, b = hull.length / 2 * (1 + tol), hull.diameter / 2 * (1 + tol)
+    return ((x - hull.x_center) / a) ** 2 + (y**2 + z**2) / b**2 <= 1.0
+
+
+def check_layout(vehicle: Vehicle) -> Vehicle:
+    """Errors a naval architect would not let pass: masses and parts outside the hull, surfaces
+    larger than any glider, displacement and inertias impossible for the mass and size. Applied
+    to every vehicle file and to every parameter vector a model solves with; vehicles assembled
+    in code (idealised test bodies) are checked only when passed here. Returns the vehicle."""
+    if not _numeric(vehicle):
+        return vehicle
+    hull, mass = vehicle.hull, vehicle.mass
+    where = f"the hull envelope (length {hull.length:g} m, diameter {hull.diameter:g} m, centre x = {hull.x_center:g} m)"
+    points = {"mass.static_cg": mass.static_cg, "mass.buoyancy_center": mass.buoyancy_center,
+              "mass.ballast.position": mass.ballast.position}
+    movable = mass.movable
+    if movable is not None:
+        for end, x in zip(("min", "max"), movable.x_range):
+            points[f"mass.movable.x_range ({end})"] = (x, 0.0, movable.axis_z + movable.eccentric_radius)
+    for name, point in points.items():
+        _require(_inside_hull(hull, point), name, f"inside {where}", list(point))
+    for name in SURFACE_NAMES:
+        surf = getattr(vehicle, name)
+        if surf is None:
+            continue
+        _require(_inside_hull(hull, (surf.x, 0.0, surf.z), tol=0.25), f"{name}.x, {name}.z",
+                 f"a root near {where}", [surf.x, surf.z])
+        _require(surf.span <= SPAN_PER_LENGTH * hull.length, f"{name}.span",
+                 f"at most {SPAN_PER_LENGTH:g} hull lengths ({SPAN_PER_LENGTH * hull.length:g} m)", surf.span)
+        _require(surf.root_chord <= hull.length, f"{name}.root_chord", f"at most the hull length {hull.length:g} m",
+                 surf.root_chord)
+    volume = math.pi / 6 * hull.length * hull.diameter**2
+    ratio = volume * vehicle.water_density / mass.neutral_mass
+    _require(DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1], "mass",
+             f"a mass budget the hull can carry: its envelope displaces {volume * vehicle.water_density:.4g} kg, "
+             f"the budget must lie within x{1 / DISPLACEMENT_RANGE[1]:g} to x{1 / DISPLACEMENT_RANGE[0]:g} of that",
+             f"{mass.neutral_mass:.4g} kg")
+    reach = (hull.length / 2) ** 2 + (hull.diameter / 2) ** 2
+    for name, value, m in (("mass.static_inertia", mass.static_inertia, mass.static_mass),
+                           ("mass.movable.inertia", movable.inertia if movable else None, movable.mass if movable else 0)):
+        if value is None:
+            continue
+        largest = float(np.linalg.eigvalsh(np.array(value, float)).max())
+        _require(largest <= m * reach * (1 + 1e-9), name,
+                 f"at most m (L^2 + D^2)/4 = {m * reach:.4g} kg m^2 (no mass inside the hull has more)",
+                 f"largest principal moment {largest:.4g}")
+    return vehicle
 
 
 def vehicle_warnings(vehicle: Vehicle) -> list[str]:
@@ -428,6 +502,14 @@ def vehicle_warnings(vehicle: Vehicle) -> list[str]:
     if cg_z <= vehicle.mass.buoyancy_center[2]:
         out.append(f"the CG (z = {cg_z:.4f} m) is not below the CB (z = {vehicle.mass.buoyancy_center[2]:.4f} m): "
                    "no pendulum stability in roll and pitch")
+    inertias = {"mass.static_inertia": vehicle.mass.static_inertia}
+    if vehicle.mass.movable is not None:
+        inertias["mass.movable.inertia"] = vehicle.mass.movable.inertia
+    for name, value in inertias.items():
+        e = np.sort(np.linalg.eigvalsh(np.array(value, float)))
+        if e[0] + e[1] < e[2] * (1 - 1e-9):
+            out.append(f"{name} breaks the triangle inequality of principal moments (I1 + I2 = {e[0] + e[1]:.4g} < "
+                       f"I3 = {e[2]:.4g} kg m^2): no rigid body has it")
     return out
 
 
@@ -562,5 +644,5 @@ __all__ = [
     "Hull", "LiftingSurface", "MovableMass", "Ballast", "MassBudget", "KCoefficients", "Vehicle",
     "parameter_names", "parameter_values",
     "with_parameters", "with_changes", "section_thickness", "vehicle_warnings", "parameter_unit",
-    "is_angle_parameter", "with_changed_leaves",
+    "is_angle_parameter", "with_changed_leaves", "check_layout",
 ]

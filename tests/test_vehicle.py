@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError, UnknownVehicleError, VehicleValidationError
-from glider_casadi.vehicle import parameter_names, parameter_values, section_thickness, with_changes, with_parameters
+from glider_casadi.vehicle import (parameter_names, parameter_values, section_thickness, vehicle_warnings, with_changes,
+                                   with_parameters)
 from glider_casadi.vehicles import (dumps_vehicle, load_vehicle, loads_vehicle, preset_names, save_vehicle,
                                     vehicle_from_dict, vehicle_to_dict)
 
@@ -144,8 +145,6 @@ _BAD = [
      r"mass\.static_inertia must be positive definite"),
     (("mass", "static_inertia"), [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
      r"mass\.static_inertia must be a symmetric"),
-    (("mass", "static_inertia"), [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]],
-     r"mass\.static_inertia must be a physical inertia"),
     (("mass", "movable", "inertia"), [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
      r"mass\.movable\.inertia must be positive definite"),
     (("mass", "movable", "x_nominal"), 0.2, r"mass\.movable\.x_nominal must be inside x_range"),
@@ -198,7 +197,8 @@ def test_validation_error_is_a_value_error(presets):
 
 _BAD_K = [
     ("K_L", 0.0, r"coefficients\.K_L must be positive"),
-    ("K_D0", -1.0, r"coefficients\.K_D0 must be non-negative"),
+    ("K_D0", -1.0, r"coefficients\.K_D0 must be positive"),
+    ("K_D0", 0.0, r"coefficients\.K_D0 must be positive"),
     ("K_q", 5.0, r"coefficients\.-K_q \(pitch damping\) must be non-negative"),
     ("K_M", math.inf, r"coefficients\.K_M must be a finite number"),
     ("added_mass", [[1.0] * 6] * 5, r"coefficients\.added_mass must be a 6x6"),
@@ -462,3 +462,64 @@ def test_vehicle_warnings_flag_the_seed_mass_budget(presets):
     high_cg = dataclasses.replace(presets["slocum-like"], mass=dataclasses.replace(
         presets["slocum-like"].mass, static_cg=(0.0, 0.0, -0.05)))
     assert any("not below the CB" in w for w in vehicle_warnings(high_cg))
+
+
+# ----------------------------------------------------------------------------- physical layout (fuzz classes)
+_LAYOUT = [
+    (("mass", "static_cg"), [10.0, 0.0, 0.0], r"mass\.static_cg must be inside the hull envelope"),
+    (("mass", "ballast", "position"), [3.0, 0.0, 0.0], r"mass\.ballast\.position must be inside"),
+    (("mass", "movable", "x_range"), [-0.08, 2.0], r"mass\.movable\.x_range \(max\) must be inside"),
+    (("horizontal_tail", "x"), 2.0, r"horizontal_tail\.x, horizontal_tail\.z must be a root near"),
+    (("wing", "root_chord"), 1e300, r"wing\.root_chord must be at most the hull length"),
+    (("wing", "span"), 50.0, r"wing\.span must be at most 10 hull lengths"),
+    (("mass", "static_mass"), 1e300, r"mass must be a mass budget the hull can carry"),
+    (("mass", "static_inertia"), [[1e3, 0.0, 0.0], [0.0, 1e3, 0.0], [0.0, 0.0, 1e3]],
+     r"mass\.static_inertia must be at most m \(L\^2 \+ D\^2\)/4"),
+]
+
+
+@pytest.mark.parametrize("path, value, pattern", _LAYOUT, ids=[".".join(map(str, p)) for p, _, _ in _LAYOUT])
+def test_layout_a_naval_architect_would_refuse(presets, path, value, pattern):
+    data = _set(vehicle_to_dict(presets["utp-tapered"]), path, value)
+    with pytest.raises(VehicleValidationError, match=pattern):
+        vehicle_from_dict(data)
+
+
+def test_layout_checks_apply_to_parameter_vectors_too(model_of):
+    model = model_of("utp-tapered")
+    p = model.p.copy()
+    p[model.param_index("mass.static_cg[0]")] = 10.0
+    with pytest.raises(VehicleValidationError, match="inside the hull envelope"):
+        model.vehicle_at(p)
+
+
+def test_wing_and_coefficients_exclude_each_other(presets):
+    data = vehicle_to_dict(presets["slocum-like"])
+    data["wing"] = vehicle_to_dict(presets["utp-tapered"])["wing"]
+    with pytest.raises(VehicleValidationError, match=r"\[coefficients\] and lifting surfaces exclude each other"):
+        vehicle_from_dict(data)
+
+
+def test_zero_added_mass_is_refused(presets):
+    data = _set(vehicle_to_dict(presets["slocum-like"]), ("coefficients", "added_mass"), [[0.0] * 6] * 6)
+    with pytest.raises(VehicleValidationError, match="positive translational added masses"):
+        vehicle_from_dict(data)
+
+
+def test_triangle_inequality_is_a_warning_unless_strict(presets, tmp_path):
+    """Published data sets break the triangle inequality of principal moments: they load with a
+    warning, and strict loading refuses them."""
+    data = _set(vehicle_to_dict(presets["utp-tapered"]), ("mass", "movable", "inertia"),
+                [[0.001, 0.0, 0.0], [0.0, 0.001, 0.0], [0.0, 0.0, 0.003]])
+    vehicle = vehicle_from_dict(data)
+    assert any("triangle inequality" in w for w in vehicle_warnings(vehicle))
+    path = save_vehicle(vehicle, tmp_path / "triangle.toml")
+    assert load_vehicle(path).mass.movable.inertia[2][2] == 0.003
+    with pytest.raises(VehicleValidationError, match="strict checks.*triangle inequality"):
+        load_vehicle(path, strict=True)
+
+
+def test_presets_pass_strict_checks_except_the_documented_displacement(presets):
+    for name in presets:
+        problems = vehicle_warnings(load_vehicle(name))
+        assert all("hull envelope displaces" in w for w in problems), problems

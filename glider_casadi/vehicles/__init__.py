@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
-from glider_casadi.vehicle import (_ANGLE_FIELDS, Ballast, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget,
+from glider_casadi.vehicle import (_ANGLE_FIELDS, Ballast, _is_number, _require, check_layout, vehicle_warnings, Hull, KCoefficients, LiftingSurface, MassBudget,
                                    MovableMass, Vehicle)
 
 PRESET_DIR = Path(__file__).parent
@@ -110,7 +110,7 @@ def vehicle_from_dict(data: dict) -> Vehicle:
     VehicleValidationError
         Naming the field, the expected type or range, and the value given.
     """
-    return _build(Vehicle, data, "vehicle")
+    return check_layout(_build(Vehicle, data, "vehicle"))
 
 
 def _degrees_exact(rad: float) -> float | None:
@@ -216,8 +216,13 @@ def preset_names() -> list[str]:
     return sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
 
 
-def load_vehicle(name_or_path: str | Path) -> Vehicle:
-    """Load a preset by name (see :func:`preset_names`) or a vehicle TOML file by path."""
+def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
+    """Load a preset by name (see :func:`preset_names`) or a vehicle TOML file by path.
+
+    ``strict=True`` turns the physical-consistency warnings (:func:`vehicle_warnings`: hull
+    displacement vs mass budget, CG above the CB, inertias that break the triangle inequality)
+    into a VehicleValidationError; by default published vehicles with such small
+    inconsistencies load."""
     candidate = Path(name_or_path)
     if isinstance(name_or_path, str) and name_or_path in preset_names():
         candidate = PRESET_DIR / f"{name_or_path}.toml"
@@ -228,7 +233,12 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
         text = candidate.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise UnknownVehicleError(f"vehicle file {str(candidate)!r} cannot be read as UTF-8 TOML: {exc}") from None
-    return loads_vehicle(text)
+    vehicle = loads_vehicle(text)
+    if strict:
+        problems = vehicle_warnings(vehicle)
+        if problems:
+            raise VehicleValidationError(f"vehicle {vehicle.name!r} fails the strict checks: " + "; ".join(problems))
+    return vehicle
 
 
 __all__ = ["load_vehicle", "save_vehicle", "loads_vehicle", "dumps_vehicle", "preset_names", "vehicle_from_dict",
