@@ -26,7 +26,7 @@ from glider_casadi.dynamics import build_model
 from glider_casadi.geometry import planform_area
 from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.design.sweep import sweep
-from glider_casadi.trim import glide_envelope, solve_steady_glide
+from glider_casadi.trim import best_glide, solve_steady_glide
 from glider_casadi.vehicles import load_vehicle
 
 GAMMA = math.radians(-25.0)  # as the paper study's operating point
@@ -69,9 +69,9 @@ def taper_sweep(quick: bool = False) -> dict[str, Any]:
         for taper, chord in zip(rows["taper"], rows["root_chord_m"]):
             p = model.p.copy()
             p[model.param_index("wing.taper")], p[model.param_index("wing.root_chord")] = taper, chord
-            envelope = glide_envelope(model, p=p)
-            rows["max_lift_to_drag"].append(envelope.max_lift_to_drag)
-            rows["min_glide_angle_deg"].append(math.degrees(envelope.min_glide_angle))
+            _, gamma_min, ld_max = best_glide(model, {"elevator": 0.0}, p, SPEED)
+            rows["max_lift_to_drag"].append(ld_max)
+            rows["min_glide_angle_deg"].append(math.degrees(gamma_min))
         out["cases"][label] = rows
     best = optimize_glide_design(model, design=dict(OPT_BOUNDS),
                                  flight_path_angle=GAMMA, objective="net_buoyancy", speed=SPEED,

@@ -612,3 +612,34 @@ def test_tiny_net_buoyancy_is_infeasible_not_failed(slocum):
     """1e-12 kg would glide at about 1e-6 m/s: outside the envelope, said so (fuzz regression)."""
     with pytest.raises(TrimInfeasibleError, match=r"inside the solvers' limits \(speed 0.01"):
         solve_steady_glide(slocum, net_buoyancy=1e-12)
+
+
+@pytest.mark.parametrize("name", ["slocum-like", "utp-tapered"])
+def test_envelope_and_solver_agree_on_the_minimum_glide_angle(models, name):
+    """The solver refuses exactly what is shallower than the best glide (1e-6 rad either side),
+    and the envelope reports the same angle (fuzz regression: they differed by 0.015 deg)."""
+    from glider_casadi.trim import best_glide
+
+    model, speed = models[name], 0.2
+    controls = {"elevator": 0.0} if "elevator" in model.input_names else {}
+    _, gamma_min, _ = best_glide(model, controls, model.p, speed)
+    solve_steady_glide(model, flight_path_angle=-(gamma_min + 1e-6), speed=speed)
+    with pytest.raises(TrimInfeasibleError, match="shallower than the minimum glide angle"):
+        solve_steady_glide(model, flight_path_angle=-(gamma_min - 1e-6), speed=speed)
+    if name == "slocum-like":  # K coefficients: no Reynolds effect, the envelope's angle is the same
+        assert glide_envelope(model).min_glide_angle == pytest.approx(gamma_min, abs=1e-9)
+
+
+def test_envelope_speeds_are_trims_at_the_limits(models):
+    """Every maximum speed of the envelope is a verified trim, and 0.1 % faster is infeasible."""
+    model = models["slocum-like"]
+    env = glide_envelope(model, n_alpha=6)
+    feasible = [i for i, reason in enumerate(env.limited_by) if reason != "none"]
+    assert feasible
+    for i in feasible:
+        gamma, vmax = env.flight_path_angle[i], env.max_speed[i]
+        check_trim(model, solve_steady_glide(model, flight_path_angle=gamma, speed=vmax * (1 - 1e-6)))
+        with pytest.raises(TrimInfeasibleError):
+            solve_steady_glide(model, flight_path_angle=gamma, speed=vmax * 1.001)
+    lo, hi = env.speed_range(float(np.mean(env.flight_path_angle[feasible[:2]])))
+    assert lo == 0.0 and hi <= max(env.max_speed[feasible[:2]]) + 1e-12

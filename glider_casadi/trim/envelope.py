@@ -8,9 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import TrimInfeasibleError
+from glider_casadi.errors import GliderError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
-from glider_casadi.trim.point import steady_state
 from glider_casadi.trim.solvers import _as_model, _parameters, _solvers
 
 
@@ -58,8 +57,8 @@ class GlideEnvelope:
 
     min_glide_angle [rad] (shallowest |gamma|, from (L/D)_max), max_lift_to_drag [-], and per
     angle of attack on the small-alpha branches (dives alpha > 0, climbs alpha < 0):
-    alpha, flight_path_angle [rad], max_speed [m/s] reachable with the ballast range and the
-    movable-mass (or elevator-neutral) pitch trim, and limited_by ('ballast'/'movable mass').
+    alpha, flight_path_angle [rad], max_speed [m/s] of the fastest trim within the ballast range
+    and the pitch actuator's range, and limited_by ('ballast', the pitch actuator, or 'none').
     """
 
     min_glide_angle: float
@@ -71,11 +70,16 @@ class GlideEnvelope:
     limited_by: tuple[str, ...]
 
     def speed_range(self, flight_path_angle: float) -> tuple[float, float]:
-        """Admissible speed interval [m/s] at a flight-path angle (small-alpha branch)."""
+        """Admissible speed interval [m/s] at a flight-path angle (small-alpha branch), from the
+        two trimmed samples around it: the smaller of their maximum speeds, and (0, 0) when
+        either has no glide (never across an infeasible gap). :func:`max_glide_speed` gives the
+        exact value at any angle."""
         branch = self._branch(flight_path_angle)
         if branch is None:
             return (0.0, 0.0)
-        return (0.0, float(np.interp(flight_path_angle, *branch)))
+        g, v = branch
+        k = int(np.clip(np.searchsorted(g, flight_path_angle), 1, len(g) - 1))
+        return (0.0, float(min(v[k - 1], v[k])))
 
     def _branch(self, gamma: float):
         sel = self.alpha > 0 if gamma < 0 else self.alpha < 0
@@ -123,52 +127,102 @@ def _check_elevator_can_trim(model: GliderModel, state_x: np.ndarray, controls: 
             "over the whole range); move the sliding mass or free it")
 
 
+GOLDEN = (math.sqrt(5) - 1) / 2
+
+
+def best_glide(model: GliderModel, controls: dict[str, float], p: np.ndarray, speed: float,
+               dive: bool = True, polar: GlidePolar | None = None) -> tuple[float, float, float]:
+    """The best glide of the straight-flight polar at ``speed`` [m/s] within max_angle_of_attack:
+    (alpha [rad] of the largest L/D on the dive (alpha > 0) or climb side, the minimum glide
+    angle |gamma| [rad],
+    L/D max [-]); golden-section refined to 1e-12 rad from the polar's coarse maximum. The trim
+    solvers and :func:`glide_envelope` both use it, so their minimum glide angles agree."""
+    polar = glide_polar(model, controls, p=p, speed=speed) if polar is None else polar
+    ratio = np.abs(polar.lift) / np.maximum(polar.drag, 1e-300)
+    side = polar.alpha > 1e-9 if dive else polar.alpha < -1e-9
+    i = int(np.argmax(np.where(side, ratio, -np.inf)))
+    step = polar.alpha[1] - polar.alpha[0]
+    lo, hi = polar.alpha[i] - step, polar.alpha[i] + step
+    a_max = model.value("max_angle_of_attack", p)  # trims are bounded there: so is the best glide
+    lo, hi = (max(lo, 1e-9), min(hi, a_max)) if dive else (max(lo, -a_max), min(hi, -1e-9))
+
+    def lift_to_drag(a: float) -> float:
+        local = glide_polar(model, controls, np.array([a]), p=p, speed=speed)
+        return float(abs(local.lift[0]) / max(local.drag[0], 1e-300))
+
+    a, b = lo + (1 - GOLDEN) * (hi - lo), lo + GOLDEN * (hi - lo)
+    fa, fb = lift_to_drag(a), lift_to_drag(b)
+    while hi - lo > 1e-12:
+        if fa < fb:
+            lo, a, fa = a, b, fb
+            b = lo + GOLDEN * (hi - lo)
+            fb = lift_to_drag(b)
+        else:
+            hi, b, fb = b, a, fa
+            a = lo + (1 - GOLDEN) * (hi - lo)
+            fa = lift_to_drag(a)
+    alpha = 0.5 * (lo + hi)
+    ld = lift_to_drag(alpha)
+    return alpha, math.atan(1.0 / ld), ld
+
+
+def max_glide_speed(model: GliderModel, flight_path_angle: float, p: np.ndarray | None = None,
+                    elevator: float = 0.0) -> tuple[float, str]:
+    """Fastest wings-level glide [m/s] at a flight-path angle within the ballast range and the
+    pitch actuator's range (sliding mass, else elevator), and what limits it ('ballast', the
+    pitch actuator's name, or 'none' when no glide exists there): found by trims at the limits,
+    each verified, so no speed is claimed that the solver cannot trim."""
+    from glider_casadi.trim.glide import solve_steady_glide  # the envelope sits below the glide solver
+
+    model = _as_model(model)
+    p = _parameters(model, p)
+    held = {"elevator": elevator} if "elevator" in model.input_names and "movable_mass_x" in model.input_names else {}
+    pitch = "movable_mass_x" if "movable_mass_x" in model.input_names else "elevator"
+    limits = model.input_limits(p)
+    cap = limits["net_buoyancy"][1] if flight_path_angle < 0 else limits["net_buoyancy"][0]
+    try:
+        trim = solve_steady_glide(model, flight_path_angle=flight_path_angle, net_buoyancy=cap, p=p, **held)
+        return trim.speed, "ballast"
+    except GliderError:
+        pass
+    best = 0.0
+    for end in limits[pitch]:
+        try:
+            trim = solve_steady_glide(model, flight_path_angle=flight_path_angle, p=p, **{**held, pitch: end})
+            best = max(best, trim.speed)
+        except GliderError:
+            continue
+    return (best, pitch) if best > 0 else (0.0, "none")
+
+
 @synchronized
 def glide_envelope(vehicle_or_model: Vehicle | GliderModel, elevator: float = 0.0,
-                   n_alpha: int = 120, p: np.ndarray | None = None) -> GlideEnvelope:
-    """Admissible flight-path angles and speeds of wings-level glides (elevator held);
-    ``p``: parameter vector of another vehicle with the model's structure."""
+                   n_alpha: int = 60, p: np.ndarray | None = None) -> GlideEnvelope:
+    """Admissible flight-path angles and speeds of wings-level glides (elevator held) at the
+    reference speed's Reynolds numbers: the best glide by :func:`best_glide`, and at ``n_alpha``
+    angles of attack per side of the small-alpha branches the fastest glide from trims at the
+    limits (:func:`max_glide_speed`); ``p``: parameter vector of another vehicle."""
     model = _as_model(vehicle_or_model)
     p = _parameters(model, p)
     controls = {"elevator": elevator} if "elevator" in model.input_names else {}
-    polar = glide_polar(model, controls, p=p)
-    g = model.value("gravity", p)
-    ratio = np.abs(polar.lift) / np.maximum(polar.drag, 1e-300)
-    i_best = int(np.argmax(np.where(polar.alpha > 0, ratio, 0)))
-    # refine the best L/D on a fine grid around the coarse maximum
-    step = polar.alpha[1] - polar.alpha[0]
-    fine = glide_polar(model, controls, np.linspace(polar.alpha[i_best] - step, polar.alpha[i_best] + step, 401), p=p)
-    fine_ratio = np.abs(fine.lift) / np.maximum(fine.drag, 1e-300)
-    j_best = int(np.argmax(fine_ratio))
-    lo_b, hi_b = model.input_limits(p)["net_buoyancy"]
+    speed = model.value("reference_speed", p)
+    polar = glide_polar(model, controls, p=p, speed=speed)
+    alpha_best, gamma_min, ld_max = best_glide(model, controls, p, speed, dive=True, polar=polar)
     alphas, gammas, vmax, limits = [], [], [], []
     for dive in (True, False):
         idx = _small_alpha_branch(polar, dive)
         idx = idx[np.linspace(0, len(idx) - 1, min(n_alpha, len(idx))).astype(int)]
         for i in idx:
-            force = math.hypot(polar.lift[i], polar.drag[i])
-            m0_cap = hi_b if dive else -lo_b
-            v_ballast = math.sqrt(max(m0_cap, 0.0) * g / force)
-            v_ok, reason = v_ballast, "ballast"
-            if "movable_mass_x" in model.input_names:
-                xlo, xhi = model.input_limits(p)["movable_mass_x"]
-                speeds = np.linspace(v_ballast, 0.0, 25)[:-1]
-                v_ok, reason = 0.0, "movable mass"
-                for k, v in enumerate(speeds):
-                    m0 = math.copysign(v**2 * force / g, 1.0 if dive else -1.0)
-                    x = np.array(steady_state(v, polar.alpha[i], 0, 0, polar.alpha[i] + polar.flight_path_angle[i], 0)).ravel()
-                    xp = _pitch_trim_x(model, x, {**controls, "net_buoyancy": m0}, p)
-                    if xp is not None and xlo - 1e-12 <= xp <= xhi + 1e-12:
-                        v_ok, reason = v, ("ballast" if k == 0 else "movable mass")
-                        break
+            gamma = float(polar.flight_path_angle[i])
+            if abs(gamma) < 1e-9:
+                continue
+            v, reason = max_glide_speed(model, gamma, p, elevator)
             alphas.append(polar.alpha[i])
-            gammas.append(polar.flight_path_angle[i])
-            vmax.append(v_ok)
+            gammas.append(gamma)
+            vmax.append(v)
             limits.append(reason)
     return GlideEnvelope(
-        min_glide_angle=float(abs(fine.flight_path_angle[j_best])),
-        max_lift_to_drag=float(fine_ratio[j_best]),
-        alpha_at_max_lift_to_drag=float(fine.alpha[j_best]),
+        min_glide_angle=gamma_min, max_lift_to_drag=ld_max, alpha_at_max_lift_to_drag=alpha_best,
         alpha=np.array(alphas), flight_path_angle=np.array(gammas), max_speed=np.array(vmax),
         limited_by=tuple(limits),
     )

@@ -14,7 +14,8 @@ from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import SPEED_BOUNDS, STEADY_NAMES, TrimPoint, steady_state
 from glider_casadi.trim.solvers import (_as_model, _ipopt, _check_controls, _check_limit, _controls_dict, _describe, _finish,
                                         _ipopt_or_fail, _newton, _parameters, _solvers, _w_of, square_newton)
-from glider_casadi.trim.envelope import _check_elevator_can_trim, _pitch_trim_x, _small_alpha_branch, glide_polar
+from glider_casadi.trim.envelope import (_check_elevator_can_trim, _pitch_trim_x, _small_alpha_branch, best_glide,
+                                         glide_polar)
 
 
 COARSE_POLAR_POINTS = 25  # angle-of-attack points of the cheap first guess
@@ -33,6 +34,8 @@ def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, control
     idx = _small_alpha_branch(polar, dive)
     g_branch = polar.flight_path_angle[idx]
     gmin = float(np.min(np.abs(polar.flight_path_angle[idx])))
+    if abs(gamma) < gmin and not coarse:  # decided on the exact best glide (as glide_envelope does)
+        gmin = best_glide(model, controls, p, speed, dive=dive, polar=polar)[1]
     if abs(gamma) < gmin:
         raise TrimInfeasibleError(
             f"flight-path angle {math.degrees(gamma):.3f} deg is shallower than the minimum glide angle "
@@ -40,13 +43,8 @@ def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, control
             f"sliding-mass rail may restrict this further, see glide_envelope)")
     order = np.argsort(g_branch)
     alpha = float(np.interp(gamma, g_branch[order], polar.alpha[idx][order]))
-    # refine alpha on the exact polar (Newton on gamma(alpha) from the interpolated value)
-    for _ in range(0 if coarse else 4):
-        local = glide_polar(model, controls, np.array([alpha - 1e-6, alpha, alpha + 1e-6]), p=p, speed=speed)
-        slope = (local.flight_path_angle[2] - local.flight_path_angle[0]) / 2e-6
-        if slope == 0:
-            break
-        alpha -= (local.flight_path_angle[1] - gamma) / slope
+    if not coarse:  # bisection on the exact polar: |gamma| falls monotonically along the branch
+        alpha = _branch_alpha(model, controls, p, speed, gamma, polar.alpha[idx], g_branch)
     exact = glide_polar(model, controls, np.array([alpha]), p=p, speed=speed)
     force = math.hypot(exact.lift[0], exact.drag[0])
     g = model.value("gravity", p)
@@ -73,6 +71,31 @@ def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, control
     if "elevator" in free and "movable_mass_x" not in free:
         _check_elevator_can_trim(model, x, _controls_dict(model, guess_u), p, gamma, speed)
     return np.concatenate([[speed, alpha, 0, 0, theta, 0], guess_u])
+
+
+def _branch_alpha(model: GliderModel, controls: dict[str, float], p: np.ndarray, speed: float, gamma: float,
+                  alphas: np.ndarray, gammas: np.ndarray) -> float:
+    """Angle of attack [rad] of the small-alpha branch where the straight-flight polar at ``speed``
+    glides at ``gamma``: bisection between the branch samples (from alpha = 0 to the best L/D)
+    that bracket it, or between the last sample and the exact best glide, to 1e-13 rad."""
+    def gamma_at(a: float) -> float:
+        return float(glide_polar(model, controls, np.array([a]), p=p, speed=speed).flight_path_angle[0])
+
+    above = np.where(np.abs(gammas) >= abs(gamma))[0]  # samples steeper than the target
+    below = np.where(np.abs(gammas) < abs(gamma))[0]
+    if above.size == 0:
+        return float(alphas[0])
+    lo = float(alphas[above[-1]])
+    hi = float(alphas[below[0]]) if below.size else best_glide(model, controls, p, speed, dive=gamma < 0)[0]
+    for _ in range(80):
+        if abs(hi - lo) <= 1e-13:
+            break
+        mid = 0.5 * (lo + hi)
+        if abs(gamma_at(mid)) >= abs(gamma):
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray, coarse: bool = False) -> np.ndarray:
