@@ -434,9 +434,10 @@ def _numeric(obj: Any) -> bool:
 
 def _inside_hull(hull: Hull, point, tol: float = ENVELOPE_TOL) -> bool:
     """Whether a body-frame point [m] lies in the hull's spheroid envelope grown by ``tol``."""
-    x, y, z = point
-    a, b = hull.length / 2 * (1 + tol), hull.diameter / 2 * (1 + tol)
-    return ((x - hull.x_center) / a) ** 2 + (y**2 + z**2) / b**2 <= 1.0
+    x, y, z = (np.float64(v) for v in point)
+    a, b = np.float64(hull.length) / 2 * (1 + tol), np.float64(hull.diameter) / 2 * (1 + tol)
+    with np.errstate(over="ignore", invalid="ignore"):  # huge values give inf: outside
+        return bool(((x - hull.x_center) / a) ** 2 + (y**2 + z**2) / b**2 <= 1.0)
 
 
 def check_layout(vehicle: Vehicle) -> Vehicle:
@@ -466,13 +467,15 @@ def check_layout(vehicle: Vehicle) -> Vehicle:
                  f"at most {SPAN_PER_LENGTH:g} hull lengths ({SPAN_PER_LENGTH * hull.length:g} m)", surf.span)
         _require(surf.root_chord <= hull.length, f"{name}.root_chord", f"at most the hull length {hull.length:g} m",
                  surf.root_chord)
-    volume = math.pi / 6 * hull.length * hull.diameter**2
-    ratio = volume * vehicle.water_density / mass.neutral_mass
+    with np.errstate(over="ignore", invalid="ignore"):
+        volume = np.pi / 6 * np.float64(hull.length) * np.float64(hull.diameter) ** 2
+        ratio = volume * vehicle.water_density / np.float64(mass.neutral_mass)
     _require(DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1], "mass",
              f"a mass budget the hull can carry: its envelope displaces {volume * vehicle.water_density:.4g} kg, "
              f"the budget must lie within x{1 / DISPLACEMENT_RANGE[1]:g} to x{1 / DISPLACEMENT_RANGE[0]:g} of that",
              f"{mass.neutral_mass:.4g} kg")
-    reach = (hull.length / 2) ** 2 + (hull.diameter / 2) ** 2
+    with np.errstate(over="ignore"):
+        reach = (np.float64(hull.length) / 2) ** 2 + (np.float64(hull.diameter) / 2) ** 2
     for name, value, m in (("mass.static_inertia", mass.static_inertia, mass.static_mass),
                            ("mass.movable.inertia", movable.inertia if movable else None, movable.mass if movable else 0)):
         if value is None:
