@@ -8,9 +8,12 @@ Every error from glider_casadi is printed as one line on stderr with exit status
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
 import sys
+import warnings
 from typing import Any
 
 import numpy as np
@@ -357,9 +360,51 @@ def _add_linear_arguments(p: argparse.ArgumentParser) -> None:
     p.set_defaults(net_buoyancy=None, movable_mass_x=None, kind="glide")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the CLI's error contract: one line on stderr, exit status 2."""
+
+    def error(self, message: str):
+        print(f"glider-casadi: error: {message} (see {self.prog} --help)", file=sys.stderr)
+        sys.exit(2)
+
+
+@contextlib.contextmanager
+def _native_output_silenced():
+    """Discard what compiled libraries (CasADi, IPOPT) write to the process's stdout and stderr
+    while a command runs, so the CLI prints only its own output and at most one error line;
+    Python's own sys.stdout and sys.stderr keep writing to the terminal."""
+    try:
+        real = sys.stdout.fileno() == 1 and sys.stderr.fileno() == 2
+    except (OSError, ValueError, AttributeError):  # Python-level streams (captured, embedded)
+        real = False
+    if not real:
+        yield
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    streams = (sys.stdout, sys.stderr)
+    try:
+        sys.stdout = os.fdopen(os.dup(saved[1]), "w", buffering=1)
+        sys.stderr = os.fdopen(os.dup(saved[2]), "w", buffering=1)
+        for fd in (1, 2):
+            os.dup2(devnull, fd)
+        yield
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            stream.flush()
+            stream.close()
+        sys.stdout, sys.stderr = streams
+        for fd, copy in saved.items():
+            os.dup2(copy, fd)
+            os.close(copy)
+        os.close(devnull)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``glider-casadi``."""
-    parser = argparse.ArgumentParser(prog="glider-casadi", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="glider-casadi", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("vehicles", help="list the preset vehicles")
     p.set_defaults(func=_cmd_vehicles)
@@ -428,7 +473,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        with warnings.catch_warnings(), np.errstate(all="ignore"), _native_output_silenced():
+            warnings.simplefilter("ignore")
+            return args.func(args)
     except GliderError as exc:
         print(f"glider-casadi: error: {exc}", file=sys.stderr)
         return 2

@@ -160,9 +160,8 @@ def test_cli_prints_strict_json_or_one_error_line(command, vehicle, flags):
     with redirect_stdout(out), redirect_stderr(err):
         try:
             code = cli_main(argv)
-        except SystemExit as exc:  # argparse: unknown or malformed flags, exit 2 with its usage text
-            assert exc.code == 2
-            return
+        except SystemExit as exc:  # flags that do not exist for this command: refused by the parser
+            code = exc.code
     if code == 0:
         json.loads(out.getvalue())
     else:
