@@ -246,3 +246,17 @@ def test_infeasible_requests_exit_2_with_one_line(capsys, argv, match):
     assert lines[0].startswith("glider-casadi: error: ")
     assert "Traceback" not in err
     assert match in lines[0]
+
+
+def test_fuzz_regressions_lqr_tiny_r_and_spiral_speed(capsys):
+    """Fuzz classes 2 and 5: an LQR with R = 1e-30 is refused (it returned a +2.2e12 closed-loop
+    eigenvalue with exit 0), and a spiral's --speed is honoured, not silently dropped."""
+    code = cli.main(["lqr", "--vehicle", "utp-rectangular", "--flight-path-angle=-25", "--speed=0.3", "--R=1e-30", "--json"])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == ""
+    assert len(captured.err.strip().splitlines()) == 1 and "LQR design" in captured.err
+    code = cli.main(["trim", "spiral", "--vehicle", "utp-tapered", "--net-buoyancy", "0.1", "--roll-mass-angle", "30",
+                 "--speed", "0.3", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["speed_m_s"] == pytest.approx(0.3, rel=1e-9)
+    assert out["roll_mass_angle_deg"] == pytest.approx(30.0, rel=1e-12) and out["net_buoyancy_kg"] == pytest.approx(0.1)
