@@ -168,3 +168,32 @@ def test_cli_prints_strict_json_or_one_error_line(command, vehicle, flags):
         assert code == 2
         lines = [line for line in err.getvalue().splitlines() if line.strip()]
         assert len(lines) == 1 and lines[0].startswith("glider-casadi: error: "), err.getvalue()
+
+
+@settings(max_examples=12, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(requests=st.lists(st.tuples(st.sampled_from(["glide", "glide-ipopt", "spiral"]), st.floats(-0.8, -0.2),
+                                   st.floats(0.15, 0.45)), min_size=4, max_size=10))
+def test_threads_sharing_a_model_keep_the_contract(models, requests):
+    """Random mixes of trims (Newton and IPOPT paths) from three threads on one shared model:
+    the same verified results or the same errors as serially, and no crash."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    model = models["utp-tapered"]
+
+    def run(item):
+        kind, gamma, value = item
+        try:
+            if kind == "spiral":
+                trim = gc.solve_steady_spiral(model, net_buoyancy=value / 3, movable_mass_x=0.02,
+                                              roll_mass_angle=-gamma / 2)
+            else:
+                free = ("net_buoyancy", "movable_mass_x", "elevator") if kind == "glide-ipopt" else None
+                trim = gc.solve_steady_glide(model, flight_path_angle=gamma, speed=value, free=free)
+        except GliderError as exc:
+            return type(exc).__name__
+        return tuple(np.round(trim.u, 9))
+
+    serial = [run(item) for item in requests]
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        assert list(pool.map(run, requests)) == serial
