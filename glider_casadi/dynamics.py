@@ -370,7 +370,7 @@ class GliderModel:
         vehicle = cache.get(key)
         if vehicle is None:  # rebuild (and validate) only what p changes
             vehicle = vehicle_mod.check_layout(
-                vehicle_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)))
+                vehicle_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)), numeric=True)
             if len(cache) > 64:
                 cache.clear()
             cache[key] = vehicle

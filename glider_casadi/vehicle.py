@@ -17,6 +17,7 @@ import dataclasses
 import math
 import re
 from dataclasses import dataclass, fields
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -434,18 +435,27 @@ def _numeric(obj: Any) -> bool:
 
 def _inside_hull(hull: Hull, point, tol: float = ENVELOPE_TOL) -> bool:
     """Whether a body-frame point [m] lies in the hull's spheroid envelope grown by ``tol``."""
-    x, y, z = (np.float64(v) for v in point)
-    a, b = np.float64(hull.length) / 2 * (1 + tol), np.float64(hull.diameter) / 2 * (1 + tol)
-    with np.errstate(over="ignore", invalid="ignore"):  # huge values give inf: outside
-        return bool(((x - hull.x_center) / a) ** 2 + (y**2 + z**2) / b**2 <= 1.0)
+    x, y, z = point
+    a, b = hull.length / 2 * (1 + tol), hull.diameter / 2 * (1 + tol)
+    try:
+        return ((x - hull.x_center) / a) ** 2 + (y * y + z * z) / (b * b) <= 1.0
+    except OverflowError:  # values beyond any vehicle: outside
+        return False
 
 
-def check_layout(vehicle: Vehicle) -> Vehicle:
+@lru_cache(maxsize=256)
+def _largest_moment(inertia: Mat3) -> float:
+    """Largest principal moment [kg m^2] of an inertia matrix (cached: sweeps rarely change it)."""
+    return float(np.linalg.eigvalsh(np.array(inertia, float)).max())
+
+
+def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
     """Errors a naval architect would not let pass: masses and parts outside the hull, surfaces
     larger than any glider, displacement and inertias impossible for the mass and size. Applied
     to every vehicle file and to every parameter vector a model solves with; vehicles assembled
-    in code (idealised test bodies) are checked only when passed here. Returns the vehicle."""
-    if not _numeric(vehicle):
+    in code (idealised test bodies) are checked only when passed here. ``numeric``: whether every
+    leaf is a number, when the caller knows (None: inspected). Returns the vehicle."""
+    if not (_numeric(vehicle) if numeric is None else numeric):  # symbolic vehicles: nothing to check
         return vehicle
     hull, mass = vehicle.hull, vehicle.mass
     where = f"the hull envelope (length {hull.length:g} m, diameter {hull.diameter:g} m, centre x = {hull.x_center:g} m)"
@@ -467,20 +477,24 @@ def check_layout(vehicle: Vehicle) -> Vehicle:
                  f"at most {SPAN_PER_LENGTH:g} hull lengths ({SPAN_PER_LENGTH * hull.length:g} m)", surf.span)
         _require(surf.root_chord <= hull.length, f"{name}.root_chord", f"at most the hull length {hull.length:g} m",
                  surf.root_chord)
-    with np.errstate(over="ignore", invalid="ignore"):
-        volume = np.pi / 6 * np.float64(hull.length) * np.float64(hull.diameter) ** 2
-        ratio = volume * vehicle.water_density / np.float64(mass.neutral_mass)
+    try:
+        volume = math.pi / 6 * hull.length * hull.diameter**2
+        ratio = volume * vehicle.water_density / mass.neutral_mass
+    except OverflowError:
+        volume, ratio = math.inf, math.inf
     _require(DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1], "mass",
              f"a mass budget the hull can carry: its envelope displaces {volume * vehicle.water_density:.4g} kg, "
              f"the budget must lie within x{1 / DISPLACEMENT_RANGE[1]:g} to x{1 / DISPLACEMENT_RANGE[0]:g} of that",
              f"{mass.neutral_mass:.4g} kg")
-    with np.errstate(over="ignore"):
-        reach = (np.float64(hull.length) / 2) ** 2 + (np.float64(hull.diameter) / 2) ** 2
+    try:
+        reach = (hull.length / 2) ** 2 + (hull.diameter / 2) ** 2
+    except OverflowError:
+        reach = math.inf
     for name, value, m in (("mass.static_inertia", mass.static_inertia, mass.static_mass),
                            ("mass.movable.inertia", movable.inertia if movable else None, movable.mass if movable else 0)):
         if value is None:
             continue
-        largest = float(np.linalg.eigvalsh(np.array(value, float)).max())
+        largest = _largest_moment(value)
         _require(largest <= m * reach * (1 + 1e-9), name,
                  f"at most m (L^2 + D^2)/4 = {m * reach:.4g} kg m^2 (no mass inside the hull has more)",
                  f"largest principal moment {largest:.4g}")
