@@ -357,9 +357,24 @@ class GeometryHydrodynamics(Hydrodynamics):
         return ca.sqrt(ca.sumsqr(nu1) + SPEED_EPS**2)
 
     def downwash_gradient(self):
-        """d(epsilon)/d(alpha) at the horizontal tail = 2 a_w/(pi A_w) [-]."""
+        """d(epsilon)/d(alpha) at the horizontal tail [-]: the vehicle's ``downwash`` model,
+        "datcom" (DATCOM 4.4.1, low speed: 4.44 [K_A K_lambda K_H sqrt(cos L_c/4)]^1.19 with
+        K_A = 1/A - 1/(1 + A^1.7), K_lambda = (10 - 3 lambda)/7, K_H = (1 - |h_H|/b)/(2 l_H/b)^(1/3),
+        l_H and h_H the tail's distance behind and above the wing at their MAC quarter chords) or
+        "far-wake" (lifting line far behind the wing: 2 a_w/(pi A_w))."""
+        v = self.vehicle
         wing = self.coefficients()["wing"]
-        return 2 * wing.lift_slope / (np.pi * wing.aspect_ratio)
+        if self.structure.downwash == "far-wake":
+            return 2 * wing.lift_slope / (np.pi * wing.aspect_ratio)
+        w, t = v.wing, v.horizontal_tail
+        aspect = wing.aspect_ratio
+        k_a = 1 / aspect - 1 / (1 + aspect**1.7)
+        k_lambda = (10 - 3 * w.taper) / 7
+        x_w = geometry.quarter_chord_x(w, geometry.mac_spanwise_position(w.span, w.taper))
+        x_t = geometry.quarter_chord_x(t, geometry.mac_spanwise_position(t.span, t.taper))
+        arm = ca.fmax(x_w - x_t, 1e-3 * w.span)  # the tail behind the wing
+        k_h = (1 - ca.fabs(t.z - w.z) / w.span) / (2 * arm / w.span) ** (1 / 3)
+        return 4.44 * (k_a * k_lambda * k_h * ca.sqrt(ca.cos(w.sweep))) ** 1.19
 
     def added_mass(self):
         total = hull_added_mass(self.vehicle)

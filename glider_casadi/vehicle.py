@@ -360,7 +360,8 @@ class Vehicle:
     water_density [kg/m^3]; kinematic_viscosity [m^2/s]; gravity [m/s^2]; reference_speed [m/s]
     is the speed at which derivatives and coefficients are reported; reynolds_speed: "actual"
     (default: the build-up's Reynolds numbers follow the flow speed |nu1|, smoothly) or
-    "reference" (frozen at reference_speed, so forces scale exactly with V^2);
+    "reference" (frozen at reference_speed, so forces scale exactly with V^2); downwash: the
+    downwash-gradient model at the horizontal tail, "datcom" (default) or "far-wake";
     max_angle_of_attack [rad] bounds every trim: the coefficient models have no stall, so
     steady motions beyond it are outside their validity and reported as infeasible.
     ``sources`` maps a dotted field name to its provenance ("paper: ...", "derived: ...",
@@ -380,6 +381,7 @@ class Vehicle:
     reference_speed: float = 0.3
     max_angle_of_attack: float = math.radians(12.0)
     reynolds_speed: str = "actual"
+    downwash: str = "datcom"
     description: str = ""
     sources: tuple[tuple[str, str], ...] = ()
 
@@ -388,6 +390,8 @@ class Vehicle:
         _check_interval("kinematic_viscosity", self.kinematic_viscosity, 1e-7, 1e-4, "m^2/s", lo_open=True)
         _check_interval("gravity", self.gravity, 9.7, 9.9, "m/s^2")
         _check_interval("reference_speed", self.reference_speed, 0.01, 5.0, "m/s")
+        _require(self.downwash in ("datcom", "far-wake"), "downwash",
+                 "'datcom' (DATCOM 4.4.1 downwash gradient at the tail) or 'far-wake' (2 a/(pi A))", self.downwash)
         _require(self.reynolds_speed in ("actual", "reference"), "reynolds_speed",
                  "'actual' (Reynolds numbers follow the flow speed) or 'reference' (frozen at reference_speed)",
                  self.reynolds_speed)

@@ -9,8 +9,8 @@
   with the sliding mass free to hold the flight-path angle.
 * Verdicts: "holds" or "does not hold" when every member of the model-uncertainty band agrees
   (section model thin-airfoil vs NeuralFoil polar, section lift slope x0.7/x1.3, fin size
-  x0.7/x1.3, hull friction laminar vs turbulent); "unresolved" when any member flips it.
-  Downwash is not a model parameter yet (its gradient follows from the wing), so it is not varied.
+  x0.7/x1.3, hull friction laminar vs turbulent, downwash DATCOM vs far wake); "unresolved"
+  when any member flips it.
 """
 
 from __future__ import annotations
@@ -49,6 +49,8 @@ def uncertainty_band(quick: bool) -> dict[str, Any]:
     band = {
         "NeuralFoil polar sections": lambda v: _surfaces(v, section_model="polar"),
         "fin size x0.7": lambda v: _scaled(v, "vertical_tail", "span", 0.7),
+        "far-wake downwash": lambda v: dataclasses.replace(v, downwash="far-wake" if v.downwash != "far-wake"
+                                                            else "datcom"),
     }
     if not quick:
         band.update({

@@ -147,7 +147,7 @@ def _decisive_lines(results: dict[str, Any]) -> list[str]:
              "Paper comparison: " + COMPARISONS["paper"] + "; fair comparison: " + COMPARISONS["fair"] + ". In both the "
              "tapered glider flies with the rectangular glider's controls (the spiral: both at the operating flight-path "
              "angle and the same roll-mass angle, as the paper states it). A verdict is **unresolved** when it flips inside "
-             "the model-uncertainty band: " + ", ".join(d["band"]) + ". Downwash is not varied (not a model parameter).", "",
+             "the model-uncertainty band: " + ", ".join(d["band"]) + ".", "",
              "| wing | rectangular | tapered, paper comparison | tapered, fair comparison |", "|---|---|---|---|"]
     wings = {c: d["results"][c]["baseline (thin-airfoil)"]["wing"] for c in COMPARISONS}
     for key, label in (("area_m2", "wing area [m^2]"), ("aspect_ratio", "aspect ratio [-]"),

@@ -414,13 +414,29 @@ def test_rudder_derivatives(presets, geometry_preset_name):
     assert d["N_dr"] > 0
 
 
-def test_tail_heave_damping_includes_downwash(presets):
-    """The tail sees alpha (1 - de/da): Delta Z_w = -1/2 rho V eta (a S (1 - de/da) + C_d0 S_exp)."""
-    full = presets["utp-rectangular"]
+def _datcom_downwash(vehicle, aspect):
+    """DATCOM 4.4.1 low-speed downwash gradient by hand (unswept surfaces)."""
+    wing, tail = vehicle.wing, vehicle.horizontal_tail
+    k_a = 1 / aspect - 1 / (1 + aspect**1.7)
+    k_l = (10 - 3 * wing.taper) / 7
+    arm = wing.x - tail.x  # unswept: MAC quarter chords at the roots' x
+    k_h = (1 - abs(tail.z - wing.z) / wing.span) / (2 * arm / wing.span) ** (1 / 3)
+    return 4.44 * (k_a * k_l * k_h) ** 1.19
+
+
+@pytest.mark.parametrize("downwash", ["datcom", "far-wake"])
+def test_tail_heave_damping_includes_downwash(presets, downwash):
+    """The tail sees alpha (1 - de/da): Delta Z_w = -1/2 rho V eta (a S (1 - de/da) + C_d0 S_exp),
+    de/da by DATCOM 4.4.1 or the far-wake 2 a/(pi A); DATCOM is about 19 % lower here (the review
+    of the paper study found the far wake 23 % above it on its presets)."""
+    full = dataclasses.replace(presets["utp-rectangular"], downwash=downwash)
     no_tail = dataclasses.replace(full, horizontal_tail=None)
     tail, c, rho, speed, _ = _closed_form_setup(full, "horizontal_tail")
     wing = hydro.surface_coefficients(full, full.wing, vertical=False)
-    de_da = 2 * _num(wing.lift_slope) / (math.pi * _num(wing.aspect_ratio))
+    far_wake = 2 * _num(wing.lift_slope) / (math.pi * _num(wing.aspect_ratio))
+    datcom = _datcom_downwash(full, _num(wing.aspect_ratio))
+    assert 1.15 < far_wake / datcom < 1.3
+    de_da = datcom if downwash == "datcom" else far_wake
     assert _num(hydro.GeometryHydrodynamics(full).downwash_gradient()) == pytest.approx(de_da, rel=1e-14)
     expected = -0.5 * rho * speed * tail.efficiency * (
         _num(c.lift_slope) * _num(c.area) * (1 - de_da) + _profile_area(full, tail, False))
