@@ -101,7 +101,8 @@ def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0
     net_buoyancy m0 [kg] (heavy positive); movable_x [m] sliding-mass position (default its
     nominal); roll_angle [rad] roll-mass angle. Ballast "pump" adds m0 of water at the ballast
     position (volume fixed at neutral); "bladder" keeps the mass and changes the displaced
-    volume by -m0/rho at the bladder position.
+    volume by -m0/rho at the bladder position. Free-flooding water (``mass.free_flooding_volume``)
+    adds its mass and inertia at its centroid and the same displaced volume.
     """
     mass = vehicle.mass
     rho = vehicle.water_density
@@ -119,8 +120,14 @@ def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0
         total_m = total_m + movable.mass
         first_moment = first_moment + movable.mass * r_p
         inertia = inertia + rot @ _mat3(movable.inertia) @ rot.T + _point_inertia(movable.mass, r_p)
+    flooded = rho * mass.free_flooding_volume  # entrained water: mass and volume, no net buoyancy
+    r_ff = ca.vertcat(*mass.free_flooding_center)
+    total_m = total_m + flooded
+    first_moment = first_moment + flooded * r_ff
+    inertia = inertia + _point_inertia(flooded, r_ff)
+    neutral_volume = neutral_volume + mass.free_flooding_volume
     r_bal = ca.vertcat(*mass.ballast.position)
-    r_b0 = ca.vertcat(*mass.buoyancy_center)
+    r_b0 = (mass.neutral_mass / rho * ca.vertcat(*mass.buoyancy_center) + mass.free_flooding_volume * r_ff) / neutral_volume
     if mass.ballast.kind == "pump":
         total_m = total_m + net_buoyancy
         first_moment = first_moment + net_buoyancy * r_bal

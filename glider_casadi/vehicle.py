@@ -268,7 +268,10 @@ class Ballast:
 @dataclass(frozen=True)
 class MassBudget:
     """Mass budget. static_mass [kg] with CG static_cg [m] and inertia about that CG [kg m^2];
-    an optional movable mass; the buoyancy engine; buoyancy_center [m] of the neutral hull.
+    an optional movable mass; the buoyancy engine; buoyancy_center [m] of the neutral hull;
+    free_flooding_volume [m^3] of water inside the envelope that moves with the vehicle (fairing,
+    wet payload bays) with its centroid free_flooding_center [m]: it adds its mass and inertia
+    (as a point mass) and the same displaced volume, so net buoyancy is unchanged (0: none).
 
     At zero net buoyancy the displaced volume is (static_mass + movable.mass) / rho (physics.md §3:
     the volume follows from the mass budget, not from the hull envelope).
@@ -280,9 +283,14 @@ class MassBudget:
     ballast: Ballast
     movable: MovableMass | None = None
     buoyancy_center: Vec3 = (0.0, 0.0, 0.0)
+    free_flooding_volume: float = 0.0
+    free_flooding_center: Vec3 = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
         _check_positive("mass.static_mass", self.static_mass, "kg")
+        _check_nonneg("mass.free_flooding_volume", self.free_flooding_volume, "m^3")
+        for i, value in enumerate(self.free_flooding_center):
+            _check_finite(f"mass.free_flooding_center[{i}]", value, "m")
         for i, v in enumerate(self.static_cg):
             _check_finite(f"mass.static_cg[{i}]", v, "m")
         for i, v in enumerate(self.buoyancy_center):
@@ -464,7 +472,7 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
     hull, mass = vehicle.hull, vehicle.mass
     where = f"the hull envelope (length {hull.length:g} m, diameter {hull.diameter:g} m, centre x = {hull.x_center:g} m)"
     points = {"mass.static_cg": mass.static_cg, "mass.buoyancy_center": mass.buoyancy_center,
-              "mass.ballast.position": mass.ballast.position}
+              "mass.ballast.position": mass.ballast.position, "mass.free_flooding_center": mass.free_flooding_center}
     movable = mass.movable
     if movable is not None:
         for end, x in zip(("min", "max"), movable.x_range):
@@ -483,7 +491,7 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
                  surf.root_chord)
     try:
         volume = math.pi / 6 * hull.length * hull.diameter**2
-        ratio = volume * vehicle.water_density / mass.neutral_mass
+        ratio = volume * vehicle.water_density / (mass.neutral_mass + vehicle.water_density * mass.free_flooding_volume)
     except OverflowError:
         volume, ratio = math.inf, math.inf
     _require(DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1], "mass",
@@ -512,11 +520,12 @@ def vehicle_warnings(vehicle: Vehicle) -> list[str]:
 
     out = []
     envelope = float(hull_volume(vehicle.hull)) * vehicle.water_density
-    neutral = float(vehicle.mass.neutral_mass)
+    flooded = vehicle.water_density * float(vehicle.mass.free_flooding_volume)
+    neutral = float(vehicle.mass.neutral_mass) + flooded
     if abs(envelope - neutral) > 0.02 * neutral:
         out.append(f"the hull envelope displaces {envelope:.2f} kg but the mass budget is {neutral:.2f} kg "
-                   f"({100 * (envelope / neutral - 1):+.1f} %); the model takes the displaced volume from the "
-                   "mass budget and the envelope for added mass and drag")
+                   f"({100 * (envelope / neutral - 1):+.1f} %{f', with {flooded:.2f} kg of free-flooding water' if flooded else ''}); "
+                   "the model takes the displaced volume from the mass budget and the envelope for added mass and drag")
     cg_z = (vehicle.mass.static_mass * vehicle.mass.static_cg[2]
             + (vehicle.mass.movable.mass * (vehicle.mass.movable.axis_z + vehicle.mass.movable.eccentric_radius)
                if vehicle.mass.movable else 0.0)) / neutral
@@ -585,7 +594,7 @@ _FIELD_UNITS = {
     "control_chord_fraction": "-", "control_max_deflection": "rad", "efficiency": "-",
     "section_lift_slope_factor": "-", "profile_drag_factor": "-", "length": "m", "diameter": "m",
     "x_center": "m", "crossflow_drag_coefficient": "-", "crossflow_efficiency": "-", "drag_factor": "-",
-    "mass": "kg", "x_range": "m", "x_nominal": "m", "axis_z": "m", "eccentric_radius": "m",
+    "mass": "kg", "free_flooding_volume": "m^3", "free_flooding_center": "m", "x_range": "m", "x_nominal": "m", "axis_z": "m", "eccentric_radius": "m",
     "roll_angle_range": "rad", "inertia": "kg m^2", "net_buoyancy_range": "kg", "position": "m",
     "static_mass": "kg", "static_cg": "m", "static_inertia": "kg m^2", "buoyancy_center": "m",
     "K_D0": "kg/m", "K_D": "kg/m", "K_L0": "kg/m", "K_L": "kg/m", "K_beta": "kg/m", "K_M0": "kg", "K_M": "kg",

@@ -427,3 +427,31 @@ def test_residual_is_differentiable_in_geometry_parameters():
         fd = (model.residual(x, u, plus) - model.residual(x, u, minus)) / (2 * h)
         np.testing.assert_allclose(ad[:, i], fd, rtol=1e-5, atol=1e-8 * max(1.0, np.abs(fd).max()), err_msg=name)
         assert np.abs(ad[:, i]).max() > 0, name
+
+
+def test_free_flooding_water_adds_mass_and_inertia_not_buoyancy(presets):
+    """Water entrained inside the envelope (3.7 L of the utp hull's fairing) moves with the vehicle:
+    the mass matrix grows by rho V in the translational diagonal and by its point inertia, net
+    forces do not change (its weight and buoyancy act at the same point), so trims are the same;
+    and the envelope then matches the mass budget."""
+    import glider_casadi as gc
+    from glider_casadi.geometry import hull_volume
+    from glider_casadi.vehicle import vehicle_warnings
+
+    base = presets["utp-tapered"]
+    volume = float(hull_volume(base.hull)) - base.mass.neutral_mass / base.water_density
+    centre = (0.1, 0.0, 0.02)
+    flooded = dataclasses.replace(base, mass=dataclasses.replace(
+        base.mass, free_flooding_volume=volume, free_flooding_center=centre))
+    dry_model, wet_model = build_model(base), build_model(flooded)
+    u = dry_model.input_vector(net_buoyancy=0.1)
+    extra = np.array(wet_model.mass_matrix(u)) - np.array(dry_model.mass_matrix(u))
+    m_ff = base.water_density * volume
+    r = np.array(centre)
+    skew_r = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    expected = np.block([[m_ff * np.eye(3), -m_ff * skew_r], [m_ff * skew_r, -m_ff * skew_r @ skew_r]])
+    np.testing.assert_allclose(extra, expected, atol=1e-10)
+    dry = gc.solve_steady_glide(dry_model, flight_path_angle=math.radians(-25), speed=0.3)
+    wet = gc.solve_steady_glide(wet_model, flight_path_angle=math.radians(-25), speed=0.3)
+    np.testing.assert_allclose(wet.u, dry.u, rtol=1e-9, atol=1e-12)
+    assert not any("hull envelope displaces" in w for w in vehicle_warnings(flooded))
