@@ -276,10 +276,13 @@ def _cmd_sweep(args) -> int:
         if not sep:
             raise ModelError(f"--set takes NAME=VALUE, got {item!r}")
         if name in OPERATING_OPTIONS[args.kind]:
-            op[name] = (tuple(text.split(",")) if name == "free"
-                        else {"port": -1, "starboard": 1}.get(text, None) if name == "direction" else text)
-            if op[name] is None:
-                raise ModelError(f"--set direction takes port or starboard, got {text!r}")
+            parsed = {"free": lambda t: tuple(t.split(",")),
+                      "direction": {"port": -1, "starboard": 1}.get,
+                      "moment_balance": {"true": True, "false": False}.get}[name](text.lower() if name != "free" else text)
+            if parsed is None:
+                raise ModelError(f"--set {name} takes {'port or starboard' if name == 'direction' else 'true or false'}, "
+                                 f"got {text!r}")
+            op[name] = parsed
             continue
         base, value = _sweep_value(model, name, text)
         op[base] = value
@@ -392,14 +395,17 @@ def _native_output_silenced():
             os.dup2(devnull, fd)
         yield
     finally:
-        for stream in (sys.stdout, sys.stderr):
-            stream.flush()
-            stream.close()
+        replaced = (sys.stdout, sys.stderr)
         sys.stdout, sys.stderr = streams
-        for fd, copy in saved.items():
+        for fd, copy in saved.items():  # restore the descriptors first, whatever happens next
             os.dup2(copy, fd)
             os.close(copy)
         os.close(devnull)
+        for stream in replaced:
+            with contextlib.suppress(OSError, ValueError):
+                stream.flush()
+            with contextlib.suppress(OSError, ValueError):
+                stream.close()
 
 
 def build_parser() -> argparse.ArgumentParser:

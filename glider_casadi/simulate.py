@@ -205,6 +205,15 @@ def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, 
             raise SimulationError(f"inputs must have {n_u} entries {model.input_names}, got shape {uk.shape}")
         return np.clip(uk, lo, hi) if saturate else uk
 
+    def schedule_inputs(k: int) -> np.ndarray:
+        """The schedule's input from output k on, by the same rule as the segment boundaries."""
+        uk = control.base
+        for t_step, u_step in zip(control.times, control.inputs):
+            if np.searchsorted(times, t_step - 1e-9 * dt) <= k:
+                uk = u_step
+        uk = np.asarray(uk, float)
+        return np.clip(uk, lo, hi) if saturate else uk
+
     # segments of constant input: the whole run, the schedule's pieces, or each dt (feedback)
     if control is None:
         bounds = [0, steps]
@@ -214,7 +223,7 @@ def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, 
     else:
         bounds = list(range(steps + 1))
     for start, stop in zip(bounds[:-1], bounds[1:]):
-        us[start:stop] = inputs_at(start)
+        us[start:stop] = schedule_inputs(start) if isinstance(control, InputSchedule) else inputs_at(start)
         sim = _integrator(model, tuple(np.round(times[start + 1:stop + 1] - times[start], 12)), rtol, atol)
         try:
             out = np.array(sim(x0=xs[start], p=np.concatenate([us[start], p]))["xf"]).T
@@ -225,5 +234,5 @@ def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, 
         if not np.all(np.isfinite(out)):
             bad = start + 1 + int(np.argmax(~np.all(np.isfinite(out), axis=1)))
             raise SimulationError(f"non-finite state at t = {times[bad]:.3g} s")
-    us[steps] = inputs_at(steps)
+    us[steps] = schedule_inputs(steps) if isinstance(control, InputSchedule) else inputs_at(steps)
     return SimulationResult(times, xs, us, STATE_NAMES, tuple(model.input_names), p)

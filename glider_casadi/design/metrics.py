@@ -196,6 +196,8 @@ def _max_real_eigenvalue(model: GliderModel, trim: TrimPoint) -> float:
 def _slowest(model: GliderModel, trim: TrimPoint) -> tuple[float, float]:
     eig = np.linalg.eigvals(_reduced(model, trim).A)
     eig = eig[np.abs(eig) > 1e-9]
+    if eig.size == 0:
+        raise ModelError("every eigenvalue of the reduced model is zero: no slowest mode")
     lam = eig[np.argmax(eig.real)]
     return float(-lam.real / abs(lam)), float(1 / abs(lam.real)) if lam.real != 0 else math.inf
 
@@ -322,8 +324,8 @@ def evaluate_metrics(model: GliderModel, trims: list[TrimPoint], metrics: tuple[
                 continue
             try:
                 out[k, i] = metric.evaluate(model, trim)
-            except GliderError as exc:
-                errors[k] += f"metric {metric.name}: {exc}; "
+            except (GliderError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+                errors[k] += f"metric {metric.name}: {type(exc).__name__}: {exc}; "
     return out, errors
 
 

@@ -13,6 +13,7 @@ import hashlib
 import json
 import math
 import os
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -62,6 +63,7 @@ class SweepSpec:
     vehicle_toml: str
     symbolic: str
     viscous: bool
+    compiled: bool
     base_p: tuple[float, ...]
     names: tuple[str, ...]
     values: tuple[tuple[float, ...], ...]
@@ -89,7 +91,7 @@ class SweepSpec:
 
     def fingerprint(self) -> str:
         """Hash of the sweep definition: a checkpoint resumes only the sweep that wrote it."""
-        data = [self.vehicle_toml, self.symbolic, self.viscous, self.base_p, self.names, self.values, self.kind,
+        data = [self.vehicle_toml, self.symbolic, self.viscous, self.compiled, self.base_p, self.names, self.values, self.kind,
                 [(k, repr(v)) for k, v in self.operating_point], self.metrics, self.chunk_size,
                 getattr(self.solve, "__qualname__", None)]
         return hashlib.sha256(json.dumps(data).encode()).hexdigest()
@@ -139,7 +141,7 @@ def _glide_chunk(model: GliderModel, points: list[tuple[np.ndarray, dict]]):
     """Glides of a chunk by the batched Newton (square requests), the rest one by one."""
     requests, messages = [], []
     for p, targets in points:
-        if targets.get("pitch") is not None or not targets.get("moment_balance", True) or (
+        if "pitch" in targets or "moment_balance" in targets or (
                 ("flight_path_angle" in targets) != ("speed" in targets)):
             requests.append(None)  # a general target set: the single solver
             messages.append("one by one")
@@ -185,21 +187,22 @@ def _solve_point(model: GliderModel, solve: Solver, p: np.ndarray, targets: dict
 
 
 @lru_cache(maxsize=8)
-def _worker_model(vehicle_toml: str, symbolic: str, viscous: bool) -> GliderModel:
+def _worker_model(vehicle_toml: str, symbolic: str, viscous: bool, compiled: bool) -> GliderModel:
     """The model of a worker process, rebuilt once per vehicle (not pickled per point); its lock
     serialises the worker's threads."""
-    return build_model(loads_vehicle(vehicle_toml), symbolic=symbolic, viscous=viscous)
+    return build_model(loads_vehicle(vehicle_toml), symbolic=symbolic, viscous=viscous, compiled=compiled)
 
 
 def _remote_chunk(spec: SweepSpec, k: int):
     """Dask task: solve chunk k on the worker's cached model."""
-    return solve_chunk(_worker_model(spec.vehicle_toml, spec.symbolic, spec.viscous), spec, k)
+    return solve_chunk(_worker_model(spec.vehicle_toml, spec.symbolic, spec.viscous, spec.compiled), spec, k)
 
 
 _FORKED: dict[str, Any] = {}  # the parent's model, inherited by forked workers (set in each child only)
 
 
 def _fork_init(model: GliderModel) -> None:
+    model.lock = threading.RLock()  # a lock held by another thread at fork time would never be released here
     _FORKED["model"] = model
 
 
@@ -345,6 +348,12 @@ def _make_spec(model, grid, operating_point, metrics, solve, p, chunk_size) -> S
     for key, value in op.items():
         if key not in allowed:
             raise ModelError(f"operating_point of a {kind} takes {sorted(allowed)}, got {key!r}")
+        if key == "moment_balance" and not isinstance(value, bool):
+            raise ModelError(f"operating_point moment_balance must be True or False, got {value!r}")
+        if key == "direction" and value not in (1, -1):
+            raise ModelError(f"operating_point direction must be +1 (starboard) or -1 (port), got {value!r}")
+        if key == "free" and not (isinstance(value, (tuple, list)) and all(isinstance(n, str) for n in value)):
+            raise ModelError(f"operating_point free must be a tuple of control names, got {value!r}")
         if key in OPERATING_QUANTITIES[kind] and not (isinstance(value, (int, float)) and math.isfinite(value)):
             raise ModelError(f"operating_point {key} must be a finite number (SI, rad), got {value!r}")
     names, values, index = [], [], []
@@ -376,7 +385,8 @@ def _make_spec(model, grid, operating_point, metrics, solve, p, chunk_size) -> S
     if not (isinstance(chunk_size, int) and chunk_size >= 1):
         raise ModelError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     base_p = model.check_p(p)
-    return SweepSpec(dumps_vehicle(model.vehicle), model.symbolic, model.viscous, tuple(map(float, base_p)),
+    return SweepSpec(dumps_vehicle(model.vehicle), model.symbolic, model.viscous, model.compiled,
+                     tuple(map(float, base_p)),
                      tuple(names), tuple(values), tuple(index), kind, tuple(sorted(op.items())), metric_names,
                      chunk_size, solve)
 

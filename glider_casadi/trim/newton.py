@@ -134,7 +134,8 @@ class NewtonKernel:
             new = z_next[:, step_ok]
             finite = np.all(np.isfinite(new), axis=0)
             done[moving[~finite]] = True
-            tiny = np.all(np.abs(new - z[:, moving]) <= STEP_STOP * (1 + np.abs(z[:, moving])), axis=0) & finite
+            tiny = (np.abs(new - z[:, moving]).max(axis=0)  # the same test as solve_one
+                    <= STEP_STOP * (1 + np.abs(z[:, moving]).max(axis=0))) & finite
             z[:, moving[finite]] = new[:, finite]
             iterations[moving] += 1
             ok[moving[tiny]] = done[moving[tiny]] = True

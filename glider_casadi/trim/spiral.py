@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import TrimFailedError, TrimInfeasibleError
+from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, YAW_RATE_MAX
 from glider_casadi.trim.solvers import (square_newton, _as_model, _check_controls, _controls_dict, _describe, _finish, _ipopt,
@@ -88,6 +88,12 @@ def solve_steady_spiral(
     given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
                                      "roll_mass_angle": roll_mass_angle, "rudder": rudder,
                                      "elevator": elevator}, p)
+    if direction not in (1, -1):
+        raise TrimInfeasibleError(f"direction must be +1 (starboard) or -1 (port), got {direction}")
+    if free is not None and (turn_radius is not None or yaw_rate is not None) and flight_path_angle is not None \
+            and bank_angle is None and speed is None:
+        raise ModelError("free= does not apply to the inverse spiral (turn_radius or yaw_rate with flight_path_angle): "
+                         "it solves for the turn and pitch inputs itself (give speed to free the net buoyancy too)")
     classic_forward = (turn_radius is None and yaw_rate is None and flight_path_angle is None and speed is None
                        and bank_angle is None and free is None)
     classic_inverse = (turn_radius is not None or yaw_rate is not None) and flight_path_angle is not None \
@@ -223,7 +229,8 @@ def solve_steady_spiral(
                    targets=targets)
 
 
-SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "elevator", "roll_mass_angle", "rudder")
+SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "rudder", "elevator")
+# (one pitch input before the turn inputs; the elevator last, a second pitch input is nearly redundant)
 TURN_INPUTS = ("roll_mass_angle", "rudder")
 CONTINUATION_STEPS = 12
 
@@ -247,7 +254,10 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
         lateral_target = bank_angle is not None or yaw_rate is not None
         turn = [n for n in TURN_INPUTS if n in available][:1] if lateral_target and not (
             set(given) & set(TURN_INPUTS)) else []
-        free = tuple((turn + [n for n in available if n not in turn])[:needed])
+        pitch = [n for n in ("movable_mass_x", "elevator") if n in available][:1]
+        ballast = ["net_buoyancy"] if "net_buoyancy" in available else []
+        order = turn + ballast + pitch + [n for n in available if n not in turn + ballast + pitch]
+        free = tuple(order[:needed])
     free = tuple(free)
     if [n for n in free if n not in available] or len(free) != needed:
         raise TrimInfeasibleError(f"fixing {named} leaves {len(unknown_states)} unknown states for {len(rows)} "
@@ -257,7 +267,7 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
     if not any(turning.values()):
         raise TrimInfeasibleError(f"these targets {named} give no turn: give a roll-mass angle or rudder, a bank "
                                   "angle or a yaw rate (or use a glide trim)")
-    glide = solve_steady_glide(model, p=p, **_glide_targets(model, given, flight_path_angle, speed, free))
+    glide = solve_steady_glide(model, p=p, **_glide_targets(model, p, given, flight_path_angle, speed))
     w = np.concatenate([[glide.speed, glide.alpha, 0, 0, glide.theta, 0], model.input_vector(
         **{**glide.controls, **{n: v for n, v in given.items() if n not in TURN_INPUTS}})])
     free_vars = unknown_states + [6 + model.input_index(n) for n in free]
@@ -288,14 +298,16 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
     return trim
 
 
-def _glide_targets(model: GliderModel, given: dict[str, float], flight_path_angle, speed, free) -> dict:
-    """Targets of the glide a general spiral starts from: its longitudinal targets, completed
-    with the reference speed when they alone do not make a glide."""
+def _glide_targets(model: GliderModel, p: np.ndarray, given: dict[str, float], flight_path_angle, speed) -> dict:
+    """Targets of the glide a general spiral starts from (only a starting point): its
+    longitudinal targets, at most two of them, completed with the reference speed of ``p`` when
+    they alone do not make a glide."""
     longitudinal = {n: v for n, v in given.items() if n not in TURN_INPUTS}
-    targets = {**longitudinal, **({"flight_path_angle": flight_path_angle} if flight_path_angle is not None else {}),
-               **({"speed": speed} if speed is not None else {})}
+    targets = {**({"flight_path_angle": flight_path_angle} if flight_path_angle is not None else {}),
+               **({"speed": speed} if speed is not None else {}), **longitudinal}
+    targets = dict(list(targets.items())[:2])  # the first two: angle and speed before the controls
     if len(targets) < 2 and "speed" not in targets:
-        targets["speed"] = model.value("reference_speed")
+        targets["speed"] = model.value("reference_speed", p)
     if len(targets) < 2:
         targets["flight_path_angle"] = math.radians(-25.0)
     return targets
