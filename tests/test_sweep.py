@@ -263,3 +263,20 @@ def test_cli_sweep_and_plot_round_trip(model_of, tmp_path, capsys):
                      "wing.taper=0.4:1:3", "--set", "flight_path_angle=-25", "speed=0.3",
                      "--metrics", "net_buoyancy,max_real_eigenvalue", "--out", str(out), "--resume", "--json"]) == 0
     assert gc.open_sweep(out).identical(ds)
+
+
+def test_general_targets_and_options_in_sweeps(model_of):
+    """Pitch targets and moment_balance go through the single solver (review regression: a
+    TypeError), and option types are checked."""
+    model = model_of("slocum-like")
+    ds = gc.sweep(model, {"pitch": np.radians([-25, -20])},
+                  operating_point={"kind": "glide", "net_buoyancy": 0.1, "moment_balance": False},
+                  metrics=("speed", "alpha"), progress=False)
+    assert (ds["failure"].values == "").all()
+    for k, pitch in enumerate(np.radians([-25, -20])):
+        single = solve_steady_glide(model, pitch=pitch, net_buoyancy=0.1, moment_balance=False)
+        assert ds["speed"].values[k] == pytest.approx(single.speed, rel=1e-12)
+        assert ds["alpha"].values[k] == pytest.approx(single.alpha, rel=1e-12)
+    with pytest.raises(ModelError, match="moment_balance must be True or False"):
+        gc.sweep(model, {"pitch": [-0.3]}, operating_point={"kind": "glide", "net_buoyancy": 0.1,
+                                                             "moment_balance": "false"}, progress=False)
