@@ -28,7 +28,7 @@ from glider_casadi.linearize import linearize
 from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.stability import bryson_weights, design_lqr
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
-from glider_casadi.vehicle import vehicle_warnings
+from glider_casadi.vehicle_checks import vehicle_warnings
 from glider_casadi.vehicles import load_vehicle, preset_names
 
 

@@ -23,6 +23,7 @@ from glider_casadi.errors import ModelError
 from glider_casadi.frames import euler_rate_matrix, gravity_direction, rot_x, rot_zyx, skew
 from glider_casadi.hydro import hydrodynamics_for
 from glider_casadi.vehicle import Vehicle
+from glider_casadi.vehicle_checks import check_layout
 
 STATE_NAMES = ("N", "E", "D", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 INPUT_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "elevator", "rudder")
@@ -376,7 +377,7 @@ class GliderModel:
         cache = self.cache.setdefault("vehicle_at", {})
         vehicle = cache.get(key)
         if vehicle is None:  # rebuild (and validate) only what p changes
-            vehicle = vehicle_mod.check_layout(
+            vehicle = check_layout(
                 vehicle_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)), numeric=True)
             if len(cache) > 64:
                 cache.clear()

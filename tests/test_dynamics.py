@@ -436,7 +436,7 @@ def test_free_flooding_water_adds_mass_and_inertia_not_buoyancy(presets):
     and the envelope then matches the mass budget."""
     import glider_casadi as gc
     from glider_casadi.geometry import hull_volume
-    from glider_casadi.vehicle import vehicle_warnings
+    from glider_casadi.vehicle_checks import vehicle_warnings
 
     base = presets["utp-tapered"]
     volume = float(hull_volume(base.hull)) - base.mass.neutral_mass / base.water_density

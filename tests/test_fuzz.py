@@ -22,6 +22,7 @@ import glider_casadi as gc
 from glider_casadi.cli import main as cli_main
 from glider_casadi.errors import GliderError
 from glider_casadi.io import dumps
+from glider_casadi.vehicle_checks import vehicle_warnings
 from glider_casadi.vehicles import vehicle_from_dict, vehicle_to_dict
 
 FUZZ = settings(max_examples=400, deadline=None, derandomize=True,
@@ -66,7 +67,7 @@ def test_mutated_vehicle_files_load_or_refuse_with_a_message(preset_dicts, name,
     except GliderError as exc:
         assert str(exc) and "nan" not in str(exc).split("got")[0].lower()
         return
-    summary = gc.vehicle.vehicle_warnings(vehicle)
+    summary = vehicle_warnings(vehicle)
     json.loads(dumps({"warnings": summary, "vehicle": vehicle_to_dict(vehicle)}))  # strict JSON
 
 

@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError, UnknownVehicleError, VehicleValidationError
-from glider_casadi.vehicle import (parameter_names, parameter_values, section_thickness, vehicle_warnings, with_changes,
-                                   with_parameters)
+from glider_casadi.vehicle import parameter_names, parameter_values, section_thickness, with_changes, with_parameters
+from glider_casadi.vehicle_checks import vehicle_warnings
 from glider_casadi.vehicles import (dumps_vehicle, load_vehicle, loads_vehicle, preset_names, save_vehicle,
                                     vehicle_from_dict, vehicle_to_dict)
 
@@ -454,7 +454,7 @@ def test_movable_mass_outside_its_rail_is_rejected(x_nominal):
 
 def test_vehicle_warnings_flag_the_seed_mass_budget(presets):
     """physics.md §3: the 1.04 x 0.28 m spheroid displaces 43.76 kg of sea water, more than 40 kg."""
-    from glider_casadi.vehicle import vehicle_warnings
+    from glider_casadi.vehicle_checks import vehicle_warnings
 
     warnings = vehicle_warnings(presets["utp-rectangular"])
     assert any("43.76 kg" in w and "40.00 kg" in w for w in warnings)

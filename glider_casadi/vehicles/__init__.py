@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
-from glider_casadi.vehicle import (_ANGLE_FIELDS, Ballast, _is_number, _require, check_layout, vehicle_warnings, Hull, KCoefficients, LiftingSurface, MassBudget,
+from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
+from glider_casadi.vehicle import (_ANGLE_FIELDS, Ballast, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget,
                                    MovableMass, Vehicle)
 
 PRESET_DIR = Path(__file__).parent
