@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import io
 import json
 import math
 import os
@@ -380,8 +381,13 @@ def _native_output_silenced():
         real = sys.stdout.fileno() == 1 and sys.stderr.fileno() == 2
     except (OSError, ValueError, AttributeError):  # Python-level streams (captured, embedded)
         real = False
-    if not real:
-        yield
+    if not real:  # embedded or captured: libraries write through Python's stderr, hold it back
+        stderr = sys.stderr
+        sys.stderr = io.StringIO()
+        try:
+            yield
+        finally:
+            sys.stderr = stderr
         return
     sys.stdout.flush()
     sys.stderr.flush()

@@ -72,11 +72,25 @@ def sweep_at_chord_fraction(sweep_quarter, aspect, taper, fraction):
     return ca.atan(ca.tan(sweep_quarter) - 4 / aspect * (fraction - 0.25) * (1 - taper) / (1 + taper))
 
 
-def body_lift_factor(exposed_area, ref_area, body_diameter, span):
-    """DATCOM/Raymer fuselage factor (S_exp/S_ref) 1.07 (1 + d/b)^2, capped at 0.98 [-];
-    1 for a surface not mounted through a body (d = 0)."""
+def body_lift_factor(exposed_area, ref_area, body_diameter, span, mounted=None):
+    """DATCOM/Raymer fuselage factor (S_exp/S_ref) 1.07 (1 + d/b)^2, capped at 0.98 [-], for a
+    surface mounted on a body of local diameter d; 1 for a whole surface (no exposed-root
+    offset). ``mounted`` (default d > 0): whether the surface has its root cut-out; a cut-out
+    where the body has shrunk (d -> 0, behind a stern) carries almost no lift across the gap."""
     factor = ca.fmin(exposed_area / ref_area * 1.07 * (1 + body_diameter / span) ** 2, 0.98)
-    return ca.if_else(body_diameter > 0, factor, 1.0)
+    return ca.if_else(body_diameter > 0 if mounted is None else mounted, factor, 1.0)
+
+
+def local_hull_diameter(hull, x_leading, x_trailing, nodes: int = 8):
+    """Mean hull diameter [m] over the body-x interval of a surface's root chord (Gauss-Legendre
+    over the spheroid's local diameter D sqrt(1 - ((x - x_c)/(L/2))^2), zero beyond its ends)."""
+    points, weights = np.polynomial.legendre.leggauss(nodes)
+    total = 0.0
+    for xi, w in zip(points, weights):
+        x = 0.5 * (x_leading + x_trailing) + 0.5 * (x_leading - x_trailing) * xi
+        inside = ca.fmax(1 - ((x - hull.x_center) / (hull.length / 2)) ** 2, 0)
+        total = total + 0.5 * w * hull.diameter * ca.sqrt(inside + 1e-12)  # smooth at the ends (error 1e-6 D)
+    return total
 
 
 def oswald_efficiency(taper, aspect, sweep, body_diameter, span):
@@ -160,11 +174,14 @@ def surface_coefficients(vehicle: Vehicle, surface: LiftingSurface, vertical: bo
     aspect = geometry.effective_aspect_ratio(surface, vertical)
     mac = geometry.mean_aerodynamic_chord(surface.root_chord, surface.taper)
     a0 = section_lift_slope(t, surface.section_lift_slope_factor)
-    body_d = 2 * surface.exposed_root_offset
+    # the body's diameter where the root sits: the cut-out, or less where the hull narrows
+    # towards its ends (a tail on a tapering stern carries little lift across the hull)
+    local_d = local_hull_diameter(vehicle.hull, surface.x + surface.root_chord / 4, surface.x - 0.75 * surface.root_chord)
+    body_d = ca.fmin(2 * surface.exposed_root_offset, local_d) if not vertical else 2 * surface.exposed_root_offset
     span = 2 * surface.span if vertical else surface.span
     sweep_t = sweep_at_chord_fraction(surface.sweep, aspect, surface.taper, MAX_THICKNESS_CHORD)
     a_wing = datcom_lift_slope(a0, aspect, sweep_t)
-    a_ref = a_wing * body_lift_factor(exposed, area, body_d, span)
+    a_ref = a_wing * body_lift_factor(exposed, area, body_d, span, mounted=surface.exposed_root_offset > 0)
     a_panel = a_wing * ca.fmin(1.0, a_ref * area / (a_wing * exposed))
     law = surface.skin_friction
     return SurfaceCoefficients(

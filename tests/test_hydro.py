@@ -592,3 +592,21 @@ def test_derived_coefficients_report(presets, preset_name):
         assert out["surfaces"]["wing"]["lift_slope_per_rad"] > 0
     else:
         assert out["k_coefficients"]["K_L"] == 132.5
+
+
+def test_carry_over_follows_the_local_hull_diameter(presets):
+    """The body factor uses the hull's mean diameter over the surface's root chord (by hand for
+    the spheroid), not more than the cut-out; a tail moved behind the stern carries almost no
+    lift across its root gap (the fuzz-review finding on tapering sterns)."""
+    vehicle = presets["utp-rectangular"]
+    hull, tail = vehicle.hull, vehicle.horizontal_tail
+    xs = np.linspace(tail.x + tail.root_chord / 4, tail.x - 0.75 * tail.root_chord, 20001)
+    radius = hull.diameter * np.sqrt(np.clip(1 - ((xs - hull.x_center) / (hull.length / 2)) ** 2, 0, None))
+    by_hand = float(np.trapezoid(radius, xs) / (xs[-1] - xs[0]))
+    got = _num(hydro.local_hull_diameter(hull, xs[0], xs[-1]))
+    assert got == pytest.approx(by_hand, rel=2e-3)  # the stern's square-root end limits Gauss accuracy
+    assert got < 2 * tail.exposed_root_offset  # the stern is narrower than the stated cut-out
+    mid = _num(hydro.surface_coefficients(vehicle, tail, False).carryover_lift)
+    behind = dataclasses.replace(vehicle, horizontal_tail=dataclasses.replace(tail, x=hull.x_center - hull.length))
+    far = _num(hydro.surface_coefficients(behind, behind.horizontal_tail, False).carryover_lift)
+    assert 0 <= far < 0.15 * mid
