@@ -7,14 +7,14 @@ from glider_casadi.design import (GlideDesign, Metric, metric_names, open_sweep,
 from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, simulate
 from glider_casadi.stability import (LqrDesign, bryson_weights, design_lqr, modes, paper_weights,
                                      stability_margins)
-from glider_casadi.trim import TrimPoint, glide_envelope, solve_steady_glide, solve_steady_spiral
+from glider_casadi.trim import TrimPoint, glide_branches, glide_envelope, solve_steady_glide, solve_steady_spiral
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.vehicles import load_vehicle, preset_names, save_vehicle
 
 __all__ = [
     "GlideDesign", "GliderModel", "LinearModel", "LqrDesign", "SimulationResult", "TrimPoint",
     "Vehicle", "optimize_glide_design", "sweep", "Metric", "metric_names", "open_sweep", "register_metric",
-    "build_model", "bryson_weights", "design_lqr", "glide_envelope", "input_schedule", "linearize", "load_vehicle",
+    "build_model", "bryson_weights", "design_lqr", "glide_branches", "glide_envelope", "input_schedule", "linearize", "load_vehicle",
     "lqr_law", "modes", "paper_weights", "preset_names", "save_vehicle", "simulate",
     "solve_steady_glide", "solve_steady_spiral", "stability_margins",
 ]

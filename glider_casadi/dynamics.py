@@ -168,9 +168,13 @@ def kirchhoff_terms(mass_matrix, nu):
 
 @dataclass(frozen=True)
 class DynamicsTerms:
-    """All terms of the equations of motion at one (x, u) (CasADi expressions)."""
+    """All terms of the equations of motion at one (x, u) (CasADi expressions).
+
+    mass_matrix M = M_RB + M_A; acceleration_matrix M - A(nu) multiplies nu_dot in the dynamics
+    (A: forces proportional to nu_dot beyond added mass, the downwash lag)."""
 
     mass_matrix: Any
+    acceleration_matrix: Any
     hydrodynamic: Any
     coriolis: Any
     restoring: Any
@@ -207,6 +211,8 @@ def dynamics_terms(vehicle: Vehicle, x, u, structure: Vehicle | None = None, vis
         coriolis = coriolis + ca.vertcat(ca.DM.zeros(3, 1), hydro.munk_correction(nu))
     restoring = restoring_forces(vehicle, props, phi, theta)
     residual = tau + coriolis - restoring
+    # forces from flow-angle rates (downwash lag) move to the left: (M - A(nu)) nu_dot = F
+    acceleration = mass_matrix - hydro.downwash_lag_matrix(nu) if viscous else mass_matrix
     kin = ca.vertcat(rot_zyx(phi, theta, psi) @ nu[0:3], euler_rate_matrix(phi, theta) @ nu[3:6])
     # energy of the frozen-mass system: kinetic + gravity/buoyancy potential (z down)
     g = vehicle.gravity
@@ -215,7 +221,7 @@ def dynamics_terms(vehicle: Vehicle, x, u, structure: Vehicle | None = None, vis
     k = gravity_direction(phi, theta)
     potential = -(weight - buoyancy) * x[2] - ca.dot(weight * props.cg - buoyancy * props.buoyancy_center, k)
     energy = 0.5 * ca.dot(nu, mass_matrix @ nu) + potential
-    return DynamicsTerms(mass_matrix, tau, coriolis, restoring, residual, kin, energy)
+    return DynamicsTerms(mass_matrix, acceleration, tau, coriolis, restoring, residual, kin, energy)
 
 
 def synchronized(function):
@@ -250,6 +256,9 @@ class GliderModel:
         ``(x, u, p) -> F``, the 6-vector force residual (trim imposes F = 0).
     M : casadi.Function
         ``(u, p) -> M``, the 6x6 mass matrix M_RB + M_A.
+    M_acc : casadi.Function
+        ``(x, u, p) -> M - A(nu)``, the matrix of nu_dot in the dynamics (M_acc nu_dot = F):
+        M plus the downwash-lag terms (equal to M without a tail or with ``downwash_lag`` off).
     terms : casadi.Function
         ``(x, u, p) -> (tau_hyd, coriolis, restoring, energy)``.
     p : numpy.ndarray
@@ -282,11 +291,12 @@ class GliderModel:
         p = sym.sym("p", len(self.param_names))
         vsym = vehicle_mod.with_parameters(vehicle, p)
         t = dynamics_terms(vsym, x, u, structure=vehicle, viscous=viscous)
-        nu_dot = ca.solve(t.mass_matrix, t.residual)
+        nu_dot = ca.solve(t.acceleration_matrix, t.residual)
         xdot = ca.vertcat(t.kinematics, nu_dot)
         self.f = ca.Function("f", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"])
         self.F = ca.Function("F", [x, u, p], [t.residual], ["x", "u", "p"], ["F"])
         self.M = ca.Function("M", [u, p], [t.mass_matrix], ["u", "p"], ["M"])
+        self.M_acc = ca.Function("M_acc", [x, u, p], [t.acceleration_matrix], ["x", "u", "p"], ["M_acc"])
         self.terms = ca.Function("terms", [x, u, p], [t.hydrodynamic, t.coriolis, t.restoring, t.energy],
                                  ["x", "u", "p"], ["tau_hyd", "coriolis", "restoring", "energy"])
 
@@ -416,8 +426,12 @@ class GliderModel:
         return np.array(self.F(x, u, self.p if p is None else p)).ravel()
 
     def mass_matrix(self, u, p=None) -> np.ndarray:
-        """Numeric 6x6 mass matrix."""
+        """Numeric 6x6 mass matrix M_RB + M_A."""
         return np.array(self.M(u, self.p if p is None else p))
+
+    def acceleration_matrix(self, x, u, p=None) -> np.ndarray:
+        """Numeric 6x6 matrix of nu_dot in M_acc nu_dot = F (mass matrix plus downwash lag)."""
+        return np.array(self.M_acc(x, u, self.p if p is None else p))
 
 
 def build_model(vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True, compiled: bool = False) -> GliderModel:

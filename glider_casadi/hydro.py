@@ -281,12 +281,14 @@ def _lift_area(panel_slope_area, v_x, v_n, shift, speed):
 
 
 def _polar_lift_area(polar_info, v_x, v_n, shift, speed):
-    """Lift and profile-drag areas [m^2] of a strip with a section polar: C_l and C_d at the
-    effective angle factor x (alpha + shift) and the strip's chord Reynolds number, times c ds."""
-    polar, chord_area, factor, reynolds, drag_factor = polar_info
+    """Lift, profile-drag and pitching-moment areas of a strip with a section polar: C_l, C_d
+    [m^2] and C_m c [m^3] (about the quarter chord) at the effective angle factor x (alpha +
+    shift) and the strip's chord Reynolds number, times c ds."""
+    polar, chord_area, factor, reynolds, drag_factor, chord = polar_info
     alpha_eff = factor * (ca.atan2(v_n, v_x) + shift)
     la = polar.cl(alpha_eff, reynolds) * chord_area
-    return la, la * speed, drag_factor * polar.cd(alpha_eff, reynolds) * chord_area
+    return (la, la * speed, drag_factor * polar.cd(alpha_eff, reynolds) * chord_area,
+            polar.cm(alpha_eff, reynolds) * chord_area * chord)
 
 
 def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shift):
@@ -309,20 +311,22 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
         speed = ca.sqrt(v_x**2 + v_n**2 + SPEED_EPS**2)
         if polar is None:
             la, la_v = _lift_area(slope_area, v_x, v_n, shift, speed)
+            moment_area = 0.0  # thin symmetric section: no moment about the quarter chord
         else:
-            la, la_v, profile_drag_area = _polar_lift_area(polar, v_x, v_n, shift, speed)
-        local.append((r, n, v_x, v_n, speed, la, la_v, profile_drag_area))
+            la, la_v, profile_drag_area, moment_area = _polar_lift_area(polar, v_x, v_n, shift, speed)
+        local.append((r, n, v_x, v_n, speed, la, la_v, profile_drag_area, moment_area))
         total_lift_area = total_lift_area + la
     cl_ref = total_lift_area / coeffs.area
     induced = cl_ref / (np.pi * coeffs.oswald * coeffs.aspect_ratio)
     force, moment = ca.DM.zeros(3, 1), ca.DM.zeros(3, 1)
     for k in range(0, len(local), 2):
         f_pair, m_pair = ca.DM.zeros(3, 1), ca.DM.zeros(3, 1)
-        for r, n, v_x, v_n, speed, la, la_v, profile_drag_area in local[k:k + 2]:
+        for r, n, v_x, v_n, speed, la, la_v, profile_drag_area, moment_area in local[k:k + 2]:
             drag_area = profile_drag_area + la * induced
             f = 0.5 * rho * efficiency * (la_v * (v_n * e1 - v_x * n) - drag_area * speed * (v_x * e1 + v_n * n))
             f_pair = f_pair + f
-            m_pair = m_pair + ca.cross(r, f)
+            # section couple about n x e1, the axis whose rotation raises the section's angle of attack
+            m_pair = m_pair + ca.cross(r, f) + 0.5 * rho * efficiency * moment_area * speed**2 * ca.cross(n, e1)
         force, moment = force + f_pair, moment + m_pair
     return force, moment
 
@@ -346,6 +350,10 @@ class Hydrodynamics:
     def munk_correction(self, nu):
         """Moment [N m] added to the Coriolis term to avoid double-counting the Munk moment."""
         return ca.DM.zeros(3, 1)
+
+    def downwash_lag_matrix(self, nu):
+        """A(nu) with tau_lag = A(nu) nu_dot [kg, kg m]: forces from flow-angle rates (none here)."""
+        return ca.DM.zeros(6, 6)
 
 
 class GeometryHydrodynamics(Hydrodynamics):
@@ -406,56 +414,109 @@ class GeometryHydrodynamics(Hydrodynamics):
             total = total - surface_munk_couple(self.vehicle, surf, vert, nu)
         return total
 
+    def _tail_shift(self, name: str, nu1, elevator, rudder):
+        """Flow rotation [rad] a surface sees: the wing's downwash at the horizontal tail,
+        epsilon = de/da (1/2) sin(2 alpha), and the flap's tau delta."""
+        coeffs = self.coefficients()[name]
+        shift = 0.0
+        if name == "horizontal_tail":
+            if self.vehicle.wing is not None:
+                u, w = nu1[0], nu1[2]
+                shift = -self.downwash_gradient() * u * w / (u**2 + w**2 + SPEED_EPS**2)
+            if self.structure.horizontal_tail.has_control:
+                shift = shift + coeffs.control_effectiveness * elevator
+        if name == "vertical_tail" and self.structure.vertical_tail.has_control:
+            shift = coeffs.control_effectiveness * rudder
+        return shift
+
+    def _surface_force(self, name: str, surf: LiftingSurface, vert: bool, nu, shift):
+        """Force and moment [N, N m] of one surface at body velocity nu and flow rotation shift."""
+        v = self.vehicle
+        nu1, nu2 = nu[0:3], nu[3:6]
+        c = self.coefficients()[name]
+        re_speed = self.reynolds_speed(nu1)
+        elements = []
+        thickness = section_thickness(surf.section, "section")
+        polar = section_polar(surf.section) if getattr(self.structure, name).section_model == "polar" else None
+        for s_, chord, weight, side in geometry.surface_strips(surf, vert):
+            r, n, _ = _surface_frames(surf, vert, s_, side)
+            # profile drag at the strip's own chord Reynolds number (tips are at lower Re)
+            cd0 = surf.profile_drag_factor * profile_drag(chord, thickness, re_speed,
+                                                          v.kinematic_viscosity, surf.skin_friction)
+            strip_polar = None if polar is None else (
+                polar, chord * weight, c.effective_angle_factor, re_speed * chord / v.kinematic_viscosity,
+                surf.profile_drag_factor, chord)
+            elements.append((r, n, nu1 + ca.cross(nu2, r), c.panel_lift_slope * chord * weight,
+                             cd0 * chord * weight, strip_polar))
+        if vert:  # single-sided fin: pad so elements pair up for the symmetric summation
+            elements = [e for el in elements for e in (el, (el[0], el[1], el[2], 0.0, 0.0, None))]
+        r0, n0, _ = _surface_frames(surf, vert, 0.0, 1.0)
+        carry = (r0, n0, nu1 + ca.cross(nu2, r0), c.carryover_lift, 0.0, None)
+        elements += [carry, (r0, n0, carry[2], 0.0, 0.0, None)]
+        return _surface_forces(v.water_density, surf.efficiency, c, elements, shift)
+
+    def downwash_lag_matrix(self, nu):
+        """A(nu) [kg, kg m] with tau_lag = A(nu) nu_dot: the downwash lag at the horizontal tail.
+
+        The tail sees the wing's downwash of tau = l/V earlier (l from the wing's to the tail's MAC
+        quarter chord, V = |nu1|): epsilon(t - tau) = epsilon - tau d(epsilon)/dt, so its flow
+        rotation grows by de/da tau cos(2 alpha) alpha_dot, alpha_dot = (u w_dot - w u_dot)/(u^2 + w^2),
+        and tau_lag = d(tau_tail)/d(shift) times that (the classic Z_wdot, M_wdot of the tail; Etkin
+        & Reid, Dynamics of Flight, 3rd ed., sec. 5.8). The dynamics solve (M - A) nu_dot = F."""
+        v = self.vehicle
+        if not self.structure.downwash_lag or v.wing is None or v.horizontal_tail is None:
+            return ca.DM.zeros(6, 6)
+        nu1 = nu[0:3]
+        sym = ca.MX if isinstance(nu, ca.MX) else ca.SX
+        extra = sym.sym("shift")
+        base = self._tail_shift("horizontal_tail", nu1, 0.0, 0.0)
+        f, m = self._surface_force("horizontal_tail", v.horizontal_tail, False, nu, base + extra)
+        per_shift = ca.substitute(ca.jacobian(ca.vertcat(f, m), extra), extra, 0.0)
+        w_, t = v.wing, v.horizontal_tail
+        x_w = geometry.quarter_chord_x(w_, geometry.mac_spanwise_position(w_.span, w_.taper))
+        x_t = geometry.quarter_chord_x(t, geometry.mac_spanwise_position(t.span, t.taper))
+        u, w = nu1[0], nu1[2]
+        plane = u**2 + w**2 + SPEED_EPS**2
+        delay = ca.fmax(x_w - x_t, 0.0) / ca.sqrt(ca.sumsqr(nu1) + SPEED_EPS**2)
+        gain = self.downwash_gradient() * delay * (u**2 - w**2) / plane / plane
+        row = ca.horzcat(-w, 0, u, 0, 0, 0)  # alpha_dot (u^2 + w^2) = u w_dot - w u_dot
+        out = gain * per_shift @ row
+        if isinstance(out, ca.SX) and not ca.symvar(out):  # numeric vehicle and state: a number
+            out = ca.evalf(out)
+        return out
+
+    def hull_lift(self, nu):
+        """Linear viscous lift of the hull [N, N m]: L = 1/2 rho d^2 c_L,d V^2 sin(a) cos(a) normal to
+        the flow in the plane of the body axis, at viscous_lift_center of the length aft of the nose
+        (Z = -1/2 rho d^2 c_L,d u w for small angles; Prestero 2001, sec. 3.4, after Hoerner)."""
+        hull = self.vehicle.hull
+        r = ca.vertcat(hull.x_center + hull.length / 2 - hull.viscous_lift_center * hull.length, 0, 0)
+        vel = nu[0:3] + ca.cross(nu[3:6], r)
+        speed = ca.sqrt(ca.sumsqr(vel) + SPEED_EPS**2)
+        scale = 0.5 * self.vehicle.water_density * hull.diameter**2 * hull.viscous_lift_coefficient * vel[0] / speed
+        f = scale * ca.vertcat(vel[1] ** 2 + vel[2] ** 2, -vel[0] * vel[1], -vel[0] * vel[2])
+        return f, ca.cross(r, f)
+
     def forces(self, nu, elevator=0.0, rudder=0.0):
         v = self.vehicle
         rho = v.water_density
         nu1, nu2 = nu[0:3], nu[3:6]
         force = ca.DM.zeros(3, 1)
         moment = ca.DM.zeros(3, 1)
-        coeffs = self.coefficients()
-        # downwash at the tail from the wing, as a flow rotation epsilon = de/da * alpha_body
-        u, w = nu1[0], nu1[2]
-        half_sin2a = u * w / (u**2 + w**2 + SPEED_EPS**2)
         re_speed = self.reynolds_speed(nu1)
         for name, surf, vert in self._surfaces():
-            c = coeffs[name]
-            shift = 0.0
-            if name == "horizontal_tail":
-                if v.wing is not None:
-                    shift = -self.downwash_gradient() * half_sin2a
-                if self.structure.horizontal_tail.has_control:
-                    shift = shift + c.control_effectiveness * elevator
-            if name == "vertical_tail" and self.structure.vertical_tail.has_control:
-                shift = c.control_effectiveness * rudder
-            elements = []
-            thickness = section_thickness(surf.section, "section")
-            polar = section_polar(surf.section) if getattr(self.structure, name).section_model == "polar" else None
-            for s_, chord, weight, side in geometry.surface_strips(surf, vert):
-                r, n, _ = _surface_frames(surf, vert, s_, side)
-                # profile drag at the strip's own chord Reynolds number (tips are at lower Re)
-                cd0 = surf.profile_drag_factor * profile_drag(chord, thickness, re_speed,
-                                                              v.kinematic_viscosity, surf.skin_friction)
-                strip_polar = None if polar is None else (
-                    polar, chord * weight, c.effective_angle_factor, re_speed * chord / v.kinematic_viscosity,
-                    surf.profile_drag_factor)
-                elements.append((r, n, nu1 + ca.cross(nu2, r), c.panel_lift_slope * chord * weight,
-                                 cd0 * chord * weight, strip_polar))
-            if vert:  # single-sided fin: pad so elements pair up for the symmetric summation
-                elements = [e for el in elements for e in (el, (el[0], el[1], el[2], 0.0, 0.0, None))]
-            r0, n0, _ = _surface_frames(surf, vert, 0.0, 1.0)
-            carry = (r0, n0, nu1 + ca.cross(nu2, r0), c.carryover_lift, 0.0, None)
-            elements += [carry, (r0, n0, carry[2], 0.0, 0.0, None)]
-            f, m = _surface_forces(rho, surf.efficiency, c, elements, shift)
+            f, m = self._surface_force(name, surf, vert, nu, self._tail_shift(name, nu1, elevator, rudder))
             force, moment = force + f, moment + m
-        # hull: axial drag at the hull centre and viscous cross-flow strips
+        # hull: axial drag at the hull centre, linear viscous lift and viscous cross-flow strips
         hull = v.hull
         r_h = ca.vertcat(hull.x_center, 0, 0)
         vel_h = nu1 + ca.cross(nu2, r_h)
         f_ax = -0.5 * rho * geometry.hull_frontal_area(hull) * self.hull_drag_coefficient(re_speed) * vel_h[0] * ca.sqrt(
             vel_h[0] ** 2 + SPEED_EPS**2)
         f_h = ca.vertcat(f_ax, 0, 0)
-        force = force + f_h
-        moment = moment + ca.cross(r_h, f_h)
+        f_l, m_l = self.hull_lift(nu)
+        force = force + f_h + f_l
+        moment = moment + ca.cross(r_h, f_h) + m_l
         cdc = hull.crossflow_efficiency * hull.crossflow_drag_coefficient
         for x, diameter, weight in geometry.hull_strips(hull):
             r = ca.vertcat(x, 0, 0)

@@ -106,7 +106,11 @@ class Hull:
     length, diameter [m]; x_center [m] position of the hull centre on the body x axis;
     skin_friction law: "laminar", "turbulent" (Prandtl-Schlichting) or "ittc" (ITTC-57);
     crossflow_drag_coefficient C_dc [-] and crossflow_efficiency eta_J [-] (Jorgensen);
-    drag_factor [-] multiplies the Hoerner axial drag (uncertainty studies; 1 = as derived).
+    drag_factor [-] multiplies the Hoerner axial drag (uncertainty studies; 1 = as derived);
+    viscous_lift_coefficient c_L,d [1/rad, on d^2]: linear viscous body lift, default 0 (off:
+    its size is uncertain; Prestero 2001 uses 1.2 from Hoerner's body data for a hull of l/d
+    near 8, which the paper study's uncertainty band applies) acting at viscous_lift_center [-]
+    of the length aft of the nose (0.65, same source).
     """
 
     length: float
@@ -116,6 +120,8 @@ class Hull:
     crossflow_drag_coefficient: float = 1.2
     crossflow_efficiency: float = 0.6
     drag_factor: float = 1.0
+    viscous_lift_coefficient: float = 0.0
+    viscous_lift_center: float = 0.65
 
     def __post_init__(self):
         _check_positive("hull.length", self.length, "m")
@@ -130,6 +136,8 @@ class Hull:
         _check_nonneg("hull.crossflow_drag_coefficient", self.crossflow_drag_coefficient, "-")
         _check_interval("hull.crossflow_efficiency", self.crossflow_efficiency, 0.0, 1.0, "-")
         _check_interval("hull.drag_factor", self.drag_factor, 0.0, 5.0, "-", lo_open=True)
+        _check_interval("hull.viscous_lift_coefficient", self.viscous_lift_coefficient, 0.0, 5.0, "1/rad")
+        _check_interval("hull.viscous_lift_center", self.viscous_lift_center, 0.0, 1.0, "-")
 
 
 @dataclass(frozen=True)
@@ -369,6 +377,7 @@ class Vehicle:
     (default: the build-up's Reynolds numbers follow the flow speed |nu1|, smoothly) or
     "reference" (frozen at reference_speed, so forces scale exactly with V^2); downwash: the
     downwash-gradient model at the horizontal tail, "datcom" (default) or "far-wake";
+    downwash_lag: the tail sees the downwash of l/V earlier (alpha-dot term, default on);
     max_angle_of_attack [rad] bounds every trim: the coefficient models have no stall, so
     steady motions beyond it are outside their validity and reported as infeasible.
     ``sources`` maps a dotted field name to its provenance ("paper: ...", "derived: ...",
@@ -389,6 +398,7 @@ class Vehicle:
     max_angle_of_attack: float = math.radians(12.0)
     reynolds_speed: str = "actual"
     downwash: str = "datcom"
+    downwash_lag: bool = True
     description: str = ""
     sources: tuple[tuple[str, str], ...] = ()
 
@@ -399,6 +409,7 @@ class Vehicle:
         _check_interval("reference_speed", self.reference_speed, 0.01, 5.0, "m/s")
         _require(self.downwash in ("datcom", "far-wake"), "downwash",
                  "'datcom' (DATCOM 4.4.1 downwash gradient at the tail) or 'far-wake' (2 a/(pi A))", self.downwash)
+        _require(isinstance(self.downwash_lag, bool), "downwash_lag", "true or false", self.downwash_lag)
         _require(self.reynolds_speed in ("actual", "reference"), "reynolds_speed",
                  "'actual' (Reynolds numbers follow the flow speed) or 'reference' (frozen at reference_speed)",
                  self.reynolds_speed)
@@ -480,6 +491,7 @@ _FIELD_UNITS = {
     "control_chord_fraction": "-", "control_max_deflection": "rad", "efficiency": "-",
     "section_lift_slope_factor": "-", "profile_drag_factor": "-", "length": "m", "diameter": "m",
     "x_center": "m", "crossflow_drag_coefficient": "-", "crossflow_efficiency": "-", "drag_factor": "-",
+    "viscous_lift_coefficient": "1/rad", "viscous_lift_center": "-",
     "mass": "kg", "free_flooding_volume": "m^3", "free_flooding_center": "m", "x_range": "m", "x_nominal": "m", "axis_z": "m", "eccentric_radius": "m",
     "roll_angle_range": "rad", "inertia": "kg m^2", "net_buoyancy_range": "kg", "position": "m",
     "static_mass": "kg", "static_cg": "m", "static_inertia": "kg m^2", "buoyancy_center": "m",

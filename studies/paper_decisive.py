@@ -9,7 +9,8 @@
   with the sliding mass free to hold the flight-path angle.
 * Verdicts: "holds" or "does not hold" when every member of the model-uncertainty band agrees
   (section model thin-airfoil vs NeuralFoil polar, section lift slope x0.7/x1.3, fin size
-  x0.7/x1.3, hull friction laminar vs turbulent, downwash DATCOM vs far wake); "unresolved"
+  x0.7/x1.3, hull friction laminar vs turbulent, downwash DATCOM vs far wake, hull viscous lift
+  off vs Prestero's c = 1.2, downwash lag on vs off); "unresolved"
   when any member flips it.
 """
 
@@ -61,6 +62,9 @@ def uncertainty_band(quick: bool) -> dict[str, Any]:
             "hull friction laminar": lambda v: dataclasses.replace(
                 v, hull=dataclasses.replace(v.hull, skin_friction="laminar" if v.hull.skin_friction != "laminar"
                                             else "turbulent")),
+            "hull viscous lift (Prestero c = 1.2)": lambda v: dataclasses.replace(
+                v, hull=dataclasses.replace(v.hull, viscous_lift_coefficient=1.2)),
+            "no downwash lag": lambda v: dataclasses.replace(v, downwash_lag=not v.downwash_lag),
         })
     return band
 

@@ -486,4 +486,7 @@ def main(out_dir: str | Path = "results/paper", quick: bool = False) -> dict[str
 
 
 if __name__ == "__main__":  # pragma: no cover
-    main(sys.argv[1] if len(sys.argv) > 1 else "results/paper", quick="--quick" in sys.argv)
+    from studies import study_arguments
+
+    out, quick = study_arguments("results/paper")
+    main(out, quick=quick)

@@ -126,4 +126,7 @@ def main(out_dir: str | Path = "results/wing_planform", quick: bool = False) -> 
 
 
 if __name__ == "__main__":  # pragma: no cover
-    main(sys.argv[1] if len(sys.argv) > 1 else "results/wing_planform", quick="--quick" in sys.argv)
+    from studies import study_arguments
+
+    out, quick = study_arguments("results/wing_planform")
+    main(out, quick=quick)

@@ -215,7 +215,7 @@ def test_mirrored_state_gives_mirrored_xdot(models, preset_name, rng):
 # ----------------------------------------------------------------------------- (4) evaluation paths
 def _float_xdot(vehicle, x, u):
     terms = dynamics.dynamics_terms(vehicle, ca.DM(x), ca.DM(u))
-    nu_dot = np.linalg.solve(np.array(terms.mass_matrix), np.array(terms.residual).ravel())
+    nu_dot = np.linalg.solve(np.array(terms.acceleration_matrix), np.array(terms.residual).ravel())
     return np.concatenate([np.array(terms.kinematics).ravel(), nu_dot]), terms
 
 
@@ -270,7 +270,7 @@ def test_mass_matrix_times_acceleration_is_the_residual(models, preset_name):
     m = model.mass_matrix(u)
     np.testing.assert_allclose(m, np.array(model.M(u, model.p)), rtol=0, atol=0)
     nu_dot = model.xdot(x, u)[6:]
-    np.testing.assert_allclose(m @ nu_dot, model.residual(x, u), rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(model.acceleration_matrix(x, u) @ nu_dot, model.residual(x, u), rtol=1e-12, atol=1e-13)
     np.testing.assert_allclose(m, m.T, rtol=0, atol=1e-13)
     assert np.all(np.linalg.eigvalsh(m) > 0)
 

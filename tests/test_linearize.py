@@ -207,11 +207,12 @@ def test_kinematic_entries(model_of, trim_of, name, kind):
 
 
 def test_dynamic_rows_are_mass_matrix_inverse_times_force_jacobian(model_of, trim_of):
-    """At a trim F = 0, so d(M^-1 F)/dx = M^-1 dF/dx (physics.md §2.3, §8)."""
+    """At a trim F = 0, so d(M_acc^-1 F)/dx = M_acc^-1 dF/dx (physics.md §2.3, §8; M_acc the mass
+    matrix plus the downwash lag)."""
     model, trim = model_of("utp-tapered"), trim_of("utp-tapered", "glide")
     x = ca.SX.sym("x", 12)
     dF = ca.Function("dF", [x], [ca.jacobian(model.F(x, trim.u, model.p), x)])
-    expected = np.linalg.solve(model.mass_matrix(trim.u), np.array(dF(trim.x)))
+    expected = np.linalg.solve(model.acceleration_matrix(trim.x, trim.u), np.array(dF(trim.x)))
     a = linearize(model, trim, "full").A
     np.testing.assert_allclose(a[6:12], expected, rtol=0, atol=1e-10 * np.abs(expected).max())
 

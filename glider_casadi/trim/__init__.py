@@ -13,11 +13,12 @@ beta = phi = Omega = 0 with the longitudinal rows of F.
 
 Modules: ``point`` (TrimPoint, kinematics), ``solvers`` (functions and solvers built once per
 model, bounds, the acceptance test), ``envelope`` (polar, admissible glides), ``glide``,
-``spiral``. A trim is returned only after its scaled residual is below ``RESIDUAL_TOL``.
+``spiral``, ``branches`` (every root of an inverse glide). A trim is returned only after its scaled residual is below ``RESIDUAL_TOL``.
 """
 
 from glider_casadi.trim.envelope import (GlideEnvelope, GlidePolar, best_glide, glide_envelope, glide_polar,
                                          max_glide_speed)
+from glider_casadi.trim.branches import glide_branches
 from glider_casadi.trim.glide import solve_steady_glide
 from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL, SPEED_BOUNDS,
                                       STEADY_NAMES, YAW_RATE_MAX, TrimPoint, sink_rate_of, steady_state)
@@ -26,7 +27,7 @@ from glider_casadi.trim.spiral import solve_steady_spiral
 
 __all__ = [
     "ANGLE_MAX", "BETA_MAX", "MIN_YAW_RATE", "RESIDUAL_TOL", "SPEC_TOL", "SPEED_BOUNDS", "STEADY_NAMES",
-    "YAW_RATE_MAX", "GlideEnvelope", "GlidePolar", "TrimPoint", "best_glide", "glide_envelope", "glide_polar",
+    "YAW_RATE_MAX", "GlideEnvelope", "GlidePolar", "TrimPoint", "best_glide", "glide_branches", "glide_envelope", "glide_polar",
     "max_glide_speed",
     "parameters_of_trim", "sink_rate_of", "solve_steady_glide", "solve_steady_spiral", "steady_state",
     "trim_residual_norm",

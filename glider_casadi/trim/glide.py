@@ -45,6 +45,13 @@ def _glide_guess_inverse(model: GliderModel, gamma: float, speed: float, control
     alpha = float(np.interp(gamma, g_branch[order], polar.alpha[idx][order]))
     if not coarse:  # bisection on the exact polar: |gamma| falls monotonically along the branch
         alpha = _branch_alpha(model, controls, p, speed, gamma, polar.alpha[idx], g_branch)
+    return _inverse_guess_at_alpha(model, gamma, speed, alpha, controls, free, p)
+
+
+def _inverse_guess_at_alpha(model: GliderModel, gamma: float, speed: float, alpha: float,
+                            controls: dict[str, float], free: set[str], p: np.ndarray) -> np.ndarray:
+    """Guess w of an inverse glide at a given angle of attack [rad] on the polar: net buoyancy from
+    the force balance, sliding mass from the pitch moment; TrimInfeasibleError beyond the limits."""
     exact = glide_polar(model, controls, np.array([alpha]), p=p, speed=speed)
     force = math.hypot(exact.lift[0], exact.drag[0])
     g = model.value("gravity", p)

@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
+from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, YAW_RATE_MAX
 from glider_casadi.trim.solvers import (square_newton, _as_model, _check_controls, _controls_dict, _describe, _finish, _ipopt,
@@ -273,7 +273,7 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
     free_vars = unknown_states + [6 + model.input_index(n) for n in free]
     sin_gamma = 0.0 if flight_path_angle is None else math.sin(flight_path_angle)
     base = {i: v for i, v in fixed_states.items() if i not in turning}
-    fraction, step, steps = 0.0, 1.0 / CONTINUATION_STEPS, 0
+    fraction, step, steps, fold = 0.0, 1.0 / CONTINUATION_STEPS, 0, None
     while fraction < 1.0 - 1e-12:
         target = min(1.0, fraction + step)
         pinned = _pinned(w, {**base, **{i: target * v for i, v in turning.items()}})
@@ -285,14 +285,26 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
         elif step > 1e-3:
             step /= 2
         else:
+            jumped = _jump_fold(model, w, {**base, **turning}, free_vars, rows, p, sin_gamma)
+            if jumped is None:
+                jumped = _bank_scan(model, p, w, {**base, **turning}, free_vars, rows, sin_gamma, given,
+                                    flight_path_angle, speed)
+            if jumped is not None:  # past a fold: another branch reaches the targets
+                fold = fraction
+                w, fraction = jumped, 1.0
+                break
             raise TrimInfeasibleError(
                 f"no steady spiral with {named}: the branch from the glide ends at {100 * fraction:.0f} % of the "
                 f"turning targets ({_describe(model, _controls_dict(model, w[6:]))}, bank "
                 f"{math.degrees(w[3]):.3g} deg, yaw rate {w[5]:.3g} rad/s)")
     targets = {k: v for k, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("yaw_rate", yaw_rate))
                if v is not None}
+    extra = _paper_radius(model, w, p)
+    if fold is not None:
+        extra["branch"] = (f"beyond a fold: the branch from the glide turns back at {100 * fold:.1f} % of the "
+                           "turning targets; this spiral lies on another branch (several spirals may exist)")
     trim = _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation",
-                   extra=_paper_radius(model, w, p), targets=targets)
+                   extra=extra, targets=targets)
     if bank_angle is not None and not abs(trim.phi - bank_angle) <= 1e-9:
         raise TrimFailedError(f"spiral rejected: bank angle target {bank_angle:.6g} missed (got {trim.phi:.6g})")
     return trim
@@ -311,6 +323,59 @@ def _glide_targets(model: GliderModel, p: np.ndarray, given: dict[str, float], f
     if len(targets) < 2:
         targets["flight_path_angle"] = math.radians(-25.0)
     return targets
+
+
+FOLD_JUMP_SCALES = (1.0, 1.5, 2.0, 3.0, 0.5)
+
+
+def _jump_fold(model: GliderModel, w: np.ndarray, fixed: dict[int, float], free_vars, rows, p: np.ndarray,
+               sin_gamma: float) -> np.ndarray | None:
+    """Newton at the full targets from the last point of a branch that folded, with its bank
+    angle and turn rate scaled (unless pinned) by FOLD_JUMP_SCALES; None when none converges."""
+    for scale in FOLD_JUMP_SCALES:
+        start = np.array(w, float)
+        for i in (3, 5):
+            if i not in fixed:
+                start[i] *= scale
+        w_new, ok = square_newton(model, "spiral", _pinned(start, fixed), free_vars, rows, p, sin_gamma=sin_gamma)
+        if ok:
+            return w_new
+    return None
+
+
+BANK_STEP = math.radians(1.0)  # [rad] bank-angle step of the scan past a fold
+BANK_MAX = math.radians(80.0)
+
+
+def _bank_scan(model: GliderModel, p: np.ndarray, w: np.ndarray, fixed: dict[int, float], free_vars, rows,
+               sin_gamma: float, given: dict[str, float], flight_path_angle, speed) -> np.ndarray | None:
+    """Past a fold in one turn input: spirals at bank angles stepping outward from the fold, each
+    with that input free (the bank angle parametrises the branch where the input does not); where
+    the input crosses its target, Newton at the full targets from the bracketing pair."""
+    inputs = [i for i in fixed if i >= 6 and model.input_names[i - 6] in TURN_INPUTS]
+    if len(inputs) != 1 or 3 in fixed:
+        return None
+    k = inputs[0]
+    target = fixed[k]
+    held = {n: v for n, v in given.items() if 6 + model.input_index(n) != k}
+    side = math.copysign(1.0, w[3]) if w[3] != 0 else -math.copysign(1.0, target)
+    previous = np.array(w, float)
+    phi = abs(w[3])
+    while phi + BANK_STEP < BANK_MAX:
+        phi += BANK_STEP
+        try:
+            trim = _general_spiral(model, p, time.perf_counter(), given=held, flight_path_angle=flight_path_angle,
+                                   speed=speed, bank_angle=side * phi, yaw_rate=None, free=None)
+        except GliderError:
+            continue
+        current = np.concatenate([[trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate], trim.u])
+        if (current[k] - target) * (previous[k] - target) <= 0:
+            share = (target - previous[k]) / (current[k] - previous[k]) if current[k] != previous[k] else 1.0
+            start = _pinned(previous + share * (current - previous), fixed)
+            w_end, ok = square_newton(model, "spiral", start, free_vars, rows, p, sin_gamma=sin_gamma)
+            return w_end if ok else None
+        previous = current
+    return None
 
 
 def _pinned(w: np.ndarray, fixed: dict[int, float]) -> np.ndarray:
