@@ -2,8 +2,8 @@
 
 from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.linearize import LinearModel, linearize
-from glider_casadi.design import (GlideDesign, Metric, metric_names, open_sweep, optimize_glide_design,
-                                  register_metric, sweep)
+from glider_casadi.design import (DesignResult, GlideDesign, Metric, metric_names, open_sweep, optimize_design,
+                                  optimize_glide_design, pareto, register_metric, sweep)
 from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, simulate
 from glider_casadi.stability import (LqrDesign, bryson_weights, design_lqr, modes, paper_weights,
                                      stability_margins)
@@ -12,7 +12,7 @@ from glider_casadi.vehicle import Vehicle
 from glider_casadi.vehicles import load_vehicle, preset_names, save_vehicle
 
 __all__ = [
-    "GlideDesign", "GliderModel", "LinearModel", "LqrDesign", "SimulationResult", "TrimPoint",
+    "DesignResult", "GlideDesign", "GliderModel", "optimize_design", "pareto", "LinearModel", "LqrDesign", "SimulationResult", "TrimPoint",
     "Vehicle", "optimize_glide_design", "sweep", "Metric", "metric_names", "open_sweep", "register_metric",
     "build_model", "bryson_weights", "design_lqr", "glide_branches", "glide_envelope", "input_schedule", "linearize", "load_vehicle",
     "lqr_law", "modes", "paper_weights", "preset_names", "save_vehicle", "simulate",

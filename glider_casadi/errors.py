@@ -55,3 +55,7 @@ class ControlDesignError(LinearizationError):
 
 class SimulationError(GliderError, RuntimeError):
     """A time integration failed or produced non-finite states."""
+
+
+class DesignInfeasibleError(GliderError, ValueError):
+    """No design within the bounds meets the mission's constraints (phase 1 names the blocking one)."""

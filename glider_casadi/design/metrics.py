@@ -126,6 +126,13 @@ def _surface_aspect(name: str):
     return aspect
 
 
+def _tip_reynolds(name: str):
+    def reynolds(s: PointSymbols):
+        surf = getattr(s.vehicle, name)
+        return s.speed * surf.root_chord * surf.taper / s.vehicle.kinematic_viscosity
+    return reynolds
+
+
 def _min_chord_reynolds(s: PointSymbols):
     surfaces = [getattr(s.vehicle, n) for n in SURFACES if getattr(s.model.vehicle, n) is not None]
     if not surfaces:
@@ -134,6 +141,14 @@ def _min_chord_reynolds(s: PointSymbols):
     for surf in surfaces[1:]:
         tip = ca.fmin(tip, surf.root_chord * surf.taper)
     return s.speed * tip / s.vehicle.kinematic_viscosity
+
+
+def _min_chord(s: PointSymbols):
+    surfaces = [getattr(s.vehicle, n) for n in SURFACES if getattr(s.model.vehicle, n) is not None]
+    chord = surfaces[0].root_chord * surfaces[0].taper
+    for surf in surfaces[1:]:
+        chord = ca.fmin(chord, surf.root_chord * surf.taper)
+    return chord
 
 
 def _register_builtin() -> None:
@@ -158,6 +173,16 @@ def _register_builtin() -> None:
         register_metric(name, unit, desc, expression=expr)
     register_metric("turn_radius", "m", "turn radius of the helix, signed: positive turning to starboard",
                     expression=lambda s: s.horizontal_speed / s.w[5], kinds=("spiral",))
+    register_metric("turn_radius_magnitude", "m", "turn radius of the helix |R|, either direction",
+                    expression=lambda s: s.horizontal_speed / ca.fabs(s.w[5]), kinds=("spiral",))
+    register_metric("range_per_energy", "m/J",
+                    "horizontal distance per unit buoyancy-engine energy: glide_ratio / (|m0| g), pumping "
+                    "|m0|/rho of volume against the pressure rho g z at the bottom of each dive of depth z "
+                    "(energy |m0| g z per half cycle, 100 % efficient, no hotel load); equals horizontal speed "
+                    "per unit mean pumping power", expression=lambda s: s.horizontal_speed / ca.fabs(s.sink)
+                    / (ca.fabs(s.control("net_buoyancy")) * s.vehicle.gravity))
+    register_metric("min_chord", "m", "smallest chord of the lifting surfaces (a tip chord)",
+                    expression=_min_chord)
     register_metric("depth_per_turn", "m", "depth change per full turn, positive descending",
                     expression=lambda s: 2 * math.pi * s.sink / ca.fabs(s.w[5]), kinds=("spiral",))
     for name in INPUT_ORDER:
@@ -166,6 +191,8 @@ def _register_builtin() -> None:
     for surf in SURFACES:
         register_metric(f"{surf}.area", "m^2", f"{surf} reference planform area", expression=_surface_area(surf))
         register_metric(f"{surf}.aspect_ratio", "-", f"{surf} effective aspect ratio", expression=_surface_aspect(surf))
+        register_metric(f"{surf}.tip_chord_reynolds", "-", f"{surf} tip-chord Reynolds number at the trim speed",
+                        expression=_tip_reynolds(surf))
     linear = [
         ("max_real_eigenvalue", "1/s", "largest real part of the eigenvalues of the reduced 8-state model "
          "(negative: stable)", _max_real_eigenvalue, KINDS),

@@ -1,0 +1,141 @@
+"""Mission design optimisation (issue 10): against dense grids, independent re-verification,
+sensitivities against re-optimisation, phase 1, Pareto fronts."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+import glider_casadi as gc
+from glider_casadi.errors import DesignInfeasibleError, GliderError, ModelError
+
+MISSION = [{"kind": "glide", "flight_path_angle": math.radians(-25), "net_buoyancy": 0.1},
+           {"kind": "glide", "flight_path_angle": math.radians(25), "net_buoyancy": -0.1}]
+DESIGN = {"wing.root_chord": (0.06, 0.2), "wing.span": (0.6, 1.2)}
+CONSTRAINTS = [("max_real_eigenvalue", None, -0.01), ("G_V", 0.3, None), ("wing.tip_chord_reynolds", 2e4, None),
+               ("wing.area", None, 0.12)]
+OBJECTIVE = ("max", "horizontal_speed")
+
+
+@pytest.fixture(scope="module")
+def model(presets):
+    return gc.build_model(presets["utp-rectangular"])
+
+
+@pytest.fixture(scope="module")
+def result(model):
+    return gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=OBJECTIVE, constraints=CONSTRAINTS)
+
+
+def _grid_value(model, chord, span):
+    """Mission mean horizontal speed of one design by ordinary trims, None if a constraint fails."""
+    p = model.p.copy()
+    p[model.param_index("wing.root_chord")] = chord
+    p[model.param_index("wing.span")] = span
+    speeds = []
+    for pt in MISSION:
+        try:
+            trim = gc.solve_steady_glide(model, flight_path_angle=pt["flight_path_angle"],
+                                         net_buoyancy=pt["net_buoyancy"], p=p)
+        except GliderError:
+            return None
+        eig = gc.linearize(model, trim, "reduced", p=p).eigenvalues()
+        margins = gc.stability_margins(model, trim, p=p)
+        tip_re = trim.speed * chord * model.value("wing.taper", p) / model.value("kinematic_viscosity", p)
+        if eig.real.max() > -0.01 or margins.G_V < 0.3 or tip_re < 2e4 or chord * span > 0.12 + 1e-12:
+            return None
+        speeds.append(trim.horizontal_speed)
+    return float(np.mean(speeds))
+
+
+def test_optimum_beats_a_dense_grid_of_full_trims(model, result):
+    values = [_grid_value(model, c, s) for c, s in itertools.product(np.linspace(0.06, 0.2, 8), np.linspace(0.6, 1.2, 8))]
+    feasible = [v for v in values if v is not None]
+    assert len(feasible) > 5
+    assert result.objective_value >= max(feasible) - 1e-9
+    assert result.objective_value >= result.baseline_value
+
+
+def test_every_constraint_holds_by_independent_linearisation_and_trim(model, result):
+    p = result.p
+    assert result.status == "Solve_Succeeded"
+    for pt, trim in zip(MISSION, result.trims):
+        # the ordinary forward trim with the optimum's controls reproduces the mission point
+        again = gc.solve_steady_glide(model, **{k: trim.control(k) for k in model.input_names if k != "roll_mass_angle"
+                                                and k != "rudder"}, p=p)
+        assert again.flight_path_angle == pytest.approx(pt["flight_path_angle"], abs=1e-8)
+        np.testing.assert_allclose(again.x, trim.x, atol=1e-8)
+        eig = gc.linearize(model, again, "reduced", p=p).eigenvalues()
+        assert eig.real.max() <= -0.01 + 1e-7
+        assert gc.stability_margins(model, again, p=p).G_V >= 0.3 - 1e-7
+        taper = model.value("wing.taper", p)
+        assert again.speed * result.design["wing.root_chord"] * taper / model.value("kinematic_viscosity", p) >= 2e4 - 1e-3
+        lo, hi = model.input_limits(p)["movable_mass_x"]
+        assert lo <= again.control("movable_mass_x") <= hi
+    assert result.design["wing.root_chord"] * result.design["wing.span"] <= 0.12 + 1e-9
+    assert "wing.area[0]" in result.active or "wing.tip_chord_reynolds[0]" in result.active
+    json_text = result.to_json()
+    assert '"sensitivities"' in json_text and "NaN" not in json_text
+
+
+@pytest.mark.parametrize("name, step", [("hull.drag_factor", 1e-3), ("wing.profile_drag_factor", 1e-3)])
+def test_sensitivities_equal_finite_differences_of_reoptimised_objectives(model, result, name, step):
+    i = model.param_index(name)
+    values = []
+    for sign in (1, -1):
+        p = model.p.copy()
+        p[i] += sign * step
+        values.append(gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=OBJECTIVE,
+                                         constraints=CONSTRAINTS, p=p).objective_value)
+    fd = (values[0] - values[1]) / (2 * step)
+    assert abs(fd) > 1e-4
+    assert result.sensitivities[name] == pytest.approx(fd, rel=1e-3)
+
+
+def test_phase1_finds_a_feasible_design_from_an_infeasible_start(model):
+    p = model.p.copy()
+    p[model.param_index("wing.root_chord")] = 0.07  # tip Reynolds number below 2.5e4 at the start
+    result = gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=("min", "wing.area"),
+                                constraints=[("wing.tip_chord_reynolds", 2.5e4, None)], p=p)
+    assert not result.baseline_feasible and result.phase1 is not None
+    assert "wing.tip_chord_reynolds[0]" in result.phase1["start_violation"]
+    assert all(m["wing.tip_chord_reynolds"] >= 2.5e4 - 1e-3 for m in result.metrics)
+
+
+def test_no_feasible_design_names_the_blocking_constraint(model):
+    with pytest.raises(DesignInfeasibleError, match="wing.tip_chord_reynolds"):
+        gc.optimize_design(model, design={"wing.root_chord": (0.06, 0.13)}, mission=MISSION,
+                           objective=OBJECTIVE, constraints=[("wing.tip_chord_reynolds", 1e5, None)])
+
+
+def test_malformed_requests_are_refused(model):
+    with pytest.raises(ModelError, match="mission"):
+        gc.optimize_design(model, design=DESIGN, mission=[], objective=OBJECTIVE)
+    with pytest.raises(ModelError, match="not a smooth"):
+        gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=("max", "slowest_mode_damping_ratio"))
+    with pytest.raises(ModelError, match="upper bound only"):
+        gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=OBJECTIVE,
+                           constraints=[("max_real_eigenvalue", -1.0, None)])
+    with pytest.raises(ModelError, match="outside its design bounds"):
+        gc.optimize_design(model, design={"wing.root_chord": (0.2, 0.3)}, mission=MISSION, objective=OBJECTIVE)
+
+
+def test_a_spiral_constraint_and_a_pareto_front_are_monotone(model):
+    mission = [MISSION[0], {"kind": "spiral", "flight_path_angle": math.radians(-25), "net_buoyancy": 0.1,
+                            "roll_mass_angle": math.radians(30)}]
+    design = {"wing.root_chord": (0.08, 0.2), "vertical_tail.span": (0.1, 0.3)}
+    front = gc.pareto(model, design=design, mission=mission, n=5,
+                      objectives=(("max", "horizontal_speed"), ("min", "turn_radius_magnitude")))
+    assert (front.status == "Solve_Succeeded").all()
+    a, b = front.objective_a.values, front.objective_b.values
+    assert np.all(np.diff(b) < 0)  # tighter turns along the front ...
+    assert np.all(np.diff(a) <= 1e-9)  # ... cost speed
+    # a constrained optimum lies on the front: turn radius <= the middle level
+    level = float(b[2])
+    result = gc.optimize_design(model, design=design, mission=mission, objective=("max", "horizontal_speed"),
+                                constraints=[("turn_radius_magnitude", None, level, 1)])
+    assert result.objective_value == pytest.approx(a[2], rel=1e-6)
+    assert result.metrics[1]["turn_radius_magnitude"] <= level + 1e-6
