@@ -1,7 +1,7 @@
 """The ``glider-casadi`` command line.
 
 Subcommands: ``vehicles``, ``show``, ``trim glide``, ``trim spiral``, ``linearize``, ``lqr``,
-``optimize-wing``, ``sweep``, ``plot-sweep``, ``reproduce-paper``. Degrees at this edge, SI/radians inside.
+``optimize-wing``, ``sweep``, ``plot-sweep``, ``design-study``, ``reproduce-paper``. Degrees at this edge, SI/radians inside.
 Every error from glider_casadi is printed as one line on stderr with exit status 2.
 """
 
@@ -204,10 +204,9 @@ def _cmd_lqr(args) -> int:
     return 0
 
 
-def _cmd_optimize(args) -> int:
-    model = build_model(load_vehicle(args.vehicle))
+def _design_bounds(items) -> dict[str, tuple[float, float]]:
     design = {}
-    for item in args.design:
+    for item in items:
         try:
             name, bounds = item.split("=")
             lo, hi = (float(v) for v in bounds.split(":"))
@@ -216,6 +215,18 @@ def _cmd_optimize(args) -> int:
         if name in design:
             raise ModelError(f"--design names {name} twice")
         design[name] = (lo, hi)
+    return design
+
+
+def _cmd_optimize(args) -> int:
+    model = build_model(load_vehicle(args.vehicle))
+    design = _design_bounds(args.design)
+    if args.mission is not None:
+        return _optimize_mission(model, design, args)
+    if args.objective not in ("speed", "net_buoyancy") or args.flight_path_angle is None or args.constraint:
+        raise ModelError("without --mission, optimize-wing optimises one glide: --flight-path-angle and --objective "
+                         f"speed | net_buoyancy, no --constraint (got objective {args.objective!r}); give --mission "
+                         "FILE.toml for a mission with max:METRIC / min:METRIC objectives and constraints")
     result = optimize_glide_design(model, design=design, flight_path_angle=math.radians(args.flight_path_angle),
                                    objective=args.objective, net_buoyancy=args.net_buoyancy, speed=args.speed,
                                    wing_area=args.wing_area)
@@ -230,6 +241,37 @@ def _cmd_optimize(args) -> int:
         "status": result.status, "iterations": result.iterations, "solve_time_s": result.solve_time_s,
         "trim": result.trim.to_json(),
     }, args.json)
+    return 0
+
+
+def _optimize_mission(model, design, args) -> int:
+    from glider_casadi.design import optimize_design
+    from glider_casadi.design.mission import load_mission, parse_constraint
+
+    sense, _, metric = args.objective.partition(":")
+    if sense not in ("max", "min") or not metric:
+        raise ModelError(f"--objective with --mission takes max:METRIC or min:METRIC (e.g. max:horizontal_speed), "
+                         f"got {args.objective!r}")
+    constraints = [parse_constraint(c) for c in args.constraint or ()]
+    result = optimize_design(model, design=design, mission=load_mission(args.mission), objective=(sense, metric),
+                             constraints=constraints)
+    if args.json:
+        print(result.to_json())
+        return 0
+    print(f"{result.objective}: {result.objective_value:.6g} (start {result.baseline_value:.6g}); {result.status}, "
+          f"{result.iterations} iterations, {result.solve_time_s:.2f} s")
+    for name, value in result.design.items():
+        print(f"  {name:32s} {value:.6g}{'  (' + result.active[name] + ' bound)' if name in result.active else ''}")
+    for label, side in result.active.items():
+        if label not in result.design:
+            print(f"  active: {label} ({side})")
+    return 0
+
+
+def _cmd_design_study(args) -> int:
+    from studies.wing_design import main as design_study
+
+    design_study(args.out, quick=args.quick)
     return 0
 
 
@@ -439,11 +481,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--Q", help="'paper' (identity, default), 'bryson', or diagonal entries a,b,c,...")
     p.add_argument("--R", help="'paper' (identity, default), 'bryson', or diagonal entries")
     p.set_defaults(func=_cmd_lqr)
-    p = sub.add_parser("optimize-wing", help="optimise wing parameters with the glide as constraints")
+    p = sub.add_parser("optimize-wing", help="optimise design parameters over a mission (or one glide)")
     p.add_argument("--vehicle", required=True, help="preset name or TOML path")
-    p.add_argument("--flight-path-angle", type=float, required=True, help="glide flight-path angle [deg]")
-    p.add_argument("--objective", choices=("speed", "net_buoyancy"), default="speed",
-                   help="maximise speed at given --net-buoyancy, or minimise net buoyancy at given --speed")
+    p.add_argument("--mission", metavar="FILE.toml", help="mission points as [[point]] tables (angles *_deg)")
+    p.add_argument("--constraint", action="append", metavar="METRIC<=VALUE",
+                   help="with --mission: METRIC<=VALUE or METRIC>=VALUE [@POINT], SI units (repeatable)")
+    p.add_argument("--flight-path-angle", type=float, help="without --mission: glide flight-path angle [deg]")
+    p.add_argument("--objective", default="speed",
+                   help="with --mission max:METRIC or min:METRIC; else speed (at given --net-buoyancy) or "
+                        "net_buoyancy (at given --speed)")
     p.add_argument("--net-buoyancy", type=float, help="net buoyancy [kg] (objective speed)")
     p.add_argument("--speed", type=float, help="speed [m/s] (objective net_buoyancy)")
     p.add_argument("--design", nargs="+", required=True, metavar="NAME=LO:HI",
@@ -474,6 +520,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--at", nargs="+", metavar="NAME=VALUE", help="slice of further dimensions (SI, nearest)")
     p.add_argument("--out", required=True, help="PNG path")
     p.set_defaults(func=_cmd_plot_sweep)
+    p = sub.add_parser("design-study", help="the UTP wing-design study: mission optimum, Pareto front, report")
+    p.add_argument("--out", default="results/wing_design", help="output folder (default results/wing_design)")
+    p.add_argument("--quick", action="store_true", help="reduced study for a smoke test")
+    p.set_defaults(func=_cmd_design_study)
     p = sub.add_parser("reproduce-paper", help="the seed-paper study: report, figures, JSON")
     p.add_argument("--out", default="results/paper", help="output folder (default results/paper)")
     p.add_argument("--quick", action="store_true", help="short runs for a smoke test (< 60 s)")

@@ -139,3 +139,43 @@ def test_a_spiral_constraint_and_a_pareto_front_are_monotone(model):
                                 constraints=[("turn_radius_magnitude", None, level, 1)])
     assert result.objective_value == pytest.approx(a[2], rel=1e-6)
     assert result.metrics[1]["turn_radius_magnitude"] <= level + 1e-6
+
+
+def test_cli_round_trip_with_a_mission_file(model, result, tmp_path, capsys):
+    import json
+
+    from glider_casadi.cli import main
+    mission = tmp_path / "mission.toml"
+    mission.write_text('[[point]]\nkind = "glide"\nflight_path_angle_deg = -25\nnet_buoyancy = 0.1\n\n'
+                       '[[point]]\nkind = "glide"\nflight_path_angle_deg = 25\nnet_buoyancy = -0.1\n')
+    argv = ["optimize-wing", "--vehicle", "utp-rectangular", "--mission", str(mission), "--objective",
+            "max:horizontal_speed", "--design", "wing.root_chord=0.06:0.2", "wing.span=0.6:1.2",
+            "--constraint", "max_real_eigenvalue<=-0.01", "--constraint", "G_V>=0.3",
+            "--constraint", "wing.tip_chord_reynolds>=2e4", "--constraint", "wing.area<=0.12", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["objective_value"] == pytest.approx(result.objective_value, rel=1e-8)
+    assert out["design"] == pytest.approx(result.design, rel=1e-6)
+    assert main(argv[:-1] + ["--constraint", "G_V=0.3"]) == 2
+    assert "METRIC<=VALUE" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_wing_design_study_quick(tmp_path):
+    import json
+
+    from studies.wing_design import main
+    main(tmp_path, quick=True)
+    results = json.loads((tmp_path / "results.json").read_text())
+    report = (tmp_path / "report.md").read_text()
+    opt = results["optimum"]
+    assert f"{opt['objective_value']:.6g}" in report
+    assert opt["objective_value"] > opt["baseline_value"]
+    assert opt["metrics"][-1]["turn_radius_magnitude"] <= 25 + 1e-6
+    assert all(m["max_real_eigenvalue"] <= -0.01 for m in opt["metrics"])
+    front = results["front"]
+    ok = [k for k, s in enumerate(front["status"]) if s == "Solve_Succeeded"]
+    assert len(ok) >= 3
+    radii = [front["turn_radius_m"][k] for k in ok]
+    assert radii == sorted(radii, reverse=True)
+    assert (tmp_path / "wing_design_front.png").stat().st_size > 1000

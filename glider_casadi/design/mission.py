@@ -184,3 +184,50 @@ def numeric_max_real_eigenvalue(model: GliderModel, kind: str, w: np.ndarray, p:
     a_full = np.array(_jacobian_functions(model)(x, w[6:], p)[0])
     blocks = (LONGITUDINAL_STATES, LATERAL_STATES) if kind == "glide" else (REDUCED_STATES,)
     return float(max(np.linalg.eigvals(a_full[np.ix_(b, b)]).real.max() for b in blocks))
+
+
+ANGLE_KEYS = ("flight_path_angle", "roll_mass_angle", "elevator", "rudder")
+
+
+def load_mission(path) -> list[dict]:
+    """Mission points from a TOML file of ``[[point]]`` tables (kind, weight, free, targets and
+    controls in SI; angles as ``<name>_deg`` in degrees or ``<name>`` in rad)."""
+    import tomllib
+    from pathlib import Path
+
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ModelError(f"mission file {path}: {exc}") from None
+    points = data.get("point")
+    if not isinstance(points, list) or not points:
+        raise ModelError(f"mission file {path} must hold [[point]] tables, e.g. kind = \"glide\", "
+                         f"flight_path_angle_deg = -25, net_buoyancy = 0.1")
+    out = []
+    for table in points:
+        point = {}
+        for key, value in table.items():
+            if key.endswith("_deg") and key[:-4] in ANGLE_KEYS:
+                point[key[:-4]] = math.radians(float(value))
+            else:
+                point[key] = value
+        out.append(point)
+    return out
+
+
+def parse_constraint(text: str) -> tuple:
+    """``METRIC<=VALUE``, ``METRIC>=VALUE`` or either with ``@POINT`` (a mission index) as a
+    constraint tuple of :func:`glider_casadi.optimize_design` (SI values)."""
+    body, _, at = text.partition("@")
+    for op in ("<=", ">="):
+        if op in body:
+            name, value = (s.strip() for s in body.split(op, 1))
+            try:
+                bound = float(value)
+                index = int(at) if at else None
+            except ValueError:
+                break
+            bounds = (None, bound) if op == "<=" else (bound, None)
+            return (name, *bounds) if index is None else (name, *bounds, index)
+    raise ModelError(f"--constraint takes METRIC<=VALUE or METRIC>=VALUE, optionally @POINT "
+                     f"(e.g. max_real_eigenvalue<=-0.01, turn_radius_magnitude<=25@2), got {text!r}")

@@ -15,7 +15,7 @@ import json
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -272,9 +272,11 @@ class _DesignProblem:
         return out
 
     # ------------------------------------------------------------------ solvers
-    def solver(self, kind: str):
+    def solver(self, kind: str, relaxed: tuple[int, ...] = ()):
         """'optimal' (objective, hard constraints) or 'phase1' (minimise the relaxation of the
-        user constraints, trims and limits hard)."""
+        constraint rows ``relaxed``, every other row hard)."""
+        if kind == "phase1":
+            kind = ("phase1", relaxed)
         if kind in self._solvers:
             return self._solvers[kind]
         obj_scale = ca.SX.sym("objective_scale")
@@ -283,14 +285,14 @@ class _DesignProblem:
         if kind == "optimal":
             nlp = {"x": self.z, "p": par, "f": sign * self.objective_expr / obj_scale, "g": self.g}
         else:
-            user = np.where(self.user)[0]
-            s = ca.SX.sym("s", len(user))
+            s = ca.SX.sym("s", len(relaxed))
             g = ca.SX(self.g)
             relax = ca.SX.zeros(self.g.shape[0])
-            relax[list(user)] = s
+            relax[list(relaxed)] = s
             nlp = {"x": ca.vertcat(self.z, s), "p": par, "f": ca.sum1(s),
                    "g": ca.vertcat(g + relax, g - relax)}
-        self._solvers[kind] = ca.nlpsol(f"design_{kind}", "ipopt", nlp, IPOPT_OPTIONS)
+        self._solvers[kind] = ca.nlpsol("design_" + (kind if isinstance(kind, str) else "phase1"), "ipopt", nlp,
+                                        IPOPT_OPTIONS)
         if kind == "optimal":
             lam = ca.SX.sym("lam_g", self.g.shape[0])
             lagrangian = sign * self.objective_expr / obj_scale + ca.dot(lam, self.g)
@@ -459,9 +461,11 @@ def _problem(model, design, points, objective, constraints, secondary=None) -> _
 
 
 def _phase1(problem: _DesignProblem, z0, lbz, ubz, par, violation):
-    """Least total relaxation of the user constraints; the relaxed point starts the optimisation."""
-    solver = problem.solver("phase1")
-    user = np.where(problem.user)[0]
+    """Least total relaxation of the user constraints violated at the start (the others stay
+    hard: they hold at the start, and relaxing them only makes the problem degenerate); the
+    relaxed point starts the optimisation."""
+    user = np.where(problem.user & (violation > FEASIBILITY_TOL))[0]
+    solver = problem.solver("phase1", tuple(int(i) for i in user))
     s0 = violation[user] + 1e-3
     n = len(problem.lbg)
     lo = np.concatenate([problem.lbg, np.full(n, -np.inf)])  # g + s >= lbg and g - s <= ubg
