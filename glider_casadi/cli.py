@@ -24,7 +24,7 @@ from glider_casadi.errors import GliderError, LinearizationError, ModelError
 from glider_casadi.geometry import hull_volume
 from glider_casadi.io import dumps as strict_json
 from glider_casadi.io import json_ready
-from glider_casadi.hydro import derived_coefficients
+from glider_casadi.coefficient_report import derived_coefficients
 from glider_casadi.linearize import linearize
 from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.stability import bryson_weights, design_lqr

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel
-from glider_casadi.hydro import damping_derivatives
+from glider_casadi.coefficient_report import damping_derivatives
 from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.stability import modes, stability_margins
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral

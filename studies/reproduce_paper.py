@@ -30,7 +30,8 @@ from glider_casadi.errors import GliderError
 from glider_casadi.frames import rot_zyx
 from glider_casadi.geometry import hull_volume
 from glider_casadi.io import dumps as strict_json
-from glider_casadi.hydro import GeometryHydrodynamics, damping_derivatives
+from glider_casadi.coefficient_report import damping_derivatives
+from glider_casadi.hydro import GeometryHydrodynamics
 from glider_casadi.linearize import linearize
 from glider_casadi.simulate import lqr_law, simulate
 from glider_casadi.stability import bryson_weights, design_lqr, modes, paper_weights, stability_margins

@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from glider_casadi import hydro
+from glider_casadi import coefficient_report, hydro
 from glider_casadi.dynamics import build_model
 from glider_casadi.vehicle import parameter_values, with_parameters
 
@@ -290,7 +290,7 @@ def _closed_form_setup(vehicle, name="wing", vertical=False):
 def test_wing_only_heave_damping(presets, geometry_preset_name):
     vehicle = _wing_only(presets[geometry_preset_name])
     _, _, rho, speed, slope_area = _closed_form_setup(vehicle)
-    d = hydro.damping_derivatives(vehicle)
+    d = coefficient_report.damping_derivatives(vehicle)
     assert d["Z_w"] == pytest.approx(-0.5 * rho * speed * slope_area, rel=1e-7)
     assert d["Z_u"] == pytest.approx(0.0, abs=1e-12)
     assert d["X_w"] == pytest.approx(0.0, abs=1e-12)
@@ -324,7 +324,7 @@ def test_wing_only_drag_derivative(presets, geometry_preset_name, reynolds_speed
         k_wing = _log_friction_slope(vehicle.wing.skin_friction, 1.0)
     else:
         k_hull = k_wing = 0.0
-    d = hydro.damping_derivatives(vehicle)
+    d = coefficient_report.damping_derivatives(vehicle)
     rtol = 1e-9 if vehicle.wing.taper == 1 else QUAD_RTOL
     expected = -rho * speed * (hull_area * (1 + k_hull / 2) + wing_area * (1 + k_wing / 2))
     assert d["X_u"] == pytest.approx(expected, rel=max(rtol, 1e-7))
@@ -350,12 +350,12 @@ def test_wing_only_roll_damping(presets, geometry_preset_name):
     cy2 = 2 * _quad(lambda y: _chord(y, wing) * y**2, e, half)
     expected = -0.5 * rho * speed * (_num(c.panel_lift_slope) * cy2 + _profile_y2(vehicle, wing))
     rtol = 1e-9 if wing.taper == 1 else QUAD_RTOL
-    assert hydro.damping_derivatives(vehicle)["K_p"] == pytest.approx(expected, rel=rtol)
+    assert coefficient_report.damping_derivatives(vehicle)["K_p"] == pytest.approx(expected, rel=rtol)
     # for a wing without a hull cut-out this is the closed form c_r b^3 (1 + 3 taper)/48
     whole = _wing_only(presets[geometry_preset_name], exposed_root_offset=0.0)
     _, cw, *_ = _closed_form_setup(whole)
     closed = wing.root_chord * wing.span**3 * (1 + 3 * wing.taper) / 48
-    assert hydro.damping_derivatives(whole)["K_p"] == pytest.approx(
+    assert coefficient_report.damping_derivatives(whole)["K_p"] == pytest.approx(
         -0.5 * rho * speed * (_num(cw.panel_lift_slope) * closed + _profile_y2(whole, whole.wing)), rel=rtol)
 
 
@@ -364,7 +364,7 @@ def test_wing_at_x_offset_pitch_derivatives(presets, x_wing):
     """Horizontal surface at x: Z_q = M_w = +1/2 rho V a S x, M_q = -1/2 rho V a S x^2."""
     vehicle = _wing_only(presets["utp-rectangular"], x=x_wing)
     _, _, rho, speed, slope_area = _closed_form_setup(vehicle)
-    d = hydro.damping_derivatives(vehicle)
+    d = coefficient_report.damping_derivatives(vehicle)
     q_va = 0.5 * rho * speed * slope_area
     assert d["Z_q"] == pytest.approx(q_va * x_wing, rel=1e-7)
     assert d["M_w"] == pytest.approx(q_va * x_wing, rel=1e-7)
@@ -378,7 +378,7 @@ def test_vertical_fin_yaw_derivatives(presets, geometry_preset_name):
     no_fin = dataclasses.replace(full, vertical_tail=None)
     fin, _, rho, speed, slope_area = _closed_form_setup(full, "vertical_tail", vertical=True)
     assert fin.x < 0 and fin.sweep == 0.0
-    with_fin, without = hydro.damping_derivatives(full), hydro.damping_derivatives(no_fin)
+    with_fin, without = coefficient_report.damping_derivatives(full), coefficient_report.damping_derivatives(no_fin)
     q_va = 0.5 * rho * speed * fin.efficiency * slope_area
     assert with_fin["Y_v"] - without["Y_v"] == pytest.approx(-q_va, rel=QUAD_RTOL)
     assert with_fin["N_v"] - without["N_v"] == pytest.approx(-q_va * fin.x, rel=QUAD_RTOL)
@@ -394,7 +394,7 @@ def test_elevator_derivatives(presets, geometry_preset_name):
     c = hydro.surface_coefficients(vehicle, tail, vertical=False)
     rho, speed = vehicle.water_density, vehicle.reference_speed
     z_ds = -0.5 * rho * speed**2 * tail.efficiency * _num(c.control_effectiveness) * _num(c.lift_slope) * _num(c.area)
-    d = hydro.damping_derivatives(vehicle)
+    d = coefficient_report.damping_derivatives(vehicle)
     assert d["Z_ds"] == pytest.approx(z_ds, rel=1e-9)
     assert d["M_ds"] == pytest.approx(-tail.x * z_ds, rel=1e-9)
     assert d["X_ds"] == pytest.approx(0.0, abs=1e-12)
@@ -408,7 +408,7 @@ def test_rudder_derivatives(presets, geometry_preset_name):
     c = hydro.surface_coefficients(vehicle, fin, vertical=True)
     rho, speed = vehicle.water_density, vehicle.reference_speed
     y_dr = -0.5 * rho * speed**2 * fin.efficiency * _num(c.control_effectiveness) * _num(c.lift_slope) * _num(c.area)
-    d = hydro.damping_derivatives(vehicle)
+    d = coefficient_report.damping_derivatives(vehicle)
     assert d["Y_dr"] == pytest.approx(y_dr, rel=1e-9)
     assert d["N_dr"] == pytest.approx(fin.x * y_dr, rel=1e-9)
     assert d["N_dr"] > 0
@@ -440,7 +440,7 @@ def test_tail_heave_damping_includes_downwash(presets, downwash):
     assert _num(hydro.GeometryHydrodynamics(full).downwash_gradient()) == pytest.approx(de_da, rel=1e-14)
     expected = -0.5 * rho * speed * tail.efficiency * (
         _num(c.lift_slope) * _num(c.area) * (1 - de_da) + _profile_area(full, tail, False))
-    got = hydro.damping_derivatives(full)["Z_w"] - hydro.damping_derivatives(no_tail)["Z_w"]
+    got = coefficient_report.damping_derivatives(full)["Z_w"] - coefficient_report.damping_derivatives(no_tail)["Z_w"]
     assert got == pytest.approx(expected, rel=QUAD_RTOL)
 
 
@@ -448,13 +448,13 @@ def test_damping_derivatives_match_finite_differences(presets):
     vehicle = presets["utp-tapered"]
     model = hydro.hydrodynamics_for(vehicle)
     speed = vehicle.reference_speed
-    d = hydro.damping_derivatives(vehicle)
+    d = coefficient_report.damping_derivatives(vehicle)
     h = 1e-6
     base = np.array([speed, 0, 0, 0, 0, 0.0])
     # all 12 perturbed velocities in one numeric evaluation of the force model
     tau = {(j, sign): np.array(model.forces(ca.DM(base + sign * h * np.eye(6)[j]))).ravel()
            for j in range(6) for sign in (1, -1)}
-    for name, (force, vel) in hydro.DERIVATIVE_NAMES.items():
+    for name, (force, vel) in coefficient_report.DERIVATIVE_NAMES.items():
         i, j = "XYZKMN".index(force), "uvwpqr".index(vel)
         fd = (tau[j, 1][i] - tau[j, -1][i]) / (2 * h)
         assert d[name] == pytest.approx(fd, rel=1e-5, abs=1e-7), name
@@ -583,7 +583,7 @@ def test_bare_wing_moment_acts_at_the_quarter_chord(presets):
 
 def test_derived_coefficients_report(presets, preset_name):
     vehicle = presets[preset_name]
-    out = hydro.derived_coefficients(vehicle)
+    out = coefficient_report.derived_coefficients(vehicle)
     assert out["hydrodynamic_model"] == vehicle.hydro_kind
     assert np.array(out["added_mass_6x6"]).shape == (6, 6)
     if vehicle.hydro_kind == "geometry":
