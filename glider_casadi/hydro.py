@@ -487,7 +487,8 @@ class GeometryHydrodynamics(Hydrodynamics):
     def hull_lift(self, nu):
         """Linear viscous lift of the hull [N, N m]: L = 1/2 rho d^2 c_L,d V^2 sin(a) cos(a) normal to
         the flow in the plane of the body axis, at viscous_lift_center of the length aft of the nose
-        (Z = -1/2 rho d^2 c_L,d u w for small angles; Prestero 2001, sec. 3.4, after Hoerner)."""
+        (Z = -1/2 rho d^2 c_L,d u w for small angles; Prestero 2001, sec. 3.4, after Hoerner; the
+        alternative physics.md §4(c) lists beside Jorgensen's normal force)."""
         hull = self.vehicle.hull
         r = ca.vertcat(hull.x_center + hull.length / 2 - hull.viscous_lift_center * hull.length, 0, 0)
         vel = nu[0:3] + ca.cross(nu[3:6], r)

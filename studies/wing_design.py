@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from glider_casadi.design import optimize_design, pareto
+from glider_casadi.design.metrics import evaluate_metrics, resolve_metrics
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError
 from glider_casadi.io import dumps as strict_json
@@ -64,15 +65,14 @@ def constraints(spiral_index: int) -> list[tuple]:
 
 
 def preset_point(name: str, model) -> dict[str, Any]:
-    """Objective and turn radius of a preset's planform on the same mission, by ordinary trims."""
-    vehicle = load_vehicle(name)
+    """Objective and turn radius of a preset's planform on the same mission, by ordinary trims
+    and the registry's metric."""
     p = model.p.copy()
-    for key in ("wing.span", "wing.root_chord", "wing.taper", "wing.x"):
-        p[model.param_index(key)] = model.parameters_of(vehicle)[model.param_index(key)]
-    values = []
-    for a in ANGLES_DEG:
-        trim = solve_steady_glide(model, flight_path_angle=math.radians(a), speed=SPEED, p=p)
-        values.append(trim.horizontal_speed / abs(trim.sink_rate) / (abs(trim.control("net_buoyancy")) * 9.81))
+    preset = model.parameters_of(load_vehicle(name))
+    for key in DESIGN:
+        p[model.param_index(key)] = preset[model.param_index(key)]
+    trims = [solve_steady_glide(model, flight_path_angle=math.radians(a), speed=SPEED, p=p) for a in ANGLES_DEG]
+    values, _ = evaluate_metrics(model, trims, resolve_metrics(model, "glide", ("range_per_energy",)))
     try:
         spiral = solve_steady_spiral(model, flight_path_angle=math.radians(-25.0), speed=SPEED,
                                      roll_mass_angle=math.radians(ROLL_DEG), p=p)
@@ -80,8 +80,8 @@ def preset_point(name: str, model) -> dict[str, Any]:
     except GliderError as exc:
         radius = None
         print(f"{name}: spiral failed: {exc}", file=sys.stderr)
-    return {"planform": {k: float(p[model.param_index(k)]) for k in DESIGN}, "range_per_energy": float(np.mean(values)),
-            "turn_radius_m": radius}
+    return {"planform": {k: float(p[model.param_index(k)]) for k in DESIGN},
+            "range_per_energy": float(np.mean(values)), "turn_radius_m": radius}
 
 
 def run_study(quick: bool = False) -> dict[str, Any]:

@@ -58,6 +58,8 @@ def test_a_root_beyond_the_actuators_is_reported(presets):
 def test_no_root_and_non_square_requests_are_refused(polar_model):
     with pytest.raises(TrimInfeasibleError, match="0 roots"):
         gc.glide_branches(polar_model, flight_path_angle=math.radians(-5), speed=0.3)
+    with pytest.raises(ModelError, match="samples"):
+        gc.glide_branches(polar_model, flight_path_angle=math.radians(-25), speed=0.3, samples=1)
     with pytest.raises(ModelError, match="square"):
         gc.glide_branches(polar_model, flight_path_angle=math.radians(-25), speed=0.3,
                           free=("net_buoyancy", "movable_mass_x", "elevator"))

@@ -18,7 +18,6 @@ import math
 from dataclasses import dataclass, field
 
 import casadi as ca
-import numpy as np
 
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ModelError
@@ -29,6 +28,7 @@ TARGETS = ("flight_path_angle", "speed")
 LONGITUDINAL_STATES = (6, 8, 10, 4)  # u, w, q, theta in the 12-state vector
 LATERAL_STATES = (7, 9, 11, 3)  # v, p, r, phi
 REDUCED_STATES = (6, 7, 8, 9, 10, 11, 3, 4)
+ANGLE_KEYS = ("flight_path_angle", "roll_mass_angle", "elevator", "rudder")  # [rad]; *_deg in files
 
 
 @dataclass(frozen=True)
@@ -45,9 +45,8 @@ class MissionPoint:
     raw: dict = field(default_factory=dict)
 
     def describe(self) -> str:
-        parts = [f"{k} {math.degrees(v):.4g} deg" if k == "flight_path_angle" or k in ("roll_mass_angle", "elevator",
-                                                                                       "rudder")
-                 else f"{k} {v:.4g}" for k, v in {**self.targets, **self.held}.items()]
+        parts = [f"{k} {math.degrees(v):.4g} deg" if k in ANGLE_KEYS else f"{k} {v:.4g}"
+                 for k, v in {**self.targets, **self.held}.items()]
         return f"{self.kind} ({', '.join(parts)})"
 
 
@@ -177,16 +176,6 @@ def margin_expressions(model: GliderModel, w, p):
     zw, zq, mw, mq = d[2, 2], d[2, 4], d[4, 2], d[4, 4]
     return 1 - nv * yr / (nr * yv), 1 - mw * zq / (mq * zw)
 
-
-def numeric_max_real_eigenvalue(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray) -> float:
-    """Largest real part [1/s] of the reduced model's eigenvalues (the blocks the conditions use)."""
-    x = np.array(steady_state(*w[:6])).ravel()
-    a_full = np.array(_jacobian_functions(model)(x, w[6:], p)[0])
-    blocks = (LONGITUDINAL_STATES, LATERAL_STATES) if kind == "glide" else (REDUCED_STATES,)
-    return float(max(np.linalg.eigvals(a_full[np.ix_(b, b)]).real.max() for b in blocks))
-
-
-ANGLE_KEYS = ("flight_path_angle", "roll_mass_angle", "elevator", "rudder")
 
 
 def load_mission(path) -> list[dict]:

@@ -21,8 +21,7 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi.design.metrics import get_metric, point_symbols, smooth_metric_function
-from glider_casadi.design.mission import (MissionPoint, margin_expressions, numeric_max_real_eigenvalue,
-                                          parse_mission, stability_conditions)
+from glider_casadi.design.mission import MissionPoint, margin_expressions, parse_mission, stability_conditions
 from glider_casadi.dynamics import LIMIT_PARAMETERS, GliderModel, synchronized
 from glider_casadi.errors import DesignInfeasibleError, GliderError, ModelError, TrimFailedError
 from glider_casadi.io import json_ready
@@ -74,13 +73,10 @@ class DesignResult:
     mission: tuple[MissionPoint, ...] = field(default=(), repr=False)
 
     def to_json(self) -> str:
-        """The result as JSON (trims as their operating points)."""
-        trims = [{"kind": t.kind, "speed": t.speed, "alpha": t.alpha, "theta": t.theta, "phi": t.phi,
-                  "flight_path_angle": t.flight_path_angle, "turn_radius": t.turn_radius,
-                  "controls": t.controls, "residual_norm": t.residual_norm} for t in self.trims]
+        """The result as JSON text (trims as :meth:`TrimPoint.to_json`)."""
         out = {"design": self.design, "objective": self.objective, "objective_value": self.objective_value,
                "baseline_value": self.baseline_value, "baseline_feasible": self.baseline_feasible,
-               "mission": [pt.describe() for pt in self.mission], "trims": trims, "metrics": list(self.metrics),
+               "mission": [pt.describe() for pt in self.mission], "trims": [t.to_json() for t in self.trims], "metrics": list(self.metrics),
                "active": self.active, "multipliers": self.multipliers, "sensitivities": self.sensitivities,
                "phase1": self.phase1, "status": self.status, "iterations": self.iterations,
                "solve_time_s": self.solve_time_s}
@@ -400,16 +396,16 @@ def optimize_design(model: GliderModel, *, design: dict[str, tuple[float, float]
     _check_design_bounds(model, design, p0)
     points = parse_mission(model, mission)
     problem = _problem(model, design, points, objective, constraints)
-    return _optimize(problem, design, p0)
+    return _optimize(problem, design, p0, _start_trims(model, points, p0))
 
 
-def _optimize(problem: _DesignProblem, design: dict, p0: np.ndarray, secondary_bounds=None,
-              warm: np.ndarray | None = None) -> DesignResult:
-    """Solve a built problem from the starting design (or from ``warm``, a previous optimum)."""
+def _optimize(problem: _DesignProblem, design: dict, p0: np.ndarray, start: list[TrimPoint],
+              secondary_bounds=None, warm: np.ndarray | None = None) -> DesignResult:
+    """Solve a built problem from the starting design's trims ``start`` (the baseline), or from
+    ``warm``, a previous optimum."""
     t0 = time.perf_counter()
     model, points = problem.model, problem.points
     lbz, ubz = _bounds(problem, design, p0)
-    start = _start_trims(model, points, p0)
     z_start = np.clip(np.concatenate([p0[problem.index]] + [_w(t) for t in start]), lbz, ubz)
     baseline = float(problem.metric_fn(z_start, p0))
     obj_scale = max(abs(baseline), 1e-9)
@@ -450,9 +446,14 @@ def _optimize(problem: _DesignProblem, design: dict, p0: np.ndarray, secondary_b
 
 
 def _problem(model, design, points, objective, constraints, secondary=None) -> _DesignProblem:
-    """The NLP of a request, cached on the model (keyed by the request's structure)."""
+    """The NLP of a request, cached on the model (keyed by the request's structure; callables
+    are part of the key themselves, so the cache keeps them alive and an id is never reused)."""
     def tag(obj):
-        return id(obj) if callable(obj) or (isinstance(obj, tuple) and callable(obj[-1])) else repr(obj)
+        try:
+            hash(obj)
+            return obj
+        except TypeError:
+            return repr(obj)
     key = ("design_problem", tuple(design), tuple(repr(pt.raw) for pt in points), tag(objective),
            repr(tuple(map(tuple, constraints))), tag(secondary))
     if key not in model.cache:
@@ -500,7 +501,7 @@ def _verify(problem: _DesignProblem, z, p_opt, lbg, ubg, t0):
         except GliderError as exc:
             raise TrimFailedError(f"the optimum fails re-verification at mission point {k}: {exc}",
                                   status="verification") from None
-        values = {"max_real_eigenvalue": numeric_max_real_eigenvalue(model, pt.kind, w, p_opt)}
+        values = {"max_real_eigenvalue": get_metric("max_real_eigenvalue").evaluate(model, trim)}  # ordinary linearisation
         if pt.kind == "glide":
             margins = stability_margins(model, trim, p=p_opt)
             values.update(G_H=margins.G_H, G_V=margins.G_V)

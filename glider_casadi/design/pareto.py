@@ -6,9 +6,14 @@ import numpy as np
 import xarray as xr
 
 from glider_casadi.design.mission import parse_mission
-from glider_casadi.design.optimum import _check_design_bounds, _optimize, _parse_objective, _problem
+from glider_casadi.design.optimum import _check_design_bounds, _optimize, _parse_objective, _problem, _start_trims, _w
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
+
+
+def _decision_vector(names, result) -> np.ndarray:
+    """The NLP's unknowns at a result: design values, then every point's steady motion w."""
+    return np.concatenate([[result.design[k] for k in names]] + [_w(t) for t in result.trims])
 
 
 @synchronized
@@ -34,11 +39,10 @@ def pareto(model: GliderModel, *, design: dict[str, tuple[float, float]], missio
     _check_design_bounds(model, design, p0)
     points = parse_mission(model, mission)
     along_a = _problem(model, design, points, obj_a, constraints, secondary=obj_b)
-    best_a = _optimize(along_a, design, p0)
-    best_b = _optimize(_problem(model, design, points, obj_b, constraints), design, p0)
-    z_a = np.concatenate([[best_a.design[k] for k in along_a.names]] +
-                         [np.concatenate([[t.speed, t.alpha, t.beta, t.phi, t.theta, t.yaw_rate], t.u])
-                          for t in best_a.trims])
+    start = _start_trims(model, points, p0)  # the starting design's trims, solved once
+    best_a = _optimize(along_a, design, p0, start)
+    best_b = _optimize(_problem(model, design, points, obj_b, constraints), design, p0, start)
+    z_a = _decision_vector(along_a.names, best_a)
     b_at_a = float(along_a.secondary_fn(z_a, p0))
     levels = np.linspace(b_at_a, best_b.objective_value, n)
     a_vals, b_vals = np.full(n, np.nan), np.full(n, np.nan)
@@ -48,13 +52,11 @@ def pareto(model: GliderModel, *, design: dict[str, tuple[float, float]], missio
     for i, level in enumerate(levels):
         bounds = (level, np.inf) if sense_b == "max" else (-np.inf, level)
         try:
-            result = _optimize(along_a, design, p0, secondary_bounds=bounds, warm=warm)
+            result = _optimize(along_a, design, p0, start, secondary_bounds=bounds, warm=warm)
         except GliderError as exc:
             status[i], failure[i] = "failed", f"{type(exc).__name__}: {exc}"
             continue
-        warm = np.concatenate([[result.design[k] for k in along_a.names]] +
-                              [np.concatenate([[t.speed, t.alpha, t.beta, t.phi, t.theta, t.yaw_rate], t.u])
-                               for t in result.trims])
+        warm = _decision_vector(along_a.names, result)
         a_vals[i] = result.objective_value
         b_vals[i] = float(along_a.secondary_fn(warm, p0))
         for k in along_a.names:

@@ -71,6 +71,8 @@ def glide_branches(vehicle_or_model: Vehicle | GliderModel, *, flight_path_angle
     Raises TrimInfeasibleError when no root is trimmable (with each root's reason).
     """
     t0 = time.perf_counter()
+    if not isinstance(samples, int) or samples < 3:
+        raise ModelError(f"samples must be an integer >= 3 (angles of attack scanned for roots), got {samples!r}")
     model = _as_model(vehicle_or_model)
     p = _parameters(model, p)
     req = glide_request(model, p, flight_path_angle=flight_path_angle, speed=speed, net_buoyancy=net_buoyancy,

@@ -239,7 +239,9 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
                     speed, bank_angle, yaw_rate, free) -> TrimPoint:
     """A spiral from any consistent target set (see :func:`solve_steady_spiral`): Newton
     continuation in the turning targets (turn inputs, bank angle, yaw rate scaled from 0) from the
-    glide at the longitudinal targets, the free controls found at every step."""
+    glide at the longitudinal targets, the free controls found at every step. Where the branch
+    folds back before the targets, a jump (:func:`_jump_fold`) and then a bank-angle scan
+    (:func:`_bank_scan`) look for another branch; such a spiral says so in ``extra["branch"]``."""
     fixed_states = {i: v for i, v in ((0, speed), (3, bank_angle), (5, yaw_rate)) if v is not None}
     rows = list(range(6)) + ([6] if flight_path_angle is not None else [])
     unknown_states = [i for i in range(6) if i not in fixed_states]
