@@ -52,3 +52,14 @@ def test_quick_benchmarks_write_valid_json(tmp_path):
         assert ACCURACY_KEYS <= set(row["accuracy"]), row
         assert row["accuracy"]["baseline_reached"] in (True, False, None), row
     assert {r["baseline_name"] for r in rows} == BASELINE_NAMES | {None}
+
+
+def test_import_leaves_heavy_optional_modules_unloaded():
+    """`import glider_casadi` stays cheap (issue 9): python-control, xarray, SciPy and Dask load on use."""
+    import subprocess
+    import sys
+
+    code = ("import sys, glider_casadi; print(sorted(m for m in ('control', 'xarray', 'scipy', 'dask', 'netCDF4') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "[]"

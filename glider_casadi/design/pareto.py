@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 
 from glider_casadi.design.mission import parse_mission
 from glider_casadi.design.optimum import _check_design_bounds, _optimize, _parse_objective, _problem, _start_trims, _w
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
+
+if TYPE_CHECKING:
+    import xarray
 
 
 def _decision_vector(names, result) -> np.ndarray:
@@ -18,7 +22,7 @@ def _decision_vector(names, result) -> np.ndarray:
 
 @synchronized
 def pareto(model: GliderModel, *, design: dict[str, tuple[float, float]], mission: list[dict],
-           objectives: tuple, n: int = 11, constraints=(), p: np.ndarray | None = None) -> xr.Dataset:
+           objectives: tuple, n: int = 11, constraints=(), p: np.ndarray | None = None) -> xarray.Dataset:
     """Pareto front of ``objectives = (a, b)`` (each as ``objective`` of
     :func:`glider_casadi.optimize_design`) by the epsilon-constraint method: the two single
     optima fix the range of b; at ``n`` levels of b from a's optimum to b's, a is optimised with
@@ -28,6 +32,8 @@ def pareto(model: GliderModel, *, design: dict[str, tuple[float, float]], missio
     Returns an xarray.Dataset over ``point`` with ``objective_a``, ``objective_b``, each design
     parameter (by dotted name), ``status`` and ``failure``; attrs name the objectives.
     """
+    import xarray as xr  # lazily, like the sweep: keeps `import glider_casadi` fast
+
     if not isinstance(objectives, (tuple, list)) or len(objectives) != 2:
         raise ModelError(f"objectives must be a pair (a, b), got {objectives!r}")
     if not isinstance(n, int) or n < 2:
