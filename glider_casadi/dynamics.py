@@ -11,6 +11,7 @@ equilibria and for the free response, physics.md §5). The model is built once p
 from __future__ import annotations
 
 import functools
+import math
 import threading
 from dataclasses import dataclass
 from typing import Any
@@ -20,13 +21,22 @@ import numpy as np
 
 from glider_casadi import vehicle as vehicle_mod
 from glider_casadi.errors import ModelError
-from glider_casadi.frames import euler_rate_matrix, gravity_direction, rot_x, rot_zyx, skew
+from glider_casadi.frames import euler_rate_matrix, flow_angles, gravity_direction, rot_x, rot_zyx, skew
 from glider_casadi.hydro import hydrodynamics_for
-from glider_casadi.vehicle import Vehicle
+from glider_casadi.vehicle import INPUT_ORDER, Vehicle
 from glider_casadi.vehicle_checks import check_layout
 
 STATE_NAMES = ("N", "E", "D", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
-INPUT_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "elevator", "rudder")
+# descriptive state names for other tools (Fossen's u, p clash with the usual input/parameter names)
+STATE_LABELS = ("north", "east", "down", "roll", "pitch", "yaw",
+                "surge_velocity", "sway_velocity", "heave_velocity", "roll_rate", "pitch_rate", "yaw_rate")
+STATE_UNITS = dict(zip(STATE_NAMES, ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s",
+                                     "rad/s", "rad/s", "rad/s")))
+OUTPUT_UNITS = {"speed": "m/s", "angle_of_attack": "rad", "sideslip": "rad", "flight_path_angle": "rad",
+                "sink_rate": "m/s", "horizontal_speed": "m/s", "depth": "m", "turn_rate": "rad/s"}
+OUTPUT_NAMES = tuple(OUTPUT_UNITS)
+# Euler angles stay inside the zyx chart (theta = +-90 deg is its singularity); surge forward
+EULER_LIMIT = math.radians(85.0)
 INPUT_UNITS = {"net_buoyancy": "kg", "movable_mass_x": "m", "roll_mass_angle": "rad",
                "elevator": "rad", "rudder": "rad"}
 
@@ -224,6 +234,38 @@ def dynamics_terms(vehicle: Vehicle, x, u, structure: Vehicle | None = None, vis
     return DynamicsTerms(mass_matrix, acceleration, tau, coriolis, restoring, residual, kin, energy)
 
 
+def flight_outputs(x):
+    """Outputs of state x (physics.md §0, §9): speed |nu1| [m/s], angle of attack and sideslip
+    [rad], flight-path angle gamma = asin(-D_dot/V) (climb positive) [rad], sink rate D_dot
+    (positive down) and horizontal speed [m/s], depth D [m], turn rate psi_dot [rad/s]."""
+    speed, alpha, beta = flow_angles(x[6:9])
+    velocity = rot_zyx(x[3], x[4], x[5]) @ x[6:9]
+    horizontal = ca.sqrt(velocity[0] ** 2 + velocity[1] ** 2)
+    gamma = ca.atan2(-velocity[2], horizontal)  # = asin(-D_dot/V), smooth up to |gamma| = 90 deg
+    turn_rate = (euler_rate_matrix(x[3], x[4]) @ x[9:12])[2]
+    return ca.vertcat(speed, alpha, beta, gamma, velocity[2], horizontal, x[2], turn_rate)
+
+
+@dataclass(frozen=True)
+class ModelUnits:
+    """SI units by name: ``state`` (Fossen symbols), ``input``, ``output`` and ``parameter``
+    (dotted names); ``units[name]`` looks a name up in all four."""
+
+    state: dict[str, str]
+    input: dict[str, str]
+    output: dict[str, str]
+    parameter: dict[str, str]
+
+    def __getitem__(self, name: str) -> str:
+        for table in (self.state, self.input, self.output, self.parameter):
+            if name in table:
+                return table[name]
+        raise ModelError(f"no unit for {name!r}: not a state, input, output or parameter of this model")
+
+
+PARAMETER_ROLES = ("dynamics", "limit", "metadata")
+
+
 def synchronized(function):
     """Run ``function(model, ...)`` holding the model's lock: cached CasADi solvers (IPOPT,
     integrators, evaluation buffers' owners) are not safe to run concurrently, so threads sharing
@@ -261,6 +303,12 @@ class GliderModel:
         M plus the downwash-lag terms (equal to M without a tail or with ``downwash_lag`` off).
     terms : casadi.Function
         ``(x, u, p) -> (tau_hyd, coriolis, restoring, energy)``.
+    f_impl : casadi.Function
+        ``(x, xdot, u, p) -> [eta_dot - J(eta) nu ; M_acc nu_dot - F]``, the implicit form (zero
+        along every solution; F the generalised force: hydrodynamic + Coriolis/Kirchhoff -
+        restoring, [N, N m]).
+    outputs : casadi.Function
+        ``(x, u, p) -> y``, the named flight outputs ``OUTPUT_NAMES`` (units ``OUTPUT_UNITS``).
     p : numpy.ndarray
         The vehicle's numeric parameter vector; ``param_names`` names its entries.
     """
@@ -299,6 +347,12 @@ class GliderModel:
         self.M_acc = ca.Function("M_acc", [x, u, p], [t.acceleration_matrix], ["x", "u", "p"], ["M_acc"])
         self.terms = ca.Function("terms", [x, u, p], [t.hydrodynamic, t.coriolis, t.restoring, t.energy],
                                  ["x", "u", "p"], ["tau_hyd", "coriolis", "restoring", "energy"])
+        xdot_sym = sym.sym("xdot", 12)
+        implicit = ca.vertcat(xdot_sym[0:6] - t.kinematics, t.acceleration_matrix @ xdot_sym[6:12] - t.residual)
+        self.f_impl = ca.Function("f_impl", [x, xdot_sym, u, p], [implicit], ["x", "xdot", "u", "p"], ["residual"])
+        self.output_names = OUTPUT_NAMES
+        self.outputs = ca.Function("outputs", [x, u, p], [flight_outputs(x)], ["x", "u", "p"], ["y"])
+        self.state_labels = STATE_LABELS
 
     # ------------------------------------------------------------------ names and vectors
     def state_index(self, name: str) -> int:
@@ -415,6 +469,56 @@ class GliderModel:
             raise ModelError(f"vehicle '{vehicle.name}' does not have the structure of the model "
                              f"built for '{self.vehicle.name}'; build a model for it")
         return vehicle_mod.parameter_values(vehicle)
+
+    # ------------------------------------------------------------------ interfaces
+    @property
+    def units(self) -> ModelUnits:
+        """SI units of every state, input, output and parameter."""
+        return ModelUnits(dict(STATE_UNITS), {n: INPUT_UNITS[n] for n in self.input_names}, dict(OUTPUT_UNITS),
+                          {n: vehicle_mod.parameter_unit(n) for n in self.param_names})
+
+    def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper state bounds (12-vectors, ``STATE_NAMES`` order) where the model is
+        valid: roll and pitch within +-85 deg (the zyx Euler chart), surge velocity u >= 0
+        (forward flight, where the coefficient models hold); all else unbounded."""
+        lo, hi = np.full(12, -np.inf), np.full(12, np.inf)
+        for name in ("phi", "theta"):
+            lo[STATE_NAMES.index(name)], hi[STATE_NAMES.index(name)] = -EULER_LIMIT, EULER_LIMIT
+        lo[STATE_NAMES.index("u")] = 0.0
+        return lo, hi
+
+    @property
+    def rate_limits(self) -> dict[str, float]:
+        """The vehicle file's actuator rate limits [SI/s] for this model's inputs (may be empty)."""
+        return {name: rate for name, rate in self.vehicle.rate_limits if name in self.input_names}
+
+    @property
+    def parameter_roles(self) -> dict[str, str]:
+        """Role of every entry of ``p``: 'dynamics' (enters f), 'limit' (actuator ranges and
+        max_angle_of_attack: bounds of trims and optimisers) or 'metadata' (enters neither,
+        e.g. the hull geometry of a K-coefficient vehicle or the movable mass's nominal position)."""
+        if "parameter_roles" not in self.cache:
+            sym = getattr(ca, self.symbolic)
+            x, u, p = sym.sym("x", 12), sym.sym("u", len(self.input_names)), sym.sym("p", len(self.param_names))
+            used = set(ca.jacobian(self.f(x, u, p), p).sparsity().get_col())
+            limits = {name for name in self.param_names if name == "max_angle_of_attack"}
+            limits.update(self.param_names[i] for idx in self._limit_index.values() for i in idx)
+            self.cache["parameter_roles"] = {
+                name: "dynamics" if i in used else "limit" if name in limits else "metadata"
+                for i, name in enumerate(self.param_names)}
+        return dict(self.cache["parameter_roles"])
+
+    @property
+    def dynamic_parameter_names(self) -> tuple[str, ...]:
+        """The entries of ``p`` that enter the dynamics f (see :attr:`parameter_roles`)."""
+        roles = self.parameter_roles
+        return tuple(name for name in self.param_names if roles[name] == "dynamics")
+
+    def symbols(self, kind: str = "SX", parameters: str | tuple[str, ...] = "dynamic", p=None):
+        """Named CasADi symbols and expressions of the model (see
+        :func:`glider_casadi.interfaces.model_symbols`)."""
+        from glider_casadi.interfaces.symbols import model_symbols
+        return model_symbols(self, kind=kind, parameters=parameters, p=p)
 
     # ------------------------------------------------------------------ numeric evaluation
     def xdot(self, x, u, p=None) -> np.ndarray:

@@ -59,3 +59,12 @@ class SimulationError(GliderError, RuntimeError):
 
 class DesignInfeasibleError(GliderError, ValueError):
     """No design within the bounds meets the mission's constraints (phase 1 names the blocking one)."""
+
+
+class ExportError(GliderError, RuntimeError):
+    """A model could not be exported to another tool (missing optional package, compile or
+    verification failure); the message says what was expected."""
+
+
+class ManoeuvreError(GliderError, RuntimeError):
+    """A trajectory optimisation failed, or its re-simulation does not confirm it."""

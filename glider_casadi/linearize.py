@@ -6,13 +6,15 @@ reduced to the requested state set. Never finite differences.
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
-from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
+from glider_casadi.dynamics import OUTPUT_NAMES, STATE_NAMES, GliderModel, flight_outputs, synchronized
 from glider_casadi.errors import LinearizationError
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
@@ -46,14 +48,50 @@ class LinearModel:
     reduction: str
     trim: TrimPoint
 
-    def to_statespace(self) -> control.StateSpace:
-        """python-control StateSpace with named states and inputs; outputs are the states."""
+    @property
+    def name(self) -> str:
+        """The vehicle and trim, e.g. 'utp-tapered glide gamma=-25.00deg V=0.3000m/s'."""
+        t = self.trim
+        turn = f" R={t.turn_radius:.4g}m" if t.turn_radius is not None else ""
+        return (f"{t.vehicle_name} {t.kind} gamma={math.degrees(t.flight_path_angle):.2f}deg "
+                f"V={t.speed:.4f}m/s{turn}")
+
+    def to_statespace(self, outputs=None) -> control.StateSpace:
+        """python-control StateSpace in deviation variables: x - x_trim, u - u_trim and
+        y - y_trim, named after the vehicle and trim (:attr:`name` with decimal commas: python-control
+        names take no '.'), with states and inputs
+        named. ``outputs``: names among the states and the flight outputs ``OUTPUT_NAMES``
+        (default: the states). The trim is kept as ``sys.operating_point``
+        (``control.OperatingPoint`` of absolute x, u, y) and ``sys.trim``."""
         import control  # imported on use: python-control takes about a second to import
 
-        n = len(self.state_names)
-        return control.ss(self.A, self.B, np.eye(n), np.zeros((n, len(self.input_names))),
-                          states=list(self.state_names), inputs=list(self.input_names),
-                          outputs=list(self.state_names))
+        outputs = list(self.state_names) if outputs is None else list(outputs)
+        known = list(self.state_names) + list(OUTPUT_NAMES)
+        bad = [o for o in outputs if o not in known]
+        if bad or not outputs or len(set(outputs)) != len(outputs):
+            raise LinearizationError(f"outputs must be distinct names among {known}, got {outputs}")
+        idx = [STATE_NAMES.index(s) for s in self.state_names]
+        y_full, jac = (np.array(v) for v in _output_jacobian()(self.trim.x))
+        rows, values = [], []
+        for name in outputs:
+            if name in self.state_names:
+                rows.append(np.eye(len(idx))[self.state_names.index(name)])
+                values.append(self.trim.x[STATE_NAMES.index(name)])
+            else:
+                k = OUTPUT_NAMES.index(name)
+                missing = [STATE_NAMES[j] for j in np.nonzero(jac[k])[0] if j not in idx]
+                if missing:
+                    raise LinearizationError(f"output {name!r} depends on {missing}, which the {self.reduction} "
+                                             f"model does not have; use reduce='full' or 'reduced'")
+                rows.append(jac[k, idx])
+                values.append(y_full[k, 0])
+        sys = control.ss(self.A, self.B, np.array(rows), np.zeros((len(outputs), len(self.input_names))),
+                         states=list(self.state_names), inputs=list(self.input_names), outputs=outputs,
+                         name=self.name.replace(".", ","))  # python-control allows no '.' in names
+        sys.operating_point = control.OperatingPoint(self.trim.x[idx], self.trim.u[[
+            self.trim.input_names.index(n) for n in self.input_names]], np.array(values))
+        sys.trim = self.trim
+        return sys
 
     def eigenvalues(self) -> np.ndarray:
         """Eigenvalues of A [1/s]."""
@@ -64,6 +102,14 @@ class LinearModel:
         if name not in self.state_names:
             raise LinearizationError(f"state must be one of {self.state_names}, got {name!r}")
         return self.state_names.index(name)
+
+
+@functools.cache
+def _output_jacobian() -> ca.Function:
+    """x -> (y, dy/dx) of the flight outputs (they depend on the state only)."""
+    x = ca.SX.sym("x", 12)
+    y = flight_outputs(x)
+    return ca.Function("output_jacobian", [x], [y, ca.jacobian(y, x)])
 
 
 def _jacobians(model: GliderModel) -> ca.Function:

@@ -380,6 +380,8 @@ class Vehicle:
     downwash_lag: the tail sees the downwash of l/V earlier (alpha-dot term, default on);
     max_angle_of_attack [rad] bounds every trim: the coefficient models have no stall, so
     steady motions beyond it are outside their validity and reported as infeasible.
+    ``rate_limits`` maps input names to the actuators' largest rates [SI per s: kg/s, m/s,
+    rad/s] (metadata for trajectory optimisation and MPC; not part of ``p``).
     ``sources`` maps a dotted field name to its provenance ("paper: ...", "derived: ...",
     "assumed: ...").
     """
@@ -400,6 +402,7 @@ class Vehicle:
     downwash: str = "datcom"
     downwash_lag: bool = True
     description: str = ""
+    rate_limits: tuple[tuple[str, float], ...] = ()
     sources: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self):
@@ -419,6 +422,9 @@ class Vehicle:
             surface = getattr(self, name)
             if surface is not None:
                 surface.validate(name)
+        for name, rate in self.rate_limits:
+            _require(name in INPUT_ORDER, f"rate_limits.{name}", f"an input, one of {INPUT_ORDER}", name)
+            _check_positive(f"rate_limits.{name}", rate, "SI units per second")
         if self.coefficients is None and self.wing is None:
             raise VehicleValidationError(
                 "wing must be given when no [coefficients] table is (the geometry build-up needs a "
@@ -440,6 +446,9 @@ class Vehicle:
 
 
 SURFACE_NAMES = ("wing", "horizontal_tail", "vertical_tail")
+INPUT_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "elevator", "rudder")  # model inputs
+ANGLE_INPUTS = ("roll_mass_angle", "elevator", "rudder")
+METADATA_FIELDS = ("sources", "rate_limits")  # Vehicle fields that are not parameters
 
 _ANGLE_FIELDS = {"sweep", "control_max_deflection", "roll_angle_range", "max_angle_of_attack"}
 
@@ -449,7 +458,7 @@ def _leaves(obj: Any, prefix: str):
     """Yield (dotted name, value) of every numeric leaf in a fixed order."""
     if dataclasses.is_dataclass(obj):
         for f in fields(obj):
-            if f.name in ("sources",):
+            if f.name in METADATA_FIELDS:
                 continue
             value = getattr(obj, f.name)
             if value is None or isinstance(value, (str, bool)):
@@ -477,7 +486,7 @@ def _rebuild(obj: Any, values: list) -> Any:
         changes = {}
         for f in fields(obj):
             value = getattr(obj, f.name)
-            if f.name == "sources" or value is None or isinstance(value, (str, bool)):
+            if f.name in METADATA_FIELDS or value is None or isinstance(value, (str, bool)):
                 continue
             changes[f.name] = _rebuild(value, values)
         return dataclasses.replace(obj, **changes)
@@ -571,6 +580,6 @@ def with_changes(vehicle: Vehicle, **dotted: float) -> Vehicle:
 __all__ = [
     "Hull", "LiftingSurface", "MovableMass", "Ballast", "MassBudget", "KCoefficients", "Vehicle",
     "parameter_names", "parameter_values",
-    "with_parameters", "with_changes", "section_thickness", "parameter_unit",
+    "with_parameters", "with_changes", "INPUT_ORDER", "ANGLE_INPUTS", "METADATA_FIELDS", "section_thickness", "parameter_unit",
     "is_angle_parameter", "with_changed_leaves",
 ]

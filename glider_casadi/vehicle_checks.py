@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from glider_casadi.vehicle import SURFACE_NAMES, Hull, Mat3, Vehicle, _is_number, _require
+from glider_casadi.vehicle import METADATA_FIELDS, SURFACE_NAMES, Hull, Mat3, Vehicle, _is_number, _require
 
 ENVELOPE_TOL = 0.05  # positions may lie this fraction of the hull's semi-axes outside its envelope
 DISPLACEMENT_RANGE = (0.5, 2.0)  # hull-envelope displacement over the mass budget, outside: an error
@@ -23,7 +23,7 @@ def _numeric(obj: Any) -> bool:
     """Whether every leaf of a dataclass tree is a number (not a CasADi symbol)."""
     if dataclasses.is_dataclass(obj):
         return all(_numeric(getattr(obj, f.name)) for f in fields(obj)
-                   if f.name != "sources" and not isinstance(getattr(obj, f.name), (str, bool, type(None))))
+                   if f.name not in METADATA_FIELDS and not isinstance(getattr(obj, f.name), (str, bool, type(None))))
     if isinstance(obj, tuple):
         return all(_numeric(v) for v in obj)
     return _is_number(obj)

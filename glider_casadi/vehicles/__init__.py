@@ -18,7 +18,7 @@ from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
 from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
-from glider_casadi.vehicle import (_ANGLE_FIELDS, Ballast, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget,
+from glider_casadi.vehicle import (_ANGLE_FIELDS, ANGLE_INPUTS, INPUT_ORDER, METADATA_FIELDS, Ballast, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget,
                                    MovableMass, Vehicle)
 
 PRESET_DIR = Path(__file__).parent
@@ -89,6 +89,9 @@ def _build(cls: type, data: Any, path: str) -> Any:
                      "sources", "a table of strings", value)
             kwargs[name] = tuple(sorted(value.items()))
             continue
+        if cls is Vehicle and name == "rate_limits":
+            kwargs[name] = _rate_limits(value)
+            continue
         converted = _convert(where, value, str(known[name].type))
         if name in _ANGLE_FIELDS and key.endswith("_deg"):
             converted = (tuple(math.radians(v) for v in converted) if isinstance(converted, tuple)
@@ -101,6 +104,21 @@ def _build(cls: type, data: Any, path: str) -> Any:
         pretty = [f"{m}_deg" if m in _ANGLE_FIELDS else m for m in missing]
         raise VehicleValidationError(f"{path}: missing required key(s) {pretty}")
     return cls(**kwargs)
+
+
+def _rate_limits(table: Any) -> tuple[tuple[str, float], ...]:
+    """``[rate_limits]``: input name = largest rate [SI/s], or ``<angle input>_deg`` [deg/s]."""
+    _require(isinstance(table, dict), "rate_limits", "a table of input rates", table)
+    out = {}
+    for key, value in table.items():
+        name = key[:-4] if key.endswith("_deg") else key
+        _require(name in INPUT_ORDER, f"rate_limits.{key}", f"an input name, one of {INPUT_ORDER}", key)
+        if key.endswith("_deg"):
+            _require(name in ANGLE_INPUTS, f"rate_limits.{key}", f"an angle input, one of {ANGLE_INPUTS}", key)
+        _require(name not in out, f"rate_limits.{name}", "given once (SI or _deg)", table)
+        rate = _to_float(f"rate_limits.{key}", value)
+        out[name] = math.radians(rate) if key.endswith("_deg") else rate
+    return tuple(sorted(out.items()))
 
 
 def vehicle_from_dict(data: dict) -> Vehicle:
@@ -139,7 +157,7 @@ def _to_plain(obj: Any) -> Any:
         out = {}
         for f in fields(obj):
             value = getattr(obj, f.name)
-            if value is None or f.name == "sources":
+            if value is None or f.name in METADATA_FIELDS:
                 continue
             if f.name in _ANGLE_FIELDS:
                 key, value = _angle_entry(f.name, value)
@@ -155,6 +173,8 @@ def _to_plain(obj: Any) -> Any:
 def vehicle_to_dict(vehicle: Vehicle) -> dict:
     """TOML-shaped dict of a vehicle (inverse of :func:`vehicle_from_dict`)."""
     out = _to_plain(vehicle)
+    if vehicle.rate_limits:
+        out["rate_limits"] = dict(vehicle.rate_limits)
     if vehicle.sources:
         out["sources"] = dict(vehicle.sources)
     return out
