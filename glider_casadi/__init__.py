@@ -4,6 +4,8 @@ from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.design import (DesignResult, GlideDesign, Metric, metric_names, open_sweep, optimize_design,
                                   optimize_glide_design, pareto, register_metric, sweep)
+from glider_casadi.interfaces import (AcadosModelFields, CExport, ManoeuvreResult, ModelSymbols, export_c,
+                                     nlsys_operating_point, optimal_manoeuvre, to_acados_model, to_do_mpc, to_nlsys)
 from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, simulate
 from glider_casadi.stability import (LqrDesign, bryson_weights, design_lqr, modes, paper_weights,
                                      stability_margins)
@@ -12,6 +14,8 @@ from glider_casadi.vehicle import Vehicle
 from glider_casadi.vehicles import load_vehicle, preset_names, save_vehicle
 
 __all__ = [
+    "AcadosModelFields", "CExport", "ManoeuvreResult", "ModelSymbols", "export_c", "nlsys_operating_point",
+    "optimal_manoeuvre", "to_acados_model", "to_do_mpc", "to_nlsys",
     "DesignResult", "GlideDesign", "GliderModel", "optimize_design", "pareto", "LinearModel", "LqrDesign", "SimulationResult", "TrimPoint",
     "Vehicle", "optimize_glide_design", "sweep", "Metric", "metric_names", "open_sweep", "register_metric",
     "build_model", "bryson_weights", "design_lqr", "glide_branches", "glide_envelope", "input_schedule", "linearize", "load_vehicle",

@@ -4,6 +4,7 @@ trajectory optimisation between trims."""
 from glider_casadi.interfaces.exporters import (AcadosModelFields, CExport, export_c, nlsys_operating_point,
                                                 to_acados_model, to_do_mpc, to_nlsys)
 from glider_casadi.interfaces.symbols import ModelSymbols, model_symbols
+from glider_casadi.interfaces.manoeuvre import ManoeuvreResult, optimal_manoeuvre
 
-__all__ = ["AcadosModelFields", "CExport", "ModelSymbols", "export_c", "model_symbols", "nlsys_operating_point",
+__all__ = ["AcadosModelFields", "CExport", "ManoeuvreResult", "ModelSymbols", "optimal_manoeuvre", "export_c", "model_symbols", "nlsys_operating_point",
            "to_acados_model", "to_do_mpc", "to_nlsys"]
