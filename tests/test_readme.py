@@ -60,7 +60,7 @@ def test_readme_sweep_examples_run_in_order(tmp_path, monkeypatch, capsys):
 
 def test_readme_sweep_python_example_answers(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    block = re.findall(r"```python\n(.*?)```", README, re.S)[1]
+    block = next(b for b in re.findall(r"```python\n(.*?)```", README, re.S) if "gc.sweep(" in b)
     namespace: dict = {}
     exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
     printed = capsys.readouterr().out.strip()
@@ -74,3 +74,16 @@ def test_readme_python_example_runs():
     exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
     assert namespace["glide"].residual_norm <= 1e-9
     assert namespace["spiral"].turn_radius == pytest.approx(15.0, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_readme_interfaces_example_runs(tmp_path, monkeypatch):
+    """The 'model in other tools' block, run after the first Python block (it uses its names)."""
+    monkeypatch.chdir(tmp_path)
+    blocks = re.findall(r"```python\n(.*?)```", README, re.S)
+    namespace: dict = {}
+    exec(compile(blocks[0], "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
+    block = next(b for b in blocks if "gc.optimal_manoeuvre(" in b)
+    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
+    assert namespace["best"].max_deviation <= 5e-3
+    assert (tmp_path / "build" / "c" / "glider.h").exists()

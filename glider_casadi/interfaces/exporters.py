@@ -197,12 +197,13 @@ def _c_functions(model: GliderModel, prefix: str) -> list[ca.Function]:
 
 
 def export_c(model: GliderModel, directory, *, prefix: str = "glider", compile: bool = True,
-             check_points: int = 20, seed: int = 0) -> CExport:
+             cflags: tuple[str, ...] = ("-O2",), check_points: int = 20, seed: int = 0) -> CExport:
     """Generate C for f (xdot), its Jacobians A and B, the implicit form and the outputs, with a
     header (``<prefix>.c``, ``<prefix>.h``) and ``<prefix>_interface.json`` (argument order,
     names, units, ``p`` of the model); compiled to ``lib<prefix>.so`` when a C compiler exists and
-    ``compile``, then checked against ``model.f`` at ``check_points`` random states (relative
-    1e-12, else ExportError). Every function takes the full parameter vector p."""
+    ``compile`` (``cflags``: -O2 takes about 13 s for a geometry vehicle, -O0 under 2 s), then
+    checked against ``model.f`` at ``check_points`` random states (relative 1e-12, else
+    ExportError). Every function takes the full parameter vector p."""
     directory = Path(directory)
     prefix = _identifier(prefix)
     try:
@@ -231,7 +232,7 @@ def export_c(model: GliderModel, directory, *, prefix: str = "glider", compile: 
         reason = "compile=False" if not compile else "no C compiler found (set CC, or install cc/gcc/clang)"
         return CExport(directory, source, header, None, names, None, reason, interface)
     library = directory / f"lib{prefix}.so"
-    result = subprocess.run([cc, "-O2", "-shared", "-fPIC", str(source), "-o", str(library), "-lm"],
+    result = subprocess.run([cc, *cflags, "-shared", "-fPIC", str(source), "-o", str(library), "-lm"],
                             capture_output=True, text=True)
     if result.returncode != 0:
         raise ExportError(f"compiling {source} failed: {result.stderr.strip()[:400]}")

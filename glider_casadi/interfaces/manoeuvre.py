@@ -1,5 +1,10 @@
 """Optimal manoeuvres between steady motions: direct collocation (Radau) of the implicit form
-with CasADi Opti and IPOPT, verified by re-simulating the optimal inputs with ``simulate``.
+with IPOPT, verified by re-simulating the optimal inputs with ``simulate``.
+
+The NLP is a CasADi ``nlpsol`` with exact derivatives assembled point by point (see
+:class:`_Collocation`) rather than an ``Opti`` problem: differentiating the whole Opti graph
+took 14 s to build (expanded) or 0.4 s per Hessian (MX) for 50 intervals; the block form builds
+in 0.1 s and evaluates a Hessian in about 30 ms, with the same optimum.
 
 Inputs are piecewise constant over the N intervals (as a digital controller holds them), so the
 re-simulation is exact up to the integrator's tolerance; actuator rate limits bound the change
