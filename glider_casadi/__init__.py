@@ -4,6 +4,8 @@ from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.design import (DesignResult, GlideDesign, Metric, metric_names, open_sweep, optimize_design,
                                   optimize_glide_design, pareto, register_metric, sweep)
+from glider_casadi.calibration import (CalibrationResult, calibrate, load_flight_data, net_buoyancy, steady_glides,
+                                      vertical_speed_from_pressure)
 from glider_casadi.interfaces import (AcadosModelFields, CExport, ManoeuvreResult, ModelSymbols, export_c,
                                      nlsys_operating_point, optimal_manoeuvre, to_acados_model, to_do_mpc, to_nlsys)
 from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, simulate
@@ -14,6 +16,8 @@ from glider_casadi.vehicle import Vehicle
 from glider_casadi.vehicles import load_vehicle, preset_names, save_vehicle
 
 __all__ = [
+    "CalibrationResult", "calibrate", "load_flight_data", "net_buoyancy", "steady_glides",
+    "vertical_speed_from_pressure",
     "AcadosModelFields", "CExport", "ManoeuvreResult", "ModelSymbols", "export_c", "nlsys_operating_point",
     "optimal_manoeuvre", "to_acados_model", "to_do_mpc", "to_nlsys",
     "DesignResult", "GlideDesign", "GliderModel", "optimize_design", "pareto", "LinearModel", "LqrDesign", "SimulationResult", "TrimPoint",

@@ -111,8 +111,8 @@ def derived_coefficients(vehicle: Vehicle) -> dict[str, Any]:
         if vehicle.horizontal_tail is not None:
             out["downwash_gradient"] = _num(hydro.downwash_gradient())
     else:
-        k = vehicle.coefficients
-        out["k_coefficients"] = {name: getattr(k, name) for name in (
+        k = hydro.k_coefficients()  # from the dimensionless form at water_density when given so
+        out["k_coefficients"] = {name: float(getattr(k, name)) for name in (
             "K_D0", "K_D", "K_L0", "K_L", "K_M0", "K_M", "K_q", "K_beta", "K_MR", "K_p", "K_MY", "K_r")}
         out["munk_in_coefficients"] = k.munk_in_coefficients
     out["added_mass_6x6"] = np.array(ca.DM(hydro.added_mass())).tolist()

@@ -295,7 +295,8 @@ class GliderModel:
     f : casadi.Function
         ``(x, u, p) -> xdot``, 12 states ``STATE_NAMES``, inputs ``input_names``.
     F : casadi.Function
-        ``(x, u, p) -> F``, the 6-vector force residual (trim imposes F = 0).
+        ``(x, u, p) -> F``, the generalised force [N, N m]: tau_hyd + Coriolis/Kirchhoff - restoring
+        (the right-hand side of M_acc nu_dot = F; trims impose F = 0).
     M : casadi.Function
         ``(u, p) -> M``, the 6x6 mass matrix M_RB + M_A.
     M_acc : casadi.Function

@@ -68,3 +68,13 @@ class ExportError(GliderError, RuntimeError):
 
 class ManoeuvreError(GliderError, RuntimeError):
     """A trajectory optimisation failed, or its re-simulation does not confirm it."""
+
+
+class CalibrationError(GliderError, ValueError):
+    """A calibration request is inconsistent (unknown parameter or target, missing data series,
+    no usable samples) or the fit failed."""
+
+
+class IdentifiabilityWarning(UserWarning):
+    """A calibrated parameter is not identifiable from the data (singular or near-singular
+    information matrix, correlation near +-1); its value and covariance are not to be trusted."""

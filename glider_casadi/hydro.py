@@ -29,7 +29,7 @@ import numpy as np
 from glider_casadi import geometry
 from glider_casadi.frames import body_from_flow, flow_angles, skew
 from glider_casadi.sections import section_polar
-from glider_casadi.vehicle import LiftingSurface, Vehicle, section_thickness
+from glider_casadi.vehicle import FlightCoefficients, LiftingSurface, Vehicle, section_thickness
 
 # regularisation of |v| in divisions [m/s]; changes forces by O(1e-18) relative at glide speeds
 SPEED_EPS = 1e-9
@@ -535,8 +535,13 @@ class KCoefficientHydrodynamics(Hydrodynamics):
         mat = ca.vertcat(*[ca.horzcat(*row) for row in self.vehicle.coefficients.added_mass])
         return 0.5 * (mat + mat.T)
 
-    def forces(self, nu, elevator=0.0, rudder=0.0):
+    def k_coefficients(self):
+        """The K coefficients (from the dimensionless form at the water density when given so)."""
         k = self.vehicle.coefficients
+        return k.k_form(self.vehicle.water_density) if isinstance(k, FlightCoefficients) else k
+
+    def forces(self, nu, elevator=0.0, rudder=0.0):
+        k = self.k_coefficients()
         speed, alpha, beta = flow_angles(nu[0:3])
         v2 = speed**2
         p, q, r = nu[3], nu[4], nu[5]

@@ -368,6 +368,85 @@ class KCoefficients:
 
 
 @dataclass(frozen=True)
+class FlightCoefficients:
+    """Dimensionless coefficients beside the K form (``[coefficients]`` with a reference_area):
+    K = 1/2 rho S C for the forces (C_D0, C_D per rad^2, C_L0, C_L and C_beta per rad), 1/2 rho S l C
+    for the moments (C_M0, C_M, C_MR, C_MY per rad) and for the rate terms (C_q, C_p, C_r [s]),
+    so every force scales with the water density ``rho`` of the parameter vector.
+    reference_area S [m^2], reference_length l [m]; added_mass and munk_in_coefficients as in
+    :class:`KCoefficients`.
+    """
+
+    reference_area: float
+    C_D0: float
+    C_D: float
+    C_L: float
+    added_mass: tuple[tuple[float, ...], ...]
+    reference_length: float = 1.0
+    C_L0: float = 0.0
+    C_M0: float = 0.0
+    C_M: float = 0.0
+    C_q: float = 0.0
+    C_beta: float = 0.0
+    C_MR: float = 0.0
+    C_p: float = 0.0
+    C_MY: float = 0.0
+    C_r: float = 0.0
+    munk_in_coefficients: bool = False
+
+    def __post_init__(self):
+        _check_positive("coefficients.reference_area", self.reference_area, "m^2")
+        _check_positive("coefficients.reference_length", self.reference_length, "m")
+        _check_positive("coefficients.C_D0", self.C_D0, "-")
+        _check_nonneg("coefficients.C_D", self.C_D, "1/rad^2")
+        _check_positive("coefficients.C_L", self.C_L, "1/rad")
+        for name in ("C_L0", "C_M0", "C_M", "C_q", "C_beta", "C_MR", "C_p", "C_MY", "C_r"):
+            _check_finite(f"coefficients.{name}", getattr(self, name), "SI")
+        _check_nonneg("coefficients.-C_q (pitch damping)", -self.C_q if _is_number(self.C_q) else 0.0, "s")
+        KCoefficients(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, self.added_mass)  # the same added-mass checks
+
+    def k_form(self, rho) -> KCoefficients:
+        """The K coefficients at water density rho [kg/m^3] (numbers or CasADi expressions)."""
+        force = 0.5 * rho * self.reference_area
+        moment = force * self.reference_length
+        return _k_unchecked(K_D0=force * self.C_D0, K_D=force * self.C_D, K_L0=force * self.C_L0,
+                            K_L=force * self.C_L, K_beta=force * self.C_beta, K_M0=moment * self.C_M0,
+                            K_M=moment * self.C_M, K_MR=moment * self.C_MR, K_MY=moment * self.C_MY,
+                            K_q=moment * self.C_q, K_p=moment * self.C_p, K_r=moment * self.C_r,
+                            added_mass=self.added_mass, munk_in_coefficients=self.munk_in_coefficients)
+
+
+def _k_unchecked(**values) -> KCoefficients:
+    """KCoefficients without re-validation (values derived from validated ones, possibly symbolic)."""
+    k = object.__new__(KCoefficients)
+    for name, value in values.items():
+        object.__setattr__(k, name, value)
+    return k
+
+
+@dataclass(frozen=True)
+class Buoyancy:
+    """Buoyancy model for flight data (``[buoyancy]``): the displaced volume
+    V = hull_volume (1 - compressibility P + thermal_expansion (T - reference_temperature)) + V_bp
+    at gauge pressure P [Pa] and temperature T [deg C], with the buoyancy engine's pumped volume
+    V_bp [m^3] (reported in cm^3, positive = more buoyant); net buoyancy m0 = m - rho V [kg],
+    heavy positive, with m the vehicle's mass (static + movable). hull_volume [m^3] at P = 0 and
+    reference_temperature [deg C]; compressibility [1/Pa]; thermal_expansion [1/K].
+    """
+
+    hull_volume: float
+    compressibility: float = 0.0
+    thermal_expansion: float = 0.0
+    reference_temperature: float = 10.0
+
+    def __post_init__(self):
+        _check_positive("buoyancy.hull_volume", self.hull_volume, "m^3")
+        _check_interval("buoyancy.compressibility", self.compressibility, 0.0, 1e-7, "1/Pa")
+        _check_interval("buoyancy.thermal_expansion", self.thermal_expansion, -1e-3, 1e-3, "1/K")
+        _check_interval("buoyancy.reference_temperature", self.reference_temperature, -5.0, 40.0, "deg C")
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """A complete glider. With ``coefficients`` given, the K-coefficient hydrodynamic model is
     used; otherwise the geometry build-up (which needs ``wing``; tails are optional).
@@ -392,7 +471,8 @@ class Vehicle:
     wing: LiftingSurface | None = None
     horizontal_tail: LiftingSurface | None = None
     vertical_tail: LiftingSurface | None = None
-    coefficients: KCoefficients | None = None
+    coefficients: KCoefficients | FlightCoefficients | None = None
+    buoyancy: Buoyancy | None = None
     water_density: float = 1025.0
     kinematic_viscosity: float = 1.19e-6
     gravity: float = 9.81
@@ -508,6 +588,10 @@ _FIELD_UNITS = {
     "K_MR": "kg", "K_MY": "kg", "K_p": "kg s", "K_q": "kg s", "K_r": "kg s", "added_mass": "kg, kg m, kg m^2",
     "water_density": "kg/m^3", "kinematic_viscosity": "m^2/s", "gravity": "m/s^2", "reference_speed": "m/s",
     "max_angle_of_attack": "rad",
+    "reference_area": "m^2", "reference_length": "m", "C_D0": "-", "C_D": "1/rad^2", "C_L0": "-", "C_L": "1/rad",
+    "C_beta": "1/rad", "C_M0": "-", "C_M": "1/rad", "C_MR": "1/rad", "C_MY": "1/rad", "C_q": "s", "C_p": "s",
+    "C_r": "s", "hull_volume": "m^3", "compressibility": "1/Pa", "thermal_expansion": "1/K",
+    "reference_temperature": "deg C",
 }
 
 
@@ -578,7 +662,8 @@ def with_changes(vehicle: Vehicle, **dotted: float) -> Vehicle:
 
 
 __all__ = [
-    "Hull", "LiftingSurface", "MovableMass", "Ballast", "MassBudget", "KCoefficients", "Vehicle",
+    "Hull", "LiftingSurface", "MovableMass", "Ballast", "MassBudget", "KCoefficients", "FlightCoefficients",
+    "Buoyancy", "Vehicle",
     "parameter_names", "parameter_values",
     "with_parameters", "with_changes", "INPUT_ORDER", "ANGLE_INPUTS", "METADATA_FIELDS", "section_thickness", "parameter_unit",
     "is_angle_parameter", "with_changed_leaves",

@@ -18,7 +18,8 @@ from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
 from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
-from glider_casadi.vehicle import (_ANGLE_FIELDS, ANGLE_INPUTS, INPUT_ORDER, METADATA_FIELDS, Ballast, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget,
+from glider_casadi.vehicle import (_ANGLE_FIELDS, ANGLE_INPUTS, INPUT_ORDER, METADATA_FIELDS, Ballast, Buoyancy,
+                                   FlightCoefficients, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget,
                                    MovableMass, Vehicle)
 
 PRESET_DIR = Path(__file__).parent
@@ -26,7 +27,8 @@ PRESET_DIR = Path(__file__).parent
 # ----------------------------------------------------------------------------- dict <-> dataclass
 _NESTED = {
     Vehicle: {"hull": Hull, "wing": LiftingSurface, "horizontal_tail": LiftingSurface,
-              "vertical_tail": LiftingSurface, "coefficients": KCoefficients, "mass": MassBudget},
+              "vertical_tail": LiftingSurface, "coefficients": KCoefficients, "mass": MassBudget,
+              "buoyancy": Buoyancy},
     MassBudget: {"movable": MovableMass, "ballast": Ballast},
 }
 
@@ -82,7 +84,10 @@ def _build(cls: type, data: Any, path: str) -> Any:
         if name in kwargs:
             raise VehicleValidationError(f"{path}: give {name}_deg or {name}_rad, not both")
         if name in nested:
-            kwargs[name] = _build(nested[name], value, where)
+            target = nested[name]
+            if target is KCoefficients and isinstance(value, dict) and "reference_area" in value:
+                target = FlightCoefficients  # the dimensionless form
+            kwargs[name] = _build(target, value, where)
             continue
         if cls is Vehicle and name == "sources":
             _require(isinstance(value, dict) and all(isinstance(v, str) for v in value.values()),

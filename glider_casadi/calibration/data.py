@@ -1,0 +1,75 @@
+"""Flight-data series: loading CSV/NetCDF with named columns into SI, and the vertical speed
+from the pressure record."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from glider_casadi.errors import CalibrationError
+
+GRAVITY = 9.81  # [m/s^2] for pressure -> depth, as gliderflight
+# CSV column suffixes and their factor to SI (pressure to Pa gauge, angles to rad)
+UNIT_SUFFIXES = {"_s": 1.0, "_bar": 1e5, "_dbar": 1e4, "_pa": 1.0, "_rad": 1.0, "_deg": np.pi / 180, "_cc": 1.0,
+                 "_cm3": 1.0, "_kg_m3": 1.0, "_kg": 1.0, "_c": 1.0, "_degc": 1.0, "_m_s": 1.0}
+SERIES = ("time", "pressure", "pitch", "buoyancy_drive", "net_buoyancy", "density", "temperature",
+          "vertical_speed", "speed_through_water")
+
+
+def vertical_speed_from_pressure(time, pressure, density=1004.0) -> np.ndarray:
+    """Vertical speed [m/s, positive up] = -dP/dt / (rho g), dP/dt by the central secant
+    (P[i+1] - P[i-1]) / (t[i+1] - t[i-1]) (one-sided at the ends; no further smoothing; the
+    filter gliderflight uses), with P gauge pressure [Pa],
+    time [s] and rho [kg/m^3] a constant (gliderflight uses its rho0) or per sample."""
+    time, pressure = np.asarray(time, float), np.asarray(pressure, float)
+    if time.shape != pressure.shape or time.ndim != 1 or time.size < 3:
+        raise CalibrationError(f"time and pressure must be series of the same length >= 3, got {time.shape} and "
+                               f"{pressure.shape}")
+    if np.any(np.diff(time) <= 0):
+        raise CalibrationError("time must increase strictly (remove duplicate time stamps first)")
+    return -np.gradient(pressure) / np.gradient(time) / (np.asarray(density, float) * GRAVITY)
+
+
+def load_flight_data(path, *, reference_density: float = 1004.0):
+    """A flight record as an ``xarray.Dataset`` over ``time`` [s] in SI: ``pressure`` [Pa gauge],
+    ``pitch`` [rad], ``buoyancy_drive`` [cm^3] or ``net_buoyancy`` [kg], ``density`` [kg/m^3],
+    optionally ``temperature`` [deg C] and ``speed_through_water`` [m/s], and ``vertical_speed``
+    [m/s, up] from the pressure (:func:`vertical_speed_from_pressure` with ``reference_density``)
+    unless the file has it. CSV columns are named ``<series>_<unit>`` (e.g. ``pressure_bar``,
+    ``pitch_rad``, ``buoyancy_drive_cc``, ``density_kg_m3``, ``time_s``); NetCDF variables are the
+    series names in SI."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.exists():
+        raise CalibrationError(f"flight data file {str(path)!r} does not exist")
+    if path.suffix.lower() in (".nc", ".netcdf", ".h5"):
+        ds = xr.load_dataset(path)
+        if "time" not in ds.coords and "time" in ds:
+            ds = ds.set_coords("time")
+    elif path.suffix.lower() == ".csv":
+        table = np.genfromtxt(path, delimiter=",", names=True)
+        series = {}
+        for column in table.dtype.names:
+            for suffix, factor in sorted(UNIT_SUFFIXES.items(), key=lambda kv: -len(kv[0])):
+                name = column[: -len(suffix)]
+                if column.lower().endswith(suffix) and name in SERIES:
+                    series[name] = table[column] * factor
+                    break
+        if "time" not in series:
+            raise CalibrationError(f"{path.name}: no time column (expected 'time_s'); columns {table.dtype.names}")
+        time = series.pop("time")
+        ds = xr.Dataset({k: ("time", v) for k, v in series.items()}, coords={"time": time})
+    else:
+        raise CalibrationError(f"flight data must be .csv or .nc, got {path.suffix!r}")
+    missing = [n for n in ("pressure", "pitch", "density") if n not in ds]
+    if missing:
+        raise CalibrationError(f"{path.name}: missing series {missing} (have {list(ds.data_vars)})")
+    if "vertical_speed" not in ds:
+        ds["vertical_speed"] = ("time", vertical_speed_from_pressure(ds["time"].values, ds["pressure"].values,
+                                                                      reference_density))
+        ds["vertical_speed"].attrs["filter"] = (f"-dP/dt / (rho g), central secant over two steps, "
+                                                f"rho = {reference_density} kg/m^3, g = {GRAVITY} m/s^2")
+    ds.attrs["source"] = str(path)
+    return ds

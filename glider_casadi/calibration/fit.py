@@ -1,0 +1,272 @@
+"""Calibration of a glider's steady-flight model on flight data by weighted least squares with
+exact derivatives.
+
+The steady glide of every sample (pitch imposed, surge and heave balanced, see
+:mod:`glider_casadi.calibration.steady`) is G(y; q) = 0 with y = (V, alpha); implicit
+differentiation gives dy/dq = -G_y^-1 G_q exactly, and a Levenberg-Marquardt iteration
+on the weighted residuals of the targets (vertical speed, speed through water) uses it.
+The covariance is s^2 (J^T J)^-1 with s^2 the residual variance; a near-singular J^T J (scaled
+condition number above ``MAX_CONDITION``), a correlation near +-1 or a parameter the targets do
+not depend on is reported as not identifiable (``IdentifiabilityWarning``), never returned silently.
+"""
+
+from __future__ import annotations
+
+import math
+import time as clock
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from glider_casadi.calibration.steady import OUTPUTS, sample_environment, solve_samples
+from glider_casadi.dynamics import GliderModel, synchronized
+from glider_casadi.errors import CalibrationError, GliderError, IdentifiabilityWarning
+
+TARGETS = ("vertical_speed", "speed_through_water")
+MAX_CONDITION = 1e8  # of J^T J with the parameters scaled by their magnitude
+MAX_CORRELATION = 0.995
+STEP_TOL = 1e-9  # relative parameter step at convergence
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    """A calibrated steady-flight model.
+
+    values / initial: fitted and starting parameter values by dotted name [SI]; standard_errors;
+    covariance and correlation (in ``fit`` order); condition_number of the scaled information
+    matrix; identifiable and warnings; rms per target [m/s] over the samples used; n_samples used
+    (mask and feasible); modelled: ``steady_glides``-like Dataset at the fitted values over the
+    record (``feasible``, ``reason``, ``speed_through_water``, ``vertical_speed``,
+    ``angle_of_attack`` ...) with ``residual_<target>`` (modelled - measured, NaN where unused)
+    and ``used``; p: the fitted parameter vector; status, iterations and time_s (CPU).
+    """
+
+    fit: tuple[str, ...]
+    values: dict[str, float]
+    initial: dict[str, float]
+    standard_errors: dict[str, float]
+    covariance: np.ndarray
+    correlation: np.ndarray
+    condition_number: float
+    identifiable: bool
+    warnings: tuple[str, ...]
+    targets: dict[str, float]
+    rms: dict[str, float]
+    n_samples: int
+    modelled: Any
+    p: np.ndarray
+    status: str
+    iterations: int
+    time_s: float
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-ready summary (no per-sample series)."""
+        return {"fit": list(self.fit), "values": self.values, "initial": self.initial,
+                "standard_errors": self.standard_errors, "covariance": self.covariance.tolist(),
+                "correlation": self.correlation.tolist(), "condition_number": self.condition_number,
+                "identifiable": self.identifiable, "warnings": list(self.warnings), "targets": self.targets,
+                "rms": self.rms, "n_samples": self.n_samples, "status": self.status,
+                "iterations": self.iterations, "time_s": self.time_s}
+
+
+def _series(data, name: str):
+    """A named series of an xarray Dataset or pandas DataFrame as floats, None when absent."""
+    if hasattr(data, "data_vars"):
+        if name in data.data_vars or name in data.coords:
+            return np.asarray(data[name].values, float)
+        return None
+    if hasattr(data, "columns"):
+        return np.asarray(data[name].to_numpy(), float) if name in data.columns else None
+    raise CalibrationError(f"data must be an xarray.Dataset or a pandas.DataFrame, got {type(data).__name__}")
+
+
+def _targets(targets) -> dict[str, float]:
+    weights = dict(targets) if isinstance(targets, Mapping) else {name: 1.0 for name in (
+        (targets,) if isinstance(targets, str) else targets)}
+    if not weights:
+        raise CalibrationError(f"targets must name at least one of {TARGETS}")
+    for name, weight in weights.items():
+        if name not in TARGETS:
+            extra = " (a pitch target needs the moment model, which this steady fit does not solve)" \
+                if name == "pitch" else ""
+            raise CalibrationError(f"targets must be among {TARGETS}, got {name!r}{extra}")
+        if not (isinstance(weight, (int, float)) and math.isfinite(weight) and weight > 0):
+            raise CalibrationError(f"target weight of {name!r} must be positive, got {weight!r}")
+    return {k: float(v) for k, v in weights.items()}
+
+
+@synchronized
+def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertical_speed",), mask=None,
+              bounds: Mapping[str, tuple[float, float]] | None = None, p=None, max_iterations: int = 100):
+    """Fit the parameters ``fit`` (dotted names, e.g. 'coefficients.C_D0', 'mass.static_mass',
+    'buoyancy.hull_volume') to the measured ``targets`` ({name: weight} or names:
+    'vertical_speed' [m/s, up], 'speed_through_water') of ``data`` (xarray Dataset or pandas
+    DataFrame with series pitch [rad], buoyancy_drive [cm^3] or net_buoyancy [kg], density
+    [kg/m^3], pressure [Pa gauge], optionally temperature [deg C]; see ``load_flight_data``).
+    ``mask``: boolean series of the samples to use (default all); samples without a steady glide
+    are left out and counted. ``bounds`` {name: (lo, hi)} keep the iteration inside; ``p``
+    the starting parameter vector (default the model's). Returns a :class:`CalibrationResult`."""
+    began = clock.process_time()
+    import xarray as xr
+
+    p0 = model.check_p(p).copy()
+    fit = tuple(fit)
+    if not fit or len(set(fit)) != len(fit):
+        raise CalibrationError(f"fit must name distinct parameters, got {list(fit)}")
+    try:
+        index = [model.param_index(name) for name in fit]
+    except GliderError as exc:
+        raise CalibrationError(str(exc)) from None
+    weights = _targets(targets)
+    pitch = _series(data, "pitch")
+    if pitch is None:
+        raise CalibrationError("data must have a 'pitch' series [rad]")
+    n = pitch.size
+    inputs = {name: _series(data, name) for name in ("buoyancy_drive", "net_buoyancy", "density", "pressure",
+                                                      "temperature")}
+    measured = {}
+    for name in weights:
+        series = _series(data, name)
+        if series is None:
+            raise CalibrationError(f"target {name!r} has no series in the data (have pitch, "
+                                   f"{', '.join(k for k, v in inputs.items() if v is not None)})")
+        measured[name] = series
+    use = np.ones(n, bool) if mask is None else np.asarray(mask, bool)
+    if use.shape != (n,):
+        raise CalibrationError(f"mask must be a boolean series of {n} samples, got shape {use.shape}")
+    finite = np.isfinite(pitch) & np.all([np.isfinite(v) for v in measured.values()], axis=0)
+    for v in inputs.values():
+        if v is not None:
+            finite &= np.isfinite(v)
+    use &= finite
+    if use.sum() <= len(fit):
+        raise CalibrationError(f"{int(use.sum())} usable samples for {len(fit)} parameters: widen the mask")
+    sel = np.nonzero(use)[0]
+    kwargs = {k: (v[sel] if v is not None else None) for k, v in inputs.items()}
+    kwargs["pressure"] = 0.0 if kwargs["pressure"] is None else kwargs["pressure"]
+    env = sample_environment(model, sel.size, pitch=pitch[sel], net_buoyancy=kwargs["net_buoyancy"],
+                             buoyancy_drive=kwargs["buoyancy_drive"], density=kwargs["density"],
+                             pressure=kwargs["pressure"], temperature=kwargs["temperature"], p=p0)
+    lo = np.array([(bounds or {}).get(name, (-np.inf, np.inf))[0] for name in fit], float)
+    hi = np.array([(bounds or {}).get(name, (-np.inf, np.inf))[1] for name in fit], float)
+    target_rows = [OUTPUTS.index(name) for name in weights]
+    sqrt_w = np.sqrt(np.array(list(weights.values())))
+    meas = np.array([measured[name][sel] for name in weights])
+
+    def evaluate(q, y0=None):
+        p = p0.copy()
+        p[index] = q
+        try:
+            model.vehicle_at(p)  # the fitted vehicle must stay valid
+        except GliderError as exc:
+            return None, str(exc)
+        y, h, feasible, reason, d = solve_samples(model, env, p, y0, tuple(index))
+        r = sqrt_w[:, None] * (h[target_rows] - meas)  # targets x samples
+        dy = -np.linalg.solve(d["G_y"][feasible], d["G_p"][feasible])  # m x 2 x k
+        J = np.einsum("mtj,mjk->tmk", d["h_y"][feasible][:, target_rows, :], dy) * sqrt_w[:, None, None]
+        return {"p": p, "y": y, "h": h, "feasible": feasible, "reason": reason, "r": r, "J": J}, ""
+
+    q = p0[index].copy()
+    state, why = evaluate(q)
+    if state is None:
+        raise CalibrationError(f"the starting parameters are not a valid vehicle: {why}")
+    if not state["feasible"].any():
+        raise CalibrationError(f"no sample has a steady glide at the starting parameters: "
+                               f"{state['reason'][0] or 'see steady_glides'}")
+    scale = np.maximum(np.abs(q), 1e-12)
+    lam, status, iterations = 1e-6, "maximum iterations", 0
+
+    def cost_on(st, members):
+        return float(np.sum(st["r"][:, members] ** 2))
+
+    for iterations in range(1, max_iterations + 1):
+        f = state["feasible"]
+        r = state["r"][:, f].ravel()
+        J = (state["J"] * scale).reshape(-1, len(fit))
+        A, g = J.T @ J, J.T @ r
+        accepted = False
+        while lam < 1e12:
+            step = -np.linalg.solve(A + lam * np.diag(np.maximum(np.diag(A), 1e-30)), g)
+            predicted = -(g @ step)  # decrease of the cost's linear model
+            if np.abs(step).max() <= STEP_TOL or predicted <= 1e-12 * float(r @ r):
+                break  # the step or its predicted gain is negligible: converged
+            q_new = np.clip(q + step * scale, lo, hi)
+            trial, _ = evaluate(q_new, state["y"])
+            if trial is not None:
+                both = f & trial["feasible"]
+                if cost_on(trial, both) <= cost_on(state, both):
+                    accepted = True
+                    break
+            lam *= 10.0
+        if not accepted:
+            status = "converged"
+            break
+        previous = cost_on(state, f & trial["feasible"])
+        q, state, lam = q_new, trial, max(lam / 10.0, 1e-12)
+        if previous - cost_on(state, state["feasible"] & f) <= 1e-14 * previous:
+            status = "converged"
+            break
+    # statistics at the optimum
+    f = state["feasible"]
+    J = (state["J"] * scale).reshape(-1, len(fit))
+    r = state["r"][:, f].ravel()
+    A = J.T @ J
+    dof = max(r.size - len(fit), 1)
+    sigma2 = float(r @ r) / dof
+    notes = []
+    column = np.sqrt(np.diag(A))
+    dead = [fit[i] for i in np.nonzero(column <= 1e-12 * max(column.max(), 1e-300))[0]]
+    if dead:
+        notes.append(f"the targets do not depend on {dead}: not identifiable from these data")
+    condition = float(np.linalg.cond(A)) if not dead else math.inf
+    if condition > MAX_CONDITION:
+        notes.append(f"the information matrix is near-singular (scaled condition number {condition:.3g} > "
+                     f"{MAX_CONDITION:g}): {list(fit)} are not separately identifiable")
+    try:
+        cov_scaled = sigma2 * np.linalg.inv(A) if not dead else np.full(A.shape, np.nan)
+    except np.linalg.LinAlgError:
+        cov_scaled = np.full(A.shape, np.nan)
+    cov = cov_scaled * np.outer(scale, scale)
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se, se)
+    for i in range(len(fit)):
+        for j in range(i + 1, len(fit)):
+            if abs(corr[i, j]) > MAX_CORRELATION:
+                notes.append(f"{fit[i]} and {fit[j]} are correlated by {corr[i, j]:+.4f}: the data fix only a "
+                             "combination of them")
+    identifiable = not notes
+    if not identifiable:
+        warnings.warn("; ".join(notes), IdentifiabilityWarning, stacklevel=2)
+    # per-sample series on the whole record
+    full_used = np.zeros(n, bool)
+    full_used[sel[f]] = True
+    coords = {"time": _series(data, "time")} if _series(data, "time") is not None else {"sample": np.arange(n)}
+    dim = next(iter(coords))
+    out = {}
+    for i, name in enumerate(OUTPUTS):
+        values = np.full(n, np.nan)
+        values[sel[f]] = state["h"][i, f]
+        out[name] = (dim, values)
+    feasible_full = np.zeros(n, bool)
+    feasible_full[sel] = state["feasible"]
+    reason_full = np.full(n, "not in the mask", dtype=object)
+    reason_full[sel] = state["reason"]
+    out["feasible"] = (dim, feasible_full)
+    out["reason"] = (dim, reason_full)
+    out["used"] = (dim, full_used)
+    rms = {}
+    for k, name in enumerate(weights):
+        res = np.full(n, np.nan)
+        res[sel[f]] = state["h"][target_rows[k], f] - meas[k, f]
+        out[f"residual_{name}"] = (dim, res)
+        rms[name] = float(np.sqrt(np.nanmean(res[full_used] ** 2)))
+    modelled = xr.Dataset(out, coords=coords)
+    values = {name: float(v) for name, v in zip(fit, q)}
+    return CalibrationResult(fit, values, {name: float(v) for name, v in zip(fit, p0[index])},
+                             {name: float(v) for name, v in zip(fit, se)}, cov, corr, condition, identifiable,
+                             tuple(notes), weights, rms, int(full_used.sum()), modelled, state["p"], status,
+                             iterations, clock.process_time() - began)

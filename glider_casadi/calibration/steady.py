@@ -1,0 +1,284 @@
+"""Steady flight over arrays of measured samples (the steady-flight model glider operators fit):
+pitch imposed, surge and heave balanced, no moment balance (the sliding mass is free), at each
+sample's water density; net buoyancy given, or from the buoyancy model and the engine's volume.
+
+One vectorised Newton solve over all samples (CasADi ``map``), from a start on the small-angle
+branch read off a table of the hydrodynamic force over the angle of attack. Samples without a
+steady glide are flagged with the reason, never raised.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from glider_casadi.dynamics import GliderModel, synchronized
+from glider_casadi.errors import CalibrationError, ModelError
+from glider_casadi.trim.point import steady_state
+from glider_casadi.vehicle import with_parameters
+
+NEWTON_TOL = 1e-10  # on the residual scaled by the net buoyancy's weight
+MAX_NEWTON = 40
+TABLE_POINTS = 721
+
+
+def net_buoyancy_expression(vehicle, drive_cc, density, pressure, temperature):
+    """Net buoyancy m0 [kg] (heavy positive) of a vehicle with a ``[buoyancy]`` model:
+    m - rho (V_h (1 - eps P + a_T (T - T_ref)) + V_bp), V_bp = drive_cc 1e-6 m^3 (numbers or CasADi)."""
+    b = vehicle.buoyancy
+    volume = b.hull_volume * (1 - b.compressibility * pressure
+                              + b.thermal_expansion * (temperature - b.reference_temperature)) + drive_cc * 1e-6
+    return vehicle.mass.neutral_mass - density * volume
+
+
+def net_buoyancy(model: GliderModel, buoyancy_drive, density, pressure=0.0, temperature=None, p=None) -> np.ndarray:
+    """Net buoyancy [kg] from the buoyancy engine's volume [cm^3], the water density [kg/m^3],
+    gauge pressure [Pa] and temperature [deg C] (default the model's reference), by the vehicle's
+    ``[buoyancy]`` model."""
+    vehicle = model.vehicle_at(p)
+    if vehicle.buoyancy is None:
+        raise ModelError(f"vehicle '{vehicle.name}' has no [buoyancy] model (hull volume, compressibility); "
+                         "give net_buoyancy in kg instead")
+    temperature = vehicle.buoyancy.reference_temperature if temperature is None else temperature
+    return np.asarray(net_buoyancy_expression(vehicle, np.asarray(buoyancy_drive, float), np.asarray(density, float),
+                                              np.asarray(pressure, float), np.asarray(temperature, float)))
+
+
+@dataclass(frozen=True)
+class SteadyKernel:
+    """Functions of one sample, built once per model: ``newton(y, env, p) -> (G, dG/dy)`` and
+    ``outputs(y, env, p) -> (h, dh/dy)``, y = [V, alpha], env = [pitch, drive_cc, m0, rho, P, T,
+    use_drive]; G the surge and heave force rows scaled by the net buoyancy's weight;
+    h = [vertical speed (up), speed through water, angle of attack, horizontal speed,
+    flight-path angle, net buoyancy]; ``sensitivity(index)``: (y, env, p) -> dG/dp[index]."""
+
+    newton: ca.Function
+    outputs: ca.Function
+    force_table: ca.Function
+    G: ca.SX
+    y: ca.SX
+    env: ca.SX
+    p: ca.SX
+    mapped: dict
+
+    def map(self, name: str, n: int, index: tuple[int, ...] = ()) -> ca.Function:
+        """A mapped function over n samples, built once per (name, n, index)."""
+        key = (name, n, index)
+        if key not in self.mapped:
+            if len(self.mapped) > 32:
+                self.mapped.clear()
+            if name == "sensitivity":  # with respect to every entry of the (folded) parameter argument
+                base = ca.Function("steady_sensitivity", [self.y, self.env, self.p], [ca.jacobian(self.G, self.p)])
+            else:
+                base = getattr(self, name)
+            self.mapped[key] = base.map(n)
+        return self.mapped[key]
+
+
+OUTPUTS = ("vertical_speed", "speed_through_water", "angle_of_attack", "horizontal_speed", "flight_path_angle",
+           "net_buoyancy")
+
+
+def _kernel(model: GliderModel, p: np.ndarray, index: tuple[int, ...] | None) -> SteadyKernel:
+    """The kernel of ``model``; with ``index``, every entry of ``p`` but those is folded in as a
+    number (several times fewer operations per sample) and the functions take p[index]."""
+    key = ("steady_kernel",) if index is None else ("steady_kernel", tuple(index),
+                                                    np.where(np.isin(np.arange(p.size), index), 0.0, p).tobytes())
+    cache = model.cache.setdefault("steady_kernels", {})
+    if key in cache:
+        return cache[key]
+    if len(cache) > 8:
+        cache.clear()
+    base = model if model.symbolic == "SX" else model.cache.setdefault(
+        "sx_twin", GliderModel(model.vehicle, symbolic="SX", viscous=model.viscous))
+    y, env = ca.SX.sym("y", 2), ca.SX.sym("env", 7)
+    if index is None:
+        p_arg = p_full = ca.SX.sym("p", len(model.param_names))
+    else:
+        p_arg = ca.SX.sym("q", len(index))
+        entries = [ca.SX(float(v)) for v in p]
+        for i, k in enumerate(index):
+            entries[k] = p_arg[i]
+        p_full = ca.vertcat(*entries)
+    theta, drive, m0_given, rho, pressure, temperature, use_drive = (env[i] for i in range(7))
+    rho_index = model.param_index("water_density")
+    p_sample = ca.vertcat(p_full[:rho_index], rho, p_full[rho_index + 1:])
+    vsym = with_parameters(model.vehicle, p_sample)
+    if model.vehicle.buoyancy is not None:
+        m0 = use_drive * net_buoyancy_expression(vsym, drive, rho, pressure, temperature) + (1 - use_drive) * m0_given
+    else:
+        m0 = m0_given
+    speed, alpha = y[0], y[1]
+    x = steady_state(speed, alpha, 0.0, 0.0, theta, 0.0)
+    nominal = model.nominal_inputs()
+    u = ca.vertcat(*[m0 if n == "net_buoyancy" else nominal[n] for n in model.input_names])
+    force = base.F(x, u, p_sample)
+    scale = vsym.gravity * ca.sqrt(m0**2 + 1e-6)
+    G = ca.vertcat(force[0], force[2]) / scale
+    gamma = theta - alpha
+    h = ca.vertcat(speed * ca.sin(gamma), speed, alpha, speed * ca.cos(gamma), gamma, m0)
+    newton = ca.Function("steady_newton", [y, env, p_arg], [G, ca.jacobian(G, y)], ["y", "env", "p"], ["G", "G_y"])
+    outputs = ca.Function("steady_outputs", [y, env, p_arg], [h, ca.jacobian(h, y)], ["y", "env", "p"],
+                          ["h", "h_y"])
+    # hydrodynamic force in body axes at unit speed (no rotation: no Coriolis force), over alpha
+    a = ca.SX.sym("alpha")
+    tau, coriolis, _, _ = base.terms(steady_state(1.0, a, 0.0, 0.0, 0.0, 0.0), ca.DM(model.input_vector()), p_full)
+    table = ca.Function("force_table", [a, p_arg], [ca.vertcat(tau[0] + coriolis[0], tau[2] + coriolis[2])])
+    kernel = SteadyKernel(newton, outputs, table, G, y, env, p_arg, {})
+    cache[key] = kernel
+    return kernel
+
+
+def _branch_start(model: GliderModel, kernel: SteadyKernel, theta, m0, rho, p, arg):
+    """Start (V, alpha) on the small-angle branch for each sample, and the reason where none exists."""
+    a_max = model.value("max_angle_of_attack", p)
+    alphas = np.linspace(-a_max, a_max, TABLE_POINTS)
+    f = np.array(kernel.force_table.map(TABLE_POINTS)(alphas, arg))  # 2 x n: body x and z at V = 1
+    fx, fz = f[0], f[1]
+    pitch_dive = np.arctan2(fx, -fz)  # pitch at which the force is vertical and upward (heavy glider)
+    pitch_climb = np.arctan2(-fx, fz)  # ... and downward (light glider)
+    zero = TABLE_POINTS // 2
+    alpha0 = np.full(theta.shape, np.nan)
+    reason = np.full(theta.shape, "", dtype=object)
+    for heavy, pitch_of in ((True, pitch_dive), (False, pitch_climb)):
+        side = slice(zero, None) if heavy else slice(zero, None, -1)
+        a_side, t_side = alphas[side], np.unwrap(pitch_of[side])
+        # the small-angle branch: from alpha = 0 to where the pitch turns (best lift/drag)
+        turn = int(np.argmax(t_side)) if heavy else int(np.argmin(t_side))
+        a_branch, t_branch = a_side[:turn + 1], t_side[:turn + 1]
+        limit = t_branch[-1]
+        sel = (m0 > 0) if heavy else (m0 < 0)
+        if heavy:
+            ok = sel & (theta <= limit)
+            alpha0[ok] = np.interp(theta[ok], t_branch, a_branch)
+            reason[sel & ~ok] = (f"pitch shallower than the steepest-allowed {math.degrees(limit):.3g} deg for a "
+                                 "heavy glider (beyond the best lift/drag or max_angle_of_attack)")
+        else:
+            ok = sel & (theta >= limit)
+            alpha0[ok] = np.interp(-theta[ok], -t_branch, a_branch)
+            reason[sel & ~ok] = (f"pitch shallower than {math.degrees(limit):.3g} deg for a light glider "
+                                 "(beyond the best lift/drag or max_angle_of_attack)")
+    reason[m0 == 0] = "zero net buoyancy: no steady glide"
+    force = np.hypot(np.interp(alpha0, alphas, fx), np.interp(alpha0, alphas, fz))
+    rho_ref = model.value("water_density", p)
+    speed0 = np.sqrt(np.abs(m0) * model.value("gravity", p) / (force * rho / rho_ref))
+    return np.vstack([speed0, alpha0]), reason
+
+
+def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.ndarray | None = None,
+                  sensitivity: tuple[int, ...] = ()):
+    """Vectorised steady glides of the samples ``env`` (7 x n, see SteadyKernel): y (2 x n),
+    outputs h (6 x n), feasible mask, reason strings, and the derivatives at y (G_y, h_y and,
+    for the parameter entries ``sensitivity``, G_p)."""
+    index = tuple(sensitivity) if sensitivity else None
+    kernel = _kernel(model, p, index)
+    arg = p if index is None else p[list(index)]
+    n = env.shape[1]
+    theta, drive, m0_given, rho, pressure, temperature, use_drive = env
+    fn, out = kernel.map("newton", n), kernel.map("outputs", n)
+    m0 = np.array(out(np.vstack([np.ones(n), np.zeros(n)]), env, arg)[0])[5]
+    start, reason = _branch_start(model, kernel, theta, m0, rho, p, arg)
+    y = start if y0 is None else np.where(np.isfinite(y0).all(axis=0) & (reason == ""), y0, start)
+    active = reason == ""
+    y[:, ~active] = 1.0  # placeholders, never reported
+    for _ in range(MAX_NEWTON):
+        G, G_y = (np.array(v) for v in fn(y, env, arg))
+        G_y = G_y.reshape(2, n, 2).transpose(1, 0, 2)  # n x 2 x 2
+        norm = np.abs(G).max(axis=0)
+        todo = active & (norm > NEWTON_TOL)
+        if not todo.any():
+            break
+        step = np.zeros((2, n))
+        try:
+            step[:, todo] = np.linalg.solve(G_y[todo], -G[:, todo].T[..., None])[..., 0].T
+        except np.linalg.LinAlgError:
+            det = np.abs(np.linalg.det(G_y[todo]))
+            raise CalibrationError(f"singular steady-flight Jacobian at {int((det == 0).sum())} samples") from None
+        y[:, todo] += step[:, todo]
+        y[0] = np.where(todo, np.maximum(y[0], 1e-3), y[0])
+    G, G_y = (np.array(v) for v in fn(y, env, arg))
+    h, h_y = (np.array(v) for v in out(y, env, arg))
+    k = len(sensitivity)
+    G_p = np.array(kernel.map("sensitivity", n)(y, env, arg)) if k else np.zeros((2, 0))
+    norm = np.abs(G).max(axis=0)
+    a_max = model.value("max_angle_of_attack", p)
+    converged = active & (norm <= 1e3 * NEWTON_TOL) & np.isfinite(norm)
+    reason[active & ~converged] = "Newton did not converge on the small-angle branch"
+    heavy_ok = (m0 > 0) & (y[1] >= 0) | (m0 < 0) & (y[1] <= 0)
+    bad_branch = converged & (~heavy_ok | (np.abs(y[1]) > a_max) | (y[0] <= 0))
+    reason[bad_branch] = "the solution left the small-angle branch (beyond max_angle_of_attack)"
+    feasible = converged & ~bad_branch
+    derivatives = {"G_y": G_y.reshape(2, n, 2).transpose(1, 0, 2), "G_p": G_p.reshape(2, n, k).transpose(1, 0, 2),
+                   "h_y": h_y.reshape(6, n, 2).transpose(1, 0, 2)}
+    return y, h, feasible, reason, derivatives
+
+
+def sample_environment(model: GliderModel, n: int, *, pitch, net_buoyancy=None, buoyancy_drive=None, density=None,
+                       pressure=0.0, temperature=None, p=None) -> np.ndarray:
+    """The 7 x n environment matrix of :func:`solve_samples` from named arrays (scalars broadcast)."""
+    vehicle = model.vehicle_at(p)
+    if (net_buoyancy is None) == (buoyancy_drive is None):
+        raise CalibrationError("give exactly one of net_buoyancy [kg] or buoyancy_drive [cm^3]")
+    if buoyancy_drive is not None and vehicle.buoyancy is None:
+        raise CalibrationError(f"buoyancy_drive needs a vehicle with a [buoyancy] model; '{vehicle.name}' has none "
+                               "(give net_buoyancy in kg)")
+    density = vehicle.water_density if density is None else density
+    temperature = (vehicle.buoyancy.reference_temperature if vehicle.buoyancy is not None else 10.0) \
+        if temperature is None else temperature
+    use_drive = 0.0 if buoyancy_drive is None else 1.0
+    columns: list[Any] = [pitch, 0.0 if buoyancy_drive is None else buoyancy_drive,
+                          0.0 if net_buoyancy is None else net_buoyancy, density, pressure, temperature, use_drive]
+    env = np.zeros((7, n))
+    names = ("pitch", "buoyancy_drive", "net_buoyancy", "density", "pressure", "temperature", "")
+    for i, (name, value) in enumerate(zip(names, columns)):
+        arr = np.asarray(value, float)
+        if arr.ndim > 1 or arr.size not in (1, n):
+            raise CalibrationError(f"{name} must be a scalar or a series of {n} samples, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise CalibrationError(f"{name} must be finite, got {int((~np.isfinite(arr)).sum())} non-finite samples")
+        env[i] = arr
+    if np.any((env[3] < 900) | (env[3] > 1100)):
+        raise CalibrationError(f"density must be within [900, 1100] kg/m^3, got {env[3].min():.6g} .. {env[3].max():.6g}")
+    if np.any(np.abs(env[0]) >= math.pi / 2):
+        raise CalibrationError("pitch must be within (-90, 90) deg (radians expected)")
+    return env
+
+
+@synchronized
+def steady_glides(model: GliderModel, *, pitch, net_buoyancy=None, buoyancy_drive=None, density=None, pressure=0.0,
+                  temperature=None, p=None, time=None):
+    """Steady glides at measured pitch [rad] for arrays of samples, as an ``xarray.Dataset`` over
+    ``sample`` (or ``time`` [s] when given): speed_through_water, angle_of_attack,
+    flight_path_angle [rad], vertical_speed (positive up) and horizontal_speed [m/s],
+    net_buoyancy [kg], ``feasible`` and the ``reason`` where no steady glide exists.
+
+    Net buoyancy [kg, heavy positive] directly, or ``buoyancy_drive`` [cm^3] through the vehicle's
+    ``[buoyancy]`` model with gauge ``pressure`` [Pa] and ``temperature`` [deg C]; ``density``
+    [kg/m^3] per sample (default the vehicle's). Surge and heave balance only (the sliding mass
+    is free), the steady-flight model of glider operators."""
+    import xarray as xr
+
+    p = model.check_p(p)
+    pitch_arr = np.atleast_1d(np.asarray(pitch, float))
+    n = pitch_arr.size
+    env = sample_environment(model, n, pitch=pitch_arr, net_buoyancy=net_buoyancy, buoyancy_drive=buoyancy_drive,
+                             density=density, pressure=pressure, temperature=temperature, p=p)
+    y, h, feasible, reason, _ = solve_samples(model, env, p)
+    dim = "time" if time is not None else "sample"
+    coords = {dim: np.asarray(time, float)} if time is not None else {dim: np.arange(n)}
+    data = {}
+    units = {"vertical_speed": "m/s (positive up)", "speed_through_water": "m/s", "angle_of_attack": "rad",
+             "horizontal_speed": "m/s", "flight_path_angle": "rad", "net_buoyancy": "kg"}
+    for i, name in enumerate(OUTPUTS):
+        values = np.where(feasible, h[i], np.nan)
+        data[name] = (dim, values, {"units": units[name]})
+    data["feasible"] = (dim, feasible)
+    data["reason"] = (dim, np.array([str(r) for r in reason], dtype=object))
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update({"vehicle": model.describe_vehicle(p), "model": "steady glide, pitch imposed, surge and heave "
+                     "balanced (no moment balance)"})
+    return ds
