@@ -1,7 +1,7 @@
 """The ``glider-casadi`` command line.
 
 Subcommands: ``vehicles``, ``show``, ``trim glide``, ``trim spiral``, ``linearize``, ``lqr``,
-``optimize-wing``, ``sweep``, ``plot-sweep``, ``design-study``, ``reproduce-paper``. Degrees at this edge, SI/radians inside.
+``optimize-wing``, ``sweep``, ``plot-sweep``, ``design-study``, ``calibrate-study``, ``reproduce-paper``. Degrees at this edge, SI/radians inside.
 Every error from glider_casadi is printed as one line on stderr with exit status 2.
 """
 
@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from glider_casadi.dynamics import build_model, input_limits, input_names, mass_properties
-from glider_casadi.errors import GliderError, LinearizationError, ModelError
+from glider_casadi.errors import CalibrationError, GliderError, LinearizationError, ModelError
 from glider_casadi.geometry import hull_volume
 from glider_casadi.io import dumps as strict_json
 from glider_casadi.io import json_ready
@@ -275,6 +275,21 @@ def _cmd_design_study(args) -> int:
     return 0
 
 
+def _cmd_calibrate_study(args) -> int:
+    from pathlib import Path
+
+    from studies.calibrate_slocum import main as calibrate_study
+
+    if not Path(args.data).exists():
+        raise CalibrationError(f"the flight record {args.data!r} does not exist (the shared Slocum record is "
+                               "../shared/data/slocum-baltic-2016/slocum_flight.csv)")
+    results = calibrate_study(args.data, args.out, quick=args.quick)
+    ours = results["glider_casadi"]
+    print(f"C_d0 = {ours['C_d0']:.5f}, m_g = {ours['m_g_kg']:.4f} kg, RMS vertical speed {ours['rms_m_s']:.5f} m/s "
+          f"on {ours['samples']} samples, {ours['time_s']:.2f} s; wrote {args.out}/report.md")
+    return 0
+
+
 OPERATING_ANGLES = ("flight_path_angle", "roll_mass_angle", "rudder", "elevator", "pitch", "bank_angle")
 
 
@@ -524,6 +539,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/wing_design", help="output folder (default results/wing_design)")
     p.add_argument("--quick", action="store_true", help="reduced study for a smoke test")
     p.set_defaults(func=_cmd_design_study)
+    p = sub.add_parser("calibrate-study", help="calibrate the Slocum steady-flight model on a flight record")
+    p.add_argument("--data", default="../shared/data/slocum-baltic-2016/slocum_flight.csv",
+                   help="flight record, CSV with <series>_<unit> columns or NetCDF (default the shared Slocum record)")
+    p.add_argument("--out", default="results/calibrate_slocum", help="output folder (default results/calibrate_slocum)")
+    p.add_argument("--quick", action="store_true", help="skip running gliderflight beside it")
+    p.set_defaults(func=_cmd_calibrate_study)
     p = sub.add_parser("reproduce-paper", help="the seed-paper study: report, figures, JSON")
     p.add_argument("--out", default="results/paper", help="output folder (default results/paper)")
     p.add_argument("--quick", action="store_true", help="short runs for a smoke test (< 60 s)")

@@ -39,9 +39,9 @@ class CalibrationResult:
     covariance and correlation (in ``fit`` order); condition_number of the scaled information
     matrix; identifiable and warnings; rms per target [m/s] over the samples used; n_samples used
     (mask and feasible); modelled: ``steady_glides``-like Dataset at the fitted values over the
-    record (``feasible``, ``reason``, ``speed_through_water``, ``vertical_speed``,
-    ``angle_of_attack`` ...) with ``residual_<target>`` (modelled - measured, NaN where unused)
-    and ``used``; p: the fitted parameter vector; status, iterations and time_s (CPU).
+    whole record (``feasible``, ``reason``, ``speed_through_water``, ``vertical_speed``,
+    ``angle_of_attack`` ..., in the mask or not) with ``residual_<target>`` (modelled - measured on
+    the samples used, NaN elsewhere) and ``used``; p: the fitted parameter vector; status, iterations and time_s (CPU).
     """
 
     fit: tuple[str, ...]
@@ -241,7 +241,14 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     identifiable = not notes
     if not identifiable:
         warnings.warn("; ".join(notes), IdentifiabilityWarning, stacklevel=2)
-    # per-sample series on the whole record
+    # per-sample series on the whole record (every finite sample, in the mask or not)
+    every = np.nonzero(finite)[0]
+    kw_all = {k: (v[every] if v is not None else None) for k, v in inputs.items()}
+    env_all = sample_environment(model, every.size, pitch=pitch[every], net_buoyancy=kw_all["net_buoyancy"],
+                                 buoyancy_drive=kw_all["buoyancy_drive"], density=kw_all["density"],
+                                 pressure=0.0 if kw_all["pressure"] is None else kw_all["pressure"],
+                                 temperature=kw_all["temperature"], p=state["p"])
+    _, h_all, feasible_all, reason_all, _ = solve_samples(model, env_all, state["p"])
     full_used = np.zeros(n, bool)
     full_used[sel[f]] = True
     coords = {"time": _series(data, "time")} if _series(data, "time") is not None else {"sample": np.arange(n)}
@@ -249,12 +256,12 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     out = {}
     for i, name in enumerate(OUTPUTS):
         values = np.full(n, np.nan)
-        values[sel[f]] = state["h"][i, f]
+        values[every[feasible_all]] = h_all[i, feasible_all]
         out[name] = (dim, values)
     feasible_full = np.zeros(n, bool)
-    feasible_full[sel] = state["feasible"]
-    reason_full = np.full(n, "not in the mask", dtype=object)
-    reason_full[sel] = state["reason"]
+    feasible_full[every] = feasible_all
+    reason_full = np.full(n, "non-finite data", dtype=object)
+    reason_full[every] = reason_all
     out["feasible"] = (dim, feasible_full)
     out["reason"] = (dim, reason_full)
     out["used"] = (dim, full_used)

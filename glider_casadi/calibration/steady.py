@@ -22,7 +22,7 @@ from glider_casadi.trim.point import steady_state
 from glider_casadi.vehicle import with_parameters
 
 NEWTON_TOL = 1e-10  # on the residual scaled by the net buoyancy's weight
-MAX_NEWTON = 40
+MAX_NEWTON = 15
 TABLE_POINTS = 721
 
 
@@ -174,9 +174,9 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
     """Vectorised steady glides of the samples ``env`` (7 x n, see SteadyKernel): y (2 x n),
     outputs h (6 x n), feasible mask, reason strings, and the derivatives at y (G_y, h_y and,
     for the parameter entries ``sensitivity``, G_p)."""
-    index = tuple(sensitivity) if sensitivity else None
+    index = tuple(sensitivity)  # every other entry of p is folded in as a number
     kernel = _kernel(model, p, index)
-    arg = p if index is None else p[list(index)]
+    arg = p[list(index)]
     n = env.shape[1]
     theta, drive, m0_given, rho, pressure, temperature, use_drive = env
     fn, out = kernel.map("newton", n), kernel.map("outputs", n)
@@ -203,7 +203,7 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
     G, G_y = (np.array(v) for v in fn(y, env, arg))
     h, h_y = (np.array(v) for v in out(y, env, arg))
     k = len(sensitivity)
-    G_p = np.array(kernel.map("sensitivity", n)(y, env, arg)) if k else np.zeros((2, 0))
+    G_p = np.array(kernel.map("sensitivity", n)(y, env, arg)) if k else np.zeros((2, n * 0))
     norm = np.abs(G).max(axis=0)
     a_max = model.value("max_angle_of_attack", p)
     converged = active & (norm <= 1e3 * NEWTON_TOL) & np.isfinite(norm)
@@ -212,6 +212,7 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
     bad_branch = converged & (~heavy_ok | (np.abs(y[1]) > a_max) | (y[0] <= 0))
     reason[bad_branch] = "the solution left the small-angle branch (beyond max_angle_of_attack)"
     feasible = converged & ~bad_branch
+    y = np.where(feasible, y, np.nan)  # a warm start only where a steady glide was found
     derivatives = {"G_y": G_y.reshape(2, n, 2).transpose(1, 0, 2), "G_p": G_p.reshape(2, n, k).transpose(1, 0, 2),
                    "h_y": h_y.reshape(6, n, 2).transpose(1, 0, 2)}
     return y, h, feasible, reason, derivatives
