@@ -35,6 +35,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 BASELINE_NAMES = frozenset({
     "scipy-fsolve", "scipy-fsolve-warm", "python-control-find_operating_point", "python-control-linearize",
     "solve_ivp-LSODA-steady-state", "solve_ivp-LSODA", "solve_ivp-RK45", "finite-differences", "scipy-care",
+    "gliderflight",
 })
 # a first call longer than this [s] is timed one call per sample without a calibration call
 CALIBRATION_LIMIT = 0.5

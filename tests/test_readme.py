@@ -12,6 +12,7 @@ import pytest
 from glider_casadi.cli import main
 
 README = (Path(__file__).parents[1] / "README.md").read_text()
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "slocum-baltic-2016" / "slocum_flight.csv"
 
 
 def _cli_examples() -> list[list[str]]:
@@ -44,6 +45,10 @@ SWEEP_COMMANDS = ("sweep", "plot-sweep")
 def test_readme_cli_example_runs(args, tmp_path, capsys):
     if args[0] in ("reproduce-paper", "design-study"):
         args = [args[0], "--out", str(tmp_path), "--quick"]
+    if args[0] == "calibrate-study":
+        if not DATA.exists():
+            pytest.skip(f"the shared flight record is absent ({DATA})")
+        args = [args[0], "--data", str(DATA), "--out", str(tmp_path), "--quick"]
     assert main(args) == 0, capsys.readouterr().err
 
 
@@ -87,3 +92,14 @@ def test_readme_interfaces_example_runs(tmp_path, monkeypatch):
     exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
     assert namespace["best"].max_deviation <= 5e-3
     assert (tmp_path / "build" / "c" / "glider.h").exists()
+
+
+def test_readme_calibration_example_runs(monkeypatch):
+    if not DATA.exists():
+        pytest.skip(f"the shared flight record is absent ({DATA})")
+    monkeypatch.chdir(Path(__file__).parents[1])  # the example's data path is relative to the project
+    block = next(b for b in re.findall(r"```python\n(.*?)```", README, re.S) if "gc.calibrate(" in b)
+    namespace: dict = {"gc": __import__("glider_casadi")}
+    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
+    assert namespace["fit"].rms["vertical_speed"] <= 0.03924
+    assert int(namespace["glides"].feasible.sum()) > 6280
