@@ -12,7 +12,7 @@ import pytest
 from glider_casadi.dynamics import build_model
 from glider_casadi.vehicles import load_vehicle
 
-PRESETS = ("slocum-like", "utp-rectangular", "utp-tapered")
+PRESETS = ("slocum-gliderflight", "slocum-like", "utp-rectangular", "utp-tapered")
 GEOMETRY_PRESETS = ("utp-rectangular", "utp-tapered")
 
 

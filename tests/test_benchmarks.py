@@ -16,6 +16,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 BASELINE_NAMES = {
     "scipy-fsolve", "scipy-fsolve-warm", "python-control-find_operating_point", "python-control-linearize",
     "solve_ivp-LSODA-steady-state", "solve_ivp-LSODA", "solve_ivp-RK45", "finite-differences", "scipy-care",
+    "gliderflight",  # issue 13: calibration (skipped without gliderflight or the shared record)
 }
 MACHINE_KEYS = {"platform", "cpu_count", "python", "casadi", "numpy", "scipy", "blas_threads"}
 ROW_KEYS = {"name", "unit", "project", "baseline_name", "baseline", "ratio"}
@@ -51,7 +52,8 @@ def test_quick_benchmarks_write_valid_json(tmp_path):
         assert math.isclose(row["ratio"], row["baseline"] / row["project"], rel_tol=1e-12), row
         assert ACCURACY_KEYS <= set(row["accuracy"]), row
         assert row["accuracy"]["baseline_reached"] in (True, False, None), row
-    assert {r["baseline_name"] for r in rows} == BASELINE_NAMES | {None}
+    optional = set() if _gliderflight_case_runs() else {"gliderflight"}
+    assert {r["baseline_name"] for r in rows} == (BASELINE_NAMES - optional) | {None}
 
 
 def test_import_leaves_heavy_optional_modules_unloaded():
@@ -63,3 +65,13 @@ def test_import_leaves_heavy_optional_modules_unloaded():
             "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == "[]"
+
+
+def _gliderflight_case_runs() -> bool:
+    from studies.calibrate_slocum import DEFAULT_DATA
+
+    try:
+        import gliderflight  # noqa: F401
+    except ImportError:
+        return False
+    return DEFAULT_DATA.exists()

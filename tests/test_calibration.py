@@ -218,3 +218,28 @@ def test_calibrate_study_cli(tmp_path, capsys):
     assert main(["calibrate-study", "--data", str(DATA), "--out", str(tmp_path / "cal"), "--quick"]) == 0
     assert "RMS vertical speed 0.0392" in capsys.readouterr().out
     assert math.isfinite(json.loads((tmp_path / "cal" / "results.json").read_text())["glider_casadi"]["rms_m_s"])
+
+
+def test_trims_take_the_engine_volume_at_any_density(slocum, presets):
+    """The same pumped volume is a different net buoyancy, and so a different glide and spiral,
+    in denser water (hand formula for m0; the trim equals the one given that m0)."""
+    from glider_casadi.vehicle import Buoyancy
+
+    glides = []
+    for rho in (1004.0, 1006.0):
+        p = slocum.p.copy()
+        p[slocum.param_index("water_density")] = rho
+        glide = gc.solve_steady_glide(slocum, pitch=math.radians(-25), buoyancy_drive=-200.0, pressure=2e5,
+                                      moment_balance=False, p=p)
+        m0 = 70.0 - rho * (70 / 1004 * (1 - 5e-10 * 2e5) - 200e-6)
+        assert glide.control("net_buoyancy") == pytest.approx(m0, rel=1e-12)
+        same = gc.solve_steady_glide(slocum, pitch=math.radians(-25), net_buoyancy=m0, moment_balance=False, p=p)
+        assert glide.speed == pytest.approx(same.speed, rel=1e-10)
+        glides.append(glide)
+    assert glides[1].speed < glides[0].speed  # lighter in denser water: slower
+    rolling = gc.build_model(dataclasses.replace(presets["slocum-like"], buoyancy=Buoyancy(hull_volume=0.049 / 1.025)))
+    spiral = gc.solve_steady_spiral(rolling, buoyancy_drive=-100.0, roll_mass_angle=math.radians(20))
+    m0 = float(gc.net_buoyancy(rolling, -100.0))
+    assert spiral.control("net_buoyancy") == pytest.approx(m0, rel=1e-12) and spiral.turn_radius > 0
+    with pytest.raises(gc.errors.TrimInfeasibleError, match="not both"):
+        gc.solve_steady_glide(slocum, pitch=-0.4, net_buoyancy=0.1, buoyancy_drive=-100.0, moment_balance=False)

@@ -10,7 +10,7 @@ import pytest
 
 from glider_casadi import cli
 
-PRESETS = ("slocum-like", "utp-rectangular", "utp-tapered")
+from conftest import PRESETS  # noqa: E402
 
 
 def _run(argv):

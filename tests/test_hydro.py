@@ -590,8 +590,10 @@ def test_derived_coefficients_report(presets, preset_name):
         assert set(out["surfaces"]) == {"wing", "horizontal_tail", "vertical_tail"}
         assert out["hull"]["lamb_k1"] == pytest.approx(0.09059, rel=1e-4)
         assert out["surfaces"]["wing"]["lift_slope_per_rad"] > 0
-    else:
+    elif preset_name == "slocum-like":
         assert out["k_coefficients"]["K_L"] == 132.5
+    else:  # dimensionless form: K_L = 1/2 rho S C_L
+        assert out["k_coefficients"]["K_L"] == pytest.approx(0.5 * 1004.0 * 0.1 * 7.5343, rel=1e-14)
 
 
 def test_carry_over_follows_the_local_hull_diameter(presets):

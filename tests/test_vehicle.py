@@ -19,7 +19,7 @@ from glider_casadi.vehicle_checks import vehicle_warnings
 from glider_casadi.vehicles import (dumps_vehicle, load_vehicle, loads_vehicle, preset_names, save_vehicle,
                                     vehicle_from_dict, vehicle_to_dict)
 
-PRESETS = ("slocum-like", "utp-rectangular", "utp-tapered")
+from conftest import PRESETS  # noqa: E402
 
 
 def _set(data: dict, path: tuple, value) -> dict:
@@ -49,7 +49,7 @@ def test_preset_names():
 def test_presets_load(presets, preset_name):
     vehicle = presets[preset_name]
     assert vehicle.name == preset_name
-    assert vehicle.hydro_kind == ("k-coefficients" if preset_name == "slocum-like" else "geometry")
+    assert vehicle.hydro_kind == ("k-coefficients" if preset_name.startswith("slocum") else "geometry")
     assert vehicle.source("mass.movable.mass") != ""  # every preset records provenance
 
 

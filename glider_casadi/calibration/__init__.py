@@ -2,7 +2,8 @@
 
 from glider_casadi.calibration.data import load_flight_data, vertical_speed_from_pressure
 from glider_casadi.calibration.fit import CalibrationResult, calibrate
-from glider_casadi.calibration.steady import net_buoyancy, steady_glides
+from glider_casadi.buoyancy import net_buoyancy
+from glider_casadi.calibration.steady import steady_glides
 
 __all__ = ["CalibrationResult", "calibrate", "load_flight_data", "net_buoyancy", "steady_glides",
            "vertical_speed_from_pressure"]

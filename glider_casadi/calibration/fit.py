@@ -248,7 +248,9 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
                                  buoyancy_drive=kw_all["buoyancy_drive"], density=kw_all["density"],
                                  pressure=0.0 if kw_all["pressure"] is None else kw_all["pressure"],
                                  temperature=kw_all["temperature"], p=state["p"])
-    _, h_all, feasible_all, reason_all, _ = solve_samples(model, env_all, state["p"])
+    y_start = np.full((2, every.size), np.nan)
+    y_start[:, np.searchsorted(every, sel)] = state["y"]  # warm where the fit has solved
+    _, h_all, feasible_all, reason_all, _ = solve_samples(model, env_all, state["p"], y_start)
     full_used = np.zeros(n, bool)
     full_used[sel[f]] = True
     coords = {"time": _series(data, "time")} if _series(data, "time") is not None else {"sample": np.arange(n)}

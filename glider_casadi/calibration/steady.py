@@ -16,36 +16,15 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from glider_casadi.buoyancy import net_buoyancy_expression
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import CalibrationError, ModelError
+from glider_casadi.errors import CalibrationError
 from glider_casadi.trim.point import steady_state
 from glider_casadi.vehicle import with_parameters
 
 NEWTON_TOL = 1e-10  # on the residual scaled by the net buoyancy's weight
 MAX_NEWTON = 15
 TABLE_POINTS = 721
-
-
-def net_buoyancy_expression(vehicle, drive_cc, density, pressure, temperature):
-    """Net buoyancy m0 [kg] (heavy positive) of a vehicle with a ``[buoyancy]`` model:
-    m - rho (V_h (1 - eps P + a_T (T - T_ref)) + V_bp), V_bp = drive_cc 1e-6 m^3 (numbers or CasADi)."""
-    b = vehicle.buoyancy
-    volume = b.hull_volume * (1 - b.compressibility * pressure
-                              + b.thermal_expansion * (temperature - b.reference_temperature)) + drive_cc * 1e-6
-    return vehicle.mass.neutral_mass - density * volume
-
-
-def net_buoyancy(model: GliderModel, buoyancy_drive, density, pressure=0.0, temperature=None, p=None) -> np.ndarray:
-    """Net buoyancy [kg] from the buoyancy engine's volume [cm^3], the water density [kg/m^3],
-    gauge pressure [Pa] and temperature [deg C] (default the model's reference), by the vehicle's
-    ``[buoyancy]`` model."""
-    vehicle = model.vehicle_at(p)
-    if vehicle.buoyancy is None:
-        raise ModelError(f"vehicle '{vehicle.name}' has no [buoyancy] model (hull volume, compressibility); "
-                         "give net_buoyancy in kg instead")
-    temperature = vehicle.buoyancy.reference_temperature if temperature is None else temperature
-    return np.asarray(net_buoyancy_expression(vehicle, np.asarray(buoyancy_drive, float), np.asarray(density, float),
-                                              np.asarray(pressure, float), np.asarray(temperature, float)))
 
 
 @dataclass(frozen=True)
@@ -59,6 +38,7 @@ class SteadyKernel:
     newton: ca.Function
     outputs: ca.Function
     force_table: ca.Function
+    m0: ca.Function
     G: ca.SX
     y: ca.SX
     env: ca.SX
@@ -128,7 +108,7 @@ def _kernel(model: GliderModel, p: np.ndarray, index: tuple[int, ...] | None) ->
     a = ca.SX.sym("alpha")
     tau, coriolis, _, _ = base.terms(steady_state(1.0, a, 0.0, 0.0, 0.0, 0.0), ca.DM(model.input_vector()), p_full)
     table = ca.Function("force_table", [a, p_arg], [ca.vertcat(tau[0] + coriolis[0], tau[2] + coriolis[2])])
-    kernel = SteadyKernel(newton, outputs, table, G, y, env, p_arg, {})
+    kernel = SteadyKernel(newton, outputs, table, ca.Function("net_buoyancy", [env, p_arg], [m0]), G, y, env, p_arg, {})
     cache[key] = kernel
     return kernel
 
@@ -180,17 +160,17 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
     n = env.shape[1]
     theta, drive, m0_given, rho, pressure, temperature, use_drive = env
     fn, out = kernel.map("newton", n), kernel.map("outputs", n)
-    m0 = np.array(out(np.vstack([np.ones(n), np.zeros(n)]), env, arg)[0])[5]
+    m0 = np.array(kernel.map("m0", n)(env, arg)).ravel()
     start, reason = _branch_start(model, kernel, theta, m0, rho, p, arg)
     y = start if y0 is None else np.where(np.isfinite(y0).all(axis=0) & (reason == ""), y0, start)
     active = reason == ""
     y[:, ~active] = 1.0  # placeholders, never reported
-    for _ in range(MAX_NEWTON):
+    for iteration in range(MAX_NEWTON + 1):
         G, G_y = (np.array(v) for v in fn(y, env, arg))
         G_y = G_y.reshape(2, n, 2).transpose(1, 0, 2)  # n x 2 x 2
         norm = np.abs(G).max(axis=0)
         todo = active & (norm > NEWTON_TOL)
-        if not todo.any():
+        if not todo.any() or iteration == MAX_NEWTON:
             break
         step = np.zeros((2, n))
         try:
@@ -200,11 +180,9 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
             raise CalibrationError(f"singular steady-flight Jacobian at {int((det == 0).sum())} samples") from None
         y[:, todo] += step[:, todo]
         y[0] = np.where(todo, np.maximum(y[0], 1e-3), y[0])
-    G, G_y = (np.array(v) for v in fn(y, env, arg))
     h, h_y = (np.array(v) for v in out(y, env, arg))
     k = len(sensitivity)
     G_p = np.array(kernel.map("sensitivity", n)(y, env, arg)) if k else np.zeros((2, n * 0))
-    norm = np.abs(G).max(axis=0)
     a_max = model.value("max_angle_of_attack", p)
     converged = active & (norm <= 1e3 * NEWTON_TOL) & np.isfinite(norm)
     reason[active & ~converged] = "Newton did not converge on the small-angle branch"
@@ -213,7 +191,7 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
     reason[bad_branch] = "the solution left the small-angle branch (beyond max_angle_of_attack)"
     feasible = converged & ~bad_branch
     y = np.where(feasible, y, np.nan)  # a warm start only where a steady glide was found
-    derivatives = {"G_y": G_y.reshape(2, n, 2).transpose(1, 0, 2), "G_p": G_p.reshape(2, n, k).transpose(1, 0, 2),
+    derivatives = {"G_y": G_y, "G_p": G_p.reshape(2, n, k).transpose(1, 0, 2),
                    "h_y": h_y.reshape(6, n, 2).transpose(1, 0, 2)}
     return y, h, feasible, reason, derivatives
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
@@ -331,6 +332,9 @@ def solve_steady_glide(
     p: np.ndarray | None = None,
     warm_start: TrimPoint | None = None,
     moment_balance: bool = True,
+    buoyancy_drive: float | None = None,
+    pressure: float = 0.0,
+    temperature: float | None = None,
 ) -> TrimPoint:
     """Wings-level steady glide of the full 6-DOF model (physics.md §6).
 
@@ -351,6 +355,9 @@ def solve_steady_glide(
     and no targets; returns the glide they produce.
     ``p``: parameter vector of another vehicle with the model's structure (sweeps);
     ``warm_start``: a nearby glide used as the initial guess instead of the polar.
+    ``buoyancy_drive`` [cm^3] instead of ``net_buoyancy``: the engine's volume, turned into net
+    buoyancy by the vehicle's ``[buoyancy]`` model at the density of ``p``, gauge ``pressure``
+    [Pa] and ``temperature`` [deg C] (so the glide changes with the water density).
 
     Raises
     ------
@@ -363,6 +370,10 @@ def solve_steady_glide(
     t0 = time.perf_counter()
     model = _as_model(vehicle_or_model)
     p = _parameters(model, p)
+    try:
+        net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
+    except ModelError as exc:
+        raise TrimInfeasibleError(str(exc)) from None
     classic = pitch is None and moment_balance and ((flight_path_angle is None) == (speed is None))
     if not classic:
         given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,

@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
@@ -64,6 +65,9 @@ def solve_steady_spiral(
     free: tuple[str, ...] | None = None,
     p: np.ndarray | None = None,
     warm_start: TrimPoint | None = None,
+    buoyancy_drive: float | None = None,
+    pressure: float = 0.0,
+    temperature: float | None = None,
 ) -> TrimPoint:
     """Steady spiral (helix about the vertical) of the full 6-DOF model (physics.md §7).
 
@@ -76,6 +80,8 @@ def solve_steady_spiral(
     net buoyancy is held (given, or that of the glide at the same angle and the reference
     speed), or freed too when ``speed`` is given. The trivial Omega = 0 glide is excluded by
     the radius constraint. ``warm_start``: a nearby forward spiral to continue from.
+    ``buoyancy_drive`` [cm^3] instead of ``net_buoyancy``: through the ``[buoyancy]`` model at the
+    density of ``p``, gauge ``pressure`` [Pa] and ``temperature`` [deg C].
     General targets: any other consistent set of {``flight_path_angle``, ``speed``,
     ``bank_angle`` (roll angle phi [rad], positive starboard-down), ``yaw_rate``} and the
     controls, e.g. a flight-path angle and a roll-mass angle with the ballast free (the free
@@ -85,6 +91,10 @@ def solve_steady_spiral(
     t0 = time.perf_counter()
     model = _as_model(vehicle_or_model)
     p = _parameters(model, p)
+    try:
+        net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
+    except ModelError as exc:
+        raise TrimInfeasibleError(str(exc)) from None
     given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
                                      "roll_mass_angle": roll_mass_angle, "rudder": rudder,
                                      "elevator": elevator}, p)
