@@ -7,7 +7,6 @@ gliderflight (``benchmark`` extra) or the record (../shared/data) is absent.
 
 from __future__ import annotations
 
-import numpy as np
 
 import glider_casadi as gc
 from benchmarks.harness import Accuracy, Candidate, Settings, case, compare

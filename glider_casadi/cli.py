@@ -278,12 +278,14 @@ def _cmd_design_study(args) -> int:
 def _cmd_calibrate_study(args) -> int:
     from pathlib import Path
 
+    from studies.calibrate_slocum import DEFAULT_DATA
     from studies.calibrate_slocum import main as calibrate_study
 
-    if not Path(args.data).exists():
-        raise CalibrationError(f"the flight record {args.data!r} does not exist (the shared Slocum record is "
-                               "../shared/data/slocum-baltic-2016/slocum_flight.csv)")
-    results = calibrate_study(args.data, args.out, quick=args.quick)
+    data = DEFAULT_DATA if args.data is None else Path(args.data)
+    if not data.exists():
+        raise CalibrationError(f"the flight record {str(data)!r} does not exist (the shared Slocum record is "
+                               "../shared/data/slocum-baltic-2016/slocum_flight.csv beside the project)")
+    results = calibrate_study(args.out, quick=args.quick, data=data)
     ours = results["glider_casadi"]
     print(f"C_d0 = {ours['C_d0']:.5f}, m_g = {ours['m_g_kg']:.4f} kg, RMS vertical speed {ours['rms_m_s']:.5f} m/s "
           f"on {ours['samples']} samples, {ours['time_s']:.2f} s; wrote {args.out}/report.md")
@@ -540,8 +542,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="reduced study for a smoke test")
     p.set_defaults(func=_cmd_design_study)
     p = sub.add_parser("calibrate-study", help="calibrate the Slocum steady-flight model on a flight record")
-    p.add_argument("--data", default="../shared/data/slocum-baltic-2016/slocum_flight.csv",
-                   help="flight record, CSV with <series>_<unit> columns or NetCDF (default the shared Slocum record)")
+    p.add_argument("--data", default=None,
+                   help="flight record, CSV with <series>_<unit> columns or NetCDF (default the shared Slocum "
+                        "record, ../shared/data/slocum-baltic-2016/slocum_flight.csv beside the project)")
     p.add_argument("--out", default="results/calibrate_slocum", help="output folder (default results/calibrate_slocum)")
     p.add_argument("--quick", action="store_true", help="skip running gliderflight beside it")
     p.set_defaults(func=_cmd_calibrate_study)

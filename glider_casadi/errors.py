@@ -78,3 +78,7 @@ class CalibrationError(GliderError, ValueError):
 class IdentifiabilityWarning(UserWarning):
     """A calibrated parameter is not identifiable from the data (singular or near-singular
     information matrix, correlation near +-1); its value and covariance are not to be trusted."""
+
+
+class CalibrationWarning(UserWarning):
+    """A calibration result holds with a caveat (e.g. many masked samples without a steady glide)."""

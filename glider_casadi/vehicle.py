@@ -372,7 +372,9 @@ class FlightCoefficients:
     """Dimensionless coefficients beside the K form (``[coefficients]`` with a reference_area):
     K = 1/2 rho S C for the forces (C_D0, C_D per rad^2, C_L0, C_L and C_beta per rad), 1/2 rho S l C
     for the moments (C_M0, C_M, C_MR, C_MY per rad) and for the rate terms (C_q, C_p, C_r [s]),
-    so every force scales with the water density ``rho`` of the parameter vector.
+    so every force scales with the water density ``rho`` of the parameter vector. The rate terms
+    keep the K form's V^2 q (damping moment 1/2 rho S l C_q q V^2), not the aeronautical
+    C_mq q l / (2 V): they match that form only at one speed.
     reference_area S [m^2], reference_length l [m]; added_mass and munk_in_coefficients as in
     :class:`KCoefficients`.
     """

@@ -5,7 +5,7 @@ between 10 and 35 dbar, with the ``slocum-gliderflight`` preset, exactly as glid
 documented example does (same model, same vertical-speed filter, same mask), and runs
 gliderflight itself beside it when it is installed (the ``benchmark`` extra).
 
-Run ``main(data_path, out_dir, quick)``; writes ``results.json``, ``results.nc`` (per-sample
+Run ``main(out_dir, quick, data=PATH)``; writes ``results.json``, ``results.nc`` (per-sample
 series on the record's time axis), ``report.md`` and three figures.
 """
 
@@ -158,8 +158,8 @@ def write_report(results: dict[str, Any], out: Path) -> None:
     (out / "report.md").write_text("\n".join(lines) + "\n")
 
 
-def main(data_path=DEFAULT_DATA, out_dir: str | Path = "results/calibrate_slocum", quick: bool = False):
-    data_path = Path(data_path)
+def main(out_dir: str | Path = "results/calibrate_slocum", quick: bool = False, data=DEFAULT_DATA):
+    data_path = Path(data)
     if not data_path.exists():
         print(f"skipped: the flight record {data_path} is not there (it lives in ../shared/data; pass --data PATH)",
               file=sys.stderr)
@@ -185,6 +185,6 @@ if __name__ == "__main__":  # pragma: no cover
     parser.add_argument("--quick", action="store_true", help="skip running gliderflight")
     args = parser.parse_args()
     try:
-        main(args.data, args.out, args.quick)
+        main(args.out, args.quick, data=args.data)
     except CalibrationError as exc:
         sys.exit(f"calibrate-study: {exc}")

@@ -21,7 +21,7 @@ import numpy as np
 
 from glider_casadi import io, plotting
 from glider_casadi.dynamics import build_model
-from glider_casadi.errors import ExportError
+from glider_casadi.errors import ControlDesignError, ExportError
 from glider_casadi.interfaces import to_do_mpc
 from glider_casadi.simulate import simulate
 from glider_casadi.trim import solve_steady_glide
@@ -84,6 +84,9 @@ def run_study(quick: bool = False) -> dict[str, Any]:
         tick = time.process_time()
         u = np.array(mpc.make_step(x)).ravel()
         step_s.append(time.process_time() - tick)
+        if not mpc.solver_stats.get("success", False):  # never apply an unconverged MPC step silently
+            raise ControlDesignError(f"do-mpc's NLP failed at t = {len(us) * T_STEP:g} s: "
+                                     f"{mpc.solver_stats.get('return_status')}")
         x = simulate(model, x, T_STEP, u=u, dt=T_STEP, p=start.p).x[-1]  # plant: the nonlinear model
         xs.append(x.copy())
         us.append(u)

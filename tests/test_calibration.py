@@ -133,6 +133,21 @@ def test_calibration_recovers_synthetic_parameters_within_their_covariance(slocu
     assert part.n_samples == 1000 and part.standard_errors["coefficients.C_D0"] > fit.standard_errors["coefficients.C_D0"]
 
 
+def test_a_poor_start_still_finds_the_fit(slocum):
+    """From 1 kg off, half the samples have no steady glide at the start; they count as modelled
+    zero (as in gliderflight), so the fit moves back to where they fly (no silent wrong answer)."""
+    true_p = slocum.p.copy()
+    true_p[slocum.param_index("mass.static_mass")] = 61.05
+    data = _synthetic(slocum, true_p, noise=0.004, n=1500)
+    reference = gc.calibrate(slocum, data, fit=("coefficients.C_D0", "mass.static_mass"), p=true_p)
+    for mass in (60.0, 62.0):
+        start = slocum.p.copy()
+        start[slocum.param_index("mass.static_mass")] = mass
+        fit = gc.calibrate(slocum, data, fit=("coefficients.C_D0", "mass.static_mass"), p=start)
+        assert fit.n_samples == reference.n_samples == data.sizes["time"]
+        assert fit.values == pytest.approx(reference.values, rel=1e-7)
+
+
 def test_unidentifiable_parameters_are_flagged(slocum):
     data = _synthetic(slocum, slocum.p, noise=0.004, n=800)
     with pytest.warns(IdentifiabilityWarning, match="correlated|near-singular"):
@@ -156,6 +171,14 @@ def test_calibration_errors(slocum):
         gc.calibrate(slocum, data, fit=("coefficients.C_D0",), targets=("speed_through_water",))
     with pytest.raises(CalibrationError, match="mask"):
         gc.calibrate(slocum, data, fit=("coefficients.C_D0",), mask=np.ones(3, bool))
+    with pytest.raises(CalibrationError, match="not fitted"):
+        gc.calibrate(slocum, data, fit=("coefficients.C_D0",), bounds={"coefficients.CD0": (0.1, 0.2)})
+    with pytest.raises(CalibrationError, match="lo < hi"):
+        gc.calibrate(slocum, data, fit=("coefficients.C_D0",), bounds={"coefficients.C_D0": (0.2, 0.1)})
+    with pytest.raises(CalibrationError, match="outside its bounds"):
+        gc.calibrate(slocum, data, fit=("coefficients.C_D0",), bounds={"coefficients.C_D0": (0.5, 0.6)})
+    with pytest.raises(CalibrationError, match="time must be"):
+        gc.steady_glides(slocum, pitch=[-0.4, -0.5], net_buoyancy=0.1, time=[0.0])
     with pytest.raises(CalibrationError, match="usable samples"):
         gc.calibrate(slocum, data, fit=("coefficients.C_D0",), mask=np.zeros(data.sizes["time"], bool))
 
@@ -183,7 +206,7 @@ def study(tmp_path_factory):
     from studies import calibrate_slocum
 
     out = tmp_path_factory.mktemp("calibrate")
-    return calibrate_slocum.main(DATA, out), out
+    return calibrate_slocum.main(out, data=DATA), out
 
 
 def test_slocum_study_matches_gliderflight(study):
@@ -241,5 +264,5 @@ def test_trims_take_the_engine_volume_at_any_density(slocum, presets):
     spiral = gc.solve_steady_spiral(rolling, buoyancy_drive=-100.0, roll_mass_angle=math.radians(20))
     m0 = float(gc.net_buoyancy(rolling, -100.0))
     assert spiral.control("net_buoyancy") == pytest.approx(m0, rel=1e-12) and spiral.turn_radius > 0
-    with pytest.raises(gc.errors.TrimInfeasibleError, match="not both"):
+    with pytest.raises(gc.errors.ModelError, match="not both"):
         gc.solve_steady_glide(slocum, pitch=-0.4, net_buoyancy=0.1, buoyancy_drive=-100.0, moment_balance=False)

@@ -81,6 +81,7 @@ def test_symbols_reproduce_f_for_sx_and_mx_models(presets, models, mx_models, bu
 
 def test_symbols_parameter_choice_and_errors(tapered):
     s = tapered.symbols(parameters=("wing.span", "hull.drag_factor"))
+    assert all(s.units[name] == s.units[symbol] for name, symbol in zip(s.state_names, s.fossen_names))
     assert s.p.shape == (2, 1) and s.units.parameter == {"wing.span": "m", "hull.drag_factor": "-"}
     with pytest.raises(ModelError, match="kind"):
         tapered.symbols("DM")

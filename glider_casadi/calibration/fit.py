@@ -5,7 +5,9 @@ The steady glide of every sample (pitch imposed, surge and heave balanced, see
 :mod:`glider_casadi.calibration.steady`) is G(y; q) = 0 with y = (V, alpha); implicit
 differentiation gives dy/dq = -G_y^-1 G_q exactly, and a Levenberg-Marquardt iteration
 on the weighted residuals of the targets (vertical speed, speed through water) uses it.
-The covariance is s^2 (J^T J)^-1 with s^2 the residual variance; a near-singular J^T J (scaled
+The covariance is s^2 (J^T J)^-1 with s^2 the residual variance (independent residuals assumed:
+1 Hz records filtered over two steps are autocorrelated, so these standard errors are lower
+bounds); a near-singular J^T J (scaled
 condition number above ``MAX_CONDITION``), a correlation near +-1 or a parameter the targets do
 not depend on is reported as not identifiable (``IdentifiabilityWarning``), never returned silently.
 """
@@ -23,7 +25,7 @@ import numpy as np
 
 from glider_casadi.calibration.steady import OUTPUTS, sample_environment, solve_samples
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import CalibrationError, GliderError, IdentifiabilityWarning
+from glider_casadi.errors import CalibrationError, CalibrationWarning, GliderError, IdentifiabilityWarning
 
 TARGETS = ("vertical_speed", "speed_through_water")
 MAX_CONDITION = 1e8  # of J^T J with the parameters scaled by their magnitude
@@ -81,6 +83,28 @@ def _series(data, name: str):
     if hasattr(data, "columns"):
         return np.asarray(data[name].to_numpy(), float) if name in data.columns else None
     raise CalibrationError(f"data must be an xarray.Dataset or a pandas.DataFrame, got {type(data).__name__}")
+
+
+def _bounds(bounds, fit, start) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds in ``fit`` order; every key must be fitted, lo < hi, start inside."""
+    bounds = dict(bounds or {})
+    unknown = [k for k in bounds if k not in fit]
+    if unknown:
+        raise CalibrationError(f"bounds name parameters that are not fitted: {unknown} (fit: {list(fit)})")
+    lo = np.full(len(fit), -np.inf)
+    hi = np.full(len(fit), np.inf)
+    for i, name in enumerate(fit):
+        if name in bounds:
+            try:
+                lo[i], hi[i] = (float(v) for v in bounds[name])
+            except (TypeError, ValueError):
+                raise CalibrationError(f"bounds[{name!r}] must be (lo, hi), got {bounds[name]!r}") from None
+            if not lo[i] < hi[i]:
+                raise CalibrationError(f"bounds[{name!r}] must have lo < hi, got {bounds[name]!r}")
+            if not lo[i] <= start[i] <= hi[i]:
+                raise CalibrationError(f"the starting {name} = {start[i]:.6g} is outside its bounds "
+                                       f"{bounds[name]!r}: start inside them (p=...)")
+    return lo, hi
 
 
 def _targets(targets) -> dict[str, float]:
@@ -150,8 +174,7 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     env = sample_environment(model, sel.size, pitch=pitch[sel], net_buoyancy=kwargs["net_buoyancy"],
                              buoyancy_drive=kwargs["buoyancy_drive"], density=kwargs["density"],
                              pressure=kwargs["pressure"], temperature=kwargs["temperature"], p=p0)
-    lo = np.array([(bounds or {}).get(name, (-np.inf, np.inf))[0] for name in fit], float)
-    hi = np.array([(bounds or {}).get(name, (-np.inf, np.inf))[1] for name in fit], float)
+    lo, hi = _bounds(bounds, fit, p0[index])
     target_rows = [OUTPUTS.index(name) for name in weights]
     sqrt_w = np.sqrt(np.array(list(weights.values())))
     meas = np.array([measured[name][sel] for name in weights])
@@ -164,9 +187,13 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
         except GliderError as exc:
             return None, str(exc)
         y, h, feasible, reason, d = solve_samples(model, env, p, y0, tuple(index))
-        r = sqrt_w[:, None] * (h[target_rows] - meas)  # targets x samples
+        # a sample without a steady glide counts as modelled 0 (no steady flight, as gliderflight
+        # does), so losing samples costs and the cost compares across iterates
+        modelled = np.where(feasible, h[target_rows], 0.0)
+        r = sqrt_w[:, None] * (modelled - meas)  # targets x samples
+        J = np.zeros((len(target_rows), env.shape[1], len(index)))
         dy = -np.linalg.solve(d["G_y"][feasible], d["G_p"][feasible])  # m x 2 x k
-        J = np.einsum("mtj,mjk->tmk", d["h_y"][feasible][:, target_rows, :], dy) * sqrt_w[:, None, None]
+        J[:, feasible] = np.einsum("mtj,mjk->tmk", d["h_y"][feasible][:, target_rows, :], dy) * sqrt_w[:, None, None]
         return {"p": p, "y": y, "h": h, "feasible": feasible, "reason": reason, "r": r, "J": J}, ""
 
     q = p0[index].copy()
@@ -179,12 +206,11 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     scale = np.maximum(np.abs(q), 1e-12)
     lam, status, iterations = 1e-6, "maximum iterations", 0
 
-    def cost_on(st, members):
-        return float(np.sum(st["r"][:, members] ** 2))
+    def cost(st):
+        return float(np.sum(st["r"] ** 2))
 
     for iterations in range(1, max_iterations + 1):
-        f = state["feasible"]
-        r = state["r"][:, f].ravel()
+        r = state["r"].ravel()
         J = (state["J"] * scale).reshape(-1, len(fit))
         A, g = J.T @ J, J.T @ r
         accepted = False
@@ -195,28 +221,32 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
                 break  # the step or its predicted gain is negligible: converged
             q_new = np.clip(q + step * scale, lo, hi)
             trial, _ = evaluate(q_new, state["y"])
-            if trial is not None:
-                both = f & trial["feasible"]
-                if cost_on(trial, both) <= cost_on(state, both):
-                    accepted = True
-                    break
+            if trial is not None and cost(trial) <= cost(state):
+                accepted = True
+                break
             lam *= 10.0
         if not accepted:
             status = "converged"
             break
-        previous = cost_on(state, f & trial["feasible"])
+        previous = cost(state)
         q, state, lam = q_new, trial, max(lam / 10.0, 1e-12)
-        if previous - cost_on(state, state["feasible"] & f) <= 1e-14 * previous:
+        if previous - cost(state) <= 1e-14 * previous:
             status = "converged"
             break
-    # statistics at the optimum
+    # statistics at the optimum, over the samples with a steady glide
     f = state["feasible"]
-    J = (state["J"] * scale).reshape(-1, len(fit))
+    J = (state["J"][:, f] * scale).reshape(-1, len(fit))
     r = state["r"][:, f].ravel()
     A = J.T @ J
     dof = max(r.size - len(fit), 1)
     sigma2 = float(r @ r) / dof
     notes = []
+    lost = int((~f).sum())
+    if lost > 0.1 * f.size:
+        common = max(set(state["reason"][~f]), key=list(state["reason"][~f]).count)
+        status += f"; {lost} of {f.size} masked samples have no steady glide at the fit ({common})"
+        warnings.warn(f"calibrate: {lost} of {f.size} masked samples have no steady glide at the fitted values "
+                      f"({common}); the fit describes only the rest", CalibrationWarning, stacklevel=2)
     column = np.sqrt(np.diag(A))
     dead = [fit[i] for i in np.nonzero(column <= 1e-12 * max(column.max(), 1e-300))[0]]
     if dead:
@@ -242,7 +272,9 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     if not identifiable:
         warnings.warn("; ".join(notes), IdentifiabilityWarning, stacklevel=2)
     # per-sample series on the whole record (every finite sample, in the mask or not)
-    every = np.nonzero(finite)[0]
+    density_all = inputs["density"] if inputs["density"] is not None else np.full(n, model.value("water_density", p0))
+    valid = finite & (np.abs(pitch) < math.pi / 2) & (density_all >= 900) & (density_all <= 1100)
+    every = np.nonzero(valid)[0]
     kw_all = {k: (v[every] if v is not None else None) for k, v in inputs.items()}
     env_all = sample_environment(model, every.size, pitch=pitch[every], net_buoyancy=kw_all["net_buoyancy"],
                                  buoyancy_drive=kw_all["buoyancy_drive"], density=kw_all["density"],
@@ -262,7 +294,7 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
         out[name] = (dim, values)
     feasible_full = np.zeros(n, bool)
     feasible_full[every] = feasible_all
-    reason_full = np.full(n, "non-finite data", dtype=object)
+    reason_full = np.where(finite, "pitch or density out of range", "non-finite data").astype(object)
     reason_full[every] = reason_all
     out["feasible"] = (dim, feasible_full)
     out["reason"] = (dim, reason_full)

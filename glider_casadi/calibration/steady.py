@@ -19,6 +19,7 @@ import numpy as np
 from glider_casadi.buoyancy import net_buoyancy_expression
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import CalibrationError
+from glider_casadi.interfaces.symbols import sx_model
 from glider_casadi.trim.point import steady_state
 from glider_casadi.vehicle import with_parameters
 
@@ -73,8 +74,7 @@ def _kernel(model: GliderModel, p: np.ndarray, index: tuple[int, ...] | None) ->
         return cache[key]
     if len(cache) > 8:
         cache.clear()
-    base = model if model.symbolic == "SX" else model.cache.setdefault(
-        "sx_twin", GliderModel(model.vehicle, symbolic="SX", viscous=model.viscous))
+    base = sx_model(model)
     y, env = ca.SX.sym("y", 2), ca.SX.sym("env", 7)
     if index is None:
         p_arg = p_full = ca.SX.sym("p", len(model.param_names))
@@ -127,7 +127,8 @@ def _branch_start(model: GliderModel, kernel: SteadyKernel, theta, m0, rho, p, a
     for heavy, pitch_of in ((True, pitch_dive), (False, pitch_climb)):
         side = slice(zero, None) if heavy else slice(zero, None, -1)
         a_side, t_side = alphas[side], np.unwrap(pitch_of[side])
-        # the small-angle branch: from alpha = 0 to where the pitch turns (best lift/drag)
+        # the small-angle branch: from alpha = 0 to where the pitch turns (d gamma / d alpha = -1,
+        # a little beyond the best lift/drag)
         turn = int(np.argmax(t_side)) if heavy else int(np.argmin(t_side))
         a_branch, t_branch = a_side[:turn + 1], t_side[:turn + 1]
         limit = t_branch[-1]
@@ -135,13 +136,13 @@ def _branch_start(model: GliderModel, kernel: SteadyKernel, theta, m0, rho, p, a
         if heavy:
             ok = sel & (theta <= limit)
             alpha0[ok] = np.interp(theta[ok], t_branch, a_branch)
-            reason[sel & ~ok] = (f"pitch shallower than the steepest-allowed {math.degrees(limit):.3g} deg for a "
-                                 "heavy glider (beyond the best lift/drag or max_angle_of_attack)")
+            reason[sel & ~ok] = (f"pitch shallower than {math.degrees(limit):.3g} deg, the shallowest steady pitch "
+                                 "of a heavy glider within max_angle_of_attack")
         else:
             ok = sel & (theta >= limit)
             alpha0[ok] = np.interp(-theta[ok], -t_branch, a_branch)
-            reason[sel & ~ok] = (f"pitch shallower than {math.degrees(limit):.3g} deg for a light glider "
-                                 "(beyond the best lift/drag or max_angle_of_attack)")
+            reason[sel & ~ok] = (f"pitch shallower than {math.degrees(limit):.3g} deg, the shallowest steady pitch "
+                                 "of a light glider within max_angle_of_attack")
     reason[m0 == 0] = "zero net buoyancy: no steady glide"
     force = np.hypot(np.interp(alpha0, alphas, fx), np.interp(alpha0, alphas, fz))
     rho_ref = model.value("water_density", p)
@@ -173,11 +174,12 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
         if not todo.any() or iteration == MAX_NEWTON:
             break
         step = np.zeros((2, n))
-        try:
-            step[:, todo] = np.linalg.solve(G_y[todo], -G[:, todo].T[..., None])[..., 0].T
-        except np.linalg.LinAlgError:
-            det = np.abs(np.linalg.det(G_y[todo]))
-            raise CalibrationError(f"singular steady-flight Jacobian at {int((det == 0).sum())} samples") from None
+        singular = todo & ~(np.abs(np.linalg.det(G_y)) > 1e-300)
+        if singular.any():  # flagged one by one, the others go on
+            reason[singular] = "singular steady-flight Jacobian"
+            active &= ~singular
+            todo &= ~singular
+        step[:, todo] = np.linalg.solve(G_y[todo], -G[:, todo].T[..., None])[..., 0].T
         y[:, todo] += step[:, todo]
         y[0] = np.where(todo, np.maximum(y[0], 1e-3), y[0])
     h, h_y = (np.array(v) for v in out(y, env, arg))
@@ -188,7 +190,8 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
     reason[active & ~converged] = "Newton did not converge on the small-angle branch"
     heavy_ok = (m0 > 0) & (y[1] >= 0) | (m0 < 0) & (y[1] <= 0)
     bad_branch = converged & (~heavy_ok | (np.abs(y[1]) > a_max) | (y[0] <= 0))
-    reason[bad_branch] = "the solution left the small-angle branch (beyond max_angle_of_attack)"
+    reason[bad_branch] = ("the solution left the small-angle branch (angle of attack of the wrong sign or "
+                          "beyond max_angle_of_attack)")
     feasible = converged & ~bad_branch
     y = np.where(feasible, y, np.nan)  # a warm start only where a steady glide was found
     derivatives = {"G_y": G_y, "G_p": G_p.reshape(2, n, k).transpose(1, 0, 2),
@@ -247,6 +250,8 @@ def steady_glides(model: GliderModel, *, pitch, net_buoyancy=None, buoyancy_driv
     env = sample_environment(model, n, pitch=pitch_arr, net_buoyancy=net_buoyancy, buoyancy_drive=buoyancy_drive,
                              density=density, pressure=pressure, temperature=temperature, p=p)
     y, h, feasible, reason, _ = solve_samples(model, env, p)
+    if time is not None and np.shape(time) != (n,):
+        raise CalibrationError(f"time must be a series of the {n} samples, got shape {np.shape(time)}")
     dim = "time" if time is not None else "sample"
     coords = {dim: np.asarray(time, float)} if time is not None else {dim: np.arange(n)}
     data = {}

@@ -11,7 +11,8 @@ re-simulation is exact up to the integrator's tolerance; actuator rate limits bo
 between intervals, |u_{k+1} - u_k| <= rate h (also from the start trim's input). The state at
 the collocation points satisfies ``model.f_impl`` (x, xdot, u, p) = 0 with xdot the derivative
 of the interval's Lagrange polynomial. Bounds: the vehicle's actuator ranges (from ``p``),
-``model.state_bounds()`` and |angle of attack| <= max_angle_of_attack along the path.
+``model.state_bounds()``, |angle of attack| <= max_angle_of_attack along the path, and the
+surface (depth >= 0 with the start at ``start_depth``).
 """
 
 from __future__ import annotations
@@ -34,9 +35,9 @@ OBJECTIVES = ("time", "energy")
 STATE_SCALE = np.array([10.0, 10.0, 10.0, 0.5, 0.5, 0.5, 0.3, 0.05, 0.05, 0.05, 0.05, 0.05])
 # steady variables that the end trim fixes (position and heading are free at the end)
 END_STATES = (3, 4, 6, 7, 8, 9, 10, 11)
-SMOOTHING = 1e-1
+SMOOTHING = 1e-1  # weight of the input-step penalty against the scaled objective
 ELEMENT_S = 1.0  # [s] default collocation element length
-MAX_SUBSTEPS = 16  # weight of the input-step penalty against the scaled objective
+MAX_SUBSTEPS = 16
 
 
 @dataclass(frozen=True)
@@ -317,6 +318,7 @@ class _Collocation:
         lbx, ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
         X_lo = np.tile((x_lo / STATE_SCALE)[:, None], (1, M + 1))
         X_hi = np.tile((x_hi / STATE_SCALE)[:, None], (1, M + 1))
+        X_lo[2, 1:] = -depth0 / STATE_SCALE[2]  # never above the surface
         X_lo[:, 0] = X_hi[:, 0] = start.x / STATE_SCALE
         steady = list(END_STATES)
         X_lo[steady, -1] = X_hi[steady, -1] = end.x[steady] / STATE_SCALE[steady]

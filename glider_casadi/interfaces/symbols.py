@@ -117,7 +117,8 @@ def model_symbols(model: GliderModel, kind: str = "SX", parameters: str | tuple[
     acc = base.M_acc(x, u, p_full)
     y = base.outputs(x, u, p_full)
     units = model.units
-    units = ModelUnits(units.state, units.input, units.output, {n: units.parameter[n] for n in names})
+    state_units = {**units.state, **{label: units.state[s] for label, s in zip(model.state_labels, STATE_NAMES)}}
+    units = ModelUnits(state_units, units.input, units.output, {n: units.parameter[n] for n in names})
     return ModelSymbols(x, xdot, u, psym, p_full, f, f_impl, force, acc, y, tuple(model.state_labels),
                         STATE_NAMES, tuple(model.input_names), names, tuple(model.output_names), units, kind)
 

@@ -91,10 +91,7 @@ def solve_steady_spiral(
     t0 = time.perf_counter()
     model = _as_model(vehicle_or_model)
     p = _parameters(model, p)
-    try:
-        net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
-    except ModelError as exc:
-        raise TrimInfeasibleError(str(exc)) from None
+    net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
     given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
                                      "roll_mass_angle": roll_mass_angle, "rudder": rudder,
                                      "elevator": elevator}, p)
