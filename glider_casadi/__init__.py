@@ -4,10 +4,7 @@ from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.design import (DesignResult, GlideDesign, Metric, metric_names, open_sweep, optimize_design,
                                   optimize_glide_design, pareto, register_metric, sweep)
-from glider_casadi.calibration import (CalibrationResult, calibrate, load_flight_data, net_buoyancy, steady_glides,
-                                      vertical_speed_from_pressure)
-from glider_casadi.interfaces import (AcadosModelFields, CExport, ManoeuvreResult, ModelSymbols, export_c,
-                                     nlsys_operating_point, optimal_manoeuvre, to_acados_model, to_do_mpc, to_nlsys)
+from glider_casadi.buoyancy import net_buoyancy
 from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, simulate
 from glider_casadi.stability import (LqrDesign, bryson_weights, design_lqr, modes, paper_weights,
                                      stability_margins)
@@ -27,3 +24,23 @@ __all__ = [
     "solve_steady_glide", "solve_steady_spiral", "stability_margins",
 ]
 __version__ = "0.1.0"
+
+# loaded on first use (they add about 40 ms to the import)
+_LAZY = {
+    **{name: "glider_casadi.calibration" for name in (
+        "CalibrationResult", "calibrate", "load_flight_data", "steady_glides", "vertical_speed_from_pressure")},
+    **{name: "glider_casadi.interfaces" for name in (
+        "AcadosModelFields", "CExport", "ManoeuvreResult", "ModelSymbols", "export_c", "nlsys_operating_point",
+        "optimal_manoeuvre", "to_acados_model", "to_do_mpc", "to_nlsys")},
+}
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'glider_casadi' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
