@@ -115,8 +115,8 @@ def optimal_manoeuvre(model: GliderModel, start: TrimPoint, end: TrimPoint, *, o
     buoyancy pump's hydraulic work over a fixed ``duration`` [s] (default: twice the minimum
     time, solved first), with the start at ``start_depth`` [m]. ``rate_limits`` {input: SI/s}
     add to or override the vehicle file's. ``inputs``: the actuators the optimiser moves
-    (default: those whose start and end settings differ); the others stay at their (common)
-    setting. N intervals of held inputs, each of ``substeps`` Radau collocation elements of
+    (default: those whose start and end settings differ, and the buoyancy engine and sliding mass);
+    the others stay at their (common) setting. N intervals of held inputs, each of ``substeps`` Radau collocation elements of
     ``degree`` (default: elements of about ``ELEMENT_S`` s; with ``refine``, doubled while the
     re-simulation check fails, up to ``MAX_SUBSTEPS``).
     The result is returned only when re-simulating its inputs with ``simulate`` reproduces the
@@ -181,8 +181,9 @@ def _resimulate(model, start, end, x, u, T, p):
 
 
 def _free_inputs(model: GliderModel, start: TrimPoint, end: TrimPoint, inputs) -> tuple[str, ...]:
-    if inputs is None:
-        return tuple(n for n, a, b in zip(model.input_names, start.u, end.u) if abs(a - b) > 1e-12)
+    if inputs is None:  # what differs, and the pitch and buoyancy actuators (needed to hold the path)
+        return tuple(n for n, a, b in zip(model.input_names, start.u, end.u)
+                     if abs(a - b) > 1e-12 or n in ("net_buoyancy", "movable_mass_x"))
     inputs = tuple(inputs)
     for name in inputs:
         model.input_index(name)
@@ -298,7 +299,7 @@ class _Collocation:
         jac = ca.Function("jac_g", [w, params], [g, J], ["x", "p"], ["g", "jac_g_x"])
         self.solver = ca.nlpsol("manoeuvre", "ipopt", {"x": w, "p": params, "f": f, "g": g},
                                 {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-                                 "ipopt.max_iter": 3000, "ipopt.tol": 1e-9, "hess_lag": hess, "jac_g": jac,
+                                 "ipopt.max_iter": 1000, "ipopt.tol": 1e-9, "hess_lag": hess, "jac_g": jac,
                                  "ipopt.mumps_pivot_order": 5})  # METIS ordering: 2-4x faster here than AMF
         # constraint bounds: collocation = 0, then the pairs (<= 0, >= 0) and the energy slack (>= 0)
         lbg, ubg = [np.zeros(self.n_col)], [np.zeros(self.n_col)]
