@@ -95,39 +95,37 @@ def write_series(results: dict[str, Any], path: Path) -> None:
     out.to_netcdf(path)
 
 
-def plot(results: dict[str, Any], out: Path) -> None:
+def _figure(path: Path, size, draw, xlabel: str, ylabel: str) -> None:
+    """One figure: ``draw(ax)``, labels, grid, saved as PNG."""
     plt = plotting.plt
+    fig, ax = plt.subplots(figsize=size)
+    draw(ax)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot(results: dict[str, Any], out: Path) -> None:
     fit, data = results["_fit"], results["_data"]
     t = (data["time"].values - data["time"].values[0]) / 3600
     ds = fit.modelled
-    fig, ax = plt.subplots(figsize=(8.0, 3.8))
-    ax.plot(t, data["vertical_speed"].values, lw=0.5, color="0.6", label="measured (from pressure)")
-    ax.plot(t, ds["vertical_speed"].values, lw=0.8, label="modelled (steady flight, fitted)")
-    ax.set_xlabel("time [h]")
-    ax.set_ylabel("vertical speed [m/s]")
-    ax.set_ylim(-0.4, 0.4)
-    ax.legend(fontsize=8)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "vertical_speed.png", dpi=120)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(5.0, 3.6))
+
+    def vertical_speed(ax):
+        ax.plot(t, data["vertical_speed"].values, lw=0.5, color="0.6", label="measured (from pressure)")
+        ax.plot(t, ds["vertical_speed"].values, lw=0.8, label="modelled (steady flight, fitted)")
+        ax.set_ylim(-0.4, 0.4)
+        ax.legend(fontsize=8)
+
     res = ds["residual_vertical_speed"].values
-    ax.hist(res[np.isfinite(res)], bins=80)
-    ax.set_xlabel("modelled - measured vertical speed [m/s]")
-    ax.set_ylabel("samples")
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "residual_histogram.png", dpi=120)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(8.0, 3.4))
-    ax.plot(t, np.degrees(ds["angle_of_attack"].values), lw=0.8)
-    ax.set_xlabel("time [h]")
-    ax.set_ylabel("angle of attack [deg]")
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "angle_of_attack.png", dpi=120)
-    plt.close(fig)
+    _figure(out / "vertical_speed.png", (8.0, 3.8), vertical_speed, "time [h]", "vertical speed [m/s]")
+    _figure(out / "residual_histogram.png", (5.0, 3.6), lambda ax: ax.hist(res[np.isfinite(res)], bins=80),
+            "modelled - measured vertical speed [m/s]", "samples")
+    _figure(out / "angle_of_attack.png", (8.0, 3.4),
+            lambda ax: ax.plot(t, np.degrees(ds["angle_of_attack"].values), lw=0.8), "time [h]",
+            "angle of attack [deg]")
 
 
 def write_report(results: dict[str, Any], out: Path) -> None:
