@@ -179,11 +179,28 @@ def solve_steady_spiral(
     gamma_rows = list(range(7))  # the six force rows and the flight-path angle
     reached = False
     for limit in (first, lo if first == hi else hi):
-        w_prev = w_start
-        for frac in np.linspace(1.0 / 24, 1.0, 24):
-            fixed_step = {**fixed_base, 6 + k_turn: frac * limit}
-            w_step, ok = square_newton(model, "spiral", _pinned(w_prev, fixed_step), step_free, gamma_rows, p,
+        w_prev, path = w_start, [(0.0, w_start, 0.0)]  # (fraction of the limit, steady motion, curvature)
+        frac, predict = 0.0, True
+        while frac < 1.0 - 1e-12:
+            frac_next = min(1.0, frac + 1.0 / 24)
+            if predict and turn_radius is not None and len(path) >= 2 and path[-1][2] > path[-2][2] > 0.0:
+                # predictor: the fraction where the curvature 1/R reaches the target, by the secant
+                # of the last two steps (at most 4 grid steps ahead, at least one)
+                (f_a, _, k_a), (f_b, _, k_b) = path[-2], path[-1]
+                target = f_b + (1.0 / turn_radius - k_b) * (f_b - f_a) / (k_b - k_a)
+                frac_next = min(1.0, frac + 4.0 / 24, max(frac + 1.0 / 24, 1.02 * target))
+            start = _pinned(w_prev, {**fixed_base, 6 + k_turn: frac_next * limit})
+            if len(path) >= 2:  # secant predictor of the whole steady motion
+                (f_a, w_a, _), (f_b, w_b, _) = path[-2], path[-1]
+                start = _pinned(w_b + (w_b - w_a) * (frac_next - f_b) / (f_b - f_a),
+                                {**fixed_base, 6 + k_turn: frac_next * limit})
+            w_step, ok = square_newton(model, "spiral", start, step_free, gamma_rows, p,
                                        sin_gamma=math.sin(flight_path_angle))
+            if not ok and frac_next > frac + 1.0 / 24 + 1e-12:
+                predict = False  # the long step failed: the plain grid from here
+                continue
+            frac = frac_next
+            fixed_step = {**fixed_base, 6 + k_turn: frac * limit}
             status = "Newton_Converged"
             if not ok:  # IPOPT with the box as bounds decides whether the branch ends here
                 w_step, status, _ = _ipopt(model, "spiral", w_prev, fixed_step, p, flight_path_angle, None,
@@ -194,9 +211,11 @@ def solve_steady_spiral(
                 break
             w_prev = w_step
             if np.sign(w_prev[5]) != direction:
+                path.append((frac, w_prev, 0.0))
                 continue  # turning the other way at this input
             _, h_speed, _ = (float(v) for v in _solvers(model).derived(w_prev))
             radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
+            path.append((frac, w_prev, 1.0 / radius_now))
             if radius_now < best_radius:
                 best_radius, best_input = radius_now, frac * limit
             best_rate = max(best_rate, abs(w_prev[5]))
