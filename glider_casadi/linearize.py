@@ -114,9 +114,10 @@ def _output_jacobian() -> ca.Function:
 
 def _jacobians(model: GliderModel) -> ca.Function:
     if "jacobians" not in model.cache:
-        x = ca.SX.sym("x", 12)
-        u = ca.SX.sym("u", len(model.input_names))
-        p = ca.SX.sym("p", len(model.param_names))
+        sym = getattr(ca, model.symbolic)  # f of an MX model holds a linear solve SX cannot call
+        x = sym.sym("x", 12)
+        u = sym.sym("u", len(model.input_names))
+        p = sym.sym("p", len(model.param_names))
         xdot = model.f(x, u, p)
         model.cache["jacobians"] = ca.Function(
             "jacobians", [x, u, p], [ca.jacobian(xdot, x), ca.jacobian(xdot, u), xdot],

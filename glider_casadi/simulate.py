@@ -73,9 +73,10 @@ def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: 
     if key not in cache:
         if len(cache) > 32:
             cache.clear()
-        x = ca.SX.sym("x", 12)
-        u = ca.SX.sym("u", len(model.input_names))
-        p = ca.SX.sym("p", len(model.param_names))
+        sym = getattr(ca, model.symbolic)  # f of an MX model holds a linear solve SX cannot call
+        x = sym.sym("x", 12)
+        u = sym.sym("u", len(model.input_names))
+        p = sym.sym("p", len(model.param_names))
         dae = {"x": x, "p": ca.vertcat(u, p), "ode": model.f(x, u, p)}
         cache[key] = ca.integrator("simulate", "cvodes", dae, 0.0, list(grid),
                                    {"reltol": rtol, "abstol": atol, "max_num_steps": 100000})

@@ -264,3 +264,17 @@ def test_to_do_mpc_model(tapered):
     p[tapered.param_index("hull.drag_factor")] = 1.1
     got = np.array(dm._rhs_fun(x, u, [], [], 1.1, [])).ravel()
     assert np.allclose(got, tapered.xdot(x, u, p), rtol=1e-12, atol=1e-15)
+
+
+def test_mx_built_models_linearize_and_simulate_like_sx(models, mx_models):
+    """An MX model's f holds a symbolic linear solve SX cannot evaluate; every tool must still
+    work on it and agree with the SX model (regression: linearize and simulate built SX graphs)."""
+    sx, mx = models["utp-tapered"], mx_models["utp-tapered"]
+    glide_sx = gc.solve_steady_glide(sx, flight_path_angle=math.radians(-25), speed=0.3)
+    glide_mx = gc.solve_steady_glide(mx, flight_path_angle=math.radians(-25), speed=0.3)
+    assert np.allclose(gc.linearize(mx, glide_mx).A, gc.linearize(sx, glide_sx).A, rtol=1e-12, atol=1e-13)
+    run_sx = gc.simulate(sx, glide_sx.x, 10.0, u=glide_sx.u * 1.01)
+    run_mx = gc.simulate(mx, glide_mx.x, 10.0, u=glide_mx.u * 1.01)
+    assert np.allclose(run_mx.x, run_sx.x, rtol=1e-9, atol=1e-11)
+    fields = gc.to_acados_model(mx)
+    assert fields.f_expl_expr.shape == (12, 1)
