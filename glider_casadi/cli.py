@@ -298,7 +298,7 @@ OPERATING_ANGLES = ("flight_path_angle", "roll_mass_angle", "rudder", "elevator"
 def _sweep_value(model, name: str, text: str) -> tuple[str, float]:
     """A CLI grid/--set entry in SI: angles (operating-point angles, vehicle angle parameters,
     names ending in _deg) are given in degrees."""
-    from glider_casadi.vehicle import is_angle_parameter
+    from glider_casadi.parameters import is_angle_parameter
 
     base = name[:-4] if name.endswith("_deg") else name
     try:

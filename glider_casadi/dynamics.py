@@ -19,7 +19,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from glider_casadi import vehicle as vehicle_mod
+from glider_casadi import parameters as parameters_mod
 from glider_casadi.errors import ModelError
 from glider_casadi.frames import euler_rate_matrix, flow_angles, gravity_direction, rot_x, rot_zyx, skew
 from glider_casadi.hydro import hydrodynamics_for
@@ -326,11 +326,11 @@ class GliderModel:
         self.viscous = viscous
         self.state_names = STATE_NAMES
         self.input_names = input_names(vehicle)
-        self.param_names = tuple(vehicle_mod.parameter_names(vehicle))
+        self.param_names = tuple(parameters_mod.parameter_names(vehicle))
         self._param_position = {name: i for i, name in enumerate(self.param_names)}
         # solvers built on this model by trim/linearize, reused across calls
         self.cache: dict[str, Any] = {}
-        self.p = vehicle_mod.parameter_values(vehicle)
+        self.p = parameters_mod.parameter_values(vehicle)
         self.p.setflags(write=False)
         self._limit_index = {name: tuple(self.param_names.index(k) for k in LIMIT_PARAMETERS[name])
                              for name in self.input_names}
@@ -338,7 +338,7 @@ class GliderModel:
         x = sym.sym("x", 12)
         u = sym.sym("u", len(self.input_names))
         p = sym.sym("p", len(self.param_names))
-        vsym = vehicle_mod.with_parameters(vehicle, p)
+        vsym = parameters_mod.with_parameters(vehicle, p)
         t = dynamics_terms(vsym, x, u, structure=vehicle, viscous=viscous)
         nu_dot = ca.solve(t.acceleration_matrix, t.residual)
         xdot = ca.vertcat(t.kinematics, nu_dot)
@@ -443,7 +443,7 @@ class GliderModel:
         vehicle = cache.get(key)
         if vehicle is None:  # rebuild (and validate) only what p changes
             vehicle = check_layout(
-                vehicle_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)), numeric=True)
+                parameters_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)), numeric=True)
             if len(cache) > 64:
                 cache.clear()
             cache[key] = vehicle
@@ -465,18 +465,18 @@ class GliderModel:
 
     def parameters_of(self, vehicle: Vehicle) -> np.ndarray:
         """Parameter vector of another vehicle with this model's structure."""
-        names = tuple(vehicle_mod.parameter_names(vehicle))
+        names = tuple(parameters_mod.parameter_names(vehicle))
         if names != self.param_names or input_names(vehicle) != self.input_names:
             raise ModelError(f"vehicle '{vehicle.name}' does not have the structure of the model "
                              f"built for '{self.vehicle.name}'; build a model for it")
-        return vehicle_mod.parameter_values(vehicle)
+        return parameters_mod.parameter_values(vehicle)
 
     # ------------------------------------------------------------------ interfaces
     @property
     def units(self) -> ModelUnits:
         """SI units of every state, input, output and parameter."""
         return ModelUnits(dict(STATE_UNITS), {n: INPUT_UNITS[n] for n in self.input_names}, dict(OUTPUT_UNITS),
-                          {n: vehicle_mod.parameter_unit(n) for n in self.param_names})
+                          {n: parameters_mod.parameter_unit(n) for n in self.param_names})
 
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper state bounds (12-vectors, ``STATE_NAMES`` order) where the model is

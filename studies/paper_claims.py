@@ -14,7 +14,7 @@ from glider_casadi.coefficient_report import damping_derivatives
 from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.stability import modes, stability_margins
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
-from glider_casadi.vehicle import with_parameters
+from glider_casadi.parameters import with_parameters
 
 GLIDERS = {"rectangular": "utp-rectangular", "tapered": "utp-tapered"}
 OPERATING_SPEED = 0.3  # paper, "Motion Simulation": steady forward speed 0.3 m/s

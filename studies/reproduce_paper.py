@@ -37,7 +37,7 @@ from glider_casadi.simulate import lqr_law, simulate
 from glider_casadi.stability import bryson_weights, design_lqr, modes, paper_weights, stability_margins
 from glider_casadi.trim import TrimPoint
 from glider_casadi.linearize import LinearModel
-from glider_casadi.vehicle import with_changes
+from glider_casadi.parameters import with_changes
 from glider_casadi.vehicles import load_vehicle
 
 from glider_casadi.geometry import mean_aerodynamic_chord

@@ -14,7 +14,7 @@ from glider_casadi import dynamics
 from glider_casadi.dynamics import STATE_NAMES, build_model
 from glider_casadi.errors import ModelError
 from glider_casadi.hydro import hydrodynamics_for
-from glider_casadi.vehicle import parameter_values
+from glider_casadi.parameters import parameter_values
 
 LON = [STATE_NAMES.index(n) for n in ("u", "w", "q", "theta")]
 LAT = [STATE_NAMES.index(n) for n in ("v", "p", "r", "phi")]

@@ -11,7 +11,7 @@ import pytest
 
 from glider_casadi import coefficient_report, hydro
 from glider_casadi.dynamics import build_model
-from glider_casadi.vehicle import parameter_values, with_parameters
+from glider_casadi.parameters import parameter_values, with_parameters
 
 TWO_PI = 2 * math.pi
 

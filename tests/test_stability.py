@@ -27,7 +27,7 @@ from glider_casadi.stability import (
     stability_margins,
 )
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
-from glider_casadi.vehicle import with_changes
+from glider_casadi.parameters import with_changes
 from glider_casadi.vehicles import load_vehicle
 
 DEG = math.radians

@@ -20,7 +20,7 @@ from glider_casadi.design.metrics import get_metric, register_metric
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import ModelError
 from glider_casadi.trim import RESIDUAL_TOL, solve_steady_glide
-from glider_casadi.vehicle import with_parameters
+from glider_casadi.parameters import with_parameters
 from glider_casadi.vehicles import loads_vehicle, dumps_vehicle
 
 GAMMA = math.radians(-25.0)

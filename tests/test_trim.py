@@ -32,7 +32,7 @@ from glider_casadi.trim import (
     solve_steady_glide,
     solve_steady_spiral,
 )
-from glider_casadi.vehicle import with_changes
+from glider_casadi.parameters import with_changes
 from glider_casadi.vehicles import load_vehicle
 
 SUCCESS_STATUSES = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"}

@@ -12,7 +12,7 @@ import pytest
 import glider_casadi as gc
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError, LinearizationError, SimulationError
-from glider_casadi.vehicle import with_parameters
+from glider_casadi.parameters import with_parameters
 from glider_casadi.vehicles import dumps_vehicle, loads_vehicle
 
 GAMMA = math.radians(-25.0)

@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError, UnknownVehicleError, VehicleValidationError
-from glider_casadi.vehicle import parameter_names, parameter_values, section_thickness, with_changes, with_parameters
+from glider_casadi.vehicle import section_thickness
+from glider_casadi.parameters import parameter_names, parameter_values, with_changes, with_parameters
 from glider_casadi.vehicle_checks import vehicle_warnings
 from glider_casadi.vehicles import (dumps_vehicle, load_vehicle, loads_vehicle, preset_names, save_vehicle,
                                     vehicle_from_dict, vehicle_to_dict)

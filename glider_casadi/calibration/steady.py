@@ -21,7 +21,7 @@ from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import CalibrationError
 from glider_casadi.interfaces.symbols import sx_model
 from glider_casadi.trim.point import steady_state
-from glider_casadi.vehicle import with_parameters
+from glider_casadi.parameters import with_parameters
 
 NEWTON_TOL = 1e-10  # on the residual scaled by the net buoyancy's weight
 MAX_NEWTON = 15

@@ -28,7 +28,7 @@ from glider_casadi import geometry
 from glider_casadi.dynamics import INPUT_ORDER, INPUT_UNITS, GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.trim import TrimPoint, sink_rate_of, steady_state
-from glider_casadi.vehicle import with_parameters
+from glider_casadi.parameters import with_parameters
 
 KINDS = ("glide", "spiral")
 SURFACES = ("wing", "horizontal_tail", "vertical_tail")

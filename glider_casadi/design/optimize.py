@@ -26,7 +26,7 @@ from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.linearize import linearize
 from glider_casadi.trim import ANGLE_MAX, SPEED_BOUNDS, TrimPoint, sink_rate_of, solve_steady_glide, steady_state
-from glider_casadi.vehicle import with_parameters
+from glider_casadi.parameters import with_parameters
 
 OBJECTIVES = ("speed", "net_buoyancy")
 MATCH_TOL = 1e-6  # relative agreement of the re-solved trim with the optimiser's glide

@@ -30,7 +30,7 @@ from glider_casadi.trim import ANGLE_MAX, BETA_MAX, SPEED_BOUNDS, YAW_RATE_MAX, 
 from glider_casadi.trim.solvers import _finish
 from glider_casadi.trim.glide import solve_steady_glide
 from glider_casadi.trim.spiral import solve_steady_spiral
-from glider_casadi.vehicle import with_parameters
+from glider_casadi.parameters import with_parameters
 
 SPECIAL = ("max_real_eigenvalue", "G_H", "G_V")
 FEASIBILITY_TOL = 1e-6  # scaled constraint violation accepted as feasible

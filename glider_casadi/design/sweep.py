@@ -31,7 +31,7 @@ from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
 from glider_casadi.trim.batch import solve_glide_batch
 from glider_casadi.trim.glide import glide_request
-from glider_casadi.vehicle import parameter_unit
+from glider_casadi.parameters import parameter_unit
 from glider_casadi.vehicles import dumps_vehicle, loads_vehicle
 
 DEFAULT_CHUNK = 64

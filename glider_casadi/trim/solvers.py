@@ -15,7 +15,8 @@ import numpy as np
 
 from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, mass_properties
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
-from glider_casadi.vehicle import Vehicle, with_parameters
+from glider_casadi.vehicle import Vehicle
+from glider_casadi.parameters import with_parameters
 from glider_casadi.trim.newton import BufferedFunction, NewtonKernel, compile_function, newton_step_function
 from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
                                       SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, sink_rate_of,

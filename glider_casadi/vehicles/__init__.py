@@ -18,9 +18,7 @@ from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
 from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
-from glider_casadi.vehicle import (_ANGLE_FIELDS, ANGLE_INPUTS, INPUT_ORDER, METADATA_FIELDS, Ballast, Buoyancy,
-                                   FlightCoefficients, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget,
-                                   MovableMass, Vehicle)
+from glider_casadi.vehicle import _ANGLE_FIELDS, ANGLE_INPUTS, INPUT_ORDER, METADATA_FIELDS, Ballast, Buoyancy, FlightCoefficients, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget, MovableMass, Vehicle
 
 PRESET_DIR = Path(__file__).parent
 
