@@ -282,7 +282,9 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
                                  temperature=kw_all["temperature"], p=state["p"])
     y_start = np.full((2, every.size), np.nan)
     y_start[:, np.searchsorted(every, sel)] = state["y"]  # warm where the fit has solved
-    _, h_all, feasible_all, reason_all, _ = solve_samples(model, env_all, state["p"], y_start)
+    # the fit's kernel (built once: only the fitted entries are symbolic), not a new one for the fitted p
+    _, h_all, feasible_all, reason_all, _ = solve_samples(model, env_all, state["p"], y_start,
+                                                          symbolic=tuple(index))
     full_used = np.zeros(n, bool)
     full_used[sel[f]] = True
     coords = {"time": _series(data, "time")} if _series(data, "time") is not None else {"sample": np.arange(n)}

@@ -151,11 +151,12 @@ def _branch_start(model: GliderModel, kernel: SteadyKernel, theta, m0, rho, p, a
 
 
 def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.ndarray | None = None,
-                  sensitivity: tuple[int, ...] = ()):
+                  sensitivity: tuple[int, ...] = (), symbolic: tuple[int, ...] | None = None):
     """Vectorised steady glides of the samples ``env`` (7 x n, see SteadyKernel): y (2 x n),
     outputs h (6 x n), feasible mask, reason strings, and the derivatives at y (G_y, h_y and,
-    for the parameter entries ``sensitivity``, G_p)."""
-    index = tuple(sensitivity)  # every other entry of p is folded in as a number
+    for the parameter entries ``sensitivity``, G_p). ``symbolic``: the entries of p the kernel
+    keeps symbolic (default ``sensitivity``), so calls that differ only there share one kernel."""
+    index = tuple(sensitivity if symbolic is None else symbolic)  # all others are folded in as numbers
     kernel = _kernel(model, p, index)
     arg = p[list(index)]
     n = env.shape[1]
@@ -184,6 +185,8 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
         y[0] = np.where(todo, np.maximum(y[0], 1e-3), y[0])
     h, h_y = (np.array(v) for v in out(y, env, arg))
     k = len(sensitivity)
+    if k and tuple(sensitivity) != index:
+        raise CalibrationError("sensitivity must name the kernel's symbolic entries")  # programming error
     G_p = np.array(kernel.map("sensitivity", n)(y, env, arg)) if k else np.zeros((2, n * 0))
     a_max = model.value("max_angle_of_attack", p)
     converged = active & (norm <= 1e3 * NEWTON_TOL) & np.isfinite(norm)
