@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import threading
 from dataclasses import dataclass
 from typing import Any
@@ -314,11 +315,13 @@ class GliderModel:
         The vehicle's numeric parameter vector; ``param_names`` names its entries.
     """
 
-    def __init__(self, vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True, compiled: bool = False):
+    def __init__(self, vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True, compiled: bool | str = "auto"):
         if symbolic not in ("SX", "MX"):
             raise ModelError(f"symbolic must be 'SX' or 'MX', got {symbolic!r}")
-        if not isinstance(compiled, bool):
-            raise ModelError(f"compiled must be True or False, got {compiled!r}")
+        if compiled not in (True, False, "auto"):
+            raise ModelError(f"compiled must be True, False or 'auto', got {compiled!r}")
+        if compiled == "auto" and os.environ.get("GLIDER_CASADI_COMPILE", "auto").strip().lower() in ("0", "off", "no"):
+            compiled = False
         self.vehicle = vehicle
         self.compiled = compiled
         self.lock = threading.RLock()
@@ -539,12 +542,18 @@ class GliderModel:
         return np.array(self.M_acc(x, u, self.p if p is None else p))
 
 
-def build_model(vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True, compiled: bool = False) -> GliderModel:
+def build_model(vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True,
+                compiled: bool | str = "auto") -> GliderModel:
     """Build the CasADi 6-DOF model of ``vehicle`` (``symbolic`` 'SX' or 'MX').
 
-    ``viscous=False`` gives the ideal-fluid model (no lift, drag or damping). ``compiled=True``
-    generates and compiles the batched Newton kernels to C on first use (a few seconds each,
-    cached on disk, see :mod:`glider_casadi.trim.newton`); without a C compiler the interpreted
-    kernels are used and ``model.cache["compiled_fallback"]`` says why.
+    ``viscous=False`` gives the ideal-fluid model (no lift, drag or damping). ``compiled``: the
+    trim solvers' Newton kernels as C (see :mod:`glider_casadi.trim.newton`), generated and
+    compiled once (0.1-3 s each) and cached on disk by a hash of the function:
+    ``"auto"`` (default) compiles on a background thread when a C compiler exists, solving with
+    the interpreted kernels until the library is ready (a cached library is used at once; the
+    environment variable ``GLIDER_CASADI_COMPILE=0`` turns this off); ``True`` compiles on first
+    use and waits; ``False`` never compiles. Compiled and interpreted kernels agree to 1e-12.
+    Without a compiler, or when compilation fails, the interpreted kernels are used and
+    ``model.cache["compiled_fallback"]`` says why.
     """
     return GliderModel(vehicle, symbolic=symbolic, viscous=viscous, compiled=compiled)

@@ -2,15 +2,23 @@
 
 Building a geometry model costs about 0.2 s, so tests take the session-scoped models below and
 never call ``build_model`` on a preset themselves unless they need a variant (MX, ideal fluid).
+
+The background compilation of trim kernels (``compiled="auto"``) is off in the tests, so every
+result is reproducible whatever the compiler's timing; the compiled path has its own tests
+(``compiled=True``, and "auto" switched back on).
 """
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
+import os
 
-from glider_casadi.dynamics import build_model
-from glider_casadi.vehicles import load_vehicle
+os.environ.setdefault("GLIDER_CASADI_COMPILE", "0")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from glider_casadi.dynamics import build_model  # noqa: E402
+from glider_casadi.vehicles import load_vehicle  # noqa: E402
 
 PRESETS = ("slocum-gliderflight", "slocum-like", "utp-rectangular", "utp-tapered")
 GEOMETRY_PRESETS = ("utp-rectangular", "utp-tapered")

@@ -13,7 +13,7 @@ from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.batch import solve_glide_batch
 from glider_casadi.trim.glide import glide_request
-from glider_casadi.trim.newton import NewtonKernel, compile_function, compiler, newton_step_function
+from glider_casadi.trim.newton import NewtonKernel, compile_function, compiler, newton_solve_function
 
 GAMMA = math.radians(-25.0)
 
@@ -21,14 +21,15 @@ GAMMA = math.radians(-25.0)
 def test_kernel_solves_closed_form_roots_with_masks():
     """x^2 = c, y = x^3 from x = y = 1: x = sqrt(c); a column with no real root (c < 0) fails alone."""
     x, c = ca.SX.sym("x", 2), ca.SX.sym("c")
-    kernel = NewtonKernel(newton_step_function("toy", ca.Function("r", [x, c], [ca.vertcat(x[0] ** 2 - c,
+    kernel = NewtonKernel(newton_solve_function("toy", ca.Function("r", [x, c], [ca.vertcat(x[0] ** 2 - c,
                                                                                           x[1] - x[0] ** 3)])))
     cs = np.array([[1.0, 2.0, 9.0, -1.0]])
-    z, ok, iterations = kernel.solve(np.ones((2, 4)), cs)
-    assert ok.tolist() == [True, True, True, False]
+    z, ok, extra = kernel.solve(np.ones((2, 4)), cs)
+    assert ok.tolist() == [True, True, True, False] and extra == []
     np.testing.assert_allclose(z[0, :3], np.sqrt(cs[0, :3]), rtol=1e-14)
     np.testing.assert_allclose(z[1, :3], np.sqrt(cs[0, :3]) ** 3, rtol=1e-13)
-    assert iterations[0] == 0 and iterations[2] > iterations[1]
+    z1, ok1, _ = kernel.solve_one(np.ones(2), np.array([2.0]))  # a single column: the same root
+    assert ok1 and np.allclose(z1, z[:, 1], rtol=1e-15)
 
 
 def _points(model, rng, n=12):
@@ -84,7 +85,7 @@ def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng)
         else:
             assert type(x) is type(y)
     step = compiled.cache["trim"].square_residual("glide", 4)
-    kernel = newton_step_function("check", step)
+    kernel = newton_solve_function("check", step)
     ext = compile_function(kernel)  # cached: no second compilation
     z, fixed = np.full(4, 0.1), np.random.default_rng(3).uniform(0.1, 1.0, step.size1_in(1))
     np.testing.assert_allclose(np.array(ext(z, fixed)[0]), np.array(kernel(z, fixed)[0]), rtol=1e-12, atol=1e-14)

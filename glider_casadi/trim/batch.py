@@ -2,8 +2,8 @@
 
 Each point is a :class:`GlideRequest` with its own parameter vector. Points are solved in
 rounds: a point whose nearest solved neighbour (in the given order) is known starts from that
-neighbour's solution; all such points of a round share one mapped Newton iteration with
-per-point convergence masks, and are accepted only by the same verification as a single trim.
+neighbour's solution; all such points of a round share one mapped Newton solve (each point
+iterating to its own convergence), and are accepted only by the same verification as a single trim.
 Points that do not converge in the batch are solved one by one (warm-started, then cold, so
 their failures carry the single solver's reason). The result depends only on the points and
 their order, never on how many processes run them.
@@ -19,7 +19,7 @@ from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.glide import GlideRequest, solve_steady_glide
 from glider_casadi.trim.point import TrimPoint
-from glider_casadi.trim.solvers import _finish, _inside, _scales, _solvers, newton_fixed
+from glider_casadi.trim.solvers import _finish, _inside, _solvers, newton_fixed
 
 
 @synchronized
@@ -97,25 +97,17 @@ def _newton_round(model: GliderModel, requests, ps, batch, starts, solved) -> di
             z0.append(z)
             fixed.append(f)
             bases.append(base)
-        z, ok, iterations = s.kernel("glide", k).solve(np.array(z0).T, np.array(fixed).T)
-        accepted = []
+        z, ok, checked = s.kernel("glide", k).solve(np.array(z0).T, np.array(fixed).T)
+        elapsed = (time.perf_counter() - t0) / max(len(batch), 1)
         for col, i in enumerate(members):
             w = bases[col].copy()
             w[list(requests[i].free_vars)] = z[:, col]
-            if ok[col] and _inside(model, w, ps[i]):
-                accepted.append((col, i, w))
-        if not accepted:
-            continue
-        ws = np.array([w for _, _, w in accepted]).T
-        pmat = np.array([ps[i] for _, i, _ in accepted]).T
-        scales = np.array([_scales(model, w[0], ps[i]) for _, i, w in accepted]).T
-        res, xs, derived = (np.array(v) for v in s.mapped("check", len(accepted))(ws, pmat, scales))
-        elapsed = (time.perf_counter() - t0) / max(len(batch), 1)
-        for j, (col, i, w) in enumerate(accepted):
+            if not (ok[col] and _inside(model, w, ps[i])):
+                continue
             try:
-                out[i] = _finish(model, "glide", w, ps[i], "Newton_Converged", int(iterations[col]),
-                                 time.perf_counter() - elapsed, "newton-batch", targets=requests[i].targets,
-                                 checked=(res[:, j], xs[:, j], derived[:, j]))
+                out[i] = _finish(model, "glide", w, ps[i], "Newton_Converged", 0, time.perf_counter() - elapsed,
+                                 "newton-batch", targets=requests[i].targets,
+                                 checked=[c[:, col] for c in checked])
             except GliderError:
                 continue  # left to the one-by-one solve, which classifies it
     return out

@@ -91,16 +91,17 @@ def glide_branches(vehicle_or_model: Vehicle | GliderModel, *, flight_path_angle
         except TrimInfeasibleError as exc:
             unreachable[label] = str(exc)
             continue
-        w, ok = square_newton(model, "glide", req.start(w0), req.free_vars, req.rows, p, sin_gamma=req.sin_gamma)
+        w, ok, checked = square_newton(model, "glide", req.start(w0), req.free_vars, req.rows, p, sin_gamma=req.sin_gamma)
         if not ok or abs(w[1] - alpha) > SAME_ROOT:
             unreachable[label] = "Newton did not converge to this root"
             continue
-        found.append((label, w))
+        found.append((label, w, checked))
     if not found:
         raise TrimInfeasibleError(
             f"no glide at {math.degrees(flight_path_angle):.4g} deg and {speed:.4g} m/s: the polar has "
             f"{len(roots)} roots (alpha {', '.join(f'{a:.4g}' for a in roots_deg) or 'none'} deg)"
             + (f"; {unreachable}" if unreachable else " up to max_angle_of_attack"))
     return [_finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=req.targets,
-                    extra={"branch": label, "roots_alpha_deg": roots_deg, "unreachable": unreachable})
-            for label, w in found]
+                    extra={"branch": label, "roots_alpha_deg": roots_deg, "unreachable": unreachable},
+                    checked=checked)
+            for label, w, checked in found]

@@ -169,7 +169,24 @@ def glide_request(model: GliderModel, p: np.ndarray, *, flight_path_angle: float
                   speed: float | None = None, net_buoyancy: float | None = None, movable_mass_x: float | None = None,
                   elevator: float | None = None, free: tuple[str, ...] | None = None) -> GlideRequest:
     """Check a glide request against the vehicle of ``p`` and resolve its free and held controls
-    (arguments as :func:`solve_steady_glide`); raises a GliderError naming what is wrong."""
+    (arguments as :func:`solve_steady_glide`); raises a GliderError naming what is wrong.
+    Accepted requests are cached per model (repeated trims skip the checks)."""
+    free = None if free is None else tuple(free)
+    key = (p.tobytes(), flight_path_angle, speed, net_buoyancy, movable_mass_x, elevator, free)
+    cache = model.cache.setdefault("glide_requests", {})
+    request = cache.get(key)
+    if request is None:
+        request = _resolve_glide_request(model, p, flight_path_angle, speed, net_buoyancy, movable_mass_x,
+                                         elevator, free)
+        if len(cache) > 1024:
+            cache.clear()
+        cache[key] = request
+    return request
+
+
+def _resolve_glide_request(model: GliderModel, p: np.ndarray, flight_path_angle, speed, net_buoyancy,
+                           movable_mass_x, elevator, free) -> GlideRequest:
+    """:func:`glide_request` without the cache."""
     given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
                                      "elevator": elevator}, p)
     if flight_path_angle is None and speed is None:
@@ -295,15 +312,16 @@ def _general_glide(model: GliderModel, p: np.ndarray, t0: float, *, flight_path_
             flight_path_angle + alpha0 if flight_path_angle is not None else alpha0 - sign * math.radians(25))
         start = np.concatenate([[v0, alpha0, 0, 0, theta0, 0], u_held])
         first = start if first is None else first
-        w, ok = square_newton(model, "glide", start, free_vars, rows, p, sin_gamma=sin_gamma)
+        w, ok, checked = square_newton(model, "glide", start, free_vars, rows, p, sin_gamma=sin_gamma)
         if ok and _on_small_alpha_branch(model, w, p):
             return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=targets,
-                           extra={"branch": "small-alpha"}, unbalanced_rows=unbalanced)
+                           extra={"branch": "small-alpha"}, unbalanced_rows=unbalanced, checked=checked)
         if ok and beyond is None:
-            beyond = w
+            beyond = (w, checked)
     if beyond is not None:
-        return _finish(model, "glide", beyond, p, "Newton_Converged", 0, t0, "newton", targets=targets,
-                       extra={"branch": "beyond the best L/D (no small-alpha root found)"}, unbalanced_rows=unbalanced)
+        return _finish(model, "glide", beyond[0], p, "Newton_Converged", 0, t0, "newton", targets=targets,
+                       extra={"branch": "beyond the best L/D (no small-alpha root found)"}, unbalanced_rows=unbalanced,
+                       checked=beyond[1])
     fixed = {i: first[i] for i in range(6 + len(model.input_names)) if i not in free_vars}
     w, status, iters = _ipopt(model, "glide", first, fixed, p, flight_path_angle, None, 1.0, u_held,
                               np.zeros(len(u_held)), moment_balance=moment_balance)
@@ -382,10 +400,11 @@ def solve_steady_glide(
     if req.inverse:
         w0 = _w_of(warm_start) if warm_start is not None else None
         if w0 is None and req.square:  # cheapest first: Newton from a naive small-angle start
-            w, ok = square_newton(model, "glide", _naive_inverse_start(req, flight_path_angle), req.free_vars,
+            w, ok, checked = square_newton(model, "glide", _naive_inverse_start(req, flight_path_angle), req.free_vars,
                                   req.rows, p, sin_gamma=req.sin_gamma)
             if ok and _on_small_alpha_branch(model, w, p):
-                return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=req.targets)
+                return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=req.targets,
+                               checked=checked)
         if w0 is None and req.square:  # then a coarse polar guess and Newton
             try:
                 w0 = _glide_guess_inverse(model, flight_path_angle, speed, req.held, req.free_set, p, coarse=True)
@@ -395,10 +414,11 @@ def solve_steady_glide(
             for exact in (False, True):
                 if exact or w0 is None:
                     w0 = _glide_guess_inverse(model, flight_path_angle, speed, req.held, req.free_set, p)
-                w, ok = square_newton(model, "glide", req.start(w0), req.free_vars, req.rows, p,
+                w, ok, checked = square_newton(model, "glide", req.start(w0), req.free_vars, req.rows, p,
                                       sin_gamma=req.sin_gamma)
                 if ok:
-                    return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=req.targets)
+                    return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=req.targets,
+                                   checked=checked)
         elif w0 is None:
             w0 = _glide_guess_inverse(model, flight_path_angle, speed, req.held, req.free_set, p)
         limits = model.input_limits(p)
@@ -416,10 +436,10 @@ def solve_steady_glide(
             w0 = None  # decided again on the full polar below
     ok = False
     if w0 is not None:
-        w, ok = _newton(model, "glide", w0[[0, 1, 4]], u, p)
+        w, ok, checked = _newton(model, "glide", w0[[0, 1, 4]], u, p)
     if not ok:
         w0 = _glide_guess_forward(model, u, p)
-        w, ok = _newton(model, "glide", w0[[0, 1, 4]], u, p)
+        w, ok, checked = _newton(model, "glide", w0[[0, 1, 4]], u, p)
     status, iters, solver = "Newton_Converged", 0, "newton"
     if not ok:
         fixed = {6 + i: u[i] for i in range(len(u))}
@@ -429,5 +449,5 @@ def solve_steady_glide(
             infeasible=f"no wings-level glide with {_describe(model, req.held)} inside the solvers' limits (speed "
                        f"{SPEED_BOUNDS[0]}-{SPEED_BOUNDS[1]} m/s, |alpha| <= max_angle_of_attack = {a_max:.3g} deg): "
                        f"the polar puts it near {w0[0]:.3g} m/s and alpha {math.degrees(w0[1]):.3g} deg")
-        solver = "ipopt"
-    return _finish(model, "glide", w, p, status, iters, t0, solver)
+        solver, checked = "ipopt", None
+    return _finish(model, "glide", w, p, status, iters, t0, solver, checked=checked)

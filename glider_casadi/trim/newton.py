@@ -1,9 +1,11 @@
-"""Vectorised Newton iteration for square trim problems, and the optional compiled (C) path.
+"""Newton solves of square trim problems in one CasADi call each, and the optional compiled (C) path.
 
-A Newton *kernel* is one CasADi Function ``step(z, fixed) -> (z - J(z)^-1 r(z), ||r(z)||_inf)``
-of a square residual r (k equations, k unknowns), built once per model and problem size. Many
-trims are solved together by mapping the step over columns, each column with its own
-convergence mask, so a batch costs one CasADi call per iteration instead of one per point.
+A Newton *kernel* is one CasADi Function ``solve(z0, fixed) -> (z, ||r(z)||_inf, extra...)`` of a
+square residual r (k equations, k unknowns): CasADi's ``fast_newton`` root-finder (exact
+Jacobian, iterations inside the call, code-generable) followed by any post-solve outputs (the
+trim solvers' acceptance check), built once per model and problem size. Many trims are solved
+together by mapping it over columns: every column runs its own iterations to its own
+convergence, and a batch costs one call.
 
 With a C compiler present, :func:`compile_function` generates C for a kernel, compiles it once
 and caches the shared library on disk by a hash of the function (and of the CasADi version);
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -25,33 +28,63 @@ import numpy as np
 
 from glider_casadi.errors import ModelError
 
-RESIDUAL_STOP = 1e-13  # ||r||_inf of the scaled equations at which a column has converged
-STEP_STOP = 1e-15  # relative Newton step below which a column has converged
-MAX_ITER = 40
+RESIDUAL_STOP = 1e-13  # ||r||_inf of the scaled equations at which Newton stops
+STEP_STOP = 1e-15  # ||step||_inf at which Newton stops
+CONVERGED = 1e-10  # ||r||_inf below which a solve counts as converged (trims are then verified)
+MAX_ITER = 25
 _COMPILE_LOCK = threading.Lock()
 
 
-def newton_step_function(name: str, residual: ca.Function) -> ca.Function:
-    """The Newton step of ``residual(z, fixed) -> r`` (square): ``(z, fixed) -> (z_next, ||r||_inf)``."""
-    z = ca.SX.sym("z", residual.size1_in(0))
-    fixed = ca.SX.sym("fixed", residual.size1_in(1))
-    r = residual(z, fixed)
-    return ca.Function(name, [z, fixed], [z - ca.solve(ca.jacobian(r, z), r), ca.norm_inf(r)],
-                       ["z", "fixed"], ["z_next", "residual"])
+def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function | None = None) -> ca.Function:
+    """Newton on ``residual(z, fixed) -> r`` (square) from z0, in one Function:
+    ``(z0, fixed) -> (z, ||r(z)||_inf, *extra(z, fixed))``."""
+    z0 = ca.MX.sym("z0", residual.size1_in(0))
+    fixed = ca.MX.sym("fixed", residual.size1_in(1))
+    root = ca.rootfinder(f"{name}_root", "fast_newton", residual,
+                         {"abstol": RESIDUAL_STOP, "abstolStep": STEP_STOP, "max_iter": MAX_ITER,
+                          "error_on_fail": False})
+    z = root(z0, fixed)
+    outputs = [z, ca.norm_inf(residual(z, fixed))]
+    names = ["z", "newton_residual"]
+    if extra is not None:
+        outputs += extra.call([z, fixed])
+        names += extra.name_out()
+    return ca.Function(name, [z0, fixed], outputs, ["z0", "fixed"], names)
 
 
 class BufferedFunction:
     """Low-overhead calls of a dense CasADi Function through its evaluation buffer (a few
-    microseconds instead of tens per call); one buffer per thread, so it is safe to share."""
+    microseconds instead of tens per call); one buffer per thread, so it is safe to share.
+    ``pending``: a :class:`BackgroundCompile` of the same function, used from the first call
+    after it finishes (``on_error(exc)`` is told when it fails)."""
 
-    def __init__(self, function: ca.Function):
+    def __init__(self, function: ca.Function, pending: "BackgroundCompile | None" = None, on_error=None):
         self.function = function
+        self.version = 0
+        self.pending = pending
+        self._on_error = on_error
         self._local = threading.local()
+
+    def refresh(self) -> None:
+        """Switch to the compiled function if its background compilation has finished."""
+        pending = self.pending
+        if pending is None:
+            return
+        try:
+            compiled = pending.poll()
+        except ModelError as exc:
+            self.pending = None
+            if self._on_error is not None:
+                self._on_error(exc)
+            return
+        if compiled is not None:
+            self.function, self.pending = compiled, None
+            self.version += 1
 
     def _state(self):
         state = getattr(self._local, "state", None)
-        if state is None:
-            f = self.function
+        if state is None or state[4] != self.version:
+            version, f = self.version, self.function
             buffer, evaluate = f.buffer()
             args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
             results = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
@@ -59,12 +92,14 @@ class BufferedFunction:
                 buffer.set_arg(i, memoryview(a))
             for i, r in enumerate(results):
                 buffer.set_res(i, memoryview(r))
-            state = self._local.state = (buffer, evaluate, args, results)
+            state = self._local.state = (buffer, evaluate, args, results, version)
         return state
 
     def __call__(self, *inputs) -> list[np.ndarray]:
         """Outputs (copies, flattened column-major) for dense inputs."""
-        _, evaluate, args, results = self._state()
+        if self.pending is not None:
+            self.refresh()
+        _, evaluate, args, results, _ = self._state()
         for arg, value in zip(args, inputs):
             arg[:] = np.ravel(value, order="F")
         evaluate()
@@ -72,74 +107,43 @@ class BufferedFunction:
 
 
 class NewtonKernel:
-    """Newton on one step Function (interpreted or compiled): single columns through the
-    evaluation buffer, batches through maps cached per batch size."""
+    """A Newton solve Function (:func:`newton_solve_function`, interpreted or compiled): single
+    columns through its evaluation buffer, batches through maps cached per batch size;
+    ``pending``/``on_error`` as for :class:`BufferedFunction`."""
 
-    def __init__(self, step: ca.Function):
-        self.step = step
-        self.single = BufferedFunction(step)
-        self._maps: dict[int, ca.Function] = {}
+    def __init__(self, solve: ca.Function, pending: "BackgroundCompile | None" = None, on_error=None):
+        self.single = BufferedFunction(solve, pending, on_error)
+        self._maps: dict[tuple[int, int], ca.Function] = {}
         self._lock = threading.Lock()
 
+    @property
+    def function(self) -> ca.Function:
+        """The solve Function in use (the compiled one once it is ready)."""
+        return self.single.function
+
     def _mapped(self, n: int) -> ca.Function:
+        self.single.refresh()
+        key = (n, self.single.version)
         with self._lock:
-            if n not in self._maps:
+            if key not in self._maps:
                 if len(self._maps) > 16:
                     self._maps.clear()
-                self._maps[n] = self.step if n == 1 else self.step.map(n)
-            return self._maps[n]
+                self._maps[key] = self.function.map(n)
+            return self._maps[key]
 
-    def solve_one(self, z0: np.ndarray, fixed: np.ndarray, max_iter: int = MAX_ITER) -> tuple[np.ndarray, bool, int]:
-        """Newton from one start z0 (k,) with parameters ``fixed``: (z, converged, iterations)."""
-        z = np.array(z0, dtype=float)
-        for iteration in range(max_iter):
-            z_next, norm = self.single(z, fixed)
-            if norm[0] <= RESIDUAL_STOP:
-                return z, True, iteration
-            if not np.isfinite(z_next).all():
-                return z, False, iteration
-            tiny = np.abs(z_next - z).max() <= STEP_STOP * (1 + np.abs(z).max())
-            z = z_next
-            if tiny:
-                return z, True, iteration + 1
-        return z, False, max_iter
+    def solve_one(self, z0: np.ndarray, fixed: np.ndarray) -> tuple[np.ndarray, bool, list[np.ndarray]]:
+        """Newton from one start z0 (k,) with parameters ``fixed``: (z, converged, extra outputs)."""
+        z, norm, *extra = self.single(z0, fixed)
+        return z, bool(norm[0] <= CONVERGED and np.isfinite(z).all()), extra
 
-    def solve(self, z0: np.ndarray, fixed: np.ndarray, max_iter: int = MAX_ITER
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Newton from the columns of z0 (k x N) with parameters ``fixed`` (n_f x N).
-
-        Returns (z, converged mask, iterations per column). A column stops when its residual
-        norm is below RESIDUAL_STOP, its step is negligible, or it becomes non-finite (failed).
-        """
-        z = np.array(z0, dtype=float, ndmin=2, copy=True)
-        fixed = np.asarray(fixed, dtype=float)
-        n = z.shape[1]
-        done = np.zeros(n, dtype=bool)
-        ok = np.zeros(n, dtype=bool)
-        iterations = np.zeros(n, dtype=int)
-        for _ in range(max_iter):
-            active = np.where(~done)[0]
-            if active.size == 0:
-                break
-            if active.size == 1:
-                z_next, norm = self.single(z[:, active[0]], fixed[:, active[0]])
-                z_next, norm = z_next.reshape(-1, 1), norm
-            else:
-                z_next, norm = self._mapped(active.size)(z[:, active], fixed[:, active])
-                z_next, norm = np.array(z_next).reshape(z.shape[0], -1), np.array(norm).ravel()
-            small = norm <= RESIDUAL_STOP
-            ok[active[small]] = done[active[small]] = True
-            moving = active[~small]
-            step_ok = ~small
-            new = z_next[:, step_ok]
-            finite = np.all(np.isfinite(new), axis=0)
-            done[moving[~finite]] = True
-            tiny = (np.abs(new - z[:, moving]).max(axis=0)  # the same test as solve_one
-                    <= STEP_STOP * (1 + np.abs(z[:, moving]).max(axis=0))) & finite
-            z[:, moving[finite]] = new[:, finite]
-            iterations[moving] += 1
-            ok[moving[tiny]] = done[moving[tiny]] = True
-        return z, ok, iterations
+    def solve(self, z0: np.ndarray, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+        """Newton from the columns of z0 (k x N) with parameters ``fixed`` (n_f x N), each column
+        to its own convergence: (z, converged mask, extra outputs (rows x N))."""
+        z0 = np.array(z0, dtype=float, ndmin=2)
+        n = z0.shape[1]
+        out = [np.array(v, dtype=float).reshape(-1, n) for v in self._mapped(n)(z0, np.asarray(fixed, dtype=float))]
+        z, norm, extra = out[0], out[1][0], out[2:]
+        return z, (norm <= CONVERGED) & np.all(np.isfinite(z), axis=0), extra
 
 
 def compiler() -> str | None:
@@ -155,32 +159,90 @@ def cache_dir() -> Path:
     return Path(os.environ.get("GLIDER_CASADI_CACHE", Path.home() / ".cache" / "glider_casadi"))
 
 
+def _library_name(function: ca.Function) -> str:
+    """File stem of the compiled library of ``function``: its name and a hash of it and CasADi."""
+    digest = hashlib.sha256((ca.__version__ + function.serialize()).encode()).hexdigest()[:24]
+    return f"gc_{function.name()}_{digest}"
+
+
+def _compile_command(function: ca.Function, name: str, library: Path) -> tuple[str, Path]:
+    """Generate the C of ``function`` (as ``name``) in a fresh folder beside ``library`` and
+    return the shell command that compiles it (-O1), installs the library atomically and
+    removes the folder (so it completes even if this process exits), and the folder."""
+    cc = compiler()
+    if cc is None:
+        raise ModelError("no C compiler found (set CC, or install cc/gcc/clang) for the compiled path")
+    library.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f"{name}.", dir=library.parent))
+    inputs = function.mx_in() if function.is_a("MXFunction") else function.sx_in()
+    renamed = ca.Function(name, inputs, function.call(inputs), function.name_in(), function.name_out())
+    generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    generator.add(renamed)
+    generator.generate(f"{tmp}/")
+    q = shlex.quote
+    built, log = tmp / f"{name}.so", tmp / "compile.log"
+    command = (f"{q(cc)} -O1 -shared -fPIC {q(str(tmp / f'{name}.c'))} -o {q(str(built))} -lm 2> {q(str(log))} "
+               f"&& mv -f {q(str(built))} {q(str(library))} && rm -rf {q(str(tmp))}")
+    return command, tmp
+
+
+def _failure(function: ca.Function, tmp: Path) -> ModelError:
+    """The compiler's error of a failed compilation (its folder removed)."""
+    try:
+        message = (tmp / "compile.log").read_text().strip()[:300]
+    except OSError:
+        message = "no compiler output"
+    shutil.rmtree(tmp, ignore_errors=True)
+    return ModelError(f"compiling {function.name()} failed: {message}")
+
+
 def compile_function(function: ca.Function) -> ca.Function:
     """``function`` generated as C, compiled (-O1) and loaded, cached on disk by its hash.
 
     Raises ModelError when no compiler exists or compilation fails (callers fall back to the
     interpreted function)."""
-    cc = compiler()
-    if cc is None:
-        raise ModelError("no C compiler found (set CC, or install cc/gcc/clang) for the compiled path")
-    digest = hashlib.sha256((ca.__version__ + function.serialize()).encode()).hexdigest()[:24]
-    name = f"gc_{function.name()}_{digest}"
-    folder = cache_dir()
-    library = folder / f"{name}.so"
+    name = _library_name(function)
+    library = cache_dir() / f"{name}.so"
     with _COMPILE_LOCK:
         if not library.exists():
-            folder.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=folder) as tmp:
-                renamed = ca.Function(name, function.sx_in(), function.call(function.sx_in()),
-                                      function.name_in(), function.name_out())
-                generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-                generator.add(renamed)
-                generator.generate(f"{tmp}/")
-                source = Path(tmp) / f"{name}.c"
-                built = Path(tmp) / f"{name}.so"
-                result = subprocess.run([cc, "-O1", "-shared", "-fPIC", str(source), "-o", str(built), "-lm"],
-                                        capture_output=True, text=True)
-                if result.returncode != 0:
-                    raise ModelError(f"compiling {function.name()} failed: {result.stderr.strip()[:300]}")
-                os.replace(built, library)
+            command, tmp = _compile_command(function, name, library)
+            if subprocess.run(command, shell=True).returncode != 0 or not library.exists():
+                raise _failure(function, tmp)
     return ca.external(name, str(library))
+
+
+class BackgroundCompile:
+    """:func:`compile_function` with the compiler running as a background process: the C is
+    generated at once (on the calling thread, as all CasADi work), :meth:`poll` loads the
+    library once the compiler has finished. A library already cached is ready at once."""
+
+    def __init__(self, function: ca.Function):
+        self.function = function
+        self.name = _library_name(function)
+        self.library = cache_dir() / f"{self.name}.so"
+        self._process, self._tmp, self._pid = None, None, os.getpid()
+        if not self.library.exists():
+            command, self._tmp = _compile_command(function, self.name, self.library)
+            self._process = subprocess.Popen(command, shell=True, stdin=subprocess.DEVNULL,
+                                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def poll(self) -> ca.Function | None:
+        """The compiled Function when ready, None while the compiler runs; ModelError if it failed."""
+        if os.getpid() != self._pid:  # a forked worker: the compiler is the parent's child
+            return ca.external(self.name, str(self.library)) if self.library.exists() else None
+        if self._process is not None:
+            status = self._process.poll()
+            if status is None:
+                return None
+            if status != 0 or not self.library.exists():
+                raise _failure(self.function, self._tmp)
+            self._process = None
+        return ca.external(self.name, str(self.library))
+
+    def wait(self, timeout: float | None = None) -> None:
+        """Block until the compiler has finished (at most ``timeout`` s; ModelError beyond)."""
+        if self._process is not None:
+            try:
+                self._process.wait(timeout)
+            except subprocess.TimeoutExpired:
+                raise ModelError(f"compiling {self.function.name()} took longer than {timeout} s") from None

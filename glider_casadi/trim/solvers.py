@@ -7,8 +7,10 @@ moments / that times the hull length) is below ``RESIDUAL_TOL`` and its targets 
 
 from __future__ import annotations
 
+import functools
 import math
 import time
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -17,20 +19,78 @@ from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, mass_p
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.parameters import with_parameters
-from glider_casadi.trim.newton import BufferedFunction, NewtonKernel, compile_function, newton_step_function
+from glider_casadi.trim.newton import (BackgroundCompile, BufferedFunction, NewtonKernel, compile_function, compiler,
+                                      newton_solve_function)
 from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
                                       SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, sink_rate_of,
                                       steady_state)
 
 
+def _scale_factors(speed, rho, mass, length) -> list:
+    """Residual scale factors (floats or CasADi expressions): forces by 1/2 rho V^2 vol^(2/3)
+    [N], moments by that times the hull length L [N m]; V floored at 0.05 m/s."""
+    force = 0.5 * rho * ca.fmax(speed, 0.05) ** 2 * (mass / rho) ** (2 / 3)
+    return [force] * 3 + [force * length] * 3
+
+
+@dataclass(frozen=True)
+class ParameterContext:
+    """What the trim solvers read from one parameter vector on every call (cached per p):
+    actuator bounds (``input_names`` order) and ranges by name, max angle of attack [rad],
+    density [kg/m^3], total mass [kg], hull length [m] and the vehicle's description."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    limits: dict[str, tuple[float, float]]
+    max_alpha: float
+    density: float
+    mass: float
+    length: float
+    vehicle_name: str
+
+    @functools.cached_property
+    def lower_list(self) -> list[float]:
+        """``lower`` as floats (fast scalar comparisons)."""
+        return self.lower.tolist()
+
+    @functools.cached_property
+    def upper_list(self) -> list[float]:
+        """``upper`` as floats."""
+        return self.upper.tolist()
+
+
+def parameter_context(model: GliderModel, p: np.ndarray) -> ParameterContext:
+    """The :class:`ParameterContext` of ``p`` (a checked parameter vector), cached per value."""
+    cache = model.cache.setdefault("trim_context", {})
+    key = p.tobytes()
+    context = cache.get(key)
+    if context is None:
+        mass = model.value("mass.static_mass", p)
+        if "mass.movable.mass" in model.param_names:
+            mass += model.value("mass.movable.mass", p)
+        lower, upper = model.input_bounds(p)
+        context = ParameterContext(lower, upper, model.input_limits(p), model.value("max_angle_of_attack", p),
+                                   model.value("water_density", p), mass, model.value("hull.length", p),
+                                   model.describe_vehicle(p))
+        if len(cache) > 256:
+            cache.clear()
+        cache[key] = context
+    return context
+
+
 def _scales(model: GliderModel, speed: float, p: np.ndarray) -> np.ndarray:
-    """Residual scale factors: forces by 1/2 rho V^2 vol^(2/3), moments by that times L."""
-    rho = model.value("water_density", p)
-    mass = model.value("mass.static_mass", p)
+    """Residual scale factors of :func:`_scale_factors` at speed [m/s] under ``p``."""
+    c = parameter_context(model, p)
+    return np.array(_scale_factors(float(speed), c.density, c.mass, c.length), dtype=float)
+
+
+def _scale_expression(model: GliderModel, speed, p) -> ca.SX:
+    """:func:`_scales` as a CasADi expression of the speed and the symbolic p."""
+    mass = p[model.param_index("mass.static_mass")]
     if "mass.movable.mass" in model.param_names:
-        mass += model.value("mass.movable.mass", p)
-    force = 0.5 * rho * max(speed, 0.05) ** 2 * (mass / rho) ** (2 / 3)
-    return np.array([force] * 3 + [force * model.value("hull.length", p)] * 3)
+        mass += p[model.param_index("mass.movable.mass")]
+    return ca.vertcat(*_scale_factors(speed, p[model.param_index("water_density")], mass,
+                                      p[model.param_index("hull.length")]))
 
 
 # ----------------------------------------------------------------------------- solvers (built once)
@@ -61,11 +121,11 @@ class _TrimSolvers:
         controls = dict(zip(model.input_names, ca.vertsplit(u)))
         props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
                                 controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
-        self.paper_terms = ca.Function("paper_terms", [w, p], [tau[0] * ca.sin(w[1]) - tau[2] * ca.cos(w[1]),
-                                                               props.mass])
+        paper = ca.vertcat(tau[0] * ca.sin(w[1]) - tau[2] * ca.cos(w[1]), props.mass)
         # everything the acceptance test needs, in one call
-        self.check = ca.Function("steady_check", [w, p, scale], [residual, x, ca.vertcat(sink, h_speed, -sink / speed)],
-                                 ["w", "p", "scale"], ["residual", "x", "derived"])
+        self.check = ca.Function("steady_check", [w, p, scale],
+                                 [residual, x, ca.vertcat(sink, h_speed, -sink / speed), paper],
+                                 ["w", "p", "scale"], ["residual", "x", "derived", "paper"])
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
@@ -83,7 +143,8 @@ class _TrimSolvers:
             "glide": ca.Function("glide_equations", [w, p, scale, target], [glide_g]),
             "spiral": ca.Function("spiral_equations", [w, p, scale, target], [spiral_g]),
         }
-        self._newtons: dict[tuple[str, int], ca.Function] = {}
+        self._newtons: dict[tuple, object] = {}
+        self._pending: list[BackgroundCompile] = []
         # hydrodynamic polar per V^2 of straight flight at speed V: body force and moment incl. Munk
         alpha = ca.SX.sym("alpha")
         v_polar = ca.SX.sym("v_polar")
@@ -104,7 +165,12 @@ class _TrimSolvers:
         """``(z, fixed) -> rows``: the rows ``select_rows`` (k x m) of g(w_base + select_vars z) - goal
         (g the glide or spiral equations) for k unknowns z, with fixed = [p, scale, target, w_base,
         vec(select_vars), vec(select_rows), goal] (see :func:`newton_fixed`); built once per (kind, k)."""
-        key = ("residual", kind, k)
+        return self._square(kind, k)[0]
+
+    def _square(self, kind: str, k: int) -> tuple[ca.Function, ca.Function]:
+        """The square residual of (kind, k) and its acceptance check ``(z, fixed) -> (residual,
+        x, derived)`` of :attr:`check` at w = w_base + select_vars z, scaled at w's own speed."""
+        key = ("square", kind, k)
         if key not in self._newtons:
             equations = self.equations[kind]
             n_w, m = equations.size1_in(0), equations.size1_out(0)
@@ -113,37 +179,62 @@ class _TrimSolvers:
             scale, target = ca.SX.sym("scale", 6), ca.SX.sym("target", 2)
             w_base, goal = ca.SX.sym("w_base", n_w), ca.SX.sym("goal", m)
             select_vars, select_rows = ca.SX.sym("select_vars", n_w, k), ca.SX.sym("select_rows", k, m)
-            rows = select_rows @ (equations(w_base + select_vars @ z, p, scale, target) - goal)
+            w = w_base + select_vars @ z
+            rows = select_rows @ (equations(w, p, scale, target) - goal)
             fixed = ca.vertcat(p, scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
-            self._newtons[key] = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
+            residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
+            check = ca.Function(f"{kind}_square_check_{k}", [z, fixed],
+                                self.check.call([w, p, _scale_expression(self.model, w[0], p)]),
+                                ["z", "fixed"], self.check.name_out())
+            self._newtons[key] = (residual, check)
         return self._newtons[key]
 
     def kernel(self, kind: str, k: int) -> NewtonKernel:
-        """Newton kernel of :meth:`square_residual` (single solves and batches), compiled to C
-        when the model was built with ``compiled=True`` and a compiler exists (else interpreted)."""
+        """Newton kernel of :meth:`square_residual` with the acceptance check of its solution
+        (single solves and batches), compiled to C as the model's ``compiled`` mode says."""
         key = ("kernel", kind, k)
         if key not in self._newtons:
-            self._newtons[key] = NewtonKernel(self.compiled(
-                newton_step_function(f"{kind}_newton_step_{k}", self.square_residual(kind, k))))
+            residual, check = self._square(kind, k)
+            self._newtons[key] = NewtonKernel(*self._compiled(newton_solve_function(f"{kind}_newton_{k}", residual,
+                                                                                    check)))
         return self._newtons[key]
 
-    def compiled(self, function: ca.Function) -> ca.Function:
-        """``function`` compiled to C if the model asks for it and it can be (else itself; the
-        reason is kept in ``model.cache['compiled_fallback']``)."""
-        if not self.model.compiled:
-            return function
-        try:
-            return compile_function(function)
-        except GliderError as exc:
+    def _compiled(self, function: ca.Function) -> tuple[ca.Function, BackgroundCompile | None, object]:
+        """(function to use now, background compilation or None, failure callback) by the
+        model's ``compiled`` mode: True compiles now, "auto" in the background, False never;
+        failures keep the interpreted function and say why in ``model.cache['compiled_fallback']``."""
+        def failed(exc: GliderError) -> None:
             self.model.cache["compiled_fallback"] = str(exc)
-            return function
+
+        mode = self.model.compiled
+        try:
+            if mode is True:
+                return compile_function(function), None, failed
+            if mode == "auto" and compiler() is not None:
+                pending = BackgroundCompile(function)
+                self._pending.append(pending)
+                return function, pending, failed
+        except GliderError as exc:
+            failed(exc)
+        return function, None, failed
+
+    def wait_compiled(self, timeout: float | None = None) -> None:
+        """Block until the background compilations started so far have finished, and use them."""
+        for pending in self._pending:
+            pending.wait(timeout)
+        self._pending.clear()
+        for holder in self._newtons.values():
+            if isinstance(holder, NewtonKernel):
+                holder.single.refresh()
+            elif isinstance(holder, BufferedFunction):
+                holder.refresh()
 
     @property
     def fast_check(self) -> BufferedFunction:
-        """The fused check function through its buffer (compiled when asked for)."""
+        """The check function through its buffer (compiled as the model's mode says)."""
         key = ("fast_check",)
         if key not in self._newtons:
-            self._newtons[key] = BufferedFunction(self.compiled(self.check))
+            self._newtons[key] = BufferedFunction(*self._compiled(self.check))
         return self._newtons[key]
 
     def mapped(self, name: str, n: int) -> ca.Function:
@@ -160,8 +251,16 @@ def _solvers(model: GliderModel) -> _TrimSolvers:
     return model.cache["trim"]
 
 
+def wait_compiled(model: GliderModel, timeout: float | None = None) -> None:
+    """Block until the model's background compilations (``compiled="auto"``) started so far have
+    finished (at most ``timeout`` s each), so that its trims use the compiled kernels from now on."""
+    _solvers(model).wait_compiled(timeout)
+
+
 def _parameters(model: GliderModel, p) -> np.ndarray:
     """The parameter vector to solve with (default the model's), checked as a valid vehicle."""
+    if p is None:
+        return model.p
     p = model.check_p(p)
     model.vehicle_at(p)  # validates the vehicle (cached per p)
     return p
@@ -204,7 +303,7 @@ def _as_model(vehicle_or_model: Vehicle | GliderModel) -> GliderModel:
 
 # ----------------------------------------------------------------------------- helpers
 def _check_limit(model: GliderModel, name: str, value: float, what: str, p: np.ndarray) -> None:
-    lo, hi = model.input_limits(p)[name]
+    lo, hi = parameter_context(model, p).limits[name]
     if not lo - 1e-9 <= value <= hi + 1e-9:
         unit = "kg" if name == "net_buoyancy" else ("m" if name == "movable_mass_x" else "deg")
         conv = (lambda z: z) if unit != "deg" else math.degrees
@@ -241,7 +340,7 @@ def _check_controls(model: GliderModel, controls: dict[str, float | None], p: np
                              f"(inputs: {list(model.input_names)}), got {_describe(model, {name: value})}")
         if not math.isfinite(value):
             raise TrimInfeasibleError(f"{name} must be finite, got {value}")
-        lo, hi = model.input_limits(p)[name]
+        lo, hi = parameter_context(model, p).limits[name]
         if not lo - 1e-9 <= value <= hi + 1e-9:
             angle = name in ("roll_mass_angle", "elevator", "rudder")
             conv, unit = (math.degrees, "deg") if angle else ((lambda z: z), INPUT_UNITS[name])
@@ -260,54 +359,58 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     Raises TrimFailedError if the scaled force residual exceeds RESIDUAL_TOL or a requested
     target (``flight_path_angle`` [rad], ``turn_radius`` [m], ``yaw_rate`` [rad/s], ``speed``
     [m/s], ``pitch`` [rad]) is missed by more than SPEC_TOL (relative), TrimInfeasibleError outside the limits.
-    ``checked``: the outputs of the fused check function at (w, p) when already evaluated
-    (batches). ``unbalanced_rows``: rows of F not imposed (the pitch moment, row 4, of a glide
+    ``checked``: the outputs of the check function at (w, p) when already evaluated
+    (Newton kernels). ``unbalanced_rows``: rows of F not imposed (the pitch moment, row 4, of a glide
     without moment balance); they are left out of the residual norm and reported in ``extra``."""
     if checked is None:
         checked = _solvers(model).fast_check(w, p, _scales(model, w[0], p))
-    res, x, derived = (np.array(v, dtype=float).ravel() for v in checked)
+    res, x, derived, paper = (np.asarray(v, dtype=float).ravel() for v in checked)
     extra = dict(extra or {})
+    if kind == "spiral":  # the seed paper's R = m V^2 / L beside the true radius (physics.md §7; not valid)
+        lift, mass = paper.tolist()
+        extra = {"paper_turn_radius_m": mass * float(w[0]) ** 2 / lift if lift != 0 else None, "lift_n": lift,
+                 **extra}
     if unbalanced_rows:
         extra["unbalanced_residual"] = {int(i): float(res[i]) for i in unbalanced_rows}
         res = np.delete(res, list(unbalanced_rows))
-    norm = float(np.linalg.norm(res))
-    if not np.all(np.isfinite(res)) or norm > RESIDUAL_TOL:
+    norm = math.sqrt(float(res @ res))
+    values = w.tolist()
+    if not norm <= RESIDUAL_TOL:  # also NaN
         raise TrimFailedError(
             f"{kind} trim rejected: scaled residual {norm:.3g} exceeds {RESIDUAL_TOL:g} "
             f"(solver {solver}, status {status})", status=status,
-            last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
-    sink, h_speed, sin_gamma = (float(v) for v in derived)
-    yaw = float(w[5])
+            last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
+    sink, h_speed, sin_gamma = derived.tolist()
+    speed, alpha, beta, phi, theta, yaw = values[:6]
     if kind == "spiral" and abs(yaw) < MIN_YAW_RATE:
         raise TrimInfeasibleError(
             f"these controls give no turn (yaw rate {yaw:.3g} rad/s): with the roll mass centred and the rudder "
             "neutral the steady motion is a straight glide; use a glide trim, or give a roll-mass angle or rudder")
     radius = None if kind == "glide" else h_speed / abs(yaw)
-    lo, hi = model.input_bounds(p)
-    outside = [n for n, v, a, b in zip(model.input_names, w[6:], lo, hi) if not a - 1e-9 <= v <= b + 1e-9]
-    a_max = model.value("max_angle_of_attack", p)
-    if outside or abs(w[1]) > a_max + 1e-9:
+    c = parameter_context(model, p)
+    controls = dict(zip(model.input_names, values[6:]))
+    outside = [n for n, v, a, b in zip(model.input_names, values[6:], c.lower_list, c.upper_list)
+               if not a - 1e-9 <= v <= b + 1e-9]
+    if outside or abs(alpha) > c.max_alpha + 1e-9:
         raise TrimInfeasibleError(
-            f"{kind} trim rejected: it needs {_describe(model, _controls_dict(model, w[6:]))} at angle of attack "
-            f"{math.degrees(w[1]):.3g} deg, beyond the limits of this vehicle "
+            f"{kind} trim rejected: it needs {_describe(model, controls)} at angle of attack "
+            f"{math.degrees(alpha):.3g} deg, beyond the limits of this vehicle "
             f"({', '.join(outside) or 'max_angle_of_attack'} out of range)")
     for name, target in (targets or {}).items():
-        value = {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": float(w[0]),
-                 "pitch": float(w[4])}[name]
+        value = {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": speed,
+                 "pitch": theta}[name]
         goal = math.sin(target) if name == "flight_path_angle" else target
         if value is None or not abs(value - goal) <= SPEC_TOL * max(1.0, abs(goal)):
             raise TrimFailedError(
                 f"{kind} trim rejected: {name} target {target:.6g} missed (got {value}) with solver {solver}, "
-                f"status {status}", status=status,
-                last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
-    u = np.array(w[6:], dtype=float)
+                f"status {status}", status=status, last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
     return TrimPoint(
-        kind=kind, vehicle_name=model.describe_vehicle(p), x=x, u=u, input_names=model.input_names, p=p,
-        speed=float(w[0]), alpha=float(w[1]), beta=float(w[2]), phi=float(w[3]), theta=float(w[4]),
+        kind=kind, vehicle_name=c.vehicle_name, x=x, u=np.array(values[6:]), input_names=model.input_names, p=p,
+        speed=speed, alpha=alpha, beta=beta, phi=phi, theta=theta,
         flight_path_angle=math.asin(max(-1.0, min(1.0, sin_gamma))), yaw_rate=yaw, turn_radius=radius,
-        horizontal_speed=h_speed, sink_rate=sink, controls=_controls_dict(model, u),
+        horizontal_speed=h_speed, sink_rate=sink, controls=controls,
         residual_norm=norm, status=status, iterations=iterations, solve_time_s=time.perf_counter() - t0,
-        solver=solver, extra=extra or {},
+        solver=solver, extra=extra,
     )
 
 
@@ -370,19 +473,21 @@ def _ipopt_or_fail(model, kind, *args, infeasible: str | None = None, **kwargs):
 
 
 def square_newton(model: GliderModel, kind: str, w0: np.ndarray, free: list[int], rows: list[int], p: np.ndarray,
-                  sin_gamma: float = 0.0, radius: float = 0.0, direction: float = 1.0) -> tuple[np.ndarray, bool]:
+                  sin_gamma: float = 0.0, radius: float = 0.0, direction: float = 1.0
+                  ) -> tuple[np.ndarray, bool, tuple[np.ndarray, ...]]:
     """Solve the rows ``rows`` of the ``kind`` equations (glide: 3 longitudinal force rows, sin gamma;
     spiral: 6 force rows, sin gamma, radius) for the entries ``free`` of w, the others held at w0's
-    values; targets sin_gamma and radius [m] with turn ``direction``. Returns (w, ok), ok only for a
-    converged root inside the speed, angle and actuator box."""
+    values; targets sin_gamma and radius [m] with turn ``direction``. Returns (w, ok, checked): ok
+    only for a converged root inside the speed, angle and actuator box; checked the acceptance
+    check's outputs at w (for :func:`_finish`)."""
     free, rows = list(free), list(rows)
     if len(free) != len(rows):
         raise ModelError(f"a square Newton solve needs as many unknowns as equations, got {len(free)} and {len(rows)}")
     z0, fixed, base = newton_fixed(model, kind, w0, free, rows, p, sin_gamma, radius, direction)
-    z, converged, _ = _solvers(model).kernel(kind, len(free)).solve_one(z0, fixed)
+    z, converged, checked = _solvers(model).kernel(kind, len(free)).solve_one(z0, fixed)
     w = base.copy()
     w[free] = z
-    return w, converged and _inside(model, w, p)
+    return w, converged and _inside(model, w, p), tuple(checked)
 
 
 def newton_fixed(model: GliderModel, kind: str, w0: np.ndarray, free, rows, p: np.ndarray, sin_gamma: float = 0.0,
@@ -390,19 +495,26 @@ def newton_fixed(model: GliderModel, kind: str, w0: np.ndarray, free, rows, p: n
     """Start z0, the ``fixed`` vector of :meth:`_TrimSolvers.square_residual` and the base w (free
     entries zero) of a square problem: the ``rows`` of the ``kind`` equations solved for the
     entries ``free`` of w."""
-    free, rows = list(free), list(rows)
-    n_w, m = len(w0), (4 if kind == "glide" else 8)
-    select_vars = np.zeros((n_w, len(free)))
-    select_vars[free, range(len(free))] = 1.0
-    select_rows = np.zeros((len(rows), m))
-    select_rows[range(len(rows)), rows] = 1.0
-    base = np.array(w0, float)
+    free = list(free)
+    w0 = np.asarray(w0, float)
+    base = w0.copy()
     base[free] = 0.0
-    goal = np.zeros(m)
+    selection, goal = _selection(kind, len(w0), tuple(free), tuple(rows))
+    goal = goal.copy()
     goal[3 if kind == "glide" else 6] = sin_gamma
-    fixed = np.concatenate([p, _scales(model, w0[0], p), [radius, direction], base, select_vars.ravel(order="F"),
-                            select_rows.ravel(order="F"), goal])
-    return np.asarray(w0, float)[free], fixed, base
+    fixed = np.concatenate([p, _scales(model, w0[0], p), [radius, direction], base, selection, goal])
+    return w0[free], fixed, base
+
+
+@functools.lru_cache(maxsize=256)
+def _selection(kind: str, n_w: int, free: tuple[int, ...], rows: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """[vec(select_vars), vec(select_rows)] of a square problem, and a zero goal vector."""
+    m = 4 if kind == "glide" else 8
+    select_vars = np.zeros((n_w, len(free)))
+    select_vars[list(free), range(len(free))] = 1.0
+    select_rows = np.zeros((len(rows), m))
+    select_rows[range(len(rows)), list(rows)] = 1.0
+    return np.concatenate([select_vars.ravel(order="F"), select_rows.ravel(order="F")]), np.zeros(m)
 
 
 GLIDE_STATE_VARS = [0, 1, 4]  # V, alpha, theta of a wings-level glide
@@ -419,10 +531,11 @@ def _newton(model: GliderModel, kind: str, guess: np.ndarray, u: np.ndarray, p: 
 
 def _inside(model: GliderModel, w: np.ndarray, p: np.ndarray) -> bool:
     """Whether steady variables w lie in the solvers' box: speed, angles and actuator limits."""
-    lo, hi = model.input_bounds(p)
-    return bool(SPEED_BOUNDS[0] <= w[0] <= SPEED_BOUNDS[1] and abs(w[1]) <= model.value("max_angle_of_attack", p)
-                and abs(w[2]) <= BETA_MAX and abs(w[3]) <= ANGLE_MAX and abs(w[4]) <= ANGLE_MAX
-                and np.all(w[6:] >= lo - 1e-12) and np.all(w[6:] <= hi + 1e-12))
+    c = parameter_context(model, p)
+    speed, alpha, beta, phi, theta, _, *u = w.tolist()
+    return (SPEED_BOUNDS[0] <= speed <= SPEED_BOUNDS[1] and abs(alpha) <= c.max_alpha and abs(beta) <= BETA_MAX
+            and abs(phi) <= ANGLE_MAX and abs(theta) <= ANGLE_MAX
+            and all(lo - 1e-12 <= v <= hi + 1e-12 for v, lo, hi in zip(u, c.lower_list, c.upper_list)))
 
 
 # ----------------------------------------------------------------------------- glide

@@ -26,7 +26,7 @@ def _continue_spiral(model: GliderModel, w_start: np.ndarray, u_target: np.ndarr
     total = 0
     for k in range(1, steps + 1):
         u = u0 + (u_target - u0) * k / steps
-        w_new, ok = _newton(model, "spiral", w[:6], u, p)
+        w_new, ok, _ = _newton(model, "spiral", w[:6], u, p)
         total += 1
         if not ok:
             fixed = {6 + i: u[i] for i in range(len(u))}
@@ -120,21 +120,18 @@ def solve_steady_spiral(
                                       "an inverse spiral needs turn_radius or yaw_rate and flight_path_angle")
         u = model.input_vector(**given)
         if warm_start is not None and warm_start.kind == "spiral":
-            w, ok = _newton(model, "spiral", _w_of(warm_start)[:6], u, p)  # straight from the neighbour
+            w, ok, checked = _newton(model, "spiral", _w_of(warm_start)[:6], u, p)  # straight from the neighbour
             if ok:
-                return _finish(model, "spiral", w, p, "Newton_Converged", 1, t0, "newton",
-                               extra=_paper_radius(model, w, p))
+                return _finish(model, "spiral", w, p, "Newton_Converged", 1, t0, "newton", checked=checked)
             try:
                 w, steps = _continue_spiral(model, _w_of(warm_start), u, p, steps=2)
-                return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation",
-                               extra=_paper_radius(model, w, p))
+                return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation")
             except (TrimFailedError, TrimInfeasibleError):
                 pass  # fall back to continuation from the glide
         lateral = {k: v for k, v in given.items() if k in ("roll_mass_angle", "rudder")}
         glide = solve_steady_glide(model, **{k: v for k, v in given.items() if k not in lateral}, p=p)
         w, steps = _continue_spiral(model, _w_of(glide), u, p)
-        return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation",
-                       extra=_paper_radius(model, w, p))
+        return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation")
     # inverse
     if flight_path_angle is None:
         raise TrimInfeasibleError("an inverse spiral needs flight_path_angle with turn_radius/yaw_rate")
@@ -194,7 +191,7 @@ def solve_steady_spiral(
                 (f_a, w_a, _), (f_b, w_b, _) = path[-2], path[-1]
                 start = _pinned(w_b + (w_b - w_a) * (frac_next - f_b) / (f_b - f_a),
                                 {**fixed_base, 6 + k_turn: frac_next * limit})
-            w_step, ok = square_newton(model, "spiral", start, step_free, gamma_rows, p,
+            w_step, ok, _ = square_newton(model, "spiral", start, step_free, gamma_rows, p,
                                        sin_gamma=math.sin(flight_path_angle))
             if not ok and frac_next > frac + 1.0 / 24 + 1e-12:
                 predict = False  # the long step failed: the plain grid from here
@@ -236,14 +233,15 @@ def solve_steady_spiral(
             f"flight-path angle is {best_rate:.4g} rad/s{ended}")
     fixed = {**fixed_base, **({5: direction * abs(yaw_rate)} if yaw_rate is not None else {})}
     final_free = [i for i in range(6 + len(u_base)) if i not in fixed]
-    w, ok = square_newton(model, "spiral", _pinned(w_prev, fixed), final_free,
-                          gamma_rows + ([7] if turn_radius is not None else []), p,
-                          sin_gamma=math.sin(flight_path_angle), radius=turn_radius or 0.0, direction=float(direction))
+    w, ok, checked = square_newton(model, "spiral", _pinned(w_prev, fixed), final_free,
+                                   gamma_rows + ([7] if turn_radius is not None else []), p,
+                                   sin_gamma=math.sin(flight_path_angle), radius=turn_radius or 0.0,
+                                   direction=float(direction))
     solver, status, iters = "newton", "Newton_Converged", 0
     if not ok or np.sign(w[5]) != direction:
         w, status, iters = _ipopt_or_fail(model, "spiral", w_prev, fixed, p, flight_path_angle, turn_radius,
                                           float(direction), u_base, np.zeros(len(u_base)))
-        solver = "ipopt"
+        solver, checked = "ipopt", None
     if np.sign(w[5]) != direction:
         raise TrimFailedError(f"spiral solve converged to a turn in the wrong direction (yaw rate {w[5]:.4g} rad/s)",
                               status=status)
@@ -251,8 +249,7 @@ def solve_steady_spiral(
     targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
                                       ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
                     if v is not None})
-    return _finish(model, "spiral", w, p, status, iters, t0, solver, extra=_paper_radius(model, w, p),
-                   targets=targets)
+    return _finish(model, "spiral", w, p, status, iters, t0, solver, targets=targets, checked=checked)
 
 
 SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "rudder", "elevator")
@@ -305,7 +302,7 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
     while fraction < 1.0 - 1e-12:
         target = min(1.0, fraction + step)
         pinned = _pinned(w, {**base, **{i: target * v for i, v in turning.items()}})
-        w_new, ok = square_newton(model, "spiral", pinned, free_vars, rows, p, sin_gamma=sin_gamma)
+        w_new, ok, _ = square_newton(model, "spiral", pinned, free_vars, rows, p, sin_gamma=sin_gamma)
         steps += 1
         if ok:
             w, fraction = w_new, target
@@ -327,7 +324,7 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
                 f"{math.degrees(w[3]):.3g} deg, yaw rate {w[5]:.3g} rad/s)")
     targets = {k: v for k, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("yaw_rate", yaw_rate))
                if v is not None}
-    extra = _paper_radius(model, w, p)
+    extra = {}
     if fold is not None:
         extra["branch"] = (f"beyond a fold: the branch from the glide turns back at {100 * fold:.1f} % of the "
                            "turning targets; this spiral lies on another branch (several spirals may exist)")
@@ -365,7 +362,7 @@ def _jump_fold(model: GliderModel, w: np.ndarray, fixed: dict[int, float], free_
         for i in (3, 5):
             if i not in fixed:
                 start[i] *= scale
-        w_new, ok = square_newton(model, "spiral", _pinned(start, fixed), free_vars, rows, p, sin_gamma=sin_gamma)
+        w_new, ok, _ = square_newton(model, "spiral", _pinned(start, fixed), free_vars, rows, p, sin_gamma=sin_gamma)
         if ok:
             return w_new
     return None
@@ -400,7 +397,7 @@ def _bank_scan(model: GliderModel, p: np.ndarray, w: np.ndarray, fixed: dict[int
         if (current[k] - target) * (previous[k] - target) <= 0:
             share = (target - previous[k]) / (current[k] - previous[k]) if current[k] != previous[k] else 1.0
             start = _pinned(previous + share * (current - previous), fixed)
-            w_end, ok = square_newton(model, "spiral", start, free_vars, rows, p, sin_gamma=sin_gamma)
+            w_end, ok, _ = square_newton(model, "spiral", start, free_vars, rows, p, sin_gamma=sin_gamma)
             return w_end if ok else None
         previous = current
     return None
@@ -412,9 +409,3 @@ def _pinned(w: np.ndarray, fixed: dict[int, float]) -> np.ndarray:
     for i, value in fixed.items():
         out[i] = value
     return out
-
-
-def _paper_radius(model: GliderModel, w: np.ndarray, p: np.ndarray) -> dict[str, float]:
-    """The seed paper's R = m V^2 / L beside the true radius (physics.md §7; not a valid estimate)."""
-    lift, mass = (float(v) for v in _solvers(model).paper_terms(w, p))
-    return {"paper_turn_radius_m": float(mass * w[0] ** 2 / lift) if lift != 0 else None, "lift_n": lift}
