@@ -13,8 +13,9 @@ from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import SPEED_BOUNDS, STEADY_NAMES, TrimPoint, steady_state
-from glider_casadi.trim.solvers import (_as_model, _ipopt, _check_controls, _check_limit, _controls_dict, _describe, _finish,
-                                        _ipopt_or_fail, _newton, _parameters, _solvers, _w_of, square_newton)
+from glider_casadi.trim.solvers import (FORWARD_SCAN_POINTS, _as_model, _ipopt, _check_controls, _check_limit, _controls_dict, _describe, _finish,
+                                        _ipopt_or_fail, _newton, _parameters, _solvers, _w_of, on_small_alpha_branch,
+                                        square_newton)
 from glider_casadi.trim.envelope import (_check_elevator_can_trim, _pitch_trim_x, _small_alpha_branch, best_glide,
                                          glide_polar)
 
@@ -106,20 +107,18 @@ def _branch_alpha(model: GliderModel, controls: dict[str, float], p: np.ndarray,
     return 0.5 * (lo + hi)
 
 
-def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray, coarse: bool = False) -> np.ndarray:
+def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Initial guess of a forward glide: the polar point whose pitch moment balances; raises
-    TrimInfeasibleError when none does. ``coarse``: a cheap 25-point polar and one speed update
-    (provisional verdicts: the caller re-decides them on the full polar)."""
+    TrimInfeasibleError when none does."""
     controls = _controls_dict(model, u)
     m0 = controls["net_buoyancy"]
     if m0 == 0:
         raise TrimInfeasibleError("net buoyancy 0 kg gives no steady glide (a buoyancy glider needs "
                                   "m0 != 0; positive dives, negative climbs)")
-    a_max = model.value("max_angle_of_attack", p)
-    polar = glide_polar(model, controls, np.linspace(-a_max, a_max, COARSE_POLAR_POINTS) if coarse else None, p=p)
+    polar = glide_polar(model, controls, p=p)
     idx = _small_alpha_branch(polar, dive=m0 > 0)
     speed = np.sqrt(abs(m0) * model.value("gravity", p) / np.hypot(polar.lift[idx], polar.drag[idx]))
-    for _ in range(1 if coarse else 2):  # the force per V^2 depends weakly on V through the Reynolds numbers
+    for _ in range(2):  # the force per V^2 depends weakly on V through the Reynolds numbers
         at_speed = glide_polar(model, controls, polar.alpha[idx], p=p, speed=speed)
         speed = np.sqrt(abs(m0) * model.value("gravity", p) / np.hypot(at_speed.lift, at_speed.drag))
     theta = polar.alpha[idx] + at_speed.flight_path_angle
@@ -135,6 +134,27 @@ def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray, coars
             f"max_angle_of_attack = {a_max:.3g} deg); move the sliding mass towards the glide direction "
             f"(it ranges {model.input_limits(p).get('movable_mass_x', 'fixed')})")
     return w[:, int(crossing[0])]
+
+
+def _glide_guess_forward_scan(model: GliderModel, u: np.ndarray, p: np.ndarray) -> np.ndarray | None:
+    """Cheap first guess of a forward glide from one call of the solvers' ``forward_scan``
+    (FORWARD_SCAN_POINTS straight glides from alpha = 0 outwards): the first sign change of the
+    pitch moment before the best L/D, interpolated; None when there is none (the caller decides
+    on the full polar, :func:`_glide_guess_forward`)."""
+    m0 = float(u[model.input_index("net_buoyancy")])
+    if m0 == 0:
+        return None
+    speed, theta, pitch, ratio = _solvers(model).forward_scan(u, p)[0].reshape(-1, 4).T
+    branch = int(np.argmax(ratio)) + 1  # from alpha = 0 to the best L/D
+    crossing = np.where(np.sign(pitch[1:branch]) != np.sign(pitch[:branch - 1]))[0]
+    if not crossing.size or not np.isfinite(pitch[:branch]).all():
+        return None
+    k = int(crossing[0])
+    share = pitch[k] / (pitch[k] - pitch[k + 1])
+    a_max = model.value("max_angle_of_attack", p)
+    alpha = math.copysign(a_max * (k + 1 + share) / FORWARD_SCAN_POINTS, m0)
+    return np.concatenate([[speed[k] + share * (speed[k + 1] - speed[k]), alpha, 0, 0,
+                            theta[k] + share * (theta[k + 1] - theta[k]), 0], u])
 
 
 @dataclass(frozen=True)
@@ -233,16 +253,6 @@ def _naive_inverse_start(req: GlideRequest, gamma: float) -> np.ndarray:
     return np.concatenate([[req.speed, alpha, 0, 0, gamma + alpha, 0], req.u_ref])
 
 
-def _on_small_alpha_branch(model: GliderModel, w: np.ndarray, p: np.ndarray) -> bool:
-    """Whether a glide lies on the branch from alpha = 0 to the best L/D (|gamma| falls as |alpha|
-    grows), the branch the polar-based solves select; the other root of the same gamma is beyond
-    the best L/D."""
-    controls = _controls_dict(model, w[6:])
-    step = 1e-4 * math.copysign(1.0, w[1])
-    local = glide_polar(model, controls, np.array([w[1] - step, w[1] + step]), p=p, speed=w[0])
-    return bool(abs(local.flight_path_angle[1]) < abs(local.flight_path_angle[0]))
-
-
 PITCH_CONTROLS = ("net_buoyancy", "movable_mass_x", "elevator")
 GLIDE_QUANTITIES = ("flight_path_angle", "speed", "pitch")
 
@@ -313,7 +323,7 @@ def _general_glide(model: GliderModel, p: np.ndarray, t0: float, *, flight_path_
         start = np.concatenate([[v0, alpha0, 0, 0, theta0, 0], u_held])
         first = start if first is None else first
         w, ok, checked = square_newton(model, "glide", start, free_vars, rows, p, sin_gamma=sin_gamma)
-        if ok and _on_small_alpha_branch(model, w, p):
+        if ok and on_small_alpha_branch(model, w, p, checked):
             return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=targets,
                            extra={"branch": "small-alpha"}, unbalanced_rows=unbalanced, checked=checked)
         if ok and beyond is None:
@@ -332,7 +342,7 @@ def _general_glide(model: GliderModel, p: np.ndarray, t0: float, *, flight_path_
         raise TrimFailedError(f"no glide found for {targets}: IPOPT status {status}", status=status,
                               last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
     return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=targets,
-                   extra={"branch": "small-alpha" if _on_small_alpha_branch(model, w, p) else "beyond the best L/D"},
+                   extra={"branch": "small-alpha" if on_small_alpha_branch(model, w, p) else "beyond the best L/D"},
                    unbalanced_rows=unbalanced)
 
 
@@ -402,7 +412,7 @@ def solve_steady_glide(
         if w0 is None and req.square:  # cheapest first: Newton from a naive small-angle start
             w, ok, checked = square_newton(model, "glide", _naive_inverse_start(req, flight_path_angle), req.free_vars,
                                   req.rows, p, sin_gamma=req.sin_gamma)
-            if ok and _on_small_alpha_branch(model, w, p):
+            if ok and on_small_alpha_branch(model, w, p, checked):
                 return _finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=req.targets,
                                checked=checked)
         if w0 is None and req.square:  # then a coarse polar guess and Newton
@@ -429,11 +439,8 @@ def solve_steady_glide(
         return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=req.targets)
     u = req.u_ref
     w0 = np.concatenate([_w_of(warm_start)[:6], u]) if warm_start is not None else None
-    if w0 is None:  # cheap first: a coarse polar guess
-        try:
-            w0 = _glide_guess_forward(model, u, p, coarse=True)
-        except TrimInfeasibleError:
-            w0 = None  # decided again on the full polar below
+    if w0 is None:  # cheap first: the scan of straight glides
+        w0 = _glide_guess_forward_scan(model, u, p)
     ok = False
     if w0 is not None:
         w, ok, checked = _newton(model, "glide", w0[[0, 1, 4]], u, p)

@@ -30,8 +30,8 @@ from glider_casadi.errors import ModelError
 
 RESIDUAL_STOP = 1e-13  # ||r||_inf of the scaled equations at which Newton stops
 STEP_STOP = 1e-15  # ||step||_inf at which Newton stops
-CONVERGED = 1e-10  # ||r||_inf below which a solve counts as converged (trims are then verified)
-MAX_ITER = 25
+CONVERGED = 1e-12  # ||r||_inf below which a solve counts as converged (trims are then verified)
+MAX_ITER = 40
 _COMPILE_LOCK = threading.Lock()
 
 

@@ -122,10 +122,18 @@ class _TrimSolvers:
         props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
                                 controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
         paper = ca.vertcat(tau[0] * ca.sin(w[1]) - tau[2] * ca.cos(w[1]), props.mass)
+        # the branch of a glide: d|gamma|/d|alpha| of the straight-flight polar at its speed and
+        # controls (negative on the small-alpha branch, below the best L/D; see glide_polar)
+        alpha = w[1]
+        tau_s, cor_s, _, _ = model.terms(steady_state(speed, alpha, 0, 0, 0, 0), u, p)
+        force_x, force_z = tau_s[0] + cor_s[0], tau_s[2] + cor_s[2]
+        drag = -(force_x * ca.cos(alpha) + force_z * ca.sin(alpha))
+        lift = force_x * ca.sin(alpha) - force_z * ca.cos(alpha)
+        branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(alpha >= 0, 1, -1)
         # everything the acceptance test needs, in one call
         self.check = ca.Function("steady_check", [w, p, scale],
-                                 [residual, x, ca.vertcat(sink, h_speed, -sink / speed), paper],
-                                 ["w", "p", "scale"], ["residual", "x", "derived", "paper"])
+                                 [residual, x, ca.vertcat(sink, h_speed, -sink / speed), paper, branch],
+                                 ["w", "p", "scale"], ["residual", "x", "derived", "paper", "branch"])
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
@@ -237,12 +245,56 @@ class _TrimSolvers:
             self._newtons[key] = BufferedFunction(*self._compiled(self.check))
         return self._newtons[key]
 
+    @property
+    def forward_scan(self) -> BufferedFunction:
+        """``(u, p) -> (4 x FORWARD_SCAN_POINTS)``: the straight glides of controls u at angles of
+        attack from 0 to max_angle_of_attack on the side of the net buoyancy (rows: speed [m/s],
+        pitch [rad], pitch moment [N m], L/D), for the cheap first guess of forward glides."""
+        key = ("forward_scan",)
+        if key not in self._newtons:
+            u, p = ca.MX.sym("u", self.n_u), ca.MX.sym("p", len(self.model.param_names))
+            fractions = ca.DM(np.arange(1, FORWARD_SCAN_POINTS + 1) / FORWARD_SCAN_POINTS).T
+            m0 = u[self.model.input_index("net_buoyancy")]
+            alphas = ca.if_else(m0 >= 0, 1, -1) * p[self.model.param_index("max_angle_of_attack")] * fractions
+            point = _forward_scan_point(self.model, ca.SX.sym("u", self.n_u), ca.SX.sym("p", p.numel()),
+                                        ca.SX.sym("alpha"))
+            scan = point.map(FORWARD_SCAN_POINTS)(alphas, u, p)
+            self._newtons[key] = BufferedFunction(*self._compiled(ca.Function("forward_scan", [u, p], [scan])))
+        return self._newtons[key]
+
     def mapped(self, name: str, n: int) -> ca.Function:
         """``getattr(self, name).map(n)``, built once per size."""
         key = (name, n)
         if key not in self._maps:
             self._maps[key] = getattr(self, name).map(n)
         return self._maps[key]
+
+
+FORWARD_SCAN_POINTS = 24  # angles of attack of the cheap first guess of a forward glide
+
+
+def _forward_scan_point(model: GliderModel, u: ca.SX, p: ca.SX, alpha: ca.SX) -> ca.Function:
+    """``(alpha, u, p) -> [V, theta, pitch moment, L/D]`` of the straight glide of controls u at
+    angle of attack alpha: the speed where the hydrodynamic force balances the net buoyancy (the
+    force per V^2 taken at the reference speed, then once more at that speed for the Reynolds
+    numbers), the pitch theta = alpha + gamma of the polar (as :func:`glide_polar`) and the
+    pitch moment left there (zero at the trim)."""
+    weight = ca.fabs(u[model.input_index("net_buoyancy")]) * p[model.param_index("gravity")]
+
+    def polar(speed):
+        tau, cor, _, _ = model.terms(steady_state(speed, alpha, 0, 0, 0, 0), u, p)
+        fx, fz = (tau[0] + cor[0]) / speed**2, (tau[2] + cor[2]) / speed**2
+        return -(fx * ca.cos(alpha) + fz * ca.sin(alpha)), fx * ca.sin(alpha) - fz * ca.cos(alpha)
+
+    drag, lift = polar(p[model.param_index("reference_speed")])
+    speed = ca.sqrt(weight / ca.sqrt(drag**2 + lift**2))
+    drag, lift = polar(speed)
+    gamma = ca.atan2(-drag, ca.fabs(lift)) * ca.if_else(lift >= 0, 1, -1)
+    speed = ca.sqrt(weight / ca.sqrt(drag**2 + lift**2))
+    theta = alpha + gamma
+    pitch = model.F(steady_state(speed, alpha, 0, 0, theta, 0), u, p)[4]
+    return ca.Function("forward_scan_point", [alpha, u, p],
+                       [ca.vertcat(speed, theta, pitch, ca.fabs(lift) / ca.fmax(drag, 1e-300))])
 
 
 def _solvers(model: GliderModel) -> _TrimSolvers:
@@ -364,7 +416,7 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     without moment balance); they are left out of the residual norm and reported in ``extra``."""
     if checked is None:
         checked = _solvers(model).fast_check(w, p, _scales(model, w[0], p))
-    res, x, derived, paper = (np.asarray(v, dtype=float).ravel() for v in checked)
+    res, x, derived, paper, _ = (np.asarray(v, dtype=float).ravel() for v in checked)
     extra = dict(extra or {})
     if kind == "spiral":  # the seed paper's R = m V^2 / L beside the true radius (physics.md §7; not valid)
         lift, mass = paper.tolist()
@@ -412,6 +464,16 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
         residual_norm=norm, status=status, iterations=iterations, solve_time_s=time.perf_counter() - t0,
         solver=solver, extra=extra,
     )
+
+
+def on_small_alpha_branch(model: GliderModel, w: np.ndarray, p: np.ndarray, checked: tuple | None = None) -> bool:
+    """Whether a glide lies on the branch from alpha = 0 to the best L/D (|gamma| falls as |alpha|
+    grows on the straight-flight polar at its speed and controls), the branch the polar-based
+    solves select; the other root of the same gamma is beyond the best L/D. ``checked``: the
+    check function's outputs at (w, p) when already evaluated."""
+    if checked is None:
+        checked = _solvers(model).fast_check(w, p, _scales(model, w[0], p))
+    return bool(float(np.asarray(checked[4]).ravel()[0]) < 0.0)
 
 
 def _bounds(model: GliderModel, fixed: dict[int, float], kind: str, p: np.ndarray):

@@ -159,6 +159,19 @@ def solve_steady_spiral(
     u_base = model.input_vector(**{**glide.controls, **held})
     lo, hi = model.input_limits(p)[turn_input]
     k_turn = model.input_index(turn_input)
+    fixed_base = {0: speed} if speed is not None else {}
+    for i, name in enumerate(model.input_names):
+        if name not in free:
+            fixed_base[6 + i] = u_base[i]
+    targets = {"flight_path_angle": flight_path_angle}
+    targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
+                                      ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
+                    if v is not None})
+    direct = _direct_inverse_spiral(model, w_start, fixed_base, k_turn, flight_path_angle, turn_radius, yaw_rate,
+                                    direction, p)
+    if direct is not None:
+        return _finish(model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets,
+                       checked=direct[1])
     # probe which sign of the turn input turns in the requested direction
     u_probe = u_base.copy()
     u_probe[k_turn] = 0.05 * (hi if hi > 0 else lo)
@@ -167,10 +180,6 @@ def solve_steady_spiral(
     # continuation in the turn input at the requested flight-path angle (pitch input free) until
     # the turn is at least as tight as requested and in the requested direction; both signs of
     # the turn input are tried (climbing spirals reverse their turn direction at large inputs)
-    fixed_base = {0: speed} if speed is not None else {}
-    for i, name in enumerate(model.input_names):
-        if name not in free:
-            fixed_base[6 + i] = u_base[i]
     best_radius, best_rate, best_input, ended = math.inf, 0.0, 0.0, ""
     step_free = [i for i in range(6 + len(u_base)) if i not in fixed_base and i != 6 + k_turn]
     gamma_rows = list(range(7))  # the six force rows and the flight-path angle
@@ -245,17 +254,45 @@ def solve_steady_spiral(
     if np.sign(w[5]) != direction:
         raise TrimFailedError(f"spiral solve converged to a turn in the wrong direction (yaw rate {w[5]:.4g} rad/s)",
                               status=status)
-    targets = {"flight_path_angle": flight_path_angle}
-    targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
-                                      ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
-                    if v is not None})
     return _finish(model, "spiral", w, p, status, iters, t0, solver, targets=targets, checked=checked)
+
+
+def _direct_inverse_spiral(model: GliderModel, w_glide: np.ndarray, fixed_base: dict[int, float], k_turn: int,
+                           flight_path_angle: float, turn_radius: float | None, yaw_rate: float | None,
+                           direction: int, p: np.ndarray) -> tuple[np.ndarray, tuple] | None:
+    """The inverse spiral by one Newton solve from the glide with the requested turn rate, or None.
+
+    Accepted only on the branch the continuation from the glide follows: turning in the
+    requested direction, and at half its turn input (the continuation's step problem, from
+    half-way) a converged spiral turning the same way, less tightly. (w, checked) when accepted."""
+    gamma_rows = list(range(7))
+    rate = (direction * abs(yaw_rate) if yaw_rate is not None
+            else direction * w_glide[0] * math.cos(flight_path_angle) / turn_radius)
+    fixed = {**fixed_base, **({5: rate} if yaw_rate is not None else {})}
+    free = [i for i in range(len(w_glide)) if i not in fixed]
+    start = _pinned(w_glide, {**fixed, 5: rate})
+    w, ok, checked = square_newton(model, "spiral", start, free, gamma_rows + ([7] if turn_radius is not None else []),
+                                   p, sin_gamma=math.sin(flight_path_angle), radius=turn_radius or 0.0,
+                                   direction=float(direction))
+    if not ok or np.sign(w[5]) != direction or w[6 + k_turn] == 0:
+        return None
+    half_input = 0.5 * w[6 + k_turn]
+    step_free = [i for i in range(len(w_glide)) if i not in fixed_base and i != 6 + k_turn]
+    half, ok, half_checked = square_newton(model, "spiral", _pinned(0.5 * (w_glide + w), {**fixed_base,
+                                                                                          6 + k_turn: half_input}),
+                                           step_free, gamma_rows, p, sin_gamma=math.sin(flight_path_angle))
+    if not ok or np.sign(half[5]) != direction:
+        return None
+    curvature = abs(w[5]) / float(checked[2][1])
+    half_curvature = abs(half[5]) / float(half_checked[2][1])
+    return (w, checked) if 0.0 < half_curvature < curvature else None
 
 
 SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "rudder", "elevator")
 # (one pitch input before the turn inputs; the elevator last, a second pitch input is nearly redundant)
 TURN_INPUTS = ("roll_mass_angle", "rudder")
 CONTINUATION_STEPS = 12
+BRANCH_JUMP_RATE = 4.0  # a continuation step changing the motion this many times faster than the last failed
 
 
 def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict[str, float], flight_path_angle,
@@ -298,14 +335,19 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
     free_vars = unknown_states + [6 + model.input_index(n) for n in free]
     sin_gamma = 0.0 if flight_path_angle is None else math.sin(flight_path_angle)
     base = {i: v for i, v in fixed_states.items() if i not in turning}
-    fraction, step, steps, fold = 0.0, 1.0 / CONTINUATION_STEPS, 0, None
+    fraction, step, steps, fold, rate = 0.0, 1.0 / CONTINUATION_STEPS, 0, None, None
     while fraction < 1.0 - 1e-12:
         target = min(1.0, fraction + step)
         pinned = _pinned(w, {**base, **{i: target * v for i, v in turning.items()}})
         w_new, ok, _ = square_newton(model, "spiral", pinned, free_vars, rows, p, sin_gamma=sin_gamma)
         steps += 1
+        # a step whose unknowns change much faster than the last one's has left the branch
+        # (jumped past a fold to another branch): taken as a failed step
+        step_rate = float(np.abs(w_new - w)[free_vars].max()) / (target - fraction)
+        if ok and rate is not None and step_rate > BRANCH_JUMP_RATE * rate:
+            ok = False
         if ok:
-            w, fraction = w_new, target
+            w, fraction, rate = w_new, target, step_rate
             step = min(2 * step, 0.25)
         elif step > 1e-3:
             step /= 2
