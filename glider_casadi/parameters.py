@@ -3,6 +3,7 @@ order, their names and units, and vehicles rebuilt from changed entries."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import re
 from dataclasses import fields
@@ -113,11 +114,24 @@ def _apply_changes(obj: Any, changes: dict[tuple[str, ...], float]) -> Any:
     for tokens, value in changes.items():
         groups.setdefault(tokens[0], {})[tokens[1:]] = value
     if dataclasses.is_dataclass(obj):
-        return dataclasses.replace(obj, **{k: _apply_changes(getattr(obj, k), sub) for k, sub in groups.items()})
+        return _replaced(obj, {k: _apply_changes(getattr(obj, k), sub) for k, sub in groups.items()})
     items = list(obj)
     for key, sub in groups.items():
         items[int(key[1:-1])] = _apply_changes(items[int(key[1:-1])], sub)
     return tuple(items)
+
+
+def _replaced(obj: Any, fields: dict[str, Any]) -> Any:
+    """``dataclasses.replace(obj, **fields)`` for the frozen vehicle dataclasses (no InitVar or
+    init=False fields) without the generic ``__init__``: a copy with the fields set, validated by
+    its ``__post_init__`` as replace would."""
+    new = copy.copy(obj)
+    for name, value in fields.items():
+        object.__setattr__(new, name, value)
+    post_init = getattr(type(new), "__post_init__", None)
+    if post_init is not None:
+        post_init(new)
+    return new
 
 
 def with_changed_leaves(vehicle: Vehicle, changes: dict[str, float]) -> Vehicle:

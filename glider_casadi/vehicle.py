@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import re
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -208,6 +209,23 @@ class LiftingSurface:
     def has_control(self) -> bool:
         """Whether the surface carries a flap (elevator or rudder); structural, not a parameter."""
         return bool(_is_number(self.control_chord_fraction) and self.control_chord_fraction > 0)
+
+
+_VALID_SURFACES: "weakref.WeakSet[LiftingSurface]" = weakref.WeakSet()
+
+
+def _validate_surface(surface: LiftingSurface, name: str) -> None:
+    """``surface.validate(name)``, skipped for a surface equal to one already found valid (the
+    checks depend on its fields only), so a vehicle rebuilt with one changed surface (sweeps)
+    validates just that one."""
+    try:
+        if surface in _VALID_SURFACES:
+            return
+    except TypeError:  # unhashable field values: validate every time
+        surface.validate(name)
+        return
+    surface.validate(name)
+    _VALID_SURFACES.add(surface)
 
 
 @dataclass(frozen=True)
@@ -503,7 +521,7 @@ class Vehicle:
         for name in ("wing", "horizontal_tail", "vertical_tail"):
             surface = getattr(self, name)
             if surface is not None:
-                surface.validate(name)
+                _validate_surface(surface, name)
         for name, rate in self.rate_limits:
             _require(name in INPUT_ORDER, f"rate_limits.{name}", f"an input, one of {INPUT_ORDER}", name)
             _check_positive(f"rate_limits.{name}", rate, "SI units per second")

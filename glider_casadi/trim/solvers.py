@@ -36,27 +36,31 @@ def _scale_factors(speed, rho, mass, length) -> list:
 @dataclass(frozen=True)
 class ParameterContext:
     """What the trim solvers read from one parameter vector on every call (cached per p):
-    actuator bounds (``input_names`` order) and ranges by name, max angle of attack [rad],
-    density [kg/m^3], total mass [kg], hull length [m] and the vehicle's description."""
+    actuator ranges by name (``input_names`` order), max angle of attack [rad], density
+    [kg/m^3], total mass [kg], hull length [m]; the vehicle's description on first use."""
 
-    lower: np.ndarray
-    upper: np.ndarray
+    model: GliderModel
+    p: np.ndarray
     limits: dict[str, tuple[float, float]]
     max_alpha: float
     density: float
     mass: float
     length: float
-    vehicle_name: str
 
     @functools.cached_property
     def lower_list(self) -> list[float]:
-        """``lower`` as floats (fast scalar comparisons)."""
-        return self.lower.tolist()
+        """Lower actuator bounds in ``input_names`` order."""
+        return [lo for lo, _ in self.limits.values()]
 
     @functools.cached_property
     def upper_list(self) -> list[float]:
-        """``upper`` as floats."""
-        return self.upper.tolist()
+        """Upper actuator bounds in ``input_names`` order."""
+        return [hi for _, hi in self.limits.values()]
+
+    @functools.cached_property
+    def vehicle_name(self) -> str:
+        """``model.describe_vehicle(p)``."""
+        return self.model.describe_vehicle(self.p)
 
 
 def parameter_context(model: GliderModel, p: np.ndarray) -> ParameterContext:
@@ -65,13 +69,13 @@ def parameter_context(model: GliderModel, p: np.ndarray) -> ParameterContext:
     key = p.tobytes()
     context = cache.get(key)
     if context is None:
-        mass = model.value("mass.static_mass", p)
+        values = p.tolist()
+        mass = values[model.param_index("mass.static_mass")]
         if "mass.movable.mass" in model.param_names:
-            mass += model.value("mass.movable.mass", p)
-        lower, upper = model.input_bounds(p)
-        context = ParameterContext(lower, upper, model.input_limits(p), model.value("max_angle_of_attack", p),
-                                   model.value("water_density", p), mass, model.value("hull.length", p),
-                                   model.describe_vehicle(p))
+            mass += values[model.param_index("mass.movable.mass")]
+        context = ParameterContext(model, p, model.input_limits(p), values[model.param_index("max_angle_of_attack")],
+                                   values[model.param_index("water_density")], mass,
+                                   values[model.param_index("hull.length")])
         if len(cache) > 256:
             cache.clear()
         cache[key] = context
