@@ -2,8 +2,9 @@
 -25 deg and 0.3 m/s) against a user's loop of scipy ``fsolve`` warm-started from the previous
 point; the speed-up of two forked workers (wall time); peak memory of a 10,000-point sweep.
 
-The project's sweep is batched (vectorised Newton per chunk); every point of both is checked
-against the scaled residual bound.
+The project's sweep is batched (one mapped Newton solve per round of a chunk), with the default
+(compiled) and the interpreted trim kernels; every point of both is checked against the scaled
+residual bound.
 """
 
 from __future__ import annotations
@@ -78,31 +79,33 @@ def _sweep_accuracy(ds) -> float:
 
 @case
 def sweep_grid(settings: Settings) -> list[dict]:
-    """20 x 20 (quick: 8 x 8) inverse-glide sweep vs a warm-started fsolve loop; two workers."""
+    """20 x 20 (quick: 8 x 8) inverse-glide sweep vs a warm-started fsolve loop, with the default
+    (compiled) and the interpreted trim kernels; two workers on a 40 x 40 (quick: 8 x 8) grid."""
     n = 8 if settings.repeats < 10 else 20
-    model = gc.build_model(gc.load_vehicle("utp-tapered"))
+    interpreted = gc.build_model(gc.load_vehicle("utp-tapered"), compiled=False)
+    compiled = gc.build_model(gc.load_vehicle("utp-tapered"), compiled=True)
     grid = _grid(n)
     metrics = (*METRICS, "residual_norm")
-    first = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=SPEED)
-    project = Candidate("project", lambda: gc.sweep(model, grid, operating_point=OPERATING_POINT, metrics=metrics,
-                                                    progress=False), lambda ds, _: _sweep_accuracy(ds))
-    baseline = Candidate("scipy-fsolve-warm", lambda: _fsolve_loop(model, grid, first),
-                         lambda sol, _: _loop_accuracy(model, sol))
-    name = f"sweep-{n * n}-glides [utp-tapered]"
-    rows = compare(name, settings, project, [baseline], TRIM_ACCURACY)
-    rows[0]["note"] = f"{n * n / rows[0]['project']:.0f} points/s on one core (batched), per sweep CPU time"
-    compiled = gc.build_model(gc.load_vehicle("utp-tapered"), compiled=True)
-    project = Candidate("project", lambda: gc.sweep(compiled, grid, operating_point=OPERATING_POINT, metrics=metrics,
-                                                    progress=False), lambda ds, _: _sweep_accuracy(ds))
-    rows += compare(f"sweep-{n * n}-glides [compiled, utp-tapered]", settings, project, [baseline], TRIM_ACCURACY)
-    rows[-1]["note"] = f"{n * n / rows[-1]['project']:.0f} points/s on one core (batched, compiled kernels)"
+    first = gc.solve_steady_glide(interpreted, flight_path_angle=GAMMA, speed=SPEED)
+    baseline = Candidate("scipy-fsolve-warm", lambda: _fsolve_loop(interpreted, grid, first),
+                         lambda sol, _: _loop_accuracy(interpreted, sol))
+    rows = []
+    for variant, model in (("", compiled), ("interpreted, ", interpreted)):
+        project = Candidate("project", lambda: gc.sweep(model, grid, operating_point=OPERATING_POINT,
+                                                        metrics=metrics, progress=False),
+                            lambda ds, _: _sweep_accuracy(ds))
+        rows += compare(f"sweep-{n * n}-glides [{variant}utp-tapered]", settings, project, [baseline], TRIM_ACCURACY)
+        rows[-1]["note"] = (f"{n * n / rows[-1]['project']:.0f} points/s on one core (batched"
+                            f"{', interpreted kernels' if variant else ', compiled kernels'}), per sweep CPU time")
+    m = 8 if settings.repeats < 10 else 40
+    big = _grid(m)
     serial, forked = measure(settings, [
-        Candidate("serial", lambda: gc.sweep(model, grid, operating_point=OPERATING_POINT, metrics=metrics,
-                                             progress=False, chunk_size=max(1, n * n // 8))),
-        Candidate("workers=2", lambda: gc.sweep(model, grid, operating_point=OPERATING_POINT, metrics=metrics,
-                                                progress=False, chunk_size=max(1, n * n // 8), workers=2))],
+        Candidate("serial", lambda: gc.sweep(compiled, big, operating_point=OPERATING_POINT, metrics=metrics,
+                                             progress=False, chunk_size=max(1, m * m // 8))),
+        Candidate("workers=2", lambda: gc.sweep(compiled, big, operating_point=OPERATING_POINT, metrics=metrics,
+                                                progress=False, chunk_size=max(1, m * m // 8), workers=2))],
         clock=time.perf_counter)
-    rows.append(project_only(f"sweep-{n * n}-glides workers=2 [utp-tapered]", settings, forked.median, "wall",
+    rows.append(project_only(f"sweep-{m * m}-glides workers=2 [utp-tapered]", settings, forked.median, "wall",
                              f"wall time; {serial.median / forked.median:.2f}x the serial sweep's "
                              f"{serial.median:.3g} s (8 chunks)"))
     return rows
@@ -110,7 +113,7 @@ def sweep_grid(settings: Settings) -> list[dict]:
 
 MEMORY_SCRIPT = """
 import json, math, resource, numpy as np, glider_casadi as gc
-model = gc.build_model(gc.load_vehicle("utp-tapered"))
+model = gc.build_model(gc.load_vehicle("utp-tapered"), compiled=True)
 n = {n}
 ds = gc.sweep(model, {{"wing.root_chord": np.linspace(0.08, 0.16, n), "wing.taper": np.linspace(0.3, 1.0, n)}},
               operating_point={{"kind": "glide", "flight_path_angle": math.radians(-25), "speed": 0.3}},

@@ -2,7 +2,8 @@
 operating-point search and simulation to steady state.
 
 Every result, project and baseline, is checked after every run against the scaled residual
-bound RESIDUAL_TOL (``problems.TRIM_ACCURACY``). Cold baselines start from the naive guess
+bound RESIDUAL_TOL (``problems.TRIM_ACCURACY``). The project runs twice per case: the default
+path (compiled trim kernels) and, labelled "interpreted", with ``compiled=False``. Cold baselines start from the naive guess
 (``Preset.naive_w``), warm ones from the neighbouring trim the project is warm-started with.
 """
 
@@ -50,7 +51,7 @@ def glide_inverse(settings: Settings) -> list[dict]:
                                 GLIDE_ROWS, flight_path_angle=FLIGHT_PATH_ANGLE)
         for label, warm, baseline, w0 in (("cold", None, "scipy-fsolve", problem.held),
                                           ("warm", p.neighbour_glide, "scipy-fsolve-warm", w_of(p.neighbour_glide))):
-            for variant, model in (("", p.model), ("compiled, ", p.compiled_model)):
+            for variant, model in p.variants():
                 project = Candidate("project", lambda: gc.solve_steady_glide(
                     model, flight_path_angle=FLIGHT_PATH_ANGLE, speed=p.speed, warm_start=warm),
                     lambda t, _: p.trim_accuracy(t, FLIGHT_PATH_ANGLE))
@@ -69,10 +70,11 @@ def glide_forward_warm(settings: Settings) -> list[dict]:
         u = p.model.input_vector(**p.pitch_controls)
         problem = SteadyProblem(p, np.concatenate([np.zeros(6), u]), p.indices(("speed", "alpha", "theta")),
                                 GLIDE_ROWS)
-        project = Candidate("project", lambda: gc.solve_steady_glide(
-            p.model, **p.pitch_controls, warm_start=p.neighbour_glide), lambda t, _: p.trim_accuracy(t))
-        rows += compare(f"glide-forward-warm [{name}]", settings, project,
-                        [_fsolve_candidate("scipy-fsolve-warm", problem, w_of(p.neighbour_glide))], TRIM_ACCURACY)
+        for variant, model in p.variants():
+            project = Candidate("project", lambda: gc.solve_steady_glide(
+                model, **p.pitch_controls, warm_start=p.neighbour_glide), lambda t, _: p.trim_accuracy(t))
+            rows += compare(f"glide-forward-warm [{variant}{name}]", settings, project,
+                            [_fsolve_candidate("scipy-fsolve-warm", problem, w_of(p.neighbour_glide))], TRIM_ACCURACY)
     return rows
 
 
@@ -108,9 +110,11 @@ def glide_forward_cold(settings: Settings) -> list[dict]:
         x_perturbed = perturbed(p.model, p.glide)
         settle = Candidate("solve_ivp-LSODA-steady-state", lambda: _settle(p, x_perturbed, u),
                            lambda x, _: p.accuracy(x, u))
-        project = Candidate("project", lambda: gc.solve_steady_glide(p.model, **p.pitch_controls),
-                            lambda t, _: p.trim_accuracy(t))
-        rows += compare(f"glide-forward-cold [{name}]", settings, project, [operating_point, settle], TRIM_ACCURACY)
+        for variant, model in p.variants():
+            project = Candidate("project", lambda: gc.solve_steady_glide(model, **p.pitch_controls),
+                                lambda t, _: p.trim_accuracy(t))
+            rows += compare(f"glide-forward-cold [{variant}{name}]", settings, project, [operating_point, settle],
+                            TRIM_ACCURACY)
     return rows
 
 
@@ -125,10 +129,11 @@ def spiral_forward_warm(settings: Settings) -> list[dict]:
         neighbour = gc.solve_steady_spiral(p.model, **p.pitch_controls, roll_mass_angle=NEIGHBOUR_ROLL_MASS_ANGLE)
         problem = SteadyProblem(p, np.concatenate([np.zeros(6), p.model.input_vector(**controls)]),
                                 tuple(range(6)), ALL_ROWS)
-        project = Candidate("project", lambda: gc.solve_steady_spiral(p.model, **controls, warm_start=neighbour),
-                            lambda t, _: p.trim_accuracy(t))
-        rows += compare(f"spiral-forward-warm [{name}]", settings, project,
-                        [_fsolve_candidate("scipy-fsolve-warm", problem, w_of(neighbour))], TRIM_ACCURACY)
+        for variant, model in p.variants():
+            project = Candidate("project", lambda: gc.solve_steady_spiral(model, **controls, warm_start=neighbour),
+                                lambda t, _: p.trim_accuracy(t))
+            rows += compare(f"spiral-forward-warm [{variant}{name}]", settings, project,
+                            [_fsolve_candidate("scipy-fsolve-warm", problem, w_of(neighbour))], TRIM_ACCURACY)
     return rows
 
 
@@ -144,9 +149,10 @@ def spiral_inverse(settings: Settings) -> list[dict]:
         problem = SteadyProblem(p, p.naive_w(FLIGHT_PATH_ANGLE, TURN_RADIUS, held),
                                 tuple(range(6)) + p.indices(("movable_mass_x", "roll_mass_angle")), ALL_ROWS,
                                 flight_path_angle=FLIGHT_PATH_ANGLE, turn_radius=TURN_RADIUS)
-        project = Candidate("project", lambda: gc.solve_steady_spiral(
-            p.model, turn_radius=TURN_RADIUS, flight_path_angle=FLIGHT_PATH_ANGLE, **held),
-            lambda t, _: p.trim_accuracy(t, FLIGHT_PATH_ANGLE, TURN_RADIUS))
-        rows += compare(f"spiral-inverse [{name}]", settings, project,
-                        [_fsolve_candidate("scipy-fsolve", problem, problem.held)], TRIM_ACCURACY)
+        for variant, model in p.variants():
+            project = Candidate("project", lambda: gc.solve_steady_spiral(
+                model, turn_radius=TURN_RADIUS, flight_path_angle=FLIGHT_PATH_ANGLE, **held),
+                lambda t, _: p.trim_accuracy(t, FLIGHT_PATH_ANGLE, TURN_RADIUS))
+            rows += compare(f"spiral-inverse [{variant}{name}]", settings, project,
+                            [_fsolve_candidate("scipy-fsolve", problem, problem.held)], TRIM_ACCURACY)
     return rows

@@ -43,13 +43,14 @@ _KINEMATIC_ROWS = [0, 1, 2, 5]  # N_dot, E_dot, D_dot, psi_dot of xdot
 
 
 class Preset:
-    """One vehicle preset: its model (built once), its reference glides and the CasADi function
+    """One vehicle preset: its models (interpreted and compiled trim kernels, built once), its
+    reference glides and the CasADi function
     ``raw(x, u) = [F(x, u, p); N_dot, E_dot, D_dot, psi_dot]`` the baselines and the accuracy
     metric use."""
 
     def __init__(self, name: str):
         self.name = name
-        self.model = gc.build_model(gc.load_vehicle(name))
+        self.model = gc.build_model(gc.load_vehicle(name), compiled=False)
         m = self.model
         self.speed = SPEED[name]
         x = ca.SX.sym("x", 12)
@@ -91,9 +92,14 @@ class Preset:
 
     @functools.cached_property
     def compiled_model(self) -> gc.GliderModel:
-        """The same vehicle built with ``compiled=True`` (C kernels, compiled on first use and
-        cached on disk; the interpreted ones when there is no compiler)."""
+        """The same vehicle with compiled trim kernels (``compiled=True``: compiled on first use
+        and cached on disk), which the default ``compiled="auto"`` uses once they are built;
+        the interpreted ones when there is no compiler."""
         return gc.build_model(gc.load_vehicle(self.name), compiled=True)
+
+    def variants(self) -> tuple[tuple[str, gc.GliderModel], ...]:
+        """(label prefix, model) of the default path (compiled kernels) and the interpreted one."""
+        return (("", self.compiled_model), ("interpreted, ", self.model))
 
     @functools.cached_property
     def iosys(self) -> control.NonlinearIOSystem:

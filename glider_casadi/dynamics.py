@@ -345,15 +345,20 @@ class GliderModel:
         t = dynamics_terms(vsym, x, u, structure=vehicle, viscous=viscous)
         nu_dot = ca.solve(t.acceleration_matrix, t.residual)
         xdot = ca.vertcat(t.kinematics, nu_dot)
-        self.f = ca.Function("f", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"])
-        self.F = ca.Function("F", [x, u, p], [t.residual], ["x", "u", "p"], ["F"])
+        # SX graphs repeat subexpressions the build-up computes in several places (rotations,
+        # section polars): common-subexpression elimination removes them (40 % of F for the
+        # geometry presets), with the same arithmetic
+        shared = ca.cse if symbolic == "SX" else (lambda e: e)
+        self.f = ca.Function("f", [x, u, p], [shared(xdot)], ["x", "u", "p"], ["xdot"])
+        self.F = ca.Function("F", [x, u, p], [shared(t.residual)], ["x", "u", "p"], ["F"])
         self.M = ca.Function("M", [u, p], [t.mass_matrix], ["u", "p"], ["M"])
-        self.M_acc = ca.Function("M_acc", [x, u, p], [t.acceleration_matrix], ["x", "u", "p"], ["M_acc"])
-        self.terms = ca.Function("terms", [x, u, p], [t.hydrodynamic, t.coriolis, t.restoring, t.energy],
+        self.M_acc = ca.Function("M_acc", [x, u, p], [shared(t.acceleration_matrix)], ["x", "u", "p"], ["M_acc"])
+        self.terms = ca.Function("terms", [x, u, p], shared([t.hydrodynamic, t.coriolis, t.restoring, t.energy]),
                                  ["x", "u", "p"], ["tau_hyd", "coriolis", "restoring", "energy"])
         xdot_sym = sym.sym("xdot", 12)
         implicit = ca.vertcat(xdot_sym[0:6] - t.kinematics, t.acceleration_matrix @ xdot_sym[6:12] - t.residual)
-        self.f_impl = ca.Function("f_impl", [x, xdot_sym, u, p], [implicit], ["x", "xdot", "u", "p"], ["residual"])
+        self.f_impl = ca.Function("f_impl", [x, xdot_sym, u, p], [shared(implicit)], ["x", "xdot", "u", "p"],
+                                  ["residual"])
         self.output_names = OUTPUT_NAMES
         self.outputs = ca.Function("outputs", [x, u, p], [flight_outputs(x)], ["x", "u", "p"], ["y"])
         self.state_labels = STATE_LABELS

@@ -28,6 +28,7 @@ from glider_casadi.frames import body_from_flow
 from glider_casadi.trim import (
     RESIDUAL_TOL,
     STEADY_NAMES,
+    TrimPoint,
     glide_envelope,
     solve_steady_glide,
     solve_steady_spiral,
@@ -643,3 +644,75 @@ def test_envelope_speeds_are_trims_at_the_limits(models):
             solve_steady_glide(model, flight_path_angle=gamma, speed=vmax * 1.001)
     lo, hi = env.speed_range(float(np.mean(env.flight_path_angle[feasible[:2]])))
     assert lo == 0.0 and hi <= max(env.max_speed[feasible[:2]]) + 1e-12
+
+
+def _outcome(model, solve, **kwargs):
+    try:
+        return solve(model, **kwargs)
+    except GliderError as exc:
+        return type(exc)
+
+
+def _same_outcome(a, b) -> bool:
+    if isinstance(a, type) or isinstance(b, type):
+        return a is b
+    return bool(np.allclose(a.u, b.u, rtol=1e-8, atol=1e-10) and np.allclose(a.x, b.x, rtol=1e-8, atol=1e-10))
+
+
+@pytest.mark.parametrize("name", ["slocum-like", "utp-tapered"])
+def test_direct_inverse_spiral_equals_the_continuation(model_of, name, monkeypatch):
+    """The one-Newton inverse spiral gives the spiral (or the refusal) of the continuation from the
+    glide, over tight and wide turns, both directions, dives and climbs, radius and yaw-rate targets."""
+    import glider_casadi.trim.spiral as spiral_mod
+
+    model = model_of(name)
+    direct_solver = spiral_mod._direct_inverse_spiral
+    used = 0
+    for gamma_deg in (-15.0, -35.0, 25.0):
+        gamma = math.radians(gamma_deg)
+        glide = solve_steady_glide(model, flight_path_angle=gamma, speed=0.3)
+        for target in ({"turn_radius": 8.0}, {"turn_radius": 25.0}, {"turn_radius": 200.0, "direction": -1},
+                       {"yaw_rate": 0.02}, {"yaw_rate": 0.01, "direction": -1}):
+            kwargs = {"flight_path_angle": gamma, "net_buoyancy": glide.control("net_buoyancy"), **target}
+            monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral", lambda *a, **k: None)
+            reference = _outcome(model, solve_steady_spiral, **kwargs)
+            monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral", direct_solver)
+            direct = _outcome(model, solve_steady_spiral, **kwargs)
+            assert _same_outcome(direct, reference), (gamma_deg, target, direct, reference)
+            used += isinstance(direct, TrimPoint) and direct.solver == "newton"
+    assert used >= 3  # the direct solve did the work in several cases
+
+
+@pytest.mark.parametrize("name", ["slocum-like", "utp-tapered", "utp-rectangular"])
+def test_forward_glide_from_the_scan_equals_the_exact_polar_start(model_of, name, monkeypatch):
+    """The cheap scan start finds the forward glide the exact-polar start finds."""
+    import glider_casadi.trim.glide as glide_mod
+
+    model = model_of(name)
+    for gamma_deg in (-12.0, -25.0, -50.0, 20.0, 40.0):
+        inverse = solve_steady_glide(model, flight_path_angle=math.radians(gamma_deg), speed=0.3)
+        controls = {n: inverse.control(n) for n in ("net_buoyancy", "movable_mass_x") if n in model.input_names}
+        scanned = solve_steady_glide(model, **controls)
+        monkeypatch.setattr(glide_mod, "_glide_guess_forward_scan", lambda *a, **k: None)
+        exact = solve_steady_glide(model, **controls)
+        monkeypatch.undo()
+        np.testing.assert_allclose(scanned.x, exact.x, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(scanned.x, inverse.x, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["slocum-like", "utp-tapered"])
+def test_branch_test_agrees_with_the_polar(model_of, name):
+    """on_small_alpha_branch (exact derivative in the check function) agrees with |gamma| of the
+    straight-flight polar falling as |alpha| grows (central differences), over the alpha range."""
+    from glider_casadi.trim.envelope import glide_polar
+
+    model = model_of(name)
+    u = model.input_vector()
+    a_max = model.value("max_angle_of_attack")
+    for alpha in np.linspace(-a_max, a_max, 30):
+        w = np.concatenate([[0.3, alpha, 0, 0, alpha - 0.4, 0], u])
+        step = 1e-4 * math.copysign(1.0, alpha)
+        local = glide_polar(model, dict(zip(model.input_names, u)), np.array([alpha - step, alpha + step]),
+                            speed=0.3)
+        falls = abs(local.flight_path_angle[1]) < abs(local.flight_path_angle[0])
+        assert trim_mod.on_small_alpha_branch(model, w, model.p) == falls, math.degrees(alpha)

@@ -89,3 +89,45 @@ def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng)
     ext = compile_function(kernel)  # cached: no second compilation
     z, fixed = np.full(4, 0.1), np.random.default_rng(3).uniform(0.1, 1.0, step.size1_in(1))
     np.testing.assert_allclose(np.array(ext(z, fixed)[0]), np.array(kernel(z, fixed)[0]), rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.skipif(compiler() is None, reason="no C compiler on this machine: the compiled path is not available")
+def test_auto_mode_compiles_in_the_background_then_switches(presets, tmp_path, monkeypatch):
+    """compiled="auto": the first trims use the interpreted kernel while the compiler runs in the
+    background; after wait_compiled they use the compiled library (cached on disk), same trims to
+    1e-12; GLIDER_CASADI_COMPILE=0 turns auto off."""
+    from glider_casadi.trim import wait_compiled
+
+    monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))
+    monkeypatch.setenv("GLIDER_CASADI_COMPILE", "auto")
+    model = build_model(presets["slocum-like"])
+    assert model.compiled == "auto"
+    first = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
+    kernel = model.cache["trim"].kernel("glide", 4)
+    assert not kernel.function.is_a("External") and kernel.single.pending is not None
+    wait_compiled(model, timeout=120)
+    assert kernel.function.is_a("External") and "compiled_fallback" not in model.cache
+    assert any(p.suffix == ".so" for p in tmp_path.iterdir())
+    again = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
+    np.testing.assert_allclose(again.u, first.u, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(again.x, first.x, rtol=1e-12, atol=1e-15)
+    reused = build_model(presets["slocum-like"])  # the cached library is used at once
+    gc.solve_steady_glide(reused, flight_path_angle=GAMMA, speed=0.3)
+    assert reused.cache["trim"].kernel("glide", 4).function.is_a("External")
+    monkeypatch.setenv("GLIDER_CASADI_COMPILE", "0")
+    assert build_model(presets["slocum-like"]).compiled is False
+
+
+def test_failed_background_compilation_falls_back_to_the_interpreted_kernel(presets, tmp_path, monkeypatch):
+    """A compiler that fails leaves the interpreted kernel in use and says why."""
+    monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))
+    monkeypatch.setenv("GLIDER_CASADI_COMPILE", "auto")
+    monkeypatch.setenv("CC", "false")  # a "compiler" that always fails
+    model = build_model(presets["slocum-like"])
+    first = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
+    gc.trim.wait_compiled(model, timeout=60)
+    again = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
+    assert "compiling" in model.cache["compiled_fallback"] and "failed" in model.cache["compiled_fallback"]
+    assert not model.cache["trim"].kernel("glide", 4).function.is_a("External")
+    np.testing.assert_array_equal(again.u, first.u)
+    assert not any(p.suffix == ".so" for p in tmp_path.iterdir())

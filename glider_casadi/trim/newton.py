@@ -44,12 +44,12 @@ def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function |
                          {"abstol": RESIDUAL_STOP, "abstolStep": STEP_STOP, "max_iter": MAX_ITER,
                           "error_on_fail": False})
     z = root(z0, fixed)
-    outputs = [z, ca.norm_inf(residual(z, fixed))]
-    names = ["z", "newton_residual"]
-    if extra is not None:
-        outputs += extra.call([z, fixed])
-        names += extra.name_out()
-    return ca.Function(name, [z0, fixed], outputs, ["z0", "fixed"], names)
+    # the post-solve outputs as one SX function, so they share the residual's subexpressions
+    z_sx, fixed_sx = ca.SX.sym("z", z0.numel()), ca.SX.sym("fixed", fixed.numel())
+    post = [ca.norm_inf(residual(z_sx, fixed_sx))] + (extra.call([z_sx, fixed_sx]) if extra is not None else [])
+    names = ["newton_residual"] + (extra.name_out() if extra is not None else [])
+    after = ca.Function(f"{name}_outputs", [z_sx, fixed_sx], ca.cse(post), ["z", "fixed"], names)
+    return ca.Function(name, [z0, fixed], [z, *after.call([z, fixed])], ["z0", "fixed"], ["z", *names])
 
 
 class BufferedFunction:

@@ -136,7 +136,7 @@ class _TrimSolvers:
         branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(alpha >= 0, 1, -1)
         # everything the acceptance test needs, in one call
         self.check = ca.Function("steady_check", [w, p, scale],
-                                 [residual, x, ca.vertcat(sink, h_speed, -sink / speed), paper, branch],
+                                 ca.cse([residual, x, ca.vertcat(sink, h_speed, -sink / speed), paper, branch]),
                                  ["w", "p", "scale"], ["residual", "x", "derived", "paper", "branch"])
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
@@ -194,9 +194,9 @@ class _TrimSolvers:
             w = w_base + select_vars @ z
             rows = select_rows @ (equations(w, p, scale, target) - goal)
             fixed = ca.vertcat(p, scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
-            residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
+            residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [ca.cse(rows)])
             check = ca.Function(f"{kind}_square_check_{k}", [z, fixed],
-                                self.check.call([w, p, _scale_expression(self.model, w[0], p)]),
+                                ca.cse(self.check.call([w, p, _scale_expression(self.model, w[0], p)])),
                                 ["z", "fixed"], self.check.name_out())
             self._newtons[key] = (residual, check)
         return self._newtons[key]
