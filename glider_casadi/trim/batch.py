@@ -1,4 +1,4 @@
-"""Batched glides: many square glide problems solved together by one vectorised Newton.
+"""Batched glides: many square glide problems solved together by one mapped Newton kernel call.
 
 Each point is a :class:`GlideRequest` with its own parameter vector. Points are solved in
 rounds: a point whose nearest solved neighbour (in the given order) is known starts from that
@@ -81,7 +81,7 @@ def _nearest(i: int, solved: dict[int, np.ndarray]) -> int | None:
 
 
 def _newton_round(model: GliderModel, requests, ps, batch, starts, solved) -> dict[int, TrimPoint]:
-    """One vectorised Newton over ``batch`` (grouped by problem size); the verified trims by point."""
+    """One mapped Newton solve over ``batch`` (grouped by problem size); the verified trims by point."""
     t0 = time.perf_counter()
     out: dict[int, TrimPoint] = {}
     groups: dict[int, list[int]] = {}

@@ -211,38 +211,84 @@ def compile_function(function: ca.Function) -> ca.Function:
     return ca.external(name, str(library))
 
 
+MAX_BACKGROUND_COMPILES = 1  # compiler processes at a time (the other core keeps solving)
+_QUEUE_LOCK = threading.Lock()
+_QUEUED: list["BackgroundCompile"] = []  # waiting for a compiler slot, in order of request
+_RUNNING: list["BackgroundCompile"] = []
+
+
+def _pump() -> None:
+    """Start queued compilations while fewer than MAX_BACKGROUND_COMPILES compilers run."""
+    with _QUEUE_LOCK:
+        _RUNNING[:] = [job for job in _RUNNING if job._process is not None and job._process.poll() is None]
+        while _QUEUED and len(_RUNNING) < MAX_BACKGROUND_COMPILES:
+            job = _QUEUED.pop(0)
+            job._start()
+            if job._process is not None:
+                _RUNNING.append(job)
+
+
 class BackgroundCompile:
-    """:func:`compile_function` with the compiler running as a background process: the C is
-    generated at once (on the calling thread, as all CasADi work), :meth:`poll` loads the
-    library once the compiler has finished. A library already cached is ready at once."""
+    """:func:`compile_function` with the compiler running as a background process, at most
+    MAX_BACKGROUND_COMPILES at a time (queued in order of request): the C is generated when its
+    turn comes (on a calling thread, as all CasADi work), :meth:`poll` loads the library once
+    the compiler has finished. A library already cached is ready at once."""
 
     def __init__(self, function: ca.Function):
         self.function = function
         self.name = _library_name(function)
         self.library = cache_dir() / f"{self.name}.so"
-        self._process, self._tmp, self._pid = None, None, os.getpid()
-        if not self.library.exists():
-            command, self._tmp = _compile_command(function, self.name, self.library)
-            self._process = subprocess.Popen(command, shell=True, stdin=subprocess.DEVNULL,
-                                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self._process, self._tmp, self._error, self._pid = None, None, None, os.getpid()
+        self._started = self.library.exists()
+        if not self._started:
+            with _QUEUE_LOCK:
+                _QUEUED.append(self)
+            _pump()
+
+    def _start(self) -> None:
+        """Generate the C and start the compiler (nothing when the library has appeared since)."""
+        self._started = True
+        if self.library.exists():
+            return
+        try:
+            command, self._tmp = _compile_command(self.function, self.name, self.library)
+        except ModelError as exc:
+            self._error = exc
+            return
+        self._process = subprocess.Popen(command, shell=True, stdin=subprocess.DEVNULL,
+                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def poll(self) -> ca.Function | None:
-        """The compiled Function when ready, None while the compiler runs; ModelError if it failed."""
+        """The compiled Function when ready, None while it waits or compiles; ModelError if it failed."""
         if os.getpid() != self._pid:  # a forked worker: the compiler is the parent's child
             return ca.external(self.name, str(self.library)) if self.library.exists() else None
+        if not self._started:
+            _pump()
+            if not self._started:
+                return None
+        if self._error is not None:
+            raise self._error
         if self._process is not None:
             status = self._process.poll()
             if status is None:
                 return None
             if status != 0 or not self.library.exists():
-                raise _failure(self.function, self._tmp)
+                self._error = _failure(self.function, self._tmp)
+                raise self._error
             self._process = None
         return ca.external(self.name, str(self.library))
 
     def wait(self, timeout: float | None = None) -> None:
-        """Block until the compiler has finished (at most ``timeout`` s; ModelError beyond)."""
-        if self._process is not None:
-            try:
+        """Block until the compiler has finished, after the compilations queued before it (each
+        at most ``timeout`` s; ModelError beyond)."""
+        try:
+            while not self._started:
+                with _QUEUE_LOCK:
+                    running = [job._process for job in _RUNNING if job._process is not None]
+                for process in running:
+                    process.wait(timeout)
+                _pump()
+            if self._process is not None:
                 self._process.wait(timeout)
-            except subprocess.TimeoutExpired:
-                raise ModelError(f"compiling {self.function.name()} took longer than {timeout} s") from None
+        except subprocess.TimeoutExpired:
+            raise ModelError(f"compiling {self.function.name()} took longer than {timeout} s") from None
