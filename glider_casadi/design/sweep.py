@@ -9,12 +9,14 @@ distributed and resumed sweeps compute exactly the same numbers.
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import json
 import math
 import os
 import threading
 import time
+import weakref
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -201,7 +203,9 @@ def _remote_chunk(spec: SweepSpec, k: int):
 _FORKED: dict[str, Any] = {}  # the parent's model, inherited by forked workers (set in each child only)
 
 
-def _fork_init(model: GliderModel) -> None:
+def _fork_init(key: int) -> None:
+    """Worker start-up: the model the pool was forked for (inherited, looked up by its key)."""
+    model = _POOL_MODELS[key]
     model.lock = threading.RLock()  # a lock held by another thread at fork time would never be released here
     _FORKED["model"] = model
 
@@ -288,19 +292,59 @@ def sweep(model: GliderModel, grid: Mapping[str, Sequence[float]], *, operating_
 
 
 def _run_forked(model: GliderModel, spec: SweepSpec, todo: list[int], workers: int, record) -> None:
-    """Chunks on ``workers`` forked processes that inherit the compiled model."""
+    """Chunks on ``workers`` forked processes that inherit the model (kept for the next sweep)."""
+    pool = _worker_pool(model, workers)
+    futures = [pool.submit(_forked_chunk, spec, k) for k in todo]
+    try:
+        for future in as_completed(futures):
+            record(future.result())
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        _close_pool(model)  # a crashed or interrupted pool is not reused
+        raise
+
+
+# forked worker pools by model: forking and warming up two workers costs about as much as 300
+# grid points, so repeated sweeps of one model (design loops, benchmarks) reuse them; a pool
+# ends with its model, with another worker count, or at exit
+_POOLS: dict[int, tuple[weakref.ref, int, ProcessPoolExecutor]] = {}
+_POOL_MODELS: "weakref.WeakValueDictionary[int, GliderModel]" = weakref.WeakValueDictionary()
+
+
+def _worker_pool(model: GliderModel, workers: int) -> ProcessPoolExecutor:
+    """The forked pool of ``workers`` processes for ``model`` (created on first use)."""
     if "fork" not in _start_methods():
         raise ModelError("workers > 1 needs the 'fork' start method (Linux/macOS)")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork"),
-                             initializer=_fork_init, initargs=(model,)) as pool:
-        futures = [pool.submit(_forked_chunk, spec, k) for k in todo]
-        try:
-            for future in as_completed(futures):
-                record(future.result())
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
+    entry = _POOLS.get(id(model))
+    if entry is not None and entry[0]() is model and entry[1] == workers:
+        return entry[2]
+    _close_pool(model)
+    _POOL_MODELS[id(model)] = model  # weakly: a pool does not keep its model alive
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork"), initializer=_fork_init,
+                               initargs=(id(model),))
+    _POOLS[id(model)] = (weakref.ref(model), workers, pool)
+    weakref.finalize(model, _close_key, id(model), pool)
+    return pool
+
+
+def _close_pool(model: GliderModel) -> None:
+    entry = _POOLS.pop(id(model), None)
+    if entry is not None:
+        entry[2].shutdown(wait=False, cancel_futures=True)
+
+
+def _close_key(key: int, pool: ProcessPoolExecutor) -> None:
+    if key in _POOLS and _POOLS[key][2] is pool:
+        del _POOLS[key]
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+@atexit.register
+def _close_all_pools() -> None:
+    for _, _, pool in list(_POOLS.values()):
+        pool.shutdown(wait=True, cancel_futures=True)
+    _POOLS.clear()
 
 
 def _start_methods() -> list[str]:
