@@ -420,23 +420,23 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     without moment balance); they are left out of the residual norm and reported in ``extra``."""
     if checked is None:
         checked = _solvers(model).fast_check(w, p, _scales(model, w[0], p))
-    res, x, derived, paper, _ = (np.asarray(v, dtype=float).ravel() for v in checked)
-    extra = dict(extra or {})
+    res = np.ravel(checked[0])
+    values = w.tolist()
+    extra = dict(extra) if extra else {}
     if kind == "spiral":  # the seed paper's R = m V^2 / L beside the true radius (physics.md §7; not valid)
-        lift, mass = paper.tolist()
-        extra = {"paper_turn_radius_m": mass * float(w[0]) ** 2 / lift if lift != 0 else None, "lift_n": lift,
+        lift, mass = np.ravel(checked[3]).tolist()
+        extra = {"paper_turn_radius_m": mass * values[0] ** 2 / lift if lift != 0 else None, "lift_n": lift,
                  **extra}
     if unbalanced_rows:
         extra["unbalanced_residual"] = {int(i): float(res[i]) for i in unbalanced_rows}
         res = np.delete(res, list(unbalanced_rows))
-    norm = math.sqrt(float(res @ res))
-    values = w.tolist()
+    norm = math.sqrt(float(np.dot(res, res)))
     if not norm <= RESIDUAL_TOL:  # also NaN
         raise TrimFailedError(
             f"{kind} trim rejected: scaled residual {norm:.3g} exceeds {RESIDUAL_TOL:g} "
             f"(solver {solver}, status {status})", status=status,
             last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
-    sink, h_speed, sin_gamma = derived.tolist()
+    sink, h_speed, sin_gamma = np.ravel(checked[2]).tolist()
     speed, alpha, beta, phi, theta, yaw = values[:6]
     if kind == "spiral" and abs(yaw) < MIN_YAW_RATE:
         raise TrimInfeasibleError(
@@ -452,7 +452,7 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
             f"{kind} trim rejected: it needs {_describe(model, controls)} at angle of attack "
             f"{math.degrees(alpha):.3g} deg, beyond the limits of this vehicle "
             f"({', '.join(outside) or 'max_angle_of_attack'} out of range)")
-    for name, target in (targets or {}).items():
+    for name, target in (targets.items() if targets else ()):
         value = {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": speed,
                  "pitch": theta}[name]
         goal = math.sin(target) if name == "flight_path_angle" else target
@@ -461,7 +461,8 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
                 f"{kind} trim rejected: {name} target {target:.6g} missed (got {value}) with solver {solver}, "
                 f"status {status}", status=status, last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
     return TrimPoint(
-        kind=kind, vehicle_name=c.vehicle_name, x=x, u=np.array(values[6:]), input_names=model.input_names, p=p,
+        kind=kind, vehicle_name=c.vehicle_name, x=np.array(np.ravel(checked[1]), dtype=float),
+        u=np.array(values[6:]), input_names=model.input_names, p=p,
         speed=speed, alpha=alpha, beta=beta, phi=phi, theta=theta,
         flight_path_angle=math.asin(max(-1.0, min(1.0, sin_gamma))), yaw_rate=yaw, turn_radius=radius,
         horizontal_speed=h_speed, sink_rate=sink, controls=controls,
