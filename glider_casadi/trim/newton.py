@@ -173,12 +173,16 @@ def _compile_command(function: ca.Function, name: str, library: Path) -> tuple[s
     if cc is None:
         raise ModelError("no C compiler found (set CC, or install cc/gcc/clang) for the compiled path")
     library.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f"{name}.", dir=library.parent))
-    inputs = function.mx_in() if function.is_a("MXFunction") else function.sx_in()
-    renamed = ca.Function(name, inputs, function.call(inputs), function.name_in(), function.name_out())
-    generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-    generator.add(renamed)
-    generator.generate(f"{tmp}/")
+    tmp = Path(tempfile.mkdtemp(prefix="build-", dir=library.parent))  # (CasADi refuses a folder named like the file)
+    try:
+        inputs = function.mx_in() if function.is_a("MXFunction") else function.sx_in()
+        renamed = ca.Function(name, inputs, function.call(inputs), function.name_in(), function.name_out())
+        generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        generator.add(renamed)
+        generator.generate(f"{tmp}/")
+    except RuntimeError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise ModelError(f"generating C for {function.name()} failed: {str(exc).strip()[:300]}") from None
     q = shlex.quote
     built, log = tmp / f"{name}.so", tmp / "compile.log"
     command = (f"{q(cc)} -O1 -shared -fPIC {q(str(tmp / f'{name}.c'))} -o {q(str(built))} -lm 2> {q(str(log))} "
