@@ -347,7 +347,7 @@ class GliderModel:
         xdot = ca.vertcat(t.kinematics, nu_dot)
         # SX graphs repeat subexpressions the build-up computes in several places (rotations,
         # section polars): common-subexpression elimination removes them (40 % of F for the
-        # geometry presets), with the same arithmetic
+        # geometry presets); the results agree with the unshared graphs to rounding
         shared = ca.cse if symbolic == "SX" else (lambda e: e)
         self.f = ca.Function("f", [x, u, p], [shared(xdot)], ["x", "u", "p"], ["xdot"])
         self.F = ca.Function("F", [x, u, p], [shared(t.residual)], ["x", "u", "p"], ["F"])
@@ -554,7 +554,7 @@ def build_model(vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True,
     ``viscous=False`` gives the ideal-fluid model (no lift, drag or damping). ``compiled``: the
     trim solvers' Newton kernels as C (see :mod:`glider_casadi.trim.newton`), generated and
     compiled once (0.1-3 s each) and cached on disk by a hash of the function:
-    ``"auto"`` (default) compiles on a background thread when a C compiler exists, solving with
+    ``"auto"`` (default) compiles in a background process when a C compiler exists, solving with
     the interpreted kernels until the library is ready (a cached library is used at once; the
     environment variable ``GLIDER_CASADI_COMPILE=0`` turns this off); ``True`` compiles on first
     use and waits; ``False`` never compiles. Compiled and interpreted kernels agree to 1e-12.

@@ -134,6 +134,31 @@ def test_workers_and_dask_equal_serial(model_of, base_sweep):
     assert remote.identical(base_sweep)
 
 
+def test_kept_worker_pool_follows_the_registry_and_survives_a_dead_worker(model_of):
+    """The forked pool kept between sweeps of a model is forked again when the metric registry
+    changed (its workers would compute the old metric) or one of its workers died."""
+    import importlib
+
+    sweep_module = importlib.import_module("glider_casadi.design.sweep")
+    model = model_of("slocum-like")
+    grid = {"flight_path_angle": np.radians([-20.0, -25.0, -30.0, -35.0])}
+    op = {"kind": "glide", "speed": 0.3}
+    register_metric("test_pool_metric", "-", "pool test", evaluate=lambda model, trim: 1.0, replace=True)
+    first = gc.sweep(model, grid, operating_point=op, metrics=["test_pool_metric"], workers=2, progress=False,
+                     chunk_size=1)
+    register_metric("test_pool_metric", "-", "pool test", evaluate=lambda model, trim: 2.0, replace=True)
+    second = gc.sweep(model, grid, operating_point=op, metrics=["test_pool_metric"], workers=2, progress=False,
+                      chunk_size=1)
+    assert first["test_pool_metric"].values.tolist() == [1.0] * 4
+    assert second["test_pool_metric"].values.tolist() == [2.0] * 4
+    pool = sweep_module._POOLS[id(model)][3]
+    os.kill(next(iter(pool._processes)), signal.SIGKILL)  # an idle worker dies
+    time.sleep(0.5)
+    third = gc.sweep(model, grid, operating_point=op, metrics=["test_pool_metric", "speed"], workers=2,
+                     progress=False, chunk_size=1)
+    np.testing.assert_allclose(third["speed"].values, 0.3, rtol=1e-12)
+
+
 def test_resume_after_keyboard_interrupt_equals_clean_run(model_of, base_sweep, tmp_path):
     model = model_of("utp-tapered")
     path = tmp_path / "sweep.nc"

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
 import casadi as ca
 import numpy as np
@@ -131,3 +134,46 @@ def test_failed_background_compilation_falls_back_to_the_interpreted_kernel(pres
     assert not model.cache["trim"].kernel("glide", 4).function.is_a("External")
     np.testing.assert_array_equal(again.u, first.u)
     assert not any(p.suffix == ".so" for p in tmp_path.iterdir())
+
+
+@pytest.mark.skipif(compiler() is None, reason="no C compiler on this machine: the compiled path is not available")
+def test_unloadable_cached_library_falls_back_to_the_interpreted_kernel(tmp_path):
+    """A cached library that does not load (corrupt, another machine's) leaves the interpreted
+    kernel in use and says why; the trim is the same (fresh processes: a loaded library stays)."""
+    def run(body: str) -> str:
+        script = ("import math, os\n"
+                  f"os.environ['GLIDER_CASADI_CACHE'] = {str(tmp_path)!r}\n"
+                  "import glider_casadi as gc\n" + body)
+        out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
+                             env={**os.environ, "GLIDER_CASADI_COMPILE": "0"})
+        assert out.returncode == 0, out.stderr[-2000:]
+        return out.stdout.strip()
+
+    trim = ("t = gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3)\n"
+            "print(repr(t.u.tolist()))\n")
+    good = run("model = gc.build_model(gc.load_vehicle('slocum-like'), compiled=True)\n" + trim)
+    libraries = list(tmp_path.glob("*.so"))
+    assert libraries
+    for library in libraries:
+        library.write_bytes(b"not a library")
+    again = run("os.environ['GLIDER_CASADI_COMPILE'] = 'auto'\n"
+                "model = gc.build_model(gc.load_vehicle('slocum-like'))\n" + trim +
+                "print(model.cache.get('compiled_fallback'))\n")
+    u_again, fallback = again.splitlines()[-2:]
+    assert "loading the compiled" in fallback
+    np.testing.assert_allclose(eval(u_again), eval(good.splitlines()[-1]), rtol=1e-12, atol=1e-15)
+
+
+def test_numpy_scalar_targets_and_a_reused_parameter_array(model_of):
+    """0-d arrays as targets solve as floats; a p array changed in place after a trim is read anew."""
+    model = model_of("slocum-like")
+    trim = gc.solve_steady_glide(model, flight_path_angle=np.array(GAMMA), speed=np.float64(0.3))
+    assert trim.flight_path_angle == pytest.approx(GAMMA, abs=1e-12)
+    p = model.p.copy()
+    i = model.param_index("hull.length")
+    p[i] = 1.8
+    first = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3, p=p)
+    p[i] = 1.95
+    second = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3, p=p)
+    assert "hull.length=1.8" in first.vehicle_name and "hull.length=1.95" in second.vehicle_name
+    assert second.p[i] == 1.95

@@ -100,6 +100,13 @@ def register_metric(name: str, unit: str, description: str, *, expression=None, 
     return metric
 
 
+def registry_state() -> tuple[tuple[str, int], ...]:
+    """The registered metrics by name and identity (changes whenever a metric is (re)registered),
+    so forked sweep workers can tell whether they inherited the current registry."""
+    with _LOCK:
+        return tuple((name, id(metric)) for name, metric in _REGISTRY.items())
+
+
 # ----------------------------------------------------------------------------- smooth metrics
 def _flow_force(s: PointSymbols):
     """Hydrodynamic force (tau_hyd + Munk/Coriolis force) resolved along and across the velocity

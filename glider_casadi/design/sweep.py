@@ -19,6 +19,7 @@ import time
 import weakref
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from functools import lru_cache
 from multiprocessing import get_context
@@ -27,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from glider_casadi.design.metrics import Metric, evaluate_metrics, resolve_metrics
+from glider_casadi.design.metrics import Metric, evaluate_metrics, registry_state, resolve_metrics
 from glider_casadi.dynamics import GliderModel, build_model, synchronized
 from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
@@ -292,38 +293,57 @@ def sweep(model: GliderModel, grid: Mapping[str, Sequence[float]], *, operating_
 
 
 def _run_forked(model: GliderModel, spec: SweepSpec, todo: list[int], workers: int, record) -> None:
-    """Chunks on ``workers`` forked processes that inherit the model (kept for the next sweep)."""
-    pool = _worker_pool(model, workers)
-    futures = [pool.submit(_forked_chunk, spec, k) for k in todo]
+    """Chunks on ``workers`` forked processes that inherit the model. Sweeps with the built-in
+    solvers keep the pool for the next sweep of the same model (see ``_worker_pool``); a custom
+    ``solve`` gets a pool of its own, forked now, so it sees everything defined until this call."""
+    reusable = spec.solve is None
+    pool = _worker_pool(model, workers) if reusable else _new_pool(model, workers)
     try:
-        for future in as_completed(futures):
-            record(future.result())
-    except BaseException:
-        for future in futures:
-            future.cancel()
-        _close_pool(model)  # a crashed or interrupted pool is not reused
-        raise
+        try:
+            futures = [pool.submit(_forked_chunk, spec, k) for k in todo]
+        except BrokenProcessPool:  # a worker of the kept pool died while idle: fork afresh once
+            _close_pool(model)
+            pool = _worker_pool(model, workers)
+            futures = [pool.submit(_forked_chunk, spec, k) for k in todo]
+        try:
+            for future in as_completed(futures):
+                record(future.result())
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            _close_pool(model)  # a crashed or interrupted pool is not reused
+            raise
+    finally:
+        if not reusable:
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 # forked worker pools by model: forking and warming up two workers costs about as much as 300
-# grid points, so repeated sweeps of one model (design loops, benchmarks) reuse them; a pool
-# ends with its model, with another worker count, or at exit
-_POOLS: dict[int, tuple[weakref.ref, int, ProcessPoolExecutor]] = {}
+# grid points, so repeated sweeps of one model (design loops, benchmarks) reuse them while what
+# the workers inherited still holds (the same model and metric registry); a pool ends with its
+# model, with another worker count or registry, after a failure, or at exit
+_POOLS: dict[int, tuple[weakref.ref, int, tuple, ProcessPoolExecutor]] = {}
 _POOL_MODELS: "weakref.WeakValueDictionary[int, GliderModel]" = weakref.WeakValueDictionary()
 
 
-def _worker_pool(model: GliderModel, workers: int) -> ProcessPoolExecutor:
-    """The forked pool of ``workers`` processes for ``model`` (created on first use)."""
+def _new_pool(model: GliderModel, workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes forked (at the first task) from this process."""
     if "fork" not in _start_methods():
         raise ModelError("workers > 1 needs the 'fork' start method (Linux/macOS)")
-    entry = _POOLS.get(id(model))
-    if entry is not None and entry[0]() is model and entry[1] == workers:
-        return entry[2]
-    _close_pool(model)
     _POOL_MODELS[id(model)] = model  # weakly: a pool does not keep its model alive
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork"), initializer=_fork_init,
+    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork"), initializer=_fork_init,
                                initargs=(id(model),))
-    _POOLS[id(model)] = (weakref.ref(model), workers, pool)
+
+
+def _worker_pool(model: GliderModel, workers: int) -> ProcessPoolExecutor:
+    """The kept pool of ``workers`` processes for ``model`` (forked on first use)."""
+    state = registry_state()
+    entry = _POOLS.get(id(model))
+    if entry is not None and entry[0]() is model and entry[1] == workers and entry[2] == state:
+        return entry[3]
+    _close_pool(model)
+    pool = _new_pool(model, workers)
+    _POOLS[id(model)] = (weakref.ref(model), workers, state, pool)
     weakref.finalize(model, _close_key, id(model), pool)
     return pool
 
@@ -331,19 +351,19 @@ def _worker_pool(model: GliderModel, workers: int) -> ProcessPoolExecutor:
 def _close_pool(model: GliderModel) -> None:
     entry = _POOLS.pop(id(model), None)
     if entry is not None:
-        entry[2].shutdown(wait=False, cancel_futures=True)
+        entry[3].shutdown(wait=False, cancel_futures=True)
 
 
 def _close_key(key: int, pool: ProcessPoolExecutor) -> None:
-    if key in _POOLS and _POOLS[key][2] is pool:
+    if key in _POOLS and _POOLS[key][3] is pool:
         del _POOLS[key]
     pool.shutdown(wait=False, cancel_futures=True)
 
 
 @atexit.register
 def _close_all_pools() -> None:
-    for _, _, pool in list(_POOLS.values()):
-        pool.shutdown(wait=True, cancel_futures=True)
+    for entry in list(_POOLS.values()):
+        entry[3].shutdown(wait=True, cancel_futures=True)
     _POOLS.clear()
 
 

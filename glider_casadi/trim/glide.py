@@ -192,7 +192,13 @@ def glide_request(model: GliderModel, p: np.ndarray, *, flight_path_angle: float
     (arguments as :func:`solve_steady_glide`); raises a GliderError naming what is wrong.
     Accepted requests are cached per model (repeated trims skip the checks)."""
     free = None if free is None else tuple(free)
-    key = (p.tobytes(), flight_path_angle, speed, net_buoyancy, movable_mass_x, elevator, free)
+    try:
+        key = (p.tobytes(), *(None if v is None else float(v) for v in (flight_path_angle, speed, net_buoyancy,
+                                                                        movable_mass_x, elevator)), free)
+        hash(key)
+    except (TypeError, ValueError):  # not numbers: the checks below say what is wrong
+        return _resolve_glide_request(model, p, flight_path_angle, speed, net_buoyancy, movable_mass_x,
+                                      elevator, free)
     cache = model.cache.setdefault("glide_requests", {})
     request = cache.get(key)
     if request is None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import platform
 import shlex
 import shutil
 import subprocess
@@ -32,7 +33,6 @@ RESIDUAL_STOP = 1e-13  # ||r||_inf of the scaled equations at which Newton stops
 STEP_STOP = 1e-15  # ||step||_inf at which Newton stops
 CONVERGED = 1e-12  # ||r||_inf below which a solve counts as converged (trims are then verified)
 MAX_ITER = 40
-_COMPILE_LOCK = threading.Lock()
 
 
 def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function | None = None) -> ca.Function:
@@ -160,70 +160,100 @@ def cache_dir() -> Path:
 
 
 def _library_name(function: ca.Function) -> str:
-    """File stem of the compiled library of ``function``: its name and a hash of it and CasADi."""
-    digest = hashlib.sha256((ca.__version__ + function.serialize()).encode()).hexdigest()[:24]
-    return f"gc_{function.name()}_{digest}"
+    """File stem of the compiled library of ``function``: its name and a hash of it, of CasADi's
+    version, of the machine's architecture and of the compiler (a shared home folder may serve
+    several machines)."""
+    key = "\n".join([ca.__version__, platform.machine(), compiler() or "", function.serialize()])
+    return f"gc_{function.name()}_{hashlib.sha256(key.encode()).hexdigest()[:24]}"
 
 
-def _compile_command(function: ca.Function, name: str, library: Path) -> tuple[str, Path]:
+def _load(function: ca.Function, name: str, library: Path) -> ca.Function:
+    """The compiled library of ``function`` as a CasADi Function (ModelError when it does not load)."""
+    try:
+        return ca.external(name, str(library))
+    except RuntimeError as exc:
+        raise ModelError(f"loading the compiled {function.name()} from {library} failed (delete the file to "
+                         f"rebuild it): {' '.join(str(exc).split())[:200]}") from None
+
+
+def _compile_command(function: ca.Function, name: str, library: Path) -> str:
     """Generate the C of ``function`` (as ``name``) in a fresh folder beside ``library`` and
-    return the shell command that compiles it (-O1), installs the library atomically and
-    removes the folder (so it completes even if this process exits), and the folder."""
+    return the shell command that compiles it (-O1), installs the library atomically, keeps the
+    compiler's errors in ``<library>.log`` when it fails, and removes the folder in either case
+    (so it completes and cleans up even if this process exits first)."""
     cc = compiler()
     if cc is None:
         raise ModelError("no C compiler found (set CC, or install cc/gcc/clang) for the compiled path")
-    library.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix="build-", dir=library.parent))  # (CasADi refuses a folder named like the file)
+    try:
+        library.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix="build-", dir=library.parent))  # (not named like the C file: CasADi refuses)
+    except OSError as exc:
+        raise ModelError(f"cannot write compiled kernels to {library.parent}: {exc} "
+                         "(set GLIDER_CASADI_CACHE to a writable folder)") from None
     try:
         inputs = function.mx_in() if function.is_a("MXFunction") else function.sx_in()
         renamed = ca.Function(name, inputs, function.call(inputs), function.name_in(), function.name_out())
         generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         generator.add(renamed)
         generator.generate(f"{tmp}/")
-    except RuntimeError as exc:
+    except (RuntimeError, OSError) as exc:
         shutil.rmtree(tmp, ignore_errors=True)
-        raise ModelError(f"generating C for {function.name()} failed: {str(exc).strip()[:300]}") from None
+        raise ModelError(f"generating C for {function.name()} failed: {' '.join(str(exc).split())[:300]}") from None
     q = shlex.quote
-    built, log = tmp / f"{name}.so", tmp / "compile.log"
-    command = (f"{q(cc)} -O1 -shared -fPIC {q(str(tmp / f'{name}.c'))} -o {q(str(built))} -lm 2> {q(str(log))} "
-               f"&& mv -f {q(str(built))} {q(str(library))} && rm -rf {q(str(tmp))}")
-    return command, tmp
+    source, built, log = (q(str(tmp / f"{name}{ext}")) for ext in (".c", ".so", ".log"))
+    return (f"if {q(cc)} -O1 -shared -fPIC {source} -o {built} -lm 2> {log}; "
+            f"then mv -f {built} {q(str(library))}; status=$?; "
+            f"else status=1; mv -f {log} {q(str(library))}.log; fi; rm -rf {q(str(tmp))}; exit $status")
 
 
-def _failure(function: ca.Function, tmp: Path) -> ModelError:
-    """The compiler's error of a failed compilation (its folder removed)."""
+def _failure(function: ca.Function, library: Path) -> ModelError:
+    """The compiler's error of a failed compilation (its log removed)."""
+    log = library.parent / f"{library.name}.log"
     try:
-        message = (tmp / "compile.log").read_text().strip()[:300]
+        message = log.read_text().strip()[:300]
+        log.unlink()
     except OSError:
         message = "no compiler output"
-    shutil.rmtree(tmp, ignore_errors=True)
-    return ModelError(f"compiling {function.name()} failed: {message}")
+    return ModelError(f"compiling {function.name()} failed: {message or 'no compiler output'}")
 
 
 def compile_function(function: ca.Function) -> ca.Function:
     """``function`` generated as C, compiled (-O1) and loaded, cached on disk by its hash.
 
-    Raises ModelError when no compiler exists or compilation fails (callers fall back to the
-    interpreted function)."""
+    Raises ModelError when no compiler exists or compilation or loading fails (callers fall back
+    to the interpreted function)."""
     name = _library_name(function)
     library = cache_dir() / f"{name}.so"
-    with _COMPILE_LOCK:
+    with _LOCK:
         if not library.exists():
-            command, tmp = _compile_command(function, name, library)
-            if subprocess.run(command, shell=True).returncode != 0 or not library.exists():
-                raise _failure(function, tmp)
-    return ca.external(name, str(library))
+            if subprocess.run(_compile_command(function, name, library), shell=True).returncode != 0 \
+                    or not library.exists():
+                raise _failure(function, library)
+    return _load(function, name, library)
 
 
 MAX_BACKGROUND_COMPILES = 1  # compiler processes at a time (the other core keeps solving)
-_QUEUE_LOCK = threading.Lock()
+# one lock for the queue and every job (reentrant: polling may start the next job)
+_LOCK = threading.RLock()
 _QUEUED: list["BackgroundCompile"] = []  # waiting for a compiler slot, in order of request
 _RUNNING: list["BackgroundCompile"] = []
 
 
+def _reset_after_fork() -> None:
+    """A forked child neither waits for nor starts its parent's compilations (it only loads
+    libraries that appear), and starts with a fresh lock."""
+    global _LOCK
+    _LOCK = threading.RLock()
+    _QUEUED.clear()
+    _RUNNING.clear()
+
+
+os.register_at_fork(after_in_child=_reset_after_fork)
+
+
 def _pump() -> None:
     """Start queued compilations while fewer than MAX_BACKGROUND_COMPILES compilers run."""
-    with _QUEUE_LOCK:
+    with _LOCK:
         _RUNNING[:] = [job for job in _RUNNING if job._process is not None and job._process.poll() is None]
         while _QUEUED and len(_RUNNING) < MAX_BACKGROUND_COMPILES:
             job = _QUEUED.pop(0)
@@ -236,63 +266,70 @@ class BackgroundCompile:
     """:func:`compile_function` with the compiler running as a background process, at most
     MAX_BACKGROUND_COMPILES at a time (queued in order of request): the C is generated when its
     turn comes (on a calling thread, as all CasADi work), :meth:`poll` loads the library once
-    the compiler has finished. A library already cached is ready at once."""
+    the compiler has finished. A library already cached is ready at once. Thread-safe; in a
+    forked child it only waits for the library file."""
 
     def __init__(self, function: ca.Function):
         self.function = function
         self.name = _library_name(function)
         self.library = cache_dir() / f"{self.name}.so"
-        self._process, self._tmp, self._error, self._pid = None, None, None, os.getpid()
+        self._process, self._error, self._pid = None, None, os.getpid()
         self._started = self.library.exists()
         if not self._started:
-            with _QUEUE_LOCK:
+            with _LOCK:
                 _QUEUED.append(self)
             _pump()
 
     def _start(self) -> None:
-        """Generate the C and start the compiler (nothing when the library has appeared since)."""
-        self._started = True
-        if self.library.exists():
-            return
+        """Generate the C and start the compiler (nothing when the library has appeared since);
+        called with the lock held."""
         try:
-            command, self._tmp = _compile_command(self.function, self.name, self.library)
+            if not self.library.exists():
+                self._process = subprocess.Popen(_compile_command(self.function, self.name, self.library),
+                                                 shell=True, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                                 stderr=subprocess.DEVNULL)
         except ModelError as exc:
             self._error = exc
-            return
-        self._process = subprocess.Popen(command, shell=True, stdin=subprocess.DEVNULL,
-                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        except OSError as exc:
+            self._error = ModelError(f"starting the compiler for {self.function.name()} failed: {exc}")
+        self._started = True
 
     def poll(self) -> ca.Function | None:
         """The compiled Function when ready, None while it waits or compiles; ModelError if it failed."""
-        if os.getpid() != self._pid:  # a forked worker: the compiler is the parent's child
-            return ca.external(self.name, str(self.library)) if self.library.exists() else None
-        if not self._started:
-            _pump()
+        if os.getpid() != self._pid:  # a forked child: the compiler (if any) is the parent's
+            return _load(self.function, self.name, self.library) if self.library.exists() else None
+        with _LOCK:
             if not self._started:
-                return None
-        if self._error is not None:
-            raise self._error
-        if self._process is not None:
-            status = self._process.poll()
-            if status is None:
-                return None
-            if status != 0 or not self.library.exists():
-                self._error = _failure(self.function, self._tmp)
+                _pump()
+                if not self._started:
+                    return None
+            if self._error is not None:
                 raise self._error
-            self._process = None
-        return ca.external(self.name, str(self.library))
+            process = self._process
+            if process is not None:
+                status = process.poll()
+                if status is None:
+                    return None
+                self._process = None
+                if status != 0 or not self.library.exists():
+                    self._error = _failure(self.function, self.library)
+                    raise self._error
+        return _load(self.function, self.name, self.library)
 
     def wait(self, timeout: float | None = None) -> None:
         """Block until the compiler has finished, after the compilations queued before it (each
         at most ``timeout`` s; ModelError beyond)."""
         try:
-            while not self._started:
-                with _QUEUE_LOCK:
+            while True:
+                with _LOCK:
+                    started, process = self._started, self._process
                     running = [job._process for job in _RUNNING if job._process is not None]
-                for process in running:
-                    process.wait(timeout)
+                if started:
+                    break
+                for other in running:
+                    other.wait(timeout)
                 _pump()
-            if self._process is not None:
-                self._process.wait(timeout)
+            if process is not None:
+                process.wait(timeout)
         except subprocess.TimeoutExpired:
             raise ModelError(f"compiling {self.function.name()} took longer than {timeout} s") from None

@@ -31,7 +31,9 @@ class TrimPoint:
     parameter vector the trim was solved with (``linearize``, ``stability_margins``, ``simulate``
     and ``lqr_law`` use it); vehicle_name names the parameters p changes; angles [rad],
     speeds [m/s], yaw_rate [rad/s], turn_radius [m] (None for a glide), controls by name (SI);
-    residual_norm: scaled ||F||; status, iterations, solve_time_s of the solver that produced it.
+    residual_norm: scaled ||F||; status, iterations, solve_time_s of the solver that produced it
+    (iterations: IPOPT's, or continuation steps; 0 for a Newton kernel solve, whose iterations
+    run inside one CasADi call uncounted).
     """
 
     kind: str

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, mass_properties
+from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, mass_properties, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.parameters import with_parameters
@@ -73,7 +73,8 @@ def parameter_context(model: GliderModel, p: np.ndarray) -> ParameterContext:
         mass = values[model.param_index("mass.static_mass")]
         if "mass.movable.mass" in model.param_names:
             mass += values[model.param_index("mass.movable.mass")]
-        context = ParameterContext(model, p, model.input_limits(p), values[model.param_index("max_angle_of_attack")],
+        context = ParameterContext(model, p.copy(), model.input_limits(p),
+                                   values[model.param_index("max_angle_of_attack")],
                                    values[model.param_index("water_density")], mass,
                                    values[model.param_index("hull.length")])
         if len(cache) > 256:
@@ -155,7 +156,7 @@ class _TrimSolvers:
             "glide": ca.Function("glide_equations", [w, p, scale, target], [glide_g]),
             "spiral": ca.Function("spiral_equations", [w, p, scale, target], [spiral_g]),
         }
-        self._newtons: dict[tuple, object] = {}
+        self._functions: dict[tuple, object] = {}
         self._pending: list[BackgroundCompile] = []
         # hydrodynamic polar per V^2 of straight flight at speed V: body force and moment incl. Munk
         alpha = ca.SX.sym("alpha")
@@ -169,9 +170,9 @@ class _TrimSolvers:
     def nlp(self, kind: str) -> ca.Function:
         """The IPOPT trim NLP of a glide or spiral (fixed variables through their bounds)."""
         key = ("nlp", kind)
-        if key not in self._newtons:
-            self._newtons[key] = ca.nlpsol(f"{kind}_trim", "ipopt", self._nlp_specs[kind], self._nlp_options)
-        return self._newtons[key]
+        if key not in self._functions:
+            self._functions[key] = ca.nlpsol(f"{kind}_trim", "ipopt", self._nlp_specs[kind], self._nlp_options)
+        return self._functions[key]
 
     def square_residual(self, kind: str, k: int) -> ca.Function:
         """``(z, fixed) -> rows``: the rows ``select_rows`` (k x m) of g(w_base + select_vars z) - goal
@@ -181,9 +182,10 @@ class _TrimSolvers:
 
     def _square(self, kind: str, k: int) -> tuple[ca.Function, ca.Function]:
         """The square residual of (kind, k) and its acceptance check ``(z, fixed) -> (residual,
-        x, derived)`` of :attr:`check` at w = w_base + select_vars z, scaled at w's own speed."""
+        x, derived, paper, branch)`` of :attr:`check` at w = w_base + select_vars z, scaled at
+        w's own speed."""
         key = ("square", kind, k)
-        if key not in self._newtons:
+        if key not in self._functions:
             equations = self.equations[kind]
             n_w, m = equations.size1_in(0), equations.size1_out(0)
             z = ca.SX.sym("z", k)
@@ -198,18 +200,18 @@ class _TrimSolvers:
             check = ca.Function(f"{kind}_square_check_{k}", [z, fixed],
                                 ca.cse(self.check.call([w, p, _scale_expression(self.model, w[0], p)])),
                                 ["z", "fixed"], self.check.name_out())
-            self._newtons[key] = (residual, check)
-        return self._newtons[key]
+            self._functions[key] = (residual, check)
+        return self._functions[key]
 
     def kernel(self, kind: str, k: int) -> NewtonKernel:
         """Newton kernel of :meth:`square_residual` with the acceptance check of its solution
         (single solves and batches), compiled to C as the model's ``compiled`` mode says."""
         key = ("kernel", kind, k)
-        if key not in self._newtons:
+        if key not in self._functions:
             residual, check = self._square(kind, k)
-            self._newtons[key] = NewtonKernel(*self._compiled(newton_solve_function(f"{kind}_newton_{k}", residual,
+            self._functions[key] = NewtonKernel(*self._compiled(newton_solve_function(f"{kind}_newton_{k}", residual,
                                                                                     check)))
-        return self._newtons[key]
+        return self._functions[key]
 
     def _compiled(self, function: ca.Function) -> tuple[ca.Function, BackgroundCompile | None, object]:
         """(function to use now, background compilation or None, failure callback) by the
@@ -235,7 +237,7 @@ class _TrimSolvers:
         for pending in self._pending:
             pending.wait(timeout)
         self._pending.clear()
-        for holder in self._newtons.values():
+        for holder in self._functions.values():
             if isinstance(holder, NewtonKernel):
                 holder.single.refresh()
             elif isinstance(holder, BufferedFunction):
@@ -245,9 +247,9 @@ class _TrimSolvers:
     def fast_check(self) -> BufferedFunction:
         """The check function through its buffer (compiled as the model's mode says)."""
         key = ("fast_check",)
-        if key not in self._newtons:
-            self._newtons[key] = BufferedFunction(*self._compiled(self.check))
-        return self._newtons[key]
+        if key not in self._functions:
+            self._functions[key] = BufferedFunction(*self._compiled(self.check))
+        return self._functions[key]
 
     @property
     def forward_scan(self) -> BufferedFunction:
@@ -255,7 +257,7 @@ class _TrimSolvers:
         attack from 0 to max_angle_of_attack on the side of the net buoyancy (rows: speed [m/s],
         pitch [rad], pitch moment [N m], L/D), for the cheap first guess of forward glides."""
         key = ("forward_scan",)
-        if key not in self._newtons:
+        if key not in self._functions:
             u, p = ca.MX.sym("u", self.n_u), ca.MX.sym("p", len(self.model.param_names))
             fractions = ca.DM(np.arange(1, FORWARD_SCAN_POINTS + 1) / FORWARD_SCAN_POINTS).T
             m0 = u[self.model.input_index("net_buoyancy")]
@@ -263,8 +265,8 @@ class _TrimSolvers:
             point = _forward_scan_point(self.model, ca.SX.sym("u", self.n_u), ca.SX.sym("p", p.numel()),
                                         ca.SX.sym("alpha"))
             scan = point.map(FORWARD_SCAN_POINTS)(alphas, u, p)
-            self._newtons[key] = BufferedFunction(*self._compiled(ca.Function("forward_scan", [u, p], [scan])))
-        return self._newtons[key]
+            self._functions[key] = BufferedFunction(*self._compiled(ca.Function("forward_scan", [u, p], [scan])))
+        return self._functions[key]
 
     def mapped(self, name: str, n: int) -> ca.Function:
         """``getattr(self, name).map(n)``, built once per size."""
@@ -307,6 +309,7 @@ def _solvers(model: GliderModel) -> _TrimSolvers:
     return model.cache["trim"]
 
 
+@synchronized
 def wait_compiled(model: GliderModel, timeout: float | None = None) -> None:
     """Block until the model's background compilations (``compiled="auto"``) started so far have
     finished (at most ``timeout`` s each), so that its trims use the compiled kernels from now on."""

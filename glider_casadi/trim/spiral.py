@@ -18,9 +18,13 @@ from glider_casadi.trim.glide import solve_steady_glide
 
 
 # ----------------------------------------------------------------------------- spiral
+SUBSTEPS = 4  # Newton steps a missed continuation step is split into
+
+
 def _continue_spiral(model: GliderModel, w_start: np.ndarray, u_target: np.ndarray, p: np.ndarray,
                      steps: int = 12) -> tuple[np.ndarray, int]:
-    """Newton continuation from a steady motion at w_start's controls to u_target."""
+    """Newton continuation from a steady motion at w_start's controls to u_target; a step Newton
+    misses is retried in SUBSTEPS smaller steps before IPOPT decides whether the branch ends."""
     w = w_start.copy()
     u0 = w_start[6:].copy()
     total = 0
@@ -28,6 +32,14 @@ def _continue_spiral(model: GliderModel, w_start: np.ndarray, u_target: np.ndarr
         u = u0 + (u_target - u0) * k / steps
         w_new, ok, _ = _newton(model, "spiral", w[:6], u, p)
         total += 1
+        if not ok:  # smaller steps from the last spiral
+            w_sub, u_prev = w, u0 + (u_target - u0) * (k - 1) / steps
+            for j in range(1, SUBSTEPS + 1):
+                w_sub, ok, _ = _newton(model, "spiral", w_sub[:6], u_prev + (u - u_prev) * j / SUBSTEPS, p)
+                total += 1
+                if not ok:
+                    break
+            w_new = w_sub if ok else w_new
         if not ok:
             fixed = {6 + i: u[i] for i in range(len(u))}
             w_new, status, _ = _ipopt(model, "spiral", np.concatenate([w[:6], u]), fixed, p, None, None,
@@ -262,9 +274,11 @@ def _direct_inverse_spiral(model: GliderModel, w_glide: np.ndarray, fixed_base: 
                            direction: int, p: np.ndarray) -> tuple[np.ndarray, tuple] | None:
     """The inverse spiral by one Newton solve from the glide with the requested turn rate, or None.
 
-    Accepted only on the branch the continuation from the glide follows: turning in the
-    requested direction, and at half its turn input (the continuation's step problem, from
-    half-way) a converged spiral turning the same way, less tightly. (w, checked) when accepted."""
+    Accepted only on the branch from the glide: turning in the requested direction, and at half
+    its turn input (the continuation's step problem, from half-way) a converged spiral turning
+    the same way, less tightly. Where the curvature is not monotonic in the turn input (near the
+    tightest turn) this can be the root with the smaller input where the continuation, stepping
+    past the tightest turn, returns the other. (w, checked) when accepted."""
     gamma_rows = list(range(7))
     rate = (direction * abs(yaw_rate) if yaw_rate is not None
             else direction * w_glide[0] * math.cos(flight_path_angle) / turn_radius)
@@ -292,7 +306,7 @@ SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "ru
 # (one pitch input before the turn inputs; the elevator last, a second pitch input is nearly redundant)
 TURN_INPUTS = ("roll_mass_angle", "rudder")
 CONTINUATION_STEPS = 12
-BRANCH_JUMP_RATE = 4.0  # a continuation step changing the motion this many times faster than the last failed
+BRANCH_JUMP_RATE = 4.0  # a continuation step whose unknowns change this many times faster than the last fails
 
 
 def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict[str, float], flight_path_angle,
