@@ -96,12 +96,12 @@ class BufferedFunction:
         return state
 
     def __call__(self, *inputs) -> list[np.ndarray]:
-        """Outputs (copies, flattened column-major) for dense inputs."""
+        """Outputs (copies, flattened column-major) for dense column inputs (1-D, any sequence)."""
         if self.pending is not None:
             self.refresh()
         _, evaluate, args, results, _ = self._state()
         for arg, value in zip(args, inputs):
-            arg[:] = np.ravel(value, order="F")
+            arg[:] = value  # dense column inputs
         evaluate()
         return [r.copy() for r in results]
 

@@ -418,16 +418,16 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     Raises TrimFailedError if the scaled force residual exceeds RESIDUAL_TOL or a requested
     target (``flight_path_angle`` [rad], ``turn_radius`` [m], ``yaw_rate`` [rad/s], ``speed``
     [m/s], ``pitch`` [rad]) is missed by more than SPEC_TOL (relative), TrimInfeasibleError outside the limits.
-    ``checked``: the outputs of the check function at (w, p) when already evaluated
-    (Newton kernels). ``unbalanced_rows``: rows of F not imposed (the pitch moment, row 4, of a glide
+    ``checked``: the outputs (1-D arrays) of the check function at (w, p) when already
+    evaluated (Newton kernels). ``unbalanced_rows``: rows of F not imposed (the pitch moment, row 4, of a glide
     without moment balance); they are left out of the residual norm and reported in ``extra``."""
     if checked is None:
         checked = _solvers(model).fast_check(w, p, _scales(model, w[0], p))
-    res = np.ravel(checked[0])
+    res = checked[0]
     values = w.tolist()
     extra = dict(extra) if extra else {}
     if kind == "spiral":  # the seed paper's R = m V^2 / L beside the true radius (physics.md §7; not valid)
-        lift, mass = np.ravel(checked[3]).tolist()
+        lift, mass = checked[3].tolist()
         extra = {"paper_turn_radius_m": mass * values[0] ** 2 / lift if lift != 0 else None, "lift_n": lift,
                  **extra}
     if unbalanced_rows:
@@ -439,7 +439,7 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
             f"{kind} trim rejected: scaled residual {norm:.3g} exceeds {RESIDUAL_TOL:g} "
             f"(solver {solver}, status {status})", status=status,
             last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
-    sink, h_speed, sin_gamma = np.ravel(checked[2]).tolist()
+    sink, h_speed, sin_gamma = checked[2].tolist()
     speed, alpha, beta, phi, theta, yaw = values[:6]
     if kind == "spiral" and abs(yaw) < MIN_YAW_RATE:
         raise TrimInfeasibleError(
@@ -464,7 +464,7 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
                 f"{kind} trim rejected: {name} target {target:.6g} missed (got {value}) with solver {solver}, "
                 f"status {status}", status=status, last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
     return TrimPoint(
-        kind=kind, vehicle_name=c.vehicle_name, x=np.array(np.ravel(checked[1]), dtype=float),
+        kind=kind, vehicle_name=c.vehicle_name, x=np.array(checked[1], dtype=float),
         u=np.array(values[6:]), input_names=model.input_names, p=p,
         speed=speed, alpha=alpha, beta=beta, phi=phi, theta=theta,
         flight_path_angle=math.asin(max(-1.0, min(1.0, sin_gamma))), yaw_rate=yaw, turn_radius=radius,
