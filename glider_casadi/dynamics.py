@@ -348,17 +348,20 @@ class GliderModel:
         # SX graphs repeat subexpressions the build-up computes in several places (rotations,
         # section polars): common-subexpression elimination removes them (40 % of F for the
         # geometry presets); the results agree with the unshared graphs to rounding
-        shared = ca.cse if symbolic == "SX" else (lambda e: e)
-        self.f = ca.Function("f", [x, u, p], [shared(xdot)], ["x", "u", "p"], ["xdot"])
-        self.F = ca.Function("F", [x, u, p], [shared(t.residual)], ["x", "u", "p"], ["F"])
-        self.M = ca.Function("M", [u, p], [t.mass_matrix], ["u", "p"], ["M"])
-        self.M_acc = ca.Function("M_acc", [x, u, p], [shared(t.acceleration_matrix)], ["x", "u", "p"], ["M_acc"])
-        self.terms = ca.Function("terms", [x, u, p], shared([t.hydrodynamic, t.coriolis, t.restoring, t.energy]),
-                                 ["x", "u", "p"], ["tau_hyd", "coriolis", "restoring", "energy"])
         xdot_sym = sym.sym("xdot", 12)
         implicit = ca.vertcat(xdot_sym[0:6] - t.kinematics, t.acceleration_matrix @ xdot_sym[6:12] - t.residual)
-        self.f_impl = ca.Function("f_impl", [x, xdot_sym, u, p], [shared(implicit)], ["x", "xdot", "u", "p"],
-                                  ["residual"])
+        expressions = [xdot, t.residual, t.acceleration_matrix, t.hydrodynamic, t.coriolis, t.restoring, t.energy,
+                       implicit]
+        if symbolic == "SX":  # one pass over everything (the functions below share most nodes)
+            expressions = ca.cse(expressions)
+        xdot, residual, acceleration, hydrodynamic, coriolis, restoring, energy, implicit = expressions
+        self.f = ca.Function("f", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"])
+        self.F = ca.Function("F", [x, u, p], [residual], ["x", "u", "p"], ["F"])
+        self.M = ca.Function("M", [u, p], [t.mass_matrix], ["u", "p"], ["M"])
+        self.M_acc = ca.Function("M_acc", [x, u, p], [acceleration], ["x", "u", "p"], ["M_acc"])
+        self.terms = ca.Function("terms", [x, u, p], [hydrodynamic, coriolis, restoring, energy],
+                                 ["x", "u", "p"], ["tau_hyd", "coriolis", "restoring", "energy"])
+        self.f_impl = ca.Function("f_impl", [x, xdot_sym, u, p], [implicit], ["x", "xdot", "u", "p"], ["residual"])
         self.output_names = OUTPUT_NAMES
         self.outputs = ca.Function("outputs", [x, u, p], [flight_outputs(x)], ["x", "u", "p"], ["y"])
         self.state_labels = STATE_LABELS
@@ -554,10 +557,11 @@ def build_model(vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True,
     ``viscous=False`` gives the ideal-fluid model (no lift, drag or damping). ``compiled``: the
     trim solvers' Newton kernels as C (see :mod:`glider_casadi.trim.newton`), generated and
     compiled once (0.1-3 s each) and cached on disk by a hash of the function:
-    ``"auto"`` (default) compiles in a background process when a C compiler exists, solving with
-    the interpreted kernels until the library is ready (a cached library is used at once; the
-    environment variable ``GLIDER_CASADI_COMPILE=0`` turns this off); ``True`` compiles on first
-    use and waits; ``False`` never compiles. Compiled and interpreted kernels agree to 1e-12.
+    ``"auto"`` (default) compiles a kernel once it is hot (16 evaluations: repeated trims, any
+    sweep) in a background process when a C compiler exists, solving with the interpreted kernel
+    until the library is ready (a cached library is used from then on; the environment variable
+    ``GLIDER_CASADI_COMPILE=0`` turns this off, ``gc.trim.wait_compiled(model)`` compiles every
+    kernel now); ``True`` compiles on first use and waits; ``False`` never compiles. Compiled and interpreted kernels agree to 1e-12.
     Without a compiler, or when compilation fails, the interpreted kernels are used and
     ``model.cache["compiled_fallback"]`` says why.
     """

@@ -96,10 +96,11 @@ def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng)
 
 @pytest.mark.skipif(compiler() is None, reason="no C compiler on this machine: the compiled path is not available")
 def test_auto_mode_compiles_in_the_background_then_switches(presets, tmp_path, monkeypatch):
-    """compiled="auto": the first trims use the interpreted kernel while the compiler runs in the
-    background; after wait_compiled they use the compiled library (cached on disk), same trims to
-    1e-12; GLIDER_CASADI_COMPILE=0 turns auto off."""
+    """compiled="auto": a kernel is compiled in the background once it is hot, the trims use the
+    interpreted kernel meanwhile; after wait_compiled they use the compiled library (cached on
+    disk), same trims to 1e-12; GLIDER_CASADI_COMPILE=0 turns auto off."""
     from glider_casadi.trim import wait_compiled
+    from glider_casadi.trim.newton import HOT_CALLS
 
     monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))
     monkeypatch.setenv("GLIDER_CASADI_COMPILE", "auto")
@@ -107,15 +108,19 @@ def test_auto_mode_compiles_in_the_background_then_switches(presets, tmp_path, m
     assert model.compiled == "auto"
     first = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
     kernel = model.cache["trim"].kernel("glide", 4)
-    assert not kernel.function.is_a("External") and kernel.single.pending is not None
+    assert not kernel.function.is_a("External") and kernel.single.pending is None  # one trim: not hot
+    for _ in range(HOT_CALLS):
+        gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3, warm_start=first)
+    assert kernel.single.pending is not None or kernel.function.is_a("External")  # hot: compiling
     wait_compiled(model, timeout=120)
     assert kernel.function.is_a("External") and "compiled_fallback" not in model.cache
     assert any(p.suffix == ".so" for p in tmp_path.iterdir())
     again = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
     np.testing.assert_allclose(again.u, first.u, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(again.x, first.x, rtol=1e-12, atol=1e-15)
-    reused = build_model(presets["slocum-like"])  # the cached library is used at once
-    gc.solve_steady_glide(reused, flight_path_angle=GAMMA, speed=0.3)
+    reused = build_model(presets["slocum-like"])  # a hot kernel takes the cached library at once
+    for _ in range(HOT_CALLS + 1):
+        gc.solve_steady_glide(reused, flight_path_angle=GAMMA, speed=0.3)
     assert reused.cache["trim"].kernel("glide", 4).function.is_a("External")
     monkeypatch.setenv("GLIDER_CASADI_COMPILE", "0")
     assert build_model(presets["slocum-like"]).compiled is False
@@ -158,7 +163,7 @@ def test_unloadable_cached_library_falls_back_to_the_interpreted_kernel(tmp_path
         library.write_bytes(b"not a library")
     again = run("os.environ['GLIDER_CASADI_COMPILE'] = 'auto'\n"
                 "model = gc.build_model(gc.load_vehicle('slocum-like'))\n" + trim +
-                "print(model.cache.get('compiled_fallback'))\n")
+                "gc.trim.wait_compiled(model)\n" + trim + "print(model.cache.get('compiled_fallback'))\n")
     u_again, fallback = again.splitlines()[-2:]
     assert "loading the compiled" in fallback
     np.testing.assert_allclose(eval(u_again), eval(good.splitlines()[-1]), rtol=1e-12, atol=1e-15)

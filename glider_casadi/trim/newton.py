@@ -44,26 +44,50 @@ def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function |
                          {"abstol": RESIDUAL_STOP, "abstolStep": STEP_STOP, "max_iter": MAX_ITER,
                           "error_on_fail": False})
     z = root(z0, fixed)
-    # the post-solve outputs as one SX function, so they share the residual's subexpressions
-    z_sx, fixed_sx = ca.SX.sym("z", z0.numel()), ca.SX.sym("fixed", fixed.numel())
-    post = [ca.norm_inf(residual(z_sx, fixed_sx))] + (extra.call([z_sx, fixed_sx]) if extra is not None else [])
-    names = ["newton_residual"] + (extra.name_out() if extra is not None else [])
-    after = ca.Function(f"{name}_outputs", [z_sx, fixed_sx], ca.cse(post), ["z", "fixed"], names)
-    return ca.Function(name, [z0, fixed], [z, *after.call([z, fixed])], ["z0", "fixed"], ["z", *names])
+    outputs = [z, ca.norm_inf(residual(z, fixed))]
+    names = ["z", "newton_residual"]
+    if extra is not None:
+        outputs += extra.call([z, fixed])
+        names += extra.name_out()
+    return ca.Function(name, [z0, fixed], outputs, ["z0", "fixed"], names)
+
+
+HOT_CALLS = 16  # evaluations (points) after which an "auto" kernel is compiled in the background
 
 
 class BufferedFunction:
     """Low-overhead calls of a dense CasADi Function through its evaluation buffer (a few
     microseconds instead of tens per call); one buffer per thread, so it is safe to share.
-    ``pending``: a :class:`BackgroundCompile` of the same function, used from the first call
-    after it finishes (``on_error(exc)`` is told when it fails)."""
+    ``compile_later``: starts a :class:`BackgroundCompile` of the same function, called once the
+    function has been evaluated HOT_CALLS times (or by :meth:`start_compile`); the compiled
+    function is used from the first call after it is built (``on_error(exc)`` is told when the
+    compilation fails)."""
 
-    def __init__(self, function: ca.Function, pending: "BackgroundCompile | None" = None, on_error=None):
+    def __init__(self, function: ca.Function, compile_later=None, on_error=None):
         self.function = function
         self.version = 0
-        self.pending = pending
+        self.pending: BackgroundCompile | None = None
+        self._compile_later, self._calls = compile_later, 0
         self._on_error = on_error
         self._local = threading.local()
+
+    def count(self, n: int = 1) -> None:
+        """Count n evaluations; start the background compilation once the function is hot."""
+        if self._compile_later is not None:
+            self._calls += n
+            if self._calls >= HOT_CALLS:
+                self.start_compile()
+
+    def start_compile(self) -> None:
+        """Start the background compilation now (if there is one and it has not started)."""
+        later, self._compile_later = self._compile_later, None
+        if later is None:
+            return
+        try:
+            self.pending = later()
+        except ModelError as exc:
+            if self._on_error is not None:
+                self._on_error(exc)
 
     def refresh(self) -> None:
         """Switch to the compiled function if its background compilation has finished."""
@@ -97,6 +121,8 @@ class BufferedFunction:
 
     def __call__(self, *inputs) -> list[np.ndarray]:
         """Outputs (copies, flattened column-major) for dense column inputs (1-D, any sequence)."""
+        if self._compile_later is not None:
+            self.count()
         if self.pending is not None:
             self.refresh()
         _, evaluate, args, results, _ = self._state()
@@ -109,10 +135,10 @@ class BufferedFunction:
 class NewtonKernel:
     """A Newton solve Function (:func:`newton_solve_function`, interpreted or compiled): single
     columns through its evaluation buffer, batches through maps cached per batch size;
-    ``pending``/``on_error`` as for :class:`BufferedFunction`."""
+    ``compile_later``/``on_error`` as for :class:`BufferedFunction` (a batch counts its columns)."""
 
-    def __init__(self, solve: ca.Function, pending: "BackgroundCompile | None" = None, on_error=None):
-        self.single = BufferedFunction(solve, pending, on_error)
+    def __init__(self, solve: ca.Function, compile_later=None, on_error=None):
+        self.single = BufferedFunction(solve, compile_later, on_error)
         self._maps: dict[tuple[int, int], ca.Function] = {}
         self._lock = threading.Lock()
 
@@ -122,6 +148,7 @@ class NewtonKernel:
         return self.single.function
 
     def _mapped(self, n: int) -> ca.Function:
+        self.single.count(n)
         self.single.refresh()
         key = (n, self.single.version)
         with self._lock:

@@ -196,9 +196,9 @@ class _TrimSolvers:
             w = w_base + select_vars @ z
             rows = select_rows @ (equations(w, p, scale, target) - goal)
             fixed = ca.vertcat(p, scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
-            residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [ca.cse(rows)])
+            residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
             check = ca.Function(f"{kind}_square_check_{k}", [z, fixed],
-                                ca.cse(self.check.call([w, p, _scale_expression(self.model, w[0], p)])),
+                                self.check.call([w, p, _scale_expression(self.model, w[0], p)]),
                                 ["z", "fixed"], self.check.name_out())
             self._functions[key] = (residual, check)
         return self._functions[key]
@@ -213,35 +213,39 @@ class _TrimSolvers:
                                                                                     check)))
         return self._functions[key]
 
-    def _compiled(self, function: ca.Function) -> tuple[ca.Function, BackgroundCompile | None, object]:
-        """(function to use now, background compilation or None, failure callback) by the
-        model's ``compiled`` mode: True compiles now, "auto" in the background, False never;
-        failures keep the interpreted function and say why in ``model.cache['compiled_fallback']``."""
+    def _compiled(self, function: ca.Function) -> tuple[ca.Function, object, object]:
+        """(function to use now, starter of its background compilation or None, failure callback)
+        by the model's ``compiled`` mode: True compiles now, "auto" in the background once the
+        function is hot (HOT_CALLS evaluations), False never; failures keep the interpreted
+        function and say why in ``model.cache['compiled_fallback']``."""
         def failed(exc: GliderError) -> None:
             self.model.cache["compiled_fallback"] = str(exc)
+
+        def compile_later() -> BackgroundCompile:
+            pending = BackgroundCompile(function)
+            self._pending.append(pending)
+            return pending
 
         mode = self.model.compiled
         try:
             if mode is True:
                 return compile_function(function), None, failed
-            if mode == "auto" and compiler() is not None:
-                pending = BackgroundCompile(function)
-                self._pending.append(pending)
-                return function, pending, failed
         except GliderError as exc:
             failed(exc)
-        return function, None, failed
+        return function, (compile_later if mode == "auto" and compiler() is not None else None), failed
 
     def wait_compiled(self, timeout: float | None = None) -> None:
-        """Block until the background compilations started so far have finished, and use them."""
+        """Start the background compilation of every kernel built so far (hot or not), block
+        until they have finished, and use them."""
+        holders = [h.single if isinstance(h, NewtonKernel) else h for h in self._functions.values()
+                   if isinstance(h, (NewtonKernel, BufferedFunction))]
+        for holder in holders:
+            holder.start_compile()
         for pending in self._pending:
             pending.wait(timeout)
         self._pending.clear()
-        for holder in self._functions.values():
-            if isinstance(holder, NewtonKernel):
-                holder.single.refresh()
-            elif isinstance(holder, BufferedFunction):
-                holder.refresh()
+        for holder in holders:
+            holder.refresh()
 
     @property
     def fast_check(self) -> BufferedFunction:
@@ -311,8 +315,9 @@ def _solvers(model: GliderModel) -> _TrimSolvers:
 
 @synchronized
 def wait_compiled(model: GliderModel, timeout: float | None = None) -> None:
-    """Block until the model's background compilations (``compiled="auto"``) started so far have
-    finished (at most ``timeout`` s each), so that its trims use the compiled kernels from now on."""
+    """Compile the model's trim kernels built so far (``compiled="auto"`` compiles a kernel by
+    itself only once it is hot) and block until they are built (at most ``timeout`` s each), so
+    that its trims use the compiled kernels from now on."""
     _solvers(model).wait_compiled(timeout)
 
 
