@@ -32,7 +32,9 @@ from glider_casadi.errors import ModelError
 RESIDUAL_STOP = 1e-13  # ||r||_inf of the scaled equations at which Newton stops
 STEP_STOP = 1e-15  # ||step||_inf at which Newton stops
 CONVERGED = 1e-12  # ||r||_inf below which a solve counts as converged (trims are then verified)
-MAX_ITER = 40
+ROUND_ITER = 3  # Newton iterations per kernel call: a warm start converges in one call, and no
+# Jacobian is evaluated at the root only to find it converged
+MAX_ROUNDS = 14  # kernel calls of one solve (42 iterations)
 
 
 def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function | None = None) -> ca.Function:
@@ -41,7 +43,7 @@ def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function |
     z0 = ca.MX.sym("z0", residual.size1_in(0))
     fixed = ca.MX.sym("fixed", residual.size1_in(1))
     root = ca.rootfinder(f"{name}_root", "fast_newton", residual,
-                         {"abstol": RESIDUAL_STOP, "abstolStep": STEP_STOP, "max_iter": MAX_ITER,
+                         {"abstol": RESIDUAL_STOP, "abstolStep": STEP_STOP, "max_iter": ROUND_ITER,
                           "error_on_fail": False})
     z = root(z0, fixed)
     outputs = [z, ca.norm_inf(residual(z, fixed))]
@@ -159,18 +161,40 @@ class NewtonKernel:
             return self._maps[key]
 
     def solve_one(self, z0: np.ndarray, fixed: np.ndarray) -> tuple[np.ndarray, bool, list[np.ndarray]]:
-        """Newton from one start z0 (k,) with parameters ``fixed``: (z, converged, extra outputs)."""
-        z, norm, *extra = self.single(z0, fixed)
-        return z, bool(norm[0] <= CONVERGED and np.isfinite(z).all()), extra
+        """Newton from one start z0 (k,) with parameters ``fixed``: (z, converged, extra outputs),
+        in rounds of ROUND_ITER iterations until converged, non-finite or MAX_ROUNDS."""
+        z = z0
+        for _ in range(MAX_ROUNDS):
+            z, norm, *extra = self.single(z, fixed)
+            finite = bool(np.isfinite(z).all())
+            if norm[0] <= CONVERGED or not finite:
+                break
+        return z, bool(norm[0] <= CONVERGED and finite), extra
 
     def solve(self, z0: np.ndarray, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         """Newton from the columns of z0 (k x N) with parameters ``fixed`` (n_f x N), each column
-        to its own convergence: (z, converged mask, extra outputs (rows x N))."""
-        z0 = np.array(z0, dtype=float, ndmin=2)
-        n = z0.shape[1]
-        out = [np.array(v, dtype=float).reshape(-1, n) for v in self._mapped(n)(z0, np.asarray(fixed, dtype=float))]
-        z, norm, extra = out[0], out[1][0], out[2:]
-        return z, (norm <= CONVERGED) & np.all(np.isfinite(z), axis=0), extra
+        to its own convergence (rounds as :meth:`solve_one`, on the columns still going):
+        (z, converged mask, extra outputs (rows x N))."""
+        z = np.array(z0, dtype=float, ndmin=2, copy=True)
+        fixed = np.asarray(fixed, dtype=float)
+        n = z.shape[1]
+        ok, extra = np.zeros(n, dtype=bool), None
+        active = np.arange(n)
+        for _ in range(MAX_ROUNDS):
+            out = [np.array(v, dtype=float).reshape(-1, active.size)
+                   for v in self._mapped(active.size)(z[:, active], fixed[:, active])]
+            if extra is None:
+                extra = [np.full((v.shape[0], n), np.nan) for v in out[2:]]
+            z[:, active] = out[0]
+            for full, part in zip(extra, out[2:]):
+                full[:, active] = part
+            finite = np.all(np.isfinite(out[0]), axis=0)
+            done = out[1][0] <= CONVERGED
+            ok[active[done & finite]] = True
+            active = active[~done & finite]
+            if active.size == 0:
+                break
+        return z, ok, extra
 
 
 def compiler() -> str | None:
