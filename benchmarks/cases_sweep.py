@@ -22,7 +22,7 @@ import glider_casadi as gc
 from benchmarks.harness import REPO_ROOT, Candidate, Settings, case, compare, measure, project_only
 from benchmarks.problems import ROOT_XTOL, TRIM_ACCURACY
 from glider_casadi.trim import steady_state
-from glider_casadi.trim.solvers import _scales
+from glider_casadi.trim.context import residual_scales
 
 GAMMA = math.radians(-25.0)
 SPEED = 0.3
@@ -46,7 +46,7 @@ def _fsolve_loop(model: gc.GliderModel, grid: dict[str, np.ndarray], first: gc.T
         for taper in grid["wing.taper"]:
             p = model.p.copy()
             p[i_chord], p[i_taper] = chord, taper
-            scale = _scales(model, SPEED, p)
+            scale = residual_scales(model, SPEED, p)
 
             def equations(z, p=p, scale=scale):
                 u[k_m0], u[k_x] = z[2], z[3]
@@ -67,7 +67,7 @@ def _loop_accuracy(model: gc.GliderModel, solutions: np.ndarray) -> float:
         p[model.param_index("wing.root_chord")], p[model.param_index("wing.taper")] = chord, taper
         u = model.input_vector(net_buoyancy=m0, movable_mass_x=xm)
         x = np.array(steady_state(SPEED, alpha, 0, 0, theta, 0)).ravel()
-        worst = max(worst, float(np.linalg.norm(model.residual(x, u, p) / _scales(model, SPEED, p))),
+        worst = max(worst, float(np.linalg.norm(model.residual(x, u, p) / residual_scales(model, SPEED, p))),
                     abs(math.sin(theta - alpha) - math.sin(GAMMA)))
     return worst
 

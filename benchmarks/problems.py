@@ -22,7 +22,7 @@ from scipy.optimize import fsolve
 import glider_casadi as gc
 from benchmarks.harness import Accuracy
 from glider_casadi.trim import RESIDUAL_TOL, TrimPoint, steady_state
-from glider_casadi.trim.solvers import _scales
+from glider_casadi.trim.context import residual_scales
 
 PRESETS = ("slocum-like", "utp-tapered")
 SPEED = {"slocum-like": 0.3, "utp-tapered": 0.3}  # [m/s] of the reference glide
@@ -70,10 +70,10 @@ class Preset:
 
     def accuracy(self, x, u, flight_path_angle: float | None = None, turn_radius: float | None = None) -> float:
         """Scaled residual of a steady motion at state x and input u: the norm of
-        F / ``_scales`` at the speed |nu1| with the target errors of :func:`equations` appended."""
+        F / ``residual_scales`` at the speed |nu1| with the target errors of :func:`equations` appended."""
         speed = float(np.linalg.norm(np.asarray(x, float)[6:9]))
         raw = np.array(self.raw(x, u)).ravel()
-        return float(np.linalg.norm(equations(raw, speed, _scales(self.model, speed, self.model.p), range(6),
+        return float(np.linalg.norm(equations(raw, speed, residual_scales(self.model, speed, self.model.p), range(6),
                                               flight_path_angle, turn_radius)))
 
     def trim_accuracy(self, trim: TrimPoint, flight_path_angle: float | None = None,
@@ -144,7 +144,7 @@ class SteadyProblem:
     """A square steady-motion problem for scipy root-finders.
 
     The entries ``free`` of w are unknown, the others held at ``held``; the equations are the
-    force rows ``rows`` and the targets (see :func:`equations`), with F scaled by ``_scales`` at
+    force rows ``rows`` and the targets (see :func:`equations`), with F scaled by ``residual_scales`` at
     the speed of the initial guess.
     """
 
@@ -170,7 +170,7 @@ class SteadyProblem:
     def fsolve(self, z0: np.ndarray) -> np.ndarray:
         """w solved by ``scipy.optimize.fsolve`` (MINPACK hybrd, finite-difference Jacobian) from z0."""
         model = self.preset.model
-        scale = _scales(model, self.w(z0)[0], model.p)
+        scale = residual_scales(model, self.w(z0)[0], model.p)
         return self.w(fsolve(self.residual, z0, args=(scale,), xtol=ROOT_XTOL))
 
     def accuracy(self, w: np.ndarray) -> float:

@@ -12,10 +12,11 @@ beta = phi = Omega = 0 with the longitudinal rows of F.
 * Inverse problems with more free controls than equations use IPOPT; held variables are
   fixed through their bounds, so one NLP per model serves every combination.
 
-Modules: ``point`` (TrimPoint, kinematics), ``newton`` (kernels, compiled path), ``batch``
-(vectorised glides), ``solvers`` (functions and solvers built once per
-model, bounds, the acceptance test), ``envelope`` (polar, admissible glides), ``glide``,
-``spiral``, ``branches`` (every root of an inverse glide). A trim is returned only after its scaled residual is below ``RESIDUAL_TOL``.
+Modules: ``point`` (TrimPoint, kinematics), ``context`` (numbers read from p, residual
+scales), ``newton`` (kernels, compiled path), ``batch`` (batched glides), ``solvers``
+(functions and solvers built once per model, bounds, the acceptance test), ``envelope`` (polar,
+admissible glides), ``glide``, ``spiral``, ``branches`` (every root of an inverse glide). A trim
+is returned only after its scaled residual is below ``RESIDUAL_TOL``.
 """
 
 from glider_casadi.trim.envelope import (GlideEnvelope, GlidePolar, best_glide, glide_envelope, glide_polar,

@@ -10,7 +10,6 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -19,83 +18,12 @@ from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, mass_p
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.parameters import with_parameters
+from glider_casadi.trim.context import parameter_context, residual_scales, scale_expression
 from glider_casadi.trim.newton import (BackgroundCompile, BufferedFunction, NewtonKernel, compile_function, compiler,
                                       newton_solve_function)
 from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
                                       SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, sink_rate_of,
                                       steady_state)
-
-
-def _scale_factors(speed, rho, mass, length) -> list:
-    """Residual scale factors (floats or CasADi expressions): forces by 1/2 rho V^2 vol^(2/3)
-    [N], moments by that times the hull length L [N m]; V floored at 0.05 m/s."""
-    force = 0.5 * rho * ca.fmax(speed, 0.05) ** 2 * (mass / rho) ** (2 / 3)
-    return [force] * 3 + [force * length] * 3
-
-
-@dataclass(frozen=True)
-class ParameterContext:
-    """What the trim solvers read from one parameter vector on every call (cached per p):
-    actuator ranges by name (``input_names`` order), max angle of attack [rad], density
-    [kg/m^3], total mass [kg], hull length [m]; the vehicle's description on first use."""
-
-    model: GliderModel
-    p: np.ndarray
-    limits: dict[str, tuple[float, float]]
-    max_alpha: float
-    density: float
-    mass: float
-    length: float
-
-    @functools.cached_property
-    def lower_list(self) -> list[float]:
-        """Lower actuator bounds in ``input_names`` order."""
-        return [lo for lo, _ in self.limits.values()]
-
-    @functools.cached_property
-    def upper_list(self) -> list[float]:
-        """Upper actuator bounds in ``input_names`` order."""
-        return [hi for _, hi in self.limits.values()]
-
-    @functools.cached_property
-    def vehicle_name(self) -> str:
-        """``model.describe_vehicle(p)``."""
-        return self.model.describe_vehicle(self.p)
-
-
-def parameter_context(model: GliderModel, p: np.ndarray) -> ParameterContext:
-    """The :class:`ParameterContext` of ``p`` (a checked parameter vector), cached per value."""
-    cache = model.cache.setdefault("trim_context", {})
-    key = p.tobytes()
-    context = cache.get(key)
-    if context is None:
-        values = p.tolist()
-        mass = values[model.param_index("mass.static_mass")]
-        if "mass.movable.mass" in model.param_names:
-            mass += values[model.param_index("mass.movable.mass")]
-        context = ParameterContext(model, p.copy(), model.input_limits(p),
-                                   values[model.param_index("max_angle_of_attack")],
-                                   values[model.param_index("water_density")], mass,
-                                   values[model.param_index("hull.length")])
-        if len(cache) > 256:
-            cache.clear()
-        cache[key] = context
-    return context
-
-
-def _scales(model: GliderModel, speed: float, p: np.ndarray) -> np.ndarray:
-    """Residual scale factors of :func:`_scale_factors` at speed [m/s] under ``p``."""
-    c = parameter_context(model, p)
-    return np.array(_scale_factors(float(speed), c.density, c.mass, c.length), dtype=float)
-
-
-def _scale_expression(model: GliderModel, speed, p) -> ca.SX:
-    """:func:`_scales` as a CasADi expression of the speed and the symbolic p."""
-    mass = p[model.param_index("mass.static_mass")]
-    if "mass.movable.mass" in model.param_names:
-        mass += p[model.param_index("mass.movable.mass")]
-    return ca.vertcat(*_scale_factors(speed, p[model.param_index("water_density")], mass,
-                                      p[model.param_index("hull.length")]))
 
 
 # ----------------------------------------------------------------------------- solvers (built once)
@@ -198,7 +126,7 @@ class _TrimSolvers:
             fixed = ca.vertcat(p, scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
             residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
             check = ca.Function(f"{kind}_square_check_{k}", [z, fixed],
-                                self.check.call([w, p, _scale_expression(self.model, w[0], p)]),
+                                self.check.call([w, p, scale_expression(self.model, w[0], p)]),
                                 ["z", "fixed"], self.check.name_out())
             self._functions[key] = (residual, check)
         return self._functions[key]
@@ -333,7 +261,7 @@ def _parameters(model: GliderModel, p) -> np.ndarray:
 def trim_residual_norm(model: GliderModel, trim: TrimPoint, p=None) -> float:
     """Scaled force residual of ``trim`` under parameter vector ``p`` (default ``trim.p``) [-]."""
     p = trim.p if p is None else model.check_p(p)
-    scale = _scales(model, trim.speed, p)
+    scale = residual_scales(model, trim.speed, p)
     return float(np.linalg.norm(model.residual(trim.x, trim.u, p) / scale))
 
 
@@ -427,7 +355,7 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     evaluated (Newton kernels). ``unbalanced_rows``: rows of F not imposed (the pitch moment, row 4, of a glide
     without moment balance); they are left out of the residual norm and reported in ``extra``."""
     if checked is None:
-        checked = _solvers(model).fast_check(w, p, _scales(model, w[0], p))
+        checked = _solvers(model).fast_check(w, p, residual_scales(model, w[0], p))
     res = checked[0]
     values = w.tolist()
     extra = dict(extra) if extra else {}
@@ -485,7 +413,7 @@ def on_small_alpha_branch(model: GliderModel, w: np.ndarray, p: np.ndarray, chec
     solves select; the other root of the same gamma is beyond the best L/D. ``checked``: the
     check function's outputs at (w, p) when already evaluated."""
     if checked is None:
-        checked = _solvers(model).fast_check(w, p, _scales(model, w[0], p))
+        checked = _solvers(model).fast_check(w, p, residual_scales(model, w[0], p))
     return bool(float(np.asarray(checked[4]).ravel()[0]) < 0.0)
 
 
@@ -515,7 +443,7 @@ def _ipopt(model: GliderModel, kind: str, w0: np.ndarray, fixed: dict[int, float
     s = _solvers(model)
     lbw, ubw = _bounds(model, dict(fixed), kind, p)
     w0 = np.clip(w0, lbw, ubw)
-    scale = _scales(model, w0[0], p)
+    scale = residual_scales(model, w0[0], p)
     params = np.concatenate([p, scale, [radius or 0.0, direction], u_ref, weights])
     n_f = 3 if kind == "glide" else 6
     lbg = np.zeros(n_f + 1 + (kind == "spiral"))
@@ -577,7 +505,7 @@ def newton_fixed(model: GliderModel, kind: str, w0: np.ndarray, free, rows, p: n
     selection, goal = _selection(kind, len(w0), tuple(free), tuple(rows))
     goal = goal.copy()
     goal[3 if kind == "glide" else 6] = sin_gamma
-    fixed = np.concatenate([p, _scales(model, w0[0], p), [radius, direction], base, selection, goal])
+    fixed = np.concatenate([p, residual_scales(model, w0[0], p), [radius, direction], base, selection, goal])
     return w0[free], fixed, base
 
 
