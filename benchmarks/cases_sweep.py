@@ -99,12 +99,20 @@ def sweep_grid(settings: Settings) -> list[dict]:
                             f"{', interpreted kernels' if variant else ', compiled kernels'}), per sweep CPU time")
     m = 8 if settings.repeats < 10 else 40
     big = _grid(m)
+    def same_as_serial(ds, serial_ds) -> float:  # every point verified, and the serial sweep's numbers
+        return _sweep_accuracy(ds) if ds.identical(serial_ds) else math.inf
+
     serial, forked = measure(settings, [
         Candidate("serial", lambda: gc.sweep(compiled, big, operating_point=OPERATING_POINT, metrics=metrics,
-                                             progress=False, chunk_size=max(1, m * m // 8))),
+                                             progress=False, chunk_size=max(1, m * m // 8)), same_as_serial),
         Candidate("workers=2", lambda: gc.sweep(compiled, big, operating_point=OPERATING_POINT, metrics=metrics,
-                                                progress=False, chunk_size=max(1, m * m // 8), workers=2))],
+                                                progress=False, chunk_size=max(1, m * m // 8), workers=2),
+                  same_as_serial)],
         clock=time.perf_counter)
+    for timing in (serial, forked):
+        if not timing.worst_accuracy <= TRIM_ACCURACY.target:
+            raise RuntimeError(f"the {timing.label} sweep missed the accuracy bound or differs from the serial one: "
+                               f"{timing.worst_accuracy}")
     rows.append(project_only(f"sweep-{m * m}-glides workers=2 [utp-tapered]", settings, forked.median, "wall",
                              f"wall time; {serial.median / forked.median:.2f}x the serial sweep's "
                              f"{serial.median:.3g} s (8 chunks)"))

@@ -60,11 +60,14 @@ def run_study(data_path=DEFAULT_DATA, quick: bool = False) -> dict[str, Any]:
     model = build_model(load_vehicle(VEHICLE))
     dbar = data["pressure"].values / 1e4
     mask = (dbar >= PRESSURE_RANGE_DBAR[0]) & (dbar <= PRESSURE_RANGE_DBAR[1])
-    calibrate(model, data, fit=FIT, targets={"vertical_speed": 1.0}, mask=mask)  # builds the kernels once
+    first = calibrate(model, data, fit=FIT, targets={"vertical_speed": 1.0}, mask=mask)  # builds the kernels
     fit = calibrate(model, data, fit=FIT, targets={"vertical_speed": 1.0}, mask=mask)
+    if not fit.status.startswith("converged"):
+        raise CalibrationError(f"the calibration on {data_path} did not converge: {fit.status}")
     movable = model.value("mass.movable.mass")
     ours = {"C_d0": fit.values["coefficients.C_D0"], "m_g_kg": fit.values["mass.static_mass"] + movable,
-            "rms_m_s": fit.rms["vertical_speed"], "samples": fit.n_samples, "time_s": fit.time_s}
+            "rms_m_s": fit.rms["vertical_speed"], "samples": fit.n_samples, "time_s": fit.time_s,
+            "first_call_time_s": first.time_s}
     reference = None if quick else run_gliderflight(data, mask)
     return {"setup": {"data": str(data_path), "vehicle": VEHICLE, "fit": FIT, "pressure_range_dbar": PRESSURE_RANGE_DBAR,
                       "reference_density_kg_m3": REFERENCE_DENSITY,
@@ -138,7 +141,7 @@ def write_report(results: dict[str, Any], out: Path) -> None:
              "(gliderflight's steady model: its lift, drag and buoyancy with compressibility).", "",
              "| | C_d0 | m_g [kg] | RMS vertical speed [m/s] | samples | CPU time [s] |", "|---|---|---|---|---|---|",
              f"| glider_casadi | {ours['C_d0']:.5f} | {ours['m_g_kg']:.4f} | {ours['rms_m_s']:.5f} | {ours['samples']} | "
-             f"{ours['time_s']:.2f} |"]
+             f"{ours['time_s']:.2f} (first call, building the kernels: {ours['first_call_time_s']:.2f}) |"]
     if ref is not None:
         lines.append(f"| gliderflight {ref['version']} (run here, same mask) | {ref['C_d0']:.5f} | {ref['m_g_kg']:.4f} | "
                      f"{ref['rms_m_s']:.5f} | {ref['samples']} | {ref['time_s']:.2f} |")
@@ -149,8 +152,11 @@ def write_report(results: dict[str, Any], out: Path) -> None:
               f"correlation {cal['correlation'][0][1]:+.3f}; scaled condition number {cal['condition_number']:.3g}; "
               f"identifiable: {cal['identifiable']}. Status: {cal['status']}, {cal['iterations']} iterations.", "",
               "Exact derivatives (implicit differentiation of every sample's steady glide) and Levenberg-Marquardt "
-              "replace gliderflight's Nelder-Mead; the model and the vertical-speed filter are the same, so the "
-              "fits agree; the small differences come from gliderflight's tabulated angle of attack.", "",
+              "replace gliderflight's Nelder-Mead; the model and the vertical-speed filter are the same. "
+              + (f"Differences to gliderflight run here: C_d0 {ours['C_d0'] - ref['C_d0']:+.2g}, m_g "
+                 f"{ours['m_g_kg'] - ref['m_g_kg']:+.2g} kg, RMS {ours['rms_m_s'] - ref['rms_m_s']:+.2g} m/s "
+                 "(gliderflight solves for the angle of attack on a table, we solve each sample's glide exactly)."
+                 if ref is not None else "gliderflight was not run (quick mode)."), "",
               "![vertical speed](vertical_speed.png)", "", "![residuals](residual_histogram.png)", "",
               "![angle of attack](angle_of_attack.png)"]
     (out / "report.md").write_text("\n".join(lines) + "\n")

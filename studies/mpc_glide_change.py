@@ -11,6 +11,7 @@ Run ``main(out_dir, quick)``; writes ``results.json``, ``report.md`` and ``mpc_g
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import sys
 import time
@@ -21,7 +22,7 @@ import numpy as np
 
 from glider_casadi import io, plotting
 from glider_casadi.dynamics import build_model
-from glider_casadi.errors import ControlDesignError, ExportError
+from glider_casadi.errors import ControlDesignError
 from glider_casadi.interfaces import to_do_mpc
 from glider_casadi.simulate import simulate
 from glider_casadi.trim import solve_steady_glide
@@ -150,11 +151,10 @@ def write_report(results: dict[str, Any], out: Path) -> None:
 
 def main(out_dir: str | Path = "results/mpc_glide_change", quick: bool = False) -> dict[str, Any] | None:
     out = Path(out_dir)
-    try:
-        results = run_study(quick)
-    except ExportError as exc:  # do-mpc missing
-        print(f"skipped: {exc}", file=sys.stderr)
+    if importlib.util.find_spec("do_mpc") is None:
+        print("skipped: do-mpc is not installed (pip install 'glider_casadi[mpc]')", file=sys.stderr)
         return None
+    results = run_study(quick)
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(io.dumps(results) + "\n")
     plot(results, out / "mpc_glide_change.png")

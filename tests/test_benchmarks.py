@@ -52,6 +52,7 @@ def test_quick_benchmarks_write_valid_json(tmp_path):
         assert math.isclose(row["ratio"], row["baseline"] / row["project"], rel_tol=1e-12), row
         assert ACCURACY_KEYS <= set(row["accuracy"]), row
         assert row["accuracy"]["baseline_reached"] in (True, False, None), row
+        assert row["accuracy"]["project_reached"] is not False, row  # the project always meets the bound
     optional = set() if _gliderflight_case_runs() else {"gliderflight"}
     assert {r["baseline_name"] for r in rows} == (BASELINE_NAMES - optional) | {None}
 

@@ -9,6 +9,7 @@ known parameters and noise for the fit; gliderflight's published result for the 
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
 import math
 import warnings
@@ -215,8 +216,9 @@ def test_slocum_study_matches_gliderflight(study):
     assert ours["samples"] == 6280
     assert ours["rms_m_s"] <= 0.03924  # gliderflight: 0.0392 (0.039236 when run here)
     assert ours["C_d0"] == pytest.approx(0.14962, rel=1e-3) and ours["m_g_kg"] == pytest.approx(70.1028, abs=2e-3)
-    assert results["calibration"]["identifiable"]
-    if results["gliderflight"] is not None:  # the benchmark extra: gliderflight on the same mask
+    assert results["calibration"]["identifiable"] and results["calibration"]["status"].startswith("converged")
+    if importlib.util.find_spec("gliderflight") is not None:  # the test extra: gliderflight on the same mask
+        assert results["gliderflight"] is not None
         assert ours["rms_m_s"] <= results["gliderflight"]["rms_m_s"] * (1 + 1e-6)
     saved = json.loads((out / "results.json").read_text())
     assert saved["glider_casadi"]["rms_m_s"] == pytest.approx(ours["rms_m_s"])

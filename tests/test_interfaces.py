@@ -244,12 +244,12 @@ def mpc_study(tmp_path_factory):
     return results
 
 
-def test_do_mpc_closed_loop_reaches_the_target_glide(mpc_study):
+def test_do_mpc_closed_loop_reaches_the_target_glide(mpc_study, tapered):
     assert mpc_study["setup"]["steps"] == 10
     assert abs(mpc_study["final_error"]["flight_path_angle_deg"]) < 0.05
     assert abs(mpc_study["final_error"]["speed_m_s"]) < 5e-4
     assert mpc_study["inputs_within_limits"]
-    lo, hi = -0.25, 0.25  # utp ballast range [kg]
+    lo, hi = tapered.input_limits()["net_buoyancy"]  # the ballast range [kg]
     assert all(lo <= v <= hi for v in mpc_study["inputs"]["net_buoyancy"])
 
 

@@ -670,8 +670,13 @@ def test_direct_inverse_spiral_agrees_with_the_continuation(model_of, name, monk
 
     model = model_of(name)
     turn = model.input_index("roll_mass_angle")
-    direct_solver = spiral_mod._direct_inverse_spiral
-    used = 0
+    real_direct = spiral_mod._direct_inverse_spiral
+    accepted = []
+
+    def direct_solver(*args, **kwargs):  # the real one, counting the solves it accepts
+        found = real_direct(*args, **kwargs)
+        accepted.append(found is not None)
+        return found
     for gamma_deg in (-15.0, -32.5, 25.0):
         gamma = math.radians(gamma_deg)
         glide = solve_steady_glide(model, flight_path_angle=gamma, speed=0.3)
@@ -683,7 +688,6 @@ def test_direct_inverse_spiral_agrees_with_the_continuation(model_of, name, monk
             monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral", direct_solver)
             direct = _outcome(model, solve_steady_spiral, **kwargs)
             if isinstance(direct, TrimPoint):
-                used += direct.solver == "newton"
                 assert direct.residual_norm <= RESIDUAL_TOL
             if _same_outcome(direct, reference):
                 continue
@@ -692,7 +696,7 @@ def test_direct_inverse_spiral_agrees_with_the_continuation(model_of, name, monk
                 assert abs(direct.u[turn]) < abs(reference.u[turn]), (gamma_deg, target)
             else:
                 assert reference is TrimInfeasibleError and "turn_radius" in target
-    assert used >= 3  # the direct solve did the work in several cases
+    assert sum(accepted) >= 3  # the direct solve did the work in several cases
 
 
 @pytest.mark.parametrize("name", ["slocum-like", "utp-tapered", "utp-rectangular"])
@@ -701,10 +705,15 @@ def test_forward_glide_from_the_scan_equals_the_exact_polar_start(model_of, name
     import glider_casadi.trim.glide as glide_mod
 
     model = model_of(name)
+    real_scan = glide_mod._glide_guess_forward_scan
     for gamma_deg in (-12.0, -25.0, -50.0, 20.0, 40.0):
         inverse = solve_steady_glide(model, flight_path_angle=math.radians(gamma_deg), speed=0.3)
         controls = {n: inverse.control(n) for n in ("net_buoyancy", "movable_mass_x") if n in model.input_names}
+        assert real_scan(model, model.input_vector(**controls), model.p) is not None  # the scan gives a start
         scanned = solve_steady_glide(model, **controls)
+        monkeypatch.setattr(glide_mod, "_glide_guess_forward", lambda *a, **k: pytest.fail("scan start not used"))
+        assert solve_steady_glide(model, **controls).x.tolist() == scanned.x.tolist()  # Newton took the scan start
+        monkeypatch.undo()
         monkeypatch.setattr(glide_mod, "_glide_guess_forward_scan", lambda *a, **k: None)
         exact = solve_steady_glide(model, **controls)
         monkeypatch.undo()
@@ -715,7 +724,8 @@ def test_forward_glide_from_the_scan_equals_the_exact_polar_start(model_of, name
 @pytest.mark.parametrize("name", ["slocum-like", "utp-tapered"])
 def test_branch_test_agrees_with_the_polar(model_of, name):
     """on_small_alpha_branch (exact derivative in the check function) agrees with |gamma| of the
-    straight-flight polar falling as |alpha| grows (central differences), over the alpha range."""
+    straight-flight polar falling as alpha moves away from zero lift (central differences), over
+    the alpha range."""
     from glider_casadi.trim.envelope import glide_polar
 
     model = model_of(name)
@@ -723,8 +733,23 @@ def test_branch_test_agrees_with_the_polar(model_of, name):
     a_max = model.value("max_angle_of_attack")
     for alpha in np.linspace(-a_max, a_max, 30):
         w = np.concatenate([[0.3, alpha, 0, 0, alpha - 0.4, 0], u])
-        step = 1e-4 * math.copysign(1.0, alpha)
+        lift = glide_polar(model, dict(zip(model.input_names, u)), np.array([alpha]), speed=0.3).lift[0]
+        step = 1e-4 * math.copysign(1.0, lift)
         local = glide_polar(model, dict(zip(model.input_names, u)), np.array([alpha - step, alpha + step]),
                             speed=0.3)
         falls = abs(local.flight_path_angle[1]) < abs(local.flight_path_angle[0])
         assert trim_mod.on_small_alpha_branch(model, w, model.p) == falls, math.degrees(alpha)
+
+
+def test_branch_test_measures_from_zero_lift(presets):
+    """With lift at zero angle of attack (C_L0 = 0.1), a steep dive flies at a small negative
+    angle of attack with positive lift: it is on the small-alpha branch (between zero lift and the
+    best L/D), not beyond the best L/D."""
+    v = presets["slocum-gliderflight"]
+    model = build_model(dataclasses.replace(v, coefficients=dataclasses.replace(v.coefficients, C_L0=0.1)))
+    alphas = []
+    for pitch_deg in (-75.0, -60.0, -30.0):
+        trim = solve_steady_glide(model, pitch=math.radians(pitch_deg), net_buoyancy=0.2, moment_balance=False)
+        assert trim.extra["branch"] == "small-alpha", (pitch_deg, math.degrees(trim.alpha))
+        alphas.append(trim.alpha)
+    assert alphas[0] < 0 < alphas[2]  # the steepest dive at negative alpha, the shallow one positive

@@ -213,12 +213,13 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
         r = state["r"].ravel()
         J = (state["J"] * scale).reshape(-1, len(fit))
         A, g = J.T @ J, J.T @ r
-        accepted = False
+        accepted = negligible = False
         while lam < 1e12:
             step = -np.linalg.solve(A + lam * np.diag(np.maximum(np.diag(A), 1e-30)), g)
             predicted = -(g @ step)  # decrease of the cost's linear model
             if np.abs(step).max() <= STEP_TOL or predicted <= 1e-12 * float(r @ r):
-                break  # the step or its predicted gain is negligible: converged
+                negligible = True  # the step or its predicted gain is negligible: converged
+                break
             q_new = np.clip(q + step * scale, lo, hi)
             trial, _ = evaluate(q_new, state["y"])
             if trial is not None and cost(trial) <= cost(state):
@@ -226,13 +227,17 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
                 break
             lam *= 10.0
         if not accepted:
-            status = "converged"
+            # no step lowers the cost although its linear model predicts a gain: not a minimum
+            status = "converged" if negligible else "stalled (no descent step found)"
             break
         previous = cost(state)
         q, state, lam = q_new, trial, max(lam / 10.0, 1e-12)
         if previous - cost(state) <= 1e-14 * previous:
             status = "converged"
             break
+    if not status.startswith("converged"):
+        warnings.warn(f"calibrate: the fit did not converge ({status} after {iterations} iterations); the values "
+                      "are the last iterate", CalibrationWarning, stacklevel=2)
     # statistics at the optimum, over the samples with a steady glide
     f = state["feasible"]
     J = (state["J"][:, f] * scale).reshape(-1, len(fit))

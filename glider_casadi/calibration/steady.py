@@ -2,9 +2,11 @@
 pitch imposed, surge and heave balanced, no moment balance (the sliding mass is free), at each
 sample's water density; net buoyancy given, or from the buoyancy model and the engine's volume.
 
-One vectorised Newton solve over all samples (CasADi ``map``), from a start on the small-angle
+Newton over all samples at once (one mapped CasADi call per iteration), from a start on the small-angle
 branch read off a table of the hydrodynamic force over the angle of attack. Samples without a
-steady glide are flagged with the reason, never raised.
+steady glide are flagged with the reason, never raised. The branch starts at alpha = 0 (a heavy
+glider at alpha >= 0), which assumes zero lift at zero angle of attack (C_L0 = 0, as in the
+shipped presets); the trim solvers measure it from the zero-lift angle instead.
 """
 
 from __future__ import annotations
@@ -34,7 +36,8 @@ class SteadyKernel:
     ``outputs(y, env, p) -> (h, dh/dy)``, y = [V, alpha], env = [pitch, drive_cc, m0, rho, P, T,
     use_drive]; G the surge and heave force rows scaled by the net buoyancy's weight;
     h = [vertical speed (up), speed through water, angle of attack, horizontal speed,
-    flight-path angle, net buoyancy]; ``sensitivity(index)``: (y, env, p) -> dG/dp[index]."""
+    flight-path angle, net buoyancy]; ``map("sensitivity", n)``: (y, env, p) -> dG/dp over
+    the kernel's symbolic parameter entries."""
 
     newton: ca.Function
     outputs: ca.Function
@@ -117,7 +120,7 @@ def _branch_start(model: GliderModel, kernel: SteadyKernel, theta, m0, rho, p, a
     """Start (V, alpha) on the small-angle branch for each sample, and the reason where none exists."""
     a_max = model.value("max_angle_of_attack", p)
     alphas = np.linspace(-a_max, a_max, TABLE_POINTS)
-    f = np.array(kernel.force_table.map(TABLE_POINTS)(alphas, arg))  # 2 x n: body x and z at V = 1
+    f = np.array(kernel.map("force_table", TABLE_POINTS)(alphas, arg))  # 2 x n: body x and z at V = 1
     fx, fz = f[0], f[1]
     pitch_dive = np.arctan2(fx, -fz)  # pitch at which the force is vertical and upward (heavy glider)
     pitch_climb = np.arctan2(-fx, fz)  # ... and downward (light glider)

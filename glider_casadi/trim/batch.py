@@ -1,4 +1,4 @@
-"""Batched glides: many square glide problems solved together by one mapped Newton kernel call.
+"""Batched glides: many square glide problems solved together by mapped Newton kernel calls.
 
 Each point is a :class:`GlideRequest` with its own parameter vector. Points are solved in
 rounds: a point whose nearest solved neighbour (in the given order) is known starts from that

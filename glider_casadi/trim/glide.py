@@ -12,8 +12,9 @@ from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
+from glider_casadi.trim.context import residual_scales
 from glider_casadi.trim.point import SPEED_BOUNDS, STEADY_NAMES, TrimPoint, steady_state
-from glider_casadi.trim.solvers import (FORWARD_SCAN_POINTS, _as_model, _ipopt, _check_controls, _check_limit, _controls_dict, _describe, _finish,
+from glider_casadi.trim.solvers import (FORWARD_SCAN_FRACTIONS, _as_model, _ipopt, _check_controls, _check_limit, _controls_dict, _describe, _finish,
                                         _ipopt_or_fail, _newton, _parameters, _solvers, _w_of, on_small_alpha_branch,
                                         square_newton)
 from glider_casadi.trim.envelope import (_check_elevator_can_trim, _pitch_trim_x, _small_alpha_branch, best_glide,
@@ -138,7 +139,7 @@ def _glide_guess_forward(model: GliderModel, u: np.ndarray, p: np.ndarray) -> np
 
 def _glide_guess_forward_scan(model: GliderModel, u: np.ndarray, p: np.ndarray) -> np.ndarray | None:
     """Cheap first guess of a forward glide from one call of the solvers' ``forward_scan``
-    (FORWARD_SCAN_POINTS straight glides from alpha = 0 outwards): the first sign change of the
+    (straight glides at FORWARD_SCAN_FRACTIONS of the maximum angle of attack): the first sign change of the
     pitch moment before the best L/D, interpolated; None when there is none (the caller decides
     on the full polar, :func:`_glide_guess_forward`)."""
     m0 = float(u[model.input_index("net_buoyancy")])
@@ -152,7 +153,8 @@ def _glide_guess_forward_scan(model: GliderModel, u: np.ndarray, p: np.ndarray) 
     k = int(crossing[0])
     share = pitch[k] / (pitch[k] - pitch[k + 1])
     a_max = model.value("max_angle_of_attack", p)
-    alpha = math.copysign(a_max * (k + 1 + share) / FORWARD_SCAN_POINTS, m0)
+    fraction = FORWARD_SCAN_FRACTIONS[k] + share * (FORWARD_SCAN_FRACTIONS[k + 1] - FORWARD_SCAN_FRACTIONS[k])
+    alpha = math.copysign(a_max * fraction, m0)
     return np.concatenate([[speed[k] + share * (speed[k + 1] - speed[k]), alpha, 0, 0,
                             theta[k] + share * (theta[k + 1] - theta[k]), 0], u])
 
@@ -347,9 +349,10 @@ def _general_glide(model: GliderModel, p: np.ndarray, t0: float, *, flight_path_
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
         raise TrimFailedError(f"no glide found for {targets}: IPOPT status {status}", status=status,
                               last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
-    return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=targets,
-                   extra={"branch": "small-alpha" if on_small_alpha_branch(model, w, p) else "beyond the best L/D"},
-                   unbalanced_rows=unbalanced)
+    checked = _solvers(model).fast_check(w, p, residual_scales(model, w[0], p))
+    return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=targets, checked=checked,
+                   extra={"branch": "small-alpha" if on_small_alpha_branch(model, w, p, checked)
+                          else "beyond the best L/D"}, unbalanced_rows=unbalanced)
 
 
 @synchronized

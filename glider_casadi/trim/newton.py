@@ -1,15 +1,17 @@
-"""Newton solves of square trim problems in one CasADi call each, and the optional compiled (C) path.
+"""Newton solves of square trim problems in CasADi calls of ROUND_ITER iterations, and the
+optional compiled (C) path.
 
 A Newton *kernel* is one CasADi Function ``solve(z0, fixed) -> (z, ||r(z)||_inf, extra...)`` of a
-square residual r (k equations, k unknowns): CasADi's ``fast_newton`` root-finder (exact
-Jacobian, iterations inside the call, code-generable) followed by any post-solve outputs (the
-trim solvers' acceptance check), built once per model and problem size. Many trims are solved
-together by mapping it over columns: every column runs its own iterations to its own
-convergence, and a batch costs one call.
+square residual r (k equations, k unknowns): ROUND_ITER iterations of CasADi's ``fast_newton``
+root-finder (exact Jacobian, code-generable) followed by any post-solve outputs (the trim
+solvers' acceptance check), built once per model and problem size. A solve calls it until
+converged (a warm start: once). Many trims are solved together by mapping it over columns;
+each round re-runs only the columns still going.
 
 With a C compiler present, :func:`compile_function` generates C for a kernel, compiles it once
-and caches the shared library on disk by a hash of the function (and of the CasADi version);
-the interpreted Function is the fallback and gives the same numbers to rounding (1e-12).
+and caches the shared library on disk by a hash of the function, CasADi, the architecture and
+the compiler; :class:`BackgroundCompile` does so in a background process. The interpreted
+Function is the fallback and gives the same numbers to rounding (1e-12).
 """
 
 from __future__ import annotations

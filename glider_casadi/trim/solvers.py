@@ -55,14 +55,15 @@ class _TrimSolvers:
         props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
                                 controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
         paper = ca.vertcat(tau[0] * ca.sin(w[1]) - tau[2] * ca.cos(w[1]), props.mass)
-        # the branch of a glide: d|gamma|/d|alpha| of the straight-flight polar at its speed and
-        # controls (negative on the small-alpha branch, below the best L/D; see glide_polar)
+        # the branch of a glide: d|gamma|/d(alpha) away from zero lift (times the sign of the lift) on
+        # the straight-flight polar at its speed and controls: negative on the small-alpha branch,
+        # between zero lift and the best L/D (see glide_polar)
         alpha = w[1]
         tau_s, cor_s, _, _ = model.terms(steady_state(speed, alpha, 0, 0, 0, 0), u, p)
         force_x, force_z = tau_s[0] + cor_s[0], tau_s[2] + cor_s[2]
         drag = -(force_x * ca.cos(alpha) + force_z * ca.sin(alpha))
         lift = force_x * ca.sin(alpha) - force_z * ca.cos(alpha)
-        branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(alpha >= 0, 1, -1)
+        branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(lift >= 0, 1, -1)
         # everything the acceptance test needs, in one call
         self.check = ca.Function("steady_check", [w, p, scale],
                                  ca.cse([residual, x, ca.vertcat(sink, h_speed, -sink / speed), paper, branch]),
@@ -185,18 +186,18 @@ class _TrimSolvers:
 
     @property
     def forward_scan(self) -> BufferedFunction:
-        """``(u, p) -> (4 x FORWARD_SCAN_POINTS)``: the straight glides of controls u at angles of
+        """``(u, p) -> (4 x len(FORWARD_SCAN_FRACTIONS))``: the straight glides of controls u at angles of
         attack from 0 to max_angle_of_attack on the side of the net buoyancy (rows: speed [m/s],
         pitch [rad], pitch moment [N m], L/D), for the cheap first guess of forward glides."""
         key = ("forward_scan",)
         if key not in self._functions:
             u, p = ca.MX.sym("u", self.n_u), ca.MX.sym("p", len(self.model.param_names))
-            fractions = ca.DM(np.arange(1, FORWARD_SCAN_POINTS + 1) / FORWARD_SCAN_POINTS).T
+            fractions = ca.DM(FORWARD_SCAN_FRACTIONS).T
             m0 = u[self.model.input_index("net_buoyancy")]
             alphas = ca.if_else(m0 >= 0, 1, -1) * p[self.model.param_index("max_angle_of_attack")] * fractions
             point = _forward_scan_point(self.model, ca.SX.sym("u", self.n_u), ca.SX.sym("p", p.numel()),
                                         ca.SX.sym("alpha"))
-            scan = point.map(FORWARD_SCAN_POINTS)(alphas, u, p)
+            scan = point.map(len(FORWARD_SCAN_FRACTIONS))(alphas, u, p)
             self._functions[key] = BufferedFunction(*self._compiled(ca.Function("forward_scan", [u, p], [scan])))
         return self._functions[key]
 
@@ -208,7 +209,9 @@ class _TrimSolvers:
         return self._maps[key]
 
 
-FORWARD_SCAN_POINTS = 24  # angles of attack of the cheap first guess of a forward glide
+# angles of attack of the cheap first guess of a forward glide, as fractions of the maximum: from
+# just off zero lift (where the flight-path angle of a straight glide is +-90 deg) outwards
+FORWARD_SCAN_FRACTIONS = np.concatenate([[1e-3], np.arange(1, 25) / 24])
 
 
 def _forward_scan_point(model: GliderModel, u: ca.SX, p: ca.SX, alpha: ca.SX) -> ca.Function:
@@ -408,9 +411,10 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
 
 
 def on_small_alpha_branch(model: GliderModel, w: np.ndarray, p: np.ndarray, checked: tuple | None = None) -> bool:
-    """Whether a glide lies on the branch from alpha = 0 to the best L/D (|gamma| falls as |alpha|
-    grows on the straight-flight polar at its speed and controls), the branch the polar-based
-    solves select; the other root of the same gamma is beyond the best L/D. ``checked``: the
+    """Whether a glide lies on the branch from zero lift to the best L/D (|gamma| falls as alpha
+    moves away from the zero-lift angle on the straight-flight polar at its speed and controls),
+    the branch the polar-based solves select; the other root of the same gamma is beyond the
+    best L/D. ``checked``: the
     check function's outputs at (w, p) when already evaluated."""
     if checked is None:
         checked = _solvers(model).fast_check(w, p, residual_scales(model, w[0], p))
@@ -419,14 +423,9 @@ def on_small_alpha_branch(model: GliderModel, w: np.ndarray, p: np.ndarray, chec
 
 def _bounds(model: GliderModel, fixed: dict[int, float], kind: str, p: np.ndarray):
     """Variable bounds: fixed entries pinned, controls within actuator limits."""
-    a_max = model.value("max_angle_of_attack", p)
-    lbw = [SPEED_BOUNDS[0], -a_max, -BETA_MAX, -ANGLE_MAX, -ANGLE_MAX, -YAW_RATE_MAX]
-    ubw = [SPEED_BOUNDS[1], a_max, BETA_MAX, ANGLE_MAX, ANGLE_MAX, YAW_RATE_MAX]
-    limits = model.input_limits(p)
-    for name in model.input_names:
-        lo, hi = limits[name]
-        lbw.append(lo)
-        ubw.append(hi)
+    c = parameter_context(model, p)
+    lbw = [SPEED_BOUNDS[0], -c.max_alpha, -BETA_MAX, -ANGLE_MAX, -ANGLE_MAX, -YAW_RATE_MAX, *c.lower_list]
+    ubw = [SPEED_BOUNDS[1], c.max_alpha, BETA_MAX, ANGLE_MAX, ANGLE_MAX, YAW_RATE_MAX, *c.upper_list]
     if kind == "glide":
         for i in (2, 3, 5):
             fixed.setdefault(i, 0.0)

@@ -134,7 +134,7 @@ def solve_steady_spiral(
         if warm_start is not None and warm_start.kind == "spiral":
             w, ok, checked = _newton(model, "spiral", _w_of(warm_start)[:6], u, p)  # straight from the neighbour
             if ok:
-                return _finish(model, "spiral", w, p, "Newton_Converged", 1, t0, "newton", checked=checked)
+                return _finish(model, "spiral", w, p, "Newton_Converged", 0, t0, "newton", checked=checked)
             try:
                 w, steps = _continue_spiral(model, _w_of(warm_start), u, p, steps=2)
                 return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation")
@@ -212,8 +212,8 @@ def solve_steady_spiral(
                 (f_a, w_a, _), (f_b, w_b, _) = path[-2], path[-1]
                 start = _pinned(w_b + (w_b - w_a) * (frac_next - f_b) / (f_b - f_a),
                                 {**fixed_base, 6 + k_turn: frac_next * limit})
-            w_step, ok, _ = square_newton(model, "spiral", start, step_free, gamma_rows, p,
-                                       sin_gamma=math.sin(flight_path_angle))
+            w_step, ok, step_checked = square_newton(model, "spiral", start, step_free, gamma_rows, p,
+                                                     sin_gamma=math.sin(flight_path_angle))
             if not ok and frac_next > frac + 1.0 / 24 + 1e-12:
                 predict = False  # the long step failed: the plain grid from here
                 continue
@@ -223,6 +223,7 @@ def solve_steady_spiral(
             if not ok:  # IPOPT with the box as bounds decides whether the branch ends here
                 w_step, status, _ = _ipopt(model, "spiral", w_prev, fixed_step, p, flight_path_angle, None,
                                            float(direction), u_base, np.zeros(len(u_base)))
+                step_checked = None
             if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"):
                 ended = (f" (no steady spiral at this flight-path angle beyond {turn_input} = "
                          f"{math.degrees(frac * limit):.3g} deg: IPOPT {status})")
@@ -231,7 +232,8 @@ def solve_steady_spiral(
             if np.sign(w_prev[5]) != direction:
                 path.append((frac, w_prev, 0.0))
                 continue  # turning the other way at this input
-            _, h_speed, _ = (float(v) for v in _solvers(model).derived(w_prev))
+            derived = step_checked[2] if step_checked is not None else _solvers(model).derived(w_prev)
+            h_speed = float(np.ravel(derived)[1])
             radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
             path.append((frac, w_prev, 1.0 / radius_now))
             if radius_now < best_radius:
