@@ -363,26 +363,7 @@ class KCoefficients:
     munk_in_coefficients: bool = False
 
     def __post_init__(self):
-        _check_positive("coefficients.K_D0", self.K_D0, "kg/m")
-        _check_nonneg("coefficients.K_D", self.K_D, "kg/m")
-        _check_positive("coefficients.K_L", self.K_L, "kg/m")
-        for name in ("K_L0", "K_M0", "K_M", "K_q", "K_beta", "K_MR", "K_p", "K_MY", "K_r"):
-            _check_finite(f"coefficients.{name}", getattr(self, name), "SI")
-        _check_nonneg("coefficients.-K_q (pitch damping)", -self.K_q if _is_number(self.K_q) else 0.0, "kg s")
-        _require(len(self.added_mass) == 6 and all(len(r) == 6 for r in self.added_mass),
-                 "coefficients.added_mass", "a 6x6 matrix", self.added_mass)
-        if all(_is_number(v) for row in self.added_mass for v in row):
-            mat = np.array(self.added_mass, dtype=float)
-            _require(bool(np.all(np.isfinite(mat))), "coefficients.added_mass", "a matrix of finite numbers",
-                     self.added_mass)
-            _require(np.allclose(mat, mat.T, atol=1e-9 * max(1.0, np.abs(mat).max())),
-                     "coefficients.added_mass", "symmetric (M_A = M_A^T)", self.added_mass)
-            eig = np.linalg.eigvalsh(mat)
-            _require(bool(np.all(eig >= -1e-12 * max(1.0, eig.max()))), "coefficients.added_mass",
-                     f"positive semi-definite (eigenvalues {np.round(eig, 6).tolist()})", self.added_mass)
-            _require(bool(np.all(np.diag(mat)[:3] > 0)), "coefficients.added_mass",
-                     "a matrix with positive translational added masses (a body in water always has them)",
-                     self.added_mass)
+        _check_coefficients(self, "K", ("kg/m", "kg/m", "kg/m", "kg s"))
 
 
 @dataclass(frozen=True)
@@ -417,31 +398,47 @@ class FlightCoefficients:
     def __post_init__(self):
         _check_positive("coefficients.reference_area", self.reference_area, "m^2")
         _check_positive("coefficients.reference_length", self.reference_length, "m")
-        _check_positive("coefficients.C_D0", self.C_D0, "-")
-        _check_nonneg("coefficients.C_D", self.C_D, "1/rad^2")
-        _check_positive("coefficients.C_L", self.C_L, "1/rad")
-        for name in ("C_L0", "C_M0", "C_M", "C_q", "C_beta", "C_MR", "C_p", "C_MY", "C_r"):
-            _check_finite(f"coefficients.{name}", getattr(self, name), "SI")
-        _check_nonneg("coefficients.-C_q (pitch damping)", -self.C_q if _is_number(self.C_q) else 0.0, "s")
-        KCoefficients(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, self.added_mass)  # the same added-mass checks
+        _check_coefficients(self, "C", ("-", "1/rad^2", "1/rad", "s"))
 
     def k_form(self, rho) -> KCoefficients:
         """The K coefficients at water density rho [kg/m^3] (numbers or CasADi expressions)."""
         force = 0.5 * rho * self.reference_area
         moment = force * self.reference_length
-        return _k_unchecked(K_D0=force * self.C_D0, K_D=force * self.C_D, K_L0=force * self.C_L0,
-                            K_L=force * self.C_L, K_beta=force * self.C_beta, K_M0=moment * self.C_M0,
-                            K_M=moment * self.C_M, K_MR=moment * self.C_MR, K_MY=moment * self.C_MY,
-                            K_q=moment * self.C_q, K_p=moment * self.C_p, K_r=moment * self.C_r,
-                            added_mass=self.added_mass, munk_in_coefficients=self.munk_in_coefficients)
+        return KCoefficients(K_D0=force * self.C_D0, K_D=force * self.C_D, K_L0=force * self.C_L0,
+                             K_L=force * self.C_L, K_beta=force * self.C_beta, K_M0=moment * self.C_M0,
+                             K_M=moment * self.C_M, K_MR=moment * self.C_MR, K_MY=moment * self.C_MY,
+                             K_q=moment * self.C_q, K_p=moment * self.C_p, K_r=moment * self.C_r,
+                             added_mass=self.added_mass, munk_in_coefficients=self.munk_in_coefficients)
 
 
-def _k_unchecked(**values) -> KCoefficients:
-    """KCoefficients without re-validation (values derived from validated ones, possibly symbolic)."""
-    k = object.__new__(KCoefficients)
-    for name, value in values.items():
-        object.__setattr__(k, name, value)
-    return k
+def _check_coefficients(coefficients, prefix: str, units: tuple[str, str, str, str]) -> None:
+    """The checks both coefficient forms share (``prefix`` "K" or "C"; units of D0, D, L and the
+    pitch damping q): positive zero-lift drag and lift slope, non-negative induced drag and pitch
+    damping, finite moment and lateral terms, and a valid added-mass matrix."""
+    def value(name):
+        return getattr(coefficients, f"{prefix}_{name}")
+
+    _check_positive(f"coefficients.{prefix}_D0", value("D0"), units[0])
+    _check_nonneg(f"coefficients.{prefix}_D", value("D"), units[1])
+    _check_positive(f"coefficients.{prefix}_L", value("L"), units[2])
+    for name in ("L0", "M0", "M", "q", "beta", "MR", "p", "MY", "r"):
+        _check_finite(f"coefficients.{prefix}_{name}", value(name), "SI")
+    q = value("q")
+    _check_nonneg(f"coefficients.-{prefix}_q (pitch damping)", -q if _is_number(q) else 0.0, units[3])
+    added_mass = coefficients.added_mass
+    _require(len(added_mass) == 6 and all(len(r) == 6 for r in added_mass),
+             "coefficients.added_mass", "a 6x6 matrix", added_mass)
+    if all(_is_number(v) for row in added_mass for v in row):
+        mat = np.array(added_mass, dtype=float)
+        _require(bool(np.all(np.isfinite(mat))), "coefficients.added_mass", "a matrix of finite numbers", added_mass)
+        _require(np.allclose(mat, mat.T, atol=1e-9 * max(1.0, np.abs(mat).max())),
+                 "coefficients.added_mass", "symmetric (M_A = M_A^T)", added_mass)
+        eig = np.linalg.eigvalsh(mat)
+        _require(bool(np.all(eig >= -1e-12 * max(1.0, eig.max()))), "coefficients.added_mass",
+                 f"positive semi-definite (eigenvalues {np.round(eig, 6).tolist()})", added_mass)
+        _require(bool(np.all(np.diag(mat)[:3] > 0)), "coefficients.added_mass",
+                 "a matrix with positive translational added masses (a body in water always has them)",
+                 added_mass)
 
 
 @dataclass(frozen=True)

@@ -59,10 +59,7 @@ class _TrimSolvers:
         # the straight-flight polar at its speed and controls: negative on the small-alpha branch,
         # between zero lift and the best L/D (see glide_polar)
         alpha = w[1]
-        tau_s, cor_s, _, _ = model.terms(steady_state(speed, alpha, 0, 0, 0, 0), u, p)
-        force_x, force_z = tau_s[0] + cor_s[0], tau_s[2] + cor_s[2]
-        drag = -(force_x * ca.cos(alpha) + force_z * ca.sin(alpha))
-        lift = force_x * ca.sin(alpha) - force_z * ca.cos(alpha)
+        drag, lift = straight_flight_drag_lift(model, speed, alpha, u, p)
         branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(lift >= 0, 1, -1)
         # everything the acceptance test needs, in one call
         self.check = ca.Function("steady_check", [w, p, scale],
@@ -214,6 +211,14 @@ class _TrimSolvers:
 FORWARD_SCAN_FRACTIONS = np.concatenate([[1e-3], np.arange(1, 25) / 24])
 
 
+def straight_flight_drag_lift(model: GliderModel, speed, alpha, u, p) -> tuple[ca.SX, ca.SX]:
+    """Drag and lift [N] (flow axes, as :func:`glide_polar`) of straight flight at speed [m/s] and
+    angle of attack alpha [rad]: the hydrodynamic and added-mass (Munk) force."""
+    tau, coriolis, _, _ = model.terms(steady_state(speed, alpha, 0, 0, 0, 0), u, p)
+    force_x, force_z = tau[0] + coriolis[0], tau[2] + coriolis[2]
+    return -(force_x * ca.cos(alpha) + force_z * ca.sin(alpha)), force_x * ca.sin(alpha) - force_z * ca.cos(alpha)
+
+
 def _forward_scan_point(model: GliderModel, u: ca.SX, p: ca.SX, alpha: ca.SX) -> ca.Function:
     """``(alpha, u, p) -> [V, theta, pitch moment, L/D]`` of the straight glide of controls u at
     angle of attack alpha: the speed where the hydrodynamic force balances the net buoyancy (the
@@ -223,9 +228,8 @@ def _forward_scan_point(model: GliderModel, u: ca.SX, p: ca.SX, alpha: ca.SX) ->
     weight = ca.fabs(u[model.input_index("net_buoyancy")]) * p[model.param_index("gravity")]
 
     def polar(speed):
-        tau, cor, _, _ = model.terms(steady_state(speed, alpha, 0, 0, 0, 0), u, p)
-        fx, fz = (tau[0] + cor[0]) / speed**2, (tau[2] + cor[2]) / speed**2
-        return -(fx * ca.cos(alpha) + fz * ca.sin(alpha)), fx * ca.sin(alpha) - fz * ca.cos(alpha)
+        drag, lift = straight_flight_drag_lift(model, speed, alpha, u, p)
+        return drag / speed**2, lift / speed**2
 
     drag, lift = polar(p[model.param_index("reference_speed")])
     speed = ca.sqrt(weight / ca.sqrt(drag**2 + lift**2))
