@@ -33,7 +33,7 @@ def plot_state_history(path: str | Path, runs: dict[str, SimulationResult], stat
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_curves(path: str | Path, curves: dict[str, tuple[np.ndarray, np.ndarray]], xlabel: str,
@@ -56,7 +56,7 @@ def plot_panels(path: str | Path, panels: list[tuple], xlabel: str, marker: str 
         ax.set_title(title)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_spirals(path: str | Path, spirals: dict[str, TrimPoint], turns: float = 2.0) -> Path:
@@ -80,10 +80,11 @@ def plot_spirals(path: str | Path, spirals: dict[str, TrimPoint], turns: float =
     ax2.set_title("steady spiral (top view)")
     ax2.grid(True, alpha=0.3)
     ax2.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _save(fig, path: str | Path) -> Path:
+def save_figure(fig, path: str | Path) -> Path:
+    """Lay out ``fig``, write it to ``path`` (folders created) and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
@@ -140,4 +141,4 @@ def plot_sweep(path: str | Path, ds, x: str, var: str, y: str | None = None) -> 
     ax.set_xlabel(xlabel)
     ax.set_title(f"{var} — {ds.attrs.get('vehicle', '')} ({ds.attrs.get('kind', '')})")
     ax.grid(True, alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -72,9 +72,7 @@ def plot(results: dict[str, Any], model, out: Path) -> None:
     axes[0].legend()
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "inflection_inputs.png", dpi=120)
-    plt.close(fig)
+    plotting.save_figure(fig, out / "inflection_inputs.png")
     fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
     for label, r in runs.items():
         y = np.array(model.outputs.map(len(r.simulation.t))(r.simulation.x.T, r.simulation.u.T, r.p)).T
@@ -90,9 +88,7 @@ def plot(results: dict[str, Any], model, out: Path) -> None:
     axes[0].legend(fontsize=7)
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "inflection_states.png", dpi=120)
-    plt.close(fig)
+    plotting.save_figure(fig, out / "inflection_states.png")
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     for label, r in runs.items():
         ax.plot(r.simulation.state("N"), -r.simulation.depth, label=f"{label}-optimal")
@@ -101,9 +97,7 @@ def plot(results: dict[str, Any], model, out: Path) -> None:
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "inflection_path.png", dpi=120)
-    plt.close(fig)
+    plotting.save_figure(fig, out / "inflection_path.png")
 
 
 def write_report(results: dict[str, Any], out: Path) -> None:

@@ -131,9 +131,7 @@ def plot(results: dict[str, Any], path: Path) -> None:
     axes[2].legend()
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    plotting.save_figure(fig, path)
 
 
 def write_report(results: dict[str, Any], out: Path) -> None:

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from glider_casadi import plotting
 from glider_casadi.design import optimize_design, pareto
 from glider_casadi.design.metrics import evaluate_metrics, resolve_metrics
 from glider_casadi.dynamics import build_model
@@ -122,9 +123,7 @@ def plot_front(results: dict[str, Any], path: Path) -> None:
     ax.set_ylabel("range per energy [m/J]")
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    plotting.save_figure(fig, path)
 
 
 def write_report(results: dict[str, Any], out_dir: Path) -> None:
