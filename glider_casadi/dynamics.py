@@ -413,10 +413,15 @@ class GliderModel:
         """Actuator ranges by input name [SI, rad], read from the parameter vector ``p``
         (default ``self.p``), so a vehicle varied through ``p`` has its own limits."""
         p = self.p if p is None else p
-        out = {}
+        return {name: (float(lo), float(hi)) for name, (lo, hi) in zip(self.input_names, self.input_limit_entries(p))}
+
+    def input_limit_entries(self, p) -> list[tuple]:
+        """(lower, upper) actuator bound of each input (``input_names`` order) as entries of ``p``
+        (numbers, or CasADi expressions of a symbolic p)."""
+        out = []
         for name in self.input_names:
-            entries = [float(p[i]) for i in self._limit_index[name]]
-            out[name] = (entries[0], entries[1]) if len(entries) == 2 else (-entries[0], entries[0])
+            index = self._limit_index[name]
+            out.append((p[index[0]], p[index[1]]) if len(index) == 2 else (-p[index[0]], p[index[0]]))
         return out
 
     def input_bounds(self, p=None) -> tuple[np.ndarray, np.ndarray]:

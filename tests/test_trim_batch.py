@@ -182,3 +182,96 @@ def test_numpy_scalar_targets_and_a_reused_parameter_array(model_of):
     second = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3, p=p)
     assert "hull.length=1.8" in first.vehicle_name and "hull.length=1.95" in second.vehicle_name
     assert second.p[i] == 1.95
+
+
+def test_box_flag_of_the_check_is_the_solvers_box(model_of):
+    """The check's inside flag is 1 exactly when speed, angles and actuators lie in the box
+    (speed bounds, |alpha| <= max_angle_of_attack, |beta| <= BETA_MAX, |phi|, |theta| <= ANGLE_MAX,
+    actuator limits of p to 1e-12), and 0 for NaN; written out here from the limits by hand."""
+    from glider_casadi.trim import point
+    from glider_casadi.trim.solvers import CHECK_INSIDE, _solvers
+
+    model = model_of("utp-tapered")
+    check = _solvers(model).fast_check
+    limits = list(model.input_limits().values())
+    a_max = model.value("max_angle_of_attack")
+    centre = np.concatenate([[0.3, 0.01, 0.0, 0.0, -0.3, 0.0], [0.5 * (lo + hi) for lo, hi in limits]])
+    bounds = {0: point.SPEED_BOUNDS, 1: (-a_max, a_max), 2: (-point.BETA_MAX, point.BETA_MAX),
+              3: (-point.ANGLE_MAX, point.ANGLE_MAX), 4: (-point.ANGLE_MAX, point.ANGLE_MAX),
+              **{6 + k: limit for k, limit in enumerate(limits)}}  # (the yaw rate, 5, is not bounded)
+    assert check(centre, model.p)[0][CHECK_INSIDE] == 1.0
+    for i, (lo, hi) in bounds.items():
+        for value, inside in ((lo, True), (hi, True), (lo - 1e-6, False), (hi + 1e-6, False), (math.nan, False)):
+            w = centre.copy()
+            w[i] = value
+            assert check(w, model.p)[0][CHECK_INSIDE] == (1.0 if inside else 0.0), (i, value)
+
+
+def test_native_code_is_keyed_by_the_cpu(monkeypatch):
+    """-march=native only on x86-64 Linux, with the CPU in the library hash (a cache shared by
+    several machines never loads another CPU's code); elsewhere generic -O1 code."""
+    from glider_casadi.trim import newton
+
+    function = ca.Function("f", [ca.SX.sym("x")], [ca.SX.sym("x") * 0 + 1])
+    newton.compile_flags.cache_clear()
+    monkeypatch.setattr(newton.platform, "system", lambda: "Linux")
+    monkeypatch.setattr(newton.platform, "machine", lambda: "aarch64")
+    assert newton.compile_flags() == ("-O1", "aarch64")
+    generic = newton._library_name(function)
+    newton.compile_flags.cache_clear()
+    monkeypatch.setattr(newton.platform, "machine", lambda: "x86_64")
+    monkeypatch.setattr(newton.Path, "read_text", lambda self: "model name : CPU A\nflags : fpu sse2\n")
+    assert newton.compile_flags() == ("-O2 -march=native", "model name : CPU A\nflags : fpu sse2")
+    a = newton._library_name(function)
+    newton.compile_flags.cache_clear()
+    monkeypatch.setattr(newton.Path, "read_text", lambda self: "model name : CPU B\nflags : fpu sse2 avx2\n")
+    b = newton._library_name(function)
+    assert len({generic, a, b}) == 3
+    newton.compile_flags.cache_clear()
+
+
+@pytest.mark.parametrize("target", [{"turn_radius": 25.0}, {"yaw_rate": 0.008, "direction": -1}])
+def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target):
+    """The one-call inverse spiral (root and half-input step problem) gives what the two square
+    Newton solves give separately, from the same starts."""
+    import glider_casadi.trim.spiral as spiral_mod
+    from glider_casadi.trim.solvers import CHECK_H_SPEED, square_newton
+
+    model = model_of("slocum-like")
+    glide = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
+    calls = []
+    real = spiral_mod._direct_inverse_spiral
+
+    def spy(*args, **kwargs):
+        calls.append(args)
+        return real(*args, **kwargs)
+
+    spiral = None
+    try:
+        spiral_mod._direct_inverse_spiral = spy
+        spiral = gc.solve_steady_spiral(model, flight_path_angle=GAMMA, net_buoyancy=glide.control("net_buoyancy"),
+                                        **target)
+    finally:
+        spiral_mod._direct_inverse_spiral = real
+    assert spiral.solver == "newton" and calls
+    _, w_start, fixed_base, k_turn, gamma, radius, rate, direction, p = calls[0]
+    w_rate = direction * (abs(rate) if rate is not None else w_start[0] * math.cos(gamma) / radius)
+    fixed = {**fixed_base, **({5: w_rate} if rate is not None else {})}
+    start = w_start.copy()
+    for i, v in {**fixed, 5: w_rate}.items():
+        start[i] = v
+    free = [i for i in range(len(start)) if i not in fixed]
+    rows = list(range(7)) + ([7] if radius is not None else [])
+    w, ok, checked = square_newton(model, "spiral", start, free, rows, p, math.sin(gamma), radius or 0.0,
+                                   float(direction))
+    assert ok
+    np.testing.assert_allclose(spiral.u, w[6:], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose([spiral.speed, spiral.phi, spiral.yaw_rate], w[[0, 3, 5]], rtol=1e-12)
+    half = 0.5 * (w_start + w)
+    half[6 + k_turn] = 0.5 * w[6 + k_turn]
+    for i, v in fixed_base.items():
+        half[i] = v
+    step_free = [i for i in range(len(start)) if i not in fixed_base and i != 6 + k_turn]
+    step, ok, step_checked = square_newton(model, "spiral", half, step_free, list(range(7)), p, math.sin(gamma))
+    assert ok and np.sign(step[5]) == direction
+    assert abs(step[5]) / step_checked[CHECK_H_SPEED] < abs(w[5]) / checked[CHECK_H_SPEED]

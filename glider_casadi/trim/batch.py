@@ -19,7 +19,7 @@ from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.glide import GlideRequest, solve_steady_glide
 from glider_casadi.trim.point import TrimPoint
-from glider_casadi.trim.solvers import _finish, _inside, _solvers, newton_fixed
+from glider_casadi.trim.solvers import CHECK_INSIDE, _finish, _solvers, newton_fixed
 
 
 @synchronized
@@ -89,25 +89,22 @@ def _newton_round(model: GliderModel, requests, ps, batch, starts, solved) -> di
         groups.setdefault(len(requests[i].free_vars), []).append(i)
     s = _solvers(model)
     for k, members in groups.items():
-        z0, fixed, bases = [], [], []
+        w0, fixed = [], []
         for i in members:
             req = requests[i]
-            start = req.start(solved[starts[i]])
-            z, f, base = newton_fixed(model, "glide", start, req.free_vars, req.rows, ps[i], sin_gamma=req.sin_gamma)
-            z0.append(z)
+            start, f = newton_fixed(model, "glide", req.start(solved[starts[i]]), req.free_vars, req.rows, ps[i],
+                                    sin_gamma=req.sin_gamma)
+            w0.append(start)
             fixed.append(f)
-            bases.append(base)
-        z, ok, checked = s.kernel("glide", k).solve(np.array(z0).T, np.array(fixed).T)
+        w, ok, (checked,) = s.kernel("glide", k).solve(np.array(w0).T, np.array(fixed).T)
         elapsed = (time.perf_counter() - t0) / max(len(batch), 1)
         for col, i in enumerate(members):
-            w = bases[col].copy()
-            w[list(requests[i].free_vars)] = z[:, col]
-            if not (ok[col] and _inside(model, w, ps[i])):
+            if not (ok[col] and checked[CHECK_INSIDE, col] == 1.0):
                 continue
             try:
-                out[i] = _finish(model, "glide", w, ps[i], "Newton_Converged", 0, time.perf_counter() - elapsed,
-                                 "newton-batch", targets=requests[i].targets,
-                                 checked=[c[:, col] for c in checked])
+                out[i] = _finish(model, "glide", w[:, col].copy(), ps[i], "Newton_Converged", 0,
+                                 time.perf_counter() - elapsed, "newton-batch", targets=requests[i].targets,
+                                 checked=checked[:, col].copy())
             except GliderError:
                 continue  # left to the one-by-one solve, which classifies it
     return out

@@ -12,7 +12,6 @@ from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
-from glider_casadi.trim.context import residual_scales
 from glider_casadi.trim.point import SPEED_BOUNDS, STEADY_NAMES, TrimPoint, steady_state
 from glider_casadi.trim.solvers import (FORWARD_SCAN_FRACTIONS, _as_model, _ipopt, _check_controls, _check_limit, _controls_dict, _describe, _finish,
                                         _ipopt_or_fail, _newton, _parameters, _solvers, _w_of, on_small_alpha_branch,
@@ -349,7 +348,7 @@ def _general_glide(model: GliderModel, p: np.ndarray, t0: float, *, flight_path_
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
         raise TrimFailedError(f"no glide found for {targets}: IPOPT status {status}", status=status,
                               last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
-    checked = _solvers(model).fast_check(w, p, residual_scales(model, w[0], p))
+    checked = _solvers(model).fast_check(w, p)[0]
     return _finish(model, "glide", w, p, status, iters, t0, "ipopt", targets=targets, checked=checked,
                    extra={"branch": "small-alpha" if on_small_alpha_branch(model, w, p, checked)
                           else "beyond the best L/D"}, unbalanced_rows=unbalanced)

@@ -9,14 +9,16 @@ converged (a warm start: once). Many trims are solved together by mapping it ove
 each round re-runs only the columns still going.
 
 With a C compiler present, :func:`compile_function` generates C for a kernel, compiles it once
-and caches the shared library on disk by a hash of the function, CasADi, the architecture and
-the compiler; :class:`BackgroundCompile` does so in a background process. The interpreted
-Function is the fallback and gives the same numbers to rounding (1e-12).
+and caches the shared library on disk by a hash of the function, CasADi, the architecture (and
+CPU), the compiler and its flags; :class:`BackgroundCompile` does so in a background process.
+The interpreted Function is the fallback and gives the same numbers to rounding (1e-12).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import math
 import os
 import platform
 import shlex
@@ -37,17 +39,24 @@ CONVERGED = 1e-12  # ||r||_inf below which a solve counts as converged (trims ar
 ROUND_ITER = 3  # Newton iterations per kernel call: a warm start converges in one call, and no
 # Jacobian is evaluated at the root only to find it converged
 MAX_ROUNDS = 14  # kernel calls of one solve (42 iterations)
+COLD_ITER = 16  # Newton iterations per call of a kernel made for cold starts (it stops when converged)
 
 
-def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function | None = None) -> ca.Function:
+def newton_root(name: str, residual: ca.Function, max_iter: int = ROUND_ITER) -> ca.Function:
+    """CasADi's ``fast_newton`` on ``residual(z, fixed) -> r`` (square): ``(z0, fixed) -> z`` after at
+    most ``max_iter`` iterations (fewer once ||r||_inf <= RESIDUAL_STOP or the step is below
+    STEP_STOP; the last iterate when it has not converged)."""
+    return ca.rootfinder(name, "fast_newton", residual, {"abstol": RESIDUAL_STOP, "abstolStep": STEP_STOP,
+                                                         "max_iter": max_iter, "error_on_fail": False})
+
+
+def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function | None = None,
+                          max_iter: int = ROUND_ITER) -> ca.Function:
     """Newton on ``residual(z, fixed) -> r`` (square) from z0, in one Function:
-    ``(z0, fixed) -> (z, ||r(z)||_inf, *extra(z, fixed))``."""
+    ``(z0, fixed) -> (z, ||r(z)||_inf, *extra(z, fixed))``, ``max_iter`` iterations per call."""
     z0 = ca.MX.sym("z0", residual.size1_in(0))
     fixed = ca.MX.sym("fixed", residual.size1_in(1))
-    root = ca.rootfinder(f"{name}_root", "fast_newton", residual,
-                         {"abstol": RESIDUAL_STOP, "abstolStep": STEP_STOP, "max_iter": ROUND_ITER,
-                          "error_on_fail": False})
-    z = root(z0, fixed)
+    z = newton_root(f"{name}_root", residual, max_iter)(z0, fixed)
     outputs = [z, ca.norm_inf(residual(z, fixed))]
     names = ["z", "newton_residual"]
     if extra is not None:
@@ -168,10 +177,11 @@ class NewtonKernel:
         z = z0
         for _ in range(MAX_ROUNDS):
             z, norm, *extra = self.single(z, fixed)
-            finite = bool(np.isfinite(z).all())
-            if norm[0] <= CONVERGED or not finite:
+            norm = float(norm[0])
+            if norm <= CONVERGED or not math.isfinite(norm):
                 break
-        return z, bool(norm[0] <= CONVERGED and finite), extra
+        # (converged means finite: NaN or inf in z makes the residual of a square problem NaN)
+        return z, norm <= CONVERGED, extra
 
     def solve(self, z0: np.ndarray, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         """Newton from the columns of z0 (k x N) with parameters ``fixed`` (n_f x N), each column
@@ -212,11 +222,30 @@ def cache_dir() -> Path:
     return Path(os.environ.get("GLIDER_CASADI_CACHE", Path.home() / ".cache" / "glider_casadi"))
 
 
+@functools.cache
+def compile_flags() -> tuple[str, str]:
+    """(optimisation flags, the CPU they target): ``-O2 -march=native`` on x86-64 Linux, where the
+    CPU's model and instruction-set flags (/proc/cpuinfo) go into the library hash, so a cache
+    shared by several machines never loads code built for another CPU; ``-O1`` (generic code)
+    elsewhere. Native code evaluates the utp-tapered Jacobians about 25 % faster."""
+    if platform.system() == "Linux" and platform.machine() in ("x86_64", "AMD64"):
+        try:
+            info = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            info = ""
+        lines = [line for line in info.splitlines() if line.startswith(("model name", "flags"))]
+        if lines:
+            cpu = "\n".join(dict.fromkeys(lines))  # one line of each kind (all cores alike)
+            return "-O2 -march=native", cpu
+    return "-O1", platform.machine()
+
+
 def _library_name(function: ca.Function) -> str:
     """File stem of the compiled library of ``function``: its name and a hash of it, of CasADi's
-    version, of the machine's architecture and of the compiler (a shared home folder may serve
-    several machines)."""
-    key = "\n".join([ca.__version__, platform.machine(), compiler() or "", function.serialize()])
+    version, of the machine's architecture (and CPU, for native code), of the compiler and its
+    flags (a shared home folder may serve several machines)."""
+    flags, cpu = compile_flags()
+    key = "\n".join([ca.__version__, platform.machine(), cpu, compiler() or "", flags, function.serialize()])
     return f"gc_{function.name()}_{hashlib.sha256(key.encode()).hexdigest()[:24]}"
 
 
@@ -231,9 +260,9 @@ def _load(function: ca.Function, name: str, library: Path) -> ca.Function:
 
 def _compile_command(function: ca.Function, name: str, library: Path) -> str:
     """Generate the C of ``function`` (as ``name``) in a fresh folder beside ``library`` and
-    return the shell command that compiles it (-O1), installs the library atomically, keeps the
-    compiler's errors in ``<library>.log`` when it fails, and removes the folder in either case
-    (so it completes and cleans up even if this process exits first)."""
+    return the shell command that compiles it (:func:`compile_flags`), installs the library
+    atomically, keeps the compiler's errors in ``<library>.log`` when it fails, and removes the
+    folder in either case (so it completes and cleans up even if this process exits first)."""
     cc = compiler()
     if cc is None:
         raise ModelError("no C compiler found (set CC, or install cc/gcc/clang) for the compiled path")
@@ -254,7 +283,7 @@ def _compile_command(function: ca.Function, name: str, library: Path) -> str:
         raise ModelError(f"generating C for {function.name()} failed: {' '.join(str(exc).split())[:300]}") from None
     q = shlex.quote
     source, built, log = (q(str(tmp / f"{name}{ext}")) for ext in (".c", ".so", ".log"))
-    return (f"if {q(cc)} -O1 -shared -fPIC {source} -o {built} -lm 2> {log}; "
+    return (f"if {q(cc)} {compile_flags()[0]} -shared -fPIC {source} -o {built} -lm 2> {log}; "
             f"then mv -f {built} {q(str(library))}; status=$?; "
             f"else status=1; mv -f {log} {q(str(library))}.log; fi; rm -rf {q(str(tmp))}; exit $status")
 
@@ -271,7 +300,7 @@ def _failure(function: ca.Function, library: Path) -> ModelError:
 
 
 def compile_function(function: ca.Function) -> ca.Function:
-    """``function`` generated as C, compiled (-O1) and loaded, cached on disk by its hash.
+    """``function`` generated as C, compiled (:func:`compile_flags`) and loaded, cached on disk by its hash.
 
     Raises ModelError when no compiler exists or compilation or loading fails (callers fall back
     to the interpreted function)."""

@@ -19,8 +19,8 @@ from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimI
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.parameters import with_parameters
 from glider_casadi.trim.context import parameter_context, residual_scales, scale_expression
-from glider_casadi.trim.newton import (BackgroundCompile, BufferedFunction, NewtonKernel, compile_function, compiler,
-                                      newton_solve_function)
+from glider_casadi.trim.newton import (COLD_ITER, ROUND_ITER, BackgroundCompile, BufferedFunction, NewtonKernel,
+                                      compile_function, compiler, newton_root, newton_solve_function)
 from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
                                       SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, sink_rate_of,
                                       steady_state)
@@ -46,8 +46,6 @@ class _TrimSolvers:
         sink = sink_rate_of(x)
         speed = w[0]
         h_speed = ca.sqrt(ca.fmax(speed**2 - sink**2, 1e-12))
-        self.x_of = ca.Function("steady_x", [w], [x])
-        self.residual = ca.Function("steady_residual", [w, p, scale], [residual])
         self.derived = ca.Function("steady_derived", [w], [sink, h_speed, -sink / speed])
         # the seed paper's turn-radius estimate m V^2 / L (lift of tau_hyd, rigid-body mass)
         tau = model.terms(x, u, p)[0]
@@ -61,10 +59,11 @@ class _TrimSolvers:
         alpha = w[1]
         drag, lift = straight_flight_drag_lift(model, speed, alpha, u, p)
         branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(lift >= 0, 1, -1)
-        # everything the acceptance test needs, in one call
-        self.check = ca.Function("steady_check", [w, p, scale],
-                                 ca.cse([residual, x, ca.vertcat(sink, h_speed, -sink / speed), paper, branch]),
-                                 ["w", "p", "scale"], ["residual", "x", "derived", "paper", "branch"])
+        # everything the acceptance test needs, in one call (layout: the CHECK_* indices)
+        own_residual = model.F(x, u, p) / scale_expression(model, speed, p)
+        self.check = ca.Function("steady_check", [w, p], [ca.cse(ca.vertcat(
+            own_residual, x, sink, h_speed, -sink / speed, paper, branch, _inside_expression(model, w, p),
+            ca.norm_2(own_residual)))], ["w", "p"], ["checked"])
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
@@ -102,41 +101,93 @@ class _TrimSolvers:
 
     def square_residual(self, kind: str, k: int) -> ca.Function:
         """``(z, fixed) -> rows``: the rows ``select_rows`` (k x m) of g(w_base + select_vars z) - goal
-        (g the glide or spiral equations) for k unknowns z, with fixed = [p, scale, target, w_base,
-        vec(select_vars), vec(select_rows), goal] (see :func:`newton_fixed`); built once per (kind, k)."""
+        (g the glide or spiral equations, scaled at the speed v_scale) for k unknowns z, with fixed =
+        [p, v_scale, target, w_base, vec(select_vars), vec(select_rows), goal]; built once per (kind, k)."""
         return self._square(kind, k)[0]
 
     def _square(self, kind: str, k: int) -> tuple[ca.Function, ca.Function]:
-        """The square residual of (kind, k) and its acceptance check ``(z, fixed) -> (residual,
-        x, derived, paper, branch)`` of :attr:`check` at w = w_base + select_vars z, scaled at
-        w's own speed."""
+        """The square residual of (kind, k) and its acceptance check ``(z, fixed) -> checked``
+        (:attr:`check` at w = w_base + select_vars z)."""
         key = ("square", kind, k)
         if key not in self._functions:
             equations = self.equations[kind]
             n_w, m = equations.size1_in(0), equations.size1_out(0)
             z = ca.SX.sym("z", k)
             p = ca.SX.sym("p", equations.size1_in(1))
-            scale, target = ca.SX.sym("scale", 6), ca.SX.sym("target", 2)
+            v_scale, target = ca.SX.sym("v_scale"), ca.SX.sym("target", 2)
             w_base, goal = ca.SX.sym("w_base", n_w), ca.SX.sym("goal", m)
             select_vars, select_rows = ca.SX.sym("select_vars", n_w, k), ca.SX.sym("select_rows", k, m)
             w = w_base + select_vars @ z
-            rows = select_rows @ (equations(w, p, scale, target) - goal)
-            fixed = ca.vertcat(p, scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
+            rows = select_rows @ (equations(w, p, scale_expression(self.model, v_scale, p), target) - goal)
+            fixed = ca.vertcat(p, v_scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
             residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
-            check = ca.Function(f"{kind}_square_check_{k}", [z, fixed],
-                                self.check.call([w, p, scale_expression(self.model, w[0], p)]),
-                                ["z", "fixed"], self.check.name_out())
+            check = ca.Function(f"{kind}_square_check_{k}", [z, fixed], self.check.call([w, p]), ["z", "fixed"],
+                                self.check.name_out())
             self._functions[key] = (residual, check)
         return self._functions[key]
 
+    def _w_form(self, name: str, k: int, residual: ca.Function, extra: ca.Function, max_iter: int) -> ca.Function:
+        """The Newton solve of a square problem in k entries of w (z-form ``residual`` and
+        ``extra`` of :meth:`_square`'s layout, anything after its ``fixed`` appended) as a
+        function of the whole w: ``(w0, fixed) -> (w, ||r||_inf, *extra)``, with ``fixed`` that
+        layout without w_base (the entries of w0 not selected are held)."""
+        n_w, head = 6 + self.n_u, len(self.model.param_names) + 3
+        w0, fixed = ca.MX.sym("w0", n_w), ca.MX.sym("fixed", residual.size1_in(1) - n_w)
+        select_vars = ca.reshape(fixed[head:head + n_w * k], n_w, k)
+        z0 = select_vars.T @ w0
+        base = w0 - select_vars @ z0
+        z, norm, *out = newton_solve_function(f"{name}_z", residual, extra, max_iter)(
+            z0, ca.vertcat(fixed[:head], base, fixed[head:]))
+        return ca.Function(name, [w0, fixed], [base + select_vars @ z, norm, *out], ["w0", "fixed"],
+                           ["w", "newton_residual", *extra.name_out()])
+
     def kernel(self, kind: str, k: int) -> NewtonKernel:
-        """Newton kernel of :meth:`square_residual` with the acceptance check of its solution
-        (single solves and batches), compiled to C as the model's ``compiled`` mode says."""
+        """Newton kernel ``(w0, fixed) -> (w, ||r||_inf, checked)`` of :meth:`square_residual` (fixed
+        without w_base: see :func:`newton_fixed`) with the acceptance check of its solution (single
+        solves and batches), compiled to C as the model's ``compiled`` mode says."""
         key = ("kernel", kind, k)
         if key not in self._functions:
             residual, check = self._square(kind, k)
-            self._functions[key] = NewtonKernel(*self._compiled(newton_solve_function(f"{kind}_newton_{k}", residual,
-                                                                                    check)))
+            self._functions[key] = NewtonKernel(*self._compiled(self._w_form(f"{kind}_newton_{k}", k, residual,
+                                                                             check, ROUND_ITER)))
+        return self._functions[key]
+
+    def inverse_spiral_kernel(self, k: int, k_step: int) -> NewtonKernel:
+        """The inverse spiral with its branch test in one call: the ``("spiral", k)`` kernel (COLD_ITER
+        iterations per call) whose outputs after the check come from the half-input test's step
+        problem solved at once: Newton on ``("spiral", k_step)`` (flight-path angle held, the turn
+        input pinned at half the root's, the yaw rate free) from half-way between a start and the root. ``fixed``
+        is the square problem's (:func:`newton_fixed`) followed by [w_start, half_pin,
+        vec(select_vars), vec(select_rows), goal] of the step problem, with half_pin the factors
+        of the root's entries in its base w (0 where free, 1/2 at the turn input, 1 where held);
+        extra outputs after the check: the step problem's w, its ||r||_inf and its checked."""
+        key = ("inverse_kernel", k, k_step)
+        if key not in self._functions:
+            residual, check = self._square("spiral", k)
+            step_residual, step_check = self._square("spiral", k_step)
+            n_w, n_p, m = 6 + self.n_u, len(self.model.param_names), 8
+            n_square = residual.size1_in(1)
+            n_select = n_w * k_step + k_step * m
+            z, fixed = ca.SX.sym("z", k), ca.SX.sym("fixed", n_square + 2 * n_w + n_select + m)
+            square = fixed[:n_square]
+            z_residual = ca.Function(f"spiral_inverse_residual_{k}_{k_step}", [z, fixed], [residual(z, square)])
+            z, fixed = ca.MX.sym("z", k), ca.MX.sym("fixed", fixed.numel())
+            square, w_start, half_pin, select, goal = ca.vertsplit(
+                fixed, np.cumsum([0, n_square, n_w, n_w, n_select, m]).tolist())
+            p, base = square[:n_p], square[n_p + 3:n_p + 3 + n_w]
+            w = base + ca.reshape(square[n_p + 3 + n_w:n_p + 3 + n_w + n_w * k], n_w, k) @ z
+            select_vars = ca.reshape(select[:n_w * k_step], n_w, k_step)
+            w_mid = 0.5 * (w_start + w)
+            step_fixed = ca.vertcat(p, w_mid[0], 0, 1, half_pin * w, select, goal)
+            z_step = newton_root(f"spiral_step_root_{k_step}", step_residual, COLD_ITER)(select_vars.T @ w_mid,
+                                                                                        step_fixed)
+            extra = ca.Function(f"spiral_inverse_check_{k}_{k_step}", [z, fixed],
+                                check.call([z, square]) + [half_pin * w + select_vars @ z_step,
+                                                           ca.norm_inf(step_residual(z_step, step_fixed)),
+                                                           *step_check.call([z_step, step_fixed])],
+                                ["z", "fixed"], ["checked", "step_w", "step_residual", "step_checked"])
+            solve = self._w_form(f"spiral_inverse_{k}_{k_step}", k, z_residual, extra, COLD_ITER)
+            self._functions[key] = NewtonKernel(*self._compiled(solve))
         return self._functions[key]
 
     def _compiled(self, function: ca.Function) -> tuple[ca.Function, object, object]:
@@ -209,6 +260,29 @@ class _TrimSolvers:
 # angles of attack of the cheap first guess of a forward glide, as fractions of the maximum: from
 # just off zero lift (where the flight-path angle of a straight glide is +-90 deg) outwards
 FORWARD_SCAN_FRACTIONS = np.concatenate([[1e-3], np.arange(1, 25) / 24])
+
+
+# layout of the check vector ``checked`` (outputs of :attr:`_TrimSolvers.check`): the scaled
+# residual F at the trim's own speed, the 12-state x, sink rate [m/s], horizontal speed [m/s],
+# sin(gamma), the seed paper's lift [N] and mass [kg], the glide branch test, 1.0 inside the
+# solvers' box (:func:`_inside_expression`), the residual's 2-norm
+CHECK_RESIDUAL, CHECK_X = slice(0, 6), slice(6, 18)
+(CHECK_SINK, CHECK_H_SPEED, CHECK_SIN_GAMMA, CHECK_LIFT, CHECK_MASS, CHECK_BRANCH, CHECK_INSIDE,
+ CHECK_NORM) = range(18, 26)
+BOX_TOL = 1e-12  # slack of the actuator bounds in the solvers' box
+
+
+def _inside_expression(model: GliderModel, w: ca.SX, p: ca.SX) -> ca.SX:
+    """1 when steady variables w lie in the solvers' box: speed in SPEED_BOUNDS, |alpha| within
+    the maximum angle of attack of p, |beta| <= BETA_MAX, |phi|, |theta| <= ANGLE_MAX, the
+    actuators within the limits of p (BOX_TOL); else 0 (also for NaN)."""
+    inside = ca.logic_and(w[0] >= SPEED_BOUNDS[0], w[0] <= SPEED_BOUNDS[1])
+    for value, bound in ((w[1], p[model.param_index("max_angle_of_attack")]), (w[2], BETA_MAX), (w[3], ANGLE_MAX),
+                         (w[4], ANGLE_MAX)):
+        inside = ca.logic_and(inside, ca.fabs(value) <= bound)
+    for value, (lo, hi) in zip(ca.vertsplit(w[6:]), model.input_limit_entries(p)):
+        inside = ca.logic_and(inside, ca.logic_and(value >= lo - BOX_TOL, value <= hi + BOX_TOL))
+    return inside
 
 
 def straight_flight_drag_lift(model: GliderModel, speed, alpha, u, p) -> tuple[ca.SX, ca.SX]:
@@ -351,35 +425,36 @@ def _check_controls(model: GliderModel, controls: dict[str, float | None], p: np
 
 def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status: str,
             iterations: int, t0: float, solver: str, extra: dict | None = None,
-            targets: dict[str, float] | None = None, checked: tuple | None = None,
+            targets: dict[str, float] | None = None, checked: np.ndarray | None = None,
             unbalanced_rows: tuple[int, ...] = ()) -> TrimPoint:
     """Verify a steady motion and wrap it as a TrimPoint.
 
     Raises TrimFailedError if the scaled force residual exceeds RESIDUAL_TOL or a requested
     target (``flight_path_angle`` [rad], ``turn_radius`` [m], ``yaw_rate`` [rad/s], ``speed``
     [m/s], ``pitch`` [rad]) is missed by more than SPEC_TOL (relative), TrimInfeasibleError outside the limits.
-    ``checked``: the outputs (1-D arrays) of the check function at (w, p) when already
-    evaluated (Newton kernels). ``unbalanced_rows``: rows of F not imposed (the pitch moment, row 4, of a glide
+    ``checked``: the check vector (CHECK_* layout) at (w, p) when already evaluated (Newton
+    kernels). ``unbalanced_rows``: rows of F not imposed (the pitch moment, row 4, of a glide
     without moment balance); they are left out of the residual norm and reported in ``extra``."""
     if checked is None:
-        checked = _solvers(model).fast_check(w, p, residual_scales(model, w[0], p))
-    res = checked[0]
+        checked = _solvers(model).fast_check(w, p)[0]
+    check = checked.tolist()
     values = w.tolist()
     extra = dict(extra) if extra else {}
     if kind == "spiral":  # the seed paper's R = m V^2 / L beside the true radius (physics.md §7; not valid)
-        lift, mass = checked[3].tolist()
+        lift, mass = check[CHECK_LIFT], check[CHECK_MASS]
         extra = {"paper_turn_radius_m": mass * values[0] ** 2 / lift if lift != 0 else None, "lift_n": lift,
                  **extra}
+    norm = check[CHECK_NORM]
     if unbalanced_rows:
-        extra["unbalanced_residual"] = {int(i): float(res[i]) for i in unbalanced_rows}
-        res = np.delete(res, list(unbalanced_rows))
-    norm = math.sqrt(float(np.dot(res, res)))
+        res = check[CHECK_RESIDUAL]
+        extra["unbalanced_residual"] = {int(i): res[i] for i in unbalanced_rows}
+        norm = math.sqrt(sum(r * r for i, r in enumerate(res) if i not in unbalanced_rows))
     if not norm <= RESIDUAL_TOL:  # also NaN
         raise TrimFailedError(
             f"{kind} trim rejected: scaled residual {norm:.3g} exceeds {RESIDUAL_TOL:g} "
             f"(solver {solver}, status {status})", status=status,
             last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
-    sink, h_speed, sin_gamma = checked[2].tolist()
+    sink, h_speed, sin_gamma = check[CHECK_SINK], check[CHECK_H_SPEED], check[CHECK_SIN_GAMMA]
     speed, alpha, beta, phi, theta, yaw = values[:6]
     if kind == "spiral" and abs(yaw) < MIN_YAW_RATE:
         raise TrimInfeasibleError(
@@ -388,13 +463,14 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     radius = None if kind == "glide" else h_speed / abs(yaw)
     c = parameter_context(model, p)
     controls = dict(zip(model.input_names, values[6:]))
-    outside = [n for n, v, a, b in zip(model.input_names, values[6:], c.lower_list, c.upper_list)
-               if not a - 1e-9 <= v <= b + 1e-9]
-    if outside or abs(alpha) > c.max_alpha + 1e-9:
-        raise TrimInfeasibleError(
-            f"{kind} trim rejected: it needs {_describe(model, controls)} at angle of attack "
-            f"{math.degrees(alpha):.3g} deg, beyond the limits of this vehicle "
-            f"({', '.join(outside) or 'max_angle_of_attack'} out of range)")
+    if check[CHECK_INSIDE] != 1.0:  # outside the solvers' box: within the limits (1e-9) all the same?
+        outside = [n for n, v, a, b in zip(model.input_names, values[6:], c.lower_list, c.upper_list)
+                   if not a - 1e-9 <= v <= b + 1e-9]
+        if outside or abs(alpha) > c.max_alpha + 1e-9:
+            raise TrimInfeasibleError(
+                f"{kind} trim rejected: it needs {_describe(model, controls)} at angle of attack "
+                f"{math.degrees(alpha):.3g} deg, beyond the limits of this vehicle "
+                f"({', '.join(outside) or 'max_angle_of_attack'} out of range)")
     for name, target in (targets.items() if targets else ()):
         value = {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": speed,
                  "pitch": theta}[name]
@@ -404,9 +480,8 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
                 f"{kind} trim rejected: {name} target {target:.6g} missed (got {value}) with solver {solver}, "
                 f"status {status}", status=status, last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
     return TrimPoint(
-        kind=kind, vehicle_name=c.vehicle_name, x=np.array(checked[1], dtype=float),
-        u=np.array(values[6:]), input_names=model.input_names, p=p,
-        speed=speed, alpha=alpha, beta=beta, phi=phi, theta=theta,
+        kind=kind, vehicle_name=c.vehicle_name, x=checked[CHECK_X].copy(), u=w[6:].copy(),
+        input_names=model.input_names, p=p, speed=speed, alpha=alpha, beta=beta, phi=phi, theta=theta,
         flight_path_angle=math.asin(max(-1.0, min(1.0, sin_gamma))), yaw_rate=yaw, turn_radius=radius,
         horizontal_speed=h_speed, sink_rate=sink, controls=controls,
         residual_norm=norm, status=status, iterations=iterations, solve_time_s=time.perf_counter() - t0,
@@ -414,15 +489,14 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     )
 
 
-def on_small_alpha_branch(model: GliderModel, w: np.ndarray, p: np.ndarray, checked: tuple | None = None) -> bool:
+def on_small_alpha_branch(model: GliderModel, w: np.ndarray, p: np.ndarray, checked: np.ndarray | None = None) -> bool:
     """Whether a glide lies on the branch from zero lift to the best L/D (|gamma| falls as alpha
     moves away from the zero-lift angle on the straight-flight polar at its speed and controls),
     the branch the polar-based solves select; the other root of the same gamma is beyond the
-    best L/D. ``checked``: the
-    check function's outputs at (w, p) when already evaluated."""
+    best L/D. ``checked``: the check vector at (w, p) when already evaluated."""
     if checked is None:
-        checked = _solvers(model).fast_check(w, p, residual_scales(model, w[0], p))
-    return bool(float(np.asarray(checked[4]).ravel()[0]) < 0.0)
+        checked = _solvers(model).fast_check(w, p)[0]
+    return bool(checked[CHECK_BRANCH] < 0.0)
 
 
 def _bounds(model: GliderModel, fixed: dict[int, float], kind: str, p: np.ndarray):
@@ -480,36 +554,30 @@ def _ipopt_or_fail(model, kind, *args, infeasible: str | None = None, **kwargs):
 
 def square_newton(model: GliderModel, kind: str, w0: np.ndarray, free: list[int], rows: list[int], p: np.ndarray,
                   sin_gamma: float = 0.0, radius: float = 0.0, direction: float = 1.0
-                  ) -> tuple[np.ndarray, bool, tuple[np.ndarray, ...]]:
+                  ) -> tuple[np.ndarray, bool, np.ndarray]:
     """Solve the rows ``rows`` of the ``kind`` equations (glide: 3 longitudinal force rows, sin gamma;
     spiral: 6 force rows, sin gamma, radius) for the entries ``free`` of w, the others held at w0's
     values; targets sin_gamma and radius [m] with turn ``direction``. Returns (w, ok, checked): ok
-    only for a converged root inside the speed, angle and actuator box; checked the acceptance
-    check's outputs at w (for :func:`_finish`)."""
-    free, rows = list(free), list(rows)
+    only for a converged root inside the speed, angle and actuator box; checked the check vector
+    at w (for :func:`_finish`)."""
     if len(free) != len(rows):
         raise ModelError(f"a square Newton solve needs as many unknowns as equations, got {len(free)} and {len(rows)}")
-    z0, fixed, base = newton_fixed(model, kind, w0, free, rows, p, sin_gamma, radius, direction)
-    z, converged, checked = _solvers(model).kernel(kind, len(free)).solve_one(z0, fixed)
-    w = base.copy()
-    w[free] = z
-    return w, converged and _inside(model, w, p), tuple(checked)
+    w0, fixed = newton_fixed(model, kind, w0, free, rows, p, sin_gamma, radius, direction)
+    w, converged, (checked,) = _solvers(model).kernel(kind, len(free)).solve_one(w0, fixed)
+    return w, converged and checked[CHECK_INSIDE] == 1.0, checked
 
 
 def newton_fixed(model: GliderModel, kind: str, w0: np.ndarray, free, rows, p: np.ndarray, sin_gamma: float = 0.0,
-                 radius: float = 0.0, direction: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Start z0, the ``fixed`` vector of :meth:`_TrimSolvers.square_residual` and the base w (free
-    entries zero) of a square problem: the ``rows`` of the ``kind`` equations solved for the
-    entries ``free`` of w."""
-    free = list(free)
+                 radius: float = 0.0, direction: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The start w0 (as floats) and the ``fixed`` vector of :meth:`_TrimSolvers.kernel` of a square
+    problem: the ``rows`` of the ``kind`` equations solved for the entries ``free`` of w, scaled at
+    w0's speed."""
     w0 = np.asarray(w0, float)
-    base = w0.copy()
-    base[free] = 0.0
     selection, goal = _selection(kind, len(w0), tuple(free), tuple(rows))
-    goal = goal.copy()
-    goal[3 if kind == "glide" else 6] = sin_gamma
-    fixed = np.concatenate([p, residual_scales(model, w0[0], p), [radius, direction], base, selection, goal])
-    return w0[free], fixed, base
+    if sin_gamma:
+        goal = goal.copy()
+        goal[3 if kind == "glide" else 6] = sin_gamma
+    return w0, np.concatenate([p, (w0[0], radius, direction), selection, goal])
 
 
 @functools.lru_cache(maxsize=256)
@@ -533,15 +601,6 @@ def _newton(model: GliderModel, kind: str, guess: np.ndarray, u: np.ndarray, p: 
         w0 = np.concatenate([[guess[0], guess[1], 0, 0, guess[2], 0], u])
         return square_newton(model, "glide", w0, GLIDE_STATE_VARS, [0, 1, 2], p)
     return square_newton(model, "spiral", np.concatenate([guess, u]), SPIRAL_STATE_VARS, list(range(6)), p)
-
-
-def _inside(model: GliderModel, w: np.ndarray, p: np.ndarray) -> bool:
-    """Whether steady variables w lie in the solvers' box: speed, angles and actuator limits."""
-    c = parameter_context(model, p)
-    speed, alpha, beta, phi, theta, _, *u = w.tolist()
-    return (SPEED_BOUNDS[0] <= speed <= SPEED_BOUNDS[1] and abs(alpha) <= c.max_alpha and abs(beta) <= BETA_MAX
-            and abs(phi) <= ANGLE_MAX and abs(theta) <= ANGLE_MAX
-            and all(lo - 1e-12 <= v <= hi + 1e-12 for v, lo, hi in zip(u, c.lower_list, c.upper_list)))
 
 
 # ----------------------------------------------------------------------------- glide

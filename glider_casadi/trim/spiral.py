@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 
@@ -12,9 +13,11 @@ from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, YAW_RATE_MAX
-from glider_casadi.trim.solvers import (square_newton, _as_model, _check_controls, _controls_dict, _describe, _finish, _ipopt,
-                                        _ipopt_or_fail, _newton, _parameters, _solvers, _w_of)
-from glider_casadi.trim.glide import solve_steady_glide
+from glider_casadi.trim.newton import CONVERGED
+from glider_casadi.trim.solvers import (CHECK_H_SPEED, CHECK_INSIDE, newton_fixed, square_newton, _as_model,
+                                        _check_controls, _controls_dict, _describe, _finish, _ipopt, _ipopt_or_fail,
+                                        _newton, _parameters, _selection, _solvers, _w_of)
+from glider_casadi.trim.glide import NAIVE_ALPHA, solve_steady_glide
 
 
 # ----------------------------------------------------------------------------- spiral
@@ -164,21 +167,32 @@ def solve_steady_spiral(
             f"an inverse spiral solves for {sorted(free)}; do not also give {clash} (hold other controls, "
             "or give speed to free the net buoyancy)")
     held = {k: v for k, v in given.items() if k not in free}
+    k_turn = model.input_index(turn_input)
+    targets = {"flight_path_angle": flight_path_angle}
+    targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
+                                      ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
+                    if v is not None})
+    if "net_buoyancy" in held:  # the glide is only a start: first from a small-angle glide at the held controls
+        u_held = model.input_vector(**held)
+        alpha = math.copysign(NAIVE_ALPHA, -flight_path_angle)
+        start = np.concatenate([[model.value("reference_speed", p), alpha, 0, 0, flight_path_angle + alpha, 0],
+                                u_held])
+        direct = _direct_inverse_spiral(model, start, {6 + i: u_held[i] for i, n in enumerate(model.input_names)
+                                                       if n not in free}, k_turn, flight_path_angle, turn_radius,
+                                        yaw_rate, direction, p)
+        if direct is not None:
+            return _finish(model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets,
+                           checked=direct[1])
     glide = solve_steady_glide(model, flight_path_angle=flight_path_angle,
                                speed=speed if speed is not None else model.value("reference_speed", p),
                                elevator=held.get("elevator"), p=p)
     w_start = _w_of(glide)
     u_base = model.input_vector(**{**glide.controls, **held})
     lo, hi = model.input_limits(p)[turn_input]
-    k_turn = model.input_index(turn_input)
     fixed_base = {0: speed} if speed is not None else {}
     for i, name in enumerate(model.input_names):
         if name not in free:
             fixed_base[6 + i] = u_base[i]
-    targets = {"flight_path_angle": flight_path_angle}
-    targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
-                                      ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
-                    if v is not None})
     direct = _direct_inverse_spiral(model, w_start, fixed_base, k_turn, flight_path_angle, turn_radius, yaw_rate,
                                     direction, p)
     if direct is not None:
@@ -232,8 +246,8 @@ def solve_steady_spiral(
             if np.sign(w_prev[5]) != direction:
                 path.append((frac, w_prev, 0.0))
                 continue  # turning the other way at this input
-            derived = step_checked[2] if step_checked is not None else _solvers(model).derived(w_prev)
-            h_speed = float(np.ravel(derived)[1])
+            h_speed = (step_checked[CHECK_H_SPEED] if step_checked is not None
+                       else float(_solvers(model).derived(w_prev)[1]))
             radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
             path.append((frac, w_prev, 1.0 / radius_now))
             if radius_now < best_radius:
@@ -271,37 +285,54 @@ def solve_steady_spiral(
     return _finish(model, "spiral", w, p, status, iters, t0, solver, targets=targets, checked=checked)
 
 
-def _direct_inverse_spiral(model: GliderModel, w_glide: np.ndarray, fixed_base: dict[int, float], k_turn: int,
+def _direct_inverse_spiral(model: GliderModel, w_start: np.ndarray, fixed_base: dict[int, float], k_turn: int,
                            flight_path_angle: float, turn_radius: float | None, yaw_rate: float | None,
-                           direction: int, p: np.ndarray) -> tuple[np.ndarray, tuple] | None:
-    """The inverse spiral by one Newton solve from the glide with the requested turn rate, or None.
+                           direction: int, p: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The inverse spiral by one Newton solve from w_start (the glide, or a small-angle glide at
+    the held controls) with the requested turn rate, or None.
 
     Accepted only on the branch from the glide: turning in the requested direction, and at half
     its turn input (the continuation's step problem, from half-way) a converged spiral turning
-    the same way, less tightly. Where the curvature is not monotonic in the turn input (near the
-    tightest turn) this can be the root with the smaller input where the continuation, stepping
-    past the tightest turn, returns the other. (w, checked) when accepted."""
-    gamma_rows = list(range(7))
+    the same way, less tightly; both solves are one call of the inverse-spiral kernel. Where the
+    curvature is not monotonic in the turn input (near the tightest turn) this can be the root
+    with the smaller input where the continuation, stepping past the tightest turn, returns the
+    other. (w, checked) when accepted."""
     rate = (direction * abs(yaw_rate) if yaw_rate is not None
-            else direction * w_glide[0] * math.cos(flight_path_angle) / turn_radius)
+            else direction * w_start[0] * math.cos(flight_path_angle) / turn_radius)
     fixed = {**fixed_base, **({5: rate} if yaw_rate is not None else {})}
-    free = [i for i in range(len(w_glide)) if i not in fixed]
-    start = _pinned(w_glide, {**fixed, 5: rate})
-    w, ok, checked = square_newton(model, "spiral", start, free, gamma_rows + ([7] if turn_radius is not None else []),
-                                   p, sin_gamma=math.sin(flight_path_angle), radius=turn_radius or 0.0,
-                                   direction=float(direction))
-    if not ok or np.sign(w[5]) != direction or w[6 + k_turn] == 0:
+    free, rows, k_step, step_tail, step_sin_gamma = _inverse_plan(len(w_start), tuple(sorted(fixed)), k_turn,
+                                                          turn_radius is not None)
+    sin_gamma = math.sin(flight_path_angle)
+    w0, square = newton_fixed(model, "spiral", _pinned(w_start, {**fixed, 5: rate}), free, rows, p, sin_gamma,
+                              turn_radius or 0.0, float(direction))
+    tail = step_tail.copy()
+    tail[step_sin_gamma] = sin_gamma
+    w, converged, (checked, step_w, step_residual, step_checked) = _solvers(model).inverse_spiral_kernel(
+        len(free), k_step).solve_one(w0, np.concatenate([square, w_start, tail]))
+    if not (converged and checked[CHECK_INSIDE] == 1.0) or np.sign(w[5]) != direction or w[6 + k_turn] == 0:
         return None
-    half_input = 0.5 * w[6 + k_turn]
-    step_free = [i for i in range(len(w_glide)) if i not in fixed_base and i != 6 + k_turn]
-    half, ok, half_checked = square_newton(model, "spiral", _pinned(0.5 * (w_glide + w), {**fixed_base,
-                                                                                          6 + k_turn: half_input}),
-                                           step_free, gamma_rows, p, sin_gamma=math.sin(flight_path_angle))
-    if not ok or np.sign(half[5]) != direction:
+    if not (step_residual[0] <= CONVERGED and step_checked[CHECK_INSIDE] == 1.0) or np.sign(step_w[5]) != direction:
         return None
-    curvature = abs(w[5]) / float(checked[2][1])
-    half_curvature = abs(half[5]) / float(half_checked[2][1])
+    curvature = abs(w[5]) / checked[CHECK_H_SPEED]
+    half_curvature = abs(step_w[5]) / step_checked[CHECK_H_SPEED]
     return (w, checked) if 0.0 < half_curvature < curvature else None
+
+
+@functools.lru_cache(maxsize=64)
+def _inverse_plan(n_w: int, fixed: tuple[int, ...], k_turn: int, radius: bool):
+    """What a direct inverse spiral's problems share: the unknowns and rows of the spiral, the
+    step problem's number of unknowns and its part of the kernel's ``fixed`` ([half_pin,
+    selection, goal]) with the index of its sin(gamma) goal."""
+    free = [i for i in range(n_w) if i not in fixed]
+    held = [i for i in fixed if i != 5]  # the step problem holds the held controls (and speed), not the rate
+    step_free = tuple(i for i in range(n_w) if i not in held and i != 6 + k_turn)
+    step_select, step_goal = _selection("spiral", n_w, step_free, tuple(range(7)))
+    half_pin = np.ones(n_w)
+    half_pin[list(step_free)] = 0.0
+    half_pin[6 + k_turn] = 0.5
+    tail = np.concatenate([half_pin, step_select, step_goal])
+    tail.flags.writeable = False
+    return free, list(range(7)) + ([7] if radius else []), len(step_free), tail, tail.size - step_goal.size + 6
 
 
 SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "rudder", "elevator")
