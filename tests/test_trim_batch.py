@@ -233,45 +233,32 @@ def test_native_code_is_keyed_by_the_cpu(monkeypatch):
 @pytest.mark.parametrize("target", [{"turn_radius": 25.0}, {"yaw_rate": 0.008, "direction": -1}])
 def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target):
     """The one-call inverse spiral (root and half-input step problem) gives what the two square
-    Newton solves give separately, from the same starts."""
-    import glider_casadi.trim.spiral as spiral_mod
+    Newton solves give separately, from the same small-angle start (the reference speed,
+    alpha = 2 deg towards the glide, theta = gamma + alpha, the held net buoyancy, the yaw rate
+    V cos(gamma) / R or the one given)."""
     from glider_casadi.trim.solvers import CHECK_H_SPEED, square_newton
 
     model = model_of("slocum-like")
-    glide = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
-    calls = []
-    real = spiral_mod._direct_inverse_spiral
-
-    def spy(*args, **kwargs):
-        calls.append(args)
-        return real(*args, **kwargs)
-
-    spiral = None
-    try:
-        spiral_mod._direct_inverse_spiral = spy
-        spiral = gc.solve_steady_spiral(model, flight_path_angle=GAMMA, net_buoyancy=glide.control("net_buoyancy"),
-                                        **target)
-    finally:
-        spiral_mod._direct_inverse_spiral = real
-    assert spiral.solver == "newton" and calls
-    _, w_start, fixed_base, k_turn, gamma, radius, rate, direction, p = calls[0]
-    w_rate = direction * (abs(rate) if rate is not None else w_start[0] * math.cos(gamma) / radius)
-    fixed = {**fixed_base, **({5: w_rate} if rate is not None else {})}
-    start = w_start.copy()
-    for i, v in {**fixed, 5: w_rate}.items():
-        start[i] = v
-    free = [i for i in range(len(start)) if i not in fixed]
-    rows = list(range(7)) + ([7] if radius is not None else [])
-    w, ok, checked = square_newton(model, "spiral", start, free, rows, p, math.sin(gamma), radius or 0.0,
-                                   float(direction))
+    net_buoyancy = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3).control("net_buoyancy")
+    spiral = gc.solve_steady_spiral(model, flight_path_angle=GAMMA, net_buoyancy=net_buoyancy, **target)
+    assert spiral.solver == "newton"
+    direction = target.get("direction", 1)
+    speed, alpha = model.value("reference_speed"), math.radians(2.0)
+    rate = direction * target.get("yaw_rate", speed * math.cos(GAMMA) / target.get("turn_radius", 1.0))
+    start = np.concatenate([[speed, alpha, 0.0, 0.0, GAMMA + alpha, rate], model.input_vector(net_buoyancy=net_buoyancy)])
+    turn, pitch = 6 + model.input_index("roll_mass_angle"), 6 + model.input_index("movable_mass_x")
+    held = [i for i in range(6, len(start)) if i not in (turn, pitch)]
+    radius = target.get("turn_radius")
+    free = [i for i in range(len(start)) if i not in held and (radius is not None or i != 5)]
+    w, ok, checked = square_newton(model, "spiral", start, free, list(range(7)) + ([7] if radius else []), model.p,
+                                   math.sin(GAMMA), radius or 0.0, float(direction))
     assert ok
     np.testing.assert_allclose(spiral.u, w[6:], rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose([spiral.speed, spiral.phi, spiral.yaw_rate], w[[0, 3, 5]], rtol=1e-12)
-    half = 0.5 * (w_start + w)
-    half[6 + k_turn] = 0.5 * w[6 + k_turn]
-    for i, v in fixed_base.items():
-        half[i] = v
-    step_free = [i for i in range(len(start)) if i not in fixed_base and i != 6 + k_turn]
-    step, ok, step_checked = square_newton(model, "spiral", half, step_free, list(range(7)), p, math.sin(gamma))
+    half = 0.5 * (start + w)
+    half[turn] = 0.5 * w[turn]
+    half[held] = start[held]
+    step_free = [i for i in range(len(start)) if i not in held and i != turn]
+    step, ok, step_checked = square_newton(model, "spiral", half, step_free, list(range(7)), model.p, math.sin(GAMMA))
     assert ok and np.sign(step[5]) == direction
     assert abs(step[5]) / step_checked[CHECK_H_SPEED] < abs(w[5]) / checked[CHECK_H_SPEED]

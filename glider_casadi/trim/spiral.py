@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -148,38 +149,10 @@ def solve_steady_spiral(
         w, steps = _continue_spiral(model, _w_of(glide), u, p)
         return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation")
     # inverse
-    if flight_path_angle is None:
-        raise TrimInfeasibleError("an inverse spiral needs flight_path_angle with turn_radius/yaw_rate")
-    if direction not in (1, -1):
-        raise TrimInfeasibleError(f"direction must be +1 (starboard) or -1 (port), got {direction}")
-    if turn_radius is not None and not (turn_radius > 0 and math.isfinite(turn_radius)):
-        raise TrimInfeasibleError(f"turn_radius must be positive and finite [m], got {turn_radius}")
-    if yaw_rate is not None and not 0 < abs(yaw_rate) <= YAW_RATE_MAX:
-        raise TrimInfeasibleError(f"yaw_rate magnitude must be in (0, {YAW_RATE_MAX}] rad/s, got {yaw_rate}")
-    turn_input = next((n for n in ("roll_mass_angle", "rudder") if n in model.input_names), None)
-    if turn_input is None:
-        raise TrimInfeasibleError(f"vehicle '{model.vehicle.name}' has no roll mass or rudder to turn with")
-    pitch_input = next(n for n in ("movable_mass_x", "elevator", "net_buoyancy") if n in model.input_names)
-    free = {turn_input, pitch_input} | ({"net_buoyancy"} if speed is not None else set())
-    clash = sorted(set(given) & free)
-    if clash:
-        raise TrimInfeasibleError(
-            f"an inverse spiral solves for {sorted(free)}; do not also give {clash} (hold other controls, "
-            "or give speed to free the net buoyancy)")
-    held = {k: v for k, v in given.items() if k not in free}
-    k_turn = model.input_index(turn_input)
-    targets = {"flight_path_angle": flight_path_angle}
-    targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
-                                      ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
-                    if v is not None})
-    if "net_buoyancy" in held:  # the glide is only a start: first from a small-angle glide at the held controls
-        u_held = model.input_vector(**held)
-        alpha = math.copysign(NAIVE_ALPHA, -flight_path_angle)
-        start = np.concatenate([[model.value("reference_speed", p), alpha, 0, 0, flight_path_angle + alpha, 0],
-                                u_held])
-        direct = _direct_inverse_spiral(model, start, {6 + i: u_held[i] for i, n in enumerate(model.input_names)
-                                                       if n not in free}, k_turn, flight_path_angle, turn_radius,
-                                        yaw_rate, direction, p)
+    req = _inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
+    held, free, turn_input, k_turn, targets = req.held, req.free, req.turn_input, req.k_turn, req.targets
+    if req.direct is not None:  # the glide is only a start: first from a small-angle glide at the held controls
+        direct = _direct_inverse_spiral(model, req.direct, p)
         if direct is not None:
             return _finish(model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets,
                            checked=direct[1])
@@ -193,8 +166,8 @@ def solve_steady_spiral(
     for i, name in enumerate(model.input_names):
         if name not in free:
             fixed_base[6 + i] = u_base[i]
-    direct = _direct_inverse_spiral(model, w_start, fixed_base, k_turn, flight_path_angle, turn_radius, yaw_rate,
-                                    direction, p)
+    direct = _direct_inverse_spiral(model, _direct_inputs(model, w_start, fixed_base, k_turn, flight_path_angle,
+                                                          turn_radius, yaw_rate, direction, p), p)
     if direct is not None:
         return _finish(model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets,
                        checked=direct[1])
@@ -285,11 +258,114 @@ def solve_steady_spiral(
     return _finish(model, "spiral", w, p, status, iters, t0, solver, targets=targets, checked=checked)
 
 
-def _direct_inverse_spiral(model: GliderModel, w_start: np.ndarray, fixed_base: dict[int, float], k_turn: int,
-                           flight_path_angle: float, turn_radius: float | None, yaw_rate: float | None,
-                           direction: int, p: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """The inverse spiral by one Newton solve from w_start (the glide, or a small-angle glide at
-    the held controls) with the requested turn rate, or None.
+@dataclass(frozen=True)
+class _InverseRequest:
+    """A checked inverse spiral request: the held controls by name, the free ones, the turn input
+    and its index, the targets the acceptance test re-checks, and the kernel inputs of the direct
+    solve from a small-angle glide at the held controls (None unless the net buoyancy is held)."""
+
+    held: dict[str, float]
+    free: frozenset[str]
+    turn_input: str
+    k_turn: int
+    targets: dict[str, float]
+    direct: _DirectInputs | None
+
+
+def _inverse_request(model: GliderModel, p: np.ndarray, given: dict[str, float], flight_path_angle, turn_radius,
+                     yaw_rate, speed, direction: int) -> _InverseRequest:
+    """Check an inverse spiral request (arguments as :func:`solve_steady_spiral`, the controls
+    checked) and prepare it; accepted requests are cached per model (repeated trims skip this)."""
+    try:
+        key = (p.tobytes(), *(None if v is None else float(v) for v in (flight_path_angle, turn_radius, yaw_rate,
+                                                                        speed)), direction, *sorted(given.items()))
+        hash(key)
+    except (TypeError, ValueError):  # not numbers: the checks below say what is wrong
+        return _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
+    cache = model.cache.setdefault("inverse_spiral_requests", {})
+    request = cache.get(key)
+    if request is None:
+        request = _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed,
+                                           direction)
+        if len(cache) > 1024:
+            cache.clear()
+        cache[key] = request
+    return request
+
+
+def _resolve_inverse_request(model: GliderModel, p: np.ndarray, given: dict[str, float], flight_path_angle,
+                             turn_radius, yaw_rate, speed, direction: int) -> _InverseRequest:
+    """:func:`_inverse_request` without the cache."""
+    if flight_path_angle is None:
+        raise TrimInfeasibleError("an inverse spiral needs flight_path_angle with turn_radius/yaw_rate")
+    if turn_radius is not None and not (turn_radius > 0 and math.isfinite(turn_radius)):
+        raise TrimInfeasibleError(f"turn_radius must be positive and finite [m], got {turn_radius}")
+    if yaw_rate is not None and not 0 < abs(yaw_rate) <= YAW_RATE_MAX:
+        raise TrimInfeasibleError(f"yaw_rate magnitude must be in (0, {YAW_RATE_MAX}] rad/s, got {yaw_rate}")
+    turn_input = next((n for n in ("roll_mass_angle", "rudder") if n in model.input_names), None)
+    if turn_input is None:
+        raise TrimInfeasibleError(f"vehicle '{model.vehicle.name}' has no roll mass or rudder to turn with")
+    pitch_input = next(n for n in ("movable_mass_x", "elevator", "net_buoyancy") if n in model.input_names)
+    free = frozenset({turn_input, pitch_input} | ({"net_buoyancy"} if speed is not None else set()))
+    clash = sorted(set(given) & free)
+    if clash:
+        raise TrimInfeasibleError(
+            f"an inverse spiral solves for {sorted(free)}; do not also give {clash} (hold other controls, "
+            "or give speed to free the net buoyancy)")
+    held = {k: v for k, v in given.items() if k not in free}
+    k_turn = model.input_index(turn_input)
+    targets = {"flight_path_angle": flight_path_angle}
+    targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
+                                      ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
+                    if v is not None})
+    direct = None
+    if "net_buoyancy" in held:
+        u_held = model.input_vector(**held)
+        alpha = math.copysign(NAIVE_ALPHA, -flight_path_angle)
+        start = np.concatenate([[model.value("reference_speed", p), alpha, 0, 0, flight_path_angle + alpha, 0],
+                                u_held])
+        direct = _direct_inputs(model, start, {6 + i: u_held[i] for i, n in enumerate(model.input_names)
+                                               if n not in free}, k_turn, flight_path_angle, turn_radius, yaw_rate,
+                                direction, p)
+    return _InverseRequest(held, free, turn_input, k_turn, targets, direct)
+
+
+@dataclass(frozen=True)
+class _DirectInputs:
+    """The kernel call of a direct inverse spiral (:func:`_direct_inputs`): start w0, ``fixed``,
+    the sizes of the spiral and step problems, the turn input's index and the turn direction."""
+
+    w0: np.ndarray
+    fixed: np.ndarray
+    k: int
+    k_step: int
+    k_turn: int
+    direction: int
+
+
+def _direct_inputs(model: GliderModel, w_start: np.ndarray, fixed_base: dict[int, float], k_turn: int,
+                   flight_path_angle: float, turn_radius: float | None, yaw_rate: float | None,
+                   direction: int, p: np.ndarray) -> _DirectInputs:
+    """The inverse spiral's kernel inputs from w_start (the glide, or a small-angle glide at the
+    held controls ``fixed_base``) with the requested turn rate (see :func:`_direct_inverse_spiral`)."""
+    rate = (direction * abs(yaw_rate) if yaw_rate is not None
+            else direction * w_start[0] * math.cos(flight_path_angle) / turn_radius)
+    fixed = {**fixed_base, **({5: rate} if yaw_rate is not None else {})}
+    free, rows, k_step, step_tail, step_sin_gamma = _inverse_plan(len(w_start), tuple(sorted(fixed)), k_turn,
+                                                                  turn_radius is not None)
+    sin_gamma = math.sin(flight_path_angle)
+    w0, square = newton_fixed(model, "spiral", _pinned(w_start, {**fixed, 5: rate}), free, rows, p, sin_gamma,
+                              turn_radius or 0.0, float(direction))
+    tail = step_tail.copy()
+    tail[step_sin_gamma] = sin_gamma
+    w0.flags.writeable = False
+    return _DirectInputs(w0, np.concatenate([square, w_start, tail]), len(free), k_step, k_turn, direction)
+
+
+def _direct_inverse_spiral(model: GliderModel, inputs: _DirectInputs, p: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The inverse spiral by one Newton solve from the start of ``inputs`` with the requested turn
+    rate, or None.
 
     Accepted only on the branch from the glide: turning in the requested direction, and at half
     its turn input (the continuation's step problem, from half-way) a converged spiral turning
@@ -297,19 +373,10 @@ def _direct_inverse_spiral(model: GliderModel, w_start: np.ndarray, fixed_base: 
     curvature is not monotonic in the turn input (near the tightest turn) this can be the root
     with the smaller input where the continuation, stepping past the tightest turn, returns the
     other. (w, checked) when accepted."""
-    rate = (direction * abs(yaw_rate) if yaw_rate is not None
-            else direction * w_start[0] * math.cos(flight_path_angle) / turn_radius)
-    fixed = {**fixed_base, **({5: rate} if yaw_rate is not None else {})}
-    free, rows, k_step, step_tail, step_sin_gamma = _inverse_plan(len(w_start), tuple(sorted(fixed)), k_turn,
-                                                          turn_radius is not None)
-    sin_gamma = math.sin(flight_path_angle)
-    w0, square = newton_fixed(model, "spiral", _pinned(w_start, {**fixed, 5: rate}), free, rows, p, sin_gamma,
-                              turn_radius or 0.0, float(direction))
-    tail = step_tail.copy()
-    tail[step_sin_gamma] = sin_gamma
+    direction = inputs.direction
     w, converged, (checked, step_w, step_residual, step_checked) = _solvers(model).inverse_spiral_kernel(
-        len(free), k_step).solve_one(w0, np.concatenate([square, w_start, tail]))
-    if not (converged and checked[CHECK_INSIDE] == 1.0) or np.sign(w[5]) != direction or w[6 + k_turn] == 0:
+        inputs.k, inputs.k_step).solve_one(inputs.w0, inputs.fixed)
+    if not (converged and checked[CHECK_INSIDE] == 1.0) or np.sign(w[5]) != direction or w[6 + inputs.k_turn] == 0:
         return None
     if not (step_residual[0] <= CONVERGED and step_checked[CHECK_INSIDE] == 1.0) or np.sign(step_w[5]) != direction:
         return None
