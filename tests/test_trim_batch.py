@@ -189,7 +189,8 @@ def test_box_flag_of_the_check_is_the_solvers_box(model_of):
     (speed bounds, |alpha| <= max_angle_of_attack, |beta| <= BETA_MAX, |phi|, |theta| <= ANGLE_MAX,
     actuator limits of p to 1e-12), and 0 for NaN; written out here from the limits by hand."""
     from glider_casadi.trim import point
-    from glider_casadi.trim.solvers import CHECK_INSIDE, _solvers
+    from glider_casadi.trim.check import CHECK_INSIDE
+    from glider_casadi.trim.solvers import _solvers
 
     model = model_of("utp-tapered")
     check = _solvers(model).fast_check
@@ -236,7 +237,8 @@ def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target):
     Newton solves give separately, from the same small-angle start (the reference speed,
     alpha = 2 deg towards the glide, theta = gamma + alpha, the held net buoyancy, the yaw rate
     V cos(gamma) / R or the one given)."""
-    from glider_casadi.trim.solvers import CHECK_H_SPEED, square_newton
+    from glider_casadi.trim.check import CHECK_H_SPEED
+    from glider_casadi.trim.solvers import square_newton
 
     model = model_of("slocum-like")
     net_buoyancy = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3).control("net_buoyancy")
@@ -245,7 +247,8 @@ def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target):
     direction = target.get("direction", 1)
     speed, alpha = model.value("reference_speed"), math.radians(2.0)
     rate = direction * target.get("yaw_rate", speed * math.cos(GAMMA) / target.get("turn_radius", 1.0))
-    start = np.concatenate([[speed, alpha, 0.0, 0.0, GAMMA + alpha, rate], model.input_vector(net_buoyancy=net_buoyancy)])
+    start = np.concatenate([[speed, alpha, 0.0, 0.0, GAMMA + alpha, rate],
+                            model.input_vector(net_buoyancy=net_buoyancy)])
     turn, pitch = 6 + model.input_index("roll_mass_angle"), 6 + model.input_index("movable_mass_x")
     held = [i for i in range(6, len(start)) if i not in (turn, pitch)]
     radius = target.get("turn_radius")

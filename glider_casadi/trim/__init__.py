@@ -5,16 +5,17 @@ nu1 = V [ca cb, sb, sa cb] and nu2 = Omega R^T e3 (rotation about the inertial v
 and imposes the force residual F = 0 (M drops out). Wings-level glides are the special case
 beta = phi = Omega = 0 with the longitudinal rows of F.
 
-* Square problems (forward glides and spirals, inverse glides with two free controls, the
-  steps of inverse-spiral continuation) are solved by Newton kernels (CasADi ``fast_newton``
-  and the acceptance check in one call; compiled to C in the background once hot when a
+* Square problems (forward glides and spirals, inverse glides with two free controls, inverse
+  spirals with their branch test, the steps of inverse-spiral continuation) are solved by
+  Newton kernels (CasADi ``fast_newton`` and the acceptance check in one call; compiled to C in the background once hot when a
   compiler exists, see ``newton``), with IPOPT as the fallback when the root leaves the
   admissible box.
 * Inverse problems with more free controls than equations use IPOPT; held variables are
   fixed through their bounds, so one NLP per model serves every combination.
 
 Modules: ``point`` (TrimPoint, kinematics), ``context`` (numbers read from p, residual
-scales), ``newton`` (kernels, compiled path), ``batch`` (batched glides), ``solvers``
+scales), ``check`` (the acceptance check as one function), ``newton`` (kernels, compiled
+path), ``batch`` (batched glides), ``solvers``
 (functions and solvers built once per model, bounds, the acceptance test), ``envelope`` (polar,
 admissible glides), ``glide``, ``spiral``, ``branches`` (every root of an inverse glide). A trim
 is returned only after its scaled residual is below ``RESIDUAL_TOL``.

@@ -19,7 +19,8 @@ from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.glide import GlideRequest, solve_steady_glide
 from glider_casadi.trim.point import TrimPoint
-from glider_casadi.trim.solvers import CHECK_INSIDE, _finish, _solvers, newton_fixed
+from glider_casadi.trim.check import CHECK_INSIDE
+from glider_casadi.trim.solvers import _finish, _solvers, newton_fixed
 
 
 @synchronized

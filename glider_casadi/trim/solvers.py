@@ -14,10 +14,12 @@ import time
 import casadi as ca
 import numpy as np
 
-from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, mass_properties, synchronized
+from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.vehicle import Vehicle
-from glider_casadi.parameters import with_parameters
+from glider_casadi.trim.check import (CHECK_BRANCH, CHECK_H_SPEED, CHECK_INSIDE, CHECK_LIFT, CHECK_MASS,
+                                     CHECK_NORM, CHECK_RESIDUAL, CHECK_SIN_GAMMA, CHECK_SINK, CHECK_X,
+                                     check_function, straight_flight_drag_lift)
 from glider_casadi.trim.context import parameter_context, residual_scales, scale_expression
 from glider_casadi.trim.newton import (COLD_ITER, ROUND_ITER, BackgroundCompile, BufferedFunction, NewtonKernel,
                                       compile_function, compiler, newton_root, newton_solve_function)
@@ -47,23 +49,7 @@ class _TrimSolvers:
         speed = w[0]
         h_speed = ca.sqrt(ca.fmax(speed**2 - sink**2, 1e-12))
         self.derived = ca.Function("steady_derived", [w], [sink, h_speed, -sink / speed])
-        # the seed paper's turn-radius estimate m V^2 / L (lift of tau_hyd, rigid-body mass)
-        tau = model.terms(x, u, p)[0]
-        controls = dict(zip(model.input_names, ca.vertsplit(u)))
-        props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
-                                controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
-        paper = ca.vertcat(tau[0] * ca.sin(w[1]) - tau[2] * ca.cos(w[1]), props.mass)
-        # the branch of a glide: d|gamma|/d(alpha) away from zero lift (times the sign of the lift) on
-        # the straight-flight polar at its speed and controls: negative on the small-alpha branch,
-        # between zero lift and the best L/D (see glide_polar)
-        alpha = w[1]
-        drag, lift = straight_flight_drag_lift(model, speed, alpha, u, p)
-        branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(lift >= 0, 1, -1)
-        # everything the acceptance test needs, in one call (layout: the CHECK_* indices)
-        own_residual = model.F(x, u, p) / scale_expression(model, speed, p)
-        self.check = ca.Function("steady_check", [w, p], [ca.cse(ca.vertcat(
-            own_residual, x, sink, h_speed, -sink / speed, paper, branch, _inside_expression(model, w, p),
-            ca.norm_2(own_residual)))], ["w", "p"], ["checked"])
+        self.check = check_function(model)
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
@@ -260,37 +246,6 @@ class _TrimSolvers:
 # angles of attack of the cheap first guess of a forward glide, as fractions of the maximum: from
 # just off zero lift (where the flight-path angle of a straight glide is +-90 deg) outwards
 FORWARD_SCAN_FRACTIONS = np.concatenate([[1e-3], np.arange(1, 25) / 24])
-
-
-# layout of the check vector ``checked`` (outputs of :attr:`_TrimSolvers.check`): the scaled
-# residual F at the trim's own speed, the 12-state x, sink rate [m/s], horizontal speed [m/s],
-# sin(gamma), the seed paper's lift [N] and mass [kg], the glide branch test, 1.0 inside the
-# solvers' box (:func:`_inside_expression`), the residual's 2-norm
-CHECK_RESIDUAL, CHECK_X = slice(0, 6), slice(6, 18)
-(CHECK_SINK, CHECK_H_SPEED, CHECK_SIN_GAMMA, CHECK_LIFT, CHECK_MASS, CHECK_BRANCH, CHECK_INSIDE,
- CHECK_NORM) = range(18, 26)
-BOX_TOL = 1e-12  # slack of the actuator bounds in the solvers' box
-
-
-def _inside_expression(model: GliderModel, w: ca.SX, p: ca.SX) -> ca.SX:
-    """1 when steady variables w lie in the solvers' box: speed in SPEED_BOUNDS, |alpha| within
-    the maximum angle of attack of p, |beta| <= BETA_MAX, |phi|, |theta| <= ANGLE_MAX, the
-    actuators within the limits of p (BOX_TOL); else 0 (also for NaN)."""
-    inside = ca.logic_and(w[0] >= SPEED_BOUNDS[0], w[0] <= SPEED_BOUNDS[1])
-    for value, bound in ((w[1], p[model.param_index("max_angle_of_attack")]), (w[2], BETA_MAX), (w[3], ANGLE_MAX),
-                         (w[4], ANGLE_MAX)):
-        inside = ca.logic_and(inside, ca.fabs(value) <= bound)
-    for value, (lo, hi) in zip(ca.vertsplit(w[6:]), model.input_limit_entries(p)):
-        inside = ca.logic_and(inside, ca.logic_and(value >= lo - BOX_TOL, value <= hi + BOX_TOL))
-    return inside
-
-
-def straight_flight_drag_lift(model: GliderModel, speed, alpha, u, p) -> tuple[ca.SX, ca.SX]:
-    """Drag and lift [N] (flow axes, as :func:`glide_polar`) of straight flight at speed [m/s] and
-    angle of attack alpha [rad]: the hydrodynamic and added-mass (Munk) force."""
-    tau, coriolis, _, _ = model.terms(steady_state(speed, alpha, 0, 0, 0, 0), u, p)
-    force_x, force_z = tau[0] + coriolis[0], tau[2] + coriolis[2]
-    return -(force_x * ca.cos(alpha) + force_z * ca.sin(alpha)), force_x * ca.sin(alpha) - force_z * ca.cos(alpha)
 
 
 def _forward_scan_point(model: GliderModel, u: ca.SX, p: ca.SX, alpha: ca.SX) -> ca.Function:

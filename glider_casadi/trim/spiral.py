@@ -15,9 +15,10 @@ from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimI
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, YAW_RATE_MAX
 from glider_casadi.trim.newton import CONVERGED
-from glider_casadi.trim.solvers import (CHECK_H_SPEED, CHECK_INSIDE, newton_fixed, square_newton, _as_model,
-                                        _check_controls, _controls_dict, _describe, _finish, _ipopt, _ipopt_or_fail,
-                                        _newton, _parameters, _selection, _solvers, _w_of)
+from glider_casadi.trim.check import CHECK_H_SPEED, CHECK_INSIDE
+from glider_casadi.trim.solvers import (newton_fixed, square_newton, _as_model, _check_controls, _controls_dict,
+                                        _describe, _finish, _ipopt, _ipopt_or_fail, _newton, _parameters, _selection,
+                                        _solvers, _w_of)
 from glider_casadi.trim.glide import NAIVE_ALPHA, solve_steady_glide
 
 
