@@ -561,12 +561,13 @@ def build_model(vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True,
 
     ``viscous=False`` gives the ideal-fluid model (no lift, drag or damping). ``compiled``: the
     trim solvers' Newton kernels as C (see :mod:`glider_casadi.trim.newton`), generated and
-    compiled once (0.1-3 s each) and cached on disk by a hash of the function:
-    ``"auto"`` (default) compiles a kernel once it is hot (16 evaluations: repeated trims, any
-    sweep) in a background process when a C compiler exists, solving with the interpreted kernel
-    until the library is ready (a cached library is used from then on; the environment variable
-    ``GLIDER_CASADI_COMPILE=0`` turns this off, ``gc.trim.wait_compiled(model)`` compiles every
-    kernel now); ``True`` compiles on first use and waits; ``False`` never compiles. Compiled and interpreted kernels agree to 1e-12.
+    compiled once (0.6-15 s each here; native code on x86-64 Linux) and cached on disk by a hash of
+    the function: ``"auto"`` (default) compiles a kernel once it is hot (16 evaluations:
+    repeated trims, any sweep) in a background process when a C compiler exists, solving with
+    the interpreted kernel until the library is ready (a cached library is used from then on;
+    the environment variable ``GLIDER_CASADI_COMPILE=0`` turns this off,
+    ``gc.trim.wait_compiled(model)`` compiles every kernel now); ``True`` compiles on first use
+    and waits; ``False`` never compiles. Compiled and interpreted kernels agree to 1e-12.
     Without a compiler, or when compilation fails, the interpreted kernels are used and
     ``model.cache["compiled_fallback"]`` says why.
     """
