@@ -403,11 +403,15 @@ class GliderModel:
 
     def input_vector(self, **values: float) -> np.ndarray:
         """Input vector from named inputs; unnamed inputs take their nominal value."""
-        merged = self.nominal_inputs()
+        u = self._nominal_vector.copy()
         for name, value in values.items():
-            self.input_index(name)
-            merged[name] = value
-        return np.array([merged[name] for name in self.input_names], dtype=float)
+            u[self.input_index(name)] = value
+        return u
+
+    @functools.cached_property
+    def _nominal_vector(self) -> np.ndarray:
+        """:meth:`nominal_inputs` as a vector (the vehicle does not change)."""
+        return np.array(list(self.nominal_inputs().values()), dtype=float)
 
     def input_limits(self, p=None) -> dict[str, tuple[float, float]]:
         """Actuator ranges by input name [SI, rad], read from the parameter vector ``p``

@@ -358,6 +358,7 @@ def _controls_dict(model: GliderModel, u: np.ndarray) -> dict[str, float]:
 def _check_controls(model: GliderModel, controls: dict[str, float | None], p: np.ndarray) -> dict[str, float]:
     """Drop None entries; reject inputs the vehicle does not have and values out of range."""
     out = {}
+    limits = parameter_context(model, p).limits
     for name, value in controls.items():
         if value is None:
             continue
@@ -368,7 +369,7 @@ def _check_controls(model: GliderModel, controls: dict[str, float | None], p: np
                              f"(inputs: {list(model.input_names)}), got {_describe(model, {name: value})}")
         if not math.isfinite(value):
             raise TrimInfeasibleError(f"{name} must be finite, got {value}")
-        lo, hi = parameter_context(model, p).limits[name]
+        lo, hi = limits[name]
         if not lo - 1e-9 <= value <= hi + 1e-9:
             angle = name in ("roll_mass_angle", "elevator", "rudder")
             conv, unit = (math.degrees, "deg") if angle else ((lambda z: z), INPUT_UNITS[name])
