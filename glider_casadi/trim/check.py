@@ -43,6 +43,12 @@ def straight_flight_drag_lift(model: GliderModel, speed, alpha, u, p) -> tuple[c
     return -(force_x * ca.cos(alpha) + force_z * ca.sin(alpha)), force_x * ca.sin(alpha) - force_z * ca.cos(alpha)
 
 
+def glide_path_angle(drag, lift):
+    """Flight-path angle [rad] of the straight glide with this drag and lift (any common scale):
+    atan2(-D, |L|) times the sign of the lift (+1 at zero lift)."""
+    return ca.atan2(-drag, ca.fabs(lift)) * ca.if_else(lift >= 0, 1, -1)
+
+
 def check_function(model: GliderModel) -> ca.Function:
     """``(w, p) -> checked``: everything the acceptance test needs at steady variables w =
     [V, alpha, beta, phi, theta, Omega, u...] under p, in the CHECK_* layout (the residual scaled

@@ -42,13 +42,9 @@ def glide_polar(model: GliderModel, controls: dict[str, float] | None = None,
     speed = model.value("reference_speed", p) if speed is None else speed
     speeds = np.broadcast_to(np.asarray(speed, float), alphas.shape)
     u = model.input_vector(**(controls or {}))
-    fm = solvers.mapped("polar", len(alphas))
-    out = np.array(fm(alphas[None, :], u, p, speeds[None, :]))
-    force_x, force_z, moment = out[0], out[2], out[4]
-    drag = -(force_x * np.cos(alphas) + force_z * np.sin(alphas))
-    lift = force_x * np.sin(alphas) - force_z * np.cos(alphas)
-    gamma = np.arctan2(-drag, np.abs(lift)) * np.sign(np.where(lift == 0, 1.0, lift))
-    return GlidePolar(alphas, lift, drag, moment, gamma)
+    forces, gamma = solvers.mapped("polar", len(alphas))(alphas[None, :], u, p, speeds[None, :])
+    drag, lift, moment = np.array(forces)
+    return GlidePolar(alphas, lift, drag, moment, np.array(gamma).ravel())
 
 
 @dataclass(frozen=True)

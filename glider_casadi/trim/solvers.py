@@ -19,7 +19,7 @@ from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimI
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.check import (CHECK_BRANCH, CHECK_H_SPEED, CHECK_INSIDE, CHECK_LIFT, CHECK_MASS,
                                      CHECK_NORM, CHECK_RESIDUAL, CHECK_SIN_GAMMA, CHECK_SINK, CHECK_X,
-                                     check_function, straight_flight_drag_lift)
+                                     check_function, glide_path_angle, straight_flight_drag_lift)
 from glider_casadi.trim.context import parameter_context, residual_scales, scale_expression
 from glider_casadi.trim.newton import (COLD_ITER, ROUND_ITER, BackgroundCompile, BufferedFunction, NewtonKernel,
                                       compile_function, compiler, newton_root, newton_solve_function)
@@ -69,12 +69,14 @@ class _TrimSolvers:
         }
         self._functions: dict[tuple, object] = {}
         self._pending: list[BackgroundCompile] = []
-        # hydrodynamic polar per V^2 of straight flight at speed V: body force and moment incl. Munk
+        # straight flight per V^2 at speed V: drag, lift, pitch moment incl. Munk; its glide's angle
         alpha = ca.SX.sym("alpha")
         v_polar = ca.SX.sym("v_polar")
         u_sym = ca.SX.sym("u_polar", nu)
         tau, cor, _, _ = model.terms(steady_state(v_polar, alpha, 0, 0, 0, 0), u_sym, p)
-        self.polar = ca.Function("polar", [alpha, u_sym, p, v_polar], [(tau + cor) / v_polar**2])
+        drag, lift = straight_flight_drag_lift(model, v_polar, alpha, u_sym, p)
+        self.polar = ca.Function("polar", [alpha, u_sym, p, v_polar], [ca.cse(ca.vertcat(
+            drag, lift, tau[4] + cor[4]) / v_polar**2), glide_path_angle(drag, lift)])
         self.residual_raw = ca.Function("steady_residual_raw", [w, p], [model.F(x, u, p)])
         self._maps: dict[tuple[str, int], ca.Function] = {}
 
@@ -263,7 +265,7 @@ def _forward_scan_point(model: GliderModel, u: ca.SX, p: ca.SX, alpha: ca.SX) ->
     drag, lift = polar(p[model.param_index("reference_speed")])
     speed = ca.sqrt(weight / ca.sqrt(drag**2 + lift**2))
     drag, lift = polar(speed)
-    gamma = ca.atan2(-drag, ca.fabs(lift)) * ca.if_else(lift >= 0, 1, -1)
+    gamma = glide_path_angle(drag, lift)
     speed = ca.sqrt(weight / ca.sqrt(drag**2 + lift**2))
     theta = alpha + gamma
     pitch = model.F(steady_state(speed, alpha, 0, 0, theta, 0), u, p)[4]
