@@ -49,26 +49,29 @@ def glide_path_angle(drag, lift):
     return ca.atan2(-drag, ca.fabs(lift)) * ca.if_else(lift >= 0, 1, -1)
 
 
-def check_function(model: GliderModel) -> ca.Function:
+def check_function(model: GliderModel, kind: str | None = None) -> ca.Function:
     """``(w, p) -> checked``: everything the acceptance test needs at steady variables w =
     [V, alpha, beta, phi, theta, Omega, u...] under p, in the CHECK_* layout (the residual scaled
-    at w's own speed)."""
+    at w's own speed). ``kind`` "glide" leaves out the seed paper's spiral lift and mass,
+    "spiral" the glide branch test (NaN in their places): the checks of the Newton kernels."""
     w, p = ca.SX.sym("w", 6 + len(model.input_names)), ca.SX.sym("p", len(model.param_names))
     x, u, speed, alpha = steady_state(*[w[i] for i in range(6)]), w[6:], w[0], w[1]
     sink = sink_rate_of(x)
     h_speed = ca.sqrt(ca.fmax(speed**2 - sink**2, 1e-12))
-    # the seed paper's turn-radius estimate m V^2 / L (lift of tau_hyd, rigid-body mass)
-    tau = model.terms(x, u, p)[0]
-    controls = dict(zip(model.input_names, ca.vertsplit(u)))
-    props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
-                            controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
-    paper = ca.vertcat(tau[0] * ca.sin(alpha) - tau[2] * ca.cos(alpha), props.mass)
-    # the branch of a glide: d|gamma|/d(alpha) away from zero lift (times the sign of the lift) on
-    # the straight-flight polar at its speed and controls: negative on the small-alpha branch,
-    # between zero lift and the best L/D (see glide_polar)
-    drag, lift = straight_flight_drag_lift(model, speed, alpha, u, p)
-    branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(lift >= 0, 1, -1)
+    paper, branch = ca.SX.nan(2), ca.SX.nan()
+    if kind != "glide":  # the seed paper's turn-radius estimate m V^2 / L (lift of tau_hyd, rigid-body mass)
+        tau = model.terms(x, u, p)[0]
+        controls = dict(zip(model.input_names, ca.vertsplit(u)))
+        props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
+                                controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
+        paper = ca.vertcat(tau[0] * ca.sin(alpha) - tau[2] * ca.cos(alpha), props.mass)
+    if kind != "spiral":
+        # the branch of a glide: d|gamma|/d(alpha) away from zero lift (times the sign of the lift)
+        # on the straight-flight polar at its speed and controls: negative on the small-alpha
+        # branch, between zero lift and the best L/D (see glide_polar)
+        drag, lift = straight_flight_drag_lift(model, speed, alpha, u, p)
+        branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(lift >= 0, 1, -1)
     residual = model.F(x, u, p) / scale_expression(model, speed, p)
-    return ca.Function("steady_check", [w, p], [ca.cse(ca.vertcat(
+    return ca.Function(f"steady_check{'_' + kind if kind else ''}", [w, p], [ca.cse(ca.vertcat(
         residual, x, sink, h_speed, -sink / speed, paper, branch, _inside_expression(model, w, p),
         ca.norm_2(residual)))], ["w", "p"], ["checked"])

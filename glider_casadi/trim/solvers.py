@@ -50,6 +50,7 @@ class _TrimSolvers:
         h_speed = ca.sqrt(ca.fmax(speed**2 - sink**2, 1e-12))
         self.derived = ca.Function("steady_derived", [w], [sink, h_speed, -sink / speed])
         self.check = check_function(model)
+        self._kernel_checks = {kind: check_function(model, kind) for kind in ("glide", "spiral")}
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
@@ -94,8 +95,8 @@ class _TrimSolvers:
         return self._square(kind, k)[0]
 
     def _square(self, kind: str, k: int) -> tuple[ca.Function, ca.Function]:
-        """The square residual of (kind, k) and its acceptance check ``(z, fixed) -> checked``
-        (:attr:`check` at w = w_base + select_vars z)."""
+        """The square residual of (kind, k) and its acceptance check ``(z, fixed) -> checked`` (the
+        kind's :func:`check_function` at w = w_base + select_vars z)."""
         key = ("square", kind, k)
         if key not in self._functions:
             equations = self.equations[kind]
@@ -109,8 +110,8 @@ class _TrimSolvers:
             rows = select_rows @ (equations(w, p, scale_expression(self.model, v_scale, p), target) - goal)
             fixed = ca.vertcat(p, v_scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
             residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
-            check = ca.Function(f"{kind}_square_check_{k}", [z, fixed], self.check.call([w, p]), ["z", "fixed"],
-                                self.check.name_out())
+            check = ca.Function(f"{kind}_square_check_{k}", [z, fixed], self._kernel_checks[kind].call([w, p]),
+                                ["z", "fixed"], self.check.name_out())
             self._functions[key] = (residual, check)
         return self._functions[key]
 
