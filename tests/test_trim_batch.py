@@ -209,41 +209,62 @@ def test_box_flag_of_the_check_is_the_solvers_box(model_of):
 
 
 def test_native_code_is_keyed_by_the_cpu(monkeypatch):
-    """-march=native only on x86-64 Linux, with the CPU in the library hash (a cache shared by
-    several machines never loads another CPU's code); elsewhere generic -O1 code."""
+    """-march=native only on x86-64 Linux with a compiler that accepts it, with the CPU (its
+    cpuinfo model and flags, and what the compiler expands -march=native to) in the library hash,
+    so a cache shared by several machines never loads another CPU's code; elsewhere, or when the
+    compiler refuses, generic -O1 code."""
+    from types import SimpleNamespace
+
     from glider_casadi.trim import newton
 
     function = ca.Function("f", [ca.SX.sym("x")], [ca.SX.sym("x") * 0 + 1])
-    newton.compile_flags.cache_clear()
+    cpu = {"info": "model name : CPU A\nflags : fpu sse2\n", "probe": (0, 'cc1 "-march=znver3" -mavx2 -mno-sgx')}
+    monkeypatch.setattr(newton, "compiler", lambda: "/usr/bin/cc")
     monkeypatch.setattr(newton.platform, "system", lambda: "Linux")
-    monkeypatch.setattr(newton.platform, "machine", lambda: "aarch64")
-    assert newton.compile_flags() == ("-O1", "aarch64")
-    generic = newton._library_name(function)
-    newton.compile_flags.cache_clear()
-    monkeypatch.setattr(newton.platform, "machine", lambda: "x86_64")
-    monkeypatch.setattr(newton.Path, "read_text", lambda self: "model name : CPU A\nflags : fpu sse2\n")
-    assert newton.compile_flags() == ("-O2 -march=native", "model name : CPU A\nflags : fpu sse2")
-    a = newton._library_name(function)
-    newton.compile_flags.cache_clear()
-    monkeypatch.setattr(newton.Path, "read_text", lambda self: "model name : CPU B\nflags : fpu sse2 avx2\n")
-    b = newton._library_name(function)
-    assert len({generic, a, b}) == 3
-    newton.compile_flags.cache_clear()
+    monkeypatch.setattr(newton.Path, "read_text", lambda self: cpu["info"])
+    monkeypatch.setattr(newton.subprocess, "run", lambda *a, **k: SimpleNamespace(returncode=cpu["probe"][0],
+                                                                                   stderr=cpu["probe"][1]))
+
+    def flags(machine: str):
+        monkeypatch.setattr(newton.platform, "machine", lambda: machine)
+        newton.compile_flags.cache_clear()
+        return newton.compile_flags(), newton._library_name(function)
+
+    try:
+        generic, arm = flags("aarch64")
+        assert generic == ("-O1", "aarch64")
+        (native, target), a = flags("x86_64")
+        assert native == "-O2 -march=native"
+        assert "CPU A" in target and "-march=znver3 -mavx2 -mno-sgx" in target
+        cpu["info"] = "model name : CPU B\nflags : fpu sse2 avx2\n"
+        _, b = flags("x86_64")
+        cpu["probe"] = (0, 'cc1 "-march=znver4" -mavx2 -mno-sgx')
+        _, c = flags("x86_64")
+        assert len({arm, a, b, c}) == 4
+        cpu["probe"] = (1, "error: unknown -march=native")  # a compiler that refuses: generic code
+        assert flags("x86_64")[0] == ("-O1", "x86_64")
+    finally:
+        newton.compile_flags.cache_clear()
 
 
 @pytest.mark.parametrize("target", [{"turn_radius": 25.0}, {"yaw_rate": 0.008, "direction": -1}])
-def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target):
+def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target, monkeypatch):
     """The one-call inverse spiral (root and half-input step problem) gives what the two square
-    Newton solves give separately, from the same small-angle start (the reference speed,
+    Newton solves give separately from the same small-angle start (the reference speed,
     alpha = 2 deg towards the glide, theta = gamma + alpha, the held net buoyancy, the yaw rate
-    V cos(gamma) / R or the one given)."""
+    V cos(gamma) / R or the one given), and the trim is that root, from the direct path."""
+    import glider_casadi.trim.spiral as spiral_mod
     from glider_casadi.trim.check import CHECK_H_SPEED
-    from glider_casadi.trim.solvers import square_newton
+    from glider_casadi.trim.solvers import _solvers, square_newton
 
     model = model_of("slocum-like")
     net_buoyancy = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3).control("net_buoyancy")
+    accepted = []
+    real = spiral_mod._direct_inverse_spiral
+    monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral",
+                        lambda *a: accepted.append(real(*a)) or accepted[-1])
     spiral = gc.solve_steady_spiral(model, flight_path_angle=GAMMA, net_buoyancy=net_buoyancy, **target)
-    assert spiral.solver == "newton"
+    assert len(accepted) == 1 and accepted[0] is not None  # the first direct solve gave the trim
     direction = target.get("direction", 1)
     speed, alpha = model.value("reference_speed"), math.radians(2.0)
     rate = direction * target.get("yaw_rate", speed * math.cos(GAMMA) / target.get("turn_radius", 1.0))
@@ -265,3 +286,24 @@ def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target):
     step, ok, step_checked = square_newton(model, "spiral", half, step_free, list(range(7)), model.p, math.sin(GAMMA))
     assert ok and np.sign(step[5]) == direction
     assert abs(step[5]) / step_checked[CHECK_H_SPEED] < abs(w[5]) / checked[CHECK_H_SPEED]
+    inputs = spiral_mod._inverse_request(model, model.p, {"net_buoyancy": net_buoyancy}, GAMMA, radius,
+                                         target.get("yaw_rate"), None, direction).direct
+    np.testing.assert_array_equal(inputs.w0, start)
+    kernel_w, converged, (_, kernel_step, step_norm, _) = _solvers(model).inverse_spiral_kernel(
+        inputs.k, inputs.k_step).solve_one(inputs.w0, inputs.fixed, rounds=1)
+    assert converged and step_norm[0] <= 1e-12
+    # (the same roots: the iterates differ at rounding level by where each Newton run stopped)
+    np.testing.assert_allclose(kernel_w, w, rtol=1e-10, atol=1e-13)
+    np.testing.assert_allclose(kernel_step, step, rtol=1e-10, atol=1e-13)
+
+
+def test_a_nan_start_never_counts_as_converged(model_of):
+    """CasADi's norm_inf drops NaN; the kernels' 2-norm does not: a NaN start is not converged."""
+    from glider_casadi.trim.solvers import _solvers, newton_fixed
+
+    model = model_of("slocum-like")
+    spiral = gc.solve_steady_spiral(model, net_buoyancy=-0.2, roll_mass_angle=0.3)
+    w = np.concatenate([[spiral.speed, spiral.alpha, spiral.beta, spiral.phi, spiral.theta, math.nan], spiral.u])
+    w0, fixed = newton_fixed(model, "spiral", w, range(6), range(6), model.p)
+    z, converged, _ = _solvers(model).kernel("spiral", 6).solve_one(w0, fixed)
+    assert not converged and not np.isfinite(z).all()

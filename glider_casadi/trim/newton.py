@@ -1,8 +1,9 @@
 """Newton solves of square trim problems in CasADi calls of ROUND_ITER iterations, and the
 optional compiled (C) path.
 
-A Newton *kernel* is one CasADi Function ``solve(z0, fixed) -> (z, ||r(z)||_inf, extra...)`` of a
-square residual r (k equations, k unknowns): ROUND_ITER iterations of CasADi's ``fast_newton``
+A Newton *kernel* is one CasADi Function ``solve(z0, fixed) -> (z, ||r(z)||_2, extra...)`` of a
+square residual r (k equations, k unknowns): ROUND_ITER (cold-start kernels: COLD_ITER) iterations
+of CasADi's ``fast_newton``
 root-finder (exact Jacobian, code-generable) followed by any post-solve outputs (the trim
 solvers' acceptance check), built once per model and problem size (the trim solvers wrap it
 to take and return the whole steady motion w: ``solve(w0, fixed) -> (w, ...)``). A solve calls
@@ -36,7 +37,7 @@ from glider_casadi.errors import ModelError
 
 RESIDUAL_STOP = 1e-13  # ||r||_inf of the scaled equations at which Newton stops
 STEP_STOP = 1e-15  # ||step||_inf at which Newton stops
-CONVERGED = 1e-12  # ||r||_inf below which a solve counts as converged (trims are then verified)
+CONVERGED = 1e-12  # ||r||_2 below which a solve counts as converged (trims are then verified)
 ROUND_ITER = 3  # Newton iterations per kernel call: a warm start converges in one call, and no
 # Jacobian is evaluated at the root only to find it converged
 MAX_ROUNDS = 14  # kernel calls of one solve (42 iterations)
@@ -54,11 +55,12 @@ def newton_root(name: str, residual: ca.Function, max_iter: int = ROUND_ITER) ->
 def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function | None = None,
                           max_iter: int = ROUND_ITER) -> ca.Function:
     """Newton on ``residual(z, fixed) -> r`` (square) from z0, in one Function:
-    ``(z0, fixed) -> (z, ||r(z)||_inf, *extra(z, fixed))``, ``max_iter`` iterations per call."""
+    ``(z0, fixed) -> (z, ||r(z)||_2, *extra(z, fixed))``, ``max_iter`` iterations per call (the
+    2-norm, not CasADi's norm_inf, which drops NaN: a NaN iterate never counts as converged)."""
     z0 = ca.MX.sym("z0", residual.size1_in(0))
     fixed = ca.MX.sym("fixed", residual.size1_in(1))
     z = newton_root(f"{name}_root", residual, max_iter)(z0, fixed)
-    outputs = [z, ca.norm_inf(residual(z, fixed))]
+    outputs = [z, ca.norm_2(residual(z, fixed))]
     names = ["z", "newton_residual"]
     if extra is not None:
         outputs += extra.call([z, fixed])
@@ -147,7 +149,8 @@ class BufferedFunction:
 
 
 class NewtonKernel:
-    """A Newton solve Function (:func:`newton_solve_function`, interpreted or compiled): single
+    """A Newton solve Function ``(z0, fixed) -> (z, ||r||_2, extra...)`` (:func:`newton_solve_function`,
+    or the trim solvers' form of it in the whole steady motion w; interpreted or compiled): single
     columns through its evaluation buffer, batches through maps cached per batch size;
     ``compile_later``/``on_error`` as for :class:`BufferedFunction` (a batch counts its columns)."""
 
@@ -172,17 +175,17 @@ class NewtonKernel:
                 self._maps[key] = self.function.map(n)
             return self._maps[key]
 
-    def solve_one(self, z0: np.ndarray, fixed: np.ndarray) -> tuple[np.ndarray, bool, list[np.ndarray]]:
-        """Newton from one start z0 (k,) with parameters ``fixed``: (z, converged, extra outputs),
-        in rounds of ROUND_ITER iterations until converged, non-finite or MAX_ROUNDS."""
+    def solve_one(self, z0: np.ndarray, fixed: np.ndarray, rounds: int = MAX_ROUNDS
+                  ) -> tuple[np.ndarray, bool, list[np.ndarray]]:
+        """Newton from one start z0 with parameters ``fixed``: (z, converged, extra outputs), in
+        calls (rounds of the kernel's iterations) until converged, non-finite or ``rounds``."""
         z = z0
-        for _ in range(MAX_ROUNDS):
+        for _ in range(rounds):
             z, norm, *extra = self.single(z, fixed)
             norm = float(norm[0])
             if norm <= CONVERGED or not math.isfinite(norm):
                 break
-        # (converged means finite: NaN or inf in z makes the residual of a square problem NaN)
-        return z, norm <= CONVERGED, extra
+        return z, norm <= CONVERGED, extra  # (NaN or inf in z: a NaN or inf 2-norm, not converged)
 
     def solve(self, z0: np.ndarray, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         """Newton from the columns of z0 (k x N) with parameters ``fixed`` (n_f x N), each column
@@ -225,19 +228,25 @@ def cache_dir() -> Path:
 
 @functools.cache
 def compile_flags() -> tuple[str, str]:
-    """(optimisation flags, the CPU they target): ``-O2 -march=native`` on x86-64 Linux, where the
-    CPU's model and instruction-set flags (/proc/cpuinfo) go into the library hash, so a cache
-    shared by several machines never loads code built for another CPU; ``-O1`` (generic code)
-    elsewhere. Native code evaluates the utp-tapered Jacobians about 25 % faster."""
-    if platform.system() == "Linux" and platform.machine() in ("x86_64", "AMD64"):
+    """(optimisation flags, the target they build for): ``-O2 -march=native`` on x86-64 Linux when
+    the compiler accepts it, the target being the CPU's model and instruction-set flags
+    (/proc/cpuinfo) and what ``-march=native`` expands to for the compiler (its -m options), all
+    of it in the library hash, so a cache shared by several machines never loads code built for
+    another CPU; ``-O1`` (generic code) elsewhere. Native code evaluates the utp-tapered
+    Jacobians about 25 % faster."""
+    cc = compiler()
+    if cc is not None and platform.system() == "Linux" and platform.machine() in ("x86_64", "AMD64"):
         try:
             info = Path("/proc/cpuinfo").read_text()
-        except OSError:
-            info = ""
+            probe = subprocess.run([cc, "-march=native", "-###", "-x", "c", "-c", os.devnull, "-o", os.devnull],
+                                   capture_output=True, text=True, timeout=60)
+        except (OSError, subprocess.SubprocessError):
+            return "-O1", platform.machine()
         lines = [line for line in info.splitlines() if line.startswith(("model name", "flags"))]
-        if lines:
-            cpu = "\n".join(dict.fromkeys(lines))  # one line of each kind (all cores alike)
-            return "-O2 -march=native", cpu
+        expanded = sorted({token.strip('"') for token in probe.stderr.split()
+                           if token.strip('"').startswith(("-m", "+"))})  # (gcc's -m options, clang's +features)
+        if lines and probe.returncode == 0 and expanded:
+            return "-O2 -march=native", "\n".join([*dict.fromkeys(lines), " ".join(expanded)])
     return "-O1", platform.machine()
 
 

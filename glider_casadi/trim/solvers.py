@@ -118,7 +118,7 @@ class _TrimSolvers:
     def _w_form(self, name: str, k: int, residual: ca.Function, extra: ca.Function, max_iter: int) -> ca.Function:
         """The Newton solve of a square problem in k entries of w (z-form ``residual`` and
         ``extra`` of :meth:`_square`'s layout, anything after its ``fixed`` appended) as a
-        function of the whole w: ``(w0, fixed) -> (w, ||r||_inf, *extra)``, with ``fixed`` that
+        function of the whole w: ``(w0, fixed) -> (w, ||r||_2, *extra)``, with ``fixed`` that
         layout without w_base (the entries of w0 not selected are held)."""
         n_w, head = 6 + self.n_u, len(self.model.param_names) + 3
         w0, fixed = ca.MX.sym("w0", n_w), ca.MX.sym("fixed", residual.size1_in(1) - n_w)
@@ -131,7 +131,7 @@ class _TrimSolvers:
                            ["w", "newton_residual", *extra.name_out()])
 
     def kernel(self, kind: str, k: int) -> NewtonKernel:
-        """Newton kernel ``(w0, fixed) -> (w, ||r||_inf, checked)`` of :meth:`square_residual` (fixed
+        """Newton kernel ``(w0, fixed) -> (w, ||r||_2, checked)`` of :meth:`square_residual` (fixed
         without w_base: see :func:`newton_fixed`) with the acceptance check of its solution (single
         solves and batches), compiled to C as the model's ``compiled`` mode says."""
         key = ("kernel", kind, k)
@@ -149,7 +149,7 @@ class _TrimSolvers:
         is the square problem's (:func:`newton_fixed`) followed by [w_start, half_pin,
         vec(select_vars), vec(select_rows), goal] of the step problem, with half_pin the factors
         of the root's entries in its base w (0 where free, 1/2 at the turn input, 1 where held);
-        extra outputs after the check: the step problem's w, its ||r||_inf and its checked."""
+        extra outputs after the check: the step problem's w, its ||r||_2 and its checked."""
         key = ("inverse_kernel", k, k_step)
         if key not in self._functions:
             residual, check = self._square("spiral", k)
@@ -172,7 +172,7 @@ class _TrimSolvers:
                                                                                         step_fixed)
             extra = ca.Function(f"spiral_inverse_check_{k}_{k_step}", [z, fixed],
                                 check.call([z, square]) + [half_pin * w + select_vars @ z_step,
-                                                           ca.norm_inf(step_residual(z_step, step_fixed)),
+                                                           ca.norm_2(step_residual(z_step, step_fixed)),
                                                            *step_check.call([z_step, step_fixed])],
                                 ["z", "fixed"], ["checked", "step_w", "step_residual", "step_checked"])
             solve = self._w_form(f"spiral_inverse_{k}_{k_step}", k, z_residual, extra, COLD_ITER)
@@ -547,7 +547,9 @@ def _selection(kind: str, n_w: int, free: tuple[int, ...], rows: tuple[int, ...]
     select_vars[list(free), range(len(free))] = 1.0
     select_rows = np.zeros((len(rows), m))
     select_rows[range(len(rows)), list(rows)] = 1.0
-    return np.concatenate([select_vars.ravel(order="F"), select_rows.ravel(order="F")]), np.zeros(m)
+    selection, goal = np.concatenate([select_vars.ravel(order="F"), select_rows.ravel(order="F")]), np.zeros(m)
+    selection.flags.writeable = goal.flags.writeable = False  # (cached: shared by every caller)
+    return selection, goal
 
 
 GLIDE_STATE_VARS = [0, 1, 4]  # V, alpha, theta of a wings-level glide

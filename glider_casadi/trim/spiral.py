@@ -5,7 +5,9 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
@@ -153,7 +155,7 @@ def solve_steady_spiral(
     req = _inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
     held, free, turn_input, k_turn, targets = req.held, req.free, req.turn_input, req.k_turn, req.targets
     if req.direct is not None:  # the glide is only a start: first from a small-angle glide at the held controls
-        direct = _direct_inverse_spiral(model, req.direct, p)
+        direct = _direct_inverse_spiral(model, req.direct)
         if direct is not None:
             return _finish(model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets,
                            checked=direct[1])
@@ -168,7 +170,7 @@ def solve_steady_spiral(
         if name not in free:
             fixed_base[6 + i] = u_base[i]
     direct = _direct_inverse_spiral(model, _direct_inputs(model, w_start, fixed_base, k_turn, flight_path_angle,
-                                                          turn_radius, yaw_rate, direction, p), p)
+                                                          turn_radius, yaw_rate, direction, p))
     if direct is not None:
         return _finish(model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets,
                        checked=direct[1])
@@ -265,11 +267,11 @@ class _InverseRequest:
     and its index, the targets the acceptance test re-checks, and the kernel inputs of the direct
     solve from a small-angle glide at the held controls (None unless the net buoyancy is held)."""
 
-    held: dict[str, float]
+    held: Mapping[str, float]
     free: frozenset[str]
     turn_input: str
     k_turn: int
-    targets: dict[str, float]
+    targets: Mapping[str, float]
     direct: _DirectInputs | None
 
 
@@ -299,6 +301,10 @@ def _resolve_inverse_request(model: GliderModel, p: np.ndarray, given: dict[str,
     """:func:`_inverse_request` without the cache."""
     if flight_path_angle is None:
         raise TrimInfeasibleError("an inverse spiral needs flight_path_angle with turn_radius/yaw_rate")
+    if not 0 < abs(flight_path_angle) < math.radians(85):  # (also NaN)
+        raise TrimInfeasibleError(
+            f"flight-path angle must be nonzero but below 85 deg in magnitude (a buoyancy glider has no level "
+            f"steady flight), got {math.degrees(flight_path_angle):.3g} deg")
     if turn_radius is not None and not (turn_radius > 0 and math.isfinite(turn_radius)):
         raise TrimInfeasibleError(f"turn_radius must be positive and finite [m], got {turn_radius}")
     if yaw_rate is not None and not 0 < abs(yaw_rate) <= YAW_RATE_MAX:
@@ -328,7 +334,7 @@ def _resolve_inverse_request(model: GliderModel, p: np.ndarray, given: dict[str,
         direct = _direct_inputs(model, start, {6 + i: u_held[i] for i, n in enumerate(model.input_names)
                                                if n not in free}, k_turn, flight_path_angle, turn_radius, yaw_rate,
                                 direction, p)
-    return _InverseRequest(held, free, turn_input, k_turn, targets, direct)
+    return _InverseRequest(MappingProxyType(held), free, turn_input, k_turn, MappingProxyType(targets), direct)
 
 
 @dataclass(frozen=True)
@@ -359,12 +365,12 @@ def _direct_inputs(model: GliderModel, w_start: np.ndarray, fixed_base: dict[int
                               turn_radius or 0.0, float(direction))
     tail = step_tail.copy()
     tail[step_sin_gamma] = sin_gamma
-    w0.flags.writeable = False
-    return _DirectInputs(w0, np.concatenate([square, w_start, tail]), len(free), k_step, k_turn, direction)
+    fixed_vector = np.concatenate([square, w_start, tail])
+    w0.flags.writeable = fixed_vector.flags.writeable = False  # (shared by the cached request)
+    return _DirectInputs(w0, fixed_vector, len(free), k_step, k_turn, direction)
 
 
-def _direct_inverse_spiral(model: GliderModel, inputs: _DirectInputs, p: np.ndarray
-                           ) -> tuple[np.ndarray, np.ndarray] | None:
+def _direct_inverse_spiral(model: GliderModel, inputs: _DirectInputs) -> tuple[np.ndarray, np.ndarray] | None:
     """The inverse spiral by one Newton solve from the start of ``inputs`` with the requested turn
     rate, or None.
 
@@ -376,7 +382,7 @@ def _direct_inverse_spiral(model: GliderModel, inputs: _DirectInputs, p: np.ndar
     other. (w, checked) when accepted."""
     direction = inputs.direction
     w, converged, (checked, step_w, step_residual, step_checked) = _solvers(model).inverse_spiral_kernel(
-        inputs.k, inputs.k_step).solve_one(inputs.w0, inputs.fixed)
+        inputs.k, inputs.k_step).solve_one(inputs.w0, inputs.fixed, rounds=1)  # (COLD_ITER iterations)
     if not (converged and checked[CHECK_INSIDE] == 1.0) or np.sign(w[5]) != direction or w[6 + inputs.k_turn] == 0:
         return None
     if not (step_residual[0] <= CONVERGED and step_checked[CHECK_INSIDE] == 1.0) or np.sign(step_w[5]) != direction:
@@ -400,7 +406,7 @@ def _inverse_plan(n_w: int, fixed: tuple[int, ...], k_turn: int, radius: bool):
     half_pin[6 + k_turn] = 0.5
     tail = np.concatenate([half_pin, step_select, step_goal])
     tail.flags.writeable = False
-    return free, list(range(7)) + ([7] if radius else []), len(step_free), tail, tail.size - step_goal.size + 6
+    return tuple(free), tuple(range(7)) + ((7,) if radius else ()), len(step_free), tail, tail.size - step_goal.size + 6
 
 
 SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "rudder", "elevator")
