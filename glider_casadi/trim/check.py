@@ -10,7 +10,7 @@ import casadi as ca
 from glider_casadi.dynamics import GliderModel, mass_properties
 from glider_casadi.parameters import with_parameters
 from glider_casadi.trim.context import scale_expression
-from glider_casadi.trim.point import ANGLE_MAX, BETA_MAX, SPEED_BOUNDS, sink_rate_of, steady_state
+from glider_casadi.trim.point import ANGLE_MAX, BETA_MAX, SPEED_BOUNDS, horizontal_speed_of, sink_rate_of, steady_state
 
 # layout of the check vector ``checked`` (the output of :func:`check_function`): the scaled
 # residual F at the trim's own speed, the 12-state x, sink rate [m/s], horizontal speed [m/s],
@@ -57,7 +57,7 @@ def check_function(model: GliderModel, kind: str | None = None) -> ca.Function:
     w, p = ca.SX.sym("w", 6 + len(model.input_names)), ca.SX.sym("p", len(model.param_names))
     x, u, speed, alpha = steady_state(*[w[i] for i in range(6)]), w[6:], w[0], w[1]
     sink = sink_rate_of(x)
-    h_speed = ca.sqrt(ca.fmax(speed**2 - sink**2, 1e-12))
+    h_speed = horizontal_speed_of(speed, sink)
     paper, branch = ca.SX.nan(2), ca.SX.nan()
     if kind != "glide":  # the seed paper's turn-radius estimate m V^2 / L (lift of tau_hyd, rigid-body mass)
         tau = model.terms(x, u, p)[0]

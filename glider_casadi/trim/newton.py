@@ -2,13 +2,13 @@
 optional compiled (C) path.
 
 A Newton *kernel* is one CasADi Function ``solve(z0, fixed) -> (z, ||r(z)||_2, extra...)`` of a
-square residual r (k equations, k unknowns): ROUND_ITER (cold-start kernels: COLD_ITER) iterations
-of CasADi's ``fast_newton``
-root-finder (exact Jacobian, code-generable) followed by any post-solve outputs (the trim
-solvers' acceptance check), built once per model and problem size (the trim solvers wrap it
-to take and return the whole steady motion w: ``solve(w0, fixed) -> (w, ...)``). A solve calls
-it until converged (a warm start: once). Many trims are solved together by mapping it over
-columns; each round re-runs only the columns still going.
+square residual r (k equations, k unknowns): ROUND_ITER (cold-start kernels: COLD_ITER)
+iterations of CasADi's ``fast_newton`` root-finder (exact Jacobian, code-generable) followed by
+any post-solve outputs (the trim solvers' acceptance check), built once per model and problem
+size (the trim solvers wrap it to take and return the whole steady motion w:
+``solve(w0, fixed) -> (w, ...)``). A solve calls it until converged (a warm start: once). Many
+trims are solved together by mapping it over columns; each round re-runs only the columns still
+going.
 
 With a C compiler present, :func:`compile_function` generates C for a kernel, compiles it once
 and caches the shared library on disk by a hash of the function, CasADi, the architecture (and

@@ -125,3 +125,9 @@ def sink_rate_of(x) -> Any:
     """Depth rate D_dot = -u s(theta) + v c(theta) s(phi) + w c(theta) c(phi) [m/s], positive down."""
     phi, theta, u, v, w = x[3], x[4], x[6], x[7], x[8]
     return -u * ca.sin(theta) + v * ca.cos(theta) * ca.sin(phi) + w * ca.cos(theta) * ca.cos(phi)
+
+
+def horizontal_speed_of(speed, sink) -> Any:
+    """Horizontal speed sqrt(V^2 - D_dot^2) [m/s] of a steady motion at speed V and sink rate
+    D_dot [m/s] (floored at 1e-6 m/s, so it stays differentiable in a vertical dive)."""
+    return ca.sqrt(ca.fmax(speed**2 - sink**2, 1e-12))

@@ -24,11 +24,12 @@ from glider_casadi.trim.context import parameter_context, residual_scales, scale
 from glider_casadi.trim.newton import (COLD_ITER, ROUND_ITER, BackgroundCompile, BufferedFunction, NewtonKernel,
                                       compile_function, compiler, newton_root, newton_solve_function)
 from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
-                                      SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, sink_rate_of,
-                                      steady_state)
+                                      SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, horizontal_speed_of,
+                                      sink_rate_of, steady_state)
 
 
 # ----------------------------------------------------------------------------- solvers (built once)
+FIXED_HEAD = 3  # entries after p in a square problem's ``fixed``: v_scale [m/s], turn radius [m], direction
 class _TrimSolvers:
     """CasADi functions and solvers of one model, built on first use."""
 
@@ -47,10 +48,8 @@ class _TrimSolvers:
         residual = model.F(x, u, p) / scale
         sink = sink_rate_of(x)
         speed = w[0]
-        h_speed = ca.sqrt(ca.fmax(speed**2 - sink**2, 1e-12))
-        self.derived = ca.Function("steady_derived", [w], [sink, h_speed, -sink / speed])
+        h_speed = horizontal_speed_of(speed, sink)
         self.check = check_function(model)
-        self._kernel_checks = {kind: check_function(model, kind) for kind in ("glide", "spiral")}
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
@@ -110,7 +109,9 @@ class _TrimSolvers:
             rows = select_rows @ (equations(w, p, scale_expression(self.model, v_scale, p), target) - goal)
             fixed = ca.vertcat(p, v_scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
             residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
-            check = ca.Function(f"{kind}_square_check_{k}", [z, fixed], self._kernel_checks[kind].call([w, p]),
+            if ("check", kind) not in self._functions:  # (the kind's check, built on first use)
+                self._functions[("check", kind)] = check_function(self.model, kind)
+            check = ca.Function(f"{kind}_square_check_{k}", [z, fixed], self._functions[("check", kind)].call([w, p]),
                                 ["z", "fixed"], self.check.name_out())
             self._functions[key] = (residual, check)
         return self._functions[key]
@@ -120,7 +121,7 @@ class _TrimSolvers:
         ``extra`` of :meth:`_square`'s layout, anything after its ``fixed`` appended) as a
         function of the whole w: ``(w0, fixed) -> (w, ||r||_2, *extra)``, with ``fixed`` that
         layout without w_base (the entries of w0 not selected are held)."""
-        n_w, head = 6 + self.n_u, len(self.model.param_names) + 3
+        n_w, head = 6 + self.n_u, len(self.model.param_names) + FIXED_HEAD
         w0, fixed = ca.MX.sym("w0", n_w), ca.MX.sym("fixed", residual.size1_in(1) - n_w)
         select_vars = ca.reshape(fixed[head:head + n_w * k], n_w, k)
         z0 = select_vars.T @ w0
@@ -145,11 +146,11 @@ class _TrimSolvers:
         """The inverse spiral with its branch test in one call: the ``("spiral", k)`` kernel (COLD_ITER
         iterations per call) whose outputs after the check come from the half-input test's step
         problem solved at once: Newton on ``("spiral", k_step)`` (flight-path angle held, the turn
-        input pinned at half the root's, the yaw rate free) from half-way between a start and the root. ``fixed``
-        is the square problem's (:func:`newton_fixed`) followed by [w_start, half_pin,
-        vec(select_vars), vec(select_rows), goal] of the step problem, with half_pin the factors
-        of the root's entries in its base w (0 where free, 1/2 at the turn input, 1 where held);
-        extra outputs after the check: the step problem's w, its ||r||_2 and its checked."""
+        input pinned at half the root's, the yaw rate free) from half-way between a start and the
+        root. ``fixed`` is the square problem's (:func:`newton_fixed`) followed by [w_start,
+        half_pin, vec(select_vars), vec(select_rows), goal] of the step problem, with half_pin the
+        factors of the root's entries in its base w (0 where free, 1/2 at the turn input, 1 where
+        held); extra outputs after the check: the step problem's w, its ||r||_2 and its checked."""
         key = ("inverse_kernel", k, k_step)
         if key not in self._functions:
             residual, check = self._square("spiral", k)
@@ -163,8 +164,9 @@ class _TrimSolvers:
             z, fixed = ca.MX.sym("z", k), ca.MX.sym("fixed", fixed.numel())
             square, w_start, half_pin, select, goal = ca.vertsplit(
                 fixed, np.cumsum([0, n_square, n_w, n_w, n_select, m]).tolist())
-            p, base = square[:n_p], square[n_p + 3:n_p + 3 + n_w]
-            w = base + ca.reshape(square[n_p + 3 + n_w:n_p + 3 + n_w + n_w * k], n_w, k) @ z
+            head = n_p + FIXED_HEAD
+            p, base = square[:n_p], square[head:head + n_w]
+            w = base + ca.reshape(square[head + n_w:head + n_w + n_w * k], n_w, k) @ z
             select_vars = ca.reshape(select[:n_w * k_step], n_w, k_step)
             w_mid = 0.5 * (w_start + w)
             step_fixed = ca.vertcat(p, w_mid[0], 0, 1, half_pin * w, select, goal)

@@ -222,8 +222,8 @@ def solve_steady_spiral(
             if np.sign(w_prev[5]) != direction:
                 path.append((frac, w_prev, 0.0))
                 continue  # turning the other way at this input
-            h_speed = (step_checked[CHECK_H_SPEED] if step_checked is not None
-                       else float(_solvers(model).derived(w_prev)[1]))
+            h_speed = (step_checked if step_checked is not None
+                       else _solvers(model).fast_check(w_prev, p)[0])[CHECK_H_SPEED]
             radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
             path.append((frac, w_prev, 1.0 / radius_now))
             if radius_now < best_radius:
