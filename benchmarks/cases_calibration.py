@@ -7,7 +7,6 @@ gliderflight (``benchmark`` extra) or the record (../shared/data) is absent.
 
 from __future__ import annotations
 
-
 import glider_casadi as gc
 from benchmarks.harness import Accuracy, Candidate, Settings, case, compare
 
@@ -31,8 +30,8 @@ def calibration(settings: Settings) -> list[dict]:
     model = gc.build_model(gc.load_vehicle(VEHICLE))
     dbar = data["pressure"].values / 1e4
     mask = (dbar >= 10.0) & (dbar <= 35.0)
-    project = Candidate("project", lambda: gc.calibrate(model, data, fit=FIT, mask=mask),
-                        lambda fit, _: fit.rms["vertical_speed"])
+    project = Candidate(
+        "project", lambda: gc.calibrate(model, data, fit=FIT, mask=mask), lambda fit, _: fit.rms["vertical_speed"]
+    )
     baseline = Candidate("gliderflight", lambda: run_gliderflight(data, mask), lambda result, _: result["rms_m_s"])
-    return compare("calibrate C_D0 and mass [slocum record, 6280 samples]", settings, project, [baseline],
-                   RMS_ACCURACY)
+    return compare("calibrate C_D0 and mass [slocum record, 6280 samples]", settings, project, [baseline], RMS_ACCURACY)

@@ -20,5 +20,12 @@ def _python(code: str) -> Candidate:
 def import_time(settings: Settings) -> list[dict]:
     """Import time of glider_casadi [s, wall]."""
     package, bare = measure(settings, [_python("import glider_casadi"), _python("pass")], clock=time.perf_counter)
-    return [project_only("import glider_casadi", settings, package.median - bare.median, "wall",
-                         "wall time of a fresh `import glider_casadi` minus a bare interpreter start")]
+    return [
+        project_only(
+            "import glider_casadi",
+            settings,
+            package.median - bare.median,
+            "wall",
+            "wall time of a fresh `import glider_casadi` minus a bare interpreter start",
+        )
+    ]

@@ -52,14 +52,18 @@ def linearize(settings: Settings) -> list[dict]:
     for name in PRESETS:
         p = preset(name)
         glide = p.glide
-        project = Candidate("project", lambda: gc.linearize(p.model, glide),
-                            lambda lin, exact: _jacobian_error((lin.A, lin.B), exact))
-        differences = Candidate("finite-differences", lambda: central_differences(p.model, glide.x, glide.u),
-                                _jacobian_error)
-        python_control = Candidate("python-control-linearize", lambda: control_linearize(p.iosys, glide.x, glide.u),
-                                   lambda ss, exact: _jacobian_error((ss.A, ss.B), exact))
-        rows += compare(f"linearize-full [{name}]", settings, project, [differences, python_control],
-                        JACOBIAN_ACCURACY)
+        project = Candidate(
+            "project", lambda: gc.linearize(p.model, glide), lambda lin, exact: _jacobian_error((lin.A, lin.B), exact)
+        )
+        differences = Candidate(
+            "finite-differences", lambda: central_differences(p.model, glide.x, glide.u), _jacobian_error
+        )
+        python_control = Candidate(
+            "python-control-linearize",
+            lambda: control_linearize(p.iosys, glide.x, glide.u),
+            lambda ss, exact: _jacobian_error((ss.A, ss.B), exact),
+        )
+        rows += compare(f"linearize-full [{name}]", settings, project, [differences, python_control], JACOBIAN_ACCURACY)
     return rows
 
 
@@ -83,9 +87,13 @@ def lqr(settings: Settings) -> list[dict]:
         p = preset(name)
         lin = gc.linearize(p.model, p.glide, "longitudinal")
         q, r = gc.bryson_weights(lin)
-        project = Candidate("project", lambda: gc.design_lqr(lin, q, r),
-                            lambda d, _: riccati_residual(lin.A, lin.B, q, r, d.P))
-        baseline = Candidate("scipy-care", lambda: care_gain(lin.A, lin.B, q, r),
-                             lambda kp, _: riccati_residual(lin.A, lin.B, q, r, kp[1]))
+        project = Candidate(
+            "project", lambda: gc.design_lqr(lin, q, r), lambda d, _: riccati_residual(lin.A, lin.B, q, r, d.P)
+        )
+        baseline = Candidate(
+            "scipy-care",
+            lambda: care_gain(lin.A, lin.B, q, r),
+            lambda kp, _: riccati_residual(lin.A, lin.B, q, r, kp[1]),
+        )
         rows += compare(f"lqr-longitudinal [{name}]", settings, project, [baseline], RICCATI_ACCURACY)
     return rows

@@ -28,19 +28,26 @@ def simulate(settings: Settings) -> list[dict]:
     for name in PRESETS:
         p = preset(name)
         x0, u = perturbed(p.model, p.glide), p.glide.u
-        nu_ref = solve_ivp_model(p.model, x0, u, SIM_TIME, "DOP853", REFERENCE_RTOL, REFERENCE_ATOL,
-                                 t_eval=GRID).y.T[:, 6:]
+        nu_ref = solve_ivp_model(p.model, x0, u, SIM_TIME, "DOP853", REFERENCE_RTOL, REFERENCE_ATOL, t_eval=GRID).y.T[
+            :, 6:
+        ]
 
         def deviation(states: np.ndarray) -> float:
             """Largest deviation of the body velocities (rows: output times, columns: 12 states)."""
             return float(np.abs(states[:, 6:] - nu_ref).max())
 
-        project = Candidate("project", lambda: gc.simulate(p.model, x0, SIM_TIME, u=u, dt=SIM_DT, rtol=SIM_RTOL,
-                                                           atol=SIM_ATOL),
-                            lambda run, _: deviation(run.x))
-        baselines = [Candidate(f"solve_ivp-{method}",
-                               lambda method=method: solve_ivp_model(p.model, x0, u, SIM_TIME, method, t_eval=GRID),
-                               lambda sol, _: deviation(sol.y.T))
-                     for method in ("LSODA", "RK45")]
+        project = Candidate(
+            "project",
+            lambda: gc.simulate(p.model, x0, SIM_TIME, u=u, dt=SIM_DT, rtol=SIM_RTOL, atol=SIM_ATOL),
+            lambda run, _: deviation(run.x),
+        )
+        baselines = [
+            Candidate(
+                f"solve_ivp-{method}",
+                lambda method=method: solve_ivp_model(p.model, x0, u, SIM_TIME, method, t_eval=GRID),
+                lambda sol, _: deviation(sol.y.T),
+            )
+            for method in ("LSODA", "RK45")
+        ]
         rows += compare(f"simulate-{SIM_TIME:g}s [{name}]", settings, project, baselines, DEVIATION)
     return rows

@@ -67,8 +67,11 @@ def _loop_accuracy(model: gc.GliderModel, solutions: np.ndarray) -> float:
         p[model.param_index("wing.root_chord")], p[model.param_index("wing.taper")] = chord, taper
         u = model.input_vector(net_buoyancy=m0, movable_mass_x=xm)
         x = np.array(steady_state(SPEED, alpha, 0, 0, theta, 0)).ravel()
-        worst = max(worst, float(np.linalg.norm(model.residual(x, u, p) / residual_scales(model, SPEED, p))),
-                    abs(math.sin(theta - alpha) - math.sin(GAMMA)))
+        worst = max(
+            worst,
+            float(np.linalg.norm(model.residual(x, u, p) / residual_scales(model, SPEED, p))),
+            abs(math.sin(theta - alpha) - math.sin(GAMMA)),
+        )
     return worst
 
 
@@ -87,35 +90,75 @@ def sweep_grid(settings: Settings) -> list[dict]:
     grid = _grid(n)
     metrics = (*METRICS, "residual_norm")
     first = gc.solve_steady_glide(interpreted, flight_path_angle=GAMMA, speed=SPEED)
-    baseline = Candidate("scipy-fsolve-warm", lambda: _fsolve_loop(interpreted, grid, first),
-                         lambda sol, _: _loop_accuracy(interpreted, sol))
+    baseline = Candidate(
+        "scipy-fsolve-warm",
+        lambda: _fsolve_loop(interpreted, grid, first),
+        lambda sol, _: _loop_accuracy(interpreted, sol),
+    )
     rows = []
     for variant, model in (("", compiled), ("interpreted, ", interpreted)):
-        project = Candidate("project", lambda: gc.sweep(model, grid, operating_point=OPERATING_POINT,
-                                                        metrics=metrics, progress=False),
-                            lambda ds, _: _sweep_accuracy(ds))
+        project = Candidate(
+            "project",
+            lambda: gc.sweep(model, grid, operating_point=OPERATING_POINT, metrics=metrics, progress=False),
+            lambda ds, _: _sweep_accuracy(ds),
+        )
         rows += compare(f"sweep-{n * n}-glides [{variant}utp-tapered]", settings, project, [baseline], TRIM_ACCURACY)
-        rows[-1]["note"] = (f"{n * n / rows[-1]['project']:.0f} points/s on one core (batched"
-                            f"{', interpreted kernels' if variant else ', compiled kernels'}), per sweep CPU time")
+        rows[-1]["note"] = (
+            f"{n * n / rows[-1]['project']:.0f} points/s on one core (batched"
+            f"{', interpreted kernels' if variant else ', compiled kernels'}), per sweep CPU time"
+        )
     m = 8 if settings.repeats < 10 else 40
     big = _grid(m)
+
     def same_as_serial(ds, serial_ds) -> float:  # every point verified, and the serial sweep's numbers
         return _sweep_accuracy(ds) if ds.identical(serial_ds) else math.inf
 
-    serial, forked = measure(settings, [
-        Candidate("serial", lambda: gc.sweep(compiled, big, operating_point=OPERATING_POINT, metrics=metrics,
-                                             progress=False, chunk_size=max(1, m * m // 8)), same_as_serial),
-        Candidate("workers=2", lambda: gc.sweep(compiled, big, operating_point=OPERATING_POINT, metrics=metrics,
-                                                progress=False, chunk_size=max(1, m * m // 8), workers=2),
-                  same_as_serial)],
-        clock=time.perf_counter)
+    serial, forked = measure(
+        settings,
+        [
+            Candidate(
+                "serial",
+                lambda: gc.sweep(
+                    compiled,
+                    big,
+                    operating_point=OPERATING_POINT,
+                    metrics=metrics,
+                    progress=False,
+                    chunk_size=max(1, m * m // 8),
+                ),
+                same_as_serial,
+            ),
+            Candidate(
+                "workers=2",
+                lambda: gc.sweep(
+                    compiled,
+                    big,
+                    operating_point=OPERATING_POINT,
+                    metrics=metrics,
+                    progress=False,
+                    chunk_size=max(1, m * m // 8),
+                    workers=2,
+                ),
+                same_as_serial,
+            ),
+        ],
+        clock=time.perf_counter,
+    )
     for timing in (serial, forked):
         if not timing.worst_accuracy <= TRIM_ACCURACY.target:
-            raise RuntimeError(f"the {timing.label} sweep missed the accuracy bound or differs from the serial one: "
-                               f"{timing.worst_accuracy}")
-    rows.append(project_only(f"sweep-{m * m}-glides workers=2 [utp-tapered]", settings, forked.median, "wall",
-                             f"wall time; {serial.median / forked.median:.2f}x the serial sweep's "
-                             f"{serial.median:.3g} s (8 chunks)"))
+            raise RuntimeError(
+                f"the {timing.label} sweep missed the accuracy bound or differs from the serial one: "
+                f"{timing.worst_accuracy}"
+            )
+    rows.append(
+        project_only(
+            f"sweep-{m * m}-glides workers=2 [utp-tapered]",
+            settings,
+            forked.median,
+            "wall",
+            f"wall time; {serial.median / forked.median:.2f}x the serial sweep's {serial.median:.3g} s (8 chunks)",
+        )
+    )
     return rows
 
 
@@ -136,10 +179,20 @@ def sweep_memory(settings: Settings) -> list[dict]:
     """Peak resident memory of a 10,000-point (quick: 1,024) sweep in a fresh process [MB]."""
     n = 32 if settings.repeats < 10 else 100
     t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", MEMORY_SCRIPT.format(n=n, metrics=repr(METRICS))], cwd=REPO_ROOT,
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", MEMORY_SCRIPT.format(n=n, metrics=repr(METRICS))],
+        cwd=REPO_ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     result = json.loads(out.stdout.strip().splitlines()[-1])
-    row = project_only(f"sweep-{n * n}-glides peak memory [utp-tapered]", settings, time.perf_counter() - t0, "wall",
-                       f"peak RSS {result['peak_mb']:.0f} MB of the whole process, {result['failed']} failed points")
+    row = project_only(
+        f"sweep-{n * n}-glides peak memory [utp-tapered]",
+        settings,
+        time.perf_counter() - t0,
+        "wall",
+        f"peak RSS {result['peak_mb']:.0f} MB of the whole process, {result['failed']} failed points",
+    )
     row["peak_memory_mb"] = result["peak_mb"]
     return [row]

@@ -17,8 +17,19 @@ from control import find_operating_point
 
 import glider_casadi as gc
 from benchmarks.harness import Candidate, Settings, case, compare
-from benchmarks.problems import (FLIGHT_PATH_ANGLE, PRESETS, ROOT_XTOL, TRIM_ACCURACY, Preset, SteadyProblem,
-                                 perturbed, preset, solve_ivp_model, w_of, x_of)
+from benchmarks.problems import (
+    FLIGHT_PATH_ANGLE,
+    PRESETS,
+    ROOT_XTOL,
+    TRIM_ACCURACY,
+    Preset,
+    SteadyProblem,
+    perturbed,
+    preset,
+    solve_ivp_model,
+    w_of,
+    x_of,
+)
 from glider_casadi.trim import RESIDUAL_TOL
 
 GLIDE_ROWS = (0, 2, 4)  # surge, heave, pitch rows of F
@@ -48,16 +59,32 @@ def glide_inverse(settings: Settings) -> list[dict]:
     for name in PRESETS:
         p = preset(name)
         # unknowns alpha, theta and the pitch controls; speed held at the reference speed
-        problem = SteadyProblem(p, p.naive_w(FLIGHT_PATH_ANGLE), p.indices(("alpha", "theta", *p.pitch_controls)),
-                                GLIDE_ROWS, flight_path_angle=FLIGHT_PATH_ANGLE)
-        for label, warm, baseline, w0 in (("cold", None, "scipy-fsolve", problem.held),
-                                          ("warm", p.neighbour_glide, "scipy-fsolve-warm", w_of(p.neighbour_glide))):
+        problem = SteadyProblem(
+            p,
+            p.naive_w(FLIGHT_PATH_ANGLE),
+            p.indices(("alpha", "theta", *p.pitch_controls)),
+            GLIDE_ROWS,
+            flight_path_angle=FLIGHT_PATH_ANGLE,
+        )
+        for label, warm, baseline, w0 in (
+            ("cold", None, "scipy-fsolve", problem.held),
+            ("warm", p.neighbour_glide, "scipy-fsolve-warm", w_of(p.neighbour_glide)),
+        ):
             for variant, model in p.variants():
-                project = Candidate("project", lambda: gc.solve_steady_glide(
-                    model, flight_path_angle=FLIGHT_PATH_ANGLE, speed=p.speed, warm_start=warm),
-                    lambda t, _: p.trim_accuracy(t, FLIGHT_PATH_ANGLE))
-                rows += compare(f"glide-inverse-{label} [{variant}{name}]", settings, project,
-                                [_fsolve_candidate(baseline, problem, w0)], TRIM_ACCURACY)
+                project = Candidate(
+                    "project",
+                    lambda: gc.solve_steady_glide(
+                        model, flight_path_angle=FLIGHT_PATH_ANGLE, speed=p.speed, warm_start=warm
+                    ),
+                    lambda t, _: p.trim_accuracy(t, FLIGHT_PATH_ANGLE),
+                )
+                rows += compare(
+                    f"glide-inverse-{label} [{variant}{name}]",
+                    settings,
+                    project,
+                    [_fsolve_candidate(baseline, problem, w0)],
+                    TRIM_ACCURACY,
+                )
     return rows
 
 
@@ -69,19 +96,27 @@ def glide_forward_warm(settings: Settings) -> list[dict]:
     for name in PRESETS:
         p = preset(name)
         u = p.model.input_vector(**p.pitch_controls)
-        problem = SteadyProblem(p, np.concatenate([np.zeros(6), u]), p.indices(("speed", "alpha", "theta")),
-                                GLIDE_ROWS)
+        problem = SteadyProblem(p, np.concatenate([np.zeros(6), u]), p.indices(("speed", "alpha", "theta")), GLIDE_ROWS)
         for variant, model in p.variants():
-            project = Candidate("project", lambda: gc.solve_steady_glide(
-                model, **p.pitch_controls, warm_start=p.neighbour_glide), lambda t, _: p.trim_accuracy(t))
-            rows += compare(f"glide-forward-warm [{variant}{name}]", settings, project,
-                            [_fsolve_candidate("scipy-fsolve-warm", problem, w_of(p.neighbour_glide))], TRIM_ACCURACY)
+            project = Candidate(
+                "project",
+                lambda: gc.solve_steady_glide(model, **p.pitch_controls, warm_start=p.neighbour_glide),
+                lambda t, _: p.trim_accuracy(t),
+            )
+            rows += compare(
+                f"glide-forward-warm [{variant}{name}]",
+                settings,
+                project,
+                [_fsolve_candidate("scipy-fsolve-warm", problem, w_of(p.neighbour_glide))],
+                TRIM_ACCURACY,
+            )
     return rows
 
 
 def _settle(p: Preset, x0: np.ndarray, u: np.ndarray) -> np.ndarray:
     """State reached by LSODA from x0 at inputs u when the scaled residual first falls below
     SETTLE_FRACTION * RESIDUAL_TOL, or at SETTLE_T_MAX [s]."""
+
     def event(t, x):
         return p.accuracy(x, u) - SETTLE_FRACTION * RESIDUAL_TOL
 
@@ -105,17 +140,31 @@ def glide_forward_cold(settings: Settings) -> list[dict]:
         inputs = list(range(len(u)))
         operating_point = Candidate(
             "python-control-find_operating_point",
-            lambda: find_operating_point(p.iosys, x_naive, u, ix=held, iu=inputs, idx=free,
-                                         root_kwargs={"tol": ROOT_XTOL}, return_result=True).states,
-            lambda x, _: p.accuracy(x, u))
+            lambda: (
+                find_operating_point(
+                    p.iosys,
+                    x_naive,
+                    u,
+                    ix=held,
+                    iu=inputs,
+                    idx=free,
+                    root_kwargs={"tol": ROOT_XTOL},
+                    return_result=True,
+                ).states
+            ),
+            lambda x, _: p.accuracy(x, u),
+        )
         x_perturbed = perturbed(p.model, p.glide)
-        settle = Candidate("solve_ivp-LSODA-steady-state", lambda: _settle(p, x_perturbed, u),
-                           lambda x, _: p.accuracy(x, u))
+        settle = Candidate(
+            "solve_ivp-LSODA-steady-state", lambda: _settle(p, x_perturbed, u), lambda x, _: p.accuracy(x, u)
+        )
         for variant, model in p.variants():
-            project = Candidate("project", lambda: gc.solve_steady_glide(model, **p.pitch_controls),
-                                lambda t, _: p.trim_accuracy(t))
-            rows += compare(f"glide-forward-cold [{variant}{name}]", settings, project, [operating_point, settle],
-                            TRIM_ACCURACY)
+            project = Candidate(
+                "project", lambda: gc.solve_steady_glide(model, **p.pitch_controls), lambda t, _: p.trim_accuracy(t)
+            )
+            rows += compare(
+                f"glide-forward-cold [{variant}{name}]", settings, project, [operating_point, settle], TRIM_ACCURACY
+            )
     return rows
 
 
@@ -128,13 +177,22 @@ def spiral_forward_warm(settings: Settings) -> list[dict]:
         p = preset(name)
         controls = {**p.pitch_controls, "roll_mass_angle": ROLL_MASS_ANGLE}
         neighbour = gc.solve_steady_spiral(p.model, **p.pitch_controls, roll_mass_angle=NEIGHBOUR_ROLL_MASS_ANGLE)
-        problem = SteadyProblem(p, np.concatenate([np.zeros(6), p.model.input_vector(**controls)]),
-                                tuple(range(6)), ALL_ROWS)
+        problem = SteadyProblem(
+            p, np.concatenate([np.zeros(6), p.model.input_vector(**controls)]), tuple(range(6)), ALL_ROWS
+        )
         for variant, model in p.variants():
-            project = Candidate("project", lambda: gc.solve_steady_spiral(model, **controls, warm_start=neighbour),
-                                lambda t, _: p.trim_accuracy(t))
-            rows += compare(f"spiral-forward-warm [{variant}{name}]", settings, project,
-                            [_fsolve_candidate("scipy-fsolve-warm", problem, w_of(neighbour))], TRIM_ACCURACY)
+            project = Candidate(
+                "project",
+                lambda: gc.solve_steady_spiral(model, **controls, warm_start=neighbour),
+                lambda t, _: p.trim_accuracy(t),
+            )
+            rows += compare(
+                f"spiral-forward-warm [{variant}{name}]",
+                settings,
+                project,
+                [_fsolve_candidate("scipy-fsolve-warm", problem, w_of(neighbour))],
+                TRIM_ACCURACY,
+            )
     return rows
 
 
@@ -147,13 +205,27 @@ def spiral_inverse(settings: Settings) -> list[dict]:
     for name in PRESETS:
         p = preset(name)
         held = {"net_buoyancy": p.pitch_controls["net_buoyancy"]}
-        problem = SteadyProblem(p, p.naive_w(FLIGHT_PATH_ANGLE, TURN_RADIUS, held),
-                                tuple(range(6)) + p.indices(("movable_mass_x", "roll_mass_angle")), ALL_ROWS,
-                                flight_path_angle=FLIGHT_PATH_ANGLE, turn_radius=TURN_RADIUS)
+        problem = SteadyProblem(
+            p,
+            p.naive_w(FLIGHT_PATH_ANGLE, TURN_RADIUS, held),
+            tuple(range(6)) + p.indices(("movable_mass_x", "roll_mass_angle")),
+            ALL_ROWS,
+            flight_path_angle=FLIGHT_PATH_ANGLE,
+            turn_radius=TURN_RADIUS,
+        )
         for variant, model in p.variants():
-            project = Candidate("project", lambda: gc.solve_steady_spiral(
-                model, turn_radius=TURN_RADIUS, flight_path_angle=FLIGHT_PATH_ANGLE, **held),
-                lambda t, _: p.trim_accuracy(t, FLIGHT_PATH_ANGLE, TURN_RADIUS))
-            rows += compare(f"spiral-inverse [{variant}{name}]", settings, project,
-                            [_fsolve_candidate("scipy-fsolve", problem, problem.held)], TRIM_ACCURACY)
+            project = Candidate(
+                "project",
+                lambda: gc.solve_steady_spiral(
+                    model, turn_radius=TURN_RADIUS, flight_path_angle=FLIGHT_PATH_ANGLE, **held
+                ),
+                lambda t, _: p.trim_accuracy(t, FLIGHT_PATH_ANGLE, TURN_RADIUS),
+            )
+            rows += compare(
+                f"spiral-inverse [{variant}{name}]",
+                settings,
+                project,
+                [_fsolve_candidate("scipy-fsolve", problem, problem.held)],
+                TRIM_ACCURACY,
+            )
     return rows

@@ -32,11 +32,20 @@ import glider_casadi
 from benchmarks import THREAD_VARIABLES
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-BASELINE_NAMES = frozenset({
-    "scipy-fsolve", "scipy-fsolve-warm", "python-control-find_operating_point", "python-control-linearize",
-    "solve_ivp-LSODA-steady-state", "solve_ivp-LSODA", "solve_ivp-RK45", "finite-differences", "scipy-care",
-    "gliderflight",
-})
+BASELINE_NAMES = frozenset(
+    {
+        "scipy-fsolve",
+        "scipy-fsolve-warm",
+        "python-control-find_operating_point",
+        "python-control-linearize",
+        "solve_ivp-LSODA-steady-state",
+        "solve_ivp-LSODA",
+        "solve_ivp-RK45",
+        "finite-differences",
+        "scipy-care",
+        "gliderflight",
+    }
+)
 # a first call longer than this [s] is timed one call per sample without a calibration call
 CALIBRATION_LIMIT = 0.5
 
@@ -106,8 +115,9 @@ def _timed(run: Callable[[], Any], calls: int, clock: Callable[[], float]) -> tu
     return results, elapsed
 
 
-def measure(settings: Settings, candidates: list[Candidate],
-            clock: Callable[[], float] = time.process_time) -> list[Timing]:
+def measure(
+    settings: Settings, candidates: list[Candidate], clock: Callable[[], float] = time.process_time
+) -> list[Timing]:
     """Time the candidates interleaved (A, B, A, B, ...), ``settings.repeats`` samples each.
 
     Every candidate is first called once untimed (building and warming its solvers; the first
@@ -133,11 +143,12 @@ def measure(settings: Settings, candidates: list[Candidate],
                 values = [float(cand.accuracy(r, reference)) for r in results]
                 value = max(v if math.isfinite(v) else math.inf for v in values)
                 worst[k] = value if worst[k] is None else max(worst[k], value)
-    return [Timing(c.label, tuple(t), n, w) for c, t, n, w in zip(candidates, times, calls, worst)]
+    return [Timing(c.label, tuple(t), n, w) for c, t, n, w in zip(candidates, times, calls, worst, strict=True)]
 
 
-def compare(name: str, settings: Settings, project: Candidate, baselines: list[Candidate],
-            accuracy: Accuracy) -> list[dict[str, Any]]:
+def compare(
+    name: str, settings: Settings, project: Candidate, baselines: list[Candidate], accuracy: Accuracy
+) -> list[dict[str, Any]]:
     """Rows of a project callable against its baselines (CPU seconds per call).
 
     ratio = baseline / project median (> 1: the project is faster). A candidate whose worst
@@ -150,20 +161,38 @@ def compare(name: str, settings: Settings, project: Candidate, baselines: list[C
     proj = timings[0]
     rows = []
     for base in timings[1:]:
-        acc = {"metric": accuracy.metric, "target": accuracy.target,
-               "project": proj.worst_accuracy, "baseline": base.worst_accuracy,
-               "project_reached": _reached(proj.worst_accuracy, accuracy.target),
-               "baseline_reached": _reached(base.worst_accuracy, accuracy.target)}
+        acc = {
+            "metric": accuracy.metric,
+            "target": accuracy.target,
+            "project": proj.worst_accuracy,
+            "baseline": base.worst_accuracy,
+            "project_reached": _reached(proj.worst_accuracy, accuracy.target),
+            "baseline_reached": _reached(base.worst_accuracy, accuracy.target),
+        }
         for who, label in (("project", "project"), ("baseline", base.label)):
             if acc[f"{who}_reached"] is False:
-                print(f"  ACCURACY MISSED: {name}: {label} reached {acc[who]:.3g} ({accuracy.metric}), "
-                      f"target {accuracy.target:g}")
-        rows.append({"name": name, "unit": "s", "clock": "process_time", "project": proj.median,
-                     "baseline_name": base.label, "baseline": base.median, "ratio": base.median / proj.median,
-                     "repeats": settings.repeats, "calls_per_sample": {"project": proj.calls, "baseline": base.calls},
-                     "accuracy": acc})
-        print(f"  {name}: project {format_time(proj.median)}, {base.label} {format_time(base.median)}, "
-              f"ratio {base.median / proj.median:.3g}")
+                print(
+                    f"  ACCURACY MISSED: {name}: {label} reached {acc[who]:.3g} ({accuracy.metric}), "
+                    f"target {accuracy.target:g}"
+                )
+        rows.append(
+            {
+                "name": name,
+                "unit": "s",
+                "clock": "process_time",
+                "project": proj.median,
+                "baseline_name": base.label,
+                "baseline": base.median,
+                "ratio": base.median / proj.median,
+                "repeats": settings.repeats,
+                "calls_per_sample": {"project": proj.calls, "baseline": base.calls},
+                "accuracy": acc,
+            }
+        )
+        print(
+            f"  {name}: project {format_time(proj.median)}, {base.label} {format_time(base.median)}, "
+            f"ratio {base.median / proj.median:.3g}"
+        )
     return rows
 
 
@@ -175,8 +204,17 @@ def project_only(name: str, settings: Settings, value: float, clock: str, note: 
     """Row of a measurement without a baseline (``baseline_name``, ``baseline``, ``ratio`` null);
     ``value`` [s] measured with ``clock`` ('process_time' or 'wall')."""
     print(f"  {name}: project {format_time(value)} ({note}; no baseline)")
-    return {"name": name, "unit": "s", "clock": clock, "project": value, "baseline_name": None,
-            "baseline": None, "ratio": None, "repeats": settings.repeats, "note": note}
+    return {
+        "name": name,
+        "unit": "s",
+        "clock": clock,
+        "project": value,
+        "baseline_name": None,
+        "baseline": None,
+        "ratio": None,
+        "repeats": settings.repeats,
+        "note": note,
+    }
 
 
 # ----------------------------------------------------------------------------- registry
@@ -209,12 +247,16 @@ def missed_accuracy(row: dict[str, Any]) -> list[str]:
 def markdown_table(rows: list[dict[str, Any]]) -> str:
     """Markdown table: case | project | baseline | baseline time | ratio | accuracy (worst over the
     runs of project / baseline, the bound if any, and the metric)."""
-    lines = ["| case | project | baseline | baseline time | ratio | accuracy: project / baseline |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| case | project | baseline | baseline time | ratio | accuracy: project / baseline |",
+        "|---|---|---|---|---|---|",
+    ]
     for row in rows:
         if row["baseline_name"] is None:
-            lines.append(f"| {row['name']} | {format_time(row['project'])} ({row['clock']}) | "
-                         f"none (project only: {row['note']}) | - | - | - |")
+            lines.append(
+                f"| {row['name']} | {format_time(row['project'])} ({row['clock']}) | "
+                f"none (project only: {row['note']}) | - | - | - |"
+            )
             continue
         acc = row["accuracy"]
         shown = " / ".join("-" if acc[who] is None else f"{acc[who]:.2g}" for who in ("project", "baseline"))
@@ -223,8 +265,10 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
             shown += f" (MISSED by {' and '.join(missed)}: bound {acc['target']:g})"
         elif acc["target"] is not None:
             shown += f" <= {acc['target']:g}"
-        lines.append(f"| {row['name']} | {format_time(row['project'])} | {row['baseline_name']} | "
-                     f"{format_time(row['baseline'])} | {row['ratio']:.3g} | {shown} ({acc['metric']}) |")
+        lines.append(
+            f"| {row['name']} | {format_time(row['project'])} | {row['baseline_name']} | "
+            f"{format_time(row['baseline'])} | {row['ratio']:.3g} | {shown} ({acc['metric']}) |"
+        )
     return "\n".join(lines)
 
 
@@ -240,8 +284,7 @@ def _cpu_model() -> str:
 
 def _git_commit() -> str | None:
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True, text=True,
-                             timeout=10)
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip() or None

@@ -60,8 +60,7 @@ class Preset:
         self.raw = ca.Function("raw", [x, u], [raw])
         self.raw_w = ca.Function("raw_w", [w], [self.raw(steady_state(*ca.vertsplit(w[:6])), w[6:])])
         self.glide = gc.solve_steady_glide(m, flight_path_angle=FLIGHT_PATH_ANGLE, speed=self.speed)
-        self.neighbour_glide = gc.solve_steady_glide(m, flight_path_angle=NEIGHBOUR_FLIGHT_PATH_ANGLE,
-                                                     speed=self.speed)
+        self.neighbour_glide = gc.solve_steady_glide(m, flight_path_angle=NEIGHBOUR_FLIGHT_PATH_ANGLE, speed=self.speed)
         self.pitch_controls = {n: self.glide.control(n) for n in PITCH_CONTROLS}
 
     def indices(self, names) -> tuple[int, ...]:
@@ -73,16 +72,28 @@ class Preset:
         F / ``residual_scales`` at the speed |nu1| with the target errors of :func:`equations` appended."""
         speed = float(np.linalg.norm(np.asarray(x, float)[6:9]))
         raw = np.array(self.raw(x, u)).ravel()
-        return float(np.linalg.norm(equations(raw, speed, residual_scales(self.model, speed, self.model.p), range(6),
-                                              flight_path_angle, turn_radius)))
+        return float(
+            np.linalg.norm(
+                equations(
+                    raw,
+                    speed,
+                    residual_scales(self.model, speed, self.model.p),
+                    range(6),
+                    flight_path_angle,
+                    turn_radius,
+                )
+            )
+        )
 
-    def trim_accuracy(self, trim: TrimPoint, flight_path_angle: float | None = None,
-                      turn_radius: float | None = None) -> float:
+    def trim_accuracy(
+        self, trim: TrimPoint, flight_path_angle: float | None = None, turn_radius: float | None = None
+    ) -> float:
         """:meth:`accuracy` of a TrimPoint."""
         return self.accuracy(trim.x, trim.u, flight_path_angle, turn_radius)
 
-    def naive_w(self, flight_path_angle: float, turn_radius: float | None = None,
-                controls: dict[str, float] | None = None) -> np.ndarray:
+    def naive_w(
+        self, flight_path_angle: float, turn_radius: float | None = None, controls: dict[str, float] | None = None
+    ) -> np.ndarray:
         """Naive initial guess: reference speed, alpha = 2 deg, theta = gamma + alpha, wings level,
         yaw rate V cos(gamma) / R of the requested turn (0 for a glide), nominal controls
         overridden by ``controls``."""
@@ -104,8 +115,14 @@ class Preset:
     @functools.cached_property
     def iosys(self) -> control.NonlinearIOSystem:
         """python-control system xdot = model.f(x, u, p) (12 states, the model's inputs, no outputs)."""
-        return control.nlsys(lambda t, x, u, params: self.model.xdot(x, u), None, states=12,
-                             inputs=len(self.model.input_names), outputs=0, name=self.name)
+        return control.nlsys(
+            lambda t, x, u, params: self.model.xdot(x, u),
+            None,
+            states=12,
+            inputs=len(self.model.input_names),
+            outputs=0,
+            name=self.name,
+        )
 
 
 @functools.cache
@@ -114,8 +131,9 @@ def preset(name: str) -> Preset:
     return Preset(name)
 
 
-def equations(raw: np.ndarray, speed: float, scale: np.ndarray, rows, flight_path_angle: float | None,
-              turn_radius: float | None) -> np.ndarray:
+def equations(
+    raw: np.ndarray, speed: float, scale: np.ndarray, rows, flight_path_angle: float | None, turn_radius: float | None
+) -> np.ndarray:
     """Steady-motion equations from ``raw`` = [F; N_dot, E_dot, D_dot, psi_dot]: the force rows
     ``rows`` of F / ``scale``, then sin(gamma) - sin(gamma_target) with sin(gamma) = -D_dot / V if
     a flight-path angle is given, then 1 - R psi_dot / V_h (a starboard turn of radius R,
@@ -186,9 +204,16 @@ def perturbed(model: gc.GliderModel, trim: TrimPoint) -> np.ndarray:
     return x
 
 
-def solve_ivp_model(model: gc.GliderModel, x0: np.ndarray, u: np.ndarray, t_final: float, method: str,
-                    rtol: float = SIM_RTOL, atol: float = SIM_ATOL, **kwargs):
+def solve_ivp_model(
+    model: gc.GliderModel,
+    x0: np.ndarray,
+    u: np.ndarray,
+    t_final: float,
+    method: str,
+    rtol: float = SIM_RTOL,
+    atol: float = SIM_ATOL,
+    **kwargs,
+):
     """``scipy.integrate.solve_ivp`` of xdot = model.f(x, u, p) from x0 over [0, t_final] [s]
     (no Jacobian supplied); ``kwargs`` go to solve_ivp."""
-    return solve_ivp(lambda t, x: model.xdot(x, u), (0.0, t_final), x0, method=method,
-                     rtol=rtol, atol=atol, **kwargs)
+    return solve_ivp(lambda t, x: model.xdot(x, u), (0.0, t_final), x0, method=method, rtol=rtol, atol=atol, **kwargs)

@@ -1,37 +1,106 @@
 """glider_casadi: 6-DOF flight mechanics of underwater gliders in CasADi."""
 
+from glider_casadi.buoyancy import net_buoyancy
+from glider_casadi.design import (
+    DesignResult,
+    GlideDesign,
+    Metric,
+    metric_names,
+    open_sweep,
+    optimize_design,
+    optimize_glide_design,
+    pareto,
+    register_metric,
+    sweep,
+)
 from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.linearize import LinearModel, linearize
-from glider_casadi.design import (DesignResult, GlideDesign, Metric, metric_names, open_sweep, optimize_design,
-                                  optimize_glide_design, pareto, register_metric, sweep)
-from glider_casadi.buoyancy import net_buoyancy
 from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, simulate
-from glider_casadi.stability import (LqrDesign, bryson_weights, design_lqr, modes, paper_weights,
-                                     stability_margins)
+from glider_casadi.stability import LqrDesign, bryson_weights, design_lqr, modes, paper_weights, stability_margins
 from glider_casadi.trim import TrimPoint, glide_branches, glide_envelope, solve_steady_glide, solve_steady_spiral
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.vehicles import load_vehicle, preset_names, save_vehicle
 
 __all__ = [
-    "CalibrationResult", "calibrate", "load_flight_data", "net_buoyancy", "steady_glides",
+    "CalibrationResult",
+    "calibrate",
+    "load_flight_data",
+    "net_buoyancy",
+    "steady_glides",
     "vertical_speed_from_pressure",
-    "AcadosModelFields", "CExport", "ManoeuvreResult", "ModelSymbols", "export_c", "nlsys_operating_point",
-    "optimal_manoeuvre", "to_acados_model", "to_do_mpc", "to_nlsys",
-    "DesignResult", "GlideDesign", "GliderModel", "optimize_design", "pareto", "LinearModel", "LqrDesign", "SimulationResult", "TrimPoint",
-    "Vehicle", "optimize_glide_design", "sweep", "Metric", "metric_names", "open_sweep", "register_metric",
-    "build_model", "bryson_weights", "design_lqr", "glide_branches", "glide_envelope", "input_schedule", "linearize", "load_vehicle",
-    "lqr_law", "modes", "paper_weights", "preset_names", "save_vehicle", "simulate",
-    "solve_steady_glide", "solve_steady_spiral", "stability_margins",
+    "AcadosModelFields",
+    "CExport",
+    "ManoeuvreResult",
+    "ModelSymbols",
+    "export_c",
+    "nlsys_operating_point",
+    "optimal_manoeuvre",
+    "to_acados_model",
+    "to_do_mpc",
+    "to_nlsys",
+    "DesignResult",
+    "GlideDesign",
+    "GliderModel",
+    "optimize_design",
+    "pareto",
+    "LinearModel",
+    "LqrDesign",
+    "SimulationResult",
+    "TrimPoint",
+    "Vehicle",
+    "optimize_glide_design",
+    "sweep",
+    "Metric",
+    "metric_names",
+    "open_sweep",
+    "register_metric",
+    "build_model",
+    "bryson_weights",
+    "design_lqr",
+    "glide_branches",
+    "glide_envelope",
+    "input_schedule",
+    "linearize",
+    "load_vehicle",
+    "lqr_law",
+    "modes",
+    "paper_weights",
+    "preset_names",
+    "save_vehicle",
+    "simulate",
+    "solve_steady_glide",
+    "solve_steady_spiral",
+    "stability_margins",
 ]
 __version__ = "0.1.0"
 
 # loaded on first use (they add about 40 ms to the import)
 _LAZY = {
-    **{name: "glider_casadi.calibration" for name in (
-        "CalibrationResult", "calibrate", "load_flight_data", "steady_glides", "vertical_speed_from_pressure")},
-    **{name: "glider_casadi.interfaces" for name in (
-        "AcadosModelFields", "CExport", "ManoeuvreResult", "ModelSymbols", "export_c", "nlsys_operating_point",
-        "optimal_manoeuvre", "to_acados_model", "to_do_mpc", "to_nlsys")},
+    **{
+        name: "glider_casadi.calibration"
+        for name in (
+            "CalibrationResult",
+            "calibrate",
+            "load_flight_data",
+            "steady_glides",
+            "vertical_speed_from_pressure",
+        )
+    },
+    **{
+        name: "glider_casadi.interfaces"
+        for name in (
+            "AcadosModelFields",
+            "CExport",
+            "ManoeuvreResult",
+            "ModelSymbols",
+            "export_c",
+            "nlsys_operating_point",
+            "optimal_manoeuvre",
+            "to_acados_model",
+            "to_do_mpc",
+            "to_nlsys",
+        )
+    },
 }
 
 

@@ -13,8 +13,11 @@ def net_buoyancy_expression(vehicle, drive_cc, density, pressure, temperature):
     m - rho (V_h (1 - eps P + a_T (T - T_ref)) + V_bp), V_bp = drive_cc 1e-6 m^3, P gauge [Pa],
     T [deg C], m the vehicle's mass (numbers or CasADi expressions)."""
     b = vehicle.buoyancy
-    volume = b.hull_volume * (1 - b.compressibility * pressure
-                              + b.thermal_expansion * (temperature - b.reference_temperature)) + drive_cc * 1e-6
+    volume = (
+        b.hull_volume
+        * (1 - b.compressibility * pressure + b.thermal_expansion * (temperature - b.reference_temperature))
+        + drive_cc * 1e-6
+    )
     return vehicle.mass.neutral_mass - density * volume
 
 
@@ -24,12 +27,21 @@ def net_buoyancy(model, buoyancy_drive, density=None, pressure=0.0, temperature=
     [deg C] (default the model's reference), by the vehicle's ``[buoyancy]`` model."""
     vehicle = model.vehicle_at(p)
     if vehicle.buoyancy is None:
-        raise ModelError(f"vehicle '{vehicle.name}' has no [buoyancy] model (hull volume, compressibility); "
-                         "give net_buoyancy in kg instead")
+        raise ModelError(
+            f"vehicle '{vehicle.name}' has no [buoyancy] model (hull volume, compressibility); "
+            "give net_buoyancy in kg instead"
+        )
     density = vehicle.water_density if density is None else density
     temperature = vehicle.buoyancy.reference_temperature if temperature is None else temperature
-    return np.asarray(net_buoyancy_expression(vehicle, np.asarray(buoyancy_drive, float), np.asarray(density, float),
-                                              np.asarray(pressure, float), np.asarray(temperature, float)))
+    return np.asarray(
+        net_buoyancy_expression(
+            vehicle,
+            np.asarray(buoyancy_drive, float),
+            np.asarray(density, float),
+            np.asarray(pressure, float),
+            np.asarray(temperature, float),
+        )
+    )
 
 
 def given_net_buoyancy(model, p, net_buoyancy_kg, buoyancy_drive, pressure, temperature) -> float | None:

@@ -1,7 +1,8 @@
 """The ``glider-casadi`` command line.
 
 Subcommands: ``vehicles``, ``show``, ``trim glide``, ``trim spiral``, ``linearize``, ``lqr``,
-``optimize-wing``, ``sweep``, ``plot-sweep``, ``design-study``, ``calibrate-study``, ``reproduce-paper``. Degrees at this edge, SI/radians inside.
+``optimize-wing``, ``sweep``, ``plot-sweep``, ``design-study``, ``calibrate-study``, ``reproduce-paper``.
+Degrees at this edge, SI/radians inside.
 Every error from glider_casadi is printed as one line on stderr with exit status 2.
 """
 
@@ -19,14 +20,14 @@ from typing import Any
 
 import numpy as np
 
+from glider_casadi.coefficient_report import derived_coefficients
+from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.dynamics import build_model, input_limits, input_names, mass_properties
 from glider_casadi.errors import CalibrationError, GliderError, LinearizationError, ModelError
 from glider_casadi.geometry import hull_volume
 from glider_casadi.io import dumps as strict_json
 from glider_casadi.io import json_ready
-from glider_casadi.coefficient_report import derived_coefficients
 from glider_casadi.linearize import linearize
-from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.stability import bryson_weights, design_lqr
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
 from glider_casadi.vehicle_checks import vehicle_warnings
@@ -53,19 +54,24 @@ def vehicle_summary(name_or_path: str) -> dict[str, Any]:
         "net_buoyancy_range_kg": list(vehicle.mass.ballast.net_buoyancy_range),
     }
     units = {"net_buoyancy": "kg", "movable_mass_x": "m"}
-    limits = {(f"{k}_{units[k]}" if k in units else f"{k}_deg"):
-              (list(rng) if k in units else [round(math.degrees(v), 9) for v in rng])
-              for k, rng in input_limits(vehicle).items()}
-    return json_ready({
-        "name": vehicle.name,
-        "description": vehicle.description,
-        "inputs": list(input_names(vehicle)),
-        "input_limits": limits,
-        "mass_budget": mass,
-        "coefficients": derived_coefficients(vehicle),
-        "warnings": vehicle_warnings(vehicle),
-        "sources": dict(vehicle.sources),
-    })
+    limits = {
+        (f"{k}_{units[k]}" if k in units else f"{k}_deg"): (
+            list(rng) if k in units else [round(math.degrees(v), 9) for v in rng]
+        )
+        for k, rng in input_limits(vehicle).items()
+    }
+    return json_ready(
+        {
+            "name": vehicle.name,
+            "description": vehicle.description,
+            "inputs": list(input_names(vehicle)),
+            "input_limits": limits,
+            "mass_budget": mass,
+            "coefficients": derived_coefficients(vehicle),
+            "warnings": vehicle_warnings(vehicle),
+            "sources": dict(vehicle.sources),
+        }
+    )
 
 
 def _print_tree(data: Any, indent: int = 0) -> None:
@@ -107,15 +113,30 @@ def _trim_from_args(args):
     kind = getattr(args, "kind", "glide")
     if kind == "spiral":
         return model, solve_steady_spiral(
-            model, net_buoyancy=args.net_buoyancy, movable_mass_x=args.movable_mass_x,
-            roll_mass_angle=rad(args.roll_mass_angle), rudder=rad(args.rudder), elevator=rad(args.elevator),
-            turn_radius=args.turn_radius, flight_path_angle=rad(args.flight_path_angle), speed=args.speed,
-            bank_angle=rad(getattr(args, "bank_angle", None)), direction=-1 if args.direction == "port" else 1)
+            model,
+            net_buoyancy=args.net_buoyancy,
+            movable_mass_x=args.movable_mass_x,
+            roll_mass_angle=rad(args.roll_mass_angle),
+            rudder=rad(args.rudder),
+            elevator=rad(args.elevator),
+            turn_radius=args.turn_radius,
+            flight_path_angle=rad(args.flight_path_angle),
+            speed=args.speed,
+            bank_angle=rad(getattr(args, "bank_angle", None)),
+            direction=-1 if args.direction == "port" else 1,
+        )
     free = tuple(args.free.split(",")) if getattr(args, "free", None) else None
     return model, solve_steady_glide(
-        model, flight_path_angle=rad(args.flight_path_angle), speed=args.speed, pitch=rad(getattr(args, "pitch", None)),
-        net_buoyancy=args.net_buoyancy, movable_mass_x=args.movable_mass_x, elevator=rad(args.elevator),
-        free=free, moment_balance=not getattr(args, "no_moment_balance", False))
+        model,
+        flight_path_angle=rad(args.flight_path_angle),
+        speed=args.speed,
+        pitch=rad(getattr(args, "pitch", None)),
+        net_buoyancy=args.net_buoyancy,
+        movable_mass_x=args.movable_mass_x,
+        elevator=rad(args.elevator),
+        free=free,
+        moment_balance=not getattr(args, "no_moment_balance", False),
+    )
 
 
 def _print_json_or_table(data: dict, as_json: bool) -> None:
@@ -140,17 +161,27 @@ def _add_trim_arguments(p: argparse.ArgumentParser, spiral: bool) -> None:
     p.add_argument("--elevator", type=float, help="elevator angle [deg], positive nose-down")
     if not spiral:
         p.add_argument("--pitch", type=float, help="pitch angle [deg] (with any consistent other targets)")
-        p.add_argument("--free", help="controls solved for, comma-separated (default: as many as needed of "
-                                      "net_buoyancy,movable_mass_x,elevator), e.g. net_buoyancy,elevator")
-        p.add_argument("--no-moment-balance", action="store_true",
-                       help="impose surge and heave only (the operators' steady-flight model)")
+        p.add_argument(
+            "--free",
+            help="controls solved for, comma-separated (default: as many as needed of "
+            "net_buoyancy,movable_mass_x,elevator), e.g. net_buoyancy,elevator",
+        )
+        p.add_argument(
+            "--no-moment-balance",
+            action="store_true",
+            help="impose surge and heave only (the operators' steady-flight model)",
+        )
     if spiral:
         p.add_argument("--roll-mass-angle", type=float, help="roll-mass angle about body x [deg]")
         p.add_argument("--rudder", type=float, help="rudder angle [deg], positive nose-to-starboard")
         p.add_argument("--turn-radius", type=float, help="turning radius [m] (inverse spiral)")
         p.add_argument("--bank-angle", type=float, help="bank (roll) angle phi [deg], positive starboard down")
-        p.add_argument("--direction", choices=("starboard", "port"), default="starboard",
-                       help="turn direction of an inverse spiral (default starboard)")
+        p.add_argument(
+            "--direction",
+            choices=("starboard", "port"),
+            default="starboard",
+            help="turn direction of an inverse spiral (default starboard)",
+        )
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -165,11 +196,18 @@ def _linear_from_args(args, paper_input: bool = False):
 def _cmd_linearize(args) -> int:
     _, lin = _linear_from_args(args)
     eig = lin.eigenvalues()
-    _print_json_or_table({
-        "A": lin.A.tolist(), "B": lin.B.tolist(), "state_names": list(lin.state_names),
-        "input_names": list(lin.input_names), "eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
-        "reduction": lin.reduction, "trim": lin.trim.to_json(),
-    }, args.json)
+    _print_json_or_table(
+        {
+            "A": lin.A.tolist(),
+            "B": lin.B.tolist(),
+            "state_names": list(lin.state_names),
+            "input_names": list(lin.input_names),
+            "eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
+            "reduction": lin.reduction,
+            "trim": lin.trim.to_json(),
+        },
+        args.json,
+    )
     return 0
 
 
@@ -182,11 +220,16 @@ def _weights(text: str | None, lin, which: str):
     try:
         diag = [float(v) for v in text.split(",")]
     except ValueError:
-        raise LinearizationError(f"--{which} must be 'paper', 'bryson' or {n} comma-separated numbers, got {text!r}") from None
+        raise LinearizationError(
+            f"--{which} must be 'paper', 'bryson' or {n} comma-separated numbers, got {text!r}"
+        ) from None
     if len(diag) == 1:
         diag = diag * n
     if len(diag) != n:
-        raise LinearizationError(f"--{which} needs {n} diagonal entries for {lin.state_names if which == 'Q' else lin.input_names}, got {len(diag)}")
+        raise LinearizationError(
+            f"--{which} needs {n} diagonal entries for "
+            f"{lin.state_names if which == 'Q' else lin.input_names}, got {len(diag)}"
+        )
     return np.diag(diag)
 
 
@@ -194,13 +237,20 @@ def _cmd_lqr(args) -> int:
     model, lin = _linear_from_args(args, paper_input=True)
     design = design_lqr(lin, _weights(args.Q, lin, "Q"), _weights(args.R, lin, "R"))
     eig = design.closed_loop_eigenvalues
-    _print_json_or_table({
-        "K": design.K.tolist(), "closed_loop_eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
-        "state_names": list(lin.state_names), "input_names": list(lin.input_names),
-        "Q": design.Q.tolist(), "R": design.R.tolist(), "P": design.P.tolist(),
-        "riccati_residual": design.riccati_residual,
-        "open_loop_eigenvalues": [[float(e.real), float(e.imag)] for e in lin.eigenvalues()],
-    }, args.json)
+    _print_json_or_table(
+        {
+            "K": design.K.tolist(),
+            "closed_loop_eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
+            "state_names": list(lin.state_names),
+            "input_names": list(lin.input_names),
+            "Q": design.Q.tolist(),
+            "R": design.R.tolist(),
+            "P": design.P.tolist(),
+            "riccati_residual": design.riccati_residual,
+            "open_loop_eigenvalues": [[float(e.real), float(e.imag)] for e in lin.eigenvalues()],
+        },
+        args.json,
+    )
     return 0
 
 
@@ -224,23 +274,39 @@ def _cmd_optimize(args) -> int:
     if args.mission is not None:
         return _optimize_mission(model, design, args)
     if args.objective not in ("speed", "net_buoyancy") or args.flight_path_angle is None or args.constraint:
-        raise ModelError("without --mission, optimize-wing optimises one glide: --flight-path-angle and --objective "
-                         f"speed | net_buoyancy, no --constraint (got objective {args.objective!r}); give --mission "
-                         "FILE.toml for a mission with max:METRIC / min:METRIC objectives and constraints")
-    result = optimize_glide_design(model, design=design, flight_path_angle=math.radians(args.flight_path_angle),
-                                   objective=args.objective, net_buoyancy=args.net_buoyancy, speed=args.speed,
-                                   wing_area=args.wing_area)
-    _print_json_or_table({
-        "objective": result.objective, "objective_value": result.objective_value,
-        "parameters": result.parameters,
-        "baseline_parameters": {n: float(model.p[model.param_index(n)]) for n in design},
-        "baseline_objective_value": (result.baseline.speed if result.objective == "speed"
-                                     else result.baseline.control("net_buoyancy")),
-        "active_bounds": list(result.active_bounds),
-        "eigen_stable": result.eigen_stable, "max_real_eigenvalue": result.max_real_eigenvalue,
-        "status": result.status, "iterations": result.iterations, "solve_time_s": result.solve_time_s,
-        "trim": result.trim.to_json(),
-    }, args.json)
+        raise ModelError(
+            "without --mission, optimize-wing optimises one glide: --flight-path-angle and --objective "
+            f"speed | net_buoyancy, no --constraint (got objective {args.objective!r}); give --mission "
+            "FILE.toml for a mission with max:METRIC / min:METRIC objectives and constraints"
+        )
+    result = optimize_glide_design(
+        model,
+        design=design,
+        flight_path_angle=math.radians(args.flight_path_angle),
+        objective=args.objective,
+        net_buoyancy=args.net_buoyancy,
+        speed=args.speed,
+        wing_area=args.wing_area,
+    )
+    _print_json_or_table(
+        {
+            "objective": result.objective,
+            "objective_value": result.objective_value,
+            "parameters": result.parameters,
+            "baseline_parameters": {n: float(model.p[model.param_index(n)]) for n in design},
+            "baseline_objective_value": (
+                result.baseline.speed if result.objective == "speed" else result.baseline.control("net_buoyancy")
+            ),
+            "active_bounds": list(result.active_bounds),
+            "eigen_stable": result.eigen_stable,
+            "max_real_eigenvalue": result.max_real_eigenvalue,
+            "status": result.status,
+            "iterations": result.iterations,
+            "solve_time_s": result.solve_time_s,
+            "trim": result.trim.to_json(),
+        },
+        args.json,
+    )
     return 0
 
 
@@ -250,16 +316,21 @@ def _optimize_mission(model, design, args) -> int:
 
     sense, _, metric = args.objective.partition(":")
     if sense not in ("max", "min") or not metric:
-        raise ModelError(f"--objective with --mission takes max:METRIC or min:METRIC (e.g. max:horizontal_speed), "
-                         f"got {args.objective!r}")
+        raise ModelError(
+            f"--objective with --mission takes max:METRIC or min:METRIC (e.g. max:horizontal_speed), "
+            f"got {args.objective!r}"
+        )
     constraints = [parse_constraint(c) for c in args.constraint or ()]
-    result = optimize_design(model, design=design, mission=load_mission(args.mission), objective=(sense, metric),
-                             constraints=constraints)
+    result = optimize_design(
+        model, design=design, mission=load_mission(args.mission), objective=(sense, metric), constraints=constraints
+    )
     if args.json:
         print(result.to_json())
         return 0
-    print(f"{result.objective}: {result.objective_value:.6g} (start {result.baseline_value:.6g}); {result.status}, "
-          f"{result.iterations} iterations, {result.solve_time_s:.2f} s")
+    print(
+        f"{result.objective}: {result.objective_value:.6g} (start {result.baseline_value:.6g}); {result.status}, "
+        f"{result.iterations} iterations, {result.solve_time_s:.2f} s"
+    )
     for name, value in result.design.items():
         print(f"  {name:32s} {value:.6g}{'  (' + result.active[name] + ' bound)' if name in result.active else ''}")
     for label, side in result.active.items():
@@ -283,12 +354,16 @@ def _cmd_calibrate_study(args) -> int:
 
     data = DEFAULT_DATA if args.data is None else Path(args.data)
     if not data.exists():
-        raise CalibrationError(f"the flight record {str(data)!r} does not exist (the shared Slocum record is "
-                               "../shared/data/slocum-baltic-2016/slocum_flight.csv beside the project)")
+        raise CalibrationError(
+            f"the flight record {str(data)!r} does not exist (the shared Slocum record is "
+            "../shared/data/slocum-baltic-2016/slocum_flight.csv beside the project)"
+        )
     results = calibrate_study(args.out, quick=args.quick, data=data)
     ours = results["glider_casadi"]
-    print(f"C_d0 = {ours['C_d0']:.5f}, m_g = {ours['m_g_kg']:.4f} kg, RMS vertical speed {ours['rms_m_s']:.5f} m/s "
-          f"on {ours['samples']} samples, {ours['time_s']:.2f} s; wrote {args.out}/report.md")
+    print(
+        f"C_d0 = {ours['C_d0']:.5f}, m_g = {ours['m_g_kg']:.4f} kg, RMS vertical speed {ours['rms_m_s']:.5f} m/s "
+        f"on {ours['samples']} samples, {ours['time_s']:.2f} s; wrote {args.out}/report.md"
+    )
     return 0
 
 
@@ -336,12 +411,16 @@ def _cmd_sweep(args) -> int:
         if not sep:
             raise ModelError(f"--set takes NAME=VALUE, got {item!r}")
         if name in OPERATING_OPTIONS[args.kind]:
-            parsed = {"free": lambda t: tuple(t.split(",")),
-                      "direction": {"port": -1, "starboard": 1}.get,
-                      "moment_balance": {"true": True, "false": False}.get}[name](text.lower() if name != "free" else text)
+            parsed = {
+                "free": lambda t: tuple(t.split(",")),
+                "direction": {"port": -1, "starboard": 1}.get,
+                "moment_balance": {"true": True, "false": False}.get,
+            }[name](text.lower() if name != "free" else text)
             if parsed is None:
-                raise ModelError(f"--set {name} takes {'port or starboard' if name == 'direction' else 'true or false'}, "
-                                 f"got {text!r}")
+                raise ModelError(
+                    f"--set {name} takes {'port or starboard' if name == 'direction' else 'true or false'}, "
+                    f"got {text!r}"
+                )
             op[name] = parsed
             continue
         base, value = _sweep_value(model, name, text)
@@ -357,24 +436,41 @@ def _cmd_sweep(args) -> int:
         except ImportError:
             raise ModelError("--dask needs dask.distributed: pip install 'glider_casadi[dask]'") from None
         if args.dask == "local":
-            cluster = LocalCluster(n_workers=max(args.workers, 2), threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
+            cluster = LocalCluster(
+                n_workers=max(args.workers, 2), threads_per_worker=1, processes=True, dashboard_address=None
+            )
             client = Client(cluster)
         else:
             client = Client(args.dask)
     t0 = time.perf_counter()
     try:
-        ds = sweep(model, grid, operating_point=op, metrics=metrics, workers=1 if client else args.workers,
-                   client=client, checkpoint=args.out, resume=args.resume, progress=not args.json, p=p)
+        ds = sweep(
+            model,
+            grid,
+            operating_point=op,
+            metrics=metrics,
+            workers=1 if client else args.workers,
+            client=client,
+            checkpoint=args.out,
+            resume=args.resume,
+            progress=not args.json,
+            p=p,
+        )
     finally:
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
-    summary = {"out": str(args.out), "vehicle": ds.attrs["vehicle"], "kind": args.kind,
-               "dims": {n: int(ds.sizes[n]) for n in grid}, "n_points": int(np.prod([ds.sizes[n] for n in grid])),
-               "n_failed": int(ds.attrs["n_failed"]), "metrics": json.loads(ds.attrs["metrics"]),
-               "time_s": time.perf_counter() - t0}
+    summary = {
+        "out": str(args.out),
+        "vehicle": ds.attrs["vehicle"],
+        "kind": args.kind,
+        "dims": {n: int(ds.sizes[n]) for n in grid},
+        "n_points": int(np.prod([ds.sizes[n] for n in grid])),
+        "n_failed": int(ds.attrs["n_failed"]),
+        "metrics": json.loads(ds.attrs["metrics"]),
+        "time_s": time.perf_counter() - t0,
+    }
     _print_json_or_table(summary, args.json)
     return 0
 
@@ -388,8 +484,9 @@ def _cmd_plot_sweep(args) -> int:
         if name not in ds.dims:
             raise ModelError(f"{name!r} is not a dimension of {args.file} (dimensions: {list(ds.dims)})")
     if args.var not in ds.data_vars or args.var in ("failure", "chunk_done"):
-        raise ModelError(f"--var must be a metric of {args.file}: {json.loads(ds.attrs.get('metrics', '[]'))}, "
-                         f"got {args.var!r}")
+        raise ModelError(
+            f"--var must be a metric of {args.file}: {json.loads(ds.attrs.get('metrics', '[]'))}, got {args.var!r}"
+        )
     selection = {}
     for item in args.at or []:
         name, _, text = item.partition("=")
@@ -501,27 +598,50 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("optimize-wing", help="optimise design parameters over a mission (or one glide)")
     p.add_argument("--vehicle", required=True, help="preset name or TOML path")
     p.add_argument("--mission", metavar="FILE.toml", help="mission points as [[point]] tables (angles *_deg)")
-    p.add_argument("--constraint", action="append", metavar="METRIC<=VALUE",
-                   help="with --mission: METRIC<=VALUE or METRIC>=VALUE [@POINT], SI units (repeatable)")
+    p.add_argument(
+        "--constraint",
+        action="append",
+        metavar="METRIC<=VALUE",
+        help="with --mission: METRIC<=VALUE or METRIC>=VALUE [@POINT], SI units (repeatable)",
+    )
     p.add_argument("--flight-path-angle", type=float, help="without --mission: glide flight-path angle [deg]")
-    p.add_argument("--objective", default="speed",
-                   help="with --mission max:METRIC or min:METRIC; else speed (at given --net-buoyancy) or "
-                        "net_buoyancy (at given --speed)")
+    p.add_argument(
+        "--objective",
+        default="speed",
+        help="with --mission max:METRIC or min:METRIC; else speed (at given --net-buoyancy) or "
+        "net_buoyancy (at given --speed)",
+    )
     p.add_argument("--net-buoyancy", type=float, help="net buoyancy [kg] (objective speed)")
     p.add_argument("--speed", type=float, help="speed [m/s] (objective net_buoyancy)")
-    p.add_argument("--design", nargs="+", required=True, metavar="NAME=LO:HI",
-                   help="design parameters with bounds, e.g. wing.root_chord=0.06:0.2 wing.taper=0.3:1")
+    p.add_argument(
+        "--design",
+        nargs="+",
+        required=True,
+        metavar="NAME=LO:HI",
+        help="design parameters with bounds, e.g. wing.root_chord=0.06:0.2 wing.taper=0.3:1",
+    )
     p.add_argument("--wing-area", type=float, help="hold the wing planform area fixed [m^2]")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_optimize)
     p = sub.add_parser("sweep", help="trims and metrics over a grid of parameters and operating points (NetCDF)")
     p.add_argument("--vehicle", required=True, help="preset name or TOML path")
     p.add_argument("--kind", choices=("glide", "spiral"), required=True, help="steady motion at every point")
-    p.add_argument("--grid", nargs="+", action="extend", required=True, metavar="NAME=START:STOP:N",
-                   help="swept parameter or operating-point quantity (angles in deg), e.g. wing.taper=0.3:1:8")
-    p.add_argument("--set", nargs="+", action="extend", metavar="NAME=VALUE",
-                   help="fixed targets/controls (flight_path_angle=-25 speed=0.3, free=a,b, direction=port) "
-                        "or vehicle parameters; angles in deg")
+    p.add_argument(
+        "--grid",
+        nargs="+",
+        action="extend",
+        required=True,
+        metavar="NAME=START:STOP:N",
+        help="swept parameter or operating-point quantity (angles in deg), e.g. wing.taper=0.3:1:8",
+    )
+    p.add_argument(
+        "--set",
+        nargs="+",
+        action="extend",
+        metavar="NAME=VALUE",
+        help="fixed targets/controls (flight_path_angle=-25 speed=0.3, free=a,b, direction=port) "
+        "or vehicle parameters; angles in deg",
+    )
     p.add_argument("--metrics", help="comma-separated metric names (default: the kind's standard set)")
     p.add_argument("--out", required=True, help="NetCDF file (also the checkpoint for --resume)")
     p.add_argument("--workers", type=int, default=1, help="forked worker processes (default 1)")
@@ -542,9 +662,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="reduced study for a smoke test")
     p.set_defaults(func=_cmd_design_study)
     p = sub.add_parser("calibrate-study", help="calibrate the Slocum steady-flight model on a flight record")
-    p.add_argument("--data", default=None,
-                   help="flight record, CSV with <series>_<unit> columns or NetCDF (default the shared Slocum "
-                        "record, ../shared/data/slocum-baltic-2016/slocum_flight.csv beside the project)")
+    p.add_argument(
+        "--data",
+        default=None,
+        help="flight record, CSV with <series>_<unit> columns or NetCDF (default the shared Slocum "
+        "record, ../shared/data/slocum-baltic-2016/slocum_flight.csv beside the project)",
+    )
     p.add_argument("--out", default="results/calibrate_slocum", help="output folder (default results/calibrate_slocum)")
     p.add_argument("--quick", action="store_true", help="skip running gliderflight beside it")
     p.set_defaults(func=_cmd_calibrate_study)

@@ -14,12 +14,24 @@ from glider_casadi.hydro import GeometryHydrodynamics, hydrodynamics_for
 from glider_casadi.sections import section_polar
 from glider_casadi.vehicle import Vehicle
 
-
 DERIVATIVE_NAMES = {
-    "X_u": ("X", "u"), "X_w": ("X", "w"), "Z_u": ("Z", "u"), "Z_w": ("Z", "w"), "Z_q": ("Z", "q"),
-    "M_u": ("M", "u"), "M_w": ("M", "w"), "M_q": ("M", "q"), "Y_v": ("Y", "v"), "Y_r": ("Y", "r"),
-    "Y_p": ("Y", "p"), "N_v": ("N", "v"), "N_r": ("N", "r"), "N_p": ("N", "p"), "K_v": ("K", "v"),
-    "K_p": ("K", "p"), "K_r": ("K", "r"),
+    "X_u": ("X", "u"),
+    "X_w": ("X", "w"),
+    "Z_u": ("Z", "u"),
+    "Z_w": ("Z", "w"),
+    "Z_q": ("Z", "q"),
+    "M_u": ("M", "u"),
+    "M_w": ("M", "w"),
+    "M_q": ("M", "q"),
+    "Y_v": ("Y", "v"),
+    "Y_r": ("Y", "r"),
+    "Y_p": ("Y", "p"),
+    "N_v": ("N", "v"),
+    "N_r": ("N", "r"),
+    "N_p": ("N", "p"),
+    "K_v": ("K", "v"),
+    "K_p": ("K", "p"),
+    "K_r": ("K", "r"),
 }
 _FORCE_INDEX = {"X": 0, "Y": 1, "Z": 2, "K": 3, "M": 4, "N": 5}
 _VEL_INDEX = {"u": 0, "v": 1, "w": 2, "p": 3, "q": 4, "r": 5}
@@ -63,9 +75,15 @@ def section_summary(section: str, reynolds: float) -> dict[str, Any]:
     slope = float(np.polyfit(small, [float(polar.cl(a, reynolds)) for a in small], 1)[0])
     angles = np.radians(np.arange(0.0, 16.01, 0.25))
     cls = np.array([float(polar.cl(a, reynolds)) for a in angles])
-    return {"reynolds": reynolds, "available": True, "lift_slope_near_zero_per_rad": slope,
-            "lift_slope_over_2pi": slope / (2 * np.pi), "cd0": float(polar.cd(0.0, reynolds)),
-            "cl_max": float(cls.max()), "alpha_cl_max_deg": float(np.degrees(angles[int(np.argmax(cls))]))}
+    return {
+        "reynolds": reynolds,
+        "available": True,
+        "lift_slope_near_zero_per_rad": slope,
+        "lift_slope_over_2pi": slope / (2 * np.pi),
+        "cd0": float(polar.cd(0.0, reynolds)),
+        "cl_max": float(cls.max()),
+        "alpha_cl_max_deg": float(np.degrees(angles[int(np.argmax(cls))])),
+    }
 
 
 def derived_coefficients(vehicle: Vehicle) -> dict[str, Any]:
@@ -76,8 +94,7 @@ def derived_coefficients(vehicle: Vehicle) -> dict[str, Any]:
     control derivatives at the reference speed.
     """
     hydro = hydrodynamics_for(vehicle)
-    out: dict[str, Any] = {"hydrodynamic_model": vehicle.hydro_kind,
-                           "reference_speed_m_s": vehicle.reference_speed}
+    out: dict[str, Any] = {"hydrodynamic_model": vehicle.hydro_kind, "reference_speed_m_s": vehicle.reference_speed}
     hull = vehicle.hull
     k1, k2, kp = geometry.lamb_k_factors(hull)
     out["hull"] = {
@@ -85,7 +102,9 @@ def derived_coefficients(vehicle: Vehicle) -> dict[str, Any]:
         "wetted_area_m2": _num(geometry.hull_wetted_area(hull)),
         "frontal_area_m2": _num(geometry.hull_frontal_area(hull)),
         "planform_area_m2": _num(geometry.hull_planform_area(hull)),
-        "lamb_k1": _num(k1), "lamb_k2": _num(k2), "lamb_k_prime": _num(kp),
+        "lamb_k1": _num(k1),
+        "lamb_k2": _num(k2),
+        "lamb_k_prime": _num(kp),
     }
     if isinstance(hydro, GeometryHydrodynamics):
         out["hull"]["axial_drag_coefficient_frontal"] = _num(hydro.hull_drag_coefficient())
@@ -93,14 +112,17 @@ def derived_coefficients(vehicle: Vehicle) -> dict[str, Any]:
         surfaces = {}
         for name, c in hydro.coefficients().items():
             surfaces[name] = {
-                "area_m2": _num(c.area), "exposed_area_m2": _num(c.exposed_area),
-                "aspect_ratio": _num(c.aspect_ratio), "mac_m": _num(c.mac),
+                "area_m2": _num(c.area),
+                "exposed_area_m2": _num(c.exposed_area),
+                "aspect_ratio": _num(c.aspect_ratio),
+                "mac_m": _num(c.mac),
                 "reynolds_mac": _num(c.reynolds),
                 "section_lift_slope_per_rad": _num(c.section_lift_slope),
                 "lift_slope_per_rad": _num(c.lift_slope),
                 "panel_lift_slope_per_rad": _num(c.panel_lift_slope),
                 "carryover_lift_m2_per_rad": _num(c.carryover_lift),
-                "profile_drag_cd0": _num(c.profile_drag), "oswald_e": _num(c.oswald),
+                "profile_drag_cd0": _num(c.profile_drag),
+                "oswald_e": _num(c.oswald),
                 "induced_drag_factor_k": _num(1 / (np.pi * c.oswald * c.aspect_ratio)),
                 "added_mass_factor_k3d": _num(c.added_mass_factor),
                 "control_effectiveness_tau": _num(c.control_effectiveness),
@@ -112,13 +134,17 @@ def derived_coefficients(vehicle: Vehicle) -> dict[str, Any]:
             out["downwash_gradient"] = _num(hydro.downwash_gradient())
     else:
         k = hydro.k_coefficients()  # from the dimensionless form at water_density when given so
-        out["k_coefficients"] = {name: float(getattr(k, name)) for name in (
-            "K_D0", "K_D", "K_L0", "K_L", "K_M0", "K_M", "K_q", "K_beta", "K_MR", "K_p", "K_MY", "K_r")}
+        out["k_coefficients"] = {
+            name: float(getattr(k, name))
+            for name in ("K_D0", "K_D", "K_L0", "K_L", "K_M0", "K_M", "K_q", "K_beta", "K_MR", "K_p", "K_MY", "K_r")
+        }
         out["munk_in_coefficients"] = k.munk_in_coefficients
     out["added_mass_6x6"] = np.array(ca.DM(hydro.added_mass())).tolist()
     out["added_mass_units"] = "rows/cols u, v, w, p, q, r: [kg] translational, [kg m] coupling, [kg m^2] rotational"
     out["damping_derivatives"] = damping_derivatives(vehicle)
-    out["damping_derivatives_units"] = ("force/velocity [N s/m]; force/rate and moment/velocity [N s]; "
-                                        "moment/rate [N m s]; X/Z/Y_ds, _dr [N/rad]; M/N_ds, _dr [N m/rad]; "
-                                        "X_uu [N s^2/m^2]; at the reference speed, straight flow")
+    out["damping_derivatives_units"] = (
+        "force/velocity [N s/m]; force/rate and moment/velocity [N s]; "
+        "moment/rate [N m s]; X/Z/Y_ds, _dr [N/rad]; M/N_ds, _dr [N m/rad]; "
+        "X_uu [N s^2/m^2]; at the reference speed, straight flow"
+    )
     return out

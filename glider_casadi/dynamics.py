@@ -29,17 +29,43 @@ from glider_casadi.vehicle_checks import check_layout
 
 STATE_NAMES = ("N", "E", "D", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 # descriptive state names for other tools (Fossen's u, p clash with the usual input/parameter names)
-STATE_LABELS = ("north", "east", "down", "roll", "pitch", "yaw",
-                "surge_velocity", "sway_velocity", "heave_velocity", "roll_rate", "pitch_rate", "yaw_rate")
-STATE_UNITS = dict(zip(STATE_NAMES, ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s",
-                                     "rad/s", "rad/s", "rad/s")))
-OUTPUT_UNITS = {"speed": "m/s", "angle_of_attack": "rad", "sideslip": "rad", "flight_path_angle": "rad",
-                "sink_rate": "m/s", "horizontal_speed": "m/s", "depth": "m", "turn_rate": "rad/s"}
+STATE_LABELS = (
+    "north",
+    "east",
+    "down",
+    "roll",
+    "pitch",
+    "yaw",
+    "surge_velocity",
+    "sway_velocity",
+    "heave_velocity",
+    "roll_rate",
+    "pitch_rate",
+    "yaw_rate",
+)
+STATE_UNITS = dict(
+    zip(STATE_NAMES, ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"), strict=True)
+)
+OUTPUT_UNITS = {
+    "speed": "m/s",
+    "angle_of_attack": "rad",
+    "sideslip": "rad",
+    "flight_path_angle": "rad",
+    "sink_rate": "m/s",
+    "horizontal_speed": "m/s",
+    "depth": "m",
+    "turn_rate": "rad/s",
+}
 OUTPUT_NAMES = tuple(OUTPUT_UNITS)
 # Euler angles stay inside the zyx chart (theta = +-90 deg is its singularity); surge forward
 EULER_LIMIT = math.radians(85.0)
-INPUT_UNITS = {"net_buoyancy": "kg", "movable_mass_x": "m", "roll_mass_angle": "rad",
-               "elevator": "rad", "rudder": "rad"}
+INPUT_UNITS = {
+    "net_buoyancy": "kg",
+    "movable_mass_x": "m",
+    "roll_mass_angle": "rad",
+    "elevator": "rad",
+    "rudder": "rad",
+}
 
 
 def input_names(vehicle: Vehicle) -> tuple[str, ...]:
@@ -126,8 +152,11 @@ def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0
     movable = mass.movable
     if movable is not None:
         x = movable.x_nominal if movable_x is None else movable_x
-        r_p = ca.vertcat(x, -movable.eccentric_radius * ca.sin(roll_angle),
-                         movable.axis_z + movable.eccentric_radius * ca.cos(roll_angle))
+        r_p = ca.vertcat(
+            x,
+            -movable.eccentric_radius * ca.sin(roll_angle),
+            movable.axis_z + movable.eccentric_radius * ca.cos(roll_angle),
+        )
         rot = rot_x(roll_angle)
         total_m = total_m + movable.mass
         first_moment = first_moment + movable.mass * r_p
@@ -139,7 +168,9 @@ def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0
     inertia = inertia + _point_inertia(flooded, r_ff)
     neutral_volume = neutral_volume + mass.free_flooding_volume
     r_bal = ca.vertcat(*mass.ballast.position)
-    r_b0 = (mass.neutral_mass / rho * ca.vertcat(*mass.buoyancy_center) + mass.free_flooding_volume * r_ff) / neutral_volume
+    r_b0 = (
+        mass.neutral_mass / rho * ca.vertcat(*mass.buoyancy_center) + mass.free_flooding_volume * r_ff
+    ) / neutral_volume
     if mass.ballast.kind == "pump":
         total_m = total_m + net_buoyancy
         first_moment = first_moment + net_buoyancy * r_bal
@@ -209,14 +240,14 @@ def dynamics_terms(vehicle: Vehicle, x, u, structure: Vehicle | None = None, vis
     """
     structure = vehicle if structure is None else structure
     inputs = _inputs_by_name(structure, u)
-    props = mass_properties(vehicle, inputs["net_buoyancy"], inputs.get("movable_mass_x"),
-                            inputs.get("roll_mass_angle", 0.0))
+    props = mass_properties(
+        vehicle, inputs["net_buoyancy"], inputs.get("movable_mass_x"), inputs.get("roll_mass_angle", 0.0)
+    )
     hydro = hydrodynamics_for(vehicle, structure)
     mass_matrix = rigid_body_mass_matrix(props) + hydro.added_mass()
     phi, theta, psi = x[3], x[4], x[5]
     nu = x[6:12]
-    tau = (hydro.forces(nu, inputs.get("elevator", 0.0), inputs.get("rudder", 0.0))
-           if viscous else ca.DM.zeros(6, 1))
+    tau = hydro.forces(nu, inputs.get("elevator", 0.0), inputs.get("rudder", 0.0)) if viscous else ca.DM.zeros(6, 1)
     coriolis = kirchhoff_terms(mass_matrix, nu)
     if viscous:  # the Munk part already inside tau_hyd is removed only when tau_hyd is present
         coriolis = coriolis + ca.vertcat(ca.DM.zeros(3, 1), hydro.munk_correction(nu))
@@ -272,6 +303,7 @@ def synchronized(function):
     integrators, evaluation buffers' owners) are not safe to run concurrently, so threads sharing
     a model take turns (re-entrant, so nested calls work). A first argument that is not a
     GliderModel (a Vehicle) runs unlocked: it builds its own model."""
+
     @functools.wraps(function)
     def locked(model, *args, **kwargs):
         lock = getattr(model, "lock", None)
@@ -279,6 +311,7 @@ def synchronized(function):
             return function(model, *args, **kwargs)
         with lock:
             return function(model, *args, **kwargs)
+
     return locked
 
 
@@ -335,8 +368,9 @@ class GliderModel:
         self.cache: dict[str, Any] = {}
         self.p = parameters_mod.parameter_values(vehicle)
         self.p.setflags(write=False)
-        self._limit_index = {name: tuple(self.param_names.index(k) for k in LIMIT_PARAMETERS[name])
-                             for name in self.input_names}
+        self._limit_index = {
+            name: tuple(self.param_names.index(k) for k in LIMIT_PARAMETERS[name]) for name in self.input_names
+        }
         sym = getattr(ca, symbolic)
         x = sym.sym("x", 12)
         u = sym.sym("u", len(self.input_names))
@@ -350,8 +384,16 @@ class GliderModel:
         # geometry presets); the results agree with the unshared graphs to rounding
         xdot_sym = sym.sym("xdot", 12)
         implicit = ca.vertcat(xdot_sym[0:6] - t.kinematics, t.acceleration_matrix @ xdot_sym[6:12] - t.residual)
-        expressions = [xdot, t.residual, t.acceleration_matrix, t.hydrodynamic, t.coriolis, t.restoring, t.energy,
-                       implicit]
+        expressions = [
+            xdot,
+            t.residual,
+            t.acceleration_matrix,
+            t.hydrodynamic,
+            t.coriolis,
+            t.restoring,
+            t.energy,
+            implicit,
+        ]
         if symbolic == "SX":  # one pass over everything (the functions below share most nodes)
             expressions = ca.cse(expressions)
         xdot, residual, acceleration, hydrodynamic, coriolis, restoring, energy, implicit = expressions
@@ -359,8 +401,13 @@ class GliderModel:
         self.F = ca.Function("F", [x, u, p], [residual], ["x", "u", "p"], ["F"])
         self.M = ca.Function("M", [u, p], [t.mass_matrix], ["u", "p"], ["M"])
         self.M_acc = ca.Function("M_acc", [x, u, p], [acceleration], ["x", "u", "p"], ["M_acc"])
-        self.terms = ca.Function("terms", [x, u, p], [hydrodynamic, coriolis, restoring, energy],
-                                 ["x", "u", "p"], ["tau_hyd", "coriolis", "restoring", "energy"])
+        self.terms = ca.Function(
+            "terms",
+            [x, u, p],
+            [hydrodynamic, coriolis, restoring, energy],
+            ["x", "u", "p"],
+            ["tau_hyd", "coriolis", "restoring", "energy"],
+        )
         self.f_impl = ca.Function("f_impl", [x, xdot_sym, u, p], [implicit], ["x", "xdot", "u", "p"], ["residual"])
         self.output_names = OUTPUT_NAMES
         self.outputs = ca.Function("outputs", [x, u, p], [flight_outputs(x)], ["x", "u", "p"], ["y"])
@@ -376,8 +423,7 @@ class GliderModel:
     def input_index(self, name: str) -> int:
         """Index of an input by name."""
         if name not in self.input_names:
-            raise ModelError(f"input must be one of {self.input_names} for vehicle "
-                             f"'{self.vehicle.name}', got {name!r}")
+            raise ModelError(f"input must be one of {self.input_names} for vehicle '{self.vehicle.name}', got {name!r}")
         return self.input_names.index(name)
 
     def param_index(self, name: str) -> int:
@@ -417,7 +463,10 @@ class GliderModel:
         """Actuator ranges by input name [SI, rad], read from the parameter vector ``p``
         (default ``self.p``), so a vehicle varied through ``p`` has its own limits."""
         p = self.p if p is None else p
-        return {name: (float(lo), float(hi)) for name, (lo, hi) in zip(self.input_names, self.input_limit_entries(p))}
+        return {
+            name: (float(lo), float(hi))
+            for name, (lo, hi) in zip(self.input_names, self.input_limit_entries(p), strict=True)
+        }
 
     def input_limit_entries(self, p) -> list[tuple]:
         """(lower, upper) actuator bound of each input (``input_names`` order) as entries of ``p``
@@ -431,8 +480,7 @@ class GliderModel:
     def input_bounds(self, p=None) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper actuator bounds as vectors in ``input_names`` order."""
         limits = self.input_limits(p)
-        return (np.array([limits[n][0] for n in self.input_names]),
-                np.array([limits[n][1] for n in self.input_names]))
+        return (np.array([limits[n][0] for n in self.input_names]), np.array([limits[n][1] for n in self.input_names]))
 
     def value(self, name: str, p=None) -> float:
         """One named parameter [SI] of ``p`` (default ``self.p``), e.g. 'max_angle_of_attack'."""
@@ -463,7 +511,8 @@ class GliderModel:
         vehicle = cache.get(key)
         if vehicle is None:  # rebuild (and validate) only what p changes
             vehicle = check_layout(
-                parameters_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)), numeric=True)
+                parameters_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)), numeric=True
+            )
             if len(cache) > 64:
                 cache.clear()
             cache[key] = vehicle
@@ -487,16 +536,22 @@ class GliderModel:
         """Parameter vector of another vehicle with this model's structure."""
         names = tuple(parameters_mod.parameter_names(vehicle))
         if names != self.param_names or input_names(vehicle) != self.input_names:
-            raise ModelError(f"vehicle '{vehicle.name}' does not have the structure of the model "
-                             f"built for '{self.vehicle.name}'; build a model for it")
+            raise ModelError(
+                f"vehicle '{vehicle.name}' does not have the structure of the model "
+                f"built for '{self.vehicle.name}'; build a model for it"
+            )
         return parameters_mod.parameter_values(vehicle)
 
     # ------------------------------------------------------------------ interfaces
     @property
     def units(self) -> ModelUnits:
         """SI units of every state, input, output and parameter."""
-        return ModelUnits(dict(STATE_UNITS), {n: INPUT_UNITS[n] for n in self.input_names}, dict(OUTPUT_UNITS),
-                          {n: parameters_mod.parameter_unit(n) for n in self.param_names})
+        return ModelUnits(
+            dict(STATE_UNITS),
+            {n: INPUT_UNITS[n] for n in self.input_names},
+            dict(OUTPUT_UNITS),
+            {n: parameters_mod.parameter_unit(n) for n in self.param_names},
+        )
 
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper state bounds (12-vectors, ``STATE_NAMES`` order) where the model is
@@ -526,7 +581,8 @@ class GliderModel:
             limits.update(self.param_names[i] for idx in self._limit_index.values() for i in idx)
             self.cache["parameter_roles"] = {
                 name: "dynamics" if i in used else "limit" if name in limits else "metadata"
-                for i, name in enumerate(self.param_names)}
+                for i, name in enumerate(self.param_names)
+            }
         return dict(self.cache["parameter_roles"])
 
     @property
@@ -539,6 +595,7 @@ class GliderModel:
         """Named CasADi symbols and expressions of the model (see
         :func:`glider_casadi.interfaces.model_symbols`)."""
         from glider_casadi.interfaces.symbols import model_symbols
+
         return model_symbols(self, kind=kind, parameters=parameters, p=p)
 
     # ------------------------------------------------------------------ numeric evaluation
@@ -559,8 +616,9 @@ class GliderModel:
         return np.array(self.M_acc(x, u, self.p if p is None else p))
 
 
-def build_model(vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True,
-                compiled: bool | str = "auto") -> GliderModel:
+def build_model(
+    vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True, compiled: bool | str = "auto"
+) -> GliderModel:
     """Build the CasADi 6-DOF model of ``vehicle`` (``symbolic`` 'SX' or 'MX').
 
     ``viscous=False`` gives the ideal-fluid model (no lift, drag or damping). ``compiled``: the

@@ -67,7 +67,7 @@ def surface_strips(surface: LiftingSurface, vertical: bool):
     nodes, weights = np.polynomial.legendre.leggauss(SPAN_NODES)
     strips = []
     sides = (1.0,) if vertical else (1.0, -1.0)
-    for xi, wi in zip(nodes, weights):  # mirror strips adjacent, so symmetric sums cancel exactly
+    for xi, wi in zip(nodes, weights, strict=True):  # mirror strips adjacent, so symmetric sums cancel exactly
         s = start + (tip - start) * (xi + 1) / 2
         chord = surface.root_chord * (1 - (1 - surface.taper) * s / tip)
         for side in sides:
@@ -158,7 +158,7 @@ def hull_strips(hull: Hull):
     a, _ = hull_semi_axes(hull)
     nodes, weights = np.polynomial.legendre.leggauss(HULL_NODES)
     out = []
-    for xi, wi in zip(nodes, weights):
+    for xi, wi in zip(nodes, weights, strict=True):
         diameter = hull.diameter * np.sqrt(1 - xi**2)
         out.append((hull.x_center + a * xi, diameter, a * wi))
     return out

@@ -85,7 +85,7 @@ def local_hull_diameter(hull, x_leading, x_trailing, nodes: int = 8):
     over the spheroid's local diameter D sqrt(1 - ((x - x_c)/(L/2))^2), zero beyond its ends)."""
     points, weights = np.polynomial.legendre.leggauss(nodes)
     total = 0.0
-    for xi, w in zip(points, weights):
+    for xi, w in zip(points, weights, strict=True):
         x = 0.5 * (x_leading + x_trailing) + 0.5 * (x_leading - x_trailing) * xi
         inside = ca.fmax(1 - ((x - hull.x_center) / (hull.length / 2)) ** 2, 0)
         total = total + 0.5 * w * hull.diameter * ca.sqrt(inside + 1e-12)  # smooth at the ends (error 1e-6 D)
@@ -175,7 +175,9 @@ def surface_coefficients(vehicle: Vehicle, surface: LiftingSurface, vertical: bo
     a0 = section_lift_slope(t, surface.section_lift_slope_factor)
     # the body's diameter where the root sits: the cut-out, or less where the hull narrows
     # towards its ends (a tail on a tapering stern carries little lift across the hull)
-    local_d = local_hull_diameter(vehicle.hull, surface.x + surface.root_chord / 4, surface.x - 0.75 * surface.root_chord)
+    local_d = local_hull_diameter(
+        vehicle.hull, surface.x + surface.root_chord / 4, surface.x - 0.75 * surface.root_chord
+    )
     body_d = ca.fmin(2 * surface.exposed_root_offset, local_d) if not vertical else 2 * surface.exposed_root_offset
     span = 2 * surface.span if vertical else surface.span
     sweep_t = sweep_at_chord_fraction(surface.sweep, aspect, surface.taper, MAX_THICKNESS_CHORD)
@@ -192,8 +194,8 @@ def surface_coefficients(vehicle: Vehicle, surface: LiftingSurface, vertical: bo
         lift_slope=a_ref,
         panel_lift_slope=a_panel,
         carryover_lift=ca.fmax(a_ref * area - a_panel * exposed, 0.0),
-        profile_drag=surface.profile_drag_factor * profile_drag(
-            mac, t, vehicle.reference_speed, vehicle.kinematic_viscosity, law),
+        profile_drag=surface.profile_drag_factor
+        * profile_drag(mac, t, vehicle.reference_speed, vehicle.kinematic_viscosity, law),
         oswald=oswald_efficiency(surface.taper, aspect, surface.sweep, body_d, span),
         added_mass_factor=finite_span_added_mass_factor(aspect),
         control_effectiveness=flap_effectiveness(surface.control_chord_fraction),
@@ -240,8 +242,7 @@ def _added_mass_strips(vehicle: Vehicle, surface: LiftingSurface, vertical: bool
     for s, chord, weight, side in geometry.surface_strips(surface, vertical):
         r, n, span_axis = _surface_frames(surface, vertical, s, side)
         r_mid = r - ca.vertcat(chord / 4, 0, 0)
-        yield (k3d * rho * np.pi * chord**2 / 4 * weight, r_mid, n, span_axis,
-               rho * np.pi * chord**4 / 128 * weight)
+        yield (k3d * rho * np.pi * chord**2 / 4 * weight, r_mid, n, span_axis, rho * np.pi * chord**4 / 128 * weight)
 
 
 def surface_added_mass(vehicle: Vehicle, surface: LiftingSurface, vertical: bool):
@@ -286,8 +287,12 @@ def _polar_lift_area(polar_info, v_x, v_n, shift, speed):
     polar, chord_area, factor, reynolds, drag_factor, chord = polar_info
     alpha_eff = factor * (ca.atan2(v_n, v_x) + shift)
     la = polar.cl(alpha_eff, reynolds) * chord_area
-    return (la, la * speed, drag_factor * polar.cd(alpha_eff, reynolds) * chord_area,
-            polar.cm(alpha_eff, reynolds) * chord_area * chord)
+    return (
+        la,
+        la * speed,
+        drag_factor * polar.cd(alpha_eff, reynolds) * chord_area,
+        polar.cm(alpha_eff, reynolds) * chord_area * chord,
+    )
 
 
 def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shift):
@@ -296,9 +301,9 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
     ``elements``: list of (r, n, velocity, slope x area [m^2/rad], profile-drag area C_d0 dS
     [m^2], polar) with mirror elements adjacent; ``polar`` (or None for the thin-airfoil lift
     a sin(a) cos(a)) is (SectionPolar, c ds [m^2], effective angle factor, chord Reynolds number,
-    profile-drag factor),
-    and then lift and profile drag come from the section's C_l and C_d. Lift of each element is normal to its in-plane velocity (chord and
-    normal components; spanwise flow ignored), drag along it. Induced drag of the surface is
+    profile-drag factor), and then lift and profile drag come from the section's C_l and C_d.
+    Lift of each element is normal to its in-plane velocity (chord and normal components;
+    spanwise flow ignored), drag along it. Induced drag of the surface is
     q S C_L^2/(pi e A) with C_L referred to the reference area, shared out in proportion to each
     element's lift, so carried-over lift and local rates are counted consistently.
     """
@@ -320,7 +325,7 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
     force, moment = ca.DM.zeros(3, 1), ca.DM.zeros(3, 1)
     for k in range(0, len(local), 2):
         f_pair, m_pair = ca.DM.zeros(3, 1), ca.DM.zeros(3, 1)
-        for r, n, v_x, v_n, speed, la, la_v, profile_drag_area, moment_area in local[k:k + 2]:
+        for r, n, v_x, v_n, speed, la, la_v, profile_drag_area, moment_area in local[k : k + 2]:
             drag_area = profile_drag_area + la * induced
             f = 0.5 * rho * efficiency * (la_v * (v_n * e1 - v_x * n) - drag_area * speed * (v_x * e1 + v_n * n))
             f_pair = f_pair + f
@@ -360,8 +365,11 @@ class GeometryHydrodynamics(Hydrodynamics):
 
     def _surfaces(self):
         v = self.vehicle
-        return [(name, getattr(v, name), name == "vertical_tail")
-                for name in ("wing", "horizontal_tail", "vertical_tail") if getattr(v, name) is not None]
+        return [
+            (name, getattr(v, name), name == "vertical_tail")
+            for name in ("wing", "horizontal_tail", "vertical_tail")
+            if getattr(v, name) is not None
+        ]
 
     def coefficients(self) -> dict[str, SurfaceCoefficients]:
         """Derived coefficients of each surface by name."""
@@ -372,7 +380,8 @@ class GeometryHydrodynamics(Hydrodynamics):
         v = self.vehicle
         speed = v.reference_speed if speed is None else speed
         return v.hull.drag_factor * hull_axial_drag_coefficient(
-            v.hull.length, v.hull.diameter, speed, v.kinematic_viscosity, v.hull.skin_friction)
+            v.hull.length, v.hull.diameter, speed, v.kinematic_viscosity, v.hull.skin_friction
+        )
 
     def reynolds_speed(self, nu1):
         """Speed [m/s] that sets the Reynolds numbers: |nu1| (smooth) or the frozen reference speed."""
@@ -440,13 +449,24 @@ class GeometryHydrodynamics(Hydrodynamics):
         for s_, chord, weight, side in geometry.surface_strips(surf, vert):
             r, n, _ = _surface_frames(surf, vert, s_, side)
             # profile drag at the strip's own chord Reynolds number (tips are at lower Re)
-            cd0 = surf.profile_drag_factor * profile_drag(chord, thickness, re_speed,
-                                                          v.kinematic_viscosity, surf.skin_friction)
-            strip_polar = None if polar is None else (
-                polar, chord * weight, c.effective_angle_factor, re_speed * chord / v.kinematic_viscosity,
-                surf.profile_drag_factor, chord)
-            elements.append((r, n, nu1 + ca.cross(nu2, r), c.panel_lift_slope * chord * weight,
-                             cd0 * chord * weight, strip_polar))
+            cd0 = surf.profile_drag_factor * profile_drag(
+                chord, thickness, re_speed, v.kinematic_viscosity, surf.skin_friction
+            )
+            strip_polar = (
+                None
+                if polar is None
+                else (
+                    polar,
+                    chord * weight,
+                    c.effective_angle_factor,
+                    re_speed * chord / v.kinematic_viscosity,
+                    surf.profile_drag_factor,
+                    chord,
+                )
+            )
+            elements.append(
+                (r, n, nu1 + ca.cross(nu2, r), c.panel_lift_slope * chord * weight, cd0 * chord * weight, strip_polar)
+            )
         if vert:  # single-sided fin: pad so elements pair up for the symmetric summation
             elements = [e for el in elements for e in (el, (el[0], el[1], el[2], 0.0, 0.0, None))]
         r0, n0, _ = _surface_frames(surf, vert, 0.0, 1.0)
@@ -511,8 +531,14 @@ class GeometryHydrodynamics(Hydrodynamics):
         hull = v.hull
         r_h = ca.vertcat(hull.x_center, 0, 0)
         vel_h = nu1 + ca.cross(nu2, r_h)
-        f_ax = -0.5 * rho * geometry.hull_frontal_area(hull) * self.hull_drag_coefficient(re_speed) * vel_h[0] * ca.sqrt(
-            vel_h[0] ** 2 + SPEED_EPS**2)
+        f_ax = (
+            -0.5
+            * rho
+            * geometry.hull_frontal_area(hull)
+            * self.hull_drag_coefficient(re_speed)
+            * vel_h[0]
+            * ca.sqrt(vel_h[0] ** 2 + SPEED_EPS**2)
+        )
         f_h = ca.vertcat(f_ax, 0, 0)
         f_l, m_l = self.hull_lift(nu)
         force = force + f_h + f_l

@@ -53,8 +53,7 @@ class LinearModel:
         """The vehicle and trim, e.g. 'utp-tapered glide gamma=-25.00deg V=0.3000m/s'."""
         t = self.trim
         turn = f" R={t.turn_radius:.4g}m" if t.turn_radius is not None else ""
-        return (f"{t.vehicle_name} {t.kind} gamma={math.degrees(t.flight_path_angle):.2f}deg "
-                f"V={t.speed:.4f}m/s{turn}")
+        return f"{t.vehicle_name} {t.kind} gamma={math.degrees(t.flight_path_angle):.2f}deg V={t.speed:.4f}m/s{turn}"
 
     def to_statespace(self, outputs=None) -> control.StateSpace:
         """python-control StateSpace in deviation variables: x - x_trim, u - u_trim and
@@ -81,15 +80,25 @@ class LinearModel:
                 k = OUTPUT_NAMES.index(name)
                 missing = [STATE_NAMES[j] for j in np.nonzero(jac[k])[0] if j not in idx]
                 if missing:
-                    raise LinearizationError(f"output {name!r} depends on {missing}, which the {self.reduction} "
-                                             f"model does not have; use reduce='full' or 'reduced'")
+                    raise LinearizationError(
+                        f"output {name!r} depends on {missing}, which the {self.reduction} "
+                        f"model does not have; use reduce='full' or 'reduced'"
+                    )
                 rows.append(jac[k, idx])
                 values.append(y_full[k, 0])
-        sys = control.ss(self.A, self.B, np.array(rows), np.zeros((len(outputs), len(self.input_names))),
-                         states=list(self.state_names), inputs=list(self.input_names), outputs=outputs,
-                         name=self.name.replace(".", ","))  # python-control allows no '.' in names
-        sys.operating_point = control.OperatingPoint(self.trim.x[idx], self.trim.u[[
-            self.trim.input_names.index(n) for n in self.input_names]], np.array(values))
+        sys = control.ss(
+            self.A,
+            self.B,
+            np.array(rows),
+            np.zeros((len(outputs), len(self.input_names))),
+            states=list(self.state_names),
+            inputs=list(self.input_names),
+            outputs=outputs,
+            name=self.name.replace(".", ","),
+        )  # python-control allows no '.' in names
+        sys.operating_point = control.OperatingPoint(
+            self.trim.x[idx], self.trim.u[[self.trim.input_names.index(n) for n in self.input_names]], np.array(values)
+        )
         sys.trim = self.trim
         return sys
 
@@ -120,8 +129,12 @@ def _jacobians(model: GliderModel) -> ca.Function:
         p = sym.sym("p", len(model.param_names))
         xdot = model.f(x, u, p)
         model.cache["jacobians"] = ca.Function(
-            "jacobians", [x, u, p], [ca.jacobian(xdot, x), ca.jacobian(xdot, u), xdot],
-            ["x", "u", "p"], ["A", "B", "xdot"])
+            "jacobians",
+            [x, u, p],
+            [ca.jacobian(xdot, x), ca.jacobian(xdot, u), xdot],
+            ["x", "u", "p"],
+            ["A", "B", "xdot"],
+        )
     return model.cache["jacobians"]
 
 
@@ -143,8 +156,9 @@ def default_inputs(model: GliderModel, reduce: str) -> tuple[str, ...]:
 
 
 @synchronized
-def linearize(model: GliderModel, trim: TrimPoint, reduce: str = "full",
-              inputs: tuple[str, ...] | None = None, p=None) -> LinearModel:
+def linearize(
+    model: GliderModel, trim: TrimPoint, reduce: str = "full", inputs: tuple[str, ...] | None = None, p=None
+) -> LinearModel:
     """Linear model at ``trim``: ``reduce`` 'full' (12 states), 'reduced' (8: nu, phi, theta;
     use for spirals, whose heading and position are cyclic), 'longitudinal' [u, w, q, theta] or
     'lateral' [v, p, r, phi] (wings-level glides of a symmetric vehicle only). ``inputs`` selects
@@ -171,11 +185,14 @@ def linearize(model: GliderModel, trim: TrimPoint, reduce: str = "full",
         if coupling > DECOUPLING_TOL * max(1.0, np.abs(a).max()):
             raise LinearizationError(
                 f"longitudinal and lateral dynamics are coupled at this trim (largest coupling {coupling:.3g}); "
-                "use reduce='reduced' or 'full'")
+                "use reduce='reduced' or 'full'"
+            )
     idx = [STATE_NAMES.index(s) for s in REDUCTIONS[reduce]]
     cols = [model.input_names.index(n) for n in inputs]
-    inert = [n for n, c in zip(inputs, cols) if not np.any(b[np.ix_(idx, [c])])]
+    inert = [n for n, c in zip(inputs, cols, strict=True) if not np.any(b[np.ix_(idx, [c])])]
     if inert:
-        raise LinearizationError(f"input(s) {inert} do not act on the {reduce} states at this trim; "
-                                 f"use inputs from {default_inputs(model, reduce)}")
+        raise LinearizationError(
+            f"input(s) {inert} do not act on the {reduce} states at this trim; "
+            f"use inputs from {default_inputs(model, reduce)}"
+        )
     return LinearModel(a[np.ix_(idx, idx)], b[np.ix_(idx, cols)], REDUCTIONS[reduce], inputs, reduce, trim)

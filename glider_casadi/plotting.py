@@ -14,10 +14,14 @@ from glider_casadi.simulate import SimulationResult  # noqa: E402
 from glider_casadi.trim import TrimPoint  # noqa: E402
 
 STATE_LABELS = {
-    "u": ("surge velocity u", "m/s", 1.0), "w": ("heave velocity w", "m/s", 1.0),
-    "q": ("pitch rate q", "deg/s", np.degrees(1.0)), "theta": ("pitch angle theta", "deg", np.degrees(1.0)),
-    "v": ("sway velocity v", "m/s", 1.0), "p": ("roll rate p", "deg/s", np.degrees(1.0)),
-    "r": ("yaw rate r", "deg/s", np.degrees(1.0)), "phi": ("roll angle phi", "deg", np.degrees(1.0)),
+    "u": ("surge velocity u", "m/s", 1.0),
+    "w": ("heave velocity w", "m/s", 1.0),
+    "q": ("pitch rate q", "deg/s", np.degrees(1.0)),
+    "theta": ("pitch angle theta", "deg", np.degrees(1.0)),
+    "v": ("sway velocity v", "m/s", 1.0),
+    "p": ("roll rate p", "deg/s", np.degrees(1.0)),
+    "r": ("yaw rate r", "deg/s", np.degrees(1.0)),
+    "phi": ("roll angle phi", "deg", np.degrees(1.0)),
     "D": ("depth D", "m", 1.0),
 }
 
@@ -36,18 +40,23 @@ def plot_state_history(path: str | Path, runs: dict[str, SimulationResult], stat
     return save_figure(fig, path)
 
 
-def plot_curves(path: str | Path, curves: dict[str, tuple[np.ndarray, np.ndarray]], xlabel: str,
-                ylabel: str, title: str, marker: str = "o-") -> Path:
+def plot_curves(
+    path: str | Path,
+    curves: dict[str, tuple[np.ndarray, np.ndarray]],
+    xlabel: str,
+    ylabel: str,
+    title: str,
+    marker: str = "o-",
+) -> Path:
     """Labelled x-y curves on one axis."""
     return plot_panels(path, [(curves, ylabel, title)], xlabel, marker, width=6.4)
 
 
-def plot_panels(path: str | Path, panels: list[tuple], xlabel: str, marker: str = "o-",
-                width: float = 5.2) -> Path:
+def plot_panels(path: str | Path, panels: list[tuple], xlabel: str, marker: str = "o-", width: float = 5.2) -> Path:
     """Side-by-side panels, each (curves by label, y label with unit, title[, own x label]),
     sharing ``xlabel`` unless a panel gives its own; ``width`` [in] per panel."""
     fig, axes = plt.subplots(1, len(panels), figsize=(width * len(panels), 4.2))
-    for ax, panel in zip(np.atleast_1d(axes), panels):
+    for ax, panel in zip(np.atleast_1d(axes), panels, strict=True):
         curves, ylabel, title = panel[:3]
         for name, (x, y) in curves.items():
             ax.plot(x, y, marker, label=name, markersize=3)

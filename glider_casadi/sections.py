@@ -64,19 +64,24 @@ def generate_table(section: str, alpha_deg=ALPHA_DEG, log10_re=LOG10_RE, model_s
     except ImportError:
         raise VehicleValidationError(
             f"section {section!r} has no shipped polar table and NeuralFoil is not installed: "
-            "pip install 'glider_casadi[neuralfoil]'") from None
+            "pip install 'glider_casadi[neuralfoil]'"
+        ) from None
     coordinates = naca4_coordinates(section)
     alpha, log_re = np.meshgrid(np.asarray(alpha_deg, float), np.asarray(log10_re, float), indexing="ij")
-    out = neuralfoil.get_aero_from_coordinates(coordinates, alpha=alpha.ravel(), Re=10 ** log_re.ravel(),
-                                               model_size=model_size)
+    out = neuralfoil.get_aero_from_coordinates(
+        coordinates, alpha=alpha.ravel(), Re=10 ** log_re.ravel(), model_size=model_size
+    )
     shape = alpha.shape
     return {
-        "section": section.upper(), "alpha_deg": np.asarray(alpha_deg, float).tolist(),
+        "section": section.upper(),
+        "alpha_deg": np.asarray(alpha_deg, float).tolist(),
         "log10_re": np.asarray(log10_re, float).tolist(),
-        **{key: np.asarray(out[src], float).reshape(shape).tolist()
-           for key, src in (("CL", "CL"), ("CD", "CD"), ("CM", "CM"), ("confidence", "analysis_confidence"))},
+        **{
+            key: np.asarray(out[src], float).reshape(shape).tolist()
+            for key, src in (("CL", "CL"), ("CD", "CD"), ("CM", "CM"), ("confidence", "analysis_confidence"))
+        },
         "generator": f"neuralfoil {getattr(neuralfoil, '__version__', '?')} ({model_size}), NACA 4-digit "
-                     "coordinates with 161 cosine-spaced points",
+        "coordinates with 161 cosine-spaced points",
     }
 
 
@@ -122,12 +127,21 @@ class SectionPolar:
         def spline(key: str) -> ca.Function:
             values = np.asarray(table[key], float)
             if values.shape != (alpha.size, log_re.size) or not np.all(np.isfinite(values)):
-                raise VehicleValidationError(f"polar table of {table.get('section')!r}: {key} must be a finite "
-                                             f"{alpha.size} x {log_re.size} array")
+                raise VehicleValidationError(
+                    f"polar table of {table.get('section')!r}: {key} must be a finite "
+                    f"{alpha.size} x {log_re.size} array"
+                )
             return ca.interpolant(f"{table['section']}_{key}", "bspline", grid, values.ravel(order="F"))
 
-        return cls(table["section"], spline("CL"), spline("CD"), spline("CM"), (alpha[0], alpha[-1]),
-                   (10 ** log_re[0], 10 ** log_re[-1]), float(np.min(table["CD"])))
+        return cls(
+            table["section"],
+            spline("CL"),
+            spline("CD"),
+            spline("CM"),
+            (alpha[0], alpha[-1]),
+            (10 ** log_re[0], 10 ** log_re[-1]),
+            float(np.min(table["CD"])),
+        )
 
     def _arguments(self, alpha, reynolds):
         a = ca.fmin(ca.fmax(alpha, self.alpha_range[0]), self.alpha_range[1])
@@ -165,8 +179,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in names:
         table = generate_table(name)
         (TABLE_DIR / f"{name.upper()}.json").write_text(json.dumps(table))
-        print(f"wrote {TABLE_DIR / (name.upper() + '.json')}: {len(table['alpha_deg'])} angles x "
-              f"{len(table['log10_re'])} Reynolds numbers ({table['generator']})")
+        print(
+            f"wrote {TABLE_DIR / (name.upper() + '.json')}: {len(table['alpha_deg'])} angles x "
+            f"{len(table['log10_re'])} Reynolds numbers ({table['generator']})"
+        )
     return 0
 
 

@@ -78,8 +78,9 @@ def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: 
         u = sym.sym("u", len(model.input_names))
         p = sym.sym("p", len(model.param_names))
         dae = {"x": x, "p": ca.vertcat(u, p), "ode": model.f(x, u, p)}
-        cache[key] = ca.integrator("simulate", "cvodes", dae, 0.0, list(grid),
-                                   {"reltol": rtol, "abstol": atol, "max_num_steps": 100000})
+        cache[key] = ca.integrator(
+            "simulate", "cvodes", dae, 0.0, list(grid), {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
+        )
     return cache[key]
 
 
@@ -111,8 +112,12 @@ def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint | None = None
     parameters_of_trim(model, trim, None, SimulationError)
     if trim is not lin.trim:
         parameters_of_trim(model, trim, lin.trim.p, SimulationError)  # same vehicle as the design
-    return FeedbackLaw(np.asarray(design.K, float), trim, tuple(STATE_NAMES.index(s) for s in lin.state_names),
-                       tuple(model.input_names.index(n) for n in lin.input_names))
+    return FeedbackLaw(
+        np.asarray(design.K, float),
+        trim,
+        tuple(STATE_NAMES.index(s) for s in lin.state_names),
+        tuple(model.input_names.index(n) for n in lin.input_names),
+    )
 
 
 @dataclass(frozen=True)
@@ -127,7 +132,7 @@ class InputSchedule:
 
     def __call__(self, t: float, x: np.ndarray | None = None) -> np.ndarray:
         u = self.base
-        for t_step, u_step in zip(self.times, self.inputs):
+        for t_step, u_step in zip(self.times, self.inputs, strict=True):
             if t >= t_step - 1e-12:
                 u = u_step
         return u.copy()
@@ -151,10 +156,20 @@ def input_schedule(model: GliderModel, base_u, changes: list[tuple[float, dict[s
 
 
 @synchronized
-def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, u=None,
-             control: Callable[[float, np.ndarray], np.ndarray] | None = None,
-             dt: float = 0.1, saturate: bool = True, p=None,
-             rtol: float = 1e-9, atol: float = 1e-11, max_steps: int = MAX_OUTPUT_STEPS) -> SimulationResult:
+def simulate(
+    model: GliderModel,
+    x0: np.ndarray | TrimPoint,
+    t_final: float,
+    *,
+    u=None,
+    control: Callable[[float, np.ndarray], np.ndarray] | None = None,
+    dt: float = 0.1,
+    saturate: bool = True,
+    p=None,
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
+    max_steps: int = MAX_OUTPUT_STEPS,
+) -> SimulationResult:
     """Integrate the nonlinear model from ``x0`` for ``t_final`` seconds.
 
     ``u``: constant input vector; or ``control(t, x) -> u`` for schedules (open loop, see
@@ -173,8 +188,10 @@ def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, 
     if t_final < dt:
         raise SimulationError(f"t_final must be at least one step dt = {dt} s, got {t_final}")
     if t_final / dt > max_steps:
-        raise SimulationError(f"t_final / dt = {t_final / dt:.3g} output steps exceeds max_steps = {max_steps}; "
-                              "use a larger dt or raise max_steps")
+        raise SimulationError(
+            f"t_final / dt = {t_final / dt:.3g} output steps exceeds max_steps = {max_steps}; "
+            "use a larger dt or raise max_steps"
+        )
     if p is None:
         source = x0 if isinstance(x0, TrimPoint) else control
         p = getattr(source, "p", None)
@@ -209,7 +226,7 @@ def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, 
     def schedule_inputs(k: int) -> np.ndarray:
         """The schedule's input from output k on, by the same rule as the segment boundaries."""
         uk = control.base
-        for t_step, u_step in zip(control.times, control.inputs):
+        for t_step, u_step in zip(control.times, control.inputs, strict=True):
             if np.searchsorted(times, t_step - 1e-9 * dt) <= k:
                 uk = u_step
         uk = np.asarray(uk, float)
@@ -223,15 +240,16 @@ def simulate(model: GliderModel, x0: np.ndarray | TrimPoint, t_final: float, *, 
         bounds = sorted({0, steps, *changes})
     else:
         bounds = list(range(steps + 1))
-    for start, stop in zip(bounds[:-1], bounds[1:]):
+    for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         us[start:stop] = schedule_inputs(start) if isinstance(control, InputSchedule) else inputs_at(start)
-        sim = _integrator(model, tuple(np.round(times[start + 1:stop + 1] - times[start], 12)), rtol, atol)
+        sim = _integrator(model, tuple(np.round(times[start + 1 : stop + 1] - times[start], 12)), rtol, atol)
         try:
             out = np.array(sim(x0=xs[start], p=np.concatenate([us[start], p]))["xf"]).T
         except RuntimeError as exc:
-            raise SimulationError(f"integration failed after t = {times[start]:.3g} s: "
-                                  f"{str(exc).splitlines()[0]}") from None
-        xs[start + 1:stop + 1] = out
+            raise SimulationError(
+                f"integration failed after t = {times[start]:.3g} s: {str(exc).splitlines()[0]}"
+            ) from None
+        xs[start + 1 : stop + 1] = out
         if not np.all(np.isfinite(out)):
             bad = start + 1 + int(np.argmax(~np.all(np.isfinite(out), axis=1)))
             raise SimulationError(f"non-finite state at t = {times[bad]:.3g} s")

@@ -18,8 +18,20 @@ from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 # typical excursions used to compare eigenvector components of mixed units
-STATE_SCALES = {"N": 1.0, "E": 1.0, "D": 1.0, "phi": 0.1, "theta": 0.1, "psi": 0.1,
-                "u": 0.03, "v": 0.03, "w": 0.03, "p": 0.03, "q": 0.03, "r": 0.03}
+STATE_SCALES = {
+    "N": 1.0,
+    "E": 1.0,
+    "D": 1.0,
+    "phi": 0.1,
+    "theta": 0.1,
+    "psi": 0.1,
+    "u": 0.03,
+    "v": 0.03,
+    "w": 0.03,
+    "p": 0.03,
+    "q": 0.03,
+    "r": 0.03,
+}
 ZERO_EIG = 1e-9
 CYCLIC = ("N", "E", "D", "psi")
 
@@ -97,8 +109,9 @@ def routh_hurwitz(coefficients) -> tuple[bool, list[float]]:
     """
     c = np.asarray(coefficients, float)
     if c.ndim != 1 or c.size < 2 or c[0] == 0 or not np.all(np.isfinite(c)):
-        raise LinearizationError(f"routh_hurwitz needs finite coefficients, highest power first and "
-                                 f"nonzero, got {c.tolist()}")
+        raise LinearizationError(
+            f"routh_hurwitz needs finite coefficients, highest power first and nonzero, got {c.tolist()}"
+        )
     c = c / c[0]
     n = len(c) - 1
     rows = [c[0::2].copy(), c[1::2].copy()]
@@ -149,8 +162,12 @@ def _residual_jacobian(model: GliderModel):
         tau, _, _, _ = model.terms(x, u, p)
         nu = x[6:12]
         model.cache["residual_jacobian"] = ca.Function(
-            "residual_jacobian", [x, u, p],
-            [ca.jacobian(model.F(x, u, p), nu), ca.jacobian(tau, nu)], ["x", "u", "p"], ["dF", "dtau"])
+            "residual_jacobian",
+            [x, u, p],
+            [ca.jacobian(model.F(x, u, p), nu), ca.jacobian(tau, nu)],
+            ["x", "u", "p"],
+            ["dF", "dtau"],
+        )
     return model.cache["residual_jacobian"]
 
 
@@ -165,13 +182,27 @@ def stability_margins(model: GliderModel, trim: TrimPoint, p=None) -> StabilityM
     _, iv, iw, _, iq, ir = range(6)  # u, v, w, p, q, r
     Yv, Yr, Nv, Nr = d_total[1, iv], d_total[1, ir], d_total[5, iv], d_total[5, ir]
     Zw, Zq, Mw, Mq = d_total[2, iw], d_total[2, iq], d_total[4, iw], d_total[4, iq]
-    props = mass_properties(model.vehicle_at(p), trim.control("net_buoyancy"),
-                            trim.controls.get("movable_mass_x"), trim.control("roll_mass_angle"))
+    props = mass_properties(
+        model.vehicle_at(p),
+        trim.control("net_buoyancy"),
+        trim.controls.get("movable_mass_x"),
+        trim.control("roll_mass_angle"),
+    )
     m = float(props.mass)
     u0 = trim.x[6]
-    hyd = {name: d_hyd[i, j] for name, (i, j) in {
-        "Y_v": (1, iv), "Y_r": (1, ir), "N_v": (5, iv), "N_r": (5, ir),
-        "Z_w": (2, iw), "Z_q": (2, iq), "M_w": (4, iw), "M_q": (4, iq)}.items()}
+    hyd = {
+        name: d_hyd[i, j]
+        for name, (i, j) in {
+            "Y_v": (1, iv),
+            "Y_r": (1, ir),
+            "N_v": (5, iv),
+            "N_r": (5, ir),
+            "Z_w": (2, iw),
+            "Z_q": (2, iq),
+            "M_w": (4, iw),
+            "M_q": (4, iq),
+        }.items()
+    }
     G_H = 1 - Nv * Yr / (Nr * Yv)
     G_V = 1 - Mw * Zq / (Mq * Zw)
     G_V_paper = 1 - hyd["M_w"] * (hyd["Z_q"] - m * u0) / (hyd["M_q"] * hyd["Z_w"])
@@ -187,12 +218,30 @@ def stability_margins(model: GliderModel, trim: TrimPoint, p=None) -> StabilityM
     lat_ok, _ = routh_hurwitz(np.poly(lat.A))
     eig = linearize(model, trim, "reduced", p=p).eigenvalues()
     eig_ok = bool(np.all(eig.real[np.abs(eig) > ZERO_EIG] < 0))
-    derivs = {"Y_v_total": Yv, "Y_r_total": Yr, "N_v_total": Nv, "N_r_total": Nr, "Z_w_total": Zw,
-              "Z_q_total": Zq, "M_w_total": Mw, "M_q_total": Mq, "mass_kg": m, "u0_m_s": u0,
-              **{f"{k}_hydro": v for k, v in hyd.items()}}
-    return StabilityMargins(float(G_H), float(G_V), float(G_V_paper), float(G_H_paper),
-                            {"a1": float(a1), "a0": float(a0), "a1_positive": bool(a1 > 0), "a0_positive": bool(a0 > 0)},
-                            lon_ok, lat_ok, eig_ok, {k: float(v) for k, v in derivs.items()})
+    derivs = {
+        "Y_v_total": Yv,
+        "Y_r_total": Yr,
+        "N_v_total": Nv,
+        "N_r_total": Nr,
+        "Z_w_total": Zw,
+        "Z_q_total": Zq,
+        "M_w_total": Mw,
+        "M_q_total": Mq,
+        "mass_kg": m,
+        "u0_m_s": u0,
+        **{f"{k}_hydro": v for k, v in hyd.items()},
+    }
+    return StabilityMargins(
+        float(G_H),
+        float(G_V),
+        float(G_V_paper),
+        float(G_H_paper),
+        {"a1": float(a1), "a0": float(a0), "a1_positive": bool(a1 > 0), "a0_positive": bool(a0 > 0)},
+        lon_ok,
+        lat_ok,
+        eig_ok,
+        {k: float(v) for k, v in derivs.items()},
+    )
 
 
 # ----------------------------------------------------------------------------- LQR
@@ -216,26 +265,48 @@ def paper_weights(linear_model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 # allowed excursions for Bryson scaling [SI]: what a glider pilot would call a large deviation
-DEFAULT_MAX_STATE = {"N": 10.0, "E": 10.0, "D": 10.0, "phi": np.radians(10), "theta": np.radians(5),
-                     "psi": np.radians(10), "u": 0.05, "v": 0.05, "w": 0.02, "p": 0.05, "q": 0.05, "r": 0.05}
-DEFAULT_MAX_INPUT = {"net_buoyancy": 0.05, "movable_mass_x": 0.01, "roll_mass_angle": np.radians(20),
-                     "elevator": np.radians(10), "rudder": np.radians(10)}
+DEFAULT_MAX_STATE = {
+    "N": 10.0,
+    "E": 10.0,
+    "D": 10.0,
+    "phi": np.radians(10),
+    "theta": np.radians(5),
+    "psi": np.radians(10),
+    "u": 0.05,
+    "v": 0.05,
+    "w": 0.02,
+    "p": 0.05,
+    "q": 0.05,
+    "r": 0.05,
+}
+DEFAULT_MAX_INPUT = {
+    "net_buoyancy": 0.05,
+    "movable_mass_x": 0.01,
+    "roll_mass_angle": np.radians(20),
+    "elevator": np.radians(10),
+    "rudder": np.radians(10),
+}
 
 
-def bryson_weights(linear_model: LinearModel, max_state: dict[str, float] | None = None,
-                   max_input: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+def bryson_weights(
+    linear_model: LinearModel, max_state: dict[str, float] | None = None, max_input: dict[str, float] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Bryson's rule Q_ii = 1/x_i,max^2, R_jj = 1/u_j,max^2 from allowed excursions [SI]
     (defaults ``DEFAULT_MAX_STATE``/``DEFAULT_MAX_INPUT``, overridden entry by entry)."""
     max_state = {**DEFAULT_MAX_STATE, **(max_state or {})}
     max_input = {**DEFAULT_MAX_INPUT, **(max_input or {})}
     for name in linear_model.state_names:
         if name not in max_state or not max_state[name] > 0:
-            raise LinearizationError(f"max_state must give a positive excursion for every state "
-                                     f"{linear_model.state_names}; missing or non-positive: {name!r}")
+            raise LinearizationError(
+                f"max_state must give a positive excursion for every state "
+                f"{linear_model.state_names}; missing or non-positive: {name!r}"
+            )
     for name in linear_model.input_names:
         if name not in max_input or not max_input[name] > 0:
-            raise LinearizationError(f"max_input must give a positive excursion for every input "
-                                     f"{linear_model.input_names}; missing or non-positive: {name!r}")
+            raise LinearizationError(
+                f"max_input must give a positive excursion for every input "
+                f"{linear_model.input_names}; missing or non-positive: {name!r}"
+            )
     q = np.diag([1 / max_state[s] ** 2 for s in linear_model.state_names])
     r = np.diag([1 / max_input[s] ** 2 for s in linear_model.input_names])
     return q, r
@@ -253,8 +324,10 @@ def design_lqr(linear_model: LinearModel, Q, R) -> LqrDesign:
     Q = np.atleast_2d(np.asarray(Q, float))
     R = np.atleast_2d(np.asarray(R, float))
     if Q.shape != (n, n) or R.shape != (m, m):
-        raise LinearizationError(f"Q must be {n}x{n} and R {m}x{m} for states {linear_model.state_names} "
-                                 f"and inputs {linear_model.input_names}, got Q {Q.shape}, R {R.shape}")
+        raise LinearizationError(
+            f"Q must be {n}x{n} and R {m}x{m} for states {linear_model.state_names} "
+            f"and inputs {linear_model.input_names}, got Q {Q.shape}, R {R.shape}"
+        )
     for name, mat in (("Q", Q), ("R", R)):
         if not np.all(np.isfinite(mat)):
             raise LinearizationError(f"{name} must be finite, got {mat.tolist()}")
@@ -273,18 +346,33 @@ def design_lqr(linear_model: LinearModel, Q, R) -> LqrDesign:
     rel = float(np.linalg.norm(res) / max(1.0, np.linalg.norm(Q), np.linalg.norm(P)))
     closed = np.linalg.eigvals(a - b @ K)
     if not (np.all(np.isfinite(K)) and np.all(np.isfinite(closed))):
-        raise ControlDesignError(f"LQR design gave non-finite gains or closed-loop eigenvalues (R = {R.tolist()}); "
-                                 "choose weights of moderate size")
+        raise ControlDesignError(
+            f"LQR design gave non-finite gains or closed-loop eigenvalues (R = {R.tolist()}); "
+            "choose weights of moderate size"
+        )
     if not rel <= RICCATI_TOL:
-        raise ControlDesignError(f"LQR design rejected: the relative Riccati residual is {rel:.3g}, expected "
-                                 f"<= {RICCATI_TOL:g} (ill-conditioned weights: Q norm {np.linalg.norm(Q):.3g}, "
-                                 f"R norm {np.linalg.norm(R):.3g})")
+        raise ControlDesignError(
+            f"LQR design rejected: the relative Riccati residual is {rel:.3g}, expected "
+            f"<= {RICCATI_TOL:g} (ill-conditioned weights: Q norm {np.linalg.norm(Q):.3g}, "
+            f"R norm {np.linalg.norm(R):.3g})"
+        )
     worst = float(np.max(closed.real))
     if not worst < 0:
-        raise ControlDesignError(f"LQR design rejected: the closed loop is not stable (largest real part {worst:.3g} "
-                                 "1/s, expected < 0); check the weights and that (A, B) is stabilisable")
+        raise ControlDesignError(
+            f"LQR design rejected: the closed loop is not stable (largest real part {worst:.3g} "
+            "1/s, expected < 0); check the weights and that (A, B) is stabilisable"
+        )
     return LqrDesign(K, P, Q, R, closed, rel, linear_model)
 
 
-__all__ = ["Mode", "modes", "routh_hurwitz", "StabilityMargins", "stability_margins", "LqrDesign",
-           "paper_weights", "bryson_weights", "design_lqr"]
+__all__ = [
+    "Mode",
+    "modes",
+    "routh_hurwitz",
+    "StabilityMargins",
+    "stability_margins",
+    "LqrDesign",
+    "paper_weights",
+    "bryson_weights",
+    "design_lqr",
+]

@@ -24,7 +24,6 @@ import numpy as np
 
 from glider_casadi.errors import VehicleValidationError
 
-
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 
@@ -63,19 +62,31 @@ def _check_interval(name: str, value: Any, lo: float, hi: float, unit: str, lo_o
 
 def _check_range(name: str, rng: Any, unit: str) -> None:
     if all(_is_number(v) for v in rng):
-        _require(all(math.isfinite(v) for v in rng) and rng[0] <= rng[1], name,
-                 f"an interval [min, max] with min <= max [{unit}]", list(rng))
+        _require(
+            all(math.isfinite(v) for v in rng) and rng[0] <= rng[1],
+            name,
+            f"an interval [min, max] with min <= max [{unit}]",
+            list(rng),
+        )
 
 
 def _check_inertia(name: str, inertia: Any) -> None:
     if all(_is_number(v) for row in inertia for v in row):
         mat = np.array(inertia, dtype=float)
         _require(bool(np.all(np.isfinite(mat))), name, "a matrix of finite numbers [kg m^2]", inertia)
-        _require(np.allclose(mat, mat.T, rtol=0, atol=1e-12 * max(1.0, np.abs(mat).max())),
-                 name, "a symmetric 3x3 matrix [kg m^2]", inertia)
+        _require(
+            np.allclose(mat, mat.T, rtol=0, atol=1e-12 * max(1.0, np.abs(mat).max())),
+            name,
+            "a symmetric 3x3 matrix [kg m^2]",
+            inertia,
+        )
         eig = np.linalg.eigvalsh(0.5 * (mat + mat.T))
-        _require(bool(np.all(eig > 0)), name,
-                 f"positive definite [kg m^2] (eigenvalues {np.round(eig, 6).tolist()})", inertia)
+        _require(
+            bool(np.all(eig > 0)),
+            name,
+            f"positive definite [kg m^2] (eigenvalues {np.round(eig, 6).tolist()})",
+            inertia,
+        )
         # the triangle inequality I1 + I2 >= I3 is a warning (vehicle_warnings): published
         # data sets break it
 
@@ -88,11 +99,11 @@ def section_thickness(section: str, name: str = "section") -> float:
     """
     match = re.fullmatch(r"NACA(\d)(\d)(\d\d)", section.strip().upper().replace(" ", "").replace("-", ""))
     if not match:
-        raise VehicleValidationError(
-            f"{name} must be a NACA 4-digit name such as 'NACA0016', got {section!r}")
+        raise VehicleValidationError(f"{name} must be a NACA 4-digit name such as 'NACA0016', got {section!r}")
     if match.group(1) != "0" or match.group(2) != "0":
         raise VehicleValidationError(
-            f"{name} must be a symmetric NACA 00xx section (camber is not modelled), got {section!r}")
+            f"{name} must be a symmetric NACA 00xx section (camber is not modelled), got {section!r}"
+        )
     t = int(match.group(3)) / 100.0
     if not 0.04 <= t <= 0.30:
         raise VehicleValidationError(f"{name} thickness must be 4 % to 30 % (NACA0004..NACA0030), got {section!r}")
@@ -128,12 +139,20 @@ class Hull:
         _check_positive("hull.length", self.length, "m")
         _check_positive("hull.diameter", self.diameter, "m")
         if _is_number(self.length) and _is_number(self.diameter):
-            _require(self.diameter <= 0.95 * self.length, "hull.diameter",
-                     f"at most 0.95 x hull.length = {0.95 * self.length:g} m (a prolate spheroid; the "
-                     "Lamb factors lose accuracy towards a sphere)", self.diameter)
+            _require(
+                self.diameter <= 0.95 * self.length,
+                "hull.diameter",
+                f"at most 0.95 x hull.length = {0.95 * self.length:g} m (a prolate spheroid; the "
+                "Lamb factors lose accuracy towards a sphere)",
+                self.diameter,
+            )
         _check_finite("hull.x_center", self.x_center, "m")
-        _require(self.skin_friction in ("laminar", "turbulent", "ittc"), "hull.skin_friction",
-                 "one of 'laminar', 'turbulent', 'ittc'", self.skin_friction)
+        _require(
+            self.skin_friction in ("laminar", "turbulent", "ittc"),
+            "hull.skin_friction",
+            "one of 'laminar', 'turbulent', 'ittc'",
+            self.skin_friction,
+        )
         _check_nonneg("hull.crossflow_drag_coefficient", self.crossflow_drag_coefficient, "-")
         _check_interval("hull.crossflow_efficiency", self.crossflow_efficiency, 0.0, 1.0, "-")
         _check_interval("hull.drag_factor", self.drag_factor, 0.0, 5.0, "-", lo_open=True)
@@ -179,9 +198,12 @@ class LiftingSurface:
     section_model: str = "thin-airfoil"
 
     def validate(self, name: str) -> None:
-        _require(self.section_model in ("thin-airfoil", "polar"), f"{name}.section_model",
-                 "'thin-airfoil' (linear lift, Hoerner profile drag) or 'polar' (NeuralFoil C_l, C_d tables)",
-                 self.section_model)
+        _require(
+            self.section_model in ("thin-airfoil", "polar"),
+            f"{name}.section_model",
+            "'thin-airfoil' (linear lift, Hoerner profile drag) or 'polar' (NeuralFoil C_l, C_d tables)",
+            self.section_model,
+        )
         _check_positive(f"{name}.span", self.span, "m")
         _check_positive(f"{name}.root_chord", self.root_chord, "m")
         _check_interval(f"{name}.taper", self.taper, 0.0, 1.0, "-", lo_open=True)
@@ -192,18 +214,26 @@ class LiftingSurface:
         _check_finite(f"{name}.z", self.z, "m")
         _check_nonneg(f"{name}.exposed_root_offset", self.exposed_root_offset, "m")
         if _is_number(self.exposed_root_offset) and _is_number(self.span):
-            _require(self.exposed_root_offset < 0.45 * self.span, f"{name}.exposed_root_offset",
-                     f"less than 0.45 * span = {0.45 * self.span:g} [m]", self.exposed_root_offset)
+            _require(
+                self.exposed_root_offset < 0.45 * self.span,
+                f"{name}.exposed_root_offset",
+                f"less than 0.45 * span = {0.45 * self.span:g} [m]",
+                self.exposed_root_offset,
+            )
         _check_interval(f"{name}.control_chord_fraction", self.control_chord_fraction, 0.0, 0.8, "-")
         if _is_number(self.control_max_deflection):
-            _check_interval(f"{name}.control_max_deflection_deg", math.degrees(self.control_max_deflection),
-                            0.0, 45.0, "deg")
+            _check_interval(
+                f"{name}.control_max_deflection_deg", math.degrees(self.control_max_deflection), 0.0, 45.0, "deg"
+            )
         _check_interval(f"{name}.efficiency", self.efficiency, 0.0, 1.5, "-", lo_open=True)
-        _check_interval(f"{name}.section_lift_slope_factor", self.section_lift_slope_factor,
-                        0.3, 1.2, "-")
+        _check_interval(f"{name}.section_lift_slope_factor", self.section_lift_slope_factor, 0.3, 1.2, "-")
         _check_interval(f"{name}.profile_drag_factor", self.profile_drag_factor, 0.0, 5.0, "-", lo_open=True)
-        _require(self.skin_friction in ("laminar", "turbulent", "ittc"), f"{name}.skin_friction",
-                 "one of 'laminar', 'turbulent', 'ittc'", self.skin_friction)
+        _require(
+            self.skin_friction in ("laminar", "turbulent", "ittc"),
+            f"{name}.skin_friction",
+            "one of 'laminar', 'turbulent', 'ittc'",
+            self.skin_friction,
+        )
 
     @property
     def has_control(self) -> bool:
@@ -211,7 +241,7 @@ class LiftingSurface:
         return bool(_is_number(self.control_chord_fraction) and self.control_chord_fraction > 0)
 
 
-_VALID_SURFACES: "weakref.WeakSet[LiftingSurface]" = weakref.WeakSet()
+_VALID_SURFACES: weakref.WeakSet[LiftingSurface] = weakref.WeakSet()
 
 
 def _validate_surface(surface: LiftingSurface, name: str) -> None:
@@ -250,15 +280,23 @@ class MovableMass:
         _check_positive("mass.movable.mass", self.mass, "kg")
         _check_range("mass.movable.x_range", self.x_range, "m")
         if _is_number(self.x_nominal) and all(_is_number(v) for v in self.x_range):
-            _require(self.x_range[0] <= self.x_nominal <= self.x_range[1], "mass.movable.x_nominal",
-                     f"inside x_range [{self.x_range[0]:g}, {self.x_range[1]:g}] [m]", self.x_nominal)
+            _require(
+                self.x_range[0] <= self.x_nominal <= self.x_range[1],
+                "mass.movable.x_nominal",
+                f"inside x_range [{self.x_range[0]:g}, {self.x_range[1]:g}] [m]",
+                self.x_nominal,
+            )
         _check_finite("mass.movable.axis_z", self.axis_z, "m")
         _check_nonneg("mass.movable.eccentric_radius", self.eccentric_radius, "m")
         if all(_is_number(v) for v in self.roll_angle_range):
             degrees = [math.degrees(v) for v in self.roll_angle_range]
             _check_range("mass.movable.roll_angle_range_deg", degrees, "deg")
-            _require(-180.0 <= degrees[0] and degrees[1] <= 180.0,
-                     "mass.movable.roll_angle_range_deg", "within [-180, 180] [deg]", degrees)
+            _require(
+                degrees[0] >= -180.0 and degrees[1] <= 180.0,
+                "mass.movable.roll_angle_range_deg",
+                "within [-180, 180] [deg]",
+                degrees,
+            )
         _check_inertia("mass.movable.inertia", self.inertia)
 
     @property
@@ -324,8 +362,12 @@ class MassBudget:
         if _is_number(self.static_mass) and all(_is_number(v) for v in self.ballast.net_buoyancy_range):
             lo, hi = self.ballast.net_buoyancy_range
             total = self.static_mass + (self.movable.mass if self.movable else 0.0)
-            _require(max(abs(lo), abs(hi)) < 0.2 * total, "mass.ballast.net_buoyancy_range",
-                     f"within +-20 % of the vehicle mass {total:g} kg", [lo, hi])
+            _require(
+                max(abs(lo), abs(hi)) < 0.2 * total,
+                "mass.ballast.net_buoyancy_range",
+                f"within +-20 % of the vehicle mass {total:g} kg",
+                [lo, hi],
+            )
 
     @property
     def neutral_mass(self):
@@ -404,17 +446,29 @@ class FlightCoefficients:
         """The K coefficients at water density rho [kg/m^3] (numbers or CasADi expressions)."""
         force = 0.5 * rho * self.reference_area
         moment = force * self.reference_length
-        return KCoefficients(K_D0=force * self.C_D0, K_D=force * self.C_D, K_L0=force * self.C_L0,
-                             K_L=force * self.C_L, K_beta=force * self.C_beta, K_M0=moment * self.C_M0,
-                             K_M=moment * self.C_M, K_MR=moment * self.C_MR, K_MY=moment * self.C_MY,
-                             K_q=moment * self.C_q, K_p=moment * self.C_p, K_r=moment * self.C_r,
-                             added_mass=self.added_mass, munk_in_coefficients=self.munk_in_coefficients)
+        return KCoefficients(
+            K_D0=force * self.C_D0,
+            K_D=force * self.C_D,
+            K_L0=force * self.C_L0,
+            K_L=force * self.C_L,
+            K_beta=force * self.C_beta,
+            K_M0=moment * self.C_M0,
+            K_M=moment * self.C_M,
+            K_MR=moment * self.C_MR,
+            K_MY=moment * self.C_MY,
+            K_q=moment * self.C_q,
+            K_p=moment * self.C_p,
+            K_r=moment * self.C_r,
+            added_mass=self.added_mass,
+            munk_in_coefficients=self.munk_in_coefficients,
+        )
 
 
 def _check_coefficients(coefficients, prefix: str, units: tuple[str, str, str, str]) -> None:
     """The checks both coefficient forms share (``prefix`` "K" or "C"; units of D0, D, L and the
     pitch damping q): positive zero-lift drag and lift slope, non-negative induced drag and pitch
     damping, finite moment and lateral terms, and a valid added-mass matrix."""
+
     def value(name):
         return getattr(coefficients, f"{prefix}_{name}")
 
@@ -426,19 +480,34 @@ def _check_coefficients(coefficients, prefix: str, units: tuple[str, str, str, s
     q = value("q")
     _check_nonneg(f"coefficients.-{prefix}_q (pitch damping)", -q if _is_number(q) else 0.0, units[3])
     added_mass = coefficients.added_mass
-    _require(len(added_mass) == 6 and all(len(r) == 6 for r in added_mass),
-             "coefficients.added_mass", "a 6x6 matrix", added_mass)
+    _require(
+        len(added_mass) == 6 and all(len(r) == 6 for r in added_mass),
+        "coefficients.added_mass",
+        "a 6x6 matrix",
+        added_mass,
+    )
     if all(_is_number(v) for row in added_mass for v in row):
         mat = np.array(added_mass, dtype=float)
         _require(bool(np.all(np.isfinite(mat))), "coefficients.added_mass", "a matrix of finite numbers", added_mass)
-        _require(np.allclose(mat, mat.T, atol=1e-9 * max(1.0, np.abs(mat).max())),
-                 "coefficients.added_mass", "symmetric (M_A = M_A^T)", added_mass)
+        _require(
+            np.allclose(mat, mat.T, atol=1e-9 * max(1.0, np.abs(mat).max())),
+            "coefficients.added_mass",
+            "symmetric (M_A = M_A^T)",
+            added_mass,
+        )
         eig = np.linalg.eigvalsh(mat)
-        _require(bool(np.all(eig >= -1e-12 * max(1.0, eig.max()))), "coefficients.added_mass",
-                 f"positive semi-definite (eigenvalues {np.round(eig, 6).tolist()})", added_mass)
-        _require(bool(np.all(np.diag(mat)[:3] > 0)), "coefficients.added_mass",
-                 "a matrix with positive translational added masses (a body in water always has them)",
-                 added_mass)
+        _require(
+            bool(np.all(eig >= -1e-12 * max(1.0, eig.max()))),
+            "coefficients.added_mass",
+            f"positive semi-definite (eigenvalues {np.round(eig, 6).tolist()})",
+            added_mass,
+        )
+        _require(
+            bool(np.all(np.diag(mat)[:3] > 0)),
+            "coefficients.added_mass",
+            "a matrix with positive translational added masses (a body in water always has them)",
+            added_mass,
+        )
 
 
 @dataclass(frozen=True)
@@ -507,12 +576,19 @@ class Vehicle:
         _check_interval("kinematic_viscosity", self.kinematic_viscosity, 1e-7, 1e-4, "m^2/s", lo_open=True)
         _check_interval("gravity", self.gravity, 9.7, 9.9, "m/s^2")
         _check_interval("reference_speed", self.reference_speed, 0.01, 5.0, "m/s")
-        _require(self.downwash in ("datcom", "far-wake"), "downwash",
-                 "'datcom' (DATCOM 4.4.1 downwash gradient at the tail) or 'far-wake' (2 a/(pi A))", self.downwash)
+        _require(
+            self.downwash in ("datcom", "far-wake"),
+            "downwash",
+            "'datcom' (DATCOM 4.4.1 downwash gradient at the tail) or 'far-wake' (2 a/(pi A))",
+            self.downwash,
+        )
         _require(isinstance(self.downwash_lag, bool), "downwash_lag", "true or false", self.downwash_lag)
-        _require(self.reynolds_speed in ("actual", "reference"), "reynolds_speed",
-                 "'actual' (Reynolds numbers follow the flow speed) or 'reference' (frozen at reference_speed)",
-                 self.reynolds_speed)
+        _require(
+            self.reynolds_speed in ("actual", "reference"),
+            "reynolds_speed",
+            "'actual' (Reynolds numbers follow the flow speed) or 'reference' (frozen at reference_speed)",
+            self.reynolds_speed,
+        )
         if _is_number(self.max_angle_of_attack):
             _check_interval("max_angle_of_attack_deg", math.degrees(self.max_angle_of_attack), 2.0, 30.0, "deg")
         for name in ("wing", "horizontal_tail", "vertical_tail"):
@@ -524,13 +600,13 @@ class Vehicle:
             _check_positive(f"rate_limits.{name}", rate, "SI units per second")
         if self.coefficients is None and self.wing is None:
             raise VehicleValidationError(
-                "wing must be given when no [coefficients] table is (the geometry build-up needs a "
-                "wing), got neither")
+                "wing must be given when no [coefficients] table is (the geometry build-up needs a wing), got neither"
+            )
         if self.coefficients is not None and any(getattr(self, s) is not None for s in SURFACE_NAMES):
             raise VehicleValidationError(
                 "[coefficients] and lifting surfaces exclude each other (the K-coefficient model ignores the "
-                f"geometry of {[s for s in SURFACE_NAMES if getattr(self, s) is not None]}): give one of them")
-
+                f"geometry of {[s for s in SURFACE_NAMES if getattr(self, s) is not None]}): give one of them"
+            )
 
     @property
     def hydro_kind(self) -> str:
@@ -551,7 +627,17 @@ _ANGLE_FIELDS = {"sweep", "control_max_deflection", "roll_angle_range", "max_ang
 
 
 __all__ = [
-    "Hull", "LiftingSurface", "MovableMass", "Ballast", "MassBudget", "KCoefficients", "FlightCoefficients",
-    "Buoyancy", "Vehicle",
-    "INPUT_ORDER", "ANGLE_INPUTS", "METADATA_FIELDS", "section_thickness",
+    "Hull",
+    "LiftingSurface",
+    "MovableMass",
+    "Ballast",
+    "MassBudget",
+    "KCoefficients",
+    "FlightCoefficients",
+    "Buoyancy",
+    "Vehicle",
+    "INPUT_ORDER",
+    "ANGLE_INPUTS",
+    "METADATA_FIELDS",
+    "section_thickness",
 ]

@@ -22,8 +22,11 @@ SPAN_PER_LENGTH = 10.0  # largest surface span over hull length
 def _numeric(obj: Any) -> bool:
     """Whether every leaf of a dataclass tree is a number (not a CasADi symbol)."""
     if dataclasses.is_dataclass(obj):
-        return all(_numeric(getattr(obj, f.name)) for f in fields(obj)
-                   if f.name not in METADATA_FIELDS and not isinstance(getattr(obj, f.name), (str, bool, type(None))))
+        return all(
+            _numeric(getattr(obj, f.name))
+            for f in fields(obj)
+            if f.name not in METADATA_FIELDS and not isinstance(getattr(obj, f.name), (str, bool, type(None)))
+        )
     if isinstance(obj, tuple):
         return all(_numeric(v) for v in obj)
     return _is_number(obj)
@@ -54,12 +57,18 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
     if not (_numeric(vehicle) if numeric is None else numeric):  # symbolic vehicles: nothing to check
         return vehicle
     hull, mass = vehicle.hull, vehicle.mass
-    where = f"the hull envelope (length {hull.length:g} m, diameter {hull.diameter:g} m, centre x = {hull.x_center:g} m)"
-    points = {"mass.static_cg": mass.static_cg, "mass.buoyancy_center": mass.buoyancy_center,
-              "mass.ballast.position": mass.ballast.position, "mass.free_flooding_center": mass.free_flooding_center}
+    where = (
+        f"the hull envelope (length {hull.length:g} m, diameter {hull.diameter:g} m, centre x = {hull.x_center:g} m)"
+    )
+    points = {
+        "mass.static_cg": mass.static_cg,
+        "mass.buoyancy_center": mass.buoyancy_center,
+        "mass.ballast.position": mass.ballast.position,
+        "mass.free_flooding_center": mass.free_flooding_center,
+    }
     movable = mass.movable
     if movable is not None:
-        for end, x in zip(("min", "max"), movable.x_range):
+        for end, x in zip(("min", "max"), movable.x_range, strict=True):
             points[f"mass.movable.x_range ({end})"] = (x, 0.0, movable.axis_z + movable.eccentric_radius)
     for name, point in points.items():
         _require(_inside_hull(hull, point), name, f"inside {where}", list(point))
@@ -67,33 +76,53 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
         surf = getattr(vehicle, name)
         if surf is None:
             continue
-        _require(_inside_hull(hull, (surf.x, 0.0, surf.z), tol=0.25), f"{name}.x, {name}.z",
-                 f"a root near {where}", [surf.x, surf.z])
-        _require(surf.span <= SPAN_PER_LENGTH * hull.length, f"{name}.span",
-                 f"at most {SPAN_PER_LENGTH:g} hull lengths ({SPAN_PER_LENGTH * hull.length:g} m)", surf.span)
-        _require(surf.root_chord <= hull.length, f"{name}.root_chord", f"at most the hull length {hull.length:g} m",
-                 surf.root_chord)
+        _require(
+            _inside_hull(hull, (surf.x, 0.0, surf.z), tol=0.25),
+            f"{name}.x, {name}.z",
+            f"a root near {where}",
+            [surf.x, surf.z],
+        )
+        _require(
+            surf.span <= SPAN_PER_LENGTH * hull.length,
+            f"{name}.span",
+            f"at most {SPAN_PER_LENGTH:g} hull lengths ({SPAN_PER_LENGTH * hull.length:g} m)",
+            surf.span,
+        )
+        _require(
+            surf.root_chord <= hull.length,
+            f"{name}.root_chord",
+            f"at most the hull length {hull.length:g} m",
+            surf.root_chord,
+        )
     try:
         volume = math.pi / 6 * hull.length * hull.diameter**2
         ratio = volume * vehicle.water_density / (mass.neutral_mass + vehicle.water_density * mass.free_flooding_volume)
     except OverflowError:
         volume, ratio = math.inf, math.inf
-    _require(DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1], "mass",
-             f"a mass budget the hull can carry: its envelope displaces {volume * vehicle.water_density:.4g} kg, "
-             f"the budget must lie within x{1 / DISPLACEMENT_RANGE[1]:g} to x{1 / DISPLACEMENT_RANGE[0]:g} of that",
-             f"{mass.neutral_mass:.4g} kg")
+    _require(
+        DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1],
+        "mass",
+        f"a mass budget the hull can carry: its envelope displaces {volume * vehicle.water_density:.4g} kg, "
+        f"the budget must lie within x{1 / DISPLACEMENT_RANGE[1]:g} to x{1 / DISPLACEMENT_RANGE[0]:g} of that",
+        f"{mass.neutral_mass:.4g} kg",
+    )
     try:
         reach = (hull.length / 2) ** 2 + (hull.diameter / 2) ** 2
     except OverflowError:
         reach = math.inf
-    for name, value, m in (("mass.static_inertia", mass.static_inertia, mass.static_mass),
-                           ("mass.movable.inertia", movable.inertia if movable else None, movable.mass if movable else 0)):
+    for name, value, m in (
+        ("mass.static_inertia", mass.static_inertia, mass.static_mass),
+        ("mass.movable.inertia", movable.inertia if movable else None, movable.mass if movable else 0),
+    ):
         if value is None:
             continue
         largest = _largest_moment(value)
-        _require(largest <= m * reach * (1 + 1e-9), name,
-                 f"at most m (L^2 + D^2)/4 = {m * reach:.4g} kg m^2 (no mass inside the hull has more)",
-                 f"largest principal moment {largest:.4g}")
+        _require(
+            largest <= m * reach * (1 + 1e-9),
+            name,
+            f"at most m (L^2 + D^2)/4 = {m * reach:.4g} kg m^2 (no mass inside the hull has more)",
+            f"largest principal moment {largest:.4g}",
+        )
     return vehicle
 
 
@@ -107,21 +136,33 @@ def vehicle_warnings(vehicle: Vehicle) -> list[str]:
     flooded = vehicle.water_density * float(vehicle.mass.free_flooding_volume)
     neutral = float(vehicle.mass.neutral_mass) + flooded
     if abs(envelope - neutral) > 0.02 * neutral:
-        out.append(f"the hull envelope displaces {envelope:.2f} kg but the mass budget is {neutral:.2f} kg "
-                   f"({100 * (envelope / neutral - 1):+.1f} %{f', with {flooded:.2f} kg of free-flooding water' if flooded else ''}); "
-                   "the model takes the displaced volume from the mass budget and the envelope for added mass and drag")
-    cg_z = (vehicle.mass.static_mass * vehicle.mass.static_cg[2]
-            + (vehicle.mass.movable.mass * (vehicle.mass.movable.axis_z + vehicle.mass.movable.eccentric_radius)
-               if vehicle.mass.movable else 0.0)) / neutral
+        out.append(
+            f"the hull envelope displaces {envelope:.2f} kg but the mass budget is {neutral:.2f} kg "
+            f"({100 * (envelope / neutral - 1):+.1f} %"
+            f"{f', with {flooded:.2f} kg of free-flooding water' if flooded else ''}); "
+            "the model takes the displaced volume from the mass budget and the envelope for added mass and drag"
+        )
+    cg_z = (
+        vehicle.mass.static_mass * vehicle.mass.static_cg[2]
+        + (
+            vehicle.mass.movable.mass * (vehicle.mass.movable.axis_z + vehicle.mass.movable.eccentric_radius)
+            if vehicle.mass.movable
+            else 0.0
+        )
+    ) / neutral
     if cg_z <= vehicle.mass.buoyancy_center[2]:
-        out.append(f"the CG (z = {cg_z:.4f} m) is not below the CB (z = {vehicle.mass.buoyancy_center[2]:.4f} m): "
-                   "no pendulum stability in roll and pitch")
+        out.append(
+            f"the CG (z = {cg_z:.4f} m) is not below the CB (z = {vehicle.mass.buoyancy_center[2]:.4f} m): "
+            "no pendulum stability in roll and pitch"
+        )
     inertias = {"mass.static_inertia": vehicle.mass.static_inertia}
     if vehicle.mass.movable is not None:
         inertias["mass.movable.inertia"] = vehicle.mass.movable.inertia
     for name, value in inertias.items():
         e = np.sort(np.linalg.eigvalsh(np.array(value, float)))
         if e[0] + e[1] < e[2] * (1 - 1e-9):
-            out.append(f"{name} breaks the triangle inequality of principal moments (I1 + I2 = {e[0] + e[1]:.4g} < "
-                       f"I3 = {e[2]:.4g} kg m^2): no rigid body has it")
+            out.append(
+                f"{name} breaks the triangle inequality of principal moments (I1 + I2 = {e[0] + e[1]:.4g} < "
+                f"I3 = {e[2]:.4g} kg m^2): no rigid body has it"
+            )
     return out

@@ -1,5 +1,3 @@
-
-
 def study_arguments(default_out: str, argv: list[str] | None = None):
     """Command line of a study script: ``[OUT | --out OUT] [--quick]``."""
     import argparse

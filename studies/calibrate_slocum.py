@@ -42,8 +42,18 @@ def run_gliderflight(data, mask) -> dict[str, Any] | None:
     t, pressure_bar = data["time"].values, data["pressure"].values / 1e5
     began = time.process_time()
     gm = gliderflight.SteadyStateCalibrate(rho0=REFERENCE_DENSITY)
-    gm.define(ah=3.8, Omega=math.radians(43), AR=7, Cd1=10.5, S=0.1, aw=3.7343, epsilon=5e-10, Cd0=0.15, mg=70,
-              Vg=70 / REFERENCE_DENSITY)
+    gm.define(
+        ah=3.8,
+        Omega=math.radians(43),
+        AR=7,
+        Cd1=10.5,
+        S=0.1,
+        aw=3.7343,
+        epsilon=5e-10,
+        Cd0=0.15,
+        mg=70,
+        Vg=70 / REFERENCE_DENSITY,
+    )
     gm.set_input_data(t, pressure_bar, data["pitch"].values, data["buoyancy_drive"].values, data["density"].values)
     gm.set_mask(~mask)  # gliderflight masks out where True
     fitted = gm.calibrate("Cd0", "mg")
@@ -51,8 +61,14 @@ def run_gliderflight(data, mask) -> dict[str, Any] | None:
     gm.define(**fitted)
     result = gm.solve()
     error = (result.w - gm.input_data["dhdt"])[mask]
-    return {"C_d0": float(fitted["Cd0"]), "m_g_kg": float(fitted["mg"]), "rms_m_s": float(np.sqrt(np.mean(error**2))),
-            "samples": int(mask.sum()), "time_s": elapsed, "version": getattr(gliderflight, "__version__", "")}
+    return {
+        "C_d0": float(fitted["Cd0"]),
+        "m_g_kg": float(fitted["mg"]),
+        "rms_m_s": float(np.sqrt(np.mean(error**2))),
+        "samples": int(mask.sum()),
+        "time_s": elapsed,
+        "version": getattr(gliderflight, "__version__", ""),
+    }
 
 
 def run_study(data_path=DEFAULT_DATA, quick: bool = False) -> dict[str, Any]:
@@ -65,32 +81,64 @@ def run_study(data_path=DEFAULT_DATA, quick: bool = False) -> dict[str, Any]:
     if not fit.status.startswith("converged"):
         raise CalibrationError(f"the calibration on {data_path} did not converge: {fit.status}")
     movable = model.value("mass.movable.mass")
-    ours = {"C_d0": fit.values["coefficients.C_D0"], "m_g_kg": fit.values["mass.static_mass"] + movable,
-            "rms_m_s": fit.rms["vertical_speed"], "samples": fit.n_samples, "time_s": fit.time_s,
-            "first_call_time_s": first.time_s}
+    ours = {
+        "C_d0": fit.values["coefficients.C_D0"],
+        "m_g_kg": fit.values["mass.static_mass"] + movable,
+        "rms_m_s": fit.rms["vertical_speed"],
+        "samples": fit.n_samples,
+        "time_s": fit.time_s,
+        "first_call_time_s": first.time_s,
+    }
     reference = None if quick else run_gliderflight(data, mask)
-    return {"setup": {"data": str(data_path), "vehicle": VEHICLE, "fit": FIT, "pressure_range_dbar": PRESSURE_RANGE_DBAR,
-                      "reference_density_kg_m3": REFERENCE_DENSITY,
-                      "vertical_speed_filter": data["vertical_speed"].attrs.get("filter", ""),
-                      "samples_in_record": int(data.sizes["time"]), "samples_in_mask": int(mask.sum())},
-            "glider_casadi": ours, "calibration": fit.to_json(),
-            "gliderflight": reference, "gliderflight_readme": GLIDERFLIGHT_README,
-            "_fit": fit, "_data": data, "_mask": mask}
+    return {
+        "setup": {
+            "data": str(data_path),
+            "vehicle": VEHICLE,
+            "fit": FIT,
+            "pressure_range_dbar": PRESSURE_RANGE_DBAR,
+            "reference_density_kg_m3": REFERENCE_DENSITY,
+            "vertical_speed_filter": data["vertical_speed"].attrs.get("filter", ""),
+            "samples_in_record": int(data.sizes["time"]),
+            "samples_in_mask": int(mask.sum()),
+        },
+        "glider_casadi": ours,
+        "calibration": fit.to_json(),
+        "gliderflight": reference,
+        "gliderflight_readme": GLIDERFLIGHT_README,
+        "_fit": fit,
+        "_data": data,
+        "_mask": mask,
+    }
 
 
 def write_series(results: dict[str, Any], path: Path) -> None:
     """results.nc: the modelled series on the record's time axis (time in s)."""
     ds = results["_fit"].modelled
-    keep = ["speed_through_water", "vertical_speed", "angle_of_attack", "flight_path_angle", "net_buoyancy",
-            "feasible", "used", "residual_vertical_speed"]
+    keep = [
+        "speed_through_water",
+        "vertical_speed",
+        "angle_of_attack",
+        "flight_path_angle",
+        "net_buoyancy",
+        "feasible",
+        "used",
+        "residual_vertical_speed",
+    ]
     out = ds[keep].copy()
     out["measured_vertical_speed"] = results["_data"]["vertical_speed"]
     out["feasible"] = out["feasible"].astype("int8")
     out["used"] = out["used"].astype("int8")
-    units = {"speed_through_water": "m/s", "vertical_speed": "m/s (positive up)", "angle_of_attack": "rad",
-             "flight_path_angle": "rad", "net_buoyancy": "kg", "residual_vertical_speed": "m/s",
-             "measured_vertical_speed": "m/s (positive up)", "feasible": "1 = steady glide exists",
-             "used": "1 = in the mask and feasible"}
+    units = {
+        "speed_through_water": "m/s",
+        "vertical_speed": "m/s (positive up)",
+        "angle_of_attack": "rad",
+        "flight_path_angle": "rad",
+        "net_buoyancy": "kg",
+        "residual_vertical_speed": "m/s",
+        "measured_vertical_speed": "m/s (positive up)",
+        "feasible": "1 = steady glide exists",
+        "used": "1 = in the mask and feasible",
+    }
     for name, unit in units.items():
         out[name].attrs["units"] = unit
     out["time"].attrs["units"] = "s (unix)"
@@ -122,49 +170,80 @@ def plot(results: dict[str, Any], out: Path) -> None:
 
     res = ds["residual_vertical_speed"].values
     _figure(out / "vertical_speed.png", (8.0, 3.8), vertical_speed, "time [h]", "vertical speed [m/s]")
-    _figure(out / "residual_histogram.png", (5.0, 3.6), lambda ax: ax.hist(res[np.isfinite(res)], bins=80),
-            "modelled - measured vertical speed [m/s]", "samples")
-    _figure(out / "angle_of_attack.png", (8.0, 3.4),
-            lambda ax: ax.plot(t, np.degrees(ds["angle_of_attack"].values), lw=0.8), "time [h]",
-            "angle of attack [deg]")
+    _figure(
+        out / "residual_histogram.png",
+        (5.0, 3.6),
+        lambda ax: ax.hist(res[np.isfinite(res)], bins=80),
+        "modelled - measured vertical speed [m/s]",
+        "samples",
+    )
+    _figure(
+        out / "angle_of_attack.png",
+        (8.0, 3.4),
+        lambda ax: ax.plot(t, np.degrees(ds["angle_of_attack"].values), lw=0.8),
+        "time [h]",
+        "angle of attack [deg]",
+    )
 
 
 def write_report(results: dict[str, Any], out: Path) -> None:
     s, ours, ref, cal = results["setup"], results["glider_casadi"], results["gliderflight"], results["calibration"]
     readme = results["gliderflight_readme"]
-    lines = ["# Calibration of the Slocum steady-flight model on the Baltic record", "",
-             f"Data: `{s['data']}` ({s['samples_in_record']} samples); fit {', '.join(s['fit'])} to the vertical speed "
-             f"({s['vertical_speed_filter']}) on the {s['samples_in_mask']} samples between "
-             f"{s['pressure_range_dbar'][0]:g} and {s['pressure_range_dbar'][1]:g} dbar; vehicle `{s['vehicle']}` "
-             "(gliderflight's steady model: its lift, drag and buoyancy with compressibility).", "",
-             "| | C_d0 | m_g [kg] | RMS vertical speed [m/s] | samples | CPU time [s] |", "|---|---|---|---|---|---|",
-             f"| glider_casadi | {ours['C_d0']:.5f} | {ours['m_g_kg']:.4f} | {ours['rms_m_s']:.5f} | {ours['samples']} | "
-             f"{ours['time_s']:.2f} (first call, building the kernels: {ours['first_call_time_s']:.2f}) |"]
+    lines = [
+        "# Calibration of the Slocum steady-flight model on the Baltic record",
+        "",
+        f"Data: `{s['data']}` ({s['samples_in_record']} samples); fit {', '.join(s['fit'])} to the vertical speed "
+        f"({s['vertical_speed_filter']}) on the {s['samples_in_mask']} samples between "
+        f"{s['pressure_range_dbar'][0]:g} and {s['pressure_range_dbar'][1]:g} dbar; vehicle `{s['vehicle']}` "
+        "(gliderflight's steady model: its lift, drag and buoyancy with compressibility).",
+        "",
+        "| | C_d0 | m_g [kg] | RMS vertical speed [m/s] | samples | CPU time [s] |",
+        "|---|---|---|---|---|---|",
+        f"| glider_casadi | {ours['C_d0']:.5f} | {ours['m_g_kg']:.4f} | {ours['rms_m_s']:.5f} | {ours['samples']} | "
+        f"{ours['time_s']:.2f} (first call, building the kernels: {ours['first_call_time_s']:.2f}) |",
+    ]
     if ref is not None:
-        lines.append(f"| gliderflight {ref['version']} (run here, same mask) | {ref['C_d0']:.5f} | {ref['m_g_kg']:.4f} | "
-                     f"{ref['rms_m_s']:.5f} | {ref['samples']} | {ref['time_s']:.2f} |")
-    lines.append(f"| gliderflight (data README) | {readme['C_d0']:.5f} | {readme['m_g_kg']:.4f} | {readme['rms_m_s']:.4f} | "
-                 f"{readme['samples']} | about {readme['time_s']:.0f} |")
+        lines.append(
+            f"| gliderflight {ref['version']} (run here, same mask) | {ref['C_d0']:.5f} | {ref['m_g_kg']:.4f} | "
+            f"{ref['rms_m_s']:.5f} | {ref['samples']} | {ref['time_s']:.2f} |"
+        )
+    lines.append(
+        f"| gliderflight (data README) | {readme['C_d0']:.5f} | {readme['m_g_kg']:.4f} | {readme['rms_m_s']:.4f} | "
+        f"{readme['samples']} | about {readme['time_s']:.0f} |"
+    )
     se = cal["standard_errors"]
-    lines += ["", f"Standard errors: C_D0 {se['coefficients.C_D0']:.2g}, mass {se['mass.static_mass']:.2g} kg; "
-              f"correlation {cal['correlation'][0][1]:+.3f}; scaled condition number {cal['condition_number']:.3g}; "
-              f"identifiable: {cal['identifiable']}. Status: {cal['status']}, {cal['iterations']} iterations.", "",
-              "Exact derivatives (implicit differentiation of every sample's steady glide) and Levenberg-Marquardt "
-              "replace gliderflight's Nelder-Mead; the model and the vertical-speed filter are the same. "
-              + (f"Differences to gliderflight run here: C_d0 {ours['C_d0'] - ref['C_d0']:+.2g}, m_g "
-                 f"{ours['m_g_kg'] - ref['m_g_kg']:+.2g} kg, RMS {ours['rms_m_s'] - ref['rms_m_s']:+.2g} m/s "
-                 "(gliderflight solves for the angle of attack on a table, we solve each sample's glide exactly)."
-                 if ref is not None else "gliderflight was not run (quick mode)."), "",
-              "![vertical speed](vertical_speed.png)", "", "![residuals](residual_histogram.png)", "",
-              "![angle of attack](angle_of_attack.png)"]
+    lines += [
+        "",
+        f"Standard errors: C_D0 {se['coefficients.C_D0']:.2g}, mass {se['mass.static_mass']:.2g} kg; "
+        f"correlation {cal['correlation'][0][1]:+.3f}; scaled condition number {cal['condition_number']:.3g}; "
+        f"identifiable: {cal['identifiable']}. Status: {cal['status']}, {cal['iterations']} iterations.",
+        "",
+        "Exact derivatives (implicit differentiation of every sample's steady glide) and Levenberg-Marquardt "
+        "replace gliderflight's Nelder-Mead; the model and the vertical-speed filter are the same. "
+        + (
+            f"Differences to gliderflight run here: C_d0 {ours['C_d0'] - ref['C_d0']:+.2g}, m_g "
+            f"{ours['m_g_kg'] - ref['m_g_kg']:+.2g} kg, RMS {ours['rms_m_s'] - ref['rms_m_s']:+.2g} m/s "
+            "(gliderflight solves for the angle of attack on a table, we solve each sample's glide exactly)."
+            if ref is not None
+            else "gliderflight was not run (quick mode)."
+        ),
+        "",
+        "![vertical speed](vertical_speed.png)",
+        "",
+        "![residuals](residual_histogram.png)",
+        "",
+        "![angle of attack](angle_of_attack.png)",
+    ]
     (out / "report.md").write_text("\n".join(lines) + "\n")
 
 
 def main(out_dir: str | Path = "results/calibrate_slocum", quick: bool = False, data=DEFAULT_DATA):
     data_path = Path(data)
     if not data_path.exists():
-        print(f"skipped: the flight record {data_path} is not there (it lives in ../shared/data; pass --data PATH)",
-              file=sys.stderr)
+        print(
+            f"skipped: the flight record {data_path} is not there (it lives in ../shared/data; pass --data PATH)",
+            file=sys.stderr,
+        )
         return None
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

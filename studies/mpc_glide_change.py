@@ -56,8 +56,15 @@ def build_controller(model, target, do_mpc_model):
     cost = sum(((aux[name] - y_target[model.output_names.index(name)]) / scale) ** 2 for name, scale in SCALES.items())
     cost += (do_mpc_model.x["pitch_rate"] / PITCH_RATE_SCALE) ** 2
     lo, hi = model.input_bounds(target.p)
-    near = sum(1e-2 * ((do_mpc_model.u[name] - target.u[model.input_index(name)]) /
-                       (hi[model.input_index(name)] - lo[model.input_index(name)])) ** 2 for name in MOVED)
+    near = sum(
+        1e-2
+        * (
+            (do_mpc_model.u[name] - target.u[model.input_index(name)])
+            / (hi[model.input_index(name)] - lo[model.input_index(name)])
+        )
+        ** 2
+        for name in MOVED
+    )
     mpc.set_objective(mterm=cost, lterm=cost + near)  # the stage cost keeps the inputs near the target's
     mpc.set_rterm(**{name: 1.0 / (hi[model.input_index(name)] - lo[model.input_index(name)]) ** 2 for name in MOVED})
     for i, name in enumerate(model.input_names):
@@ -70,8 +77,9 @@ def build_controller(model, target, do_mpc_model):
 
 def run_study(quick: bool = False) -> dict[str, Any]:
     model = build_model(load_vehicle(VEHICLE))
-    start, target = (solve_steady_glide(model, flight_path_angle=math.radians(a), speed=SPEED)
-                     for a in (START_DEG, TARGET_DEG))
+    start, target = (
+        solve_steady_glide(model, flight_path_angle=math.radians(a), speed=SPEED) for a in (START_DEG, TARGET_DEG)
+    )
     steps = 10 if quick else 25
     began = time.process_time()
     mpc = build_controller(model, target, to_do_mpc(model))
@@ -86,8 +94,9 @@ def run_study(quick: bool = False) -> dict[str, Any]:
         u = np.array(mpc.make_step(x)).ravel()
         step_s.append(time.process_time() - tick)
         if not mpc.solver_stats.get("success", False):  # never apply an unconverged MPC step silently
-            raise ControlDesignError(f"do-mpc's NLP failed at t = {len(us) * T_STEP:g} s: "
-                                     f"{mpc.solver_stats.get('return_status')}")
+            raise ControlDesignError(
+                f"do-mpc's NLP failed at t = {len(us) * T_STEP:g} s: {mpc.solver_stats.get('return_status')}"
+            )
         x = simulate(model, x, T_STEP, u=u, dt=T_STEP, p=start.p).x[-1]  # plant: the nonlinear model
         xs.append(x.copy())
         us.append(u)
@@ -98,18 +107,33 @@ def run_study(quick: bool = False) -> dict[str, Any]:
     g_t, v_t = (y_target[model.output_names.index(n)] for n in ("flight_path_angle", "speed"))
     lo, hi = model.input_bounds()
     return {
-        "setup": {"vehicle": VEHICLE, "start_deg": START_DEG, "target_deg": TARGET_DEG, "speed_m_s": SPEED,
-                  "t_step_s": T_STEP, "horizon": HORIZON, "steps": steps, "moved_inputs": MOVED,
-                  "tracking_scales": {"flight_path_angle_deg": 0.5, "speed_m_s": 0.005}},
+        "setup": {
+            "vehicle": VEHICLE,
+            "start_deg": START_DEG,
+            "target_deg": TARGET_DEG,
+            "speed_m_s": SPEED,
+            "t_step_s": T_STEP,
+            "horizon": HORIZON,
+            "steps": steps,
+            "moved_inputs": MOVED,
+            "tracking_scales": {"flight_path_angle_deg": 0.5, "speed_m_s": 0.005},
+        },
         "t_s": (np.arange(steps + 1) * T_STEP).tolist(),
-        "flight_path_angle_deg": np.degrees(gamma).tolist(), "speed_m_s": speed.tolist(),
+        "flight_path_angle_deg": np.degrees(gamma).tolist(),
+        "speed_m_s": speed.tolist(),
         "inputs": {name: [float(u[model.input_index(name)]) for u in us] for name in MOVED},
-        "target": {"flight_path_angle_deg": math.degrees(g_t), "speed_m_s": v_t,
-                   "inputs": {n: float(target.u[model.input_index(n)]) for n in MOVED}},
-        "final_error": {"flight_path_angle_deg": float(math.degrees(gamma[-1] - g_t)),
-                        "speed_m_s": float(speed[-1] - v_t)},
+        "target": {
+            "flight_path_angle_deg": math.degrees(g_t),
+            "speed_m_s": v_t,
+            "inputs": {n: float(target.u[model.input_index(n)]) for n in MOVED},
+        },
+        "final_error": {
+            "flight_path_angle_deg": float(math.degrees(gamma[-1] - g_t)),
+            "speed_m_s": float(speed[-1] - v_t),
+        },
         "inputs_within_limits": bool(all(np.all(u >= lo - 1e-9) and np.all(u <= hi + 1e-9) for u in us)),
-        "build_time_s": build_s, "mean_step_time_s": float(np.mean(step_s)),
+        "build_time_s": build_s,
+        "mean_step_time_s": float(np.mean(step_s)),
     }
 
 
@@ -136,14 +160,20 @@ def plot(results: dict[str, Any], path: Path) -> None:
 
 def write_report(results: dict[str, Any], out: Path) -> None:
     s, err = results["setup"], results["final_error"]
-    lines = [f"# MPC glide change of {s['vehicle']} (do-mpc)", "",
-             f"From the {s['start_deg']:+.0f} deg to the {s['target_deg']:+.0f} deg glide at {s['speed_m_s']} m/s: "
-             f"do-mpc MPC on `gc.to_do_mpc(model)` (orthogonal collocation, horizon {s['horizon']} x {s['t_step_s']} s), "
-             f"moving {', '.join(s['moved_inputs'])} within their ranges; plant: the 6-DOF model by `simulate`.", "",
-             f"After {s['steps']} steps ({s['steps'] * s['t_step_s']:.0f} s): flight-path angle error "
-             f"{err['flight_path_angle_deg']:+.3f} deg, speed error {err['speed_m_s'] * 1e3:+.2f} mm/s; inputs within "
-             f"limits: {results['inputs_within_limits']}. MPC set-up {results['build_time_s']:.1f} s, "
-             f"{results['mean_step_time_s']:.2f} s CPU per step.", "", "![closed loop](mpc_glide_change.png)"]
+    lines = [
+        f"# MPC glide change of {s['vehicle']} (do-mpc)",
+        "",
+        f"From the {s['start_deg']:+.0f} deg to the {s['target_deg']:+.0f} deg glide at {s['speed_m_s']} m/s: "
+        f"do-mpc MPC on `gc.to_do_mpc(model)` (orthogonal collocation, horizon {s['horizon']} x {s['t_step_s']} s), "
+        f"moving {', '.join(s['moved_inputs'])} within their ranges; plant: the 6-DOF model by `simulate`.",
+        "",
+        f"After {s['steps']} steps ({s['steps'] * s['t_step_s']:.0f} s): flight-path angle error "
+        f"{err['flight_path_angle_deg']:+.3f} deg, speed error {err['speed_m_s'] * 1e3:+.2f} mm/s; inputs within "
+        f"limits: {results['inputs_within_limits']}. MPC set-up {results['build_time_s']:.1f} s, "
+        f"{results['mean_step_time_s']:.2f} s CPU per step.",
+        "",
+        "![closed loop](mpc_glide_change.png)",
+    ]
     (out / "report.md").write_text("\n".join(lines) + "\n")
 
 

@@ -9,12 +9,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from glider_casadi.dynamics import GliderModel
 from glider_casadi.coefficient_report import damping_derivatives
+from glider_casadi.dynamics import GliderModel
 from glider_casadi.linearize import LinearModel, linearize
+from glider_casadi.parameters import with_parameters
 from glider_casadi.stability import modes, stability_margins
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
-from glider_casadi.parameters import with_parameters
 
 GLIDERS = {"rectangular": "utp-rectangular", "tapered": "utp-tapered"}
 OPERATING_SPEED = 0.3  # paper, "Motion Simulation": steady forward speed 0.3 m/s
@@ -27,11 +27,20 @@ DIVE_DEPTH_M = 100.0  # assumed yo depth
 
 # The paper's own numbers, quoted with where they stand.
 PAPER = {
-    "surge_velocity_tapered_pct": (17.0, "Figs. 9-10 text; Conclusion: 'surge velocity of a tapered wing glider is 17% more'"),
+    "surge_velocity_tapered_pct": (
+        17.0,
+        "Figs. 9-10 text; Conclusion: 'surge velocity of a tapered wing glider is 17% more'",
+    ),
     "heave_velocity_tapered_pct": (15.0, "Figs. 11-12 text: 'heave velocity ... tapered wings is 15% higher'"),
     "pitch_angle_tapered_pct": (14.0, "Fig. 15 text: 'tapered wing glider has a 14% steeper pitch angle'"),
-    "pitch_moment_rectangular_higher": (True, "Figs. 13-14 text and Conclusion: rectangular 'more dynamic stability because of a higher pitch moment'"),
-    "spiral_radius_rectangular_smaller": (True, "Fig. 19 text and Conclusion: rectangular has 'a smaller spiral turning radius'"),
+    "pitch_moment_rectangular_higher": (
+        True,
+        "Figs. 13-14 text and Conclusion: rectangular 'more dynamic stability because of a higher pitch moment'",
+    ),
+    "spiral_radius_rectangular_smaller": (
+        True,
+        "Fig. 19 text and Conclusion: rectangular has 'a smaller spiral turning radius'",
+    ),
     "range_tapered_pct": (15.0, "Fig. 18 text: 'horizontal range and sink rate of a tapered wing glider is 15% more'"),
     "sink_rate_tapered_pct": (15.0, "Fig. 18 text (same sentence)"),
     "k_RW": ([0.1166, -0.0042, 0.0080, 0.0276], "section 'Motion Simulation', LQR gains, Q = I, R = 1"),
@@ -43,8 +52,14 @@ SENSITIVITY = {
     "wing chord (root_chord)": (("wing.root_chord",), ("rectangular", "tapered")),
     "CG height (static CG z)": (("mass.static_cg[2]",), ("rectangular", "tapered")),
     "drag coefficients (profile and hull drag factors)": (
-        ("wing.profile_drag_factor", "hull.drag_factor", "horizontal_tail.profile_drag_factor",
-         "vertical_tail.profile_drag_factor"), ("rectangular", "tapered")),
+        (
+            "wing.profile_drag_factor",
+            "hull.drag_factor",
+            "horizontal_tail.profile_drag_factor",
+            "vertical_tail.profile_drag_factor",
+        ),
+        ("rectangular", "tapered"),
+    ),
     "taper ratio of the tapered wing": (("wing.taper",), ("tapered",)),
     "wing position (quarter-chord x)": (("wing.x",), ("rectangular", "tapered")),
     "hull cross-flow drag coefficient": (("hull.crossflow_drag_coefficient",), ("rectangular", "tapered")),
@@ -88,10 +103,10 @@ def percentage_verdict(paper_pct: float, ours_pct: float) -> tuple[str, str]:
 class PairMetrics:
     """The claim metrics for one (rectangular, tapered) pair of parameter vectors."""
 
-    glide: dict[str, TrimPoint]          # same controls (tapered forward with the rectangular's)
-    own: dict[str, TrimPoint]            # each at the operating point
+    glide: dict[str, TrimPoint]  # same controls (tapered forward with the rectangular's)
+    own: dict[str, TrimPoint]  # each at the operating point
     spiral: dict[str, TrimPoint]
-    pitch_mode_decay: dict[str, float]   # Re of the least-damped heave-pitch (non-surge) mode [1/s]
+    pitch_mode_decay: dict[str, float]  # Re of the least-damped heave-pitch (non-surge) mode [1/s]
     pitch_derivs: dict[str, dict[str, float]]  # hydrodynamic derivatives at the own trim [SI]
 
     def claim_values(self) -> dict[str, float]:
@@ -102,7 +117,8 @@ class PairMetrics:
             "surge_velocity_tapered_pct": percent_difference(t.x[6], r.x[6]),
             "heave_velocity_tapered_pct": percent_difference(t.x[8], r.x[8]),
             "pitch_angle_tapered_pct": percent_difference(abs(t.theta), abs(r.theta)),
-            "pitch_damping_rect_over_tapered": self.pitch_derivs["rectangular"]["M_q"] / self.pitch_derivs["tapered"]["M_q"],
+            "pitch_damping_rect_over_tapered": self.pitch_derivs["rectangular"]["M_q"]
+            / self.pitch_derivs["tapered"]["M_q"],
             "pitch_mode_decay_rectangular": self.pitch_mode_decay["rectangular"],
             "pitch_mode_decay_tapered": self.pitch_mode_decay["tapered"],
             "heave_velocity_rectangular_m_s": r.x[8],
@@ -132,16 +148,36 @@ def _pitch_mode_decay(lin: LinearModel) -> float:
 
 def pair_metrics(models: dict[str, GliderModel], params: dict[str, np.ndarray]) -> PairMetrics:
     """Trims, spirals and stability indicators of both gliders for given parameter vectors."""
-    own = {k: solve_steady_glide(models[k], flight_path_angle=OPERATING_GAMMA, speed=OPERATING_SPEED,
-                                 elevator=0.0, p=params[k]) for k in GLIDERS}
+    own = {
+        k: solve_steady_glide(
+            models[k], flight_path_angle=OPERATING_GAMMA, speed=OPERATING_SPEED, elevator=0.0, p=params[k]
+        )
+        for k in GLIDERS
+    }
     ref = own["rectangular"].controls
-    same = {"rectangular": own["rectangular"],
-            "tapered": solve_steady_glide(models["tapered"], net_buoyancy=ref["net_buoyancy"],
-                                          movable_mass_x=ref["movable_mass_x"], elevator=0.0, p=params["tapered"])}
-    spiral = {k: solve_steady_spiral(models[k], net_buoyancy=ref["net_buoyancy"], movable_mass_x=ref["movable_mass_x"],
-                                     roll_mass_angle=SPIRAL_ROLL, p=params[k]) for k in GLIDERS}
-    decay = {k: _pitch_mode_decay(linearize(models[k], own[k], "longitudinal", ("elevator",), p=params[k]))
-             for k in GLIDERS}
+    same = {
+        "rectangular": own["rectangular"],
+        "tapered": solve_steady_glide(
+            models["tapered"],
+            net_buoyancy=ref["net_buoyancy"],
+            movable_mass_x=ref["movable_mass_x"],
+            elevator=0.0,
+            p=params["tapered"],
+        ),
+    }
+    spiral = {
+        k: solve_steady_spiral(
+            models[k],
+            net_buoyancy=ref["net_buoyancy"],
+            movable_mass_x=ref["movable_mass_x"],
+            roll_mass_angle=SPIRAL_ROLL,
+            p=params[k],
+        )
+        for k in GLIDERS
+    }
+    decay = {
+        k: _pitch_mode_decay(linearize(models[k], own[k], "longitudinal", ("elevator",), p=params[k])) for k in GLIDERS
+    }
     derivs = {k: _pitch_derivatives(models[k], own[k], params[k]) for k in GLIDERS}
     return PairMetrics(same, own, spiral, decay, derivs)
 
@@ -149,13 +185,20 @@ def pair_metrics(models: dict[str, GliderModel], params: dict[str, np.ndarray]) 
 def claim_verdicts(values: dict[str, float]) -> dict[str, tuple[str, str]]:
     """Verdict and reason for each paper claim from the metric values."""
     out = {}
-    for key in ("surge_velocity_tapered_pct", "heave_velocity_tapered_pct", "pitch_angle_tapered_pct",
-                "range_tapered_pct", "sink_rate_tapered_pct"):
+    for key in (
+        "surge_velocity_tapered_pct",
+        "heave_velocity_tapered_pct",
+        "pitch_angle_tapered_pct",
+        "range_tapered_pct",
+        "sink_rate_tapered_pct",
+    ):
         out[key] = percentage_verdict(PAPER[key][0], values[key])
     ratio = values["pitch_damping_rect_over_tapered"]
     d_r, d_t = values["pitch_mode_decay_rectangular"], values["pitch_mode_decay_tapered"]
-    evidence = (f"pitch damping M_q at trim rect/tapered = {ratio:.3f} (material above {1 + MATERIAL:.2f}); "
-                f"least-damped heave-pitch mode Re = {d_r:.4f} (rect) vs {d_t:.4f} (tapered) 1/s")
+    evidence = (
+        f"pitch damping M_q at trim rect/tapered = {ratio:.3f} (material above {1 + MATERIAL:.2f}); "
+        f"least-damped heave-pitch mode Re = {d_r:.4f} (rect) vs {d_t:.4f} (tapered) 1/s"
+    )
     holds = ratio > 1 + MATERIAL and d_r < d_t * (1 + MATERIAL)
     out["pitch_moment_rectangular_higher"] = ("holds" if holds else "does not hold", evidence)
     r_r, r_t = values["spiral_radius_rectangular_m"], values["spiral_radius_tapered_m"]
@@ -163,10 +206,14 @@ def claim_verdicts(values: dict[str, float]) -> dict[str, tuple[str, str]]:
     out["spiral_radius_rectangular_smaller"] = (
         ("holds" if smaller else "does not hold"),
         f"true radius R = V_h/|Omega| at the same controls: {r_r:.2f} m (rect) vs {r_t:.2f} m (tapered), "
-        f"rectangular {percent_difference(r_r, r_t):+.1f} %; 'smaller' needs at least {100 * MATERIAL:.0f} %")
+        f"rectangular {percent_difference(r_r, r_t):+.1f} %; 'smaller' needs at least {100 * MATERIAL:.0f} %",
+    )
     heave = out["heave_velocity_tapered_pct"]
-    out["heave_velocity_tapered_pct"] = (heave[0], heave[1] + f"; body w {1000 * values['heave_velocity_rectangular_m_s']:.1f}"
-                                         f" vs {1000 * values['heave_velocity_tapered_m_s']:.1f} mm/s")
+    out["heave_velocity_tapered_pct"] = (
+        heave[0],
+        heave[1] + f"; body w {1000 * values['heave_velocity_rectangular_m_s']:.1f}"
+        f" vs {1000 * values['heave_velocity_tapered_m_s']:.1f} mm/s",
+    )
     return out
 
 

@@ -24,25 +24,42 @@ from glider_casadi.errors import GliderError
 from glider_casadi.geometry import planform_area
 from glider_casadi.trim import solve_steady_spiral
 from glider_casadi.vehicle import Vehicle
-from studies.paper_claims import (GLIDERS, MATERIAL, OPERATING_GAMMA, SPIRAL_ROLL, claim_verdicts, pair_metrics,
-                                  percent_difference)
+from studies.paper_claims import (
+    GLIDERS,
+    MATERIAL,
+    OPERATING_GAMMA,
+    SPIRAL_ROLL,
+    claim_verdicts,
+    pair_metrics,
+    percent_difference,
+)
 
 COMPARISONS = {"paper": "same span and root chord (the paper's)", "fair": "same span and area"}
 SURFACES = ("wing", "horizontal_tail", "vertical_tail")
-CLAIMS = ("surge_velocity_tapered_pct", "heave_velocity_tapered_pct", "pitch_angle_tapered_pct",
-          "pitch_moment_rectangular_higher", "spiral_radius_rectangular_smaller", "range_tapered_pct",
-          "sink_rate_tapered_pct")
+CLAIMS = (
+    "surge_velocity_tapered_pct",
+    "heave_velocity_tapered_pct",
+    "pitch_angle_tapered_pct",
+    "pitch_moment_rectangular_higher",
+    "spiral_radius_rectangular_smaller",
+    "range_tapered_pct",
+    "sink_rate_tapered_pct",
+)
 
 
 def _surfaces(vehicle: Vehicle, **changes) -> Vehicle:
     """``vehicle`` with the same field changes on every lifting surface it has."""
-    return dataclasses.replace(vehicle, **{s: dataclasses.replace(getattr(vehicle, s), **changes)
-                                           for s in SURFACES if getattr(vehicle, s) is not None})
+    return dataclasses.replace(
+        vehicle,
+        **{s: dataclasses.replace(getattr(vehicle, s), **changes) for s in SURFACES if getattr(vehicle, s) is not None},
+    )
 
 
 def _scaled(vehicle: Vehicle, surface: str, field: str, factor: float) -> Vehicle:
     surf = getattr(vehicle, surface)
-    return dataclasses.replace(vehicle, **{surface: dataclasses.replace(surf, **{field: getattr(surf, field) * factor})})
+    return dataclasses.replace(
+        vehicle, **{surface: dataclasses.replace(surf, **{field: getattr(surf, field) * factor})}
+    )
 
 
 def uncertainty_band(quick: bool) -> dict[str, Any]:
@@ -50,22 +67,32 @@ def uncertainty_band(quick: bool) -> dict[str, Any]:
     band = {
         "NeuralFoil polar sections": lambda v: _surfaces(v, section_model="polar"),
         "fin size x0.7": lambda v: _scaled(v, "vertical_tail", "span", 0.7),
-        "far-wake downwash": lambda v: dataclasses.replace(v, downwash="far-wake" if v.downwash != "far-wake"
-                                                            else "datcom"),
+        "far-wake downwash": lambda v: dataclasses.replace(
+            v, downwash="far-wake" if v.downwash != "far-wake" else "datcom"
+        ),
     }
     if not quick:
-        band.update({
-            "section lift slope x0.7": lambda v: _surfaces(v, section_lift_slope_factor=0.7 * v.wing.section_lift_slope_factor),
-            "section lift slope x1.3": lambda v: _surfaces(v, section_lift_slope_factor=min(
-                1.2, 1.3 * v.wing.section_lift_slope_factor)),
-            "fin size x1.3": lambda v: _scaled(v, "vertical_tail", "span", 1.3),
-            "hull friction laminar": lambda v: dataclasses.replace(
-                v, hull=dataclasses.replace(v.hull, skin_friction="laminar" if v.hull.skin_friction != "laminar"
-                                            else "turbulent")),
-            "hull viscous lift (Prestero c = 1.2)": lambda v: dataclasses.replace(
-                v, hull=dataclasses.replace(v.hull, viscous_lift_coefficient=1.2)),
-            "no downwash lag": lambda v: dataclasses.replace(v, downwash_lag=not v.downwash_lag),
-        })
+        band.update(
+            {
+                "section lift slope x0.7": lambda v: _surfaces(
+                    v, section_lift_slope_factor=0.7 * v.wing.section_lift_slope_factor
+                ),
+                "section lift slope x1.3": lambda v: _surfaces(
+                    v, section_lift_slope_factor=min(1.2, 1.3 * v.wing.section_lift_slope_factor)
+                ),
+                "fin size x1.3": lambda v: _scaled(v, "vertical_tail", "span", 1.3),
+                "hull friction laminar": lambda v: dataclasses.replace(
+                    v,
+                    hull=dataclasses.replace(
+                        v.hull, skin_friction="laminar" if v.hull.skin_friction != "laminar" else "turbulent"
+                    ),
+                ),
+                "hull viscous lift (Prestero c = 1.2)": lambda v: dataclasses.replace(
+                    v, hull=dataclasses.replace(v.hull, viscous_lift_coefficient=1.2)
+                ),
+                "no downwash lag": lambda v: dataclasses.replace(v, downwash_lag=not v.downwash_lag),
+            }
+        )
     return band
 
 
@@ -76,15 +103,25 @@ def comparison_vehicles(vehicles: dict[str, Vehicle], comparison: str) -> dict[s
     rect, tapered = vehicles["rectangular"].wing, vehicles["tapered"].wing
     area = float(planform_area(rect.span, rect.root_chord, rect.taper))
     chord = 2 * area / (tapered.span * (1 + tapered.taper))
-    return {"rectangular": vehicles["rectangular"],
-            "tapered": dataclasses.replace(vehicles["tapered"], wing=dataclasses.replace(tapered, root_chord=chord))}
+    return {
+        "rectangular": vehicles["rectangular"],
+        "tapered": dataclasses.replace(vehicles["tapered"], wing=dataclasses.replace(tapered, root_chord=chord)),
+    }
 
 
 def spiral_at_constant_gamma(models: dict[str, GliderModel], net_buoyancy: float) -> dict[str, float]:
     """Turn radius [m] of each glider at the operating flight-path angle, the assumed roll-mass
     angle, the same ballast and a neutral elevator (sliding mass free)."""
-    return {k: solve_steady_spiral(models[k], flight_path_angle=OPERATING_GAMMA, roll_mass_angle=SPIRAL_ROLL,
-                                   net_buoyancy=net_buoyancy, elevator=0.0).turn_radius for k in GLIDERS}
+    return {
+        k: solve_steady_spiral(
+            models[k],
+            flight_path_angle=OPERATING_GAMMA,
+            roll_mass_angle=SPIRAL_ROLL,
+            net_buoyancy=net_buoyancy,
+            elevator=0.0,
+        ).turn_radius
+        for k in GLIDERS
+    }
 
 
 def evaluate_pair(vehicles: dict[str, Vehicle]) -> dict[str, Any]:
@@ -98,14 +135,26 @@ def evaluate_pair(vehicles: dict[str, Vehicle]) -> dict[str, Any]:
     verdicts["spiral_radius_rectangular_smaller"] = (
         "holds" if smaller else "does not hold",
         f"at a constant flight-path angle and equal roll-mass angle: R = {radii['rectangular']:.2f} m (rect) vs "
-        f"{radii['tapered']:.2f} m (tapered), rectangular {percent_difference(radii['rectangular'], radii['tapered']):+.1f} %")
+        f"{radii['tapered']:.2f} m (tapered), rectangular "
+        f"{percent_difference(radii['rectangular'], radii['tapered']):+.1f} %",
+    )
     values["spiral_radius_constant_gamma_rectangular_m"] = radii["rectangular"]
     values["spiral_radius_constant_gamma_tapered_m"] = radii["tapered"]
     wings = {k: v.wing for k, v in vehicles.items()}
     areas = {k: float(planform_area(w.span, w.root_chord, w.taper)) for k, w in wings.items()}
-    return {"values": {k: float(v) for k, v in values.items()}, "verdicts": {k: verdicts[k] for k in CLAIMS},
-            "wing": {k: {"area_m2": areas[k], "aspect_ratio": wings[k].span ** 2 / areas[k],
-                         "root_chord_m": wings[k].root_chord, "taper": wings[k].taper} for k in GLIDERS}}
+    return {
+        "values": {k: float(v) for k, v in values.items()},
+        "verdicts": {k: verdicts[k] for k in CLAIMS},
+        "wing": {
+            k: {
+                "area_m2": areas[k],
+                "aspect_ratio": wings[k].span ** 2 / areas[k],
+                "root_chord_m": wings[k].root_chord,
+                "taper": wings[k].taper,
+            }
+            for k in GLIDERS
+        },
+    }
 
 
 def decisive_claims(vehicles: dict[str, Vehicle], quick: bool = False) -> dict[str, Any]:
@@ -125,8 +174,14 @@ def decisive_claims(vehicles: dict[str, Vehicle], quick: bool = False) -> dict[s
         base = runs["baseline (thin-airfoil)"]["verdicts"]
         three_way = {}
         for claim in CLAIMS:
-            flips = [label for label, run in runs.items() if "error" in run or run["verdicts"][claim][0] != base[claim][0]]
-            three_way[claim] = {"verdict": "unresolved" if flips else base[claim][0], "baseline": base[claim][0],
-                                "reason": base[claim][1], "flips_with": flips}
+            flips = [
+                label for label, run in runs.items() if "error" in run or run["verdicts"][claim][0] != base[claim][0]
+            ]
+            three_way[claim] = {
+                "verdict": "unresolved" if flips else base[claim][0],
+                "baseline": base[claim][0],
+                "reason": base[claim][1],
+                "flips_with": flips,
+            }
         out["verdicts"][comparison] = three_way
     return out

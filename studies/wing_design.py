@@ -53,16 +53,29 @@ FRONT = ("min", spiral_turn_radius)
 
 def mission() -> list[dict]:
     """Glides at the four angles (net buoyancy and sliding mass free), the spiral (weight 0)."""
-    points = [{"kind": "glide", "name": f"glide {a:+.0f} deg", "flight_path_angle": math.radians(a), "speed": SPEED}
-              for a in ANGLES_DEG]
-    points.append({"kind": "spiral", "name": f"spiral -25 deg, roll {ROLL_DEG:.0f} deg", "weight": 0.0,
-                   "flight_path_angle": math.radians(-25.0), "speed": SPEED, "roll_mass_angle": math.radians(ROLL_DEG)})
+    points = [
+        {"kind": "glide", "name": f"glide {a:+.0f} deg", "flight_path_angle": math.radians(a), "speed": SPEED}
+        for a in ANGLES_DEG
+    ]
+    points.append(
+        {
+            "kind": "spiral",
+            "name": f"spiral -25 deg, roll {ROLL_DEG:.0f} deg",
+            "weight": 0.0,
+            "flight_path_angle": math.radians(-25.0),
+            "speed": SPEED,
+            "roll_mass_angle": math.radians(ROLL_DEG),
+        }
+    )
     return points
 
 
 def constraints(spiral_index: int) -> list[tuple]:
-    return [("max_real_eigenvalue", None, -SIGMA), ("turn_radius_magnitude", None, TURN_RADIUS_MAX, spiral_index),
-            ("wing.tip_chord_reynolds", TIP_REYNOLDS_MIN, None)]
+    return [
+        ("max_real_eigenvalue", None, -SIGMA),
+        ("turn_radius_magnitude", None, TURN_RADIUS_MAX, spiral_index),
+        ("wing.tip_chord_reynolds", TIP_REYNOLDS_MIN, None),
+    ]
 
 
 def preset_point(name: str, model) -> dict[str, Any]:
@@ -75,14 +88,18 @@ def preset_point(name: str, model) -> dict[str, Any]:
     trims = [solve_steady_glide(model, flight_path_angle=math.radians(a), speed=SPEED, p=p) for a in ANGLES_DEG]
     values, _ = evaluate_metrics(model, trims, resolve_metrics(model, "glide", ("range_per_energy",)))
     try:
-        spiral = solve_steady_spiral(model, flight_path_angle=math.radians(-25.0), speed=SPEED,
-                                     roll_mass_angle=math.radians(ROLL_DEG), p=p)
+        spiral = solve_steady_spiral(
+            model, flight_path_angle=math.radians(-25.0), speed=SPEED, roll_mass_angle=math.radians(ROLL_DEG), p=p
+        )
         radius = abs(spiral.turn_radius)
     except GliderError as exc:
         radius = None
         print(f"{name}: spiral failed: {exc}", file=sys.stderr)
-    return {"planform": {k: float(p[model.param_index(k)]) for k in DESIGN},
-            "range_per_energy": float(np.mean(values)), "turn_radius_m": radius}
+    return {
+        "planform": {k: float(p[model.param_index(k)]) for k in DESIGN},
+        "range_per_energy": float(np.mean(values)),
+        "turn_radius_m": radius,
+    }
 
 
 def run_study(quick: bool = False) -> dict[str, Any]:
@@ -92,24 +109,43 @@ def run_study(quick: bool = False) -> dict[str, Any]:
     t0 = time.perf_counter()
     optimum = optimize_design(model, design=DESIGN, mission=points, objective=OBJECTIVE, constraints=cons)
     print(f"optimum in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    front = pareto(model, design=DESIGN, mission=points, objectives=(OBJECTIVE, FRONT), n=4 if quick else 9,
-                   constraints=[c for c in cons if c[0] != "turn_radius_magnitude"])
+    front = pareto(
+        model,
+        design=DESIGN,
+        mission=points,
+        objectives=(OBJECTIVE, FRONT),
+        n=4 if quick else 9,
+        constraints=[c for c in cons if c[0] != "turn_radius_magnitude"],
+    )
     result = json.loads(optimum.to_json())
     return {
-        "setup": {"speed_m_s": SPEED, "angles_deg": ANGLES_DEG, "roll_mass_angle_deg": ROLL_DEG, "design": DESIGN,
-                  "sigma_1_s": SIGMA, "turn_radius_max_m": TURN_RADIUS_MAX, "tip_reynolds_min": TIP_REYNOLDS_MIN,
-                  "objective": optimum.objective, "energy_model": "pumping |m0|/rho against rho g z at the bottom of "
-                  "each dive of depth z, 100 % efficient, no hotel load (range_per_energy = glide ratio / (|m0| g))",
-                  "quick": quick},
+        "setup": {
+            "speed_m_s": SPEED,
+            "angles_deg": ANGLES_DEG,
+            "roll_mass_angle_deg": ROLL_DEG,
+            "design": DESIGN,
+            "sigma_1_s": SIGMA,
+            "turn_radius_max_m": TURN_RADIUS_MAX,
+            "tip_reynolds_min": TIP_REYNOLDS_MIN,
+            "objective": optimum.objective,
+            "energy_model": "pumping |m0|/rho against rho g z at the bottom of "
+            "each dive of depth z, 100 % efficient, no hotel load (range_per_energy = glide ratio / (|m0| g))",
+            "quick": quick,
+        },
         "optimum": result,
-        "front": {"range_per_energy": front.objective_a.values.tolist(), "turn_radius_m": front.objective_b.values.tolist(),
-                  **{k: front[k].values.tolist() for k in DESIGN}, "status": front.status.values.tolist()},
+        "front": {
+            "range_per_energy": front.objective_a.values.tolist(),
+            "turn_radius_m": front.objective_b.values.tolist(),
+            **{k: front[k].values.tolist() for k in DESIGN},
+            "status": front.status.values.tolist(),
+        },
         "presets": {name: preset_point(name, model) for name in ("utp-rectangular", "utp-tapered")},
     }
 
 
 def plot_front(results: dict[str, Any], path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -128,42 +164,69 @@ def plot_front(results: dict[str, Any], path: Path) -> None:
 
 def write_report(results: dict[str, Any], out_dir: Path) -> None:
     opt, setup = results["optimum"], results["setup"]
-    lines = ["# Wing design of the UTP glider over a mission", "",
-             f"Objective: {opt['objective']} ({setup['energy_model']}), over glides at "
-             f"{', '.join(f'{a:+.0f}' for a in setup['angles_deg'])} deg and {setup['speed_m_s']} m/s.",
-             f"Constraints: every mode decays at least at {setup['sigma_1_s']} 1/s; turn radius <= "
-             f"{setup['turn_radius_max_m']} m in a -25 deg spiral at {setup['roll_mass_angle_deg']} deg roll-mass "
-             f"angle; wing tip-chord Reynolds number >= {setup['tip_reynolds_min']:.0f}; actuator and angle-of-attack "
-             "limits.", "", "## Optimum", "",
-             f"Objective {opt['objective_value']:.6g} m/J (starting design {opt['baseline_value']:.6g} m/J); "
-             f"IPOPT {opt['status']}, {opt['iterations']} iterations, {opt['solve_time_s']:.1f} s.", "",
-             "| parameter | optimum | bounds | active |", "|---|---|---|---|"]
+    lines = [
+        "# Wing design of the UTP glider over a mission",
+        "",
+        f"Objective: {opt['objective']} ({setup['energy_model']}), over glides at "
+        f"{', '.join(f'{a:+.0f}' for a in setup['angles_deg'])} deg and {setup['speed_m_s']} m/s.",
+        f"Constraints: every mode decays at least at {setup['sigma_1_s']} 1/s; turn radius <= "
+        f"{setup['turn_radius_max_m']} m in a -25 deg spiral at {setup['roll_mass_angle_deg']} deg roll-mass "
+        f"angle; wing tip-chord Reynolds number >= {setup['tip_reynolds_min']:.0f}; actuator and angle-of-attack "
+        "limits.",
+        "",
+        "## Optimum",
+        "",
+        f"Objective {opt['objective_value']:.6g} m/J (starting design {opt['baseline_value']:.6g} m/J); "
+        f"IPOPT {opt['status']}, {opt['iterations']} iterations, {opt['solve_time_s']:.1f} s.",
+        "",
+        "| parameter | optimum | bounds | active |",
+        "|---|---|---|---|",
+    ]
     for name, value in opt["design"].items():
         lo, hi = setup["design"][name]
         lines.append(f"| {name} | {value:.4g} | [{lo}, {hi}] | {opt['active'].get(name, '')} |")
-    lines += ["", "Active constraints: " + (", ".join(f"{k} ({v})" for k, v in opt["active"].items()
-                                                   if k not in opt["design"]) or "none"), "",
-              "| mission point | metrics (re-verified) |", "|---|---|"]
-    for name, metrics in zip(opt["mission"], opt["metrics"]):
+    lines += [
+        "",
+        "Active constraints: "
+        + (", ".join(f"{k} ({v})" for k, v in opt["active"].items() if k not in opt["design"]) or "none"),
+        "",
+        "| mission point | metrics (re-verified) |",
+        "|---|---|",
+    ]
+    for name, metrics in zip(opt["mission"], opt["metrics"], strict=True):
         lines.append(f"| {name} | " + ", ".join(f"{k} {v:.4g}" for k, v in metrics.items()) + " |")
     top = sorted(opt["sensitivities"].items(), key=lambda kv: -abs(kv[1]))[:6]
-    lines += ["", "Largest sensitivities of the optimum (d objective / d parameter, SI): "
-              + ", ".join(f"{k} {v:.3g}" for k, v in top), "",
-              "## Pareto front: range per energy against turn radius", "",
-              "![front](wing_design_front.png)", "", "| turn radius [m] | range per energy [m/J] | span | root chord | taper |",
-              "|---|---|---|---|---|"]
+    lines += [
+        "",
+        "Largest sensitivities of the optimum (d objective / d parameter, SI): "
+        + ", ".join(f"{k} {v:.3g}" for k, v in top),
+        "",
+        "## Pareto front: range per energy against turn radius",
+        "",
+        "![front](wing_design_front.png)",
+        "",
+        "| turn radius [m] | range per energy [m/J] | span | root chord | taper |",
+        "|---|---|---|---|---|",
+    ]
     f = results["front"]
     for k, radius in enumerate(f["turn_radius_m"]):
-        lines.append(f"| {radius:.4g} | {f['range_per_energy'][k]:.4g} | {f['wing.span'][k]:.3g} | "
-                     f"{f['wing.root_chord'][k]:.3g} | {f['wing.taper'][k]:.3g} |")
+        lines.append(
+            f"| {radius:.4g} | {f['range_per_energy'][k]:.4g} | {f['wing.span'][k]:.3g} | "
+            f"{f['wing.root_chord'][k]:.3g} | {f['wing.taper'][k]:.3g} |"
+        )
     lines += ["", "## The presets on the same axes", ""]
     for name, point in results["presets"].items():
         radius = "no spiral" if point["turn_radius_m"] is None else f"{point['turn_radius_m']:.4g} m"
-        lines.append(f"- {name}: range per energy {point['range_per_energy']:.4g} m/J, turn radius {radius} "
-                     f"(planform {', '.join(f'{k} {v:.3g}' for k, v in point['planform'].items())}).")
-    lines += ["", "With the thin-airfoil section model (laminar strip friction, no Reynolds-dependent lift slope) "
-              "smaller chords always have less drag, so the chord runs to the Reynolds-number constraint; "
-              "with `section_model = \"polar\"` the low-Reynolds penalty enters the optimum itself."]
+        lines.append(
+            f"- {name}: range per energy {point['range_per_energy']:.4g} m/J, turn radius {radius} "
+            f"(planform {', '.join(f'{k} {v:.3g}' for k, v in point['planform'].items())})."
+        )
+    lines += [
+        "",
+        "With the thin-airfoil section model (laminar strip friction, no Reynolds-dependent lift slope) "
+        "smaller chords always have less drag, so the chord runs to the Reynolds-number constraint; "
+        'with `section_model = "polar"` the low-Reynolds penalty enters the optimum itself.',
+    ]
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
 
 

@@ -22,10 +22,10 @@ from typing import Any
 import numpy as np
 
 from glider_casadi import plotting
-from glider_casadi.dynamics import build_model
-from glider_casadi.geometry import planform_area
 from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.design.sweep import sweep
+from glider_casadi.dynamics import build_model
+from glider_casadi.geometry import planform_area
 from glider_casadi.trim import best_glide, solve_steady_glide
 from glider_casadi.vehicles import load_vehicle
 
@@ -40,11 +40,13 @@ METRICS = ("net_buoyancy", "G_H", "G_V", "wing.area", "max_real_eigenvalue")
 
 def _fixed_area_glide(area: float):
     """A sweep solver that sets the root chord from the taper so the wing keeps ``area`` [m^2]."""
+
     def solve(model, *, p, **kwargs):
         p = p.copy()
         span = p[model.param_index("wing.span")]
         p[model.param_index("wing.root_chord")] = 2 * area / (span * (1 + p[model.param_index("wing.taper")]))
         return solve_steady_glide(model, p=p, **kwargs)
+
     return solve
 
 
@@ -59,26 +61,39 @@ def taper_sweep(quick: bool = False) -> dict[str, Any]:
     for label, solve in (("fixed span and root chord", None), ("fixed span and area", _fixed_area_glide(area_fixed))):
         ds = sweep(model, {"wing.taper": tapers}, operating_point=GLIDE, metrics=METRICS, solve=solve, progress=False)
         ok = ds["failure"].values == ""
-        rows = {"taper": tapers[ok].tolist(), "area_m2": ds["wing.area"].values[ok].tolist(),
-                "root_chord_m": (2 * ds["wing.area"].values[ok] / (span * (1 + tapers[ok]))).tolist(),
-                "net_buoyancy_for_0.3_m_s_kg": ds["net_buoyancy"].values[ok].tolist(),
-                "G_H": ds["G_H"].values[ok].tolist(), "G_V": ds["G_V"].values[ok].tolist(),
-                "max_real_eigenvalue_1_s": ds["max_real_eigenvalue"].values[ok].tolist(),
-                "max_lift_to_drag": [], "min_glide_angle_deg": [],
-                "failures": [f"taper {t:.3f}: {f}" for t, f in zip(tapers[~ok], ds["failure"].values[~ok])]}
-        for taper, chord in zip(rows["taper"], rows["root_chord_m"]):
+        rows = {
+            "taper": tapers[ok].tolist(),
+            "area_m2": ds["wing.area"].values[ok].tolist(),
+            "root_chord_m": (2 * ds["wing.area"].values[ok] / (span * (1 + tapers[ok]))).tolist(),
+            "net_buoyancy_for_0.3_m_s_kg": ds["net_buoyancy"].values[ok].tolist(),
+            "G_H": ds["G_H"].values[ok].tolist(),
+            "G_V": ds["G_V"].values[ok].tolist(),
+            "max_real_eigenvalue_1_s": ds["max_real_eigenvalue"].values[ok].tolist(),
+            "max_lift_to_drag": [],
+            "min_glide_angle_deg": [],
+            "failures": [f"taper {t:.3f}: {f}" for t, f in zip(tapers[~ok], ds["failure"].values[~ok], strict=True)],
+        }
+        for taper, chord in zip(rows["taper"], rows["root_chord_m"], strict=True):
             p = model.p.copy()
             p[model.param_index("wing.taper")], p[model.param_index("wing.root_chord")] = taper, chord
             _, gamma_min, ld_max = best_glide(model, {"elevator": 0.0}, p, SPEED)
             rows["max_lift_to_drag"].append(ld_max)
             rows["min_glide_angle_deg"].append(math.degrees(gamma_min))
         out["cases"][label] = rows
-    best = optimize_glide_design(model, design=dict(OPT_BOUNDS),
-                                 flight_path_angle=GAMMA, objective="net_buoyancy", speed=SPEED,
-                                 wing_area=area_fixed)
-    out["optimum_fixed_area"] = {"parameters": best.parameters, "net_buoyancy_kg": best.objective_value,
-                                 "baseline_net_buoyancy_kg": best.baseline.control("net_buoyancy"),
-                                 "status": best.status}
+    best = optimize_glide_design(
+        model,
+        design=dict(OPT_BOUNDS),
+        flight_path_angle=GAMMA,
+        objective="net_buoyancy",
+        speed=SPEED,
+        wing_area=area_fixed,
+    )
+    out["optimum_fixed_area"] = {
+        "parameters": best.parameters,
+        "net_buoyancy_kg": best.objective_value,
+        "baseline_net_buoyancy_kg": best.baseline.control("net_buoyancy"),
+        "status": best.status,
+    }
     return out
 
 
@@ -89,38 +104,63 @@ def main(out_dir: str | Path = "results/wing_planform", quick: bool = False) -> 
     print("wing planform sweep ...", file=sys.stderr, flush=True)
     results = taper_sweep(quick)
     cases = results["cases"].items()
-    plotting.plot_panels(out_dir / "wing_planform.png", [
-        ({label: (rows["taper"], rows["max_lift_to_drag"]) for label, rows in cases},
-         "best lift-to-drag ratio [-]", "L/D max"),
-        ({label: (rows["taper"], 1000 * np.array(rows["net_buoyancy_for_0.3_m_s_kg"])) for label, rows in cases},
-         "net buoyancy [g]", f"net buoyancy for {SPEED} m/s at {math.degrees(GAMMA):.0f} deg"),
-        ({label: (rows["taper"], rows["G_H"]) for label, rows in cases}, "G_H [-]", "straight-line margin G_H"),
-    ], "taper ratio (tip/root chord; 1 = rectangular) [-]")
+    plotting.plot_panels(
+        out_dir / "wing_planform.png",
+        [
+            (
+                {label: (rows["taper"], rows["max_lift_to_drag"]) for label, rows in cases},
+                "best lift-to-drag ratio [-]",
+                "L/D max",
+            ),
+            (
+                {label: (rows["taper"], 1000 * np.array(rows["net_buoyancy_for_0.3_m_s_kg"])) for label, rows in cases},
+                "net buoyancy [g]",
+                f"net buoyancy for {SPEED} m/s at {math.degrees(GAMMA):.0f} deg",
+            ),
+            ({label: (rows["taper"], rows["G_H"]) for label, rows in cases}, "G_H [-]", "straight-line margin G_H"),
+        ],
+        "taper ratio (tip/root chord; 1 = rectangular) [-]",
+    )
     (out_dir / "wing_planform.json").write_text(json.dumps(results, indent=2))
-    lines = ["# Wing planform: rectangular to tapered", "",
-             f"Taper sweep of the utp glider's wing (span 0.98 m). Operating point: {math.degrees(GAMMA):.0f} deg "
-             f"glide at {SPEED} m/s. Fixed-area case: {results['fixed_area_m2']:.4f} m^2 (the rectangular wing).", ""]
+    lines = [
+        "# Wing planform: rectangular to tapered",
+        "",
+        f"Taper sweep of the utp glider's wing (span 0.98 m). Operating point: {math.degrees(GAMMA):.0f} deg "
+        f"glide at {SPEED} m/s. Fixed-area case: {results['fixed_area_m2']:.4f} m^2 (the rectangular wing).",
+        "",
+    ]
     for label, rows in results["cases"].items():
-        lines += [f"## {label}", "", "| taper | root chord [m] | area [m^2] | L/D max | min glide angle [deg] | "
-                  "net buoyancy for 0.3 m/s [kg] | G_H | G_V |", "|---|---|---|---|---|---|---|---|"]
+        lines += [
+            f"## {label}",
+            "",
+            "| taper | root chord [m] | area [m^2] | L/D max | min glide angle [deg] | "
+            "net buoyancy for 0.3 m/s [kg] | G_H | G_V |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for k in range(len(rows["taper"])):
-            lines.append(f"| {rows['taper'][k]:.3f} | {rows['root_chord_m'][k]:.4f} | {rows['area_m2'][k]:.4f} | "
-                         f"{rows['max_lift_to_drag'][k]:.3f} | {rows['min_glide_angle_deg'][k]:.2f} | "
-                         f"{rows['net_buoyancy_for_0.3_m_s_kg'][k]:.4f} | {rows['G_H'][k]:.3f} | {rows['G_V'][k]:.3f} |")
+            lines.append(
+                f"| {rows['taper'][k]:.3f} | {rows['root_chord_m'][k]:.4f} | {rows['area_m2'][k]:.4f} | "
+                f"{rows['max_lift_to_drag'][k]:.3f} | {rows['min_glide_angle_deg'][k]:.2f} | "
+                f"{rows['net_buoyancy_for_0.3_m_s_kg'][k]:.4f} | {rows['G_H'][k]:.3f} | {rows['G_V'][k]:.3f} |"
+            )
         lines += [""] + [f"- failed: {f}" for f in rows["failures"]] + [""]
     opt = results["optimum_fixed_area"]
     rect = results["cases"]["fixed span and area"]
     rect_value = rect["net_buoyancy_for_0.3_m_s_kg"][-1] if rect["taper"] and rect["taper"][-1] == 1.0 else float("nan")
-    at_bound = [n for n, v in opt["parameters"].items()
-                if any(abs(v - b) < 1e-6 for b in dict(OPT_BOUNDS)[n])]
-    lines += ["## Optimum at fixed area", "",
-              f"Least net buoyancy for {SPEED} m/s at {math.degrees(GAMMA):.0f} deg with the area held at "
-              f"{results['fixed_area_m2']:.4f} m^2 (IPOPT, trim as constraints): taper "
-              f"{opt['parameters']['wing.taper']:.3f}, root chord {opt['parameters']['wing.root_chord']:.4f} m, "
-              f"net buoyancy {opt['net_buoyancy_kg']:.5f} kg, against {rect_value:.5f} kg for the rectangular wing "
-              f"of the same area." + (f" The optimum lies on the bound of {', '.join(at_bound)}." if at_bound else "")
-              + " At fixed gross area a lower taper also puts more of the area inside the hull (0.28 m of the span), "
-              "where it carries lift over the body without profile drag; part of its advantage is that effect.", ""]
+    at_bound = [n for n, v in opt["parameters"].items() if any(abs(v - b) < 1e-6 for b in dict(OPT_BOUNDS)[n])]
+    lines += [
+        "## Optimum at fixed area",
+        "",
+        f"Least net buoyancy for {SPEED} m/s at {math.degrees(GAMMA):.0f} deg with the area held at "
+        f"{results['fixed_area_m2']:.4f} m^2 (IPOPT, trim as constraints): taper "
+        f"{opt['parameters']['wing.taper']:.3f}, root chord {opt['parameters']['wing.root_chord']:.4f} m, "
+        f"net buoyancy {opt['net_buoyancy_kg']:.5f} kg, against {rect_value:.5f} kg for the rectangular wing "
+        f"of the same area."
+        + (f" The optimum lies on the bound of {', '.join(at_bound)}." if at_bound else "")
+        + " At fixed gross area a lower taper also puts more of the area inside the hull (0.28 m of the span), "
+        "where it carries lift over the body without profile drag; part of its advantage is that effect.",
+        "",
+    ]
     (out_dir / "wing_planform.md").write_text("\n".join(lines) + "\n")
     return results
 

@@ -33,12 +33,20 @@ def slocum():
 def test_buoyancy_hand_formula(slocum):
     p = slocum.p.copy()
     p[slocum.param_index("buoyancy.thermal_expansion")] = 7e-5
-    m0 = gc.net_buoyancy(slocum, buoyancy_drive=[-200.0, 0.0, 150.0], density=[1004.0, 1010.0, 1025.0],
-                         pressure=[0.0, 2e5, 4e6], temperature=[10.0, 4.0, 20.0], p=p)
+    m0 = gc.net_buoyancy(
+        slocum,
+        buoyancy_drive=[-200.0, 0.0, 150.0],
+        density=[1004.0, 1010.0, 1025.0],
+        pressure=[0.0, 2e5, 4e6],
+        temperature=[10.0, 4.0, 20.0],
+        p=p,
+    )
     v, eps, t0 = 70 / 1004, 5e-10, 10.0
-    expected = [70 - 1004.0 * (v * (1 - eps * 0.0 + 7e-5 * 0.0) - 200e-6),
-                70 - 1010.0 * (v * (1 - eps * 2e5 + 7e-5 * (4.0 - t0))),
-                70 - 1025.0 * (v * (1 - eps * 4e6 + 7e-5 * (20.0 - t0)) + 150e-6)]
+    expected = [
+        70 - 1004.0 * (v * (1 - eps * 0.0 + 7e-5 * 0.0) - 200e-6),
+        70 - 1010.0 * (v * (1 - eps * 2e5 + 7e-5 * (4.0 - t0))),
+        70 - 1025.0 * (v * (1 - eps * 4e6 + 7e-5 * (20.0 - t0)) + 150e-6),
+    ]
     assert m0 == pytest.approx(expected, rel=1e-12, abs=1e-12)
     with pytest.raises(gc.errors.ModelError, match="no \\[buoyancy\\]"):
         gc.net_buoyancy(gc.build_model(gc.load_vehicle("utp-tapered")), buoyancy_drive=0.0, density=1025.0)
@@ -48,14 +56,32 @@ def test_dimensionless_form_scales_with_density_and_equals_the_k_form(slocum):
     vehicle = slocum.vehicle
     c = vehicle.coefficients
     rho = vehicle.water_density
-    k = KCoefficients(**{name: getattr(c.k_form(rho), name) for name in (
-        "K_D0", "K_D", "K_L0", "K_L", "K_M0", "K_M", "K_q", "added_mass", "K_beta", "K_MR", "K_p", "K_MY", "K_r")})
+    k = KCoefficients(
+        **{
+            name: getattr(c.k_form(rho), name)
+            for name in (
+                "K_D0",
+                "K_D",
+                "K_L0",
+                "K_L",
+                "K_M0",
+                "K_M",
+                "K_q",
+                "added_mass",
+                "K_beta",
+                "K_MR",
+                "K_p",
+                "K_MY",
+                "K_r",
+            )
+        }
+    )
     k_vehicle = dataclasses.replace(vehicle, coefficients=k, buoyancy=None)
     k_model = gc.build_model(k_vehicle)
     x = slocum.state_vector(u=0.3, v=0.01, w=0.02, theta=-0.4, q=0.01, r=0.02)
     u = slocum.input_vector(net_buoyancy=0.1)
     assert np.allclose(k_model.xdot(x, u), slocum.xdot(x, u), rtol=1e-12, atol=1e-15)
-    assert k.K_D0 == pytest.approx(0.5 * rho * 0.1 * 0.15, rel=1e-14)
+    assert pytest.approx(0.5 * rho * 0.1 * 0.15, rel=1e-14) == k.K_D0
     tau = lambda p: np.array(slocum.terms(x, u, p)[0]).ravel()  # noqa: E731
     p2 = slocum.p.copy()
     p2[slocum.param_index("water_density")] = 1025.0
@@ -81,8 +107,9 @@ def test_batch_glides_equal_single_trims(slocum):
     for i in (5, 6):
         with pytest.raises(gc.errors.TrimInfeasibleError):
             gc.solve_steady_glide(slocum, pitch=pitch[i], net_buoyancy=m0[i], moment_balance=False)
-    drive = gc.steady_glides(slocum, pitch=pitch[:3], buoyancy_drive=[-100.0, 50.0, 200.0], density=1004.0,
-                             pressure=[1e5, 2e5, 3e5])
+    drive = gc.steady_glides(
+        slocum, pitch=pitch[:3], buoyancy_drive=[-100.0, 50.0, 200.0], density=1004.0, pressure=[1e5, 2e5, 3e5]
+    )
     m0_drive = gc.net_buoyancy(slocum, [-100.0, 50.0, 200.0], 1004.0, [1e5, 2e5, 3e5])
     again = gc.steady_glides(slocum, pitch=pitch[:3], net_buoyancy=m0_drive, density=1004.0)
     assert np.allclose(drive.speed_through_water.values, again.speed_through_water.values, rtol=1e-12, equal_nan=True)
@@ -105,9 +132,16 @@ def _synthetic(model, true_p, noise, seed=3, n=3000):
     w = truth.vertical_speed.values + rng.normal(0, noise, n)
     import xarray as xr
 
-    return xr.Dataset({"pitch": ("time", pitch[keep]), "buoyancy_drive": ("time", drive[keep]),
-                       "density": ("time", density[keep]), "pressure": ("time", pressure[keep]),
-                       "vertical_speed": ("time", w[keep])}, coords={"time": np.arange(keep.sum(), dtype=float)})
+    return xr.Dataset(
+        {
+            "pitch": ("time", pitch[keep]),
+            "buoyancy_drive": ("time", drive[keep]),
+            "density": ("time", density[keep]),
+            "pressure": ("time", pressure[keep]),
+            "vertical_speed": ("time", w[keep]),
+        },
+        coords={"time": np.arange(keep.sum(), dtype=float)},
+    )
 
 
 def test_calibration_recovers_synthetic_parameters_within_their_covariance(slocum):
@@ -131,7 +165,9 @@ def test_calibration_recovers_synthetic_parameters_within_their_covariance(slocu
     # with a mask: only the selected samples count
     mask = np.arange(n) < 1000
     part = gc.calibrate(slocum, data, fit=("coefficients.C_D0",), mask=mask, p=true_p)  # the true mass
-    assert part.n_samples == 1000 and part.standard_errors["coefficients.C_D0"] > fit.standard_errors["coefficients.C_D0"]
+    assert (
+        part.n_samples == 1000 and part.standard_errors["coefficients.C_D0"] > fit.standard_errors["coefficients.C_D0"]
+    )
 
 
 def test_a_poor_start_still_finds_the_fit(slocum):
@@ -190,8 +226,10 @@ def test_vertical_speed_and_loader(tmp_path):
     w = gc.vertical_speed_from_pressure(t, pressure, 1004.0)
     assert w == pytest.approx(np.full(5, -1e4 / (1004.0 * 9.81)), rel=1e-12)
     csv = tmp_path / "record.csv"
-    csv.write_text("time_s,pressure_dbar,pitch_deg,net_buoyancy_kg,density_kg_m3\n"
-                   "0,0,-20,0.1,1004\n1,1,-20,0.1,1004\n2,2,-20,0.1,1004\n")
+    csv.write_text(
+        "time_s,pressure_dbar,pitch_deg,net_buoyancy_kg,density_kg_m3\n"
+        "0,0,-20,0.1,1004\n1,1,-20,0.1,1004\n2,2,-20,0.1,1004\n"
+    )
     ds = gc.load_flight_data(csv)
     assert ds.pressure.values.tolist() == [0.0, 1e4, 2e4]
     assert ds.pitch.values == pytest.approx(np.radians([-20] * 3))
@@ -254,8 +292,9 @@ def test_trims_take_the_engine_volume_at_any_density(slocum, presets):
     for rho in (1004.0, 1006.0):
         p = slocum.p.copy()
         p[slocum.param_index("water_density")] = rho
-        glide = gc.solve_steady_glide(slocum, pitch=math.radians(-25), buoyancy_drive=-200.0, pressure=2e5,
-                                      moment_balance=False, p=p)
+        glide = gc.solve_steady_glide(
+            slocum, pitch=math.radians(-25), buoyancy_drive=-200.0, pressure=2e5, moment_balance=False, p=p
+        )
         m0 = 70.0 - rho * (70 / 1004 * (1 - 5e-10 * 2e5) - 200e-6)
         assert glide.control("net_buoyancy") == pytest.approx(m0, rel=1e-12)
         same = gc.solve_steady_glide(slocum, pitch=math.radians(-25), net_buoyancy=m0, moment_balance=False, p=p)

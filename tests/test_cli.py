@@ -7,10 +7,9 @@ import shutil
 import subprocess
 
 import pytest
+from conftest import PRESETS  # noqa: E402
 
 from glider_casadi import cli
-
-from conftest import PRESETS  # noqa: E402
 
 
 def _run(argv):

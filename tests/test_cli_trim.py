@@ -17,10 +17,27 @@ from glider_casadi.trim import RESIDUAL_TOL
 from glider_casadi.vehicles import load_vehicle, save_vehicle
 
 SUCCESS_STATUSES = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"}
-TRIM_KEYS = {"status", "speed_m_s", "alpha_deg", "beta_deg", "phi_deg", "theta_deg", "flight_path_angle_deg",
-             "yaw_rate_rad_s", "turn_radius_m", "horizontal_speed_m_s", "sink_rate_m_s", "net_buoyancy_kg",
-             "movable_mass_x_m", "roll_mass_angle_deg", "elevator_deg", "rudder_deg", "residual_norm",
-             "iterations", "solve_time_s"}
+TRIM_KEYS = {
+    "status",
+    "speed_m_s",
+    "alpha_deg",
+    "beta_deg",
+    "phi_deg",
+    "theta_deg",
+    "flight_path_angle_deg",
+    "yaw_rate_rad_s",
+    "turn_radius_m",
+    "horizontal_speed_m_s",
+    "sink_rate_m_s",
+    "net_buoyancy_kg",
+    "movable_mass_x_m",
+    "roll_mass_angle_deg",
+    "elevator_deg",
+    "rudder_deg",
+    "residual_norm",
+    "iterations",
+    "solve_time_s",
+}
 
 
 def run(argv, capsys):
@@ -41,18 +58,28 @@ def lg01(xi_deg, speed=0.3):
     k = load_vehicle("slocum-like").coefficients
     xi = math.radians(xi_deg)
     cot = 1 / math.tan(xi)
-    a = 0.5 * (k.K_L / k.K_D) * math.tan(xi) * (-1 + math.sqrt(1 - 4 * (k.K_D / k.K_L**2) * cot * (k.K_D0 * cot + k.K_L0)))
+    a = (
+        0.5
+        * (k.K_L / k.K_D)
+        * math.tan(xi)
+        * (-1 + math.sqrt(1 - 4 * (k.K_D / k.K_L**2) * cot * (k.K_D0 * cot + k.K_L0)))
+    )
     theta = xi + a
     g, mbar, rp3, mf1, mf3 = 9.816, 9.0, 0.05, 5.0, 70.0
     m0 = (-math.sin(xi) * (k.K_D0 + k.K_D * a**2) + math.cos(xi) * (k.K_L0 + k.K_L * a)) * speed**2 / g
-    rp1 = -rp3 * math.tan(theta) + ((mf3 - mf1) * speed**2 * math.cos(a) * math.sin(a)
-                                    + (k.K_M0 + k.K_M * a) * speed**2) / (mbar * g * math.cos(theta))
-    return {"alpha_deg": math.degrees(a), "theta_deg": math.degrees(theta), "net_buoyancy_kg": m0,
-            "movable_mass_x_m": rp1}
+    rp1 = -rp3 * math.tan(theta) + (
+        (mf3 - mf1) * speed**2 * math.cos(a) * math.sin(a) + (k.K_M0 + k.K_M * a) * speed**2
+    ) / (mbar * g * math.cos(theta))
+    return {
+        "alpha_deg": math.degrees(a),
+        "theta_deg": math.degrees(theta),
+        "net_buoyancy_kg": m0,
+        "movable_mass_x_m": rp1,
+    }
 
 
 def check_trim_json(data):
-    assert TRIM_KEYS <= set(data)
+    assert set(data) >= TRIM_KEYS
     assert data["status"] in SUCCESS_STATUSES
     assert 0 <= data["residual_norm"] <= RESIDUAL_TOL
     assert isinstance(data["iterations"], int) and data["solve_time_s"] >= 0
@@ -65,7 +92,9 @@ def check_trim_json(data):
 
 # ----------------------------------------------------------------------------- trim glide
 def test_inverse_glide_json_matches_closed_form(capsys):
-    data = run_json(["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-25", "--speed", "0.3"], capsys)
+    data = run_json(
+        ["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-25", "--speed", "0.3"], capsys
+    )
     check_trim_json(data)
     ref = lg01(-25.0)
     for key, value in ref.items():
@@ -80,7 +109,9 @@ def test_inverse_glide_json_matches_closed_form(capsys):
 
 
 def test_climb_json_is_the_mirror(capsys):
-    data = run_json(["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "25", "--speed", "0.3"], capsys)
+    data = run_json(
+        ["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "25", "--speed", "0.3"], capsys
+    )
     check_trim_json(data)
     for key, value in lg01(-25.0).items():
         np.testing.assert_allclose(data[key], -value, rtol=1e-6, err_msg=key)
@@ -88,8 +119,19 @@ def test_climb_json_is_the_mirror(capsys):
 
 def test_forward_glide_json(capsys):
     ref = lg01(-45.0)
-    data = run_json(["trim", "glide", "--vehicle", "slocum-like", "--net-buoyancy", repr(ref["net_buoyancy_kg"]),
-                     "--movable-mass-x", repr(ref["movable_mass_x_m"])], capsys)
+    data = run_json(
+        [
+            "trim",
+            "glide",
+            "--vehicle",
+            "slocum-like",
+            "--net-buoyancy",
+            repr(ref["net_buoyancy_kg"]),
+            "--movable-mass-x",
+            repr(ref["movable_mass_x_m"]),
+        ],
+        capsys,
+    )
     check_trim_json(data)
     np.testing.assert_allclose(data["speed_m_s"], 0.3, rtol=1e-8)
     np.testing.assert_allclose(data["flight_path_angle_deg"], -45.0, rtol=1e-8)
@@ -107,8 +149,9 @@ def test_vehicle_as_toml_path(tmp_path, capsys):
 
 
 def test_glide_table_output(capsys):
-    status, out, err = run(["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-25",
-                            "--speed", "0.3"], capsys)
+    status, out, err = run(
+        ["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-25", "--speed", "0.3"], capsys
+    )
     assert status == 0 and err == ""
     assert "alpha_deg:" in out and "net_buoyancy_kg:" in out
     value = float(next(line for line in out.splitlines() if line.startswith("alpha_deg:")).split(":")[1])
@@ -118,24 +161,42 @@ def test_glide_table_output(capsys):
 # ----------------------------------------------------------------------------- trim spiral
 @pytest.mark.parametrize("extra", [[], ["--rudder", "5"]])
 def test_forward_spiral_json(capsys, extra):
-    glide = run_json(["trim", "glide", "--vehicle", "utp-rectangular", "--flight-path-angle", "-25", "--speed", "0.3"], capsys)
-    data = run_json(["trim", "spiral", "--vehicle", "utp-rectangular",
-                     "--net-buoyancy", repr(glide["net_buoyancy_kg"]), "--movable-mass-x", repr(glide["movable_mass_x_m"]),
-                     "--roll-mass-angle", "20"] + extra, capsys)
+    glide = run_json(
+        ["trim", "glide", "--vehicle", "utp-rectangular", "--flight-path-angle", "-25", "--speed", "0.3"], capsys
+    )
+    data = run_json(
+        [
+            "trim",
+            "spiral",
+            "--vehicle",
+            "utp-rectangular",
+            "--net-buoyancy",
+            repr(glide["net_buoyancy_kg"]),
+            "--movable-mass-x",
+            repr(glide["movable_mass_x_m"]),
+            "--roll-mass-angle",
+            "20",
+        ]
+        + extra,
+        capsys,
+    )
     check_trim_json(data)
     assert data["kind"] == "spiral" and data["turn_radius_m"] > 0 and data["yaw_rate_rad_s"] != 0
     np.testing.assert_allclose(data["roll_mass_angle_deg"], 20.0, rtol=1e-12)
     np.testing.assert_allclose(data["rudder_deg"], 5.0 if extra else 0.0, rtol=1e-12)
     np.testing.assert_allclose(data["net_buoyancy_kg"], glide["net_buoyancy_kg"], rtol=1e-15)
     assert "paper_turn_radius_m" in data
-    np.testing.assert_allclose(data["depth_per_turn_m"],
-                               2 * math.pi * data["sink_rate_m_s"] / abs(data["yaw_rate_rad_s"]), rtol=1e-10)
+    np.testing.assert_allclose(
+        data["depth_per_turn_m"], 2 * math.pi * data["sink_rate_m_s"] / abs(data["yaw_rate_rad_s"]), rtol=1e-10
+    )
 
 
 @pytest.mark.parametrize("direction,sign", [([], 1), (["--direction", "port"], -1), (["--direction", "starboard"], 1)])
 def test_inverse_spiral_json(capsys, direction, sign):
-    data = run_json(["trim", "spiral", "--vehicle", "utp-tapered", "--turn-radius", "30",
-                     "--flight-path-angle", "-25"] + direction, capsys)
+    data = run_json(
+        ["trim", "spiral", "--vehicle", "utp-tapered", "--turn-radius", "30", "--flight-path-angle", "-25"] + direction,
+        capsys,
+    )
     check_trim_json(data)
     np.testing.assert_allclose(data["turn_radius_m"], 30.0, rtol=1e-8)
     np.testing.assert_allclose(data["flight_path_angle_deg"], -25.0, rtol=1e-8)
@@ -144,7 +205,9 @@ def test_inverse_spiral_json(capsys, direction, sign):
 
 def test_spiral_with_toml_path(tmp_path, capsys):
     path = save_vehicle(load_vehicle("utp-tapered"), tmp_path / "tapered.toml")
-    data = run_json(["trim", "spiral", "--vehicle", str(path), "--turn-radius", "30", "--flight-path-angle", "-25"], capsys)
+    data = run_json(
+        ["trim", "spiral", "--vehicle", str(path), "--turn-radius", "30", "--flight-path-angle", "-25"], capsys
+    )
     check_trim_json(data)
     np.testing.assert_allclose(data["turn_radius_m"], 30.0, rtol=1e-8)
 
@@ -153,12 +216,15 @@ def test_spiral_with_toml_path(tmp_path, capsys):
 LIN_ARGS = ["--vehicle", "utp-rectangular", "--flight-path-angle", "-25", "--speed", "0.3"]
 
 
-@pytest.mark.parametrize("reduce,states", [
-    ("longitudinal", ["u", "w", "q", "theta"]),
-    ("lateral", ["v", "p", "r", "phi"]),
-    ("reduced", ["u", "v", "w", "p", "q", "r", "phi", "theta"]),
-    ("full", ["N", "E", "D", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]),
-])
+@pytest.mark.parametrize(
+    "reduce,states",
+    [
+        ("longitudinal", ["u", "w", "q", "theta"]),
+        ("lateral", ["v", "p", "r", "phi"]),
+        ("reduced", ["u", "v", "w", "p", "q", "r", "phi", "theta"]),
+        ("full", ["N", "E", "D", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]),
+    ],
+)
 def test_linearize_json(capsys, reduce, states):
     data = run_json(["linearize"] + LIN_ARGS + ["--reduce", reduce], capsys)
     assert {"A", "B", "state_names", "input_names", "eigenvalues"} <= set(data)
@@ -176,8 +242,9 @@ def test_linearize_json(capsys, reduce, states):
         trim = data["trim"]
         th, al, v = math.radians(trim["theta_deg"]), math.radians(trim["alpha_deg"]), trim["speed_m_s"]
         u, w = v * math.cos(al), v * math.sin(al)
-        np.testing.assert_allclose(a[states.index("D"), states.index("theta")], -u * math.cos(th) - w * math.sin(th),
-                                   rtol=1e-10)
+        np.testing.assert_allclose(
+            a[states.index("D"), states.index("theta")], -u * math.cos(th) - w * math.sin(th), rtol=1e-10
+        )
 
 
 def test_linearize_default_is_longitudinal_and_inputs_select(capsys):
@@ -194,12 +261,15 @@ def _riccati_residual(a, b, q, r, p):
     return np.linalg.norm(res) / max(np.linalg.norm(p), np.linalg.norm(q), 1.0)
 
 
-@pytest.mark.parametrize("weights,q_diag,r_diag", [
-    ([], [1, 1, 1, 1], [1]),
-    (["--Q", "1,2,3,4", "--R", "2"], [1, 2, 3, 4], [2]),
-    (["--Q", "5", "--R", "paper"], [5, 5, 5, 5], [1]),
-    (["--Q", "bryson", "--R", "bryson"], None, None),
-])
+@pytest.mark.parametrize(
+    "weights,q_diag,r_diag",
+    [
+        ([], [1, 1, 1, 1], [1]),
+        (["--Q", "1,2,3,4", "--R", "2"], [1, 2, 3, 4], [2]),
+        (["--Q", "5", "--R", "paper"], [5, 5, 5, 5], [1]),
+        (["--Q", "bryson", "--R", "bryson"], None, None),
+    ],
+)
 def test_lqr_json(capsys, weights, q_diag, r_diag):
     data = run_json(["lqr"] + LIN_ARGS + weights, capsys)
     lin = run_json(["linearize"] + LIN_ARGS + ["--inputs", "elevator"], capsys)
@@ -219,24 +289,49 @@ def test_lqr_json(capsys, weights, q_diag, r_diag):
 
 
 # ----------------------------------------------------------------------------- errors
-@pytest.mark.parametrize("argv,match", [
-    (["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-3", "--speed", "0.3"], "minimum glide angle"),
-    (["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-25", "--speed", "2"], "ballast range"),
-    (["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "0", "--speed", "0.3"], "nonzero"),
-    (["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-25"], "needs both"),
-    (["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-25", "--speed", "0.3",
-      "--elevator", "5"], "no actuator 'elevator'"),
-    (["trim", "glide", "--vehicle", "slocum-like", "--net-buoyancy", "0.9"], "outside the actuator range"),
-    (["trim", "glide", "--vehicle", "no-such-glider", "--flight-path-angle", "-25", "--speed", "0.3"], "preset name"),
-    (["trim", "spiral", "--vehicle", "slocum-like", "--turn-radius", "1", "--flight-path-angle", "-25"], "tighter"),
-    (["trim", "spiral", "--vehicle", "slocum-like", "--turn-radius", "-4", "--flight-path-angle", "-25"], "positive"),
-    (["trim", "spiral", "--vehicle", "slocum-like", "--turn-radius", "30"], "needs flight_path_angle"),
-    (["linearize"] + LIN_ARGS[:4] + ["--speed", "2", "--json"], "ballast range"),
-    (["lqr"] + LIN_ARGS + ["--Q", "1,2"], "--Q needs 4 diagonal entries"),
-    (["lqr"] + LIN_ARGS + ["--R", "abc"], "--R must be"),
-    (["lqr"] + LIN_ARGS + ["--Q", "-1"], "positive semi-definite"),
-    (["linearize"] + LIN_ARGS + ["--inputs", "aileron"], "inputs must be among"),
-])
+@pytest.mark.parametrize(
+    "argv,match",
+    [
+        (
+            ["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-3", "--speed", "0.3"],
+            "minimum glide angle",
+        ),
+        (["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-25", "--speed", "2"], "ballast range"),
+        (["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "0", "--speed", "0.3"], "nonzero"),
+        (["trim", "glide", "--vehicle", "slocum-like", "--flight-path-angle", "-25"], "needs both"),
+        (
+            [
+                "trim",
+                "glide",
+                "--vehicle",
+                "slocum-like",
+                "--flight-path-angle",
+                "-25",
+                "--speed",
+                "0.3",
+                "--elevator",
+                "5",
+            ],
+            "no actuator 'elevator'",
+        ),
+        (["trim", "glide", "--vehicle", "slocum-like", "--net-buoyancy", "0.9"], "outside the actuator range"),
+        (
+            ["trim", "glide", "--vehicle", "no-such-glider", "--flight-path-angle", "-25", "--speed", "0.3"],
+            "preset name",
+        ),
+        (["trim", "spiral", "--vehicle", "slocum-like", "--turn-radius", "1", "--flight-path-angle", "-25"], "tighter"),
+        (
+            ["trim", "spiral", "--vehicle", "slocum-like", "--turn-radius", "-4", "--flight-path-angle", "-25"],
+            "positive",
+        ),
+        (["trim", "spiral", "--vehicle", "slocum-like", "--turn-radius", "30"], "needs flight_path_angle"),
+        (["linearize"] + LIN_ARGS[:4] + ["--speed", "2", "--json"], "ballast range"),
+        (["lqr"] + LIN_ARGS + ["--Q", "1,2"], "--Q needs 4 diagonal entries"),
+        (["lqr"] + LIN_ARGS + ["--R", "abc"], "--R must be"),
+        (["lqr"] + LIN_ARGS + ["--Q", "-1"], "positive semi-definite"),
+        (["linearize"] + LIN_ARGS + ["--inputs", "aileron"], "inputs must be among"),
+    ],
+)
 def test_infeasible_requests_exit_2_with_one_line(capsys, argv, match):
     status, out, err = run(argv, capsys)
     assert status == 2
@@ -251,12 +346,27 @@ def test_infeasible_requests_exit_2_with_one_line(capsys, argv, match):
 def test_fuzz_regressions_lqr_tiny_r_and_spiral_speed(capsys):
     """Fuzz classes 2 and 5: an LQR with R = 1e-30 is refused (it returned a +2.2e12 closed-loop
     eigenvalue with exit 0), and a spiral's --speed is honoured, not silently dropped."""
-    code = cli.main(["lqr", "--vehicle", "utp-rectangular", "--flight-path-angle=-25", "--speed=0.3", "--R=1e-30", "--json"])
+    code = cli.main(
+        ["lqr", "--vehicle", "utp-rectangular", "--flight-path-angle=-25", "--speed=0.3", "--R=1e-30", "--json"]
+    )
     captured = capsys.readouterr()
     assert code == 2 and captured.out == ""
     assert len(captured.err.strip().splitlines()) == 1 and "LQR design" in captured.err
-    code = cli.main(["trim", "spiral", "--vehicle", "utp-tapered", "--net-buoyancy", "0.1", "--roll-mass-angle", "30",
-                 "--speed", "0.3", "--json"])
+    code = cli.main(
+        [
+            "trim",
+            "spiral",
+            "--vehicle",
+            "utp-tapered",
+            "--net-buoyancy",
+            "0.1",
+            "--roll-mass-angle",
+            "30",
+            "--speed",
+            "0.3",
+            "--json",
+        ]
+    )
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and out["speed_m_s"] == pytest.approx(0.3, rel=1e-9)
     assert out["roll_mass_angle_deg"] == pytest.approx(30.0, rel=1e-12) and out["net_buoyancy_kg"] == pytest.approx(0.1)

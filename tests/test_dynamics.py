@@ -23,15 +23,15 @@ MIRROR = np.diag([1.0 if n in ("N", "D", "theta", "u", "w", "q") else -1.0 for n
 
 
 def _moving_state(model, **overrides):
-    values = dict(N=3.0, E=-2.0, D=40.0, phi=0.25, theta=-0.35, psi=0.7,
-                  u=0.31, v=0.03, w=0.025, p=0.04, q=-0.03, r=0.05)
+    values = dict(
+        N=3.0, E=-2.0, D=40.0, phi=0.25, theta=-0.35, psi=0.7, u=0.31, v=0.03, w=0.025, p=0.04, q=-0.03, r=0.05
+    )
     values.update(overrides)
     return model.state_vector(**values)
 
 
 def _active_inputs(model, **overrides):
-    values = {"net_buoyancy": 0.12, "movable_mass_x": 0.012, "roll_mass_angle": 0.3,
-              "elevator": 0.05, "rudder": -0.04}
+    values = {"net_buoyancy": 0.12, "movable_mass_x": 0.012, "roll_mass_angle": 0.3, "elevator": 0.05, "rudder": -0.04}
     values.update(overrides)
     return model.input_vector(**{k: v for k, v in values.items() if k in model.input_names})
 
@@ -52,8 +52,12 @@ def _hand_mass_budget(vehicle, m0, movable_x, gamma):
     def point(m, r):  # inertia of a point mass about the origin: m (|r|^2 I - r r^T)
         return m * (r @ r * np.eye(3) - np.outer(r, r))
 
-    inertia = (np.array(mass.static_inertia) + point(mass.static_mass, r_s)
-               + rx @ np.array(mv.inertia) @ rx.T + point(mv.mass, r_p))
+    inertia = (
+        np.array(mass.static_inertia)
+        + point(mass.static_mass, r_s)
+        + rx @ np.array(mv.inertia) @ rx.T
+        + point(mv.mass, r_p)
+    )
     if mass.ballast.kind == "pump":
         m = neutral + m0
         r_g = (mass.static_mass * r_s + mv.mass * r_p + m0 * r_bal) / m
@@ -167,13 +171,25 @@ def test_viscous_build_up_dissipates_energy(models, geometry_preset_name):
 # ----------------------------------------------------------------------------- (3) mirror symmetry
 def _longitudinal_states(model, rng, n=5):
     for _ in range(n):
-        yield model.state_vector(N=rng.uniform(-5, 5), D=rng.uniform(0, 100), theta=rng.uniform(-0.8, 0.8),
-                                 u=rng.uniform(0.1, 0.5), w=rng.uniform(-0.05, 0.05), q=rng.uniform(-0.1, 0.1))
+        yield model.state_vector(
+            N=rng.uniform(-5, 5),
+            D=rng.uniform(0, 100),
+            theta=rng.uniform(-0.8, 0.8),
+            u=rng.uniform(0.1, 0.5),
+            w=rng.uniform(-0.05, 0.05),
+            q=rng.uniform(-0.1, 0.1),
+        )
 
 
 def _longitudinal_inputs(model, rng):
-    return _active_inputs(model, net_buoyancy=rng.uniform(-0.2, 0.2), movable_mass_x=rng.uniform(-0.04, 0.04),
-                          roll_mass_angle=0.0, elevator=rng.uniform(-0.2, 0.2), rudder=0.0)
+    return _active_inputs(
+        model,
+        net_buoyancy=rng.uniform(-0.2, 0.2),
+        movable_mass_x=rng.uniform(-0.04, 0.04),
+        roll_mass_angle=0.0,
+        elevator=rng.uniform(-0.2, 0.2),
+        rudder=0.0,
+    )
 
 
 def test_longitudinal_motion_stays_longitudinal(models, preset_name, rng):
@@ -201,9 +217,16 @@ def test_mirrored_state_gives_mirrored_xdot(models, preset_name, rng):
     model = models[preset_name]
     lateral_inputs = [model.input_names.index(n) for n in ("roll_mass_angle", "rudder") if n in model.input_names]
     for _ in range(5):
-        x = _moving_state(model, phi=rng.uniform(-0.6, 0.6), theta=rng.uniform(-0.6, 0.6),
-                          psi=rng.uniform(-3, 3), v=rng.uniform(-0.05, 0.05), p=rng.uniform(-0.1, 0.1),
-                          r=rng.uniform(-0.1, 0.1), E=rng.uniform(-5, 5))
+        x = _moving_state(
+            model,
+            phi=rng.uniform(-0.6, 0.6),
+            theta=rng.uniform(-0.6, 0.6),
+            psi=rng.uniform(-3, 3),
+            v=rng.uniform(-0.05, 0.05),
+            p=rng.uniform(-0.1, 0.1),
+            r=rng.uniform(-0.1, 0.1),
+            E=rng.uniform(-5, 5),
+        )
         u = _active_inputs(model, roll_mass_angle=rng.uniform(-0.5, 0.5), rudder=rng.uniform(-0.2, 0.2))
         u_mirror = u.copy()
         u_mirror[lateral_inputs] *= -1
@@ -257,8 +280,9 @@ def test_jacobians_match_central_differences(models, preset_name):
     a, b = (np.array(m) for m in jac(x0, u0))
     h = 1e-6
     a_fd = np.column_stack([(model.xdot(x0 + h * e, u0) - model.xdot(x0 - h * e, u0)) / (2 * h) for e in np.eye(12)])
-    b_fd = np.column_stack([(model.xdot(x0, u0 + h * e) - model.xdot(x0, u0 - h * e)) / (2 * h)
-                            for e in np.eye(len(u0))])
+    b_fd = np.column_stack(
+        [(model.xdot(x0, u0 + h * e) - model.xdot(x0, u0 - h * e)) / (2 * h) for e in np.eye(len(u0))]
+    )
     np.testing.assert_allclose(a, a_fd, rtol=1e-5, atol=1e-8)
     np.testing.assert_allclose(b, b_fd, rtol=1e-5, atol=1e-8)
 
@@ -350,8 +374,10 @@ def test_depth_rate_does_not_depend_on_heading(models):
 # ----------------------------------------------------------------------------- (8) restoring forces
 def _bladder_variant(vehicle):
     mass = dataclasses.replace(
-        vehicle.mass, buoyancy_center=(0.004, 0.0, -0.003),
-        ballast=dataclasses.replace(vehicle.mass.ballast, kind="bladder", position=(-0.3, 0.01, -0.02)))
+        vehicle.mass,
+        buoyancy_center=(0.004, 0.0, -0.003),
+        ballast=dataclasses.replace(vehicle.mass.ballast, kind="bladder", position=(-0.3, 0.01, -0.02)),
+    )
     return dataclasses.replace(vehicle, mass=mass)
 
 
@@ -368,14 +394,16 @@ def test_restoring_forces_by_hand(presets, preset_name, variant, rng):
         m, (xg, yg, zg), volume, (xb, yb, zb), _ = _hand_mass_budget(vehicle, m0, xp, gamma)
         weight, buoyancy = m * g, vehicle.water_density * g * volume
         sf, cf, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
-        expected = np.array([
-            (weight - buoyancy) * st,
-            -(weight - buoyancy) * ct * sf,
-            -(weight - buoyancy) * ct * cf,
-            -(yg * weight - yb * buoyancy) * ct * cf + (zg * weight - zb * buoyancy) * ct * sf,
-            (zg * weight - zb * buoyancy) * st + (xg * weight - xb * buoyancy) * ct * cf,
-            -(xg * weight - xb * buoyancy) * ct * sf - (yg * weight - yb * buoyancy) * st,
-        ])
+        expected = np.array(
+            [
+                (weight - buoyancy) * st,
+                -(weight - buoyancy) * ct * sf,
+                -(weight - buoyancy) * ct * cf,
+                -(yg * weight - yb * buoyancy) * ct * cf + (zg * weight - zb * buoyancy) * ct * sf,
+                (zg * weight - zb * buoyancy) * st + (xg * weight - xb * buoyancy) * ct * cf,
+                -(xg * weight - xb * buoyancy) * ct * sf - (yg * weight - yb * buoyancy) * st,
+            ]
+        )
         props = dynamics.mass_properties(vehicle, m0, xp, gamma)
         got = np.array(dynamics.restoring_forces(vehicle, props, phi, theta)).ravel()
         np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
@@ -383,8 +411,9 @@ def test_restoring_forces_by_hand(presets, preset_name, variant, rng):
         if model is not None:
             x = model.state_vector(phi=phi, theta=theta, u=0.2)
             u = _active_inputs(model, net_buoyancy=m0, movable_mass_x=xp, roll_mass_angle=gamma)
-            np.testing.assert_allclose(np.array(model.terms(x, u, model.p)[2]).ravel(), expected,
-                                       rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(
+                np.array(model.terms(x, u, model.p)[2]).ravel(), expected, rtol=1e-12, atol=1e-12
+            )
 
 
 # ----------------------------------------------------------------------------- model interface
@@ -441,8 +470,9 @@ def test_free_flooding_water_adds_mass_and_inertia_not_buoyancy(presets):
     base = presets["utp-tapered"]
     volume = float(hull_volume(base.hull)) - base.mass.neutral_mass / base.water_density
     centre = (0.1, 0.0, 0.02)
-    flooded = dataclasses.replace(base, mass=dataclasses.replace(
-        base.mass, free_flooding_volume=volume, free_flooding_center=centre))
+    flooded = dataclasses.replace(
+        base, mass=dataclasses.replace(base.mass, free_flooding_volume=volume, free_flooding_center=centre)
+    )
     dry_model, wet_model = build_model(base), build_model(flooded)
     u = dry_model.input_vector(net_buoyancy=0.1)
     extra = np.array(wet_model.mass_matrix(u)) - np.array(dry_model.mass_matrix(u))

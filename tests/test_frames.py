@@ -19,8 +19,9 @@ def _np(value) -> np.ndarray:
 
 def _random_angles(rng, n=50, theta_max=1.4):
     """n triples (phi, theta, psi) [rad] away from gimbal lock."""
-    return np.column_stack([rng.uniform(-math.pi, math.pi, n), rng.uniform(-theta_max, theta_max, n),
-                            rng.uniform(-math.pi, math.pi, n)])
+    return np.column_stack(
+        [rng.uniform(-math.pi, math.pi, n), rng.uniform(-theta_max, theta_max, n), rng.uniform(-math.pi, math.pi, n)]
+    )
 
 
 def _rx(a):
@@ -89,17 +90,19 @@ def test_gravity_direction_is_third_row_of_rotation(rng):
         k = _np(frames.gravity_direction(phi, theta)).ravel()
         r = _rz(psi) @ _ry(theta) @ _rx(phi)
         np.testing.assert_allclose(k, r[2, :], rtol=0, atol=ATOL)
-        np.testing.assert_allclose(k, [-math.sin(theta), math.cos(theta) * math.sin(phi),
-                                       math.cos(theta) * math.cos(phi)], rtol=0, atol=ATOL)
+        np.testing.assert_allclose(
+            k, [-math.sin(theta), math.cos(theta) * math.sin(phi), math.cos(theta) * math.cos(phi)], rtol=0, atol=ATOL
+        )
 
 
 def test_body_from_flow_maps_airspeed_to_body_velocity(rng):
     """R_BF [V, 0, 0] = V [c(a) c(b), s(b), s(a) c(b)] (physics.md §0)."""
-    for alpha, beta in zip(rng.uniform(-1.5, 1.5, 30), rng.uniform(-1.5, 1.5, 30)):
+    for alpha, beta in zip(rng.uniform(-1.5, 1.5, 30), rng.uniform(-1.5, 1.5, 30), strict=True):
         speed = 0.31
         r_bf = _np(frames.body_from_flow(alpha, beta))
-        expected = speed * np.array([math.cos(alpha) * math.cos(beta), math.sin(beta),
-                                     math.sin(alpha) * math.cos(beta)])
+        expected = speed * np.array(
+            [math.cos(alpha) * math.cos(beta), math.sin(beta), math.sin(alpha) * math.cos(beta)]
+        )
         np.testing.assert_allclose(r_bf @ np.array([speed, 0.0, 0.0]), expected, rtol=0, atol=ATOL)
         np.testing.assert_allclose(r_bf.T @ r_bf, np.eye(3), rtol=0, atol=ATOL)
         # R_BF = R_y(alpha)^T R_z(beta)
@@ -107,10 +110,10 @@ def test_body_from_flow_maps_airspeed_to_body_velocity(rng):
 
 
 def test_flow_angles_round_trip(rng):
-    for speed, alpha, beta in zip(rng.uniform(0.05, 2.0, 30), rng.uniform(-3.0, 3.0, 30),
-                                  rng.uniform(-1.5, 1.5, 30)):
-        nu1 = speed * np.array([math.cos(alpha) * math.cos(beta), math.sin(beta),
-                                math.sin(alpha) * math.cos(beta)])
+    for speed, alpha, beta in zip(
+        rng.uniform(0.05, 2.0, 30), rng.uniform(-3.0, 3.0, 30), rng.uniform(-1.5, 1.5, 30), strict=True
+    ):
+        nu1 = speed * np.array([math.cos(alpha) * math.cos(beta), math.sin(beta), math.sin(alpha) * math.cos(beta)])
         v, a, b = (float(ca.DM(q)) for q in frames.flow_angles(ca.DM(nu1)))
         assert v == pytest.approx(speed, rel=1e-14, abs=0)
         assert a == pytest.approx(alpha, rel=0, abs=1e-13)
@@ -137,9 +140,15 @@ def test_skew_is_cross_product(rng):
 def test_frames_accept_symbols():
     """Same values from a CasADi SX graph as from floats (symbolic boundary)."""
     ang = ca.SX.sym("ang", 3)
-    fun = ca.Function("r", [ang], [frames.rot_zyx(ang[0], ang[1], ang[2]),
-                                  frames.euler_rate_matrix(ang[0], ang[1]),
-                                  frames.body_from_flow(ang[0], ang[1])])
+    fun = ca.Function(
+        "r",
+        [ang],
+        [
+            frames.rot_zyx(ang[0], ang[1], ang[2]),
+            frames.euler_rate_matrix(ang[0], ang[1]),
+            frames.body_from_flow(ang[0], ang[1]),
+        ],
+    )
     vals = (0.3, -0.7, 1.9)
     out = fun(ca.DM(vals))
     np.testing.assert_allclose(_np(out[0]), _np(frames.rot_zyx(*vals)), rtol=1e-15, atol=1e-15)

@@ -25,8 +25,12 @@ from glider_casadi.io import dumps
 from glider_casadi.vehicle_checks import vehicle_warnings
 from glider_casadi.vehicles import vehicle_from_dict, vehicle_to_dict
 
-FUZZ = settings(max_examples=400, deadline=None, derandomize=True,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=400,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 ODD_NUMBERS = st.sampled_from([0.0, -1.0, 1e300, -1e300, 1e-300, math.nan, math.inf, -math.inf, 2.0, 0.5, 10.0])
 
 
@@ -56,8 +60,12 @@ def preset_dicts():
 
 
 @FUZZ
-@given(name=st.sampled_from(["slocum-like", "utp-tapered"]), index=st.integers(0, 10_000),
-       how=st.sampled_from(["replace", "scale"]), odd=ODD_NUMBERS)
+@given(
+    name=st.sampled_from(["slocum-like", "utp-tapered"]),
+    index=st.integers(0, 10_000),
+    how=st.sampled_from(["replace", "scale"]),
+    odd=ODD_NUMBERS,
+)
 def test_mutated_vehicle_files_load_or_refuse_with_a_message(preset_dicts, name, index, how, odd):
     data = preset_dicts[name]
     leaves = list(_leaves(data))
@@ -82,18 +90,39 @@ BUOYANCY = st.floats(-0.6, 0.6, allow_nan=False)
 
 
 @FUZZ
-@given(kind=st.sampled_from(["glide", "spiral"]), gamma=st.none() | ANGLES, speed=st.none() | SPEEDS,
-       pitch=st.none() | ANGLES, net_buoyancy=st.none() | BUOYANCY, movable=st.none() | st.floats(-0.2, 0.2),
-       roll=st.none() | st.floats(-1.2, 1.2), radius=st.none() | st.floats(-10, 500))
-def test_random_trim_requests_are_verified_or_refused(slocum, kind, gamma, speed, pitch, net_buoyancy, movable,
-                                                      roll, radius):
+@given(
+    kind=st.sampled_from(["glide", "spiral"]),
+    gamma=st.none() | ANGLES,
+    speed=st.none() | SPEEDS,
+    pitch=st.none() | ANGLES,
+    net_buoyancy=st.none() | BUOYANCY,
+    movable=st.none() | st.floats(-0.2, 0.2),
+    roll=st.none() | st.floats(-1.2, 1.2),
+    radius=st.none() | st.floats(-10, 500),
+)
+def test_random_trim_requests_are_verified_or_refused(
+    slocum, kind, gamma, speed, pitch, net_buoyancy, movable, roll, radius
+):
     try:
         if kind == "glide":
-            trim = gc.solve_steady_glide(slocum, flight_path_angle=gamma, speed=speed, pitch=pitch,
-                                         net_buoyancy=net_buoyancy, movable_mass_x=movable)
+            trim = gc.solve_steady_glide(
+                slocum,
+                flight_path_angle=gamma,
+                speed=speed,
+                pitch=pitch,
+                net_buoyancy=net_buoyancy,
+                movable_mass_x=movable,
+            )
         else:
-            trim = gc.solve_steady_spiral(slocum, flight_path_angle=gamma, speed=speed, net_buoyancy=net_buoyancy,
-                                          movable_mass_x=movable, roll_mass_angle=roll, turn_radius=radius)
+            trim = gc.solve_steady_spiral(
+                slocum,
+                flight_path_angle=gamma,
+                speed=speed,
+                net_buoyancy=net_buoyancy,
+                movable_mass_x=movable,
+                roll_mass_angle=roll,
+                turn_radius=radius,
+            )
     except GliderError as exc:
         assert str(exc)
         return
@@ -119,9 +148,9 @@ def glide_model(models):
 @given(q=st.floats(-30, 30), r=st.floats(-40, 40), negative=st.booleans())
 def test_controller_weights_give_verified_designs_or_errors(glide_model, q, r, negative):
     _, lin = glide_model
-    weight_q = np.eye(4) * 10.0 ** q * (-1 if negative else 1)
+    weight_q = np.eye(4) * 10.0**q * (-1 if negative else 1)
     try:
-        design = gc.design_lqr(lin, weight_q, np.eye(1) * 10.0 ** r)
+        design = gc.design_lqr(lin, weight_q, np.eye(1) * 10.0**r)
     except GliderError as exc:
         assert str(exc)
         return
@@ -129,8 +158,12 @@ def test_controller_weights_give_verified_designs_or_errors(glide_model, q, r, n
 
 
 @FUZZ
-@given(t_final=st.floats(-1, 1e6) | st.sampled_from([math.inf, math.nan]), dt=st.floats(-1, 50),
-       scale=st.sampled_from([1.0, 1.5, math.nan]), length=st.sampled_from([0, -1]))
+@given(
+    t_final=st.floats(-1, 1e6) | st.sampled_from([math.inf, math.nan]),
+    dt=st.floats(-1, 50),
+    scale=st.sampled_from([1.0, 1.5, math.nan]),
+    length=st.sampled_from([0, -1]),
+)
 def test_simulation_inputs_give_results_or_errors(glide_model, t_final, dt, scale, length):
     model, lin = glide_model
     trim = lin.trim
@@ -145,16 +178,37 @@ def test_simulation_inputs_give_results_or_errors(glide_model, t_final, dt, scal
     assert run.t[-1] == pytest.approx(t_final) and np.all(np.isfinite(run.x))
 
 
-CLI_FLAGS = st.lists(st.sampled_from([
-    ["--flight-path-angle", "-25"], ["--flight-path-angle", "3"], ["--speed", "0.3"], ["--speed", "-1"],
-    ["--net-buoyancy", "0.1"], ["--net-buoyancy", "1e-12"], ["--net-buoyancy", "nan"], ["--movable-mass-x", "0.02"],
-    ["--roll-mass-angle", "30"], ["--turn-radius", "40"], ["--pitch", "-20"], ["--bank-angle", "10"],
-    ["--free", "net_buoyancy,elevator"], ["--R", "1e-30"], ["--Q", "bryson"]]), min_size=0, max_size=4)
+CLI_FLAGS = st.lists(
+    st.sampled_from(
+        [
+            ["--flight-path-angle", "-25"],
+            ["--flight-path-angle", "3"],
+            ["--speed", "0.3"],
+            ["--speed", "-1"],
+            ["--net-buoyancy", "0.1"],
+            ["--net-buoyancy", "1e-12"],
+            ["--net-buoyancy", "nan"],
+            ["--movable-mass-x", "0.02"],
+            ["--roll-mass-angle", "30"],
+            ["--turn-radius", "40"],
+            ["--pitch", "-20"],
+            ["--bank-angle", "10"],
+            ["--free", "net_buoyancy,elevator"],
+            ["--R", "1e-30"],
+            ["--Q", "bryson"],
+        ]
+    ),
+    min_size=0,
+    max_size=4,
+)
 
 
 @settings(max_examples=80, deadline=None, derandomize=True)
-@given(command=st.sampled_from(["trim glide", "trim spiral", "lqr", "linearize"]),
-       vehicle=st.sampled_from(["slocum-like", "utp-rectangular", "no-such"]), flags=CLI_FLAGS)
+@given(
+    command=st.sampled_from(["trim glide", "trim spiral", "lqr", "linearize"]),
+    vehicle=st.sampled_from(["slocum-like", "utp-rectangular", "no-such"]),
+    flags=CLI_FLAGS,
+)
 def test_cli_prints_strict_json_or_one_error_line(command, vehicle, flags):
     argv = command.split() + ["--vehicle", vehicle] + [f for pair in flags for f in pair] + ["--json"]
     out, err = io.StringIO(), io.StringIO()
@@ -171,10 +225,19 @@ def test_cli_prints_strict_json_or_one_error_line(command, vehicle, flags):
         assert len(lines) == 1 and lines[0].startswith("glider-casadi: error: "), err.getvalue()
 
 
-@settings(max_examples=12, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
-@given(requests=st.lists(st.tuples(st.sampled_from(["glide", "glide-ipopt", "spiral"]), st.floats(-0.8, -0.2),
-                                   st.floats(0.15, 0.45)), min_size=4, max_size=10))
+@settings(
+    max_examples=12,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    requests=st.lists(
+        st.tuples(st.sampled_from(["glide", "glide-ipopt", "spiral"]), st.floats(-0.8, -0.2), st.floats(0.15, 0.45)),
+        min_size=4,
+        max_size=10,
+    )
+)
 def test_threads_sharing_a_model_keep_the_contract(models, requests):
     """Random mixes of trims (Newton and IPOPT paths) from three threads on one shared model:
     the same verified results or the same errors as serially, and no crash."""
@@ -186,8 +249,9 @@ def test_threads_sharing_a_model_keep_the_contract(models, requests):
         kind, gamma, value = item
         try:
             if kind == "spiral":
-                trim = gc.solve_steady_spiral(model, net_buoyancy=value / 3, movable_mass_x=0.02,
-                                              roll_mass_angle=-gamma / 2)
+                trim = gc.solve_steady_spiral(
+                    model, net_buoyancy=value / 3, movable_mass_x=0.02, roll_mass_angle=-gamma / 2
+                )
             else:
                 free = ("net_buoyancy", "movable_mass_x", "elevator") if kind == "glide-ipopt" else None
                 trim = gc.solve_steady_glide(model, flight_path_angle=gamma, speed=value, free=free)

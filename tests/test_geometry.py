@@ -9,9 +9,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from glider_casadi.errors import VehicleValidationError
-
 from glider_casadi import geometry, hydro
+from glider_casadi.errors import VehicleValidationError
 from glider_casadi.vehicle import Hull, LiftingSurface
 
 RHO = 1025.0
@@ -22,7 +21,7 @@ def _num(value) -> float:
     return float(np.array(ca.DM(value)).item())
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _gauss(n):
     return np.polynomial.legendre.leggauss(n)
 
@@ -66,8 +65,11 @@ def test_lamb_k_factors_against_ellipsoid_integrals(a, b):
     alpha0, beta0 = _ellipsoid_constants(a, b)
     assert alpha0 + 2 * beta0 == pytest.approx(2.0, rel=1e-8)  # identity of the integrals
     e2 = 1 - (b / a) ** 2
-    expected = [alpha0 / (2 - alpha0), beta0 / (2 - beta0),
-                e2**2 * (beta0 - alpha0) / ((2 - e2) * (2 * e2 - (2 - e2) * (beta0 - alpha0)))]
+    expected = [
+        alpha0 / (2 - alpha0),
+        beta0 / (2 - beta0),
+        e2**2 * (beta0 - alpha0) / ((2 - e2) * (2 * e2 - (2 - e2) * (beta0 - alpha0))),
+    ]
     got = [_num(k) for k in geometry.lamb_k_factors(Hull(length=2 * a, diameter=2 * b))]
     np.testing.assert_allclose(got, expected, rtol=1e-7, atol=0)
 
@@ -142,8 +144,9 @@ def test_hull_wetted_area():
     area = _num(geometry.hull_wetted_area(SEED_HULL))
     assert area == pytest.approx(0.740, rel=1e-3)  # physics.md §4(c)
     # independent: surface of revolution with x = a cos t, r = b sin t
-    by_quadrature = _quad(lambda t: 2 * np.pi * b * np.sin(t) * np.sqrt((a * np.sin(t)) ** 2
-                                                                         + (b * np.cos(t)) ** 2), 0, np.pi)
+    by_quadrature = _quad(
+        lambda t: 2 * np.pi * b * np.sin(t) * np.sqrt((a * np.sin(t)) ** 2 + (b * np.cos(t)) ** 2), 0, np.pi
+    )
     assert area == pytest.approx(by_quadrature, rel=1e-10)
 
 
@@ -162,9 +165,15 @@ def test_hull_strips_integrate_the_side_area():
 
 
 # ----------------------------------------------------------------------------- planforms (§4(c))
-@pytest.mark.parametrize("span, root_chord, taper", [
-    (0.98, 0.12, 1.0), (0.98, 0.12, 0.5), (0.3, 0.07, 0.7), (1.7, 0.3, 0.1),
-])
+@pytest.mark.parametrize(
+    "span, root_chord, taper",
+    [
+        (0.98, 0.12, 1.0),
+        (0.98, 0.12, 0.5),
+        (0.3, 0.07, 0.7),
+        (1.7, 0.3, 0.1),
+    ],
+)
 def test_planform_quantities_against_trapezoid_integrals(span, root_chord, taper):
     half = span / 2
     area = _quad(lambda y: _chord(y, span, root_chord, taper), 0, half) * 2
@@ -190,10 +199,14 @@ def test_rectangular_planform_is_the_taper_one_limit():
     assert _num(geometry.mean_aerodynamic_chord(chord, 1.0)) == pytest.approx(chord, rel=1e-15)
     assert _num(geometry.mac_spanwise_position(span, 1.0)) == pytest.approx(span / 4, rel=1e-15)
     # continuity: taper -> 1 from below approaches the rectangular values
-    for fun, args in ((geometry.planform_area, (span, chord)), (geometry.mean_aerodynamic_chord, (chord,)),
-                      (geometry.mac_spanwise_position, (span,)), (geometry.chord_y2_integral, (span, chord)),
-                      (geometry.chord2_y2_integral, (span, chord)),
-                      (geometry.chord_squared_integral, (span, chord))):
+    for fun, args in (
+        (geometry.planform_area, (span, chord)),
+        (geometry.mean_aerodynamic_chord, (chord,)),
+        (geometry.mac_spanwise_position, (span,)),
+        (geometry.chord_y2_integral, (span, chord)),
+        (geometry.chord2_y2_integral, (span, chord)),
+        (geometry.chord_squared_integral, (span, chord)),
+    ):
         at_one = _num(fun(*args, 1.0))
         near = _num(fun(*args, 1.0 - 1e-9))
         assert near == pytest.approx(at_one, rel=1e-8), fun.__name__
@@ -238,9 +251,11 @@ def test_surface_strips_integrate_exposed_polynomials_exactly(taper, offset):
     assert _num(geometry.exposed_area(surf, vertical=False)) == pytest.approx(closed_form, rel=1e-13)
     # degree-3 and degree-4 integrands are still exact with 4 Gauss nodes per half span
     assert sum(c * w * s**2 for s, c, w, _ in strips) == pytest.approx(
-        2 * _quad(lambda y: chord(y) * y**2, offset, half), rel=1e-12)
+        2 * _quad(lambda y: chord(y) * y**2, offset, half), rel=1e-12
+    )
     assert sum(c**2 * w * s**2 for s, c, w, _ in strips) == pytest.approx(
-        2 * _quad(lambda y: chord(y) ** 2 * y**2, offset, half), rel=1e-12)
+        2 * _quad(lambda y: chord(y) ** 2 * y**2, offset, half), rel=1e-12
+    )
     # every strip has the chord of the full trapezoid at its station
     for s, c, _, _ in strips:
         assert c == pytest.approx(chord(s), rel=1e-14)
@@ -255,21 +270,22 @@ def test_vertical_fin_strips_and_reference_area():
     assert _num(geometry.reference_area(fin, vertical=True)) == pytest.approx(area, rel=1e-13)
     # the fin sees its image in the hull: A = (2 h)^2 / (2 S)
     assert _num(geometry.effective_aspect_ratio(fin, vertical=True)) == pytest.approx(
-        (2 * 0.12) ** 2 / (2 * area), rel=1e-13)
+        (2 * 0.12) ** 2 / (2 * area), rel=1e-13
+    )
 
 
 def test_reference_area_of_a_wing_is_the_gross_trapezoid():
     wing = _surface()
     assert _num(geometry.reference_area(wing, vertical=False)) == pytest.approx(0.0882, rel=1e-13)
-    assert _num(geometry.effective_aspect_ratio(wing, vertical=False)) == pytest.approx(0.98**2 / 0.0882,
-                                                                                        rel=1e-13)
+    assert _num(geometry.effective_aspect_ratio(wing, vertical=False)) == pytest.approx(0.98**2 / 0.0882, rel=1e-13)
 
 
 def test_quarter_chord_sweeps_back():
     wing = _surface(sweep=math.radians(20))
     assert _num(geometry.quarter_chord_x(wing, 0.0)) == pytest.approx(-0.03, rel=1e-15)
-    assert _num(geometry.quarter_chord_x(wing, 0.4)) == pytest.approx(-0.03 - 0.4 * math.tan(math.radians(20)),
-                                                                     rel=1e-14)
+    assert _num(geometry.quarter_chord_x(wing, 0.4)) == pytest.approx(
+        -0.03 - 0.4 * math.tan(math.radians(20)), rel=1e-14
+    )
 
 
 def test_preset_wing_areas(presets):
@@ -305,24 +321,45 @@ def test_planform_functions_float_and_sx_agree(fun, args):
 def test_hull_functions_float_and_sx_agree():
     sym = ca.SX.sym("h", 2)
     hull = Hull(length=sym[0], diameter=sym[1])  # symbolic leaves skip validation
-    outs = [geometry.hull_volume(hull), geometry.hull_wetted_area(hull), geometry.hull_frontal_area(hull),
-            geometry.hull_planform_area(hull), *geometry.lamb_k_factors(hull)]
+    outs = [
+        geometry.hull_volume(hull),
+        geometry.hull_wetted_area(hull),
+        geometry.hull_frontal_area(hull),
+        geometry.hull_planform_area(hull),
+        *geometry.lamb_k_factors(hull),
+    ]
     graph = ca.Function("h", [sym], outs)
     got = [_num(v) for v in graph(ca.DM([1.04, 0.28]))]
-    expected = [_num(v) for v in (geometry.hull_volume(SEED_HULL), geometry.hull_wetted_area(SEED_HULL),
-                                  geometry.hull_frontal_area(SEED_HULL), geometry.hull_planform_area(SEED_HULL),
-                                  *geometry.lamb_k_factors(SEED_HULL))]
+    expected = [
+        _num(v)
+        for v in (
+            geometry.hull_volume(SEED_HULL),
+            geometry.hull_wetted_area(SEED_HULL),
+            geometry.hull_frontal_area(SEED_HULL),
+            geometry.hull_planform_area(SEED_HULL),
+            *geometry.lamb_k_factors(SEED_HULL),
+        )
+    ]
     np.testing.assert_allclose(got, expected, rtol=1e-14, atol=0)
 
 
 def test_surface_strips_float_and_sx_agree():
     sym = ca.SX.sym("s", 4)
     surf = LiftingSurface(span=sym[0], root_chord=sym[1], taper=sym[2], exposed_root_offset=sym[3])
-    graph = ca.Function("s", [sym], [geometry.exposed_area(surf, False), geometry.reference_area(surf, False),
-                                     geometry.effective_aspect_ratio(surf, False)])
+    graph = ca.Function(
+        "s",
+        [sym],
+        [
+            geometry.exposed_area(surf, False),
+            geometry.reference_area(surf, False),
+            geometry.effective_aspect_ratio(surf, False),
+        ],
+    )
     numeric = _surface()
     got = [_num(v) for v in graph(ca.DM([0.98, 0.12, 0.5, 0.14]))]
-    expected = [_num(geometry.exposed_area(numeric, False)), _num(geometry.reference_area(numeric, False)),
-                _num(geometry.effective_aspect_ratio(numeric, False))]
+    expected = [
+        _num(geometry.exposed_area(numeric, False)),
+        _num(geometry.reference_area(numeric, False)),
+        _num(geometry.effective_aspect_ratio(numeric, False)),
+    ]
     np.testing.assert_allclose(got, expected, rtol=1e-14, atol=0)
-

@@ -34,7 +34,9 @@ def test_downwash_lag_is_the_tail_z_wdot_and_m_wdot(presets, name):
     c = hydro.surface_coefficients(vehicle, tail, False)
     x_w = _num(geometry.quarter_chord_x(wing, geometry.mac_spanwise_position(wing.span, wing.taper)))
     arm = x_w - tail.x
-    z_wdot = -0.5 * vehicle.water_density * tail.efficiency * _num(c.lift_slope * c.area) * _num(h.downwash_gradient()) * arm
+    z_wdot = (
+        -0.5 * vehicle.water_density * tail.efficiency * _num(c.lift_slope * c.area) * _num(h.downwash_gradient()) * arm
+    )
     assert lag[2, 2] == pytest.approx(z_wdot, rel=1e-9)
     assert lag[4, 2] == pytest.approx(-tail.x * z_wdot, rel=1e-9)
     # in straight flow alpha_dot does not depend on u_dot; nothing but w_dot columns
@@ -58,6 +60,7 @@ def test_downwash_lag_enters_the_dynamics_and_can_be_switched_off(presets):
 def test_downwash_lag_adds_pitch_damping_in_the_short_period(presets):
     """The alpha-dot term is stabilising: the oscillatory pitch-heave mode decays faster with it."""
     from glider_casadi import linearize, solve_steady_glide
+
     vehicle = presets["utp-rectangular"]
     rates = []
     for lag in (False, True):
@@ -85,7 +88,9 @@ def test_hull_viscous_lift_is_normal_to_the_flow_with_the_hand_magnitude(presets
     assert f @ vel == pytest.approx(0.0, abs=1e-12)  # normal to the flow
     assert np.cross(vel, [1, 0, 0]) @ f == pytest.approx(0.0, abs=1e-12)  # in the plane of the axis
     if beta_deg == 0:
-        assert f[2] == pytest.approx(-0.5 * vehicle.water_density * hull.diameter**2 * 1.2 * vel[0] ** 2 * vel[2] / speed)
+        assert f[2] == pytest.approx(
+            -0.5 * vehicle.water_density * hull.diameter**2 * 1.2 * vel[0] ** 2 * vel[2] / speed
+        )
     x_cp = hull.x_center + hull.length / 2 - 0.65 * hull.length
     np.testing.assert_allclose(m, np.cross([x_cp, 0, 0], f), atol=1e-15)
 
@@ -95,7 +100,9 @@ def test_hull_viscous_lift_is_off_by_default_and_enters_the_forces(presets):
     assert base.hull.viscous_lift_coefficient == 0.0
     on = dataclasses.replace(base, hull=dataclasses.replace(base.hull, viscous_lift_coefficient=1.2))
     nu = ca.DM([0.3, 0.0, 0.02, 0, 0, 0])
-    diff = np.array(ca.DM(hydro.GeometryHydrodynamics(on).forces(nu) - hydro.GeometryHydrodynamics(base).forces(nu))).ravel()
+    diff = np.array(
+        ca.DM(hydro.GeometryHydrodynamics(on).forces(nu) - hydro.GeometryHydrodynamics(base).forces(nu))
+    ).ravel()
     f, m = (np.array(ca.DM(t)).ravel() for t in hydro.GeometryHydrodynamics(on).hull_lift(nu))
     np.testing.assert_allclose(diff, np.concatenate([f, m]), rtol=1e-9, atol=1e-15)
 
@@ -104,8 +111,9 @@ def test_polar_section_moment_of_a_rectangular_wing(presets):
     """A rectangular unswept polar wing with its quarter chord through the origin: the pitch
     moment about it is 1/2 rho eta V^2 c^2 b C_m(alpha_eff, Re_c) plus nothing else."""
     base = presets["utp-rectangular"]
-    wing = dataclasses.replace(base.wing, x=0.0, z=0.0, sweep=0.0, taper=1.0, exposed_root_offset=0.0,
-                               section_model="polar")
+    wing = dataclasses.replace(
+        base.wing, x=0.0, z=0.0, sweep=0.0, taper=1.0, exposed_root_offset=0.0, section_model="polar"
+    )
     vehicle = dataclasses.replace(base, wing=wing, horizontal_tail=None, vertical_tail=None)
     h = hydro.GeometryHydrodynamics(vehicle)
     speed, alpha = 0.3, math.radians(6.0)
@@ -115,8 +123,13 @@ def test_polar_section_moment_of_a_rectangular_wing(presets):
     polar = section_polar(wing.section)
     reynolds = speed * wing.root_chord / vehicle.kinematic_viscosity
     cm = _num(polar.cm(_num(c.effective_angle_factor) * alpha, reynolds))
-    hull_moment = np.array(ca.DM(hydro.GeometryHydrodynamics(hull_only).forces(
-        ca.DM([speed * math.cos(alpha), 0, speed * math.sin(alpha), 0, 0, 0])))).ravel()[4]
+    hull_moment = np.array(
+        ca.DM(
+            hydro.GeometryHydrodynamics(hull_only).forces(
+                ca.DM([speed * math.cos(alpha), 0, speed * math.sin(alpha), 0, 0, 0])
+            )
+        )
+    ).ravel()[4]
     expected = 0.5 * vehicle.water_density * wing.efficiency * speed**2 * wing.root_chord**2 * wing.span * cm
     assert abs(cm) > 1e-4  # a real moment to check
     # the stand-in 1 mm wing of the hull-only vehicle carries a moment 1e-5 of the wing's

@@ -41,15 +41,15 @@ def test_helmbold_lift_slope_values(aspect, expected):
     assert _num(hydro.datcom_lift_slope(TWO_PI, aspect, 0.0)) == pytest.approx(expected, abs=5e-4)
     # the closed form for a0 = 2 pi: a = 2 pi A / (2 + sqrt(A^2 + 4))
     assert _num(hydro.datcom_lift_slope(TWO_PI, aspect, 0.0)) == pytest.approx(
-        TWO_PI * aspect / (2 + math.sqrt(aspect**2 + 4)), rel=1e-14)
+        TWO_PI * aspect / (2 + math.sqrt(aspect**2 + 4)), rel=1e-14
+    )
 
 
 def test_helmbold_limits():
     """Slender-wing limit pi A / 2 as A -> 0; lifting-line a0 / (1 + a0/(pi A)) as A -> infinity."""
     assert _num(hydro.datcom_lift_slope(TWO_PI, 1e-3, 0.0)) == pytest.approx(math.pi * 1e-3 / 2, rel=1e-3)
     a0, aspect = 5.7, 200.0  # the two differ by (a0 / (pi A))^2 / 2 = 4e-5 relative
-    assert _num(hydro.datcom_lift_slope(a0, aspect, 0.0)) == pytest.approx(a0 / (1 + a0 / (math.pi * aspect)),
-                                                                        rel=1e-4)
+    assert _num(hydro.datcom_lift_slope(a0, aspect, 0.0)) == pytest.approx(a0 / (1 + a0 / (math.pi * aspect)), rel=1e-4)
 
 
 def test_section_lift_slope_hand_value():
@@ -59,9 +59,16 @@ def test_section_lift_slope_hand_value():
 
 
 # ----------------------------------------------------------------------------- K3D (§2.2)
-@pytest.mark.parametrize("aspect, expected", [
-    (4 / math.pi, 0.637), (2.0, 0.768), (3.0, 0.858), (4.0, 0.904), (6.0, 0.947),
-])
+@pytest.mark.parametrize(
+    "aspect, expected",
+    [
+        (4 / math.pi, 0.637),
+        (2.0, 0.768),
+        (3.0, 0.858),
+        (4.0, 0.904),
+        (6.0, 0.947),
+    ],
+)
 def test_finite_span_added_mass_factor(aspect, expected):
     assert _num(hydro.finite_span_added_mass_factor(aspect)) == pytest.approx(expected, abs=2e-3)
 
@@ -91,10 +98,10 @@ def test_oswald_optimum_taper_and_hull_factor():
         assert _num(hydro.oswald_efficiency(taper, 6.0, 0.0, 0.0, 1.0)) < e_opt
     # hull interference 1 - 2 (d/b)^2 = 0.84 for d/b = 0.286 (physics.md §4(c))
     ratio = _num(hydro.oswald_efficiency(1.0, 6.0, 0.0, 0.28, 0.98)) / _num(
-        hydro.oswald_efficiency(1.0, 6.0, 0.0, 0.0, 0.98))
+        hydro.oswald_efficiency(1.0, 6.0, 0.0, 0.0, 0.98)
+    )
     assert ratio == pytest.approx(1 - 2 * (0.28 / 0.98) ** 2, rel=1e-14)
     assert ratio == pytest.approx(0.84, abs=5e-3)
-
 
 
 def test_oswald_factor_of_swept_wings_is_physical():
@@ -125,7 +132,9 @@ def test_swept_wing_has_the_datcom_lift_slope(presets):
         return TWO_PI * aspect / (2 + math.sqrt(4 + aspect**2 / kappa**2 * (1 + tan2)))
 
     assert _num(swept.lift_slope) / _num(straight.lift_slope) == pytest.approx(
-        datcom(math.tan(sweep) ** 2) / datcom(0.0), rel=1e-3)
+        datcom(math.tan(sweep) ** 2) / datcom(0.0), rel=1e-3
+    )
+
 
 # ----------------------------------------------------------------------------- drag (§4(c))
 def test_skin_friction_laws_at_known_reynolds():
@@ -201,11 +210,17 @@ _SCALAR_FUNCS = [
     ("helmbold_lift_slope", lambda a: hydro.datcom_lift_slope(a[0], a[1], 0.0), [5.6, 8.2]),
     ("body_lift_factor", lambda a: hydro.body_lift_factor(a[0], a[1], a[2], a[3]), [0.084, 0.1176, 0.28, 0.98]),
     ("body_lift_factor_no_body", lambda a: hydro.body_lift_factor(a[0], a[1], a[2], a[3]), [0.08, 0.1, 0.0, 1.0]),
-    ("oswald_efficiency", lambda a: hydro.oswald_efficiency(a[0], a[1], a[2], a[3], a[4]),
-     [0.5, 10.9, 0.1, 0.28, 0.98]),
+    (
+        "oswald_efficiency",
+        lambda a: hydro.oswald_efficiency(a[0], a[1], a[2], a[3], a[4]),
+        [0.5, 10.9, 0.1, 0.28, 0.98],
+    ),
     ("profile_drag", lambda a: hydro.profile_drag(a[0], a[1], a[2], a[3], "turbulent"), [0.1, 0.16, 0.3, 1.19e-6]),
-    ("hull_axial_drag_coefficient",
-     lambda a: hydro.hull_axial_drag_coefficient(a[0], a[1], a[2], a[3], "laminar"), [1.04, 0.28, 0.3, 1.19e-6]),
+    (
+        "hull_axial_drag_coefficient",
+        lambda a: hydro.hull_axial_drag_coefficient(a[0], a[1], a[2], a[3], "laminar"),
+        [1.04, 0.28, 0.3, 1.19e-6],
+    ),
     ("complete_elliptic_e", lambda a: hydro.complete_elliptic_e(a[0]), [0.7]),
     ("finite_span_added_mass_factor", lambda a: hydro.finite_span_added_mass_factor(a[0]), [8.2]),
     ("flap_effectiveness", lambda a: hydro.flap_effectiveness(a[0]), [0.3]),
@@ -260,7 +275,8 @@ def test_seed_wing_lift_slope_build_up(presets):
     # exposed panels carry the finite-wing slope, the hull carries the rest on the centreline
     assert _num(c.panel_lift_slope) == pytest.approx(a0 / (math.sqrt(1 + k**2) + k), rel=1e-13)
     assert _num(c.panel_lift_slope) * _num(c.exposed_area) + _num(c.carryover_lift) == pytest.approx(
-        _num(c.lift_slope) * _num(c.area), rel=1e-13)
+        _num(c.lift_slope) * _num(c.area), rel=1e-13
+    )
 
 
 def _profile_area(vehicle, surf, vertical, weight=lambda s: 1.0):
@@ -314,8 +330,11 @@ def test_wing_only_drag_derivative(presets, geometry_preset_name, reynolds_speed
     vehicle = dataclasses.replace(_wing_only(presets[geometry_preset_name]), reynolds_speed=reynolds_speed)
     _, c, rho, speed, _ = _closed_form_setup(vehicle)
     hull = vehicle.hull
-    hull_cd = _num(hydro.hull_axial_drag_coefficient(hull.length, hull.diameter, speed, vehicle.kinematic_viscosity,
-                                                     hull.skin_friction)) * getattr(hull, "drag_factor", 1.0)
+    hull_cd = _num(
+        hydro.hull_axial_drag_coefficient(
+            hull.length, hull.diameter, speed, vehicle.kinematic_viscosity, hull.skin_friction
+        )
+    ) * getattr(hull, "drag_factor", 1.0)
     hull_area = math.pi * hull.diameter**2 / 4 * hull_cd
     wing_area = _profile_area(vehicle, vehicle.wing, False)
     drag_area = hull_area + wing_area
@@ -356,7 +375,8 @@ def test_wing_only_roll_damping(presets, geometry_preset_name):
     _, cw, *_ = _closed_form_setup(whole)
     closed = wing.root_chord * wing.span**3 * (1 + 3 * wing.taper) / 48
     assert coefficient_report.damping_derivatives(whole)["K_p"] == pytest.approx(
-        -0.5 * rho * speed * (_num(cw.panel_lift_slope) * closed + _profile_y2(whole, whole.wing)), rel=rtol)
+        -0.5 * rho * speed * (_num(cw.panel_lift_slope) * closed + _profile_y2(whole, whole.wing)), rel=rtol
+    )
 
 
 @pytest.mark.parametrize("x_wing", [-0.2, 0.15])
@@ -438,8 +458,13 @@ def test_tail_heave_damping_includes_downwash(presets, downwash):
     assert 1.15 < far_wake / datcom < 1.3
     de_da = datcom if downwash == "datcom" else far_wake
     assert _num(hydro.GeometryHydrodynamics(full).downwash_gradient()) == pytest.approx(de_da, rel=1e-14)
-    expected = -0.5 * rho * speed * tail.efficiency * (
-        _num(c.lift_slope) * _num(c.area) * (1 - de_da) + _profile_area(full, tail, False))
+    expected = (
+        -0.5
+        * rho
+        * speed
+        * tail.efficiency
+        * (_num(c.lift_slope) * _num(c.area) * (1 - de_da) + _profile_area(full, tail, False))
+    )
     got = coefficient_report.damping_derivatives(full)["Z_w"] - coefficient_report.damping_derivatives(no_tail)["Z_w"]
     assert got == pytest.approx(expected, rel=QUAD_RTOL)
 
@@ -452,8 +477,11 @@ def test_damping_derivatives_match_finite_differences(presets):
     h = 1e-6
     base = np.array([speed, 0, 0, 0, 0, 0.0])
     # all 12 perturbed velocities in one numeric evaluation of the force model
-    tau = {(j, sign): np.array(model.forces(ca.DM(base + sign * h * np.eye(6)[j]))).ravel()
-           for j in range(6) for sign in (1, -1)}
+    tau = {
+        (j, sign): np.array(model.forces(ca.DM(base + sign * h * np.eye(6)[j]))).ravel()
+        for j in range(6)
+        for sign in (1, -1)
+    }
     for name, (force, vel) in coefficient_report.DERIVATIVE_NAMES.items():
         i, j = "XYZKMN".index(force), "uvwpqr".index(vel)
         fd = (tau[j, 1][i] - tau[j, -1][i]) / (2 * h)
@@ -482,8 +510,9 @@ def test_wing_strip_added_mass_closed_forms(presets):
     assert ma[2, 2] == pytest.approx(mu * c**2 * span_exposed, rel=1e-13)
     assert ma[3, 3] == pytest.approx(mu * c**2 * 2 * _quad(lambda y: y**2, e, half), rel=1e-12)
     assert ma[2, 4] == pytest.approx(-mu * c**2 * span_exposed * x_mid, rel=1e-12)  # = -Z_qdot
-    assert ma[4, 4] == pytest.approx(mu * c**2 * span_exposed * x_mid**2
-                                     + rho * math.pi * c**4 / 128 * span_exposed, rel=1e-12)
+    assert ma[4, 4] == pytest.approx(
+        mu * c**2 * span_exposed * x_mid**2 + rho * math.pi * c**4 / 128 * span_exposed, rel=1e-12
+    )
     # a symmetric wing couples neither sway nor yaw
     np.testing.assert_allclose(ma[[0, 1, 5], :], 0.0, rtol=0, atol=1e-15)
 
@@ -518,8 +547,7 @@ def test_k_coefficient_forces_by_hand(presets, speed, alpha, beta):
 def test_munk_in_coefficients_removes_exactly_the_translational_munk_moment(presets):
     base = presets["slocum-like"]
     assert base.coefficients.munk_in_coefficients is False
-    measured = dataclasses.replace(base, coefficients=dataclasses.replace(base.coefficients,
-                                                                          munk_in_coefficients=True))
+    measured = dataclasses.replace(base, coefficients=dataclasses.replace(base.coefficients, munk_in_coefficients=True))
     x = np.zeros(12)
     x[3:6] = [0.1, -0.3, 0.2]
     x[6:12] = [0.3, 0.02, 0.04, 0.05, -0.03, 0.02]
@@ -553,8 +581,14 @@ def test_geometry_model_removes_the_surfaces_munk_couple_only(presets):
         if vertical:
             chord = lambda s: surface.root_chord * (1 - (1 - surface.taper) * s / surface.span)  # noqa: E731
             return k3d * rho * np.pi / 4 * _quad(lambda s: chord(s) ** 2, surface.exposed_root_offset, surface.span)
-        return 2 * k3d * rho * np.pi / 4 * _quad(lambda y: _chord(y, surface) ** 2,
-                                                 surface.exposed_root_offset, surface.span / 2)
+        return (
+            2
+            * k3d
+            * rho
+            * np.pi
+            / 4
+            * _quad(lambda y: _chord(y, surface) ** 2, surface.exposed_root_offset, surface.span / 2)
+        )
 
     u, v, w = 0.3, 0.01, 0.02
     corr = np.array(model.munk_correction(ca.DM([u, v, w, 0, 0, 0]))).ravel()

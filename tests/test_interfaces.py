@@ -81,7 +81,7 @@ def test_symbols_reproduce_f_for_sx_and_mx_models(presets, models, mx_models, bu
 
 def test_symbols_parameter_choice_and_errors(tapered):
     s = tapered.symbols(parameters=("wing.span", "hull.drag_factor"))
-    assert all(s.units[name] == s.units[symbol] for name, symbol in zip(s.state_names, s.fossen_names))
+    assert all(s.units[name] == s.units[symbol] for name, symbol in zip(s.state_names, s.fossen_names, strict=True))
     assert s.p.shape == (2, 1) and s.units.parameter == {"wing.span": "m", "hull.drag_factor": "-"}
     with pytest.raises(ModelError, match="kind"):
         tapered.symbols("DM")
@@ -92,7 +92,7 @@ def test_symbols_parameter_choice_and_errors(tapered):
 @pytest.mark.parametrize("which", ["glide", "spiral"])
 def test_outputs_equal_the_trims_kinematics(tapered, glide, spiral, which):
     trim = glide if which == "glide" else spiral
-    y = dict(zip(tapered.output_names, np.array(tapered.outputs(trim.x, trim.u, trim.p)).ravel()))
+    y = dict(zip(tapered.output_names, np.array(tapered.outputs(trim.x, trim.u, trim.p)).ravel(), strict=True))
     assert y["speed"] == pytest.approx(trim.speed, rel=1e-12)
     assert y["angle_of_attack"] == pytest.approx(trim.alpha, abs=1e-12)
     assert y["sideslip"] == pytest.approx(trim.beta, abs=1e-12)
@@ -103,7 +103,7 @@ def test_outputs_equal_the_trims_kinematics(tapered, glide, spiral, which):
     assert y["depth"] == 0.0
     # the outputs follow a simulated spiral: depth grows at the sink rate, heading at the turn rate
     run = gc.simulate(tapered, trim, 10.0, u=trim.u, dt=1.0)
-    y_end = dict(zip(tapered.output_names, np.array(tapered.outputs(run.x[-1], trim.u, trim.p)).ravel()))
+    y_end = dict(zip(tapered.output_names, np.array(tapered.outputs(run.x[-1], trim.u, trim.p)).ravel(), strict=True))
     assert y_end["depth"] == pytest.approx(10.0 * trim.sink_rate, rel=1e-6)
     assert run.state("psi")[-1] == pytest.approx(10.0 * trim.yaw_rate, rel=1e-6, abs=1e-9)
 
@@ -127,8 +127,11 @@ def test_units_bounds_and_rate_limits(presets, tapered):
     assert again.rate_limits == vehicle.rate_limits
     assert gc.build_model(again).rate_limits == dict(vehicle.rate_limits)
     assert len(gc.build_model(again).param_names) == len(tapered.param_names)  # rate limits are not parameters
-    for bad, match in (({"thrust": 1.0}, "an input"), ({"net_buoyancy": -1.0}, "positive"),
-                       ({"net_buoyancy_deg": 1.0}, "angle input")):
+    for bad, match in (
+        ({"thrust": 1.0}, "an input"),
+        ({"net_buoyancy": -1.0}, "positive"),
+        ({"net_buoyancy_deg": 1.0}, "angle input"),
+    ):
         data["rate_limits"] = bad
         with pytest.raises(VehicleValidationError, match=match):
             vehicle_from_dict(data)
@@ -187,8 +190,10 @@ def test_statespace_is_named_and_keeps_its_trim(tapered, glide):
     for col, i in enumerate(idx):
         dx = np.zeros(12)
         dx[i] = 1e-6
-        fd = (np.array(tapered.outputs(glide.x + dx, glide.u, glide.p)).ravel()
-              - np.array(tapered.outputs(glide.x - dx, glide.u, glide.p)).ravel()) / 2e-6
+        fd = (
+            np.array(tapered.outputs(glide.x + dx, glide.u, glide.p)).ravel()
+            - np.array(tapered.outputs(glide.x - dx, glide.u, glide.p)).ravel()
+        ) / 2e-6
         assert sys.C[:3, col] == pytest.approx(fd[k], abs=1e-8)
     assert lin.to_statespace().output_labels == list(lin.state_names)
     with pytest.raises(LinearizationError, match="depends on"):
@@ -257,7 +262,7 @@ def test_to_do_mpc_model(tapered):
     pytest.importorskip("do_mpc", reason="do-mpc is not installed")
     dm = gc.to_do_mpc(tapered, uncertain={"hull.drag_factor": [0.9, 1.1]})
     assert list(dm.x.keys())[:12] == list(tapered.state_labels)
-    assert "hull_drag_factor" in dm.p.keys() and dm.glider_uncertainty_values["hull_drag_factor"].tolist() == [0.9, 1.1]
+    assert "hull_drag_factor" in dm.p and dm.glider_uncertainty_values["hull_drag_factor"].tolist() == [0.9, 1.1]
     x = tapered.state_vector(u=0.3, w=0.02, theta=-0.4)
     u = tapered.input_vector(net_buoyancy=0.05)
     p = tapered.p.copy()

@@ -40,9 +40,12 @@ def trim_of(model_of):
             elif kind == "climb":
                 cache[key] = solve_steady_glide(model, flight_path_angle=DEG(30.0), speed=0.25)
             else:
-                cache[key] = solve_steady_spiral(model, net_buoyancy=glide.control("net_buoyancy"),
-                                                 movable_mass_x=glide.control("movable_mass_x"),
-                                                 roll_mass_angle=DEG(10.0))
+                cache[key] = solve_steady_spiral(
+                    model,
+                    net_buoyancy=glide.control("net_buoyancy"),
+                    movable_mass_x=glide.control("movable_mass_x"),
+                    roll_mass_angle=DEG(10.0),
+                )
         return cache[key]
 
     return get
@@ -66,15 +69,28 @@ def central_differences(model, x, u, h=1e-6):
 def rot_zyx(phi, theta, psi):
     """Body -> NED rotation written out (physics.md §1)."""
     c, s = math.cos, math.sin
-    return np.array([
-        [c(psi) * c(theta), -s(psi) * c(phi) + c(psi) * s(theta) * s(phi), s(psi) * s(phi) + c(psi) * c(phi) * s(theta)],
-        [s(psi) * c(theta), c(psi) * c(phi) + s(phi) * s(theta) * s(psi), -c(psi) * s(phi) + s(theta) * s(psi) * c(phi)],
-        [-s(theta), c(theta) * s(phi), c(theta) * c(phi)],
-    ])
+    return np.array(
+        [
+            [
+                c(psi) * c(theta),
+                -s(psi) * c(phi) + c(psi) * s(theta) * s(phi),
+                s(psi) * s(phi) + c(psi) * c(phi) * s(theta),
+            ],
+            [
+                s(psi) * c(theta),
+                c(psi) * c(phi) + s(phi) * s(theta) * s(psi),
+                -c(psi) * s(phi) + s(theta) * s(psi) * c(phi),
+            ],
+            [-s(theta), c(theta) * s(phi), c(theta) * c(phi)],
+        ]
+    )
 
 
-CASES = [(name, "glide") for name in PRESETS] + [("slocum-like", "spiral"), ("utp-tapered", "spiral"),
-                                                  ("utp-rectangular", "climb")]
+CASES = [(name, "glide") for name in PRESETS] + [
+    ("slocum-like", "spiral"),
+    ("utp-tapered", "spiral"),
+    ("utp-rectangular", "climb"),
+]
 
 
 # ----------------------------------------------------------------------------- AD vs numerical
@@ -166,7 +182,9 @@ def test_full_model_at_glide_has_four_cyclic_zero_eigenvalues(model_of, trim_of,
     np.testing.assert_array_equal(np.delete(lin.A[:, IDX["psi"]], [IDX["N"], IDX["E"]]), 0.0)
 
 
-@pytest.mark.parametrize("name,kind", [(n, "glide") for n in PRESETS] + [("slocum-like", "spiral"), ("utp-tapered", "spiral")])
+@pytest.mark.parametrize(
+    "name,kind", [(n, "glide") for n in PRESETS] + [("slocum-like", "spiral"), ("utp-tapered", "spiral")]
+)
 def test_reduced_model_has_no_zero_eigenvalue(model_of, trim_of, name, kind):
     model, trim = model_of(name), trim_of(name, kind)
     red = linearize(model, trim, "reduced")
@@ -192,7 +210,9 @@ def test_kinematic_entries(model_of, trim_of, name, kind):
     np.testing.assert_allclose(a[IDX["D"], IDX["theta"]], expected, rtol=1e-12, atol=1e-15)
     if kind != "spiral":
         np.testing.assert_allclose(a[IDX["D"], IDX["theta"]], -u * c(theta) - w * s(theta), rtol=1e-12)
-    np.testing.assert_allclose(a[IDX["D"], IDX["phi"]], v * c(theta) * c(phi) - w * c(theta) * s(phi), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(
+        a[IDX["D"], IDX["phi"]], v * c(theta) * c(phi) - w * c(theta) * s(phi), rtol=1e-12, atol=1e-15
+    )
     # position rows: d(eta1_dot)/d(nu1) = R_zyx
     np.testing.assert_allclose(a[0:3, 6:9], rot_zyx(phi, theta, psi), rtol=1e-12, atol=1e-15)
     # heading: d(N_dot)/d(psi) = -E_dot, d(E_dot)/d(psi) = N_dot
@@ -243,7 +263,9 @@ def test_default_inputs_follow_the_reduction(model_of, trim_of):
     assert linearize(model, trim, "reduced").input_names == model.input_names
     lin = linearize(model, trim, "longitudinal", inputs=("elevator",))
     full = linearize(model, trim, "full")
-    np.testing.assert_array_equal(lin.B[:, 0], full.B[[IDX[s] for s in LONGITUDINAL], model.input_names.index("elevator")])
+    np.testing.assert_array_equal(
+        lin.B[:, 0], full.B[[IDX[s] for s in LONGITUDINAL], model.input_names.index("elevator")]
+    )
     assert isinstance(lin, LinearModel) and lin.trim is trim and lin.reduction == "longitudinal"
     assert lin.state_index("q") == 2
     with pytest.raises(LinearizationError, match="state must be one of"):

@@ -95,5 +95,6 @@ def test_manoeuvre_errors(model_of, presets):
     with pytest.raises(ManoeuvreError, match="p does not describe"):
         gc.optimal_manoeuvre(model, a, other)
     with pytest.raises(ManoeuvreError, match="no optimal manoeuvre"):  # the pump cannot change that fast
-        gc.optimal_manoeuvre(model, a, b, N=6, substeps=1, max_duration=0.5,
-                             rate_limits={"net_buoyancy": 1e-4, "movable_mass_x": 1e-4})
+        gc.optimal_manoeuvre(
+            model, a, b, N=6, substeps=1, max_duration=0.5, rate_limits={"net_buoyancy": 1e-4, "movable_mass_x": 1e-4}
+        )

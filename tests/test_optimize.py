@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from glider_casadi.errors import ModelError, VehicleValidationError
 from glider_casadi.design.optimize import optimize_glide_design
+from glider_casadi.errors import ModelError, VehicleValidationError
 from glider_casadi.trim import RESIDUAL_TOL, solve_steady_glide
 
 GAMMA = math.radians(-25.0)
@@ -45,8 +45,10 @@ def _speed_at(model, p, result):
     lo, hi = model.input_limits()["movable_mass_x"]
     x0 = result.trim.control("movable_mass_x")
     a, b = x0 - 0.01, x0 + 0.01
+
     def gamma(xp):
         return solve_steady_glide(model, net_buoyancy=m0, movable_mass_x=xp, p=p).flight_path_angle - GAMMA
+
     fa = gamma(a)
     for _ in range(50):
         mid = 0.5 * (a + b)
@@ -60,8 +62,14 @@ def _speed_at(model, p, result):
 
 def test_fixed_area_constraint_holds(model_of):
     model = model_of("utp-tapered")
-    result = optimize_glide_design(model, design={"wing.root_chord": (0.08, 0.2), "wing.taper": (0.3, 1.0)},
-                                   flight_path_angle=GAMMA, objective="speed", net_buoyancy=0.1, wing_area=0.0882)
+    result = optimize_glide_design(
+        model,
+        design={"wing.root_chord": (0.08, 0.2), "wing.taper": (0.3, 1.0)},
+        flight_path_angle=GAMMA,
+        objective="speed",
+        net_buoyancy=0.1,
+        wing_area=0.0882,
+    )
     chord, taper = result.parameters["wing.root_chord"], result.parameters["wing.taper"]
     assert 0.98 * chord * (1 + taper) / 2 == pytest.approx(0.0882, rel=1e-9)
 
@@ -83,12 +91,44 @@ def test_cli_optimize_wing(capsys):
 
     from glider_casadi.cli import main
 
-    assert main(["optimize-wing", "--vehicle", "utp-tapered", "--flight-path-angle", "-25", "--net-buoyancy", "0.1",
-                 "--design", "wing.root_chord=0.08:0.2", "wing.taper=0.3:1", "--wing-area", "0.0882", "--json"]) == 0
+    assert (
+        main(
+            [
+                "optimize-wing",
+                "--vehicle",
+                "utp-tapered",
+                "--flight-path-angle",
+                "-25",
+                "--net-buoyancy",
+                "0.1",
+                "--design",
+                "wing.root_chord=0.08:0.2",
+                "wing.taper=0.3:1",
+                "--wing-area",
+                "0.0882",
+                "--json",
+            ]
+        )
+        == 0
+    )
     data = json.loads(capsys.readouterr().out)
     assert data["objective_value"] >= data["baseline_objective_value"] - 1e-12
     assert data["trim"]["residual_norm"] <= RESIDUAL_TOL
     assert set(data["parameters"]) == {"wing.root_chord", "wing.taper"}
-    assert main(["optimize-wing", "--vehicle", "utp-tapered", "--flight-path-angle", "-25", "--net-buoyancy", "0.1",
-                 "--design", "wing.root_chord"]) == 2
+    assert (
+        main(
+            [
+                "optimize-wing",
+                "--vehicle",
+                "utp-tapered",
+                "--flight-path-angle",
+                "-25",
+                "--net-buoyancy",
+                "0.1",
+                "--design",
+                "wing.root_chord",
+            ]
+        )
+        == 2
+    )
     assert "NAME=LOWER:UPPER" in capsys.readouterr().err

@@ -12,11 +12,17 @@ import pytest
 import glider_casadi as gc
 from glider_casadi.errors import DesignInfeasibleError, GliderError, ModelError
 
-MISSION = [{"kind": "glide", "flight_path_angle": math.radians(-25), "net_buoyancy": 0.1},
-           {"kind": "glide", "flight_path_angle": math.radians(25), "net_buoyancy": -0.1}]
+MISSION = [
+    {"kind": "glide", "flight_path_angle": math.radians(-25), "net_buoyancy": 0.1},
+    {"kind": "glide", "flight_path_angle": math.radians(25), "net_buoyancy": -0.1},
+]
 DESIGN = {"wing.root_chord": (0.06, 0.2), "wing.span": (0.6, 1.2)}
-CONSTRAINTS = [("max_real_eigenvalue", None, -0.01), ("G_V", 0.3, None), ("wing.tip_chord_reynolds", 2e4, None),
-               ("wing.area", None, 0.12)]
+CONSTRAINTS = [
+    ("max_real_eigenvalue", None, -0.01),
+    ("G_V", 0.3, None),
+    ("wing.tip_chord_reynolds", 2e4, None),
+    ("wing.area", None, 0.12),
+]
 OBJECTIVE = ("max", "horizontal_speed")
 
 
@@ -38,8 +44,9 @@ def _grid_value(model, chord, span):
     speeds = []
     for pt in MISSION:
         try:
-            trim = gc.solve_steady_glide(model, flight_path_angle=pt["flight_path_angle"],
-                                         net_buoyancy=pt["net_buoyancy"], p=p)
+            trim = gc.solve_steady_glide(
+                model, flight_path_angle=pt["flight_path_angle"], net_buoyancy=pt["net_buoyancy"], p=p
+            )
         except GliderError:
             return None
         eig = gc.linearize(model, trim, "reduced", p=p).eigenvalues()
@@ -52,7 +59,9 @@ def _grid_value(model, chord, span):
 
 
 def test_optimum_beats_a_dense_grid_of_full_trims(model, result):
-    values = [_grid_value(model, c, s) for c, s in itertools.product(np.linspace(0.06, 0.2, 8), np.linspace(0.6, 1.2, 8))]
+    values = [
+        _grid_value(model, c, s) for c, s in itertools.product(np.linspace(0.06, 0.2, 8), np.linspace(0.6, 1.2, 8))
+    ]
     feasible = [v for v in values if v is not None]
     assert len(feasible) > 5
     assert result.objective_value >= max(feasible) - 1e-9
@@ -62,17 +71,20 @@ def test_optimum_beats_a_dense_grid_of_full_trims(model, result):
 def test_every_constraint_holds_by_independent_linearisation_and_trim(model, result):
     p = result.p
     assert result.status == "Solve_Succeeded"
-    for pt, trim in zip(MISSION, result.trims):
+    for pt, trim in zip(MISSION, result.trims, strict=True):
         # the ordinary forward trim with the optimum's controls reproduces the mission point
-        again = gc.solve_steady_glide(model, **{k: trim.control(k) for k in model.input_names if k != "roll_mass_angle"
-                                                and k != "rudder"}, p=p)
+        again = gc.solve_steady_glide(
+            model, **{k: trim.control(k) for k in model.input_names if k != "roll_mass_angle" and k != "rudder"}, p=p
+        )
         assert again.flight_path_angle == pytest.approx(pt["flight_path_angle"], abs=1e-8)
         np.testing.assert_allclose(again.x, trim.x, atol=1e-8)
         eig = gc.linearize(model, again, "reduced", p=p).eigenvalues()
         assert eig.real.max() <= -0.01 + 1e-7
         assert gc.stability_margins(model, again, p=p).G_V >= 0.3 - 1e-7
         taper = model.value("wing.taper", p)
-        assert again.speed * result.design["wing.root_chord"] * taper / model.value("kinematic_viscosity", p) >= 2e4 - 1e-3
+        assert (
+            again.speed * result.design["wing.root_chord"] * taper / model.value("kinematic_viscosity", p) >= 2e4 - 1e-3
+        )
         lo, hi = model.input_limits(p)["movable_mass_x"]
         assert lo <= again.control("movable_mass_x") <= hi
     assert result.design["wing.root_chord"] * result.design["wing.span"] <= 0.12 + 1e-9
@@ -88,8 +100,11 @@ def test_sensitivities_equal_finite_differences_of_reoptimised_objectives(model,
     for sign in (1, -1):
         p = model.p.copy()
         p[i] += sign * step
-        values.append(gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=OBJECTIVE,
-                                         constraints=CONSTRAINTS, p=p).objective_value)
+        values.append(
+            gc.optimize_design(
+                model, design=DESIGN, mission=MISSION, objective=OBJECTIVE, constraints=CONSTRAINTS, p=p
+            ).objective_value
+        )
     fd = (values[0] - values[1]) / (2 * step)
     assert abs(fd) > 1e-4
     assert result.sensitivities[name] == pytest.approx(fd, rel=1e-3)
@@ -98,8 +113,14 @@ def test_sensitivities_equal_finite_differences_of_reoptimised_objectives(model,
 def test_phase1_finds_a_feasible_design_from_an_infeasible_start(model):
     p = model.p.copy()
     p[model.param_index("wing.root_chord")] = 0.07  # tip Reynolds number below 2.5e4 at the start
-    result = gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=("min", "wing.area"),
-                                constraints=[("wing.tip_chord_reynolds", 2.5e4, None)], p=p)
+    result = gc.optimize_design(
+        model,
+        design=DESIGN,
+        mission=MISSION,
+        objective=("min", "wing.area"),
+        constraints=[("wing.tip_chord_reynolds", 2.5e4, None)],
+        p=p,
+    )
     assert not result.baseline_feasible and result.phase1 is not None
     assert "wing.tip_chord_reynolds[0]" in result.phase1["start_violation"]
     assert all(m["wing.tip_chord_reynolds"] >= 2.5e4 - 1e-3 for m in result.metrics)
@@ -107,8 +128,13 @@ def test_phase1_finds_a_feasible_design_from_an_infeasible_start(model):
 
 def test_no_feasible_design_names_the_blocking_constraint(model):
     with pytest.raises(DesignInfeasibleError, match="wing.tip_chord_reynolds"):
-        gc.optimize_design(model, design={"wing.root_chord": (0.06, 0.13)}, mission=MISSION,
-                           objective=OBJECTIVE, constraints=[("wing.tip_chord_reynolds", 1e5, None)])
+        gc.optimize_design(
+            model,
+            design={"wing.root_chord": (0.06, 0.13)},
+            mission=MISSION,
+            objective=OBJECTIVE,
+            constraints=[("wing.tip_chord_reynolds", 1e5, None)],
+        )
 
 
 def test_malformed_requests_are_refused(model):
@@ -117,26 +143,48 @@ def test_malformed_requests_are_refused(model):
     with pytest.raises(ModelError, match="not a smooth"):
         gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=("max", "slowest_mode_damping_ratio"))
     with pytest.raises(ModelError, match="upper bound only"):
-        gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=OBJECTIVE,
-                           constraints=[("max_real_eigenvalue", -1.0, None)])
+        gc.optimize_design(
+            model,
+            design=DESIGN,
+            mission=MISSION,
+            objective=OBJECTIVE,
+            constraints=[("max_real_eigenvalue", -1.0, None)],
+        )
     with pytest.raises(ModelError, match="outside its design bounds"):
         gc.optimize_design(model, design={"wing.root_chord": (0.2, 0.3)}, mission=MISSION, objective=OBJECTIVE)
 
 
 def test_a_spiral_constraint_and_a_pareto_front_are_monotone(model):
-    mission = [MISSION[0], {"kind": "spiral", "flight_path_angle": math.radians(-25), "net_buoyancy": 0.1,
-                            "roll_mass_angle": math.radians(30)}]
+    mission = [
+        MISSION[0],
+        {
+            "kind": "spiral",
+            "flight_path_angle": math.radians(-25),
+            "net_buoyancy": 0.1,
+            "roll_mass_angle": math.radians(30),
+        },
+    ]
     design = {"wing.root_chord": (0.08, 0.2), "vertical_tail.span": (0.1, 0.3)}
-    front = gc.pareto(model, design=design, mission=mission, n=5,
-                      objectives=(("max", "horizontal_speed"), ("min", "turn_radius_magnitude")))
+    front = gc.pareto(
+        model,
+        design=design,
+        mission=mission,
+        n=5,
+        objectives=(("max", "horizontal_speed"), ("min", "turn_radius_magnitude")),
+    )
     assert (front.status == "Solve_Succeeded").all()
     a, b = front.objective_a.values, front.objective_b.values
     assert np.all(np.diff(b) < 0)  # tighter turns along the front ...
     assert np.all(np.diff(a) <= 1e-9)  # ... cost speed
     # a constrained optimum lies on the front: turn radius <= the middle level
     level = float(b[2])
-    result = gc.optimize_design(model, design=design, mission=mission, objective=("max", "horizontal_speed"),
-                                constraints=[("turn_radius_magnitude", None, level, 1)])
+    result = gc.optimize_design(
+        model,
+        design=design,
+        mission=mission,
+        objective=("max", "horizontal_speed"),
+        constraints=[("turn_radius_magnitude", None, level, 1)],
+    )
     assert result.objective_value == pytest.approx(a[2], rel=1e-6)
     assert result.metrics[1]["turn_radius_magnitude"] <= level + 1e-6
 
@@ -145,13 +193,33 @@ def test_cli_round_trip_with_a_mission_file(model, result, tmp_path, capsys):
     import json
 
     from glider_casadi.cli import main
+
     mission = tmp_path / "mission.toml"
-    mission.write_text('[[point]]\nkind = "glide"\nflight_path_angle_deg = -25\nnet_buoyancy = 0.1\n\n'
-                       '[[point]]\nkind = "glide"\nflight_path_angle_deg = 25\nnet_buoyancy = -0.1\n')
-    argv = ["optimize-wing", "--vehicle", "utp-rectangular", "--mission", str(mission), "--objective",
-            "max:horizontal_speed", "--design", "wing.root_chord=0.06:0.2", "wing.span=0.6:1.2",
-            "--constraint", "max_real_eigenvalue<=-0.01", "--constraint", "G_V>=0.3",
-            "--constraint", "wing.tip_chord_reynolds>=2e4", "--constraint", "wing.area<=0.12", "--json"]
+    mission.write_text(
+        '[[point]]\nkind = "glide"\nflight_path_angle_deg = -25\nnet_buoyancy = 0.1\n\n'
+        '[[point]]\nkind = "glide"\nflight_path_angle_deg = 25\nnet_buoyancy = -0.1\n'
+    )
+    argv = [
+        "optimize-wing",
+        "--vehicle",
+        "utp-rectangular",
+        "--mission",
+        str(mission),
+        "--objective",
+        "max:horizontal_speed",
+        "--design",
+        "wing.root_chord=0.06:0.2",
+        "wing.span=0.6:1.2",
+        "--constraint",
+        "max_real_eigenvalue<=-0.01",
+        "--constraint",
+        "G_V>=0.3",
+        "--constraint",
+        "wing.tip_chord_reynolds>=2e4",
+        "--constraint",
+        "wing.area<=0.12",
+        "--json",
+    ]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["objective_value"] == pytest.approx(result.objective_value, rel=1e-8)
@@ -165,6 +233,7 @@ def test_wing_design_study_quick(tmp_path):
     import json
 
     from studies.wing_design import main
+
     main(tmp_path, quick=True)
     results = json.loads((tmp_path / "results.json").read_text())
     report = (tmp_path / "report.md").read_text()

@@ -33,15 +33,28 @@ CLI_EXAMPLES = _cli_examples()
 
 def test_readme_has_the_examples():
     names = {c[0] for c in CLI_EXAMPLES}
-    assert {"vehicles", "show", "trim", "linearize", "lqr", "optimize-wing", "sweep", "plot-sweep",
-            "reproduce-paper", "design-study"} <= names
+    assert {
+        "vehicles",
+        "show",
+        "trim",
+        "linearize",
+        "lqr",
+        "optimize-wing",
+        "sweep",
+        "plot-sweep",
+        "reproduce-paper",
+        "design-study",
+    } <= names
 
 
 SWEEP_COMMANDS = ("sweep", "plot-sweep")
 
 
-@pytest.mark.parametrize("args", [c for c in CLI_EXAMPLES if c[0] not in SWEEP_COMMANDS],
-                         ids=[" ".join(c)[:60] for c in CLI_EXAMPLES if c[0] not in SWEEP_COMMANDS])
+@pytest.mark.parametrize(
+    "args",
+    [c for c in CLI_EXAMPLES if c[0] not in SWEEP_COMMANDS],
+    ids=[" ".join(c)[:60] for c in CLI_EXAMPLES if c[0] not in SWEEP_COMMANDS],
+)
 def test_readme_cli_example_runs(args, tmp_path, capsys):
     if args[0] in ("reproduce-paper", "design-study"):
         args = [args[0], "--out", str(tmp_path), "--quick"]

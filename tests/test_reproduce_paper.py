@@ -13,12 +13,20 @@ matplotlib.use("Agg")
 
 from glider_casadi.cli import main as cli_main  # noqa: E402
 from studies import paper_claims as claims  # noqa: E402
-from studies.paper_decisive import CLAIMS  # noqa: E402
 from studies import reproduce_paper as study  # noqa: E402
+from studies.paper_decisive import CLAIMS  # noqa: E402
 
-CLAIM_IDS = {"surge_velocity_tapered_pct", "heave_velocity_tapered_pct", "pitch_angle_tapered_pct",
-             "pitch_moment_rectangular_higher", "spiral_radius_rectangular_smaller", "range_tapered_pct",
-             "sink_rate_tapered_pct", "k_RW", "k_TW"}
+CLAIM_IDS = {
+    "surge_velocity_tapered_pct",
+    "heave_velocity_tapered_pct",
+    "pitch_angle_tapered_pct",
+    "pitch_moment_rectangular_higher",
+    "spiral_radius_rectangular_smaller",
+    "range_tapered_pct",
+    "sink_rate_tapered_pct",
+    "k_RW",
+    "k_TW",
+}
 
 
 @pytest.fixture(scope="module")
@@ -74,9 +82,16 @@ def test_circle_radius_from_track_recovers_known_circle():
     assert claims.circle_radius_from_track(north, east) == pytest.approx(7.5, rel=1e-10)
 
 
-@pytest.mark.parametrize(("paper", "ours", "verdict"), [
-    (17.0, 16.0, "holds"), (17.0, 4.0, "does not hold"), (17.0, -3.0, "does not hold"),
-    (15.0, 0.1, "does not hold"), (-10.0, -12.0, "holds")])
+@pytest.mark.parametrize(
+    ("paper", "ours", "verdict"),
+    [
+        (17.0, 16.0, "holds"),
+        (17.0, 4.0, "does not hold"),
+        (17.0, -3.0, "does not hold"),
+        (15.0, 0.1, "does not hold"),
+        (-10.0, -12.0, "holds"),
+    ],
+)
 def test_percentage_verdict(paper, ours, verdict):
     assert claims.percentage_verdict(paper, ours)[0] == verdict
 
@@ -103,6 +118,7 @@ def test_wing_planform_study_quick(tmp_path):
     import math
 
     import glider_casadi as gc
+
     model = gc.build_model(gc.load_vehicle("utp-tapered"))
     for case in results["cases"].values():
         for k in (0, -1):
@@ -119,9 +135,9 @@ def test_quick_study_gives_both_comparisons_and_three_way_verdicts(quick_run):
     out, results = quick_run
     decisive = results["decisive"]
     assert set(decisive["verdicts"]) == {"paper", "fair"}
-    for comparison, verdicts in decisive["verdicts"].items():
+    for verdicts in decisive["verdicts"].values():
         assert set(verdicts) == set(CLAIMS)
-        for claim, row in verdicts.items():
+        for row in verdicts.values():
             assert row["verdict"] in ("holds", "does not hold", "unresolved")
             assert (row["verdict"] == "unresolved") == bool(row["flips_with"])
     wings = decisive["results"]["fair"]["baseline (thin-airfoil)"]["wing"]

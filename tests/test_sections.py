@@ -31,9 +31,10 @@ def test_interpolants_between_nodes_follow_neuralfoil():
     neuralfoil = pytest.importorskip("neuralfoil")
     polar = section_polar("NACA0012")
     alphas, reynolds = np.array([2.5, 5.5]), np.array([1.5e5, 7e5])
-    out = neuralfoil.get_aero_from_coordinates(naca4_coordinates("NACA0012"), alpha=np.repeat(alphas, 2),
-                                               Re=np.tile(reynolds, 2), model_size="xlarge")
-    for k, (a, re) in enumerate(zip(np.repeat(alphas, 2), np.tile(reynolds, 2))):
+    out = neuralfoil.get_aero_from_coordinates(
+        naca4_coordinates("NACA0012"), alpha=np.repeat(alphas, 2), Re=np.tile(reynolds, 2), model_size="xlarge"
+    )
+    for k, (a, re) in enumerate(zip(np.repeat(alphas, 2), np.tile(reynolds, 2), strict=True)):
         assert float(polar.cl(math.radians(a), re)) == pytest.approx(out["CL"][k], rel=0.03)
         assert float(polar.cd(math.radians(a), re)) == pytest.approx(out["CD"][k], rel=0.05)
 
@@ -55,8 +56,12 @@ def test_polar_is_smooth_bounded_and_ad_matches_fd():
     for alpha, reynolds in ((0.05, 3e4), (0.2, 8e4), (0.6, 2e5), (-0.3, 1.2e4)):
         exact = np.array(jac(alpha, reynolds))
         h_a, h_r = 1e-6, 1e-3 * reynolds
-        fd = np.column_stack([(np.array(f(alpha + h_a, reynolds)) - np.array(f(alpha - h_a, reynolds))).ravel() / (2 * h_a),
-                              (np.array(f(alpha, reynolds + h_r)) - np.array(f(alpha, reynolds - h_r))).ravel() / (2 * h_r)])
+        fd = np.column_stack(
+            [
+                (np.array(f(alpha + h_a, reynolds)) - np.array(f(alpha - h_a, reynolds))).ravel() / (2 * h_a),
+                (np.array(f(alpha, reynolds + h_r)) - np.array(f(alpha, reynolds - h_r))).ravel() / (2 * h_r),
+            ]
+        )
         np.testing.assert_allclose(exact, fd, rtol=1e-4, atol=1e-7)
     # every angle, reversed flow included, gives bounded coefficients (flat plate beyond the table)
     values = np.array([np.array(f(x, 5e4)).ravel() for x in np.linspace(-math.pi, math.pi, 181)])
@@ -70,8 +75,9 @@ def _wing_only(vehicle, section_model):
 
 
 def _lift_drag(vehicle, alpha, speed):
-    tau = np.array(hydro.hydrodynamics_for(vehicle).forces(ca.DM(np.array(steady_state(speed, alpha, 0, 0, 0, 0))
-                                                                  [6:12]))).ravel()
+    tau = np.array(
+        hydro.hydrodynamics_for(vehicle).forces(ca.DM(np.array(steady_state(speed, alpha, 0, 0, 0, 0))[6:12]))
+    ).ravel()
     lift = tau[0] * math.sin(alpha) - tau[2] * math.cos(alpha)
     drag = -(tau[0] * math.cos(alpha) + tau[2] * math.sin(alpha))
     return lift, drag

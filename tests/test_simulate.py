@@ -91,8 +91,9 @@ def test_glide_is_a_straight_line(utp, utp_glide):
     np.testing.assert_allclose(res.state("N"), trim.horizontal_speed * res.t, rtol=0, atol=1e-6)
     np.testing.assert_allclose(res.state("E"), 0.0, rtol=0, atol=1e-12)
     np.testing.assert_allclose(res.horizontal_distance, trim.horizontal_speed * res.t, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(-res.depth[-1] / res.horizontal_distance[-1], math.tan(trim.flight_path_angle),
-                               rtol=1e-6)
+    np.testing.assert_allclose(
+        -res.depth[-1] / res.horizontal_distance[-1], math.tan(trim.flight_path_angle), rtol=1e-6
+    )
 
 
 def test_open_loop_from_a_trim_stays_there(slocum):
@@ -167,7 +168,7 @@ def test_saturation_is_respected(utp, utp_glide, utp_lqr):
     el = res.input("elevator")
     assert np.all((el >= lo) & (el <= hi))
     assert np.isclose(np.abs(el).max(), hi, rtol=0, atol=1e-15)  # the limit was reached
-    raw = np.array([law(t, x)[utp.input_names.index("elevator")] for t, x in zip(res.t, res.x)])
+    raw = np.array([law(t, x)[utp.input_names.index("elevator")] for t, x in zip(res.t, res.x, strict=True)])
     assert np.abs(raw).max() > hi  # the law asked for more than the actuator gives
     np.testing.assert_allclose(el, np.clip(raw, lo, hi), rtol=0, atol=0)
     unsat = simulate(utp, x0, 1.0, control=law, dt=0.5, saturate=False)
@@ -175,15 +176,18 @@ def test_saturation_is_respected(utp, utp_glide, utp_lqr):
 
 
 # ----------------------------------------------------------------------------- bad arguments
-@pytest.mark.parametrize("kwargs,match", [
-    ({"t_final": 10.0}, "exactly one of u"),
-    ({"t_final": 10.0, "u": "trim", "control": "trim"}, "exactly one of u"),
-    ({"t_final": 0.0, "u": "trim"}, "must be positive"),
-    ({"t_final": -5.0, "u": "trim"}, "must be positive"),
-    ({"t_final": 10.0, "u": "trim", "dt": 0.0}, "must be positive"),
-    ({"t_final": 10.0, "u": "trim", "dt": -1.0}, "must be positive"),
-    ({"t_final": math.nan, "u": "trim"}, "must be positive"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"t_final": 10.0}, "exactly one of u"),
+        ({"t_final": 10.0, "u": "trim", "control": "trim"}, "exactly one of u"),
+        ({"t_final": 0.0, "u": "trim"}, "must be positive"),
+        ({"t_final": -5.0, "u": "trim"}, "must be positive"),
+        ({"t_final": 10.0, "u": "trim", "dt": 0.0}, "must be positive"),
+        ({"t_final": 10.0, "u": "trim", "dt": -1.0}, "must be positive"),
+        ({"t_final": math.nan, "u": "trim"}, "must be positive"),
+    ],
+)
 def test_simulation_errors(utp, utp_glide, kwargs, match):
     kwargs = dict(kwargs)
     if kwargs.get("u") == "trim":
@@ -223,8 +227,12 @@ def test_guards_exact_final_time_and_wrapped_angles(presets):
     assert odd.t[-1] == 10.25 and odd.t[-2] == 10.0
     even = gc.simulate(model, trim, 10.25, u=trim.u, dt=0.25)
     np.testing.assert_allclose(odd.x[-1], even.x[-1], rtol=1e-7, atol=1e-8)  # same physics at the exact end
-    for bad, match in (({"t_final": _math.inf}, "positive and finite"), ({"t_final": 1e5, "dt": 1e-3}, "max_steps"),
-                       ({"dt": -1.0}, "positive and finite"), ({"rtol": _math.nan}, "positive and finite")):
+    for bad, match in (
+        ({"t_final": _math.inf}, "positive and finite"),
+        ({"t_final": 1e5, "dt": 1e-3}, "max_steps"),
+        ({"dt": -1.0}, "positive and finite"),
+        ({"rtol": _math.nan}, "positive and finite"),
+    ):
         kwargs = {"t_final": 10.0, "dt": 1.0, **bad}
         with pytest.raises(SimulationError, match=match):
             gc.simulate(model, trim.x, kwargs.pop("t_final"), u=trim.u, **kwargs)

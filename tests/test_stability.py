@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import LinearizationError
 from glider_casadi.linearize import LinearModel, linearize
+from glider_casadi.parameters import with_changes
 from glider_casadi.stability import (
     bryson_weights,
     design_lqr,
@@ -27,14 +28,24 @@ from glider_casadi.stability import (
     stability_margins,
 )
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
-from glider_casadi.parameters import with_changes
 from glider_casadi.vehicles import load_vehicle
 
 DEG = math.radians
 PRESETS = ("slocum-like", "utp-rectangular", "utp-tapered")
 PAPER_GAINS = {"utp-rectangular": [0.1166, -0.0042, 0.0080, 0.0276], "utp-tapered": [0.1496, -0.0034, 0.0075, 0.0275]}
-MODE_NAMES = {"cyclic (position/heading)", "phugoid-like", "surge", "heave-pitch", "heave-pitch oscillation",
-              "roll", "roll oscillation", "spiral", "sway-yaw", "sway-yaw oscillation", "coupled"}
+MODE_NAMES = {
+    "cyclic (position/heading)",
+    "phugoid-like",
+    "surge",
+    "heave-pitch",
+    "heave-pitch oscillation",
+    "roll",
+    "roll oscillation",
+    "spiral",
+    "sway-yaw",
+    "sway-yaw oscillation",
+    "coupled",
+}
 
 
 @pytest.fixture(scope="module")
@@ -97,8 +108,16 @@ def test_lqr_on_the_reduced_slocum_model(model_of, glide_of):
     check_lqr(design_lqr(lin, q, r), q, r)
 
 
-@pytest.mark.parametrize("a,b,q,r", [(-0.5, 1.0, 1.0, 1.0), (0.3, 2.0, 0.5, 4.0), (2.0, -0.7, 10.0, 0.1),
-                                     (0.0, 1.0, 1.0, 1.0), (-3.0, 0.01, 100.0, 1e-3)])
+@pytest.mark.parametrize(
+    "a,b,q,r",
+    [
+        (-0.5, 1.0, 1.0, 1.0),
+        (0.3, 2.0, 0.5, 4.0),
+        (2.0, -0.7, 10.0, 0.1),
+        (0.0, 1.0, 1.0, 1.0),
+        (-3.0, 0.01, 100.0, 1e-3),
+    ],
+)
 def test_scalar_lqr_matches_the_analytic_solution(glide_of, a, b, q, r):
     lin = LinearModel(np.array([[a]]), np.array([[b]]), ("w",), ("elevator",), "longitudinal", glide_of("slocum-like"))
     design = design_lqr(lin, [[q]], [[r]])
@@ -119,8 +138,10 @@ def test_paper_lqr_setup(model_of, glide_of, name):
     design = design_lqr(lin, q, r)
     assert design.K.shape == (1, 4)
     check_lqr(design, q, r)
-    print(f"\n{name}: K = {np.round(design.K.ravel(), 4).tolist()} (paper: {PAPER_GAINS[name]}); "
-          f"closed-loop eigenvalues {np.round(design.closed_loop_eigenvalues, 4).tolist()}")
+    print(
+        f"\n{name}: K = {np.round(design.K.ravel(), 4).tolist()} (paper: {PAPER_GAINS[name]}); "
+        f"closed-loop eigenvalues {np.round(design.closed_loop_eigenvalues, 4).tolist()}"
+    )
 
 
 def test_lqr_rejects_bad_weights_and_unstabilisable_pairs(model_of, glide_of):
@@ -132,8 +153,9 @@ def test_lqr_rejects_bad_weights_and_unstabilisable_pairs(model_of, glide_of):
     with pytest.raises(LinearizationError, match="R must be symmetric positive definite"):
         design_lqr(lin, np.eye(4), [[0.0]])
     # an unstable mode the input cannot reach: no stabilising gain exists
-    scalar = LinearModel(np.array([[1.0]]), np.array([[0.0]]), ("w",), ("elevator",), "longitudinal",
-                         glide_of("utp-rectangular"))
+    scalar = LinearModel(
+        np.array([[1.0]]), np.array([[0.0]]), ("w",), ("elevator",), "longitudinal", glide_of("utp-rectangular")
+    )
     with pytest.raises(LinearizationError, match="stabilisable"):
         design_lqr(scalar, [[1.0]], [[1.0]])
 
@@ -162,7 +184,8 @@ def _real_parts_clear(coeffs, margin=1e-6):
 
 
 roots_strategy = st.lists(
-    st.tuples(st.floats(-3.0, 3.0).filter(lambda v: abs(v) > 1e-3), st.floats(0.0, 3.0)), min_size=1, max_size=3)
+    st.tuples(st.floats(-3.0, 3.0).filter(lambda v: abs(v) > 1e-3), st.floats(0.0, 3.0)), min_size=1, max_size=3
+)
 
 
 @settings(max_examples=200, deadline=None)
@@ -201,7 +224,7 @@ def test_routh_quartic_criterion(c, lead):
     assume(_real_parts_clear(coeffs) and abs(a3) > 1e-6 and abs(a3 * a2 - a1) > 1e-6)
     ok, _ = routh_hurwitz(coeffs)
     assert ok == _expected_stable(coeffs)
-    criterion = (min(a3, a2, a1, a0) > 0 and a3 * a2 > a1 and a3 * a2 * a1 > a1**2 + a3**2 * a0)
+    criterion = min(a3, a2, a1, a0) > 0 and a3 * a2 > a1 and a3 * a2 * a1 > a1**2 + a3**2 * a0
     assert ok == criterion
 
 
@@ -217,10 +240,10 @@ def test_routh_on_random_higher_order_polynomials(seed):
 
 
 def test_routh_fixed_examples():
-    assert routh_hurwitz([1, 6, 11, 6])[0]           # (s+1)(s+2)(s+3)
-    assert not routh_hurwitz([1, -6, 11, -6])[0]     # (s-1)(s-2)(s-3)
-    assert not routh_hurwitz([1, 1, 1, 2])[0]        # a2 a1 = 1 < a0 = 2
-    assert routh_hurwitz([1, 2, 2, 1])[0]            # a2 a1 = 4 > 1
+    assert routh_hurwitz([1, 6, 11, 6])[0]  # (s+1)(s+2)(s+3)
+    assert not routh_hurwitz([1, -6, 11, -6])[0]  # (s-1)(s-2)(s-3)
+    assert not routh_hurwitz([1, 1, 1, 2])[0]  # a2 a1 = 1 < a0 = 2
+    assert routh_hurwitz([1, 2, 2, 1])[0]  # a2 a1 = 4 > 1
     assert routh_hurwitz([2, 4])[0] and not routh_hurwitz([1, -1])[0]
 
 
@@ -301,8 +324,9 @@ def test_margins_distinguish_stable_and_unstable(model_of, glide_of):
 
 def test_margins_need_a_glide(model_of, glide_of):
     model, g = model_of("slocum-like"), glide_of("slocum-like")
-    spiral = solve_steady_spiral(model, net_buoyancy=g.control("net_buoyancy"),
-                                 movable_mass_x=g.control("movable_mass_x"), roll_mass_angle=0.2)
+    spiral = solve_steady_spiral(
+        model, net_buoyancy=g.control("net_buoyancy"), movable_mass_x=g.control("movable_mass_x"), roll_mass_angle=0.2
+    )
     with pytest.raises(LinearizationError, match="wings-level glide"):
         stability_margins(model, spiral)
 
@@ -315,8 +339,9 @@ def test_modes_are_consistent_with_eigenvalues(model_of, glide_of, name, reduce)
     ms = modes(lin)
     eig = np.linalg.eigvals(lin.A)
     assert len(ms) == len(eig)
-    np.testing.assert_allclose(np.sort_complex(np.array([m.eigenvalue for m in ms])), np.sort_complex(eig),
-                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        np.sort_complex(np.array([m.eigenvalue for m in ms])), np.sort_complex(eig), rtol=1e-9, atol=1e-12
+    )
     reals = [m.eigenvalue.real for m in ms]
     assert reals == sorted(reals, reverse=True)
     for m in ms:

@@ -19,21 +19,30 @@ from glider_casadi.cli import main as cli_main
 from glider_casadi.design.metrics import get_metric, register_metric
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import ModelError
-from glider_casadi.trim import RESIDUAL_TOL, solve_steady_glide
 from glider_casadi.parameters import with_parameters
-from glider_casadi.vehicles import loads_vehicle, dumps_vehicle
+from glider_casadi.trim import RESIDUAL_TOL, solve_steady_glide
+from glider_casadi.vehicles import dumps_vehicle, loads_vehicle
 
 GAMMA = math.radians(-25.0)
 GLIDE = {"kind": "glide", "flight_path_angle": GAMMA, "speed": 0.3}
 GRID = {"wing.root_chord": [0.08, 0.12, 0.16], "wing.taper": [0.4, 0.7, 1.0]}
-METRICS = ("net_buoyancy", "movable_mass_x", "alpha", "lift_to_drag", "glide_ratio", "max_real_eigenvalue",
-           "wing.area", "wing.aspect_ratio", "min_chord_reynolds", "residual_norm")
+METRICS = (
+    "net_buoyancy",
+    "movable_mass_x",
+    "alpha",
+    "lift_to_drag",
+    "glide_ratio",
+    "max_real_eigenvalue",
+    "wing.area",
+    "wing.aspect_ratio",
+    "min_chord_reynolds",
+    "residual_norm",
+)
 
 
 @pytest.fixture(scope="module")
 def base_sweep(model_of):
-    return gc.sweep(model_of("utp-tapered"), GRID, operating_point=GLIDE, metrics=METRICS, progress=False,
-                    chunk_size=4)
+    return gc.sweep(model_of("utp-tapered"), GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4)
 
 
 def test_dataset_layout_units_and_attrs(base_sweep):
@@ -72,9 +81,15 @@ def test_values_equal_independent_solves_of_vehicles_from_files(base_sweep, mode
             assert float(point["wing.area"]) == pytest.approx(area, rel=1e-12)
             assert float(point["wing.aspect_ratio"]) == pytest.approx(span**2 / area, rel=1e-12)
             assert float(point["min_chord_reynolds"]) == pytest.approx(
-                0.3 * min(chord * taper, vehicle.horizontal_tail.root_chord * vehicle.horizontal_tail.taper,
-                          vehicle.vertical_tail.root_chord * vehicle.vertical_tail.taper)
-                / vehicle.kinematic_viscosity, rel=1e-9)
+                0.3
+                * min(
+                    chord * taper,
+                    vehicle.horizontal_tail.root_chord * vehicle.horizontal_tail.taper,
+                    vehicle.vertical_tail.root_chord * vehicle.vertical_tail.taper,
+                )
+                / vehicle.kinematic_viscosity,
+                rel=1e-9,
+            )
             # in a steady glide L/D = cot|gamma| and the glide ratio is the same number
             assert float(point["lift_to_drag"]) == pytest.approx(1 / math.tan(abs(GAMMA)), rel=1e-7)
             assert float(point["glide_ratio"]) == pytest.approx(1 / math.tan(abs(GAMMA)), rel=1e-7)
@@ -82,17 +97,31 @@ def test_values_equal_independent_solves_of_vehicles_from_files(base_sweep, mode
 
 def test_operating_point_grid_and_spiral_sweep(model_of):
     model = model_of("utp-tapered")
-    ds = gc.sweep(model, {"flight_path_angle": np.radians([-35, -25]), "speed": [0.25, 0.3]},
-                  operating_point={"kind": "glide"}, metrics=("net_buoyancy", "sink_rate"), progress=False)
+    ds = gc.sweep(
+        model,
+        {"flight_path_angle": np.radians([-35, -25]), "speed": [0.25, 0.3]},
+        operating_point={"kind": "glide"},
+        metrics=("net_buoyancy", "sink_rate"),
+        progress=False,
+    )
     assert ds["flight_path_angle"].attrs["units"] == "rad" and "speed" not in ds.data_vars
     expected = -np.outer(np.sin(np.radians([-35, -25])), [0.25, 0.3])  # sink = -V sin(gamma)
     np.testing.assert_allclose(ds["sink_rate"].values, expected, rtol=1e-9)
     with pytest.raises(ModelError, match="grid coordinates"):
-        gc.sweep(model, {"speed": [0.3]}, operating_point={"kind": "glide", "flight_path_angle": GAMMA},
-                 metrics=("speed",), progress=False)
-    spiral = gc.sweep(model, {"roll_mass_angle": np.radians([-20, 20])},
-                      operating_point={"kind": "spiral", "net_buoyancy": 0.1, "movable_mass_x": 0.03},
-                      metrics=("turn_radius", "yaw_rate", "depth_per_turn"), progress=False)
+        gc.sweep(
+            model,
+            {"speed": [0.3]},
+            operating_point={"kind": "glide", "flight_path_angle": GAMMA},
+            metrics=("speed",),
+            progress=False,
+        )
+    spiral = gc.sweep(
+        model,
+        {"roll_mass_angle": np.radians([-20, 20])},
+        operating_point={"kind": "spiral", "net_buoyancy": 0.1, "movable_mass_x": 0.03},
+        metrics=("turn_radius", "yaw_rate", "depth_per_turn"),
+        progress=False,
+    )
     radius, rate = spiral["turn_radius"].values, spiral["yaw_rate"].values
     assert np.all(np.sign(radius) == np.sign(rate))  # signed: positive turning to starboard
     assert radius[0] == pytest.approx(-radius[1], rel=1e-6)  # mirror symmetry of the vehicle
@@ -101,8 +130,13 @@ def test_operating_point_grid_and_spiral_sweep(model_of):
 
 def test_failures_recorded_with_reasons(model_of):
     model = model_of("utp-tapered")
-    ds = gc.sweep(model, {"mass.movable.x_range[1]": [0.01, 0.08], "wing.taper": [0.5, 1.5]},
-                  operating_point=GLIDE, metrics=("net_buoyancy",), progress=False)
+    ds = gc.sweep(
+        model,
+        {"mass.movable.x_range[1]": [0.01, 0.08], "wing.taper": [0.5, 1.5]},
+        operating_point=GLIDE,
+        metrics=("net_buoyancy",),
+        progress=False,
+    )
     failure = ds["failure"].values
     assert "VehicleValidationError" in failure[0, 1] and "taper" in failure[0, 1]
     assert "TrimInfeasibleError" in failure[0, 0] and "movable_mass_x" in failure[0, 0]
@@ -127,10 +161,13 @@ def test_workers_and_dask_equal_serial(model_of, base_sweep):
     forked = gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4, workers=2)
     assert forked.identical(base_sweep)
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        remote = gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4,
-                          client=client)
+    with (
+        distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = gc.sweep(
+            model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4, client=client
+        )
     assert remote.identical(base_sweep)
 
 
@@ -144,18 +181,21 @@ def test_kept_worker_pool_follows_the_registry_and_survives_a_dead_worker(model_
     grid = {"flight_path_angle": np.radians([-20.0, -25.0, -30.0, -35.0])}
     op = {"kind": "glide", "speed": 0.3}
     register_metric("test_pool_metric", "-", "pool test", evaluate=lambda model, trim: 1.0, replace=True)
-    first = gc.sweep(model, grid, operating_point=op, metrics=["test_pool_metric"], workers=2, progress=False,
-                     chunk_size=1)
+    first = gc.sweep(
+        model, grid, operating_point=op, metrics=["test_pool_metric"], workers=2, progress=False, chunk_size=1
+    )
     register_metric("test_pool_metric", "-", "pool test", evaluate=lambda model, trim: 2.0, replace=True)
-    second = gc.sweep(model, grid, operating_point=op, metrics=["test_pool_metric"], workers=2, progress=False,
-                      chunk_size=1)
+    second = gc.sweep(
+        model, grid, operating_point=op, metrics=["test_pool_metric"], workers=2, progress=False, chunk_size=1
+    )
     assert first["test_pool_metric"].values.tolist() == [1.0] * 4
     assert second["test_pool_metric"].values.tolist() == [2.0] * 4
     pool = sweep_module._POOLS[id(model)][3]
     os.kill(next(iter(pool._processes)), signal.SIGKILL)  # an idle worker dies
     time.sleep(0.5)
-    third = gc.sweep(model, grid, operating_point=op, metrics=["test_pool_metric", "speed"], workers=2,
-                     progress=False, chunk_size=1)
+    third = gc.sweep(
+        model, grid, operating_point=op, metrics=["test_pool_metric", "speed"], workers=2, progress=False, chunk_size=1
+    )
     np.testing.assert_allclose(third["speed"].values, 0.3, rtol=1e-12)
 
 
@@ -171,23 +211,56 @@ def test_resume_after_keyboard_interrupt_equals_clean_run(model_of, base_sweep, 
         return solve_steady_glide(model, **kwargs)
 
     with pytest.raises(KeyboardInterrupt):
-        gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4,
-                 checkpoint=path, solve=interrupting)
+        gc.sweep(
+            model,
+            GRID,
+            operating_point=GLIDE,
+            metrics=METRICS,
+            progress=False,
+            chunk_size=4,
+            checkpoint=path,
+            solve=interrupting,
+        )
     partial = gc.open_sweep(path)
     assert partial["chunk_done"].values.tolist() == [1, 0, 0]  # the first chunk only
-    resumed = gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4,
-                       checkpoint=path, resume=True, solve=interrupting)
+    resumed = gc.sweep(
+        model,
+        GRID,
+        operating_point=GLIDE,
+        metrics=METRICS,
+        progress=False,
+        chunk_size=4,
+        checkpoint=path,
+        resume=True,
+        solve=interrupting,
+    )
     assert calls["n"] == 5 + 1 + 5  # chunk 0 was not recomputed: 5 points of chunks 1 and 2 after the retry
-    clean = gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4,
-                     solve=lambda model, **kwargs: solve_steady_glide(model, **kwargs))  # same chains, no interrupt
+    clean = gc.sweep(
+        model,
+        GRID,
+        operating_point=GLIDE,
+        metrics=METRICS,
+        progress=False,
+        chunk_size=4,
+        solve=lambda model, **kwargs: solve_steady_glide(model, **kwargs),
+    )  # same chains, no interrupt
     for name in METRICS:
         np.testing.assert_array_equal(resumed[name].values, clean[name].values)
         np.testing.assert_allclose(resumed[name].values, base_sweep[name].values, rtol=1e-9, atol=1e-12)
     with pytest.raises(ModelError, match="exists: pass resume=True"):
         gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4, checkpoint=path)
     with pytest.raises(ModelError, match="different sweep"):
-        gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS[:2], progress=False, chunk_size=4,
-                 checkpoint=path, resume=True, solve=interrupting)
+        gc.sweep(
+            model,
+            GRID,
+            operating_point=GLIDE,
+            metrics=METRICS[:2],
+            progress=False,
+            chunk_size=4,
+            checkpoint=path,
+            resume=True,
+            solve=interrupting,
+        )
 
 
 KILLED_SCRIPT = textwrap.dedent("""
@@ -228,8 +301,13 @@ def test_resume_after_killed_process_equals_clean_run(model_of, tmp_path):
     done = gc.open_sweep(path)["chunk_done"].values
     assert 2 <= done.sum() < 9
     grid = {"wing.root_chord": [0.08, 0.1, 0.12, 0.14, 0.16], "wing.taper": [0.4, 0.55, 0.7, 0.85, 1.0]}
-    kwargs = {"operating_point": GLIDE, "metrics": ("net_buoyancy", "alpha"), "progress": False, "chunk_size": 3,
-              "solve": slow_solve}
+    kwargs = {
+        "operating_point": GLIDE,
+        "metrics": ("net_buoyancy", "alpha"),
+        "progress": False,
+        "chunk_size": 3,
+        "solve": slow_solve,
+    }
     model = model_of("utp-tapered")
     resumed = gc.sweep(model, grid, checkpoint=path, resume=True, **kwargs)
     clean = gc.sweep(model, grid, **kwargs)
@@ -263,30 +341,101 @@ def test_registered_metric_and_bad_requests(model_of):
 
 def test_cli_sweep_and_plot_round_trip(model_of, tmp_path, capsys):
     out, fig = tmp_path / "cli.nc", tmp_path / "cli.png"
-    code = cli_main(["sweep", "--vehicle", "utp-tapered", "--kind", "glide", "--grid", "wing.root_chord=0.08:0.16:3",
-                     "wing.taper=0.4:1:3", "--set", "flight_path_angle=-25", "speed=0.3",
-                     "--metrics", "net_buoyancy,max_real_eigenvalue", "--out", str(out), "--json"])
+    code = cli_main(
+        [
+            "sweep",
+            "--vehicle",
+            "utp-tapered",
+            "--kind",
+            "glide",
+            "--grid",
+            "wing.root_chord=0.08:0.16:3",
+            "wing.taper=0.4:1:3",
+            "--set",
+            "flight_path_angle=-25",
+            "speed=0.3",
+            "--metrics",
+            "net_buoyancy,max_real_eigenvalue",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["n_points"] == 9 and summary["dims"] == {"wing.root_chord": 3, "wing.taper": 3}
     ds = gc.open_sweep(out)
-    python = gc.sweep(model_of("utp-tapered"), {"wing.root_chord": np.linspace(0.08, 0.16, 3),
-                                                 "wing.taper": np.linspace(0.4, 1, 3)},
-                      operating_point=GLIDE, metrics=("net_buoyancy", "max_real_eigenvalue"), progress=False)
+    python = gc.sweep(
+        model_of("utp-tapered"),
+        {"wing.root_chord": np.linspace(0.08, 0.16, 3), "wing.taper": np.linspace(0.4, 1, 3)},
+        operating_point=GLIDE,
+        metrics=("net_buoyancy", "max_real_eigenvalue"),
+        progress=False,
+    )
     np.testing.assert_allclose(ds["net_buoyancy"].values, python["net_buoyancy"].values, rtol=1e-12)
-    assert cli_main(["plot-sweep", str(out), "--x", "wing.root_chord", "--y", "wing.taper",
-                     "--var", "net_buoyancy", "--out", str(fig)]) == 0
+    assert (
+        cli_main(
+            [
+                "plot-sweep",
+                str(out),
+                "--x",
+                "wing.root_chord",
+                "--y",
+                "wing.taper",
+                "--var",
+                "net_buoyancy",
+                "--out",
+                str(fig),
+            ]
+        )
+        == 0
+    )
     assert fig.stat().st_size > 10_000
     capsys.readouterr()
     assert cli_main(["plot-sweep", str(out), "--x", "speed", "--var", "net_buoyancy", "--out", str(fig)]) == 2
     assert "not a dimension" in capsys.readouterr().err
-    assert cli_main(["sweep", "--vehicle", "utp-tapered", "--kind", "glide", "--grid", "wing.taper=0.4:1",
-                     "--out", str(tmp_path / "x.nc")]) == 2
+    assert (
+        cli_main(
+            [
+                "sweep",
+                "--vehicle",
+                "utp-tapered",
+                "--kind",
+                "glide",
+                "--grid",
+                "wing.taper=0.4:1",
+                "--out",
+                str(tmp_path / "x.nc"),
+            ]
+        )
+        == 2
+    )
     assert "NAME=START:STOP:N" in capsys.readouterr().err
     # a finished sweep is resumed without recomputation and gives the same file contents
-    assert cli_main(["sweep", "--vehicle", "utp-tapered", "--kind", "glide", "--grid", "wing.root_chord=0.08:0.16:3",
-                     "wing.taper=0.4:1:3", "--set", "flight_path_angle=-25", "speed=0.3",
-                     "--metrics", "net_buoyancy,max_real_eigenvalue", "--out", str(out), "--resume", "--json"]) == 0
+    assert (
+        cli_main(
+            [
+                "sweep",
+                "--vehicle",
+                "utp-tapered",
+                "--kind",
+                "glide",
+                "--grid",
+                "wing.root_chord=0.08:0.16:3",
+                "wing.taper=0.4:1:3",
+                "--set",
+                "flight_path_angle=-25",
+                "speed=0.3",
+                "--metrics",
+                "net_buoyancy,max_real_eigenvalue",
+                "--out",
+                str(out),
+                "--resume",
+                "--json",
+            ]
+        )
+        == 0
+    )
     assert gc.open_sweep(out).identical(ds)
 
 
@@ -294,14 +443,22 @@ def test_general_targets_and_options_in_sweeps(model_of):
     """Pitch targets and moment_balance go through the single solver (review regression: a
     TypeError), and option types are checked."""
     model = model_of("slocum-like")
-    ds = gc.sweep(model, {"pitch": np.radians([-25, -20])},
-                  operating_point={"kind": "glide", "net_buoyancy": 0.1, "moment_balance": False},
-                  metrics=("speed", "alpha"), progress=False)
+    ds = gc.sweep(
+        model,
+        {"pitch": np.radians([-25, -20])},
+        operating_point={"kind": "glide", "net_buoyancy": 0.1, "moment_balance": False},
+        metrics=("speed", "alpha"),
+        progress=False,
+    )
     assert (ds["failure"].values == "").all()
     for k, pitch in enumerate(np.radians([-25, -20])):
         single = solve_steady_glide(model, pitch=pitch, net_buoyancy=0.1, moment_balance=False)
         assert ds["speed"].values[k] == pytest.approx(single.speed, rel=1e-12)
         assert ds["alpha"].values[k] == pytest.approx(single.alpha, rel=1e-12)
     with pytest.raises(ModelError, match="moment_balance must be True or False"):
-        gc.sweep(model, {"pitch": [-0.3]}, operating_point={"kind": "glide", "net_buoyancy": 0.1,
-                                                             "moment_balance": "false"}, progress=False)
+        gc.sweep(
+            model,
+            {"pitch": [-0.3]},
+            operating_point={"kind": "glide", "net_buoyancy": 0.1, "moment_balance": "false"},
+            progress=False,
+        )

@@ -25,6 +25,7 @@ from glider_casadi.errors import (
     TrimInfeasibleError,
 )
 from glider_casadi.frames import body_from_flow
+from glider_casadi.parameters import with_changes
 from glider_casadi.trim import (
     RESIDUAL_TOL,
     STEADY_NAMES,
@@ -33,7 +34,6 @@ from glider_casadi.trim import (
     solve_steady_glide,
     solve_steady_spiral,
 )
-from glider_casadi.parameters import with_changes
 from glider_casadi.vehicles import load_vehicle
 
 SUCCESS_STATUSES = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"}
@@ -71,9 +71,9 @@ def lg01_closed_form(xi: float, speed: float, k) -> dict[str, float]:
     g = LG01["g"]
     m0 = (-math.sin(xi) * (kd0 + kd * alpha**2) + math.cos(xi) * (kl0 + kl * alpha)) * speed**2 / g
     v1, v3 = speed * math.cos(alpha), speed * math.sin(alpha)
-    r_p1 = (-LG01["r_p3"] * math.tan(theta)
-            + ((LG01["m_f3"] - LG01["m_f1"]) * v1 * v3 + (km0 + km * alpha) * speed**2)
-            / (LG01["m_bar"] * g * math.cos(theta)))
+    r_p1 = -LG01["r_p3"] * math.tan(theta) + (
+        (LG01["m_f3"] - LG01["m_f1"]) * v1 * v3 + (km0 + km * alpha) * speed**2
+    ) / (LG01["m_bar"] * g * math.cos(theta))
     return {"alpha": alpha, "theta": theta, "net_buoyancy": m0, "movable_mass_x": r_p1}
 
 
@@ -108,8 +108,11 @@ def check_trim(model, trim) -> None:
     om = trim.yaw_rate
     phi, theta = trim.phi, trim.theta
     np.testing.assert_allclose(
-        x[9:12], om * np.array([-math.sin(theta), math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta)]),
-        rtol=1e-12, atol=1e-15)
+        x[9:12],
+        om * np.array([-math.sin(theta), math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta)]),
+        rtol=1e-12,
+        atol=1e-15,
+    )
     # derived quantities against the model's kinematics (xdot[0:3] = R_zyx nu1)
     speed = float(np.linalg.norm(x[6:9]))
     np.testing.assert_allclose(trim.speed, speed, rtol=1e-12)
@@ -215,11 +218,17 @@ def test_min_glide_angle_message_gives_the_admissible_bound(slocum):
 # ----------------------------------------------------------------------------- quality of every trim
 def _trim_cases():
     return [
-        ("slocum-like", "glide", -25.0), ("slocum-like", "glide", 35.0),
-        ("utp-rectangular", "glide", -25.0), ("utp-rectangular", "glide", 30.0),
-        ("utp-tapered", "glide", -25.0), ("utp-tapered", "glide", -35.0),
-        ("slocum-like", "spiral", 10.0), ("utp-rectangular", "spiral", -20.0), ("utp-tapered", "spiral", 30.0),
-        ("slocum-like", "inverse-spiral", 40.0), ("utp-tapered", "inverse-spiral", 15.0),
+        ("slocum-like", "glide", -25.0),
+        ("slocum-like", "glide", 35.0),
+        ("utp-rectangular", "glide", -25.0),
+        ("utp-rectangular", "glide", 30.0),
+        ("utp-tapered", "glide", -25.0),
+        ("utp-tapered", "glide", -35.0),
+        ("slocum-like", "spiral", 10.0),
+        ("utp-rectangular", "spiral", -20.0),
+        ("utp-tapered", "spiral", 30.0),
+        ("slocum-like", "inverse-spiral", 40.0),
+        ("utp-tapered", "inverse-spiral", 15.0),
     ]
 
 
@@ -230,8 +239,12 @@ def test_every_trim_is_a_verified_equilibrium(model_of, name, kind, value):
         trim = solve_steady_glide(model, flight_path_angle=DEG(value), speed=0.3)
     elif kind == "spiral":
         g = solve_steady_glide(model, flight_path_angle=DEG(-25.0), speed=0.3)
-        trim = solve_steady_spiral(model, net_buoyancy=g.control("net_buoyancy"),
-                                   movable_mass_x=g.control("movable_mass_x"), roll_mass_angle=DEG(value))
+        trim = solve_steady_spiral(
+            model,
+            net_buoyancy=g.control("net_buoyancy"),
+            movable_mass_x=g.control("movable_mass_x"),
+            roll_mass_angle=DEG(value),
+        )
     else:
         trim = solve_steady_spiral(model, turn_radius=value, flight_path_angle=DEG(-25.0))
         np.testing.assert_allclose(trim.turn_radius, value, rtol=1e-8)
@@ -268,7 +281,7 @@ def test_held_and_freed_controls(model_of):
     assert other.control("movable_mass_x") == 0.028
     base = glide_at(model, -25.0)
     # sliding the mass aft of its elevator-neutral trim needs nose-down (positive) elevator
-    assert 0.028 < base.control("movable_mass_x") and other.control("elevator") > 0
+    assert base.control("movable_mass_x") > 0.028 and other.control("elevator") > 0
     three = glide_at(model, -25.0, free=("net_buoyancy", "movable_mass_x", "elevator"))
     lo, hi = model.input_limits()["elevator"]
     assert lo <= three.control("elevator") <= hi
@@ -277,8 +290,9 @@ def test_held_and_freed_controls(model_of):
 def test_elevator_beyond_range_is_reported_as_infeasible(model_of):
     model = model_of("utp-rectangular")
     with pytest.raises(TrimInfeasibleError, match="elevator"):
-        solve_steady_glide(model, flight_path_angle=DEG(-25.0), speed=0.3, movable_mass_x=0.0,
-                           free=("net_buoyancy", "elevator"))
+        solve_steady_glide(
+            model, flight_path_angle=DEG(-25.0), speed=0.3, movable_mass_x=0.0, free=("net_buoyancy", "elevator")
+        )
 
 
 # ----------------------------------------------------------------------------- round trips
@@ -301,13 +315,22 @@ def test_inverse_then_forward_glide_round_trip(model_of, name, gamma_deg):
 def test_forward_then_inverse_spiral_round_trip(model_of, name, roll_deg):
     model = model_of(name)
     g = glide_at(model, -25.0)
-    fwd = solve_steady_spiral(model, net_buoyancy=g.control("net_buoyancy"),
-                              movable_mass_x=g.control("movable_mass_x"), roll_mass_angle=DEG(roll_deg))
+    fwd = solve_steady_spiral(
+        model,
+        net_buoyancy=g.control("net_buoyancy"),
+        movable_mass_x=g.control("movable_mass_x"),
+        roll_mass_angle=DEG(roll_deg),
+    )
     check_trim(model, fwd)
     held = {n: fwd.control(n) for n in ("elevator", "rudder") if n in model.input_names}
-    inv = solve_steady_spiral(model, net_buoyancy=fwd.control("net_buoyancy"), turn_radius=fwd.turn_radius,
-                              flight_path_angle=fwd.flight_path_angle,
-                              direction=int(np.sign(fwd.yaw_rate)), **held)
+    inv = solve_steady_spiral(
+        model,
+        net_buoyancy=fwd.control("net_buoyancy"),
+        turn_radius=fwd.turn_radius,
+        flight_path_angle=fwd.flight_path_angle,
+        direction=int(np.sign(fwd.yaw_rate)),
+        **held,
+    )
     check_trim(model, inv)
     np.testing.assert_allclose(inv.u, fwd.u, rtol=1e-6, atol=1e-12)
     np.testing.assert_allclose(inv.turn_radius, fwd.turn_radius, rtol=1e-8)
@@ -390,8 +413,12 @@ def test_inverse_spiral_by_yaw_rate(slocum):
 def test_utp_spiral_reports_paper_radius_beside_the_true_one(model_of, name):
     model = model_of(name)
     g = glide_at(model, -25.0)
-    s = solve_steady_spiral(model, net_buoyancy=g.control("net_buoyancy"),
-                            movable_mass_x=g.control("movable_mass_x"), roll_mass_angle=DEG(20.0))
+    s = solve_steady_spiral(
+        model,
+        net_buoyancy=g.control("net_buoyancy"),
+        movable_mass_x=g.control("movable_mass_x"),
+        roll_mass_angle=DEG(20.0),
+    )
     check_trim(model, s)
     data = s.to_json()
     assert "paper_turn_radius_m" in data
@@ -464,57 +491,70 @@ def test_tight_radius_message_states_the_true_minimum(slocum):
         solve_steady_spiral(model, turn_radius=0.9 * stated, flight_path_angle=DEG(-25.0))
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    ({"flight_path_angle": 0.0, "speed": 0.3}, "nonzero"),
-    ({"flight_path_angle": DEG(86.0), "speed": 0.3}, "85 deg"),
-    ({"flight_path_angle": DEG(-25.0)}, "needs both"),
-    ({"speed": 0.3}, "needs both"),
-    ({}, "got neither"),
-    ({"flight_path_angle": DEG(-25.0), "speed": 0.0}, "speed must be in"),
-    ({"flight_path_angle": DEG(-25.0), "speed": -0.3}, "speed must be in"),
-    ({"flight_path_angle": DEG(-25.0), "speed": math.inf}, "speed must be in"),
-    ({"flight_path_angle": DEG(-25.0), "speed": math.nan}, "speed must be in"),
-    ({"flight_path_angle": math.nan, "speed": 0.3}, "flight-path angle must be"),
-    ({"net_buoyancy": math.nan}, "net_buoyancy must be finite"),
-    ({"net_buoyancy": 0.05, "movable_mass_x": math.inf}, "movable_mass_x must be finite"),
-    ({"net_buoyancy": 0.5}, r"outside the actuator range \[-0.3, 0.3\] kg"),
-    ({"net_buoyancy": 0.05, "movable_mass_x": 0.2}, "outside the actuator range"),
-    ({"net_buoyancy": 0.0}, "net buoyancy 0 kg gives no steady glide"),
-    ({"flight_path_angle": DEG(-25.0), "speed": 0.3, "net_buoyancy": 0.05}, "two free controls"),
-    ({"flight_path_angle": DEG(-25.0), "speed": 0.3, "free": ("net_buoyancy",)}, "two free controls"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"flight_path_angle": 0.0, "speed": 0.3}, "nonzero"),
+        ({"flight_path_angle": DEG(86.0), "speed": 0.3}, "85 deg"),
+        ({"flight_path_angle": DEG(-25.0)}, "needs both"),
+        ({"speed": 0.3}, "needs both"),
+        ({}, "got neither"),
+        ({"flight_path_angle": DEG(-25.0), "speed": 0.0}, "speed must be in"),
+        ({"flight_path_angle": DEG(-25.0), "speed": -0.3}, "speed must be in"),
+        ({"flight_path_angle": DEG(-25.0), "speed": math.inf}, "speed must be in"),
+        ({"flight_path_angle": DEG(-25.0), "speed": math.nan}, "speed must be in"),
+        ({"flight_path_angle": math.nan, "speed": 0.3}, "flight-path angle must be"),
+        ({"net_buoyancy": math.nan}, "net_buoyancy must be finite"),
+        ({"net_buoyancy": 0.05, "movable_mass_x": math.inf}, "movable_mass_x must be finite"),
+        ({"net_buoyancy": 0.5}, r"outside the actuator range \[-0.3, 0.3\] kg"),
+        ({"net_buoyancy": 0.05, "movable_mass_x": 0.2}, "outside the actuator range"),
+        ({"net_buoyancy": 0.0}, "net buoyancy 0 kg gives no steady glide"),
+        ({"flight_path_angle": DEG(-25.0), "speed": 0.3, "net_buoyancy": 0.05}, "two free controls"),
+        ({"flight_path_angle": DEG(-25.0), "speed": 0.3, "free": ("net_buoyancy",)}, "two free controls"),
+    ],
+)
 def test_glide_bad_requests(slocum, kwargs, match):
     with pytest.raises(TrimInfeasibleError, match=match):
         solve_steady_glide(slocum, **kwargs)
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    ({"turn_radius": 50.0}, "needs flight_path_angle"),
-    ({"yaw_rate": 0.01}, "needs flight_path_angle"),
-    ({"roll_mass_angle": 0.2}, "forward spiral needs net_buoyancy"),
-    ({}, "forward spiral needs net_buoyancy"),
-    ({"turn_radius": 50.0, "flight_path_angle": DEG(-25.0), "direction": 0}, "direction must be"),
-    ({"turn_radius": 50.0, "flight_path_angle": DEG(-25.0), "direction": 2}, "direction must be"),
-    ({"turn_radius": -5.0, "flight_path_angle": DEG(-25.0)}, "turn_radius must be positive"),
-    ({"turn_radius": 0.0, "flight_path_angle": DEG(-25.0)}, "turn_radius must be positive"),
-    ({"turn_radius": math.inf, "flight_path_angle": DEG(-25.0)}, "finite"),
-    ({"turn_radius": math.nan, "flight_path_angle": DEG(-25.0)}, "turn_radius must be positive"),
-    ({"yaw_rate": 0.0, "flight_path_angle": DEG(-25.0)}, "yaw_rate magnitude"),
-    ({"yaw_rate": math.nan, "flight_path_angle": DEG(-25.0)}, "yaw_rate magnitude"),
-    ({"net_buoyancy": 0.05, "roll_mass_angle": math.nan}, "roll_mass_angle must be finite"),
-    ({"net_buoyancy": 0.05, "roll_mass_angle": DEG(80.0)}, "outside the actuator range"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"turn_radius": 50.0}, "needs flight_path_angle"),
+        ({"yaw_rate": 0.01}, "needs flight_path_angle"),
+        ({"roll_mass_angle": 0.2}, "forward spiral needs net_buoyancy"),
+        ({}, "forward spiral needs net_buoyancy"),
+        ({"turn_radius": 50.0, "flight_path_angle": DEG(-25.0), "direction": 0}, "direction must be"),
+        ({"turn_radius": 50.0, "flight_path_angle": DEG(-25.0), "direction": 2}, "direction must be"),
+        ({"turn_radius": -5.0, "flight_path_angle": DEG(-25.0)}, "turn_radius must be positive"),
+        ({"turn_radius": 0.0, "flight_path_angle": DEG(-25.0)}, "turn_radius must be positive"),
+        ({"turn_radius": math.inf, "flight_path_angle": DEG(-25.0)}, "finite"),
+        ({"turn_radius": math.nan, "flight_path_angle": DEG(-25.0)}, "turn_radius must be positive"),
+        ({"yaw_rate": 0.0, "flight_path_angle": DEG(-25.0)}, "yaw_rate magnitude"),
+        ({"yaw_rate": math.nan, "flight_path_angle": DEG(-25.0)}, "yaw_rate magnitude"),
+        ({"net_buoyancy": 0.05, "roll_mass_angle": math.nan}, "roll_mass_angle must be finite"),
+        ({"net_buoyancy": 0.05, "roll_mass_angle": DEG(80.0)}, "outside the actuator range"),
+    ],
+)
 def test_spiral_bad_requests(slocum, kwargs, match):
     with pytest.raises(TrimInfeasibleError, match=match):
         solve_steady_spiral(slocum, **kwargs)
 
 
-@pytest.mark.parametrize("call,kwargs,match", [
-    ("glide", {"flight_path_angle": DEG(-25.0), "speed": 0.3, "elevator": 0.1}, "has no actuator 'elevator'"),
-    ("glide", {"flight_path_angle": DEG(-25.0), "speed": 0.3, "free": ("net_buoyancy", "rudder")}, "free controls"),
-    ("glide", {"flight_path_angle": DEG(-25.0), "speed": 0.3, "free": ("net_buoyancy", "warp_drive")}, "warp_drive"),
-    ("spiral", {"net_buoyancy": 0.05, "rudder": 0.1}, "has no actuator 'rudder'"),
-])
+@pytest.mark.parametrize(
+    "call,kwargs,match",
+    [
+        ("glide", {"flight_path_angle": DEG(-25.0), "speed": 0.3, "elevator": 0.1}, "has no actuator 'elevator'"),
+        ("glide", {"flight_path_angle": DEG(-25.0), "speed": 0.3, "free": ("net_buoyancy", "rudder")}, "free controls"),
+        (
+            "glide",
+            {"flight_path_angle": DEG(-25.0), "speed": 0.3, "free": ("net_buoyancy", "warp_drive")},
+            "warp_drive",
+        ),
+        ("spiral", {"net_buoyancy": 0.05, "rudder": 0.1}, "has no actuator 'rudder'"),
+    ],
+)
 def test_unknown_actuator(slocum, call, kwargs, match):
     solve = solve_steady_glide if call == "glide" else solve_steady_spiral
     with pytest.raises(ModelError, match=match):
@@ -677,11 +717,17 @@ def test_direct_inverse_spiral_agrees_with_the_continuation(model_of, name, monk
         found = real_direct(*args, **kwargs)
         accepted.append(found is not None)
         return found
+
     for gamma_deg in (-15.0, -32.5, 25.0):
         gamma = math.radians(gamma_deg)
         glide = solve_steady_glide(model, flight_path_angle=gamma, speed=0.3)
-        for target in ({"turn_radius": 8.0}, {"turn_radius": 21.17}, {"turn_radius": 200.0, "direction": -1},
-                       {"yaw_rate": 0.02}, {"yaw_rate": 0.01, "direction": -1}):
+        for target in (
+            {"turn_radius": 8.0},
+            {"turn_radius": 21.17},
+            {"turn_radius": 200.0, "direction": -1},
+            {"yaw_rate": 0.02},
+            {"yaw_rate": 0.01, "direction": -1},
+        ):
             kwargs = {"flight_path_angle": gamma, "net_buoyancy": glide.control("net_buoyancy"), **target}
             monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral", lambda *a, **k: None)
             reference = _outcome(model, solve_steady_spiral, **kwargs)
@@ -733,10 +779,11 @@ def test_branch_test_agrees_with_the_polar(model_of, name):
     a_max = model.value("max_angle_of_attack")
     for alpha in np.linspace(-a_max, a_max, 30):
         w = np.concatenate([[0.3, alpha, 0, 0, alpha - 0.4, 0], u])
-        lift = glide_polar(model, dict(zip(model.input_names, u)), np.array([alpha]), speed=0.3).lift[0]
+        lift = glide_polar(model, dict(zip(model.input_names, u, strict=True)), np.array([alpha]), speed=0.3).lift[0]
         step = 1e-4 * math.copysign(1.0, lift)
-        local = glide_polar(model, dict(zip(model.input_names, u)), np.array([alpha - step, alpha + step]),
-                            speed=0.3)
+        local = glide_polar(
+            model, dict(zip(model.input_names, u, strict=True)), np.array([alpha - step, alpha + step]), speed=0.3
+        )
         falls = abs(local.flight_path_angle[1]) < abs(local.flight_path_angle[0])
         assert trim_mod.on_small_alpha_branch(model, w, model.p) == falls, math.degrees(alpha)
 

@@ -25,8 +25,9 @@ GAMMA = math.radians(-25.0)
 def test_kernel_solves_closed_form_roots_with_masks():
     """x^2 = c, y = x^3 from x = y = 1: x = sqrt(c); a column with no real root (c < 0) fails alone."""
     x, c = ca.SX.sym("x", 2), ca.SX.sym("c")
-    kernel = NewtonKernel(newton_solve_function("toy", ca.Function("r", [x, c], [ca.vertcat(x[0] ** 2 - c,
-                                                                                          x[1] - x[0] ** 3)])))
+    kernel = NewtonKernel(
+        newton_solve_function("toy", ca.Function("r", [x, c], [ca.vertcat(x[0] ** 2 - c, x[1] - x[0] ** 3)]))
+    )
     cs = np.array([[1.0, 2.0, 9.0, -1.0]])
     z, ok, extra = kernel.solve(np.ones((2, 4)), cs)
     assert ok.tolist() == [True, True, True, False] and extra == []
@@ -55,12 +56,13 @@ def test_quasi_newton_kernel_reaches_the_root_and_refuses_nan():
     c = np.array(parametric(fixed)).ravel()
     assert c.size >= 1 or not hasattr(ca, "extract_parametric")  # exp(c1) is hoisted (CasADi >= 3.7)
     for z in (np.array([10.0, 0.0]), np.array([0.3, -2.0])):  # hoisting changes nothing
-        np.testing.assert_allclose(np.array(hoisted(z, np.concatenate([fixed, c]))), np.array(residual(z, fixed)),
-                                   rtol=1e-15, atol=0)
+        np.testing.assert_allclose(
+            np.array(hoisted(z, np.concatenate([fixed, c]))), np.array(residual(z, fixed)), rtol=1e-15, atol=0
+        )
     kernel = NewtonKernel(quasi_newton_solve_function("toy_qn", residual))
     z, converged, _ = kernel.solve_one(np.array([10.0, 0.0]), fixed, rounds=1)
     assert converged
-    np.testing.assert_allclose(z, [math.sqrt(2.0), 2.0 ** 1.5], rtol=1e-13)
+    np.testing.assert_allclose(z, [math.sqrt(2.0), 2.0**1.5], rtol=1e-13)
     z, converged, _ = kernel.solve_one(np.array([math.nan, 1.0]), fixed, rounds=1)
     assert not converged and not np.isfinite(z).all()
     short = quasi_newton_solve_function("toy_qn_short", residual, max_iter=2)
@@ -106,11 +108,11 @@ def _points(model, rng, n=12):
 def test_batch_equals_single_solves_including_failures(model_of, rng):
     model = model_of("utp-tapered")
     ps, args = _points(model, rng)
-    requests = [glide_request(model, p, **a) for p, a in zip(ps, args)]
+    requests = [glide_request(model, p, **a) for p, a in zip(ps, args, strict=True)]
     results = solve_glide_batch(model, requests, ps, args)
     solvers = {r.solver for r in results if isinstance(r, gc.TrimPoint)}
     assert "newton-batch" in solvers  # the vectorised path did the work
-    for result, p, a in zip(results, ps, args):
+    for result, p, a in zip(results, ps, args, strict=True):
         try:
             single = gc.solve_steady_glide(model, p=p, **a)
         except GliderError as exc:
@@ -130,12 +132,12 @@ def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng)
     interpreted = build_model(presets["utp-tapered"])
     compiled = build_model(presets["utp-tapered"], compiled=True)
     ps, args = _points(interpreted, rng, n=6)
-    requests = [glide_request(interpreted, p, **a) for p, a in zip(ps, args)]
+    requests = [glide_request(interpreted, p, **a) for p, a in zip(ps, args, strict=True)]
     a = solve_glide_batch(interpreted, requests, ps, args)
     b = solve_glide_batch(compiled, requests, ps, args)
     assert "compiled_fallback" not in compiled.cache
     assert any(p.suffix == ".so" for p in tmp_path.iterdir())  # cached on disk
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         if isinstance(x, gc.TrimPoint):
             np.testing.assert_allclose(y.u, x.u, rtol=1e-12, atol=1e-15)
             np.testing.assert_allclose(y.x, x.x, rtol=1e-12, atol=1e-15)
@@ -199,25 +201,39 @@ def test_failed_background_compilation_falls_back_to_the_interpreted_kernel(pres
 def test_unloadable_cached_library_falls_back_to_the_interpreted_kernel(tmp_path):
     """A cached library that does not load (corrupt, another machine's) leaves the interpreted
     kernel in use and says why; the trim is the same (fresh processes: a loaded library stays)."""
+
     def run(body: str) -> str:
-        script = ("import math, os\n"
-                  f"os.environ['GLIDER_CASADI_CACHE'] = {str(tmp_path)!r}\n"
-                  "import glider_casadi as gc\n" + body)
-        out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
-                             env={**os.environ, "GLIDER_CASADI_COMPILE": "0"})
+        script = (
+            "import math, os\n"
+            f"os.environ['GLIDER_CASADI_CACHE'] = {str(tmp_path)!r}\n"
+            "import glider_casadi as gc\n" + body
+        )
+        out = subprocess.run(
+            [sys.executable, "-c", script],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env={**os.environ, "GLIDER_CASADI_COMPILE": "0"},
+        )
         assert out.returncode == 0, out.stderr[-2000:]
         return out.stdout.strip()
 
-    trim = ("t = gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3)\n"
-            "print(repr(t.u.tolist()))\n")
+    trim = (
+        "t = gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3)\nprint(repr(t.u.tolist()))\n"
+    )
     good = run("model = gc.build_model(gc.load_vehicle('slocum-like'), compiled=True)\n" + trim)
     libraries = list(tmp_path.glob("*.so"))
     assert libraries
     for library in libraries:
         library.write_bytes(b"not a library")
-    again = run("os.environ['GLIDER_CASADI_COMPILE'] = 'auto'\n"
-                "model = gc.build_model(gc.load_vehicle('slocum-like'))\n" + trim +
-                "gc.trim.wait_compiled(model)\n" + trim + "print(model.cache.get('compiled_fallback'))\n")
+    again = run(
+        "os.environ['GLIDER_CASADI_COMPILE'] = 'auto'\n"
+        "model = gc.build_model(gc.load_vehicle('slocum-like'))\n"
+        + trim
+        + "gc.trim.wait_compiled(model)\n"
+        + trim
+        + "print(model.cache.get('compiled_fallback'))\n"
+    )
     u_again, fallback = again.splitlines()[-2:]
     assert "loading the compiled" in fallback
     np.testing.assert_allclose(eval(u_again), eval(good.splitlines()[-1]), rtol=1e-12, atol=1e-15)
@@ -251,9 +267,14 @@ def test_box_flag_of_the_check_is_the_solvers_box(model_of):
     limits = list(model.input_limits().values())
     a_max = model.value("max_angle_of_attack")
     centre = np.concatenate([[0.3, 0.01, 0.0, 0.0, -0.3, 0.0], [0.5 * (lo + hi) for lo, hi in limits]])
-    bounds = {0: point.SPEED_BOUNDS, 1: (-a_max, a_max), 2: (-point.BETA_MAX, point.BETA_MAX),
-              3: (-point.ANGLE_MAX, point.ANGLE_MAX), 4: (-point.ANGLE_MAX, point.ANGLE_MAX),
-              **{6 + k: limit for k, limit in enumerate(limits)}}  # (the yaw rate, 5, is not bounded)
+    bounds = {
+        0: point.SPEED_BOUNDS,
+        1: (-a_max, a_max),
+        2: (-point.BETA_MAX, point.BETA_MAX),
+        3: (-point.ANGLE_MAX, point.ANGLE_MAX),
+        4: (-point.ANGLE_MAX, point.ANGLE_MAX),
+        **{6 + k: limit for k, limit in enumerate(limits)},
+    }  # (the yaw rate, 5, is not bounded)
     assert check(centre, model.p)[0][CHECK_INSIDE] == 1.0
     for i, (lo, hi) in bounds.items():
         for value, inside in ((lo, True), (hi, True), (lo - 1e-6, False), (hi + 1e-6, False), (math.nan, False)):
@@ -276,8 +297,9 @@ def test_native_code_is_keyed_by_the_cpu(monkeypatch):
     monkeypatch.setattr(newton, "compiler", lambda: "/usr/bin/cc")
     monkeypatch.setattr(newton.platform, "system", lambda: "Linux")
     monkeypatch.setattr(newton.Path, "read_text", lambda self: cpu["info"])
-    monkeypatch.setattr(newton.subprocess, "run", lambda *a, **k: SimpleNamespace(returncode=cpu["probe"][0],
-                                                                                   stderr=cpu["probe"][1]))
+    monkeypatch.setattr(
+        newton.subprocess, "run", lambda *a, **k: SimpleNamespace(returncode=cpu["probe"][0], stderr=cpu["probe"][1])
+    )
 
     def flags(machine: str):
         monkeypatch.setattr(newton.platform, "machine", lambda: machine)
@@ -298,8 +320,11 @@ def test_native_code_is_keyed_by_the_cpu(monkeypatch):
         cpu["probe"] = (1, "error: unknown -march=native")  # a compiler that refuses: generic code
         assert flags("x86_64")[0] == ("-O1", "x86_64")  # (and refuses -fno-semantic-interposition too)
         # refusing -march=native only: generic code, still without PLT calls
-        monkeypatch.setattr(newton.subprocess, "run", lambda args, **k: SimpleNamespace(
-            returncode=1 if "-march=native" in args else 0, stderr=""))
+        monkeypatch.setattr(
+            newton.subprocess,
+            "run",
+            lambda args, **k: SimpleNamespace(returncode=1 if "-march=native" in args else 0, stderr=""),
+        )
         assert flags("x86_64")[0] == ("-O1 -fno-semantic-interposition", "x86_64")
     finally:
         newton.compile_flags.cache_clear()
@@ -319,21 +344,30 @@ def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target, 
     net_buoyancy = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3).control("net_buoyancy")
     accepted = []
     real = spiral_mod._direct_inverse_spiral
-    monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral",
-                        lambda *a: accepted.append(real(*a)) or accepted[-1])
+    monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral", lambda *a: accepted.append(real(*a)) or accepted[-1])
     spiral = gc.solve_steady_spiral(model, flight_path_angle=GAMMA, net_buoyancy=net_buoyancy, **target)
     assert len(accepted) == 1 and accepted[0] is not None  # the first direct solve gave the trim
     direction = target.get("direction", 1)
     speed, alpha = model.value("reference_speed"), math.radians(2.0)
     rate = direction * target.get("yaw_rate", speed * math.cos(GAMMA) / target.get("turn_radius", 1.0))
-    start = np.concatenate([[speed, alpha, 0.0, 0.0, GAMMA + alpha, rate],
-                            model.input_vector(net_buoyancy=net_buoyancy)])
+    start = np.concatenate(
+        [[speed, alpha, 0.0, 0.0, GAMMA + alpha, rate], model.input_vector(net_buoyancy=net_buoyancy)]
+    )
     turn, pitch = 6 + model.input_index("roll_mass_angle"), 6 + model.input_index("movable_mass_x")
     held = [i for i in range(6, len(start)) if i not in (turn, pitch)]
     radius = target.get("turn_radius")
     free = [i for i in range(len(start)) if i not in held and (radius is not None or i != 5)]
-    w, ok, checked = square_newton(model, "spiral", start, free, list(range(7)) + ([7] if radius else []), model.p,
-                                   math.sin(GAMMA), radius or 0.0, float(direction))
+    w, ok, checked = square_newton(
+        model,
+        "spiral",
+        start,
+        free,
+        list(range(7)) + ([7] if radius else []),
+        model.p,
+        math.sin(GAMMA),
+        radius or 0.0,
+        float(direction),
+    )
     assert ok
     # (the same root to the solves' tolerance: the kernel's quasi-Newton steps stop at ||r||_inf <= 1e-13,
     # Newton's last step lands at rounding level)
@@ -346,11 +380,13 @@ def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target, 
     step, ok, step_checked = square_newton(model, "spiral", half, step_free, list(range(7)), model.p, math.sin(GAMMA))
     assert ok and np.sign(step[5]) == direction
     assert abs(step[5]) / step_checked[CHECK_H_SPEED] < abs(w[5]) / checked[CHECK_H_SPEED]
-    inputs = spiral_mod._inverse_request(model, model.p, {"net_buoyancy": net_buoyancy}, GAMMA, radius,
-                                         target.get("yaw_rate"), None, direction).direct
+    inputs = spiral_mod._inverse_request(
+        model, model.p, {"net_buoyancy": net_buoyancy}, GAMMA, radius, target.get("yaw_rate"), None, direction
+    ).direct
     np.testing.assert_array_equal(inputs.w0, start)
-    kernel_w, converged, (_, kernel_step, step_norm, _) = _solvers(model).inverse_spiral_kernel(
-        *inputs.plan, inputs.k_turn).solve_one(inputs.w0, inputs.fixed, rounds=1)
+    kernel_w, converged, (_, kernel_step, step_norm, _) = (
+        _solvers(model).inverse_spiral_kernel(*inputs.plan, inputs.k_turn).solve_one(inputs.w0, inputs.fixed, rounds=1)
+    )
     assert converged and step_norm[0] <= RESIDUAL_TOL
     np.testing.assert_allclose(kernel_w, w, rtol=1e-10, atol=1e-13)
     # (the half-input test's spiral stops at the trims' bound: the same root, to that accuracy)

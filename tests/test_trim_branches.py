@@ -10,7 +10,7 @@ import pytest
 
 import glider_casadi as gc
 from glider_casadi.errors import ModelError, TrimInfeasibleError
-from glider_casadi.trim import glide_polar, trim_residual_norm, RESIDUAL_TOL
+from glider_casadi.trim import RESIDUAL_TOL, glide_polar, trim_residual_norm
 
 
 @pytest.fixture(scope="module")
@@ -18,9 +18,11 @@ def polar_model(presets):
     v = presets["utp-rectangular"]
     ballast = dataclasses.replace(v.mass.ballast, net_buoyancy_range=(-0.5, 0.5))
     vehicle = dataclasses.replace(
-        v, mass=dataclasses.replace(v.mass, ballast=ballast),
+        v,
+        mass=dataclasses.replace(v.mass, ballast=ballast),
         wing=dataclasses.replace(v.wing, section_model="polar"),
-        horizontal_tail=dataclasses.replace(v.horizontal_tail, section_model="polar"))
+        horizontal_tail=dataclasses.replace(v.horizontal_tail, section_model="polar"),
+    )
     return gc.build_model(vehicle)
 
 
@@ -47,8 +49,11 @@ def test_both_roots_of_the_polar_are_found_and_verified(polar_model, gamma_deg):
 
 def test_a_root_beyond_the_actuators_is_reported(presets):
     v = presets["utp-rectangular"]
-    vehicle = dataclasses.replace(v, wing=dataclasses.replace(v.wing, section_model="polar"),
-                                  horizontal_tail=dataclasses.replace(v.horizontal_tail, section_model="polar"))
+    vehicle = dataclasses.replace(
+        v,
+        wing=dataclasses.replace(v.wing, section_model="polar"),
+        horizontal_tail=dataclasses.replace(v.horizontal_tail, section_model="polar"),
+    )
     trims = gc.glide_branches(gc.build_model(vehicle), flight_path_angle=math.radians(-14), speed=0.3)
     assert len(trims) == 1 and len(trims[0].extra["roots_alpha_deg"]) == 2
     (reason,) = trims[0].extra["unreachable"].values()
@@ -61,8 +66,12 @@ def test_no_root_and_non_square_requests_are_refused(polar_model):
     with pytest.raises(ModelError, match="samples"):
         gc.glide_branches(polar_model, flight_path_angle=math.radians(-25), speed=0.3, samples=1)
     with pytest.raises(ModelError, match="square"):
-        gc.glide_branches(polar_model, flight_path_angle=math.radians(-25), speed=0.3,
-                          free=("net_buoyancy", "movable_mass_x", "elevator"))
+        gc.glide_branches(
+            polar_model,
+            flight_path_angle=math.radians(-25),
+            speed=0.3,
+            free=("net_buoyancy", "movable_mass_x", "elevator"),
+        )
 
 
 def test_a_spiral_beyond_a_fold_of_the_roll_continuation(presets):
@@ -70,13 +79,24 @@ def test_a_spiral_beyond_a_fold_of_the_roll_continuation(presets):
     near 44.6 deg (utp-rectangular, -25 deg): the 45 deg spiral is found on the other branch
     through a bank-angle scan, verified, and named as such."""
     from glider_casadi.trim import trim_residual_norm
+
     v = presets["utp-rectangular"]
-    vehicle = dataclasses.replace(v, **{s: dataclasses.replace(getattr(v, s), section_model="polar")
-                                        for s in ("wing", "horizontal_tail", "vertical_tail")})
+    vehicle = dataclasses.replace(
+        v,
+        **{
+            s: dataclasses.replace(getattr(v, s), section_model="polar")
+            for s in ("wing", "horizontal_tail", "vertical_tail")
+        },
+    )
     model = gc.build_model(vehicle)
     glide = gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3, elevator=0.0)
-    spiral = gc.solve_steady_spiral(model, flight_path_angle=math.radians(-25), elevator=0.0,
-                                    net_buoyancy=glide.control("net_buoyancy"), roll_mass_angle=math.radians(45))
+    spiral = gc.solve_steady_spiral(
+        model,
+        flight_path_angle=math.radians(-25),
+        elevator=0.0,
+        net_buoyancy=glide.control("net_buoyancy"),
+        roll_mass_angle=math.radians(45),
+    )
     assert "fold" in spiral.extra["branch"]
     assert spiral.flight_path_angle == pytest.approx(math.radians(-25), abs=1e-9)
     assert spiral.control("roll_mass_angle") == pytest.approx(math.radians(45), abs=1e-12)

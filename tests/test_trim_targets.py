@@ -11,16 +11,21 @@ import pytest
 import glider_casadi as gc
 from glider_casadi.errors import TrimInfeasibleError
 
-FORWARD = {"slocum-like": {"net_buoyancy": 0.1, "movable_mass_x": 0.0},
-           "utp-tapered": {"net_buoyancy": 0.1, "movable_mass_x": 0.02}}
+FORWARD = {
+    "slocum-like": {"net_buoyancy": 0.1, "movable_mass_x": 0.0},
+    "utp-tapered": {"net_buoyancy": 0.1, "movable_mass_x": 0.02},
+}
 
 
 def _requests(trim):
     m0, xm = trim.control("net_buoyancy"), trim.control("movable_mass_x")
-    return [{"pitch": trim.theta, "net_buoyancy": m0}, {"pitch": trim.theta, "speed": trim.speed},
-            {"flight_path_angle": trim.flight_path_angle, "net_buoyancy": m0},
-            {"speed": trim.speed, "movable_mass_x": xm},
-            {"speed": trim.speed, "net_buoyancy": m0, "free": ("movable_mass_x",)}]
+    return [
+        {"pitch": trim.theta, "net_buoyancy": m0},
+        {"pitch": trim.theta, "speed": trim.speed},
+        {"flight_path_angle": trim.flight_path_angle, "net_buoyancy": m0},
+        {"speed": trim.speed, "movable_mass_x": xm},
+        {"speed": trim.speed, "net_buoyancy": m0, "free": ("movable_mass_x",)},
+    ]
 
 
 @pytest.mark.parametrize("name", sorted(FORWARD))
@@ -82,11 +87,17 @@ def test_every_spiral_target_set_round_trips(model_of, name):
     xm = FORWARD[name]["movable_mass_x"]
     roll = math.radians(20.0)
     forward = gc.solve_steady_spiral(model, net_buoyancy=0.1, movable_mass_x=xm, roll_mass_angle=roll)
-    for request in ({"flight_path_angle": forward.flight_path_angle, "roll_mass_angle": roll, "movable_mass_x": xm},
-                    {"bank_angle": forward.phi, "net_buoyancy": 0.1, "movable_mass_x": xm},
-                    {"speed": forward.speed, "roll_mass_angle": roll, "movable_mass_x": xm},
-                    {"yaw_rate": abs(forward.yaw_rate), "direction": int(np.sign(forward.yaw_rate)),
-                     "net_buoyancy": 0.1, "movable_mass_x": xm}):
+    for request in (
+        {"flight_path_angle": forward.flight_path_angle, "roll_mass_angle": roll, "movable_mass_x": xm},
+        {"bank_angle": forward.phi, "net_buoyancy": 0.1, "movable_mass_x": xm},
+        {"speed": forward.speed, "roll_mass_angle": roll, "movable_mass_x": xm},
+        {
+            "yaw_rate": abs(forward.yaw_rate),
+            "direction": int(np.sign(forward.yaw_rate)),
+            "net_buoyancy": 0.1,
+            "movable_mass_x": xm,
+        },
+    ):
         trim = gc.solve_steady_spiral(model, **request)
         np.testing.assert_allclose(trim.u, forward.u, rtol=1e-8, atol=1e-11, err_msg=str(request))
         np.testing.assert_allclose(trim.x, forward.x, rtol=1e-8, atol=1e-11, err_msg=str(request))
@@ -97,5 +108,12 @@ def test_spiral_requests_that_cannot_turn_or_are_over_specified(model_of):
     with pytest.raises(TrimInfeasibleError, match="give no turn"):
         gc.solve_steady_spiral(model, flight_path_angle=math.radians(-25), net_buoyancy=0.1)
     with pytest.raises(TrimInfeasibleError, match="over-specified"):
-        gc.solve_steady_spiral(model, flight_path_angle=math.radians(-25), speed=0.3, bank_angle=0.2,
-                               net_buoyancy=0.1, movable_mass_x=0.0, roll_mass_angle=0.3)
+        gc.solve_steady_spiral(
+            model,
+            flight_path_angle=math.radians(-25),
+            speed=0.3,
+            bank_angle=0.2,
+            net_buoyancy=0.1,
+            movable_mass_x=0.0,
+            roll_mass_angle=0.3,
+        )

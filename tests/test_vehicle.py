@@ -9,18 +9,24 @@ import re
 
 import numpy as np
 import pytest
+from conftest import PRESETS  # noqa: E402
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError, UnknownVehicleError, VehicleValidationError
-from glider_casadi.vehicle import section_thickness
 from glider_casadi.parameters import parameter_names, parameter_values, with_changes, with_parameters
+from glider_casadi.vehicle import section_thickness
 from glider_casadi.vehicle_checks import vehicle_warnings
-from glider_casadi.vehicles import (dumps_vehicle, load_vehicle, loads_vehicle, preset_names, save_vehicle,
-                                    vehicle_from_dict, vehicle_to_dict)
-
-from conftest import PRESETS  # noqa: E402
+from glider_casadi.vehicles import (
+    dumps_vehicle,
+    load_vehicle,
+    loads_vehicle,
+    preset_names,
+    save_vehicle,
+    vehicle_from_dict,
+    vehicle_to_dict,
+)
 
 
 def _set(data: dict, path: tuple, value) -> dict:
@@ -79,8 +85,9 @@ def test_dict_round_trip(presets, preset_name):
 def test_toml_angles_are_degrees(presets):
     text = dumps_vehicle(presets["utp-rectangular"])
     assert re.search(r"^control_max_deflection_deg = 25\.0$", text, re.M)
-    assert presets["utp-rectangular"].horizontal_tail.control_max_deflection == pytest.approx(math.radians(25),
-                                                                                              rel=1e-15)
+    assert presets["utp-rectangular"].horizontal_tail.control_max_deflection == pytest.approx(
+        math.radians(25), rel=1e-15
+    )
 
 
 def test_toml_round_trip_of_multiline_text(presets):
@@ -140,14 +147,26 @@ _BAD = [
     (("mass", "static_mass"), 0.0, r"mass\.static_mass must be positive \[kg\]"),
     (("mass", "static_mass"), -40.0, r"mass\.static_mass must be positive \[kg\]"),
     (("mass", "movable", "mass"), 0.0, r"mass\.movable\.mass must be positive \[kg\]"),
-    (("mass", "static_inertia"), [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]],
-     r"mass\.static_inertia must be positive definite"),
-    (("mass", "static_inertia"), [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-     r"mass\.static_inertia must be positive definite"),
-    (("mass", "static_inertia"), [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-     r"mass\.static_inertia must be a symmetric"),
-    (("mass", "movable", "inertia"), [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-     r"mass\.movable\.inertia must be positive definite"),
+    (
+        ("mass", "static_inertia"),
+        [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]],
+        r"mass\.static_inertia must be positive definite",
+    ),
+    (
+        ("mass", "static_inertia"),
+        [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        r"mass\.static_inertia must be positive definite",
+    ),
+    (
+        ("mass", "static_inertia"),
+        [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        r"mass\.static_inertia must be a symmetric",
+    ),
+    (
+        ("mass", "movable", "inertia"),
+        [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        r"mass\.movable\.inertia must be positive definite",
+    ),
     (("mass", "movable", "x_nominal"), 0.2, r"mass\.movable\.x_nominal must be inside x_range"),
     (("mass", "movable", "x_range"), [0.1, -0.1], r"mass\.movable\.x_range must be an interval"),
     (("mass", "movable", "eccentric_radius"), -0.01, r"mass\.movable\.eccentric_radius must be non-negative"),
@@ -203,10 +222,16 @@ _BAD_K = [
     ("K_q", 5.0, r"coefficients\.-K_q \(pitch damping\) must be non-negative"),
     ("K_M", math.inf, r"coefficients\.K_M must be a finite number"),
     ("added_mass", [[1.0] * 6] * 5, r"coefficients\.added_mass must be a 6x6"),
-    ("added_mass", [[1.0 if i == j else (0.5 if (i, j) == (0, 1) else 0.0) for j in range(6)] for i in range(6)],
-     r"coefficients\.added_mass must be symmetric"),
-    ("added_mass", [[-1.0 if i == j == 0 else (1.0 if i == j else 0.0) for j in range(6)] for i in range(6)],
-     r"coefficients\.added_mass must be positive semi-definite"),
+    (
+        "added_mass",
+        [[1.0 if i == j else (0.5 if (i, j) == (0, 1) else 0.0) for j in range(6)] for i in range(6)],
+        r"coefficients\.added_mass must be symmetric",
+    ),
+    (
+        "added_mass",
+        [[-1.0 if i == j == 0 else (1.0 if i == j else 0.0) for j in range(6)] for i in range(6)],
+        r"coefficients\.added_mass must be positive semi-definite",
+    ),
     ("munk_in_coefficients", 1, r"coefficients\.munk_in_coefficients must be true or false"),
 ]
 
@@ -218,13 +243,16 @@ def test_validation_rejects_bad_k_coefficients(presets, key, value, pattern):
         vehicle_from_dict(data)
 
 
-@pytest.mark.parametrize("path, pattern", [
-    (("hull",), r"vehicle: missing required key\(s\) \['hull'\]"),
-    (("name",), r"vehicle: missing required key\(s\) \['name'\]"),
-    (("wing", "span"), r"wing: missing required key\(s\) \['span'\]"),
-    (("mass", "movable", "x_range"), r"mass\.movable: missing required key\(s\) \['x_range'\]"),
-    (("wing",), r"wing must be given when no \[coefficients\] table is"),
-])
+@pytest.mark.parametrize(
+    "path, pattern",
+    [
+        (("hull",), r"vehicle: missing required key\(s\) \['hull'\]"),
+        (("name",), r"vehicle: missing required key\(s\) \['name'\]"),
+        (("wing", "span"), r"wing: missing required key\(s\) \['span'\]"),
+        (("mass", "movable", "x_range"), r"mass\.movable: missing required key\(s\) \['x_range'\]"),
+        (("wing",), r"wing must be given when no \[coefficients\] table is"),
+    ],
+)
 def test_validation_rejects_missing_keys(presets, path, pattern):
     with pytest.raises(VehicleValidationError, match=pattern):
         vehicle_from_dict(_delete(vehicle_to_dict(presets["utp-tapered"]), path))
@@ -272,7 +300,7 @@ def test_parameter_names_and_values_are_consistent(presets, preset_name):
     values = parameter_values(vehicle)
     assert len(names) == len(set(names)) == values.shape[0]
     assert values.dtype == float
-    lookup = dict(zip(names, values))
+    lookup = dict(zip(names, values, strict=True))
     assert lookup["mass.static_mass"] == vehicle.mass.static_mass
     assert lookup["hull.length"] == vehicle.hull.length
     assert lookup["mass.static_inertia[1][1]"] == vehicle.mass.static_inertia[1][1]
@@ -426,17 +454,24 @@ def test_random_valid_vehicles_round_trip_through_toml(data):
 
 
 _POSITIVE_FIELDS = [
-    (("hull", "length"), "hull.length"), (("hull", "diameter"), "hull.diameter"),
-    (("wing", "span"), "wing.span"), (("wing", "root_chord"), "wing.root_chord"),
-    (("horizontal_tail", "span"), "horizontal_tail.span"), (("vertical_tail", "span"), "vertical_tail.span"),
-    (("mass", "static_mass"), "mass.static_mass"), (("mass", "movable", "mass"), "mass.movable.mass"),
-    (("wing", "taper"), "wing.taper"), (("horizontal_tail", "taper"), "horizontal_tail.taper"),
+    (("hull", "length"), "hull.length"),
+    (("hull", "diameter"), "hull.diameter"),
+    (("wing", "span"), "wing.span"),
+    (("wing", "root_chord"), "wing.root_chord"),
+    (("horizontal_tail", "span"), "horizontal_tail.span"),
+    (("vertical_tail", "span"), "vertical_tail.span"),
+    (("mass", "static_mass"), "mass.static_mass"),
+    (("mass", "movable", "mass"), "mass.movable.mass"),
+    (("wing", "taper"), "wing.taper"),
+    (("horizontal_tail", "taper"), "horizontal_tail.taper"),
 ]
 
 
 @settings(max_examples=50, deadline=None)
-@given(field=st.sampled_from(_POSITIVE_FIELDS),
-       value=st.floats(max_value=0.0, allow_nan=False) | st.just(math.nan) | st.integers(-10**6, 0))
+@given(
+    field=st.sampled_from(_POSITIVE_FIELDS),
+    value=st.floats(max_value=0.0, allow_nan=False) | st.just(math.nan) | st.integers(-(10**6), 0),
+)
 def test_non_positive_sizes_and_masses_are_rejected_naming_the_field(field, value):
     path, name = field
     data = _set(_preset_dict("utp-tapered"), path, value)
@@ -460,8 +495,9 @@ def test_vehicle_warnings_flag_the_seed_mass_budget(presets):
     warnings = vehicle_warnings(presets["utp-rectangular"])
     assert any("43.76 kg" in w and "40.00 kg" in w for w in warnings)
     assert vehicle_warnings(presets["slocum-like"]) == []  # envelope chosen to match its mass budget
-    high_cg = dataclasses.replace(presets["slocum-like"], mass=dataclasses.replace(
-        presets["slocum-like"].mass, static_cg=(0.0, 0.0, -0.05)))
+    high_cg = dataclasses.replace(
+        presets["slocum-like"], mass=dataclasses.replace(presets["slocum-like"].mass, static_cg=(0.0, 0.0, -0.05))
+    )
     assert any("not below the CB" in w for w in vehicle_warnings(high_cg))
 
 
@@ -474,8 +510,11 @@ _LAYOUT = [
     (("wing", "root_chord"), 1e300, r"wing\.root_chord must be at most the hull length"),
     (("wing", "span"), 50.0, r"wing\.span must be at most 10 hull lengths"),
     (("mass", "static_mass"), 1e300, r"mass must be a mass budget the hull can carry"),
-    (("mass", "static_inertia"), [[1e3, 0.0, 0.0], [0.0, 1e3, 0.0], [0.0, 0.0, 1e3]],
-     r"mass\.static_inertia must be at most m \(L\^2 \+ D\^2\)/4"),
+    (
+        ("mass", "static_inertia"),
+        [[1e3, 0.0, 0.0], [0.0, 1e3, 0.0], [0.0, 0.0, 1e3]],
+        r"mass\.static_inertia must be at most m \(L\^2 \+ D\^2\)/4",
+    ),
 ]
 
 
@@ -510,8 +549,11 @@ def test_zero_added_mass_is_refused(presets):
 def test_triangle_inequality_is_a_warning_unless_strict(presets, tmp_path):
     """Published data sets break the triangle inequality of principal moments: they load with a
     warning, and strict loading refuses them."""
-    data = _set(vehicle_to_dict(presets["utp-tapered"]), ("mass", "movable", "inertia"),
-                [[0.001, 0.0, 0.0], [0.0, 0.001, 0.0], [0.0, 0.0, 0.003]])
+    data = _set(
+        vehicle_to_dict(presets["utp-tapered"]),
+        ("mass", "movable", "inertia"),
+        [[0.001, 0.0, 0.0], [0.0, 0.001, 0.0], [0.0, 0.0, 0.003]],
+    )
     vehicle = vehicle_from_dict(data)
     assert any("triangle inequality" in w for w in vehicle_warnings(vehicle))
     path = save_vehicle(vehicle, tmp_path / "triangle.toml")

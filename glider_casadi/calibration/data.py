@@ -11,10 +11,32 @@ from glider_casadi.errors import CalibrationError
 
 GRAVITY = 9.81  # [m/s^2] for pressure -> depth, as gliderflight
 # CSV column suffixes and their factor to SI (pressure to Pa gauge, angles to rad)
-UNIT_SUFFIXES = {"_s": 1.0, "_bar": 1e5, "_dbar": 1e4, "_pa": 1.0, "_rad": 1.0, "_deg": np.pi / 180, "_cc": 1.0,
-                 "_cm3": 1.0, "_kg_m3": 1.0, "_kg": 1.0, "_c": 1.0, "_degc": 1.0, "_m_s": 1.0}
-SERIES = ("time", "pressure", "pitch", "buoyancy_drive", "net_buoyancy", "density", "temperature",
-          "vertical_speed", "speed_through_water")
+UNIT_SUFFIXES = {
+    "_s": 1.0,
+    "_bar": 1e5,
+    "_dbar": 1e4,
+    "_pa": 1.0,
+    "_rad": 1.0,
+    "_deg": np.pi / 180,
+    "_cc": 1.0,
+    "_cm3": 1.0,
+    "_kg_m3": 1.0,
+    "_kg": 1.0,
+    "_c": 1.0,
+    "_degc": 1.0,
+    "_m_s": 1.0,
+}
+SERIES = (
+    "time",
+    "pressure",
+    "pitch",
+    "buoyancy_drive",
+    "net_buoyancy",
+    "density",
+    "temperature",
+    "vertical_speed",
+    "speed_through_water",
+)
 
 
 def vertical_speed_from_pressure(time, pressure, density=1004.0) -> np.ndarray:
@@ -24,8 +46,9 @@ def vertical_speed_from_pressure(time, pressure, density=1004.0) -> np.ndarray:
     time [s] and rho [kg/m^3] a constant (gliderflight uses its rho0) or per sample."""
     time, pressure = np.asarray(time, float), np.asarray(pressure, float)
     if time.shape != pressure.shape or time.ndim != 1 or time.size < 3:
-        raise CalibrationError(f"time and pressure must be series of the same length >= 3, got {time.shape} and "
-                               f"{pressure.shape}")
+        raise CalibrationError(
+            f"time and pressure must be series of the same length >= 3, got {time.shape} and {pressure.shape}"
+        )
     if np.any(np.diff(time) <= 0):
         raise CalibrationError("time must increase strictly (remove duplicate time stamps first)")
     return -np.gradient(pressure) / np.gradient(time) / (np.asarray(density, float) * GRAVITY)
@@ -67,9 +90,12 @@ def load_flight_data(path, *, reference_density: float = 1004.0):
     if missing:
         raise CalibrationError(f"{path.name}: missing series {missing} (have {list(ds.data_vars)})")
     if "vertical_speed" not in ds:
-        ds["vertical_speed"] = ("time", vertical_speed_from_pressure(ds["time"].values, ds["pressure"].values,
-                                                                      reference_density))
-        ds["vertical_speed"].attrs["filter"] = (f"-dP/dt / (rho g), central secant over two steps, "
-                                                f"rho = {reference_density} kg/m^3, g = {GRAVITY} m/s^2")
+        ds["vertical_speed"] = (
+            "time",
+            vertical_speed_from_pressure(ds["time"].values, ds["pressure"].values, reference_density),
+        )
+        ds["vertical_speed"].attrs["filter"] = (
+            f"-dP/dt / (rho g), central secant over two steps, rho = {reference_density} kg/m^3, g = {GRAVITY} m/s^2"
+        )
     ds.attrs["source"] = str(path)
     return ds

@@ -66,12 +66,23 @@ class CalibrationResult:
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready summary (no per-sample series)."""
-        return {"fit": list(self.fit), "values": self.values, "initial": self.initial,
-                "standard_errors": self.standard_errors, "covariance": self.covariance.tolist(),
-                "correlation": self.correlation.tolist(), "condition_number": self.condition_number,
-                "identifiable": self.identifiable, "warnings": list(self.warnings), "targets": self.targets,
-                "rms": self.rms, "n_samples": self.n_samples, "status": self.status,
-                "iterations": self.iterations, "time_s": self.time_s}
+        return {
+            "fit": list(self.fit),
+            "values": self.values,
+            "initial": self.initial,
+            "standard_errors": self.standard_errors,
+            "covariance": self.covariance.tolist(),
+            "correlation": self.correlation.tolist(),
+            "condition_number": self.condition_number,
+            "identifiable": self.identifiable,
+            "warnings": list(self.warnings),
+            "targets": self.targets,
+            "rms": self.rms,
+            "n_samples": self.n_samples,
+            "status": self.status,
+            "iterations": self.iterations,
+            "time_s": self.time_s,
+        }
 
 
 def _series(data, name: str):
@@ -102,20 +113,28 @@ def _bounds(bounds, fit, start) -> tuple[np.ndarray, np.ndarray]:
             if not lo[i] < hi[i]:
                 raise CalibrationError(f"bounds[{name!r}] must have lo < hi, got {bounds[name]!r}")
             if not lo[i] <= start[i] <= hi[i]:
-                raise CalibrationError(f"the starting {name} = {start[i]:.6g} is outside its bounds "
-                                       f"{bounds[name]!r}: start inside them (p=...)")
+                raise CalibrationError(
+                    f"the starting {name} = {start[i]:.6g} is outside its bounds "
+                    f"{bounds[name]!r}: start inside them (p=...)"
+                )
     return lo, hi
 
 
 def _targets(targets) -> dict[str, float]:
-    weights = dict(targets) if isinstance(targets, Mapping) else {name: 1.0 for name in (
-        (targets,) if isinstance(targets, str) else targets)}
+    weights = (
+        dict(targets)
+        if isinstance(targets, Mapping)
+        else {name: 1.0 for name in ((targets,) if isinstance(targets, str) else targets)}
+    )
     if not weights:
         raise CalibrationError(f"targets must name at least one of {TARGETS}")
     for name, weight in weights.items():
         if name not in TARGETS:
-            extra = " (a pitch target needs the moment model, which this steady fit does not solve)" \
-                if name == "pitch" else ""
+            extra = (
+                " (a pitch target needs the moment model, which this steady fit does not solve)"
+                if name == "pitch"
+                else ""
+            )
             raise CalibrationError(f"targets must be among {TARGETS}, got {name!r}{extra}")
         if not (isinstance(weight, (int, float)) and math.isfinite(weight) and weight > 0):
             raise CalibrationError(f"target weight of {name!r} must be positive, got {weight!r}")
@@ -123,8 +142,17 @@ def _targets(targets) -> dict[str, float]:
 
 
 @synchronized
-def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertical_speed",), mask=None,
-              bounds: Mapping[str, tuple[float, float]] | None = None, p=None, max_iterations: int = 100):
+def calibrate(
+    model: GliderModel,
+    data,
+    *,
+    fit: Sequence[str],
+    targets=("vertical_speed",),
+    mask=None,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
+    p=None,
+    max_iterations: int = 100,
+):
     """Fit the parameters ``fit`` (dotted names, e.g. 'coefficients.C_D0', 'mass.static_mass',
     'buoyancy.hull_volume') to the measured ``targets`` ({name: weight} or names:
     'vertical_speed' [m/s, up], 'speed_through_water') of ``data`` (xarray Dataset or pandas
@@ -149,14 +177,17 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     if pitch is None:
         raise CalibrationError("data must have a 'pitch' series [rad]")
     n = pitch.size
-    inputs = {name: _series(data, name) for name in ("buoyancy_drive", "net_buoyancy", "density", "pressure",
-                                                      "temperature")}
+    inputs = {
+        name: _series(data, name) for name in ("buoyancy_drive", "net_buoyancy", "density", "pressure", "temperature")
+    }
     measured = {}
     for name in weights:
         series = _series(data, name)
         if series is None:
-            raise CalibrationError(f"target {name!r} has no series in the data (have pitch, "
-                                   f"{', '.join(k for k, v in inputs.items() if v is not None)})")
+            raise CalibrationError(
+                f"target {name!r} has no series in the data (have pitch, "
+                f"{', '.join(k for k, v in inputs.items() if v is not None)})"
+            )
         measured[name] = series
     use = np.ones(n, bool) if mask is None else np.asarray(mask, bool)
     if use.shape != (n,):
@@ -171,9 +202,17 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     sel = np.nonzero(use)[0]
     kwargs = {k: (v[sel] if v is not None else None) for k, v in inputs.items()}
     kwargs["pressure"] = 0.0 if kwargs["pressure"] is None else kwargs["pressure"]
-    env = sample_environment(model, sel.size, pitch=pitch[sel], net_buoyancy=kwargs["net_buoyancy"],
-                             buoyancy_drive=kwargs["buoyancy_drive"], density=kwargs["density"],
-                             pressure=kwargs["pressure"], temperature=kwargs["temperature"], p=p0)
+    env = sample_environment(
+        model,
+        sel.size,
+        pitch=pitch[sel],
+        net_buoyancy=kwargs["net_buoyancy"],
+        buoyancy_drive=kwargs["buoyancy_drive"],
+        density=kwargs["density"],
+        pressure=kwargs["pressure"],
+        temperature=kwargs["temperature"],
+        p=p0,
+    )
     lo, hi = _bounds(bounds, fit, p0[index])
     target_rows = [OUTPUTS.index(name) for name in weights]
     sqrt_w = np.sqrt(np.array(list(weights.values())))
@@ -201,15 +240,16 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     if state is None:
         raise CalibrationError(f"the starting parameters are not a valid vehicle: {why}")
     if not state["feasible"].any():
-        raise CalibrationError(f"no sample has a steady glide at the starting parameters: "
-                               f"{state['reason'][0] or 'see steady_glides'}")
+        raise CalibrationError(
+            f"no sample has a steady glide at the starting parameters: {state['reason'][0] or 'see steady_glides'}"
+        )
     scale = np.maximum(np.abs(q), 1e-12)
     lam, status, iterations = 1e-6, "maximum iterations", 0
 
     def cost(st):
         return float(np.sum(st["r"] ** 2))
 
-    for iterations in range(1, max_iterations + 1):
+    for _ in range(max_iterations):
         r = state["r"].ravel()
         J = (state["J"] * scale).reshape(-1, len(fit))
         A, g = J.T @ J, J.T @ r
@@ -236,8 +276,12 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
             status = "converged"
             break
     if not status.startswith("converged"):
-        warnings.warn(f"calibrate: the fit did not converge ({status} after {iterations} iterations); the values "
-                      "are the last iterate", CalibrationWarning, stacklevel=2)
+        warnings.warn(
+            f"calibrate: the fit did not converge ({status} after {iterations} iterations); the values "
+            "are the last iterate",
+            CalibrationWarning,
+            stacklevel=2,
+        )
     # statistics at the optimum, over the samples with a steady glide
     f = state["feasible"]
     J = (state["J"][:, f] * scale).reshape(-1, len(fit))
@@ -250,16 +294,22 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     if lost > 0.1 * f.size:
         common = max(set(state["reason"][~f]), key=list(state["reason"][~f]).count)
         status += f"; {lost} of {f.size} masked samples have no steady glide at the fit ({common})"
-        warnings.warn(f"calibrate: {lost} of {f.size} masked samples have no steady glide at the fitted values "
-                      f"({common}); the fit describes only the rest", CalibrationWarning, stacklevel=2)
+        warnings.warn(
+            f"calibrate: {lost} of {f.size} masked samples have no steady glide at the fitted values "
+            f"({common}); the fit describes only the rest",
+            CalibrationWarning,
+            stacklevel=2,
+        )
     column = np.sqrt(np.diag(A))
     dead = [fit[i] for i in np.nonzero(column <= 1e-12 * max(column.max(), 1e-300))[0]]
     if dead:
         notes.append(f"the targets do not depend on {dead}: not identifiable from these data")
     condition = float(np.linalg.cond(A)) if not dead else math.inf
     if condition > MAX_CONDITION:
-        notes.append(f"the information matrix is near-singular (scaled condition number {condition:.3g} > "
-                     f"{MAX_CONDITION:g}): {list(fit)} are not separately identifiable")
+        notes.append(
+            f"the information matrix is near-singular (scaled condition number {condition:.3g} > "
+            f"{MAX_CONDITION:g}): {list(fit)} are not separately identifiable"
+        )
     try:
         cov_scaled = sigma2 * np.linalg.inv(A) if not dead else np.full(A.shape, np.nan)
     except np.linalg.LinAlgError:
@@ -271,8 +321,10 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     for i in range(len(fit)):
         for j in range(i + 1, len(fit)):
             if abs(corr[i, j]) > MAX_CORRELATION:
-                notes.append(f"{fit[i]} and {fit[j]} are correlated by {corr[i, j]:+.4f}: the data fix only a "
-                             "combination of them")
+                notes.append(
+                    f"{fit[i]} and {fit[j]} are correlated by {corr[i, j]:+.4f}: the data fix only a "
+                    "combination of them"
+                )
     identifiable = not notes
     if not identifiable:
         warnings.warn("; ".join(notes), IdentifiabilityWarning, stacklevel=2)
@@ -281,15 +333,21 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
     valid = finite & (np.abs(pitch) < math.pi / 2) & (density_all >= 900) & (density_all <= 1100)
     every = np.nonzero(valid)[0]
     kw_all = {k: (v[every] if v is not None else None) for k, v in inputs.items()}
-    env_all = sample_environment(model, every.size, pitch=pitch[every], net_buoyancy=kw_all["net_buoyancy"],
-                                 buoyancy_drive=kw_all["buoyancy_drive"], density=kw_all["density"],
-                                 pressure=0.0 if kw_all["pressure"] is None else kw_all["pressure"],
-                                 temperature=kw_all["temperature"], p=state["p"])
+    env_all = sample_environment(
+        model,
+        every.size,
+        pitch=pitch[every],
+        net_buoyancy=kw_all["net_buoyancy"],
+        buoyancy_drive=kw_all["buoyancy_drive"],
+        density=kw_all["density"],
+        pressure=0.0 if kw_all["pressure"] is None else kw_all["pressure"],
+        temperature=kw_all["temperature"],
+        p=state["p"],
+    )
     y_start = np.full((2, every.size), np.nan)
     y_start[:, np.searchsorted(every, sel)] = state["y"]  # warm where the fit has solved
     # the fit's kernel (built once: only the fitted entries are symbolic), not a new one for the fitted p
-    _, h_all, feasible_all, reason_all, _ = solve_samples(model, env_all, state["p"], y_start,
-                                                          symbolic=tuple(index))
+    _, h_all, feasible_all, reason_all, _ = solve_samples(model, env_all, state["p"], y_start, symbolic=tuple(index))
     full_used = np.zeros(n, bool)
     full_used[sel[f]] = True
     coords = {"time": _series(data, "time")} if _series(data, "time") is not None else {"sample": np.arange(n)}
@@ -313,8 +371,23 @@ def calibrate(model: GliderModel, data, *, fit: Sequence[str], targets=("vertica
         out[f"residual_{name}"] = (dim, res)
         rms[name] = float(np.sqrt(np.nanmean(res[full_used] ** 2)))
     modelled = xr.Dataset(out, coords=coords)
-    values = {name: float(v) for name, v in zip(fit, q)}
-    return CalibrationResult(fit, values, {name: float(v) for name, v in zip(fit, p0[index])},
-                             {name: float(v) for name, v in zip(fit, se)}, cov, corr, condition, identifiable,
-                             tuple(notes), weights, rms, int(full_used.sum()), modelled, state["p"], status,
-                             iterations, clock.process_time() - began)
+    values = {name: float(v) for name, v in zip(fit, q, strict=True)}
+    return CalibrationResult(
+        fit,
+        values,
+        {name: float(v) for name, v in zip(fit, p0[index], strict=True)},
+        {name: float(v) for name, v in zip(fit, se, strict=True)},
+        cov,
+        corr,
+        condition,
+        identifiable,
+        tuple(notes),
+        weights,
+        rms,
+        int(full_used.sum()),
+        modelled,
+        state["p"],
+        status,
+        iterations,
+        clock.process_time() - began,
+    )

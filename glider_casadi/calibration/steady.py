@@ -22,8 +22,8 @@ from glider_casadi.buoyancy import net_buoyancy_expression
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import CalibrationError
 from glider_casadi.interfaces.symbols import sx_model
-from glider_casadi.trim.point import steady_state
 from glider_casadi.parameters import with_parameters
+from glider_casadi.trim.point import steady_state
 
 NEWTON_TOL = 1e-10  # on the residual scaled by the net buoyancy's weight
 MAX_NEWTON = 15
@@ -63,15 +63,24 @@ class SteadyKernel:
         return self.mapped[key]
 
 
-OUTPUTS = ("vertical_speed", "speed_through_water", "angle_of_attack", "horizontal_speed", "flight_path_angle",
-           "net_buoyancy")
+OUTPUTS = (
+    "vertical_speed",
+    "speed_through_water",
+    "angle_of_attack",
+    "horizontal_speed",
+    "flight_path_angle",
+    "net_buoyancy",
+)
 
 
 def _kernel(model: GliderModel, p: np.ndarray, index: tuple[int, ...] | None) -> SteadyKernel:
     """The kernel of ``model``; with ``index``, every entry of ``p`` but those is folded in as a
     number (several times fewer operations per sample) and the functions take p[index]."""
-    key = ("steady_kernel",) if index is None else ("steady_kernel", tuple(index),
-                                                    np.where(np.isin(np.arange(p.size), index), 0.0, p).tobytes())
+    key = (
+        ("steady_kernel",)
+        if index is None
+        else ("steady_kernel", tuple(index), np.where(np.isin(np.arange(p.size), index), 0.0, p).tobytes())
+    )
     cache = model.cache.setdefault("steady_kernels", {})
     if key in cache:
         return cache[key]
@@ -89,7 +98,7 @@ def _kernel(model: GliderModel, p: np.ndarray, index: tuple[int, ...] | None) ->
         p_full = ca.vertcat(*entries)
     theta, drive, m0_given, rho, pressure, temperature, use_drive = (env[i] for i in range(7))
     rho_index = model.param_index("water_density")
-    p_sample = ca.vertcat(p_full[:rho_index], rho, p_full[rho_index + 1:])
+    p_sample = ca.vertcat(p_full[:rho_index], rho, p_full[rho_index + 1 :])
     vsym = with_parameters(model.vehicle, p_sample)
     if model.vehicle.buoyancy is not None:
         m0 = use_drive * net_buoyancy_expression(vsym, drive, rho, pressure, temperature) + (1 - use_drive) * m0_given
@@ -105,8 +114,7 @@ def _kernel(model: GliderModel, p: np.ndarray, index: tuple[int, ...] | None) ->
     gamma = theta - alpha
     h = ca.vertcat(speed * ca.sin(gamma), speed, alpha, speed * ca.cos(gamma), gamma, m0)
     newton = ca.Function("steady_newton", [y, env, p_arg], [G, ca.jacobian(G, y)], ["y", "env", "p"], ["G", "G_y"])
-    outputs = ca.Function("steady_outputs", [y, env, p_arg], [h, ca.jacobian(h, y)], ["y", "env", "p"],
-                          ["h", "h_y"])
+    outputs = ca.Function("steady_outputs", [y, env, p_arg], [h, ca.jacobian(h, y)], ["y", "env", "p"], ["h", "h_y"])
     # hydrodynamic force in body axes at unit speed (no rotation: no Coriolis force), over alpha
     a = ca.SX.sym("alpha")
     tau, coriolis, _, _ = base.terms(steady_state(1.0, a, 0.0, 0.0, 0.0, 0.0), ca.DM(model.input_vector()), p_full)
@@ -133,19 +141,23 @@ def _branch_start(model: GliderModel, kernel: SteadyKernel, theta, m0, rho, p, a
         # the small-angle branch: from alpha = 0 to where the pitch turns (d gamma / d alpha = -1,
         # a little beyond the best lift/drag)
         turn = int(np.argmax(t_side)) if heavy else int(np.argmin(t_side))
-        a_branch, t_branch = a_side[:turn + 1], t_side[:turn + 1]
+        a_branch, t_branch = a_side[: turn + 1], t_side[: turn + 1]
         limit = t_branch[-1]
         sel = (m0 > 0) if heavy else (m0 < 0)
         if heavy:
             ok = sel & (theta <= limit)
             alpha0[ok] = np.interp(theta[ok], t_branch, a_branch)
-            reason[sel & ~ok] = (f"pitch shallower than {math.degrees(limit):.3g} deg, the shallowest steady pitch "
-                                 "of a heavy glider within max_angle_of_attack")
+            reason[sel & ~ok] = (
+                f"pitch shallower than {math.degrees(limit):.3g} deg, the shallowest steady pitch "
+                "of a heavy glider within max_angle_of_attack"
+            )
         else:
             ok = sel & (theta >= limit)
             alpha0[ok] = np.interp(-theta[ok], -t_branch, a_branch)
-            reason[sel & ~ok] = (f"pitch shallower than {math.degrees(limit):.3g} deg, the shallowest steady pitch "
-                                 "of a light glider within max_angle_of_attack")
+            reason[sel & ~ok] = (
+                f"pitch shallower than {math.degrees(limit):.3g} deg, the shallowest steady pitch "
+                "of a light glider within max_angle_of_attack"
+            )
     reason[m0 == 0] = "zero net buoyancy: no steady glide"
     force = np.hypot(np.interp(alpha0, alphas, fx), np.interp(alpha0, alphas, fz))
     rho_ref = model.value("water_density", p)
@@ -153,8 +165,14 @@ def _branch_start(model: GliderModel, kernel: SteadyKernel, theta, m0, rho, p, a
     return np.vstack([speed0, alpha0]), reason
 
 
-def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.ndarray | None = None,
-                  sensitivity: tuple[int, ...] = (), symbolic: tuple[int, ...] | None = None):
+def solve_samples(
+    model: GliderModel,
+    env: np.ndarray,
+    p: np.ndarray,
+    y0: np.ndarray | None = None,
+    sensitivity: tuple[int, ...] = (),
+    symbolic: tuple[int, ...] | None = None,
+):
     """Vectorised steady glides of the samples ``env`` (7 x n, see SteadyKernel): y (2 x n),
     outputs h (6 x n), feasible mask, reason strings, and the derivatives at y (G_y, h_y and,
     for the parameter entries ``sensitivity``, G_p). ``symbolic``: the entries of p the kernel
@@ -196,33 +214,59 @@ def solve_samples(model: GliderModel, env: np.ndarray, p: np.ndarray, y0: np.nda
     reason[active & ~converged] = "Newton did not converge on the small-angle branch"
     heavy_ok = (m0 > 0) & (y[1] >= 0) | (m0 < 0) & (y[1] <= 0)
     bad_branch = converged & (~heavy_ok | (np.abs(y[1]) > a_max) | (y[0] <= 0))
-    reason[bad_branch] = ("the solution left the small-angle branch (angle of attack of the wrong sign or "
-                          "beyond max_angle_of_attack)")
+    reason[bad_branch] = (
+        "the solution left the small-angle branch (angle of attack of the wrong sign or beyond max_angle_of_attack)"
+    )
     feasible = converged & ~bad_branch
     y = np.where(feasible, y, np.nan)  # a warm start only where a steady glide was found
-    derivatives = {"G_y": G_y, "G_p": G_p.reshape(2, n, k).transpose(1, 0, 2),
-                   "h_y": h_y.reshape(6, n, 2).transpose(1, 0, 2)}
+    derivatives = {
+        "G_y": G_y,
+        "G_p": G_p.reshape(2, n, k).transpose(1, 0, 2),
+        "h_y": h_y.reshape(6, n, 2).transpose(1, 0, 2),
+    }
     return y, h, feasible, reason, derivatives
 
 
-def sample_environment(model: GliderModel, n: int, *, pitch, net_buoyancy=None, buoyancy_drive=None, density=None,
-                       pressure=0.0, temperature=None, p=None) -> np.ndarray:
+def sample_environment(
+    model: GliderModel,
+    n: int,
+    *,
+    pitch,
+    net_buoyancy=None,
+    buoyancy_drive=None,
+    density=None,
+    pressure=0.0,
+    temperature=None,
+    p=None,
+) -> np.ndarray:
     """The 7 x n environment matrix of :func:`solve_samples` from named arrays (scalars broadcast)."""
     vehicle = model.vehicle_at(p)
     if (net_buoyancy is None) == (buoyancy_drive is None):
         raise CalibrationError("give exactly one of net_buoyancy [kg] or buoyancy_drive [cm^3]")
     if buoyancy_drive is not None and vehicle.buoyancy is None:
-        raise CalibrationError(f"buoyancy_drive needs a vehicle with a [buoyancy] model; '{vehicle.name}' has none "
-                               "(give net_buoyancy in kg)")
+        raise CalibrationError(
+            f"buoyancy_drive needs a vehicle with a [buoyancy] model; '{vehicle.name}' has none "
+            "(give net_buoyancy in kg)"
+        )
     density = vehicle.water_density if density is None else density
-    temperature = (vehicle.buoyancy.reference_temperature if vehicle.buoyancy is not None else 10.0) \
-        if temperature is None else temperature
+    temperature = (
+        (vehicle.buoyancy.reference_temperature if vehicle.buoyancy is not None else 10.0)
+        if temperature is None
+        else temperature
+    )
     use_drive = 0.0 if buoyancy_drive is None else 1.0
-    columns: list[Any] = [pitch, 0.0 if buoyancy_drive is None else buoyancy_drive,
-                          0.0 if net_buoyancy is None else net_buoyancy, density, pressure, temperature, use_drive]
+    columns: list[Any] = [
+        pitch,
+        0.0 if buoyancy_drive is None else buoyancy_drive,
+        0.0 if net_buoyancy is None else net_buoyancy,
+        density,
+        pressure,
+        temperature,
+        use_drive,
+    ]
     env = np.zeros((7, n))
     names = ("pitch", "buoyancy_drive", "net_buoyancy", "density", "pressure", "temperature", "")
-    for i, (name, value) in enumerate(zip(names, columns)):
+    for i, (name, value) in enumerate(zip(names, columns, strict=True)):
         arr = np.asarray(value, float)
         if arr.ndim > 1 or arr.size not in (1, n):
             raise CalibrationError(f"{name} must be a scalar or a series of {n} samples, got shape {arr.shape}")
@@ -230,15 +274,27 @@ def sample_environment(model: GliderModel, n: int, *, pitch, net_buoyancy=None, 
             raise CalibrationError(f"{name} must be finite, got {int((~np.isfinite(arr)).sum())} non-finite samples")
         env[i] = arr
     if np.any((env[3] < 900) | (env[3] > 1100)):
-        raise CalibrationError(f"density must be within [900, 1100] kg/m^3, got {env[3].min():.6g} .. {env[3].max():.6g}")
+        raise CalibrationError(
+            f"density must be within [900, 1100] kg/m^3, got {env[3].min():.6g} .. {env[3].max():.6g}"
+        )
     if np.any(np.abs(env[0]) >= math.pi / 2):
         raise CalibrationError("pitch must be within (-90, 90) deg (radians expected)")
     return env
 
 
 @synchronized
-def steady_glides(model: GliderModel, *, pitch, net_buoyancy=None, buoyancy_drive=None, density=None, pressure=0.0,
-                  temperature=None, p=None, time=None):
+def steady_glides(
+    model: GliderModel,
+    *,
+    pitch,
+    net_buoyancy=None,
+    buoyancy_drive=None,
+    density=None,
+    pressure=0.0,
+    temperature=None,
+    p=None,
+    time=None,
+):
     """Steady glides at measured pitch [rad] for arrays of samples, as an ``xarray.Dataset`` over
     ``sample`` (or ``time`` [s] when given): speed_through_water, angle_of_attack,
     flight_path_angle [rad], vertical_speed (positive up) and horizontal_speed [m/s],
@@ -253,22 +309,41 @@ def steady_glides(model: GliderModel, *, pitch, net_buoyancy=None, buoyancy_driv
     p = model.check_p(p)
     pitch_arr = np.atleast_1d(np.asarray(pitch, float))
     n = pitch_arr.size
-    env = sample_environment(model, n, pitch=pitch_arr, net_buoyancy=net_buoyancy, buoyancy_drive=buoyancy_drive,
-                             density=density, pressure=pressure, temperature=temperature, p=p)
+    env = sample_environment(
+        model,
+        n,
+        pitch=pitch_arr,
+        net_buoyancy=net_buoyancy,
+        buoyancy_drive=buoyancy_drive,
+        density=density,
+        pressure=pressure,
+        temperature=temperature,
+        p=p,
+    )
     y, h, feasible, reason, _ = solve_samples(model, env, p)
     if time is not None and np.shape(time) != (n,):
         raise CalibrationError(f"time must be a series of the {n} samples, got shape {np.shape(time)}")
     dim = "time" if time is not None else "sample"
     coords = {dim: np.asarray(time, float)} if time is not None else {dim: np.arange(n)}
     data = {}
-    units = {"vertical_speed": "m/s (positive up)", "speed_through_water": "m/s", "angle_of_attack": "rad",
-             "horizontal_speed": "m/s", "flight_path_angle": "rad", "net_buoyancy": "kg"}
+    units = {
+        "vertical_speed": "m/s (positive up)",
+        "speed_through_water": "m/s",
+        "angle_of_attack": "rad",
+        "horizontal_speed": "m/s",
+        "flight_path_angle": "rad",
+        "net_buoyancy": "kg",
+    }
     for i, name in enumerate(OUTPUTS):
         values = np.where(feasible, h[i], np.nan)
         data[name] = (dim, values, {"units": units[name]})
     data["feasible"] = (dim, feasible)
     data["reason"] = (dim, np.array([str(r) for r in reason], dtype=object))
     ds = xr.Dataset(data, coords=coords)
-    ds.attrs.update({"vehicle": model.describe_vehicle(p), "model": "steady glide, pitch imposed, surge and heave "
-                     "balanced (no moment balance)"})
+    ds.attrs.update(
+        {
+            "vehicle": model.describe_vehicle(p),
+            "model": "steady glide, pitch imposed, surge and heave balanced (no moment balance)",
+        }
+    )
     return ds

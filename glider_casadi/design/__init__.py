@@ -6,5 +6,17 @@ from glider_casadi.design.optimum import DesignResult, optimize_design
 from glider_casadi.design.pareto import pareto
 from glider_casadi.design.sweep import open_sweep, sweep
 
-__all__ = ["DesignResult", "optimize_design", "pareto", "GlideDesign", "Metric", "default_metrics", "get_metric", "metric_names", "open_sweep",
-           "optimize_glide_design", "register_metric", "sweep"]
+__all__ = [
+    "DesignResult",
+    "optimize_design",
+    "pareto",
+    "GlideDesign",
+    "Metric",
+    "default_metrics",
+    "get_metric",
+    "metric_names",
+    "open_sweep",
+    "optimize_glide_design",
+    "register_metric",
+    "sweep",
+]

@@ -27,8 +27,8 @@ import numpy as np
 from glider_casadi import geometry
 from glider_casadi.dynamics import INPUT_ORDER, INPUT_UNITS, GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
-from glider_casadi.trim import TrimPoint, sink_rate_of, steady_state
 from glider_casadi.parameters import with_parameters
+from glider_casadi.trim import TrimPoint, sink_rate_of, steady_state
 
 KINDS = ("glide", "spiral")
 SURFACES = ("wing", "horizontal_tail", "vertical_tail")
@@ -84,8 +84,16 @@ _REGISTRY: dict[str, Metric] = {}
 _LOCK = threading.Lock()
 
 
-def register_metric(name: str, unit: str, description: str, *, expression=None, evaluate=None,
-                    kinds: tuple[str, ...] = KINDS, replace: bool = False) -> Metric:
+def register_metric(
+    name: str,
+    unit: str,
+    description: str,
+    *,
+    expression=None,
+    evaluate=None,
+    kinds: tuple[str, ...] = KINDS,
+    replace: bool = False,
+) -> Metric:
     """Add a metric to the registry (``expression`` for smooth CasADi metrics, ``evaluate`` for
     numeric ones); ``replace=True`` overrides an existing name."""
     if (expression is None) == (evaluate is None):
@@ -123,6 +131,7 @@ def _surface_area(name: str):
     def area(s: PointSymbols):
         surf = getattr(s.vehicle, name)
         return geometry.reference_area(surf, name == "vertical_tail")
+
     return area
 
 
@@ -130,6 +139,7 @@ def _surface_aspect(name: str):
     def aspect(s: PointSymbols):
         surf = getattr(s.vehicle, name)
         return geometry.effective_aspect_ratio(surf, name == "vertical_tail")
+
     return aspect
 
 
@@ -137,6 +147,7 @@ def _tip_reynolds(name: str):
     def reynolds(s: PointSymbols):
         surf = getattr(s.vehicle, name)
         return s.speed * surf.root_chord * surf.taper / s.vehicle.kinematic_viscosity
+
     return reynolds
 
 
@@ -169,48 +180,109 @@ def _register_builtin() -> None:
         ("flight_path_angle", "rad", "flight-path angle, negative descending", lambda s: ca.asin(-s.sink / s.w[0])),
         ("sink_rate", "m/s", "depth rate, positive down", lambda s: s.sink),
         ("horizontal_speed", "m/s", "speed over ground in the horizontal plane", lambda s: s.horizontal_speed),
-        ("lift_to_drag", "-", "hydrodynamic lift over drag (forces across/along the velocity, incl. Munk)",
-         lambda s: (lambda d, lift: lift / d)(*_flow_force(s))),
-        ("glide_ratio", "-", "horizontal distance per depth change, horizontal_speed / |sink_rate|",
-         lambda s: s.horizontal_speed / ca.fabs(s.sink)),
-        ("min_chord_reynolds", "-", "smallest chord Reynolds number of the lifting surfaces (tip chord at "
-         "the trim speed)", _min_chord_reynolds),
+        (
+            "lift_to_drag",
+            "-",
+            "hydrodynamic lift over drag (forces across/along the velocity, incl. Munk)",
+            lambda s: (lambda d, lift: lift / d)(*_flow_force(s)),
+        ),
+        (
+            "glide_ratio",
+            "-",
+            "horizontal distance per depth change, horizontal_speed / |sink_rate|",
+            lambda s: s.horizontal_speed / ca.fabs(s.sink),
+        ),
+        (
+            "min_chord_reynolds",
+            "-",
+            "smallest chord Reynolds number of the lifting surfaces (tip chord at the trim speed)",
+            _min_chord_reynolds,
+        ),
     ]
     for name, unit, desc, expr in smooth:
         register_metric(name, unit, desc, expression=expr)
-    register_metric("turn_radius", "m", "turn radius of the helix, signed: positive turning to starboard",
-                    expression=lambda s: s.horizontal_speed / s.w[5], kinds=("spiral",))
-    register_metric("turn_radius_magnitude", "m", "turn radius of the helix |R|, either direction",
-                    expression=lambda s: s.horizontal_speed / ca.fabs(s.w[5]), kinds=("spiral",))
-    register_metric("range_per_energy", "m/J",
-                    "horizontal distance per unit buoyancy-engine energy: glide_ratio / (|m0| g), pumping "
-                    "|m0|/rho of volume against the pressure rho g z at the bottom of each dive of depth z "
-                    "(energy |m0| g z per half cycle, 100 % efficient, no hotel load); equals horizontal speed "
-                    "per unit mean pumping power", expression=lambda s: s.horizontal_speed / ca.fabs(s.sink)
-                    / (ca.fabs(s.control("net_buoyancy")) * s.vehicle.gravity))
-    register_metric("min_chord", "m", "smallest chord of the lifting surfaces (a tip chord)",
-                    expression=_min_chord)
-    register_metric("depth_per_turn", "m", "depth change per full turn, positive descending",
-                    expression=lambda s: 2 * math.pi * s.sink / ca.fabs(s.w[5]), kinds=("spiral",))
+    register_metric(
+        "turn_radius",
+        "m",
+        "turn radius of the helix, signed: positive turning to starboard",
+        expression=lambda s: s.horizontal_speed / s.w[5],
+        kinds=("spiral",),
+    )
+    register_metric(
+        "turn_radius_magnitude",
+        "m",
+        "turn radius of the helix |R|, either direction",
+        expression=lambda s: s.horizontal_speed / ca.fabs(s.w[5]),
+        kinds=("spiral",),
+    )
+    register_metric(
+        "range_per_energy",
+        "m/J",
+        "horizontal distance per unit buoyancy-engine energy: glide_ratio / (|m0| g), pumping "
+        "|m0|/rho of volume against the pressure rho g z at the bottom of each dive of depth z "
+        "(energy |m0| g z per half cycle, 100 % efficient, no hotel load); equals horizontal speed "
+        "per unit mean pumping power",
+        expression=lambda s: (
+            s.horizontal_speed / ca.fabs(s.sink) / (ca.fabs(s.control("net_buoyancy")) * s.vehicle.gravity)
+        ),
+    )
+    register_metric("min_chord", "m", "smallest chord of the lifting surfaces (a tip chord)", expression=_min_chord)
+    register_metric(
+        "depth_per_turn",
+        "m",
+        "depth change per full turn, positive descending",
+        expression=lambda s: 2 * math.pi * s.sink / ca.fabs(s.w[5]),
+        kinds=("spiral",),
+    )
     for name in INPUT_ORDER:
-        register_metric(name, INPUT_UNITS[name], f"control input {name}",
-                        expression=(lambda n: lambda s: s.control(n))(name))
+        register_metric(
+            name, INPUT_UNITS[name], f"control input {name}", expression=(lambda n: lambda s: s.control(n))(name)
+        )
     for surf in SURFACES:
         register_metric(f"{surf}.area", "m^2", f"{surf} reference planform area", expression=_surface_area(surf))
         register_metric(f"{surf}.aspect_ratio", "-", f"{surf} effective aspect ratio", expression=_surface_aspect(surf))
-        register_metric(f"{surf}.tip_chord_reynolds", "-", f"{surf} tip-chord Reynolds number at the trim speed",
-                        expression=_tip_reynolds(surf))
+        register_metric(
+            f"{surf}.tip_chord_reynolds",
+            "-",
+            f"{surf} tip-chord Reynolds number at the trim speed",
+            expression=_tip_reynolds(surf),
+        )
     linear = [
-        ("max_real_eigenvalue", "1/s", "largest real part of the eigenvalues of the reduced 8-state model "
-         "(negative: stable)", _max_real_eigenvalue, KINDS),
-        ("slowest_mode_damping_ratio", "-", "damping ratio of the slowest mode (reduced model)",
-         lambda m, t: _slowest(m, t)[0], KINDS),
-        ("slowest_mode_time_constant", "s", "time constant 1/|Re| of the slowest mode (reduced model)",
-         lambda m, t: _slowest(m, t)[1], KINDS),
-        ("G_H", "-", "horizontal-plane (sway-yaw) stability margin 1 - N_v Y_r/(N_r Y_v)",
-         lambda m, t: _margins(m, t).G_H, ("glide",)),
-        ("G_V", "-", "vertical-plane (heave-pitch) stability margin 1 - M_w Z_q/(M_q Z_w)",
-         lambda m, t: _margins(m, t).G_V, ("glide",)),
+        (
+            "max_real_eigenvalue",
+            "1/s",
+            "largest real part of the eigenvalues of the reduced 8-state model (negative: stable)",
+            _max_real_eigenvalue,
+            KINDS,
+        ),
+        (
+            "slowest_mode_damping_ratio",
+            "-",
+            "damping ratio of the slowest mode (reduced model)",
+            lambda m, t: _slowest(m, t)[0],
+            KINDS,
+        ),
+        (
+            "slowest_mode_time_constant",
+            "s",
+            "time constant 1/|Re| of the slowest mode (reduced model)",
+            lambda m, t: _slowest(m, t)[1],
+            KINDS,
+        ),
+        (
+            "G_H",
+            "-",
+            "horizontal-plane (sway-yaw) stability margin 1 - N_v Y_r/(N_r Y_v)",
+            lambda m, t: _margins(m, t).G_H,
+            ("glide",),
+        ),
+        (
+            "G_V",
+            "-",
+            "vertical-plane (heave-pitch) stability margin 1 - M_w Z_q/(M_q Z_w)",
+            lambda m, t: _margins(m, t).G_V,
+            ("glide",),
+        ),
         ("residual_norm", "-", "scaled force residual of the verified trim", lambda m, t: t.residual_norm, KINDS),
     ]
     for name, unit, desc, fun, kinds in linear:
@@ -261,9 +333,13 @@ def _lqr_metric(name: str) -> Metric | None:
         design = design_lqr(lin, *paper_weights(lin))
         return float(design.K[0, lin.state_index(state)])
 
-    return Metric(name, f"{INPUT_UNITS.get(input_name, '?')} per state unit",
-                  f"LQR gain from {state} to {input_name} (longitudinal model, Q = I, R = 1)",
-                  evaluate=evaluate, kinds=("glide",))
+    return Metric(
+        name,
+        f"{INPUT_UNITS.get(input_name, '?')} per state unit",
+        f"LQR gain from {state} to {input_name} (longitudinal model, Q = I, R = 1)",
+        evaluate=evaluate,
+        kinds=("glide",),
+    )
 
 
 def get_metric(name: str) -> Metric:
@@ -286,14 +362,30 @@ def metric_names() -> list[str]:
 def default_metrics(model: GliderModel, kind: str) -> tuple[str, ...]:
     """The metrics a sweep records unless told otherwise: every trim quantity and control of the
     vehicle, glide performance, surface sizes, the slowest mode and (glides) G_H, G_V."""
-    out = ["speed", "alpha", "beta", "phi", "theta", "flight_path_angle", "yaw_rate", "sink_rate",
-           "horizontal_speed", "lift_to_drag", "glide_ratio"]
+    out = [
+        "speed",
+        "alpha",
+        "beta",
+        "phi",
+        "theta",
+        "flight_path_angle",
+        "yaw_rate",
+        "sink_rate",
+        "horizontal_speed",
+        "lift_to_drag",
+        "glide_ratio",
+    ]
     if kind == "spiral":
         out += ["turn_radius", "depth_per_turn"]
     out += list(model.input_names)
     out += [f"{s}.{q}" for s in SURFACES if getattr(model.vehicle, s) is not None for q in ("area", "aspect_ratio")]
-    out += ["min_chord_reynolds", "max_real_eigenvalue", "slowest_mode_damping_ratio", "slowest_mode_time_constant",
-            "residual_norm"]
+    out += [
+        "min_chord_reynolds",
+        "max_real_eigenvalue",
+        "slowest_mode_damping_ratio",
+        "slowest_mode_time_constant",
+        "residual_norm",
+    ]
     if kind == "glide":
         out += ["G_H", "G_V"]
     return tuple(out)
@@ -338,8 +430,9 @@ def point_symbols(model: GliderModel, w, p) -> PointSymbols:
 
 
 @synchronized
-def evaluate_metrics(model: GliderModel, trims: list[TrimPoint], metrics: tuple[Metric, ...]
-                     ) -> tuple[np.ndarray, list[str]]:
+def evaluate_metrics(
+    model: GliderModel, trims: list[TrimPoint], metrics: tuple[Metric, ...]
+) -> tuple[np.ndarray, list[str]]:
     """Values (n_trims x n_metrics) of ``metrics`` at verified trims, and per trim the errors of
     metrics that could not be evaluated there (their values are NaN)."""
     out = np.full((len(trims), len(metrics)), np.nan)

@@ -45,8 +45,10 @@ class MissionPoint:
     raw: dict = field(default_factory=dict)
 
     def describe(self) -> str:
-        parts = [f"{k} {math.degrees(v):.4g} deg" if k in ANGLE_KEYS else f"{k} {v:.4g}"
-                 for k, v in {**self.targets, **self.held}.items()]
+        parts = [
+            f"{k} {math.degrees(v):.4g} deg" if k in ANGLE_KEYS else f"{k} {v:.4g}"
+            for k, v in {**self.targets, **self.held}.items()
+        ]
         return f"{self.kind} ({', '.join(parts)})"
 
 
@@ -57,12 +59,16 @@ def parse_mission(model: GliderModel, mission) -> tuple[MissionPoint, ...]:
     points = []
     for k, spec in enumerate(mission):
         if not isinstance(spec, dict):
-            raise ModelError(f"mission point {k} must be a dict such as {{'kind': 'glide', 'flight_path_angle': "
-                             f"-0.44, 'net_buoyancy': 0.1}}, got {spec!r}")
+            raise ModelError(
+                f"mission point {k} must be a dict such as {{'kind': 'glide', 'flight_path_angle': "
+                f"-0.44, 'net_buoyancy': 0.1}}, got {spec!r}"
+            )
         unknown = [key for key in spec if key not in POINT_KEYS and key not in model.input_names]
         if unknown:
-            raise ModelError(f"mission point {k}: unknown keys {unknown}; allowed: {list(POINT_KEYS)} and the "
-                             f"vehicle's inputs {list(model.input_names)}")
+            raise ModelError(
+                f"mission point {k}: unknown keys {unknown}; allowed: {list(POINT_KEYS)} and the "
+                f"vehicle's inputs {list(model.input_names)}"
+            )
         kind = spec.get("kind", "glide")
         if kind not in ("glide", "spiral"):
             raise ModelError(f"mission point {k}: kind must be 'glide' or 'spiral', got {kind!r}")
@@ -83,8 +89,9 @@ def parse_mission(model: GliderModel, mission) -> tuple[MissionPoint, ...]:
         if kind == "glide":
             turning = [n for n in ("roll_mass_angle", "rudder") if held.get(n)]
             if turning:
-                raise ModelError(f"mission point {k}: a glide is wings-level, but {turning} are nonzero; use "
-                                 "kind 'spiral'")
+                raise ModelError(
+                    f"mission point {k}: a glide is wings-level, but {turning} are nonzero; use kind 'spiral'"
+                )
         else:
             if not any(held.get(n) for n in ("roll_mass_angle", "rudder")):
                 raise ModelError(f"mission point {k}: a spiral needs a nonzero roll_mass_angle or rudder")
@@ -93,18 +100,20 @@ def parse_mission(model: GliderModel, mission) -> tuple[MissionPoint, ...]:
         extra = [str(n) for n in spec.get("free", ())]
         bad = [n for n in extra if n not in model.input_names or n in held]
         if bad:
-            raise ModelError(f"mission point {k}: free controls must be inputs of the vehicle that are not held, "
-                             f"got {bad}")
+            raise ModelError(
+                f"mission point {k}: free controls must be inputs of the vehicle that are not held, got {bad}"
+            )
         free = tuple(dict.fromkeys(default_free + extra))
         unknowns = (0 if "speed" in targets else 1) + 2 + len(free) + (3 if kind == "spiral" else 0)
         equations = (6 if kind == "spiral" else 3) + ("flight_path_angle" in targets)
         if unknowns < equations:
-            raise ModelError(f"mission point {k} is over-specified: {equations} trim equations, {unknowns} unknowns "
-                             f"(free controls {list(free)}); drop a target or hold fewer controls")
+            raise ModelError(
+                f"mission point {k} is over-specified: {equations} trim equations, {unknowns} unknowns "
+                f"(free controls {list(free)}); drop a target or hold fewer controls"
+            )
         if "flight_path_angle" not in targets and "net_buoyancy" not in held and "speed" not in targets:
             raise ModelError(f"mission point {k}: give flight_path_angle, speed or net_buoyancy (the glide's size)")
-        points.append(MissionPoint(kind, weight, targets, held, free, str(spec.get("name", f"point {k}")),
-                                   dict(spec)))
+        points.append(MissionPoint(kind, weight, targets, held, free, str(spec.get("name", f"point {k}")), dict(spec)))
     if sum(pt.weight for pt in points) <= 0:
         raise ModelError("mission weights must not all be zero")
     return tuple(points)
@@ -117,8 +126,9 @@ def _jacobian_functions(model: GliderModel):
         x = ca.SX.sym("x", 12)
         u = ca.SX.sym("u", len(model.input_names))
         p = ca.SX.sym("p", len(model.param_names))
-        model.cache[key] = ca.Function("design_jacobians", [x, u, p],
-                                       [ca.jacobian(model.f(x, u, p), x), ca.jacobian(model.F(x, u, p), x[6:12])])
+        model.cache[key] = ca.Function(
+            "design_jacobians", [x, u, p], [ca.jacobian(model.f(x, u, p), x), ca.jacobian(model.F(x, u, p), x[6:12])]
+        )
     return model.cache[key]
 
 
@@ -177,7 +187,6 @@ def margin_expressions(model: GliderModel, w, p):
     return 1 - nv * yr / (nr * yv), 1 - mw * zq / (mq * zw)
 
 
-
 def load_mission(path) -> list[dict]:
     """Mission points from a TOML file of ``[[point]]`` tables (kind, weight, free, targets and
     controls in SI; angles as ``<name>_deg`` in degrees or ``<name>`` in rad)."""
@@ -190,8 +199,10 @@ def load_mission(path) -> list[dict]:
         raise ModelError(f"mission file {path}: {exc}") from None
     points = data.get("point")
     if not isinstance(points, list) or not points:
-        raise ModelError(f"mission file {path} must hold [[point]] tables, e.g. kind = \"glide\", "
-                         f"flight_path_angle_deg = -25, net_buoyancy = 0.1")
+        raise ModelError(
+            f'mission file {path} must hold [[point]] tables, e.g. kind = "glide", '
+            f"flight_path_angle_deg = -25, net_buoyancy = 0.1"
+        )
     out = []
     for table in points:
         point = {}
@@ -218,5 +229,7 @@ def parse_constraint(text: str) -> tuple:
                 break
             bounds = (None, bound) if op == "<=" else (bound, None)
             return (name, *bounds) if index is None else (name, *bounds, index)
-    raise ModelError(f"--constraint takes METRIC<=VALUE or METRIC>=VALUE, optionally @POINT "
-                     f"(e.g. max_real_eigenvalue<=-0.01, turn_radius_magnitude<=25@2), got {text!r}")
+    raise ModelError(
+        f"--constraint takes METRIC<=VALUE or METRIC>=VALUE, optionally @POINT "
+        f"(e.g. max_real_eigenvalue<=-0.01, turn_radius_magnitude<=25@2), got {text!r}"
+    )

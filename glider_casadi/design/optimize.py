@@ -25,8 +25,8 @@ from glider_casadi import geometry
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.linearize import linearize
-from glider_casadi.trim import ANGLE_MAX, SPEED_BOUNDS, TrimPoint, sink_rate_of, solve_steady_glide, steady_state
 from glider_casadi.parameters import with_parameters
+from glider_casadi.trim import ANGLE_MAX, SPEED_BOUNDS, TrimPoint, sink_rate_of, solve_steady_glide, steady_state
 
 OBJECTIVES = ("speed", "net_buoyancy")
 MATCH_TOL = 1e-6  # relative agreement of the re-solved trim with the optimiser's glide
@@ -84,10 +84,17 @@ def _check_design(model: GliderModel, design: dict[str, tuple[float, float]], p0
 
 
 @synchronized
-def optimize_glide_design(model: GliderModel, *, design: dict[str, tuple[float, float]],
-                          flight_path_angle: float, objective: str = "speed",
-                          net_buoyancy: float | None = None, speed: float | None = None,
-                          wing_area: float | None = None, p: np.ndarray | None = None) -> GlideDesign:
+def optimize_glide_design(
+    model: GliderModel,
+    *,
+    design: dict[str, tuple[float, float]],
+    flight_path_angle: float,
+    objective: str = "speed",
+    net_buoyancy: float | None = None,
+    speed: float | None = None,
+    wing_area: float | None = None,
+    p: np.ndarray | None = None,
+) -> GlideDesign:
     """Optimise design parameters for a wings-level glide at ``flight_path_angle`` [rad].
 
     ``objective`` "speed" needs ``net_buoyancy`` [kg]; "net_buoyancy" needs ``speed`` [m/s].
@@ -110,8 +117,9 @@ def optimize_glide_design(model: GliderModel, *, design: dict[str, tuple[float, 
     if objective == "net_buoyancy" and speed is None:
         raise ModelError("objective 'net_buoyancy' needs speed [m/s]")
     if not 0 < abs(flight_path_angle) < math.radians(85):
-        raise TrimInfeasibleError(f"flight-path angle must be nonzero and below 85 deg, got "
-                                  f"{math.degrees(flight_path_angle):.3g} deg")
+        raise TrimInfeasibleError(
+            f"flight-path angle must be nonzero and below 85 deg, got {math.degrees(flight_path_angle):.3g} deg"
+        )
     p0 = model.check_p(p)
     index = _check_design(model, design, p0)
     pitch = _pitch_input(model)
@@ -119,13 +127,15 @@ def optimize_glide_design(model: GliderModel, *, design: dict[str, tuple[float, 
     if net_buoyancy is not None:
         lo_b, hi_b = limits["net_buoyancy"]
         if not (math.isfinite(net_buoyancy) and lo_b <= net_buoyancy <= hi_b):
-            raise TrimInfeasibleError(f"net_buoyancy must be finite and in the ballast range [{lo_b:g}, {hi_b:g}] kg, "
-                                      f"got {net_buoyancy}")
+            raise TrimInfeasibleError(
+                f"net_buoyancy must be finite and in the ballast range [{lo_b:g}, {hi_b:g}] kg, got {net_buoyancy}"
+            )
         if net_buoyancy * flight_path_angle >= 0:
             raise TrimInfeasibleError(
                 f"a {'dive' if flight_path_angle < 0 else 'climb'} needs net buoyancy of the opposite sign to the "
                 f"flight-path angle (heavy dives, light climbs), got {net_buoyancy} kg at "
-                f"{math.degrees(flight_path_angle):.3g} deg")
+                f"{math.degrees(flight_path_angle):.3g} deg"
+            )
     if speed is not None and not (math.isfinite(speed) and SPEED_BOUNDS[0] <= speed <= SPEED_BOUNDS[1]):
         raise TrimInfeasibleError(f"speed must be in [{SPEED_BOUNDS[0]}, {SPEED_BOUNDS[1]}] m/s, got {speed}")
     if wing_area is not None:
@@ -133,8 +143,9 @@ def optimize_glide_design(model: GliderModel, *, design: dict[str, tuple[float, 
             raise ModelError(f"wing_area must be positive and finite [m^2], got {wing_area}")
         area_params = {"wing.span", "wing.root_chord", "wing.taper"}
         if not area_params & set(design):
-            raise ModelError(f"wing_area can be held only if the design varies one of {sorted(area_params)}, "
-                             f"got {sorted(design)}")
+            raise ModelError(
+                f"wing_area can be held only if the design varies one of {sorted(area_params)}, got {sorted(design)}"
+            )
 
     if wing_area is not None and model.vehicle.wing is None:
         raise ModelError("wing_area needs a vehicle with a wing")
@@ -154,8 +165,11 @@ def optimize_glide_design(model: GliderModel, *, design: dict[str, tuple[float, 
     # baseline glide at the same conditions, with the starting design (also the initial guess):
     # the inverse glide itself at a given speed, else the NLP with the design held
     guess = _guess(model, flight_path_angle, speed, net_buoyancy, pitch, p0, index)
-    baseline_w = (guess if objective == "net_buoyancy"
-                  else _solve(solver, guess, lbz, ubz, lbg[:4], index, p0, fixed_design=True)[0])
+    baseline_w = (
+        guess
+        if objective == "net_buoyancy"
+        else _solve(solver, guess, lbz, ubz, lbg[:4], index, p0, fixed_design=True)[0]
+    )
     baseline = _verify(model, baseline_w, pitch, p0, index, flight_path_angle)
     w, status, iters = _solve(solver, baseline_w, lbz, ubz, lbg, index, p0, fixed_design=False)
     p_opt = p0.copy()
@@ -164,17 +178,32 @@ def optimize_glide_design(model: GliderModel, *, design: dict[str, tuple[float, 
     if wing_area is not None:
         area = float(area_fn(w, p0))
         if not abs(area / wing_area - 1) <= MATCH_TOL:
-            raise TrimFailedError(f"the optimum misses the wing area: {area:.6g} m^2 vs {wing_area:.6g} m^2",
-                                  status="verification")
+            raise TrimFailedError(
+                f"the optimum misses the wing area: {area:.6g} m^2 vs {wing_area:.6g} m^2", status="verification"
+            )
     names = list(design)
     span = {n: design[n][1] - design[n][0] for n in names}
-    active = tuple(n for k, n in enumerate(names)
-                   if min(abs(w[5 + k] - design[n][0]), abs(w[5 + k] - design[n][1])) <= 1e-6 * span[n])
+    active = tuple(
+        n
+        for k, n in enumerate(names)
+        if min(abs(w[5 + k] - design[n][0]), abs(w[5 + k] - design[n][1])) <= 1e-6 * span[n]
+    )
     eig = linearize(model, trim, "reduced", p=p_opt).eigenvalues()
     value = trim.speed if objective == "speed" else trim.control("net_buoyancy")
-    return GlideDesign({n: float(w[5 + k]) for k, n in enumerate(names)}, p_opt, objective, float(value),
-                       trim, baseline, active, bool(np.all(eig.real < 0)), float(eig.real.max()),
-                       status, iters, time.perf_counter() - t0)
+    return GlideDesign(
+        {n: float(w[5 + k]) for k, n in enumerate(names)},
+        p_opt,
+        objective,
+        float(value),
+        trim,
+        baseline,
+        active,
+        bool(np.all(eig.real < 0)),
+        float(eig.real.max()),
+        status,
+        iters,
+        time.perf_counter() - t0,
+    )
 
 
 def _design_nlp(model: GliderModel, index: tuple[int, ...], pitch: str, objective: str, with_area: bool):
@@ -190,8 +219,9 @@ def _design_nlp(model: GliderModel, index: tuple[int, ...], pitch: str, objectiv
     for k, i in enumerate(index):
         p_expr[i] = z[5 + k]
     nominal = model.nominal_inputs()
-    u_expr = ca.vertcat(*[m0 if n == "net_buoyancy" else pitch_u if n == pitch else nominal[n]
-                          for n in model.input_names])
+    u_expr = ca.vertcat(
+        *[m0 if n == "net_buoyancy" else pitch_u if n == pitch else nominal[n] for n in model.input_names]
+    )
     x = steady_state(speed_v, alpha, 0, 0, theta, 0)
     vehicle = model.vehicle
     volume = vehicle.mass.neutral_mass / vehicle.water_density
@@ -204,9 +234,19 @@ def _design_nlp(model: GliderModel, index: tuple[int, ...], pitch: str, objectiv
         g.append(area / par[-2])
     m0_scale = max(abs(model.input_limits()["net_buoyancy"][1]), 1e-9)
     f = -speed_v if objective == "speed" else par[-1] * m0 / m0_scale
-    nlp = ca.nlpsol("glide_design", "ipopt", {"x": z, "p": par, "f": f, "g": ca.vertcat(*g)},
-                    {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
-                     "ipopt.constr_viol_tol": 1e-12, "ipopt.sb": "yes", "ipopt.max_iter": 500})
+    nlp = ca.nlpsol(
+        "glide_design",
+        "ipopt",
+        {"x": z, "p": par, "f": f, "g": ca.vertcat(*g)},
+        {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.tol": 1e-12,
+            "ipopt.constr_viol_tol": 1e-12,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": 500,
+        },
+    )
     area_fn = ca.Function("design_wing_area", [z, par[: len(model.param_names)]], [area])
     model.cache[key] = (nlp, area_fn)
     return model.cache[key]
@@ -231,8 +271,7 @@ class _Bound:
 def _guess(model, gamma, speed, net_buoyancy, pitch, p0, index) -> np.ndarray:
     """Initial point from an inverse glide of the starting design (exact when ``speed`` is given)."""
     v_guess = speed if speed is not None else model.value("reference_speed", p0)
-    trim = solve_steady_glide(model, flight_path_angle=gamma, speed=v_guess, p=p0,
-                              free=("net_buoyancy", pitch))
+    trim = solve_steady_glide(model, flight_path_angle=gamma, speed=v_guess, p=p0, free=("net_buoyancy", pitch))
     w = [trim.speed, trim.alpha, trim.theta, trim.control("net_buoyancy"), trim.control(pitch)]
     if net_buoyancy is not None and trim.control("net_buoyancy") != 0:  # V^2 scales with m0 at fixed alpha
         w[0] = trim.speed * math.sqrt(abs(net_buoyancy / trim.control("net_buoyancy")))
@@ -250,18 +289,23 @@ def _solve(solver, z0, lbz, ubz, lbg, index, p0, fixed_design: bool):
     n_g = solver.size1_out("g")
     lo = np.full(n_g, -np.inf)
     hi = np.full(n_g, np.inf)
-    lo[:len(lbg)] = hi[:len(lbg)] = lbg
+    lo[: len(lbg)] = hi[: len(lbg)] = lbg
     sol = solver(x0=z0, lbx=lbz, ubx=ubz, lbg=lo, ubg=hi)
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
     w = np.array(sol["x"]).ravel()
     if status != "Solve_Succeeded":
         what = "baseline glide" if fixed_design else "design optimisation"
-        hint = ("; if the wing area is held, check that it is reachable within the design bounds"
-                if len(lbg) > 4 and not fixed_design else "")
-        raise TrimFailedError(f"IPOPT did not solve the {what}: status {status} after "
-                              f"{stats.get('iter_count', 0)} iterations{hint}", status=status,
-                              last_iterate={"speed": w[0], "alpha": w[1], "theta": w[2], "net_buoyancy": w[3]})
+        hint = (
+            "; if the wing area is held, check that it is reachable within the design bounds"
+            if len(lbg) > 4 and not fixed_design
+            else ""
+        )
+        raise TrimFailedError(
+            f"IPOPT did not solve the {what}: status {status} after {stats.get('iter_count', 0)} iterations{hint}",
+            status=status,
+            last_iterate={"speed": w[0], "alpha": w[1], "theta": w[2], "net_buoyancy": w[3]},
+        )
     return w, status, int(stats.get("iter_count", 0))
 
 
@@ -273,9 +317,14 @@ def _verify(model, w, pitch, p, index, gamma) -> TrimPoint:
         trim = solve_steady_glide(model, **controls, p=p)
     except GliderError as exc:
         raise TrimFailedError(f"the optimised glide does not re-solve: {exc}", status="verification") from None
-    if not (abs(trim.speed - w[0]) <= MATCH_TOL * w[0] and abs(trim.flight_path_angle - gamma) <= MATCH_TOL
-            and abs(trim.alpha - w[1]) <= MATCH_TOL):
+    if not (
+        abs(trim.speed - w[0]) <= MATCH_TOL * w[0]
+        and abs(trim.flight_path_angle - gamma) <= MATCH_TOL
+        and abs(trim.alpha - w[1]) <= MATCH_TOL
+    ):
         raise TrimFailedError(
             f"the optimised glide re-solves to a different glide (speed {trim.speed:.6g} vs {w[0]:.6g} m/s, "
-            f"flight-path angle {math.degrees(trim.flight_path_angle):.6g} deg)", status="verification")
+            f"flight-path angle {math.degrees(trim.flight_path_angle):.6g} deg)",
+            status="verification",
+        )
     return trim

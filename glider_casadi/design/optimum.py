@@ -25,18 +25,24 @@ from glider_casadi.design.mission import MissionPoint, margin_expressions, parse
 from glider_casadi.dynamics import LIMIT_PARAMETERS, GliderModel, synchronized
 from glider_casadi.errors import DesignInfeasibleError, GliderError, ModelError, TrimFailedError
 from glider_casadi.io import json_ready
+from glider_casadi.parameters import with_parameters
 from glider_casadi.stability import stability_margins
 from glider_casadi.trim import ANGLE_MAX, BETA_MAX, SPEED_BOUNDS, YAW_RATE_MAX, TrimPoint, sink_rate_of, steady_state
-from glider_casadi.trim.solvers import _finish
 from glider_casadi.trim.glide import solve_steady_glide
+from glider_casadi.trim.solvers import _finish
 from glider_casadi.trim.spiral import solve_steady_spiral
-from glider_casadi.parameters import with_parameters
 
 SPECIAL = ("max_real_eigenvalue", "G_H", "G_V")
 FEASIBILITY_TOL = 1e-6  # scaled constraint violation accepted as feasible
 ACTIVE_TOL = 1e-6  # relative distance to a bound counted as active
-IPOPT_OPTIONS = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
-                 "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 1000}
+IPOPT_OPTIONS = {
+    "ipopt.print_level": 0,
+    "print_time": False,
+    "ipopt.sb": "yes",
+    "ipopt.tol": 1e-10,
+    "ipopt.constr_viol_tol": 1e-10,
+    "ipopt.max_iter": 1000,
+}
 
 
 @dataclass(frozen=True)
@@ -74,12 +80,23 @@ class DesignResult:
 
     def to_json(self) -> str:
         """The result as JSON text (trims as :meth:`TrimPoint.to_json`)."""
-        out = {"design": self.design, "objective": self.objective, "objective_value": self.objective_value,
-               "baseline_value": self.baseline_value, "baseline_feasible": self.baseline_feasible,
-               "mission": [pt.describe() for pt in self.mission], "trims": [t.to_json() for t in self.trims], "metrics": list(self.metrics),
-               "active": self.active, "multipliers": self.multipliers, "sensitivities": self.sensitivities,
-               "phase1": self.phase1, "status": self.status, "iterations": self.iterations,
-               "solve_time_s": self.solve_time_s}
+        out = {
+            "design": self.design,
+            "objective": self.objective,
+            "objective_value": self.objective_value,
+            "baseline_value": self.baseline_value,
+            "baseline_feasible": self.baseline_feasible,
+            "mission": [pt.describe() for pt in self.mission],
+            "trims": [t.to_json() for t in self.trims],
+            "metrics": list(self.metrics),
+            "active": self.active,
+            "multipliers": self.multipliers,
+            "sensitivities": self.sensitivities,
+            "phase1": self.phase1,
+            "status": self.status,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+        }
         return json.dumps(json_ready(out), indent=2, allow_nan=False)
 
 
@@ -107,8 +124,9 @@ class PointMetrics:
         if not metric.smooth:
             raise ModelError(f"metric {name!r} is not a smooth expression; smooth ones can enter an optimisation")
         if self.point.kind not in metric.kinds:
-            raise ModelError(f"metric {name!r} is defined for {metric.kinds}, not at the {self.point.kind} "
-                             f"{self.point.name}")
+            raise ModelError(
+                f"metric {name!r} is defined for {metric.kinds}, not at the {self.point.kind} {self.point.name}"
+            )
         return metric.expression(self._symbols)
 
 
@@ -130,7 +148,9 @@ def _parse_constraints(constraints, n_points: int):
     out = []
     for c in constraints:
         if not isinstance(c, (tuple, list)) or len(c) not in (3, 4) or not isinstance(c[0], str):
-            raise ModelError(f"a constraint is (metric, lower, upper) or (metric, lower, upper, point_index), got {c!r}")
+            raise ModelError(
+                f"a constraint is (metric, lower, upper) or (metric, lower, upper, point_index), got {c!r}"
+            )
         name, lo, hi = c[0], c[1], c[2]
         lo = -math.inf if lo is None else float(lo)
         hi = math.inf if hi is None else float(hi)
@@ -142,7 +162,7 @@ def _parse_constraints(constraints, n_points: int):
             if not 0 <= index < n_points:
                 raise ModelError(f"constraint {name}: point index must be in [0, {n_points}), got {c[3]}")
         if name == "max_real_eigenvalue" and (math.isfinite(lo) or not math.isfinite(hi)):
-            raise ModelError("max_real_eigenvalue takes an upper bound only: (\"max_real_eigenvalue\", None, -sigma)")
+            raise ModelError('max_real_eigenvalue takes an upper bound only: ("max_real_eigenvalue", None, -sigma)')
         if name not in SPECIAL:
             get_metric(name)
         out.append((name, lo, hi, index))
@@ -157,8 +177,9 @@ def _limit_expressions(model: GliderModel, p_expr, name: str):
 class _DesignProblem:
     """The symbolic NLP of one (design, mission, objective, constraints) request."""
 
-    def __init__(self, model: GliderModel, design: dict, points: tuple[MissionPoint, ...], objective, constraints,
-                 secondary=None):
+    def __init__(
+        self, model: GliderModel, design: dict, points: tuple[MissionPoint, ...], objective, constraints, secondary=None
+    ):
         self.model, self.points = model, points
         self.names = list(design)
         self.index = [model.param_index(n) for n in self.names]
@@ -171,14 +192,14 @@ class _DesignProblem:
         for k, i in enumerate(self.index):
             p_expr[i] = z[k]
         self.z, self.par, self.p_expr = z, par, p_expr
-        self.ws = [z[nd + k * nw: nd + (k + 1) * nw] for k in range(len(points))]
+        self.ws = [z[nd + k * nw : nd + (k + 1) * nw] for k in range(len(points))]
         vehicle = model.vehicle
         volume = vehicle.mass.neutral_mass / vehicle.water_density
         force = 0.5 * vehicle.water_density * vehicle.reference_speed**2 * volume ** (2 / 3)
         scale = ca.DM([force] * 3 + [force * vehicle.hull.length] * 3)
         rows: list[_Row] = []
         a_max = p_expr[model.param_index("max_angle_of_attack")]
-        for k, (pt, w) in enumerate(zip(points, self.ws)):
+        for k, (pt, w) in enumerate(zip(points, self.ws, strict=True)):
             x = steady_state(*[w[i] for i in range(6)])
             residual = model.F(x, w[6:], p_expr) / scale
             eq = residual[[0, 2, 4]] if pt.kind == "glide" else residual
@@ -186,17 +207,33 @@ class _DesignProblem:
             if "flight_path_angle" in pt.targets:
                 g = -sink_rate_of(x) / w[0] - math.sin(pt.targets["flight_path_angle"])
                 rows.append(_Row(f"flight_path_angle[{k}]", g, np.zeros(1), np.zeros(1), k, False))
-            rows.append(_Row(f"angle_of_attack_limit[{k}]", ca.vertcat(w[1] - a_max, -w[1] - a_max),
-                             np.full(2, -np.inf), np.zeros(2), k, False))
+            rows.append(
+                _Row(
+                    f"angle_of_attack_limit[{k}]",
+                    ca.vertcat(w[1] - a_max, -w[1] - a_max),
+                    np.full(2, -np.inf),
+                    np.zeros(2),
+                    k,
+                    False,
+                )
+            )
             for name in pt.free:
                 lo, hi = _limit_expressions(model, p_expr, name)
                 u = w[6 + model.input_index(name)]
                 span = max(abs(v) for v in model.input_limits()[name]) or 1.0
-                rows.append(_Row(f"{name}_limit[{k}]", ca.vertcat(u - hi, lo - u) / span, np.full(2, -np.inf),
-                                 np.zeros(2), k, False))
+                rows.append(
+                    _Row(
+                        f"{name}_limit[{k}]",
+                        ca.vertcat(u - hi, lo - u) / span,
+                        np.full(2, -np.inf),
+                        np.zeros(2),
+                        k,
+                        False,
+                    )
+                )
         self.sense, self.metric, self.callable, self.description = _parse_objective(objective)
         self.constraints = _parse_constraints(constraints, len(points))
-        self.point_metrics = [PointMetrics(model, pt, w, p_expr) for pt, w in zip(points, self.ws)]
+        self.point_metrics = [PointMetrics(model, pt, w, p_expr) for pt, w in zip(points, self.ws, strict=True)]
         self.objective_expr = self._objective_expression(self.metric, self.callable)
         for name, lo, hi, index in self.constraints:
             rows += self._constraint_rows(name, lo, hi, index)
@@ -255,8 +292,10 @@ class _DesignProblem:
             else:
                 metric = get_metric(name)
                 if not metric.smooth:
-                    raise ModelError(f"constraint metric {name!r} is not smooth; smooth metrics or "
-                                     f"{list(SPECIAL)} can constrain an optimisation")
+                    raise ModelError(
+                        f"constraint metric {name!r} is not smooth; smooth metrics or "
+                        f"{list(SPECIAL)} can constrain an optimisation"
+                    )
                 if pt.kind not in metric.kinds:
                     if index is not None:
                         raise ModelError(f"metric {name!r} is defined for {metric.kinds}, point {k} is a {pt.kind}")
@@ -285,15 +324,16 @@ class _DesignProblem:
             g = ca.SX(self.g)
             relax = ca.SX.zeros(self.g.shape[0])
             relax[list(relaxed)] = s
-            nlp = {"x": ca.vertcat(self.z, s), "p": par, "f": ca.sum1(s),
-                   "g": ca.vertcat(g + relax, g - relax)}
-        self._solvers[kind] = ca.nlpsol("design_" + (kind if isinstance(kind, str) else "phase1"), "ipopt", nlp,
-                                        IPOPT_OPTIONS)
+            nlp = {"x": ca.vertcat(self.z, s), "p": par, "f": ca.sum1(s), "g": ca.vertcat(g + relax, g - relax)}
+        self._solvers[kind] = ca.nlpsol(
+            "design_" + (kind if isinstance(kind, str) else "phase1"), "ipopt", nlp, IPOPT_OPTIONS
+        )
         if kind == "optimal":
             lam = ca.SX.sym("lam_g", self.g.shape[0])
             lagrangian = sign * self.objective_expr / obj_scale + ca.dot(lam, self.g)
-            self._solvers["sensitivity"] = ca.Function("design_sensitivity", [self.z, par, lam],
-                                                       [ca.gradient(lagrangian, self.par)])
+            self._solvers["sensitivity"] = ca.Function(
+                "design_sensitivity", [self.z, par, lam], [ca.gradient(lagrangian, self.par)]
+            )
         return self._solvers[kind]
 
 
@@ -336,7 +376,8 @@ def _start_trims(model: GliderModel, points, p0: np.ndarray) -> list[TrimPoint]:
         except GliderError as exc:
             raise DesignInfeasibleError(
                 f"mission point {k} ({pt.describe()}) has no trim at the starting design, so the optimisation "
-                f"has no start: {exc}") from None
+                f"has no start: {exc}"
+            ) from None
     return trims
 
 
@@ -372,8 +413,15 @@ def _check_design_bounds(model: GliderModel, design: dict, p0: np.ndarray) -> No
 
 
 @synchronized
-def optimize_design(model: GliderModel, *, design: dict[str, tuple[float, float]], mission: list[dict],
-                    objective, constraints=(), p: np.ndarray | None = None) -> DesignResult:
+def optimize_design(
+    model: GliderModel,
+    *,
+    design: dict[str, tuple[float, float]],
+    mission: list[dict],
+    objective,
+    constraints=(),
+    p: np.ndarray | None = None,
+) -> DesignResult:
     """Optimise design parameters over a mission of glides and spirals (one NLP, exact derivatives).
 
     ``design``: {dotted parameter: (lower, upper)} [SI]. ``mission``: list of operating points
@@ -399,8 +447,14 @@ def optimize_design(model: GliderModel, *, design: dict[str, tuple[float, float]
     return _optimize(problem, design, p0, _start_trims(model, points, p0))
 
 
-def _optimize(problem: _DesignProblem, design: dict, p0: np.ndarray, start: list[TrimPoint],
-              secondary_bounds=None, warm: np.ndarray | None = None) -> DesignResult:
+def _optimize(
+    problem: _DesignProblem,
+    design: dict,
+    p0: np.ndarray,
+    start: list[TrimPoint],
+    secondary_bounds=None,
+    warm: np.ndarray | None = None,
+) -> DesignResult:
     """Solve a built problem from the starting design's trims ``start`` (the baseline), or from
     ``warm``, a previous optimum."""
     t0 = time.perf_counter()
@@ -426,7 +480,9 @@ def _optimize(problem: _DesignProblem, design: dict, p0: np.ndarray, start: list
     z = np.array(sol["x"]).ravel()
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
         kind = DesignInfeasibleError if status == "Infeasible_Problem_Detected" else TrimFailedError
-        message = f"IPOPT did not solve the design problem: status {status} after {stats.get('iter_count', 0)} iterations"
+        message = (
+            f"IPOPT did not solve the design problem: status {status} after {stats.get('iter_count', 0)} iterations"
+        )
         raise kind(message) if kind is DesignInfeasibleError else kind(message, status=status)
     lam_g = np.array(sol["lam_g"]).ravel()
     lam_x = np.array(sol["lam_x"]).ravel()
@@ -436,26 +492,49 @@ def _optimize(problem: _DesignProblem, design: dict, p0: np.ndarray, start: list
     trims, metrics = _verify(problem, z, p_opt, lbg, ubg, t0)
     grad = np.array(problem._solvers["sensitivity"](z, par, lam_g)).ravel()
     sign = -1.0 if problem.sense == "max" else 1.0
-    sensitivities = {n: float(grad[i] * obj_scale / sign) for i, n in enumerate(model.param_names)
-                     if i not in problem.index}
+    sensitivities = {
+        n: float(grad[i] * obj_scale / sign) for i, n in enumerate(model.param_names) if i not in problem.index
+    }
     active, multipliers = _active(problem, design, z, lam_g, lam_x, lbg, ubg, p0)
-    return DesignResult({n: float(z[k]) for k, n in enumerate(problem.names)}, p_opt, problem.description, value,
-                        baseline, baseline_feasible, tuple(trims), tuple(metrics), active, multipliers,
-                        sensitivities, phase1, status, int(stats.get("iter_count", 0)), time.perf_counter() - t0,
-                        points)
+    return DesignResult(
+        {n: float(z[k]) for k, n in enumerate(problem.names)},
+        p_opt,
+        problem.description,
+        value,
+        baseline,
+        baseline_feasible,
+        tuple(trims),
+        tuple(metrics),
+        active,
+        multipliers,
+        sensitivities,
+        phase1,
+        status,
+        int(stats.get("iter_count", 0)),
+        time.perf_counter() - t0,
+        points,
+    )
 
 
 def _problem(model, design, points, objective, constraints, secondary=None) -> _DesignProblem:
     """The NLP of a request, cached on the model (keyed by the request's structure; callables
     are part of the key themselves, so the cache keeps them alive and an id is never reused)."""
+
     def tag(obj):
         try:
             hash(obj)
             return obj
         except TypeError:
             return repr(obj)
-    key = ("design_problem", tuple(design), tuple(repr(pt.raw) for pt in points), tag(objective),
-           repr(tuple(map(tuple, constraints))), tag(secondary))
+
+    key = (
+        "design_problem",
+        tuple(design),
+        tuple(repr(pt.raw) for pt in points),
+        tag(objective),
+        repr(tuple(map(tuple, constraints))),
+        tag(secondary),
+    )
     if key not in model.cache:
         model.cache[key] = _DesignProblem(model, design, points, objective, constraints, secondary)
     return model.cache[key]
@@ -471,20 +550,30 @@ def _phase1(problem: _DesignProblem, z0, lbz, ubz, par, violation):
     n = len(problem.lbg)
     lo = np.concatenate([problem.lbg, np.full(n, -np.inf)])  # g + s >= lbg and g - s <= ubg
     hi = np.concatenate([np.full(n, np.inf), problem.ubg])
-    sol = solver(x0=np.concatenate([z0, s0]), lbx=np.concatenate([lbz, np.zeros(len(user))]),
-                 ubx=np.concatenate([ubz, np.full(len(user), np.inf)]), lbg=lo, ubg=hi, p=par)
+    sol = solver(
+        x0=np.concatenate([z0, s0]),
+        lbx=np.concatenate([lbz, np.zeros(len(user))]),
+        ubx=np.concatenate([ubz, np.full(len(user), np.inf)]),
+        lbg=lo,
+        ubg=hi,
+        p=par,
+    )
     status = solver.stats().get("return_status", "unknown")
     x = np.array(sol["x"]).ravel()
-    z, s = x[: len(z0)], x[len(z0):]
+    z, s = x[: len(z0)], x[len(z0) :]
     worst = int(np.argmax(s)) if s.size else 0
-    info = {"status": status, "total_relaxation": float(s.sum()), "start_violation": {
-        problem.labels[i]: float(violation[i]) for i in user if violation[i] > FEASIBILITY_TOL}}
+    info = {
+        "status": status,
+        "total_relaxation": float(s.sum()),
+        "start_violation": {problem.labels[i]: float(violation[i]) for i in user if violation[i] > FEASIBILITY_TOL},
+    }
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level") or s.sum() > FEASIBILITY_TOL * max(1, len(s)):
         blocking = problem.labels[user[worst]] if s.size else "the trims"
         raise DesignInfeasibleError(
             f"no design within the bounds meets the constraints: phase 1 ({status}) leaves a total relaxation of "
             f"{s.sum():.3g} (scaled), the largest on {blocking} ({s[worst] if s.size else 0:.3g}); relax that "
-            f"constraint or widen the design bounds")
+            f"constraint or widen the design bounds"
+        )
     return z, info
 
 
@@ -495,13 +584,16 @@ def _verify(problem: _DesignProblem, z, p_opt, lbg, ubg, t0):
     trims, metrics = [], []
     nd = len(problem.index)
     for k, pt in enumerate(problem.points):
-        w = z[nd + k * problem.nw: nd + (k + 1) * problem.nw]
+        w = z[nd + k * problem.nw : nd + (k + 1) * problem.nw]
         try:
             trim = _finish(model, pt.kind, w, p_opt, "Solve_Succeeded", 0, t0, "design-nlp", targets=pt.targets)
         except GliderError as exc:
-            raise TrimFailedError(f"the optimum fails re-verification at mission point {k}: {exc}",
-                                  status="verification") from None
-        values = {"max_real_eigenvalue": get_metric("max_real_eigenvalue").evaluate(model, trim)}  # ordinary linearisation
+            raise TrimFailedError(
+                f"the optimum fails re-verification at mission point {k}: {exc}", status="verification"
+            ) from None
+        values = {
+            "max_real_eigenvalue": get_metric("max_real_eigenvalue").evaluate(model, trim)
+        }  # ordinary linearisation
         if pt.kind == "glide":
             margins = stability_margins(model, trim, p=p_opt)
             values.update(G_H=margins.G_H, G_V=margins.G_V)
@@ -514,14 +606,17 @@ def _verify(problem: _DesignProblem, z, p_opt, lbg, ubg, t0):
         trims.append(trim)
         metrics.append(values)
     for name, lo, hi, index in problem.constraints:
-        for k in ([index] if index is not None else range(len(problem.points))):
+        for k in [index] if index is not None else range(len(problem.points)):
             if name not in metrics[k]:
                 continue
             value = metrics[k][name]
             tol = 1e-6 * max(1.0, abs(lo) if math.isfinite(lo) else 0, abs(hi) if math.isfinite(hi) else 0)
             if not lo - tol <= value <= hi + tol:
-                raise TrimFailedError(f"the optimum violates {name} at mission point {k} on re-verification: "
-                                      f"{value:.6g} outside [{lo:.6g}, {hi:.6g}]", status="verification")
+                raise TrimFailedError(
+                    f"the optimum violates {name} at mission point {k} on re-verification: "
+                    f"{value:.6g} outside [{lo:.6g}, {hi:.6g}]",
+                    status="verification",
+                )
     return trims, metrics
 
 

@@ -21,8 +21,16 @@ def _decision_vector(names, result) -> np.ndarray:
 
 
 @synchronized
-def pareto(model: GliderModel, *, design: dict[str, tuple[float, float]], mission: list[dict],
-           objectives: tuple, n: int = 11, constraints=(), p: np.ndarray | None = None) -> xarray.Dataset:
+def pareto(
+    model: GliderModel,
+    *,
+    design: dict[str, tuple[float, float]],
+    mission: list[dict],
+    objectives: tuple,
+    n: int = 11,
+    constraints=(),
+    p: np.ndarray | None = None,
+) -> xarray.Dataset:
     """Pareto front of ``objectives = (a, b)`` (each as ``objective`` of
     :func:`glider_casadi.optimize_design`) by the epsilon-constraint method: the two single
     optima fix the range of b; at ``n`` levels of b from a's optimum to b's, a is optimised with
@@ -68,10 +76,20 @@ def pareto(model: GliderModel, *, design: dict[str, tuple[float, float]], missio
         for k in along_a.names:
             designs[k][i] = result.design[k]
         status[i] = result.status
-    data = {"objective_a": ("point", a_vals), "objective_b": ("point", b_vals), "epsilon": ("point", levels),
-            "status": ("point", np.array(status, dtype=object).astype(str)),
-            "failure": ("point", np.array(failure, dtype=object).astype(str))}
+    data = {
+        "objective_a": ("point", a_vals),
+        "objective_b": ("point", b_vals),
+        "epsilon": ("point", levels),
+        "status": ("point", np.array(status, dtype=object).astype(str)),
+        "failure": ("point", np.array(failure, dtype=object).astype(str)),
+    }
     data.update({k: ("point", v) for k, v in designs.items()})
-    return xr.Dataset(data, coords={"point": np.arange(n)},
-                      attrs={"objective_a": description_a, "objective_b": description_b,
-                             "method": "epsilon-constraint, warm-started along the front"})
+    return xr.Dataset(
+        data,
+        coords={"point": np.arange(n)},
+        attrs={
+            "objective_a": description_a,
+            "objective_b": description_b,
+            "method": "epsilon-constraint, warm-started along the front",
+        },
+    )

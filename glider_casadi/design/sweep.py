@@ -31,10 +31,10 @@ import numpy as np
 from glider_casadi.design.metrics import Metric, evaluate_metrics, registry_state, resolve_metrics
 from glider_casadi.dynamics import GliderModel, build_model, synchronized
 from glider_casadi.errors import GliderError, ModelError
+from glider_casadi.parameters import parameter_unit
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
 from glider_casadi.trim.batch import solve_glide_batch
 from glider_casadi.trim.glide import glide_request
-from glider_casadi.parameters import parameter_unit
 from glider_casadi.vehicles import dumps_vehicle, loads_vehicle
 
 DEFAULT_CHUNK = 64
@@ -42,11 +42,26 @@ PROGRESS_MIN_POINTS = 50
 CHECKPOINT_INTERVAL_S = 1.0
 # operating-point quantities a grid or operating_point may hold, by kind (SI, radians)
 OPERATING_QUANTITIES = {
-    "glide": {"flight_path_angle": "rad", "speed": "m/s", "pitch": "rad", "net_buoyancy": "kg", "movable_mass_x": "m",
-              "elevator": "rad"},
-    "spiral": {"flight_path_angle": "rad", "speed": "m/s", "net_buoyancy": "kg", "movable_mass_x": "m",
-               "roll_mass_angle": "rad", "rudder": "rad", "elevator": "rad", "turn_radius": "m",
-               "yaw_rate": "rad/s", "bank_angle": "rad"},
+    "glide": {
+        "flight_path_angle": "rad",
+        "speed": "m/s",
+        "pitch": "rad",
+        "net_buoyancy": "kg",
+        "movable_mass_x": "m",
+        "elevator": "rad",
+    },
+    "spiral": {
+        "flight_path_angle": "rad",
+        "speed": "m/s",
+        "net_buoyancy": "kg",
+        "movable_mass_x": "m",
+        "roll_mass_angle": "rad",
+        "rudder": "rad",
+        "elevator": "rad",
+        "turn_radius": "m",
+        "yaw_rate": "rad/s",
+        "bank_angle": "rad",
+    },
 }
 OPERATING_OPTIONS = {"glide": ("free", "moment_balance"), "spiral": ("direction", "free")}
 SOLVERS = {"glide": solve_steady_glide, "spiral": solve_steady_spiral}
@@ -94,9 +109,20 @@ class SweepSpec:
 
     def fingerprint(self) -> str:
         """Hash of the sweep definition: a checkpoint resumes only the sweep that wrote it."""
-        data = [self.vehicle_toml, self.symbolic, self.viscous, self.compiled, self.base_p, self.names, self.values, self.kind,
-                [(k, repr(v)) for k, v in self.operating_point], self.metrics, self.chunk_size,
-                getattr(self.solve, "__qualname__", None)]
+        data = [
+            self.vehicle_toml,
+            self.symbolic,
+            self.viscous,
+            self.compiled,
+            self.base_p,
+            self.names,
+            self.values,
+            self.kind,
+            [(k, repr(v)) for k, v in self.operating_point],
+            self.metrics,
+            self.chunk_size,
+            getattr(self.solve, "__qualname__", None),
+        ]
         return hashlib.sha256(json.dumps(data).encode()).hexdigest()
 
 
@@ -114,7 +140,7 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
         position = np.unravel_index(flat, spec.shape)
         p = base_p.copy()
         targets = dict(op)
-        for name, idx, values, j in zip(spec.names, spec.param_index, spec.values, position):
+        for name, idx, values, j in zip(spec.names, spec.param_index, spec.values, position, strict=True):
             if idx >= 0:
                 p[idx] = values[j]
             else:
@@ -135,7 +161,7 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
     out = np.full((len(indices), len(metrics)), np.nan)
     rows = [i for i, t in enumerate(trims) if t is not None]
     out[rows] = values
-    for row, error in zip(rows, metric_errors):
+    for row, error in zip(rows, metric_errors, strict=True):
         failures[row] = error.rstrip("; ")
     return k, out, failures
 
@@ -144,8 +170,11 @@ def _glide_chunk(model: GliderModel, points: list[tuple[np.ndarray, dict]]):
     """Glides of a chunk by the batched Newton (square requests), the rest one by one."""
     requests, messages = [], []
     for p, targets in points:
-        if "pitch" in targets or "moment_balance" in targets or (
-                ("flight_path_angle" in targets) != ("speed" in targets)):
+        if (
+            "pitch" in targets
+            or "moment_balance" in targets
+            or (("flight_path_angle" in targets) != ("speed" in targets))
+        ):
             requests.append(None)  # a general target set: the single solver
             messages.append("one by one")
             continue
@@ -160,7 +189,7 @@ def _glide_chunk(model: GliderModel, points: list[tuple[np.ndarray, dict]]):
         messages.append("" if request.square else "one by one")
     results = solve_glide_batch(model, requests, np.array([p for p, _ in points]), [t for _, t in points])
     trims, failures, warm = [], [], None
-    for (p, targets), result, message in zip(points, results, messages):
+    for (p, targets), result, message in zip(points, results, messages, strict=True):
         if message == "one by one":  # more free controls than equations: the single solver (IPOPT)
             result, message = _solve_point(model, solve_steady_glide, p, targets, warm)
         elif isinstance(result, GliderError):
@@ -216,10 +245,21 @@ def _forked_chunk(spec: SweepSpec, k: int):
 
 
 # ----------------------------------------------------------------------------- the sweep
-def sweep(model: GliderModel, grid: Mapping[str, Sequence[float]], *, operating_point: Mapping[str, Any] | None = None,
-          metrics: Sequence[str] | None = None, workers: int = 1, client=None, checkpoint: str | Path | None = None,
-          resume: bool = False, progress: bool = True, solve: Solver | None = None, p: np.ndarray | None = None,
-          chunk_size: int = DEFAULT_CHUNK):
+def sweep(
+    model: GliderModel,
+    grid: Mapping[str, Sequence[float]],
+    *,
+    operating_point: Mapping[str, Any] | None = None,
+    metrics: Sequence[str] | None = None,
+    workers: int = 1,
+    client=None,
+    checkpoint: str | Path | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    solve: Solver | None = None,
+    p: np.ndarray | None = None,
+    chunk_size: int = DEFAULT_CHUNK,
+):
     """Trims and metrics over the Cartesian product of ``grid`` as an ``xarray.Dataset``.
 
     Parameters
@@ -267,8 +307,8 @@ def sweep(model: GliderModel, grid: Mapping[str, Sequence[float]], *, operating_
     def record(result) -> None:
         k, chunk_values, chunk_failures = result
         rows = spec.chunk(k)
-        values[rows.start:rows.stop] = chunk_values
-        failures[rows.start:rows.stop] = chunk_failures
+        values[rows.start : rows.stop] = chunk_values
+        failures[rows.start : rows.stop] = chunk_failures
         done[k] = True
         if bar is not None:
             bar.update(len(rows))
@@ -323,7 +363,7 @@ def _run_forked(model: GliderModel, spec: SweepSpec, todo: list[int], workers: i
 # the workers inherited still holds (the same model and metric registry); a pool ends with its
 # model, with another worker count or registry, after a failure, or at exit
 _POOLS: dict[int, tuple[weakref.ref, int, tuple, ProcessPoolExecutor]] = {}
-_POOL_MODELS: "weakref.WeakValueDictionary[int, GliderModel]" = weakref.WeakValueDictionary()
+_POOL_MODELS: weakref.WeakValueDictionary[int, GliderModel] = weakref.WeakValueDictionary()
 
 
 def _new_pool(model: GliderModel, workers: int) -> ProcessPoolExecutor:
@@ -331,8 +371,9 @@ def _new_pool(model: GliderModel, workers: int) -> ProcessPoolExecutor:
     if "fork" not in _start_methods():
         raise ModelError("workers > 1 needs the 'fork' start method (Linux/macOS)")
     _POOL_MODELS[id(model)] = model  # weakly: a pool does not keep its model alive
-    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("fork"), initializer=_fork_init,
-                               initargs=(id(model),))
+    return ProcessPoolExecutor(
+        max_workers=workers, mp_context=get_context("fork"), initializer=_fork_init, initargs=(id(model),)
+    )
 
 
 def _worker_pool(model: GliderModel, workers: int) -> ProcessPoolExecutor:
@@ -379,8 +420,10 @@ def _run_dask(client, spec: SweepSpec, todo: list[int], record) -> None:
         from distributed import as_completed as dask_completed
     except ImportError:
         raise ModelError("client= needs dask.distributed: pip install 'glider_casadi[dask]'") from None
-    futures = [client.submit(_remote_chunk, spec, k, key=f"glider-sweep-{spec.fingerprint()[:16]}-{k}", pure=True)
-               for k in todo]
+    futures = [
+        client.submit(_remote_chunk, spec, k, key=f"glider-sweep-{spec.fingerprint()[:16]}-{k}", pure=True)
+        for k in todo
+    ]
     try:
         for future in dask_completed(futures):
             record(future.result())
@@ -437,8 +480,10 @@ def _make_spec(model, grid, operating_point, metrics, solve, p, chunk_size) -> S
         elif name in model.param_names:
             index.append(model.param_index(name))
         else:
-            raise ModelError(f"grid name {name!r} is neither a parameter of the model (model.param_names) nor an "
-                             f"operating-point quantity of a {kind} ({sorted(OPERATING_QUANTITIES[kind])})")
+            raise ModelError(
+                f"grid name {name!r} is neither a parameter of the model (model.param_names) nor an "
+                f"operating-point quantity of a {kind} ({sorted(OPERATING_QUANTITIES[kind])})"
+            )
         names.append(name)
         values.append(tuple(float(v) for v in arr))
     metric_names = tuple(m.name for m in resolve_metrics(model, kind, metrics))
@@ -449,10 +494,21 @@ def _make_spec(model, grid, operating_point, metrics, solve, p, chunk_size) -> S
     if not (isinstance(chunk_size, int) and chunk_size >= 1):
         raise ModelError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     base_p = model.check_p(p)
-    return SweepSpec(dumps_vehicle(model.vehicle), model.symbolic, model.viscous, model.compiled,
-                     tuple(map(float, base_p)),
-                     tuple(names), tuple(values), tuple(index), kind, tuple(sorted(op.items())), metric_names,
-                     chunk_size, solve)
+    return SweepSpec(
+        dumps_vehicle(model.vehicle),
+        model.symbolic,
+        model.viscous,
+        model.compiled,
+        tuple(map(float, base_p)),
+        tuple(names),
+        tuple(values),
+        tuple(index),
+        kind,
+        tuple(sorted(op.items())),
+        metric_names,
+        chunk_size,
+        solve,
+    )
 
 
 # ----------------------------------------------------------------------------- Dataset and checkpoint
@@ -465,13 +521,26 @@ def _dataset(model: GliderModel, spec: SweepSpec, metrics: tuple[Metric, ...], v
     import xarray as xr
 
     dims = spec.names
-    coords = {n: (n, np.array(v), {"units": _coordinate_unit(n, spec.kind),
-                                   "description": "operating-point quantity" if i < 0 else "vehicle parameter"})
-              for n, v, i in zip(spec.names, spec.values, spec.param_index)}
-    data = {m.name: (dims, values[:, j].reshape(spec.shape), {"units": m.unit, "description": m.description})
-            for j, m in enumerate(metrics)}
-    data["failure"] = (dims, np.array(failures, dtype=str).reshape(spec.shape),
-                       {"description": "empty where the point succeeded, else the error and its reason"})
+    coords = {
+        n: (
+            n,
+            np.array(v),
+            {
+                "units": _coordinate_unit(n, spec.kind),
+                "description": "operating-point quantity" if i < 0 else "vehicle parameter",
+            },
+        )
+        for n, v, i in zip(spec.names, spec.values, spec.param_index, strict=True)
+    }
+    data = {
+        m.name: (dims, values[:, j].reshape(spec.shape), {"units": m.unit, "description": m.description})
+        for j, m in enumerate(metrics)
+    }
+    data["failure"] = (
+        dims,
+        np.array(failures, dtype=str).reshape(spec.shape),
+        {"description": "empty where the point succeeded, else the error and its reason"},
+    )
     base_p = np.array(spec.base_p)
     attrs = {
         "title": f"glider_casadi {spec.kind} sweep of {model.describe_vehicle(base_p)}",
@@ -480,8 +549,9 @@ def _dataset(model: GliderModel, spec: SweepSpec, metrics: tuple[Metric, ...], v
         "base_parameters_changed": json.dumps(model.changed_parameters(base_p)),
         "kind": spec.kind,
         "operating_point": json.dumps({"kind": spec.kind, **{k: v for k, v in spec.operating_point}}),
-        "operating_point_units": json.dumps({k: OPERATING_QUANTITIES[spec.kind].get(k, "-")
-                                             for k, _ in spec.operating_point}),
+        "operating_point_units": json.dumps(
+            {k: OPERATING_QUANTITIES[spec.kind].get(k, "-") for k, _ in spec.operating_point}
+        ),
         "metrics": json.dumps(list(spec.metrics)),
         "chunk_size": spec.chunk_size,
         "solve": getattr(spec.solve, "__qualname__", "default"),
@@ -510,8 +580,10 @@ def _load_checkpoint(path: Path, spec: SweepSpec, values, failures, done) -> Non
     except (OSError, ValueError) as exc:
         raise ModelError(f"checkpoint {str(path)!r} cannot be read as NetCDF: {exc}") from None
     if ds.attrs.get("fingerprint") != spec.fingerprint():
-        raise ModelError(f"checkpoint {str(path)!r} was written by a different sweep (vehicle, grid, operating "
-                         "point, metrics or chunk size differ); remove it or use another path")
+        raise ModelError(
+            f"checkpoint {str(path)!r} was written by a different sweep (vehicle, grid, operating "
+            "point, metrics or chunk size differ); remove it or use another path"
+        )
     if "chunk_done" in ds:
         done[:] = ds["chunk_done"].values.astype(bool)
     else:

@@ -86,8 +86,11 @@ def to_nlsys(model: GliderModel, *, p=None, outputs: str = "states", name: str |
     if outputs not in ("states", "flight", "all"):
         raise ExportError(f"outputs must be 'states', 'flight' or 'all', got {outputs!r}")
     p0 = model.check_p(p)
-    names = {"states": list(model.state_labels), "flight": list(model.output_names),
-             "all": list(model.state_labels) + list(model.output_names)}[outputs]
+    names = {
+        "states": list(model.state_labels),
+        "flight": list(model.output_names),
+        "all": list(model.state_labels) + list(model.output_names),
+    }[outputs]
 
     def parameters(params) -> np.ndarray:
         return p0 if not params or params.get("p") is None else model.check_p(params["p"])
@@ -101,8 +104,15 @@ def to_nlsys(model: GliderModel, *, p=None, outputs: str = "states", name: str |
         y = np.array(model.outputs(x, u, parameters(params))).ravel()
         return y if outputs == "flight" else np.concatenate([np.asarray(x, float), y])
 
-    return control.nlsys(update, output, states=list(model.state_labels), inputs=list(model.input_names),
-                         outputs=names, params={"p": p0}, name=_identifier(name or model.vehicle.name))
+    return control.nlsys(
+        update,
+        output,
+        states=list(model.state_labels),
+        inputs=list(model.input_names),
+        outputs=names,
+        params={"p": p0},
+        name=_identifier(name or model.vehicle.name),
+    )
 
 
 def nlsys_operating_point(model: GliderModel, trim: TrimPoint, outputs: str = "states"):
@@ -144,8 +154,9 @@ class AcadosModelFields:
         try:
             from acados_template import AcadosModel
         except ImportError:
-            raise ExportError("to_acados needs acados_template (acados' Python interface); "
-                              "the fields themselves need no acados") from None
+            raise ExportError(
+                "to_acados needs acados_template (acados' Python interface); the fields themselves need no acados"
+            ) from None
         model = AcadosModel()
         for key in ("name", "x", "xdot", "u", "p", "f_expl_expr", "f_impl_expr"):
             setattr(model, key, getattr(self, key))
@@ -159,9 +170,21 @@ def to_acados_model(model: GliderModel, *, parameters="dynamic", p=None, name: s
     s = model_symbols(model, "SX", parameters=parameters, p=p)
     values = model.check_p(p)
     p_values = np.array([values[model.param_index(n)] for n in s.parameter_names])
-    return AcadosModelFields(_identifier(name or f"glider_{model.vehicle.name}"), s.x, s.xdot, s.u, s.p, s.f,
-                             s.f_impl, s.y, p_values, s.state_names, s.input_names, s.parameter_names,
-                             s.output_names)
+    return AcadosModelFields(
+        _identifier(name or f"glider_{model.vehicle.name}"),
+        s.x,
+        s.xdot,
+        s.u,
+        s.p,
+        s.f,
+        s.f_impl,
+        s.y,
+        p_values,
+        s.state_names,
+        s.input_names,
+        s.parameter_names,
+        s.output_names,
+    )
 
 
 # ----------------------------------------------------------------------------- C
@@ -188,16 +211,26 @@ def _c_functions(model: GliderModel, prefix: str) -> list[ca.Function]:
     f = base.f(x, u, p)
     return [
         ca.Function(f"{prefix}_f", [x, u, p], [f], ["x", "u", "p"], ["xdot"]),
-        ca.Function(f"{prefix}_jacobians", [x, u, p], [ca.jacobian(f, x), ca.jacobian(f, u)],
-                    ["x", "u", "p"], ["A", "B"]),
-        ca.Function(f"{prefix}_f_impl", [x, xdot, u, p], [base.f_impl(x, xdot, u, p)],
-                    ["x", "xdot", "u", "p"], ["residual"]),
+        ca.Function(
+            f"{prefix}_jacobians", [x, u, p], [ca.jacobian(f, x), ca.jacobian(f, u)], ["x", "u", "p"], ["A", "B"]
+        ),
+        ca.Function(
+            f"{prefix}_f_impl", [x, xdot, u, p], [base.f_impl(x, xdot, u, p)], ["x", "xdot", "u", "p"], ["residual"]
+        ),
         ca.Function(f"{prefix}_outputs", [x, u, p], [base.outputs(x, u, p)], ["x", "u", "p"], ["y"]),
     ]
 
 
-def export_c(model: GliderModel, directory, *, prefix: str = "glider", compile: bool = True,
-             cflags: tuple[str, ...] = ("-O2",), check_points: int = 20, seed: int = 0) -> CExport:
+def export_c(
+    model: GliderModel,
+    directory,
+    *,
+    prefix: str = "glider",
+    compile: bool = True,
+    cflags: tuple[str, ...] = ("-O2",),
+    check_points: int = 20,
+    seed: int = 0,
+) -> CExport:
     """Generate C for f (xdot), its Jacobians A and B, the implicit form and the outputs, with a
     header (``<prefix>.c``, ``<prefix>.h``) and ``<prefix>_interface.json`` (argument order,
     names, units, ``p`` of the model); compiled to ``lib<prefix>.so`` when a C compiler exists and
@@ -217,12 +250,20 @@ def export_c(model: GliderModel, directory, *, prefix: str = "glider", compile: 
     generator.generate(f"{directory}/")
     interface = {
         "functions": {fn.name(): {"inputs": fn.name_in(), "outputs": fn.name_out()} for fn in functions},
-        "states": list(model.state_labels), "state_symbols": list(model.state_names),
-        "inputs": list(model.input_names), "outputs": list(model.output_names),
-        "parameters": list(model.param_names), "parameter_roles": model.parameter_roles,
-        "units": {"states": model.units.state, "inputs": model.units.input, "outputs": model.units.output,
-                  "parameters": model.units.parameter},
-        "p": model.p.tolist(), "vehicle": model.vehicle.name,
+        "states": list(model.state_labels),
+        "state_symbols": list(model.state_names),
+        "inputs": list(model.input_names),
+        "outputs": list(model.output_names),
+        "parameters": list(model.param_names),
+        "parameter_roles": model.parameter_roles,
+        "units": {
+            "states": model.units.state,
+            "inputs": model.units.input,
+            "outputs": model.units.output,
+            "parameters": model.units.parameter,
+        },
+        "p": model.p.tolist(),
+        "vehicle": model.vehicle.name,
     }
     (directory / f"{prefix}_interface.json").write_text(io.dumps(interface) + "\n")
     source, header = directory / f"{prefix}.c", directory / f"{prefix}.h"
@@ -232,14 +273,16 @@ def export_c(model: GliderModel, directory, *, prefix: str = "glider", compile: 
         reason = "compile=False" if not compile else "no C compiler found (set CC, or install cc/gcc/clang)"
         return CExport(directory, source, header, None, names, None, reason, interface)
     library = directory / f"lib{prefix}.so"
-    result = subprocess.run([cc, *cflags, "-shared", "-fPIC", str(source), "-o", str(library), "-lm"],
-                            capture_output=True, text=True)
+    result = subprocess.run(
+        [cc, *cflags, "-shared", "-fPIC", str(source), "-o", str(library), "-lm"], capture_output=True, text=True
+    )
     if result.returncode != 0:
         raise ExportError(f"compiling {source} failed: {result.stderr.strip()[:400]}")
     error = _check_compiled(model, library, f"{prefix}_f", check_points, seed)
     if not error <= C_TOLERANCE:
-        raise ExportError(f"the compiled {prefix}_f differs from model.f by {error:.3g} (relative), "
-                          f"expected <= {C_TOLERANCE:g}")
+        raise ExportError(
+            f"the compiled {prefix}_f differs from model.f by {error:.3g} (relative), expected <= {C_TOLERANCE:g}"
+        )
     return CExport(directory, source, header, library, names, error, "", interface)
 
 
@@ -253,8 +296,15 @@ def _check_compiled(model: GliderModel, library: Path, name: str, points: int, s
     lo, hi = model.input_bounds()
     worst = 0.0
     for _ in range(points):
-        x = np.concatenate([rng.normal(0, 10, 3), rng.uniform(-0.5, 0.5, 3), [rng.uniform(0.1, 0.6)],
-                            rng.normal(0, 0.05, 2), rng.normal(0, 0.1, 3)])
+        x = np.concatenate(
+            [
+                rng.normal(0, 10, 3),
+                rng.uniform(-0.5, 0.5, 3),
+                [rng.uniform(0.1, 0.6)],
+                rng.normal(0, 0.05, 2),
+                rng.normal(0, 0.1, 3),
+            ]
+        )
         u = rng.uniform(lo, hi)
         reference = model.xdot(x, u)
         got = np.array(compiled(x, u, model.p)).ravel()
@@ -262,5 +312,12 @@ def _check_compiled(model: GliderModel, library: Path, name: str, points: int, s
     return worst
 
 
-__all__ = ["AcadosModelFields", "CExport", "export_c", "nlsys_operating_point", "to_acados_model",
-           "to_do_mpc", "to_nlsys"]
+__all__ = [
+    "AcadosModelFields",
+    "CExport",
+    "export_c",
+    "nlsys_operating_point",
+    "to_acados_model",
+    "to_do_mpc",
+    "to_nlsys",
+]

@@ -104,11 +104,24 @@ def _rates(model: GliderModel, rate_limits: dict[str, float] | None) -> dict[str
 
 
 @synchronized
-def optimal_manoeuvre(model: GliderModel, start: TrimPoint, end: TrimPoint, *, objective: str = "time",
-                      N: int = 50, rate_limits: dict[str, float] | None = None, degree: int = 3,
-                      substeps: int | None = None, refine: bool = True,
-                      duration: float | None = None, max_duration: float = 600.0, start_depth: float = 50.0,
-                      inputs: tuple[str, ...] | None = None, verify_tol: float = 5e-3, p=None) -> ManoeuvreResult:
+def optimal_manoeuvre(
+    model: GliderModel,
+    start: TrimPoint,
+    end: TrimPoint,
+    *,
+    objective: str = "time",
+    N: int = 50,
+    rate_limits: dict[str, float] | None = None,
+    degree: int = 3,
+    substeps: int | None = None,
+    refine: bool = True,
+    duration: float | None = None,
+    max_duration: float = 600.0,
+    start_depth: float = 50.0,
+    inputs: tuple[str, ...] | None = None,
+    verify_tol: float = 5e-3,
+    p=None,
+) -> ManoeuvreResult:
     """Optimal inputs taking the glider from the steady motion ``start`` to ``end``.
 
     objective 'time' minimises the duration (<= ``max_duration`` s); 'energy' minimises the
@@ -116,7 +129,8 @@ def optimal_manoeuvre(model: GliderModel, start: TrimPoint, end: TrimPoint, *, o
     time, solved first), with the start at ``start_depth`` [m]. ``rate_limits`` {input: SI/s}
     add to or override the vehicle file's. ``inputs``: the actuators the optimiser moves
     (default: those whose start and end settings differ, and the buoyancy engine and sliding mass);
-    the others stay at their (common) setting. N intervals of held inputs, each of ``substeps`` Radau collocation elements of
+    the others stay at their (common) setting. N intervals of held inputs, each of ``substeps`` Radau collocation
+    elements of
     ``degree`` (default: elements of about ``ELEMENT_S`` s; with ``refine``, doubled while the
     re-simulation check fails, up to ``MAX_SUBSTEPS``).
     The result is returned only when re-simulating its inputs with ``simulate`` reproduces the
@@ -126,10 +140,15 @@ def optimal_manoeuvre(model: GliderModel, start: TrimPoint, end: TrimPoint, *, o
     """
     if objective not in OBJECTIVES:
         raise ManoeuvreError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
-    if not (isinstance(N, int) and 2 <= N <= 2000) or not (isinstance(degree, int) and 1 <= degree <= 9) \
-            or not (substeps is None or isinstance(substeps, int) and 1 <= substeps <= MAX_SUBSTEPS):
-        raise ManoeuvreError(f"N must be an integer in [2, 2000], degree in [1, 9] and substeps in [1, {MAX_SUBSTEPS}], got "
-                             f"N={N!r}, degree={degree!r}, substeps={substeps!r}")
+    if (
+        not (isinstance(N, int) and 2 <= N <= 2000)
+        or not (isinstance(degree, int) and 1 <= degree <= 9)
+        or not (substeps is None or isinstance(substeps, int) and 1 <= substeps <= MAX_SUBSTEPS)
+    ):
+        raise ManoeuvreError(
+            f"N must be an integer in [2, 2000], degree in [1, 9] and substeps in [1, {MAX_SUBSTEPS}], got "
+            f"N={N!r}, degree={degree!r}, substeps={substeps!r}"
+        )
     for name, value in (("max_duration", max_duration), ("start_depth", start_depth), ("verify_tol", verify_tol)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
             raise ManoeuvreError(f"{name} must be a non-negative number, got {value!r}")
@@ -138,9 +157,21 @@ def optimal_manoeuvre(model: GliderModel, start: TrimPoint, end: TrimPoint, *, o
     rates = _rates(model, rate_limits)
     free = _free_inputs(model, start, end, inputs)
     if objective == "energy" and duration is None:
-        fastest = optimal_manoeuvre(model, start, end, objective="time", N=N, rate_limits=rates, degree=degree,
-                                    substeps=substeps, refine=refine, max_duration=max_duration, inputs=free,
-                                    verify_tol=verify_tol, p=p)
+        fastest = optimal_manoeuvre(
+            model,
+            start,
+            end,
+            objective="time",
+            N=N,
+            rate_limits=rates,
+            degree=degree,
+            substeps=substeps,
+            refine=refine,
+            max_duration=max_duration,
+            inputs=free,
+            verify_tol=verify_tol,
+            p=p,
+        )
         duration = 2.0 * fastest.duration
     if duration is not None and not (isinstance(duration, (int, float)) and 0 < duration <= 1e5):
         raise ManoeuvreError(f"duration must be a positive time [s], got {duration!r}")
@@ -148,23 +179,44 @@ def optimal_manoeuvre(model: GliderModel, start: TrimPoint, end: TrimPoint, *, o
     if substeps is None:  # elements of about ELEMENT_S seconds, refined while the check fails
         substeps = max(1, math.ceil((duration or 60.0) / N / ELEMENT_S))
     while True:
-        x, u, T, stats = _solve(model, start, end, objective, N, rates, degree, substeps, duration, max_duration,
-                                start_depth, free, p)
+        x, u, T, stats = _solve(
+            model, start, end, objective, N, rates, degree, substeps, duration, max_duration, start_depth, free, p
+        )
         sim, deviation, end_deviation = _resimulate(model, start, end, x, u, T, p)
         if (deviation <= verify_tol and end_deviation <= verify_tol) or not refine or substeps >= MAX_SUBSTEPS:
             break
         substeps = min(MAX_SUBSTEPS, 2 * substeps)
     solve_time = time.process_time() - began
     if not (deviation <= verify_tol and end_deviation <= verify_tol):
-        raise ManoeuvreError(f"the re-simulated manoeuvre departs from the collocation by {deviation:.3g} "
-                             f"(end trim {end_deviation:.3g}, scaled) with {substeps} elements per interval, "
-                             f"expected <= {verify_tol:g}; raise N or substeps")
+        raise ManoeuvreError(
+            f"the re-simulated manoeuvre departs from the collocation by {deviation:.3g} "
+            f"(end trim {end_deviation:.3g}, scaled) with {substeps} elements per interval, "
+            f"expected <= {verify_tol:g}; raise N or substeps"
+        )
     t = np.linspace(0.0, T, N + 1)
     energy = _pump_energy(model, x, u, start, start_depth, p)
     value = T if objective == "time" else energy
-    return ManoeuvreResult(t, x, u, tuple(model.input_names), float(T), objective, float(value), energy, sim,
-                           deviation, end_deviation, rates, substeps, start, end, p, stats["return_status"],
-                           int(stats.get("iter_count", -1)), solve_time)
+    return ManoeuvreResult(
+        t,
+        x,
+        u,
+        tuple(model.input_names),
+        float(T),
+        objective,
+        float(value),
+        energy,
+        sim,
+        deviation,
+        end_deviation,
+        rates,
+        substeps,
+        start,
+        end,
+        p,
+        stats["return_status"],
+        int(stats.get("iter_count", -1)),
+        solve_time,
+    )
 
 
 def _resimulate(model, start, end, x, u, T, p):
@@ -172,7 +224,9 @@ def _resimulate(model, start, end, x, u, T, p):
     collocation states at the interval boundaries, and from the end trim's steady states."""
     N = len(u)
     h = T / N
-    schedule = input_schedule(model, u[0], [(k * h, dict(zip(model.input_names, u[k]))) for k in range(1, N)])
+    schedule = input_schedule(
+        model, u[0], [(k * h, dict(zip(model.input_names, u[k], strict=True))) for k in range(1, N)]
+    )
     sim = simulate(model, start.x, T, control=schedule, dt=h / 4, p=p, saturate=False)
     deviation = float(np.max(np.abs(sim.x[::4][: N + 1] - x) / STATE_SCALE))
     steady = list(END_STATES)
@@ -182,16 +236,24 @@ def _resimulate(model, start, end, x, u, T, p):
 
 def _free_inputs(model: GliderModel, start: TrimPoint, end: TrimPoint, inputs) -> tuple[str, ...]:
     if inputs is None:  # what differs, and the pitch and buoyancy actuators (needed to hold the path)
-        return tuple(n for n, a, b in zip(model.input_names, start.u, end.u)
-                     if abs(a - b) > 1e-12 or n in ("net_buoyancy", "movable_mass_x"))
+        return tuple(
+            n
+            for n, a, b in zip(model.input_names, start.u, end.u, strict=True)
+            if abs(a - b) > 1e-12 or n in ("net_buoyancy", "movable_mass_x")
+        )
     inputs = tuple(inputs)
     for name in inputs:
         model.input_index(name)
-    held = [n for n in model.input_names if n not in inputs
-            and abs(start.u[model.input_index(n)] - end.u[model.input_index(n)]) > 1e-12]
+    held = [
+        n
+        for n in model.input_names
+        if n not in inputs and abs(start.u[model.input_index(n)] - end.u[model.input_index(n)]) > 1e-12
+    ]
     if held:
-        raise ManoeuvreError(f"inputs {held} differ between the start and end trims, so they must be among the "
-                             f"free inputs, got inputs={list(inputs)}")
+        raise ManoeuvreError(
+            f"inputs {held} differ between the start and end trims, so they must be among the "
+            f"free inputs, got inputs={list(inputs)}"
+        )
     return inputs
 
 
@@ -249,7 +311,7 @@ class _Collocation:
                 rows.append(base + n_z - 1), cols.append(i_T), vals.append(1.0)
         P = ca.DM.triplet(rows, cols, ca.DM(vals), M * n_z, n_w)
         z = ca.SX.sym("z", n_z)
-        x, xs, u, T = z[0:12], z[12:24], z[24:24 + n_u], z[-1]
+        x, xs, u, T = z[0:12], z[12:24], z[24 : 24 + n_u], z[-1]
         base_model = sx_model(model)
         acc = base_model.M_acc(x, u, ca.DM(p))
         q = ca.vertcat(xs[0:6], acc @ xs[6:12]) + (T / K) * base_model.f_impl(x, ca.DM.zeros(12), u, ca.DM(p))
@@ -264,7 +326,7 @@ class _Collocation:
         Zs = ca.reshape(P @ w, n_z, M)
         g_col = ca.vec(point.map(M)(Zs))
         X = ca.reshape(w[0:n_x], 12, M + 1) * ca.repmat(ca.DM(STATE_SCALE), 1, M + 1)
-        U = ca.reshape(w[n_x:n_x + n_uu], n_u, N) * ca.repmat(ca.DM(u_scale), 1, N)
+        U = ca.reshape(w[n_x : n_x + n_uu], n_u, N) * ca.repmat(ca.DM(u_scale), 1, N)
         Tw = w[i_T]
         h = Tw / N
         slope = math.tan(model.value("max_angle_of_attack", p))
@@ -278,9 +340,9 @@ class _Collocation:
             f = Tw / 60.0 + smooth
         else:
             k = model.input_index("net_buoyancy")
-            lighter = w[i_T + 1:].T
+            lighter = w[i_T + 1 :].T
             rest.append(lighter + steps[k, :] / u_scale[k])  # >= 0
-            depth = par[-1] + X[2, 0:M:degree * substeps]
+            depth = par[-1] + X[2, 0 : M : degree * substeps]
             f = ca.sum2(depth * lighter) / 50.0 + smooth  # pump work over half the range at 50 m
         g_rest = ca.vertcat(*[ca.vec(r_) for r_ in rest])
         self.n_col, self.n_rest = g_col.shape[0], g_rest.shape[0]
@@ -291,22 +353,41 @@ class _Collocation:
         J_col = ca.diagcat(*J_blocks) @ P
         J = ca.vertcat(J_col, ca.jacobian(g_rest, w))
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
-        H_blocks = ca.horzsplit(point_hess.map(M)(Zs, ca.reshape(lam_g[0:self.n_col], 12, M)), n_z)
+        H_blocks = ca.horzsplit(point_hess.map(M)(Zs, ca.reshape(lam_g[0 : self.n_col], 12, M)), n_z)
         H_col = P.T @ ca.diagcat(*H_blocks) @ P
-        H_rest = ca.hessian(lam_f * f + ca.dot(lam_g[self.n_col:], g_rest), w)[0]
-        hess = ca.Function("hess_lag", [w, params, lam_f, lam_g], [ca.triu(H_col + H_rest)],
-                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+        H_rest = ca.hessian(lam_f * f + ca.dot(lam_g[self.n_col :], g_rest), w)[0]
+        hess = ca.Function(
+            "hess_lag",
+            [w, params, lam_f, lam_g],
+            [ca.triu(H_col + H_rest)],
+            ["x", "p", "lam_f", "lam_g"],
+            ["triu_hess_gamma_x_x"],
+        )
         jac = ca.Function("jac_g", [w, params], [g, J], ["x", "p"], ["g", "jac_g_x"])
-        self.solver = ca.nlpsol("manoeuvre", "ipopt", {"x": w, "p": params, "f": f, "g": g},
-                                {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-                                 "ipopt.max_iter": 1000, "ipopt.tol": 1e-9, "hess_lag": hess, "jac_g": jac,
-                                 "ipopt.mumps_pivot_order": 5})  # METIS ordering: 2-4x faster here than AMF
+        self.solver = ca.nlpsol(
+            "manoeuvre",
+            "ipopt",
+            {"x": w, "p": params, "f": f, "g": g},
+            {
+                "print_time": False,
+                "ipopt.print_level": 0,
+                "ipopt.sb": "yes",
+                "ipopt.max_iter": 1000,
+                "ipopt.tol": 1e-9,
+                "hess_lag": hess,
+                "jac_g": jac,
+                "ipopt.mumps_pivot_order": 5,
+            },
+        )  # METIS ordering: 2-4x faster here than AMF
         # constraint bounds: collocation = 0, then the pairs (<= 0, >= 0) and the energy slack (>= 0)
         lbg, ubg = [np.zeros(self.n_col)], [np.zeros(self.n_col)]
         pairs = len(rest) - (1 if objective == "energy" else 0)
         for r_ in range(pairs):
             n = rest[r_].numel()
-            lbg.append(np.full(n, -np.inf if r_ % 2 == 0 else 0.0)), ubg.append(np.full(n, 0.0 if r_ % 2 == 0 else np.inf))
+            (
+                lbg.append(np.full(n, -np.inf if r_ % 2 == 0 else 0.0)),
+                ubg.append(np.full(n, 0.0 if r_ % 2 == 0 else np.inf)),
+            )
         if objective == "energy":
             lbg.append(np.zeros(N)), ubg.append(np.full(N, np.inf))
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
@@ -329,22 +410,22 @@ class _Collocation:
         for i, name in enumerate(model.input_names):
             if name not in self.free:
                 U_lo[i, :] = U_hi[i, :] = start.u[i] / self.u_scale[i]
-        lbx[:self.n_x], ubx[:self.n_x] = X_lo.T.ravel(), X_hi.T.ravel()
-        lbx[self.n_x:self.i_T], ubx[self.n_x:self.i_T] = U_lo.T.ravel(), U_hi.T.ravel()
+        lbx[: self.n_x], ubx[: self.n_x] = X_lo.T.ravel(), X_hi.T.ravel()
+        lbx[self.n_x : self.i_T], ubx[self.n_x : self.i_T] = U_lo.T.ravel(), U_hi.T.ravel()
         if duration is not None:
             lbx[self.i_T] = ubx[self.i_T] = duration
         else:
             lbx[self.i_T], ubx[self.i_T] = 1e-2, max_duration
         if self.objective == "energy":
-            lbx[self.i_T + 1:] = 0.0
+            lbx[self.i_T + 1 :] = 0.0
         s = np.linspace(0.0, 1.0, M + 1)  # initial guess: a blend of the two motions
         guess = (1 - s)[None, :] * start.x[:, None] + s[None, :] * end.x[:, None]
         guess[0:3] = 0.0
         su = np.linspace(0.0, 1.0, N)
         u_guess = (1 - su)[None, :] * start.u[:, None] + su[None, :] * end.u[:, None]
         w0 = np.zeros(self.n_w)
-        w0[:self.n_x] = (guess / STATE_SCALE[:, None]).T.ravel()
-        w0[self.n_x:self.i_T] = (u_guess / self.u_scale[:, None]).T.ravel()
+        w0[: self.n_x] = (guess / STATE_SCALE[:, None]).T.ravel()
+        w0[self.n_x : self.i_T] = (u_guess / self.u_scale[:, None]).T.ravel()
         w0[self.i_T] = duration if duration is not None else min(60.0, max_duration)
         w0 = np.clip(w0, lbx, ubx)
         params = np.concatenate([rates, [depth0], start.u])
@@ -352,13 +433,15 @@ class _Collocation:
         stats = self.solver.stats()
         if not stats["success"]:
             limit = max_duration if duration is None else duration
-            raise ManoeuvreError(f"no optimal manoeuvre found: IPOPT returned {stats.get('return_status')!r} after "
-                                 f"{stats.get('iter_count')} iterations (is the end motion reachable within "
-                                 f"{limit:g} s under the rate limits?)")
+            raise ManoeuvreError(
+                f"no optimal manoeuvre found: IPOPT returned {stats.get('return_status')!r} after "
+                f"{stats.get('iter_count')} iterations (is the end motion reachable within "
+                f"{limit:g} s under the rate limits?)"
+            )
         w = np.array(sol["x"]).ravel()
-        X = w[:self.n_x].reshape(M + 1, 12).T * STATE_SCALE[:, None]
-        U = w[self.n_x:self.i_T].reshape(N, n_u).T * self.u_scale[:, None]
-        return X[:, ::degree * substeps].T, U.T, float(w[self.i_T]), stats
+        X = w[: self.n_x].reshape(M + 1, 12).T * STATE_SCALE[:, None]
+        U = w[self.n_x : self.i_T].reshape(N, n_u).T * self.u_scale[:, None]
+        return X[:, :: degree * substeps].T, U.T, float(w[self.i_T]), stats
 
 
 def _solve(model, start, end, objective, N, rates, degree, substeps, duration, max_duration, start_depth, free, p):

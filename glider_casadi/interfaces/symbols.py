@@ -96,8 +96,9 @@ def parameter_expression(model: GliderModel, symbols, names: tuple[str, ...], p=
     return ca.vertcat(*entries)
 
 
-def model_symbols(model: GliderModel, kind: str = "SX", parameters: str | tuple[str, ...] = "dynamic",
-                  p=None) -> ModelSymbols:
+def model_symbols(
+    model: GliderModel, kind: str = "SX", parameters: str | tuple[str, ...] = "dynamic", p=None
+) -> ModelSymbols:
     """Named symbols (``kind`` 'SX' or 'MX') and the model's expressions of them; the
     parameters not chosen by ``parameters`` ('dynamic', 'all' or names) take the values of
     ``p`` (default ``model.p``)."""
@@ -117,10 +118,30 @@ def model_symbols(model: GliderModel, kind: str = "SX", parameters: str | tuple[
     acc = base.M_acc(x, u, p_full)
     y = base.outputs(x, u, p_full)
     units = model.units
-    state_units = {**units.state, **{label: units.state[s] for label, s in zip(model.state_labels, STATE_NAMES)}}
+    state_units = {
+        **units.state,
+        **{label: units.state[s] for label, s in zip(model.state_labels, STATE_NAMES, strict=True)},
+    }
     units = ModelUnits(state_units, units.input, units.output, {n: units.parameter[n] for n in names})
-    return ModelSymbols(x, xdot, u, psym, p_full, f, f_impl, force, acc, y, tuple(model.state_labels),
-                        STATE_NAMES, tuple(model.input_names), names, tuple(model.output_names), units, kind)
+    return ModelSymbols(
+        x,
+        xdot,
+        u,
+        psym,
+        p_full,
+        f,
+        f_impl,
+        force,
+        acc,
+        y,
+        tuple(model.state_labels),
+        STATE_NAMES,
+        tuple(model.input_names),
+        names,
+        tuple(model.output_names),
+        units,
+        kind,
+    )
 
 
 def numeric(value) -> np.ndarray:

@@ -21,19 +21,54 @@ admissible glides), ``glide``, ``spiral``, ``branches`` (every root of an invers
 is returned only after its scaled residual is below ``RESIDUAL_TOL``.
 """
 
-from glider_casadi.trim.envelope import (GlideEnvelope, GlidePolar, best_glide, glide_envelope, glide_polar,
-                                         max_glide_speed)
 from glider_casadi.trim.branches import glide_branches
+from glider_casadi.trim.envelope import (
+    GlideEnvelope,
+    GlidePolar,
+    best_glide,
+    glide_envelope,
+    glide_polar,
+    max_glide_speed,
+)
 from glider_casadi.trim.glide import solve_steady_glide
-from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL, SPEED_BOUNDS,
-                                      STEADY_NAMES, YAW_RATE_MAX, TrimPoint, sink_rate_of, steady_state)
+from glider_casadi.trim.point import (
+    ANGLE_MAX,
+    BETA_MAX,
+    MIN_YAW_RATE,
+    RESIDUAL_TOL,
+    SPEC_TOL,
+    SPEED_BOUNDS,
+    STEADY_NAMES,
+    YAW_RATE_MAX,
+    TrimPoint,
+    sink_rate_of,
+    steady_state,
+)
 from glider_casadi.trim.solvers import parameters_of_trim, trim_residual_norm, wait_compiled
 from glider_casadi.trim.spiral import solve_steady_spiral
 
 __all__ = [
-    "ANGLE_MAX", "BETA_MAX", "MIN_YAW_RATE", "RESIDUAL_TOL", "SPEC_TOL", "SPEED_BOUNDS", "STEADY_NAMES",
-    "YAW_RATE_MAX", "GlideEnvelope", "GlidePolar", "TrimPoint", "best_glide", "glide_branches", "glide_envelope", "glide_polar",
+    "ANGLE_MAX",
+    "BETA_MAX",
+    "MIN_YAW_RATE",
+    "RESIDUAL_TOL",
+    "SPEC_TOL",
+    "SPEED_BOUNDS",
+    "STEADY_NAMES",
+    "YAW_RATE_MAX",
+    "GlideEnvelope",
+    "GlidePolar",
+    "TrimPoint",
+    "best_glide",
+    "glide_branches",
+    "glide_envelope",
+    "glide_polar",
     "max_glide_speed",
-    "parameters_of_trim", "sink_rate_of", "solve_steady_glide", "solve_steady_spiral", "steady_state",
-    "trim_residual_norm", "wait_compiled",
+    "parameters_of_trim",
+    "sink_rate_of",
+    "solve_steady_glide",
+    "solve_steady_spiral",
+    "steady_state",
+    "trim_residual_norm",
+    "wait_compiled",
 ]

@@ -17,15 +17,16 @@ import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError
+from glider_casadi.trim.check import CHECK_INSIDE
 from glider_casadi.trim.glide import GlideRequest, solve_steady_glide
 from glider_casadi.trim.point import TrimPoint
-from glider_casadi.trim.check import CHECK_INSIDE
 from glider_casadi.trim.solvers import _finish, _solvers, newton_fixed
 
 
 @synchronized
-def solve_glide_batch(model: GliderModel, requests: list[GlideRequest | None], ps: np.ndarray,
-                      arguments: list[dict]) -> list[TrimPoint | GliderError | None]:
+def solve_glide_batch(
+    model: GliderModel, requests: list[GlideRequest | None], ps: np.ndarray, arguments: list[dict]
+) -> list[TrimPoint | GliderError | None]:
     """Trims of the glide ``requests`` (None: skipped) under the rows of ``ps``; ``arguments``
     are each point's keyword arguments of :func:`solve_steady_glide` (for the one-by-one
     fallback). Returns per point a verified TrimPoint, the GliderError that refused it, or None
@@ -93,8 +94,9 @@ def _newton_round(model: GliderModel, requests, ps, batch, starts, solved) -> di
         w0, fixed = [], []
         for i in members:
             req = requests[i]
-            start, f = newton_fixed(model, "glide", req.start(solved[starts[i]]), req.free_vars, req.rows, ps[i],
-                                    sin_gamma=req.sin_gamma)
+            start, f = newton_fixed(
+                model, "glide", req.start(solved[starts[i]]), req.free_vars, req.rows, ps[i], sin_gamma=req.sin_gamma
+            )
             w0.append(start)
             fixed.append(f)
         w, ok, (checked,) = s.kernel("glide", k).solve(np.array(w0).T, np.array(fixed).T)
@@ -103,9 +105,18 @@ def _newton_round(model: GliderModel, requests, ps, batch, starts, solved) -> di
             if not (ok[col] and checked[CHECK_INSIDE, col] == 1.0):
                 continue
             try:
-                out[i] = _finish(model, "glide", w[:, col].copy(), ps[i], "Newton_Converged", 0,
-                                 time.perf_counter() - elapsed, "newton-batch", targets=requests[i].targets,
-                                 checked=checked[:, col].copy())
+                out[i] = _finish(
+                    model,
+                    "glide",
+                    w[:, col].copy(),
+                    ps[i],
+                    "Newton_Converged",
+                    0,
+                    time.perf_counter() - elapsed,
+                    "newton-batch",
+                    targets=requests[i].targets,
+                    checked=checked[:, col].copy(),
+                )
             except GliderError:
                 continue  # left to the one-by-one solve, which classifies it
     return out

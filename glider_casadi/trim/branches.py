@@ -10,18 +10,19 @@ import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import ModelError, TrimInfeasibleError
-from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.envelope import glide_polar
 from glider_casadi.trim.glide import _inverse_guess_at_alpha, glide_request
 from glider_casadi.trim.point import TrimPoint
 from glider_casadi.trim.solvers import _as_model, _finish, _parameters, square_newton
+from glider_casadi.vehicle import Vehicle
 
 ROOT_TOL = 1e-12  # [rad] bisection tolerance on the polar's root angles of attack
 SAME_ROOT = 1e-6  # [rad] a Newton solution belongs to the root it started from within this
 
 
-def _polar_roots(model: GliderModel, controls: dict[str, float], p: np.ndarray, speed: float, gamma: float,
-                 samples: int) -> list[tuple[float, bool]]:
+def _polar_roots(
+    model: GliderModel, controls: dict[str, float], p: np.ndarray, speed: float, gamma: float, samples: int
+) -> list[tuple[float, bool]]:
     """Angles of attack [rad] where the straight-flight polar at ``speed`` glides at ``gamma``, on
     the glide's side (alpha > 0 dives), each with whether |gamma| falls as |alpha| grows there."""
     a_max = model.value("max_angle_of_attack", p)
@@ -32,7 +33,9 @@ def _polar_roots(model: GliderModel, controls: dict[str, float], p: np.ndarray, 
     excess = side * (gamma - glide_polar(model, controls, alphas, p=p, speed=speed).flight_path_angle)
 
     def excess_at(a: float) -> float:
-        return float(side * (gamma - glide_polar(model, controls, np.array([a]), p=p, speed=speed).flight_path_angle[0]))
+        return float(
+            side * (gamma - glide_polar(model, controls, np.array([a]), p=p, speed=speed).flight_path_angle[0])
+        )
 
     roots = []
     for k in np.where(np.sign(excess[1:]) != np.sign(excess[:-1]))[0]:
@@ -52,10 +55,18 @@ def _polar_roots(model: GliderModel, controls: dict[str, float], p: np.ndarray, 
 
 
 @synchronized
-def glide_branches(vehicle_or_model: Vehicle | GliderModel, *, flight_path_angle: float, speed: float,
-                   net_buoyancy: float | None = None, movable_mass_x: float | None = None,
-                   elevator: float | None = None, free: tuple[str, ...] | None = None,
-                   p: np.ndarray | None = None, samples: int = 241) -> list[TrimPoint]:
+def glide_branches(
+    vehicle_or_model: Vehicle | GliderModel,
+    *,
+    flight_path_angle: float,
+    speed: float,
+    net_buoyancy: float | None = None,
+    movable_mass_x: float | None = None,
+    elevator: float | None = None,
+    free: tuple[str, ...] | None = None,
+    p: np.ndarray | None = None,
+    samples: int = 241,
+) -> list[TrimPoint]:
     """Every wings-level glide at ``flight_path_angle`` [rad] and ``speed`` [m/s]: one per root of
     gamma(alpha) = gamma of the straight-flight polar up to ``max_angle_of_attack`` (found on
     ``samples`` angles and refined by bisection), each solved by Newton and verified.
@@ -75,23 +86,37 @@ def glide_branches(vehicle_or_model: Vehicle | GliderModel, *, flight_path_angle
         raise ModelError(f"samples must be an integer >= 3 (angles of attack scanned for roots), got {samples!r}")
     model = _as_model(vehicle_or_model)
     p = _parameters(model, p)
-    req = glide_request(model, p, flight_path_angle=flight_path_angle, speed=speed, net_buoyancy=net_buoyancy,
-                        movable_mass_x=movable_mass_x, elevator=elevator, free=free)
+    req = glide_request(
+        model,
+        p,
+        flight_path_angle=flight_path_angle,
+        speed=speed,
+        net_buoyancy=net_buoyancy,
+        movable_mass_x=movable_mass_x,
+        elevator=elevator,
+        free=free,
+    )
     if not req.square:
-        raise ModelError(f"glide_branches solves square inverse glides (as many free controls as equations), got "
-                         f"free controls {sorted(req.free_set)}; free two of them")
+        raise ModelError(
+            f"glide_branches solves square inverse glides (as many free controls as equations), got "
+            f"free controls {sorted(req.free_set)}; free two of them"
+        )
     roots = _polar_roots(model, req.held, p, speed, flight_path_angle, samples)
     roots_deg = [math.degrees(a) for a, _ in roots]
     found, unreachable = [], {}
     for k, (alpha, falling) in enumerate(roots):
-        label = (f"root {k + 1} of {len(roots)}: alpha {math.degrees(alpha):.4g} deg, |gamma| "
-                 f"{'falls' if falling else 'rises'} with |alpha|")
+        label = (
+            f"root {k + 1} of {len(roots)}: alpha {math.degrees(alpha):.4g} deg, |gamma| "
+            f"{'falls' if falling else 'rises'} with |alpha|"
+        )
         try:
             w0 = _inverse_guess_at_alpha(model, flight_path_angle, speed, alpha, req.held, req.free_set, p)
         except TrimInfeasibleError as exc:
             unreachable[label] = str(exc)
             continue
-        w, ok, checked = square_newton(model, "glide", req.start(w0), req.free_vars, req.rows, p, sin_gamma=req.sin_gamma)
+        w, ok, checked = square_newton(
+            model, "glide", req.start(w0), req.free_vars, req.rows, p, sin_gamma=req.sin_gamma
+        )
         if not ok or abs(w[1] - alpha) > SAME_ROOT:
             unreachable[label] = "Newton did not converge to this root"
             continue
@@ -100,8 +125,21 @@ def glide_branches(vehicle_or_model: Vehicle | GliderModel, *, flight_path_angle
         raise TrimInfeasibleError(
             f"no glide at {math.degrees(flight_path_angle):.4g} deg and {speed:.4g} m/s: the polar has "
             f"{len(roots)} roots (alpha {', '.join(f'{a:.4g}' for a in roots_deg) or 'none'} deg)"
-            + (f"; {unreachable}" if unreachable else " up to max_angle_of_attack"))
-    return [_finish(model, "glide", w, p, "Newton_Converged", 0, t0, "newton", targets=req.targets,
-                    extra={"branch": label, "roots_alpha_deg": roots_deg, "unreachable": unreachable},
-                    checked=checked)
-            for label, w, checked in found]
+            + (f"; {unreachable}" if unreachable else " up to max_angle_of_attack")
+        )
+    return [
+        _finish(
+            model,
+            "glide",
+            w,
+            p,
+            "Newton_Converged",
+            0,
+            t0,
+            "newton",
+            targets=req.targets,
+            extra={"branch": label, "roots_alpha_deg": roots_deg, "unreachable": unreachable},
+            checked=checked,
+        )
+        for label, w, checked in found
+    ]

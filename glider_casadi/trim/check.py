@@ -17,8 +17,9 @@ from glider_casadi.trim.point import ANGLE_MAX, BETA_MAX, SPEED_BOUNDS, horizont
 # sin(gamma), the seed paper's lift [N] and mass [kg], the glide branch test, 1.0 inside the
 # solvers' box (:func:`_inside_expression`), the residual's 2-norm
 CHECK_RESIDUAL, CHECK_X = slice(0, 6), slice(6, 18)
-(CHECK_SINK, CHECK_H_SPEED, CHECK_SIN_GAMMA, CHECK_LIFT, CHECK_MASS, CHECK_BRANCH, CHECK_INSIDE,
- CHECK_NORM) = range(18, 26)
+(CHECK_SINK, CHECK_H_SPEED, CHECK_SIN_GAMMA, CHECK_LIFT, CHECK_MASS, CHECK_BRANCH, CHECK_INSIDE, CHECK_NORM) = range(
+    18, 26
+)
 BOX_TOL = 1e-12  # slack of the actuator bounds in the solvers' box
 
 
@@ -27,10 +28,14 @@ def _inside_expression(model: GliderModel, w: ca.SX, p: ca.SX) -> ca.SX:
     the maximum angle of attack of p, |beta| <= BETA_MAX, |phi|, |theta| <= ANGLE_MAX, the
     actuators within the limits of p (BOX_TOL); else 0 (also for NaN)."""
     inside = ca.logic_and(w[0] >= SPEED_BOUNDS[0], w[0] <= SPEED_BOUNDS[1])
-    for value, bound in ((w[1], p[model.param_index("max_angle_of_attack")]), (w[2], BETA_MAX), (w[3], ANGLE_MAX),
-                         (w[4], ANGLE_MAX)):
+    for value, bound in (
+        (w[1], p[model.param_index("max_angle_of_attack")]),
+        (w[2], BETA_MAX),
+        (w[3], ANGLE_MAX),
+        (w[4], ANGLE_MAX),
+    ):
         inside = ca.logic_and(inside, ca.fabs(value) <= bound)
-    for value, (lo, hi) in zip(ca.vertsplit(w[6:]), model.input_limit_entries(p)):
+    for value, (lo, hi) in zip(ca.vertsplit(w[6:]), model.input_limit_entries(p), strict=True):
         inside = ca.logic_and(inside, ca.logic_and(value >= lo - BOX_TOL, value <= hi + BOX_TOL))
     return inside
 
@@ -61,9 +66,13 @@ def check_function(model: GliderModel, kind: str | None = None) -> ca.Function:
     paper, branch = ca.SX.nan(2), ca.SX.nan()
     if kind != "glide":  # the seed paper's turn-radius estimate m V^2 / L (lift of tau_hyd, rigid-body mass)
         tau = model.terms(x, u, p)[0]
-        controls = dict(zip(model.input_names, ca.vertsplit(u)))
-        props = mass_properties(with_parameters(model.vehicle, p), controls["net_buoyancy"],
-                                controls.get("movable_mass_x"), controls.get("roll_mass_angle", 0.0))
+        controls = dict(zip(model.input_names, ca.vertsplit(u), strict=True))
+        props = mass_properties(
+            with_parameters(model.vehicle, p),
+            controls["net_buoyancy"],
+            controls.get("movable_mass_x"),
+            controls.get("roll_mass_angle", 0.0),
+        )
         paper = ca.vertcat(tau[0] * ca.sin(alpha) - tau[2] * ca.cos(alpha), props.mass)
     if kind != "spiral":
         # the branch of a glide: d|gamma|/d(alpha) away from zero lift (times the sign of the lift)
@@ -72,6 +81,24 @@ def check_function(model: GliderModel, kind: str | None = None) -> ca.Function:
         drag, lift = straight_flight_drag_lift(model, speed, alpha, u, p)
         branch = ca.jacobian(ca.atan2(drag, ca.fabs(lift)), alpha) * ca.if_else(lift >= 0, 1, -1)
     residual = model.F(x, u, p) / scale_expression(model, speed, p)
-    return ca.Function(f"steady_check{'_' + kind if kind else ''}", [w, p], [ca.cse(ca.vertcat(
-        residual, x, sink, h_speed, -sink / speed, paper, branch, _inside_expression(model, w, p),
-        ca.norm_2(residual)))], ["w", "p"], ["checked"])
+    return ca.Function(
+        f"steady_check{'_' + kind if kind else ''}",
+        [w, p],
+        [
+            ca.cse(
+                ca.vertcat(
+                    residual,
+                    x,
+                    sink,
+                    h_speed,
+                    -sink / speed,
+                    paper,
+                    branch,
+                    _inside_expression(model, w, p),
+                    ca.norm_2(residual),
+                )
+            )
+        ],
+        ["w", "p"],
+        ["checked"],
+    )

@@ -60,10 +60,15 @@ def parameter_context(model: GliderModel, p: np.ndarray) -> ParameterContext:
         mass = values[model.param_index("mass.static_mass")]
         if "mass.movable.mass" in model.param_names:
             mass += values[model.param_index("mass.movable.mass")]
-        context = ParameterContext(model, p.copy(), model.input_limits(p),
-                                   values[model.param_index("max_angle_of_attack")],
-                                   values[model.param_index("water_density")], mass,
-                                   values[model.param_index("hull.length")])
+        context = ParameterContext(
+            model,
+            p.copy(),
+            model.input_limits(p),
+            values[model.param_index("max_angle_of_attack")],
+            values[model.param_index("water_density")],
+            mass,
+            values[model.param_index("hull.length")],
+        )
         if len(cache) > 256:
             cache.clear()
         cache[key] = context
@@ -81,5 +86,6 @@ def scale_expression(model: GliderModel, speed, p) -> ca.SX:
     mass = p[model.param_index("mass.static_mass")]
     if "mass.movable.mass" in model.param_names:
         mass += p[model.param_index("mass.movable.mass")]
-    return ca.vertcat(*scale_factors(speed, p[model.param_index("water_density")], mass,
-                                      p[model.param_index("hull.length")]))
+    return ca.vertcat(
+        *scale_factors(speed, p[model.param_index("water_density")], mass, p[model.param_index("hull.length")])
+    )

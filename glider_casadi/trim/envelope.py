@@ -9,8 +9,8 @@ import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, TrimInfeasibleError
-from glider_casadi.vehicle import Vehicle
 from glider_casadi.trim.solvers import _as_model, _parameters, _solvers
+from glider_casadi.vehicle import Vehicle
 
 
 # ----------------------------------------------------------------------------- polar and envelope
@@ -30,8 +30,13 @@ class GlidePolar:
 
 
 @synchronized
-def glide_polar(model: GliderModel, controls: dict[str, float] | None = None,
-                alphas: np.ndarray | None = None, p: np.ndarray | None = None, speed=None) -> GlidePolar:
+def glide_polar(
+    model: GliderModel,
+    controls: dict[str, float] | None = None,
+    alphas: np.ndarray | None = None,
+    p: np.ndarray | None = None,
+    speed=None,
+) -> GlidePolar:
     """Lift, drag and pitch moment per V^2 of straight flight (elevator as in ``controls``) at
     ``speed`` [m/s] (scalar or one per alpha; default the reference speed), which sets the
     Reynolds numbers."""
@@ -89,10 +94,7 @@ class GlideEnvelope:
 def _small_alpha_branch(polar: GlidePolar, dive: bool):
     """Indices of the small-|alpha| branch (from alpha = 0 to the best L/D) of dives or climbs."""
     ratio = np.abs(polar.lift) / np.maximum(polar.drag, 1e-300)
-    if dive:
-        idx = np.where(polar.alpha > 1e-6)[0]
-    else:
-        idx = np.where(polar.alpha < -1e-6)[0][::-1]
+    idx = np.where(polar.alpha > 1e-6)[0] if dive else np.where(polar.alpha < -1e-6)[0][::-1]
     best = idx[np.argmax(ratio[idx])]
     stop = int(np.where(idx == best)[0][0])
     return idx[: stop + 1]
@@ -110,8 +112,9 @@ def _pitch_trim_x(model: GliderModel, state_x: np.ndarray, controls: dict[str, f
     return lo + (hi - lo) * m_lo / (m_lo - m_hi)
 
 
-def _check_elevator_can_trim(model: GliderModel, state_x: np.ndarray, controls: dict[str, float], p,
-                             gamma: float, speed: float) -> None:
+def _check_elevator_can_trim(
+    model: GliderModel, state_x: np.ndarray, controls: dict[str, float], p, gamma: float, speed: float
+) -> None:
     """Raise TrimInfeasibleError when no elevator angle in range zeroes the pitch moment."""
     lo, hi = model.input_limits(p)["elevator"]
     m_lo = model.residual(state_x, model.input_vector(**{**controls, "elevator": lo}), p)[4]
@@ -120,14 +123,21 @@ def _check_elevator_can_trim(model: GliderModel, state_x: np.ndarray, controls: 
         raise TrimInfeasibleError(
             f"pitch trim at {math.degrees(gamma):.3f} deg and {speed:.4g} m/s needs an elevator beyond its "
             f"range [{math.degrees(lo):.3g}, {math.degrees(hi):.3g}] deg (the pitch moment keeps one sign "
-            "over the whole range); move the sliding mass or free it")
+            "over the whole range); move the sliding mass or free it"
+        )
 
 
 GOLDEN = (math.sqrt(5) - 1) / 2
 
 
-def best_glide(model: GliderModel, controls: dict[str, float], p: np.ndarray, speed: float,
-               dive: bool = True, polar: GlidePolar | None = None) -> tuple[float, float, float]:
+def best_glide(
+    model: GliderModel,
+    controls: dict[str, float],
+    p: np.ndarray,
+    speed: float,
+    dive: bool = True,
+    polar: GlidePolar | None = None,
+) -> tuple[float, float, float]:
     """The best glide of the straight-flight polar at ``speed`` [m/s] within max_angle_of_attack:
     (alpha [rad] of the largest L/D on the dive (alpha > 0) or climb side, the minimum glide
     angle |gamma| [rad],
@@ -162,8 +172,9 @@ def best_glide(model: GliderModel, controls: dict[str, float], p: np.ndarray, sp
     return alpha, math.atan(1.0 / ld), ld
 
 
-def max_glide_speed(model: GliderModel, flight_path_angle: float, p: np.ndarray | None = None,
-                    elevator: float = 0.0) -> tuple[float, str]:
+def max_glide_speed(
+    model: GliderModel, flight_path_angle: float, p: np.ndarray | None = None, elevator: float = 0.0
+) -> tuple[float, str]:
     """Fastest wings-level glide [m/s] at a flight-path angle within the ballast range and the
     pitch actuator's range (sliding mass, else elevator), and what limits it ('ballast', the
     pitch actuator's name, or 'none' when no glide exists there): found by trims at the limits,
@@ -192,8 +203,9 @@ def max_glide_speed(model: GliderModel, flight_path_angle: float, p: np.ndarray 
 
 
 @synchronized
-def glide_envelope(vehicle_or_model: Vehicle | GliderModel, elevator: float = 0.0,
-                   n_alpha: int = 60, p: np.ndarray | None = None) -> GlideEnvelope:
+def glide_envelope(
+    vehicle_or_model: Vehicle | GliderModel, elevator: float = 0.0, n_alpha: int = 60, p: np.ndarray | None = None
+) -> GlideEnvelope:
     """Admissible flight-path angles and speeds of wings-level glides (elevator held) at the
     reference speed's Reynolds numbers: the best glide by :func:`best_glide`, and at ``n_alpha``
     angles of attack per side of the small-alpha branches the fastest glide from trims at the
@@ -218,7 +230,11 @@ def glide_envelope(vehicle_or_model: Vehicle | GliderModel, elevator: float = 0.
             vmax.append(v)
             limits.append(reason)
     return GlideEnvelope(
-        min_glide_angle=gamma_min, max_lift_to_drag=ld_max, alpha_at_max_lift_to_drag=alpha_best,
-        alpha=np.array(alphas), flight_path_angle=np.array(gammas), max_speed=np.array(vmax),
+        min_glide_angle=gamma_min,
+        max_lift_to_drag=ld_max,
+        alpha_at_max_lift_to_drag=alpha_best,
+        alpha=np.array(alphas),
+        flight_path_angle=np.array(gammas),
+        max_speed=np.array(vmax),
         limited_by=tuple(limits),
     )

@@ -49,12 +49,17 @@ def newton_root(name: str, residual: ca.Function, max_iter: int = ROUND_ITER) ->
     """CasADi's ``fast_newton`` on ``residual(z, fixed) -> r`` (square): ``(z0, fixed) -> z`` after at
     most ``max_iter`` iterations (fewer once ||r||_inf <= RESIDUAL_STOP or the step is below
     STEP_STOP; the last iterate when it has not converged)."""
-    return ca.rootfinder(name, "fast_newton", residual, {"abstol": RESIDUAL_STOP, "abstolStep": STEP_STOP,
-                                                         "max_iter": max_iter, "error_on_fail": False})
+    return ca.rootfinder(
+        name,
+        "fast_newton",
+        residual,
+        {"abstol": RESIDUAL_STOP, "abstolStep": STEP_STOP, "max_iter": max_iter, "error_on_fail": False},
+    )
 
 
-def newton_solve_function(name: str, residual: ca.Function, extra: ca.Function | None = None,
-                          max_iter: int = ROUND_ITER) -> ca.Function:
+def newton_solve_function(
+    name: str, residual: ca.Function, extra: ca.Function | None = None, max_iter: int = ROUND_ITER
+) -> ca.Function:
     """Newton on ``residual(z, fixed) -> r`` (square) from z0, in one Function:
     ``(z0, fixed) -> (z, ||r(z)||_2, *extra(z, fixed))``, ``max_iter`` iterations per call (the
     2-norm, not CasADi's norm_inf, which drops NaN: a NaN iterate never counts as converged)."""
@@ -83,12 +88,15 @@ def hoist_parametric(residual: ca.Function) -> tuple[ca.Function, ca.Function]:
     parts = split(residual(z, fixed), fixed) if split is not None else None
     rows, symbols, parametric = parts if isinstance(parts, tuple) and len(parts) == 3 else (residual(z, fixed), [], [])
     c = ca.vertcat(ca.SX(0, 1), *symbols)
-    return (ca.Function(f"{residual.name()}_hoisted", [z, ca.vertcat(fixed, c)], [rows]),
-            ca.Function(f"{residual.name()}_parametric", [fixed], [ca.vertcat(ca.SX(0, 1), *parametric)]))
+    return (
+        ca.Function(f"{residual.name()}_hoisted", [z, ca.vertcat(fixed, c)], [rows]),
+        ca.Function(f"{residual.name()}_parametric", [fixed], [ca.vertcat(ca.SX(0, 1), *parametric)]),
+    )
 
 
-def quasi_newton_solve_function(name: str, residual: ca.Function, max_iter: int = QUASI_ITER,
-                                stop: float = RESIDUAL_STOP) -> ca.Function:
+def quasi_newton_solve_function(
+    name: str, residual: ca.Function, max_iter: int = QUASI_ITER, stop: float = RESIDUAL_STOP
+) -> ca.Function:
     """``(z0, fixed) -> (z, ||r(z)||_2)`` of ``residual(z, fixed) -> r`` (square) as
     :func:`newton_solve_function`, with Broyden's rank-one Jacobian update: each of at most
     ``max_iter`` iterations is a step z - J^-1 r and one residual evaluation; J starts exact
@@ -108,13 +116,18 @@ def quasi_newton_solve_function(name: str, residual: ca.Function, max_iter: int 
     z_new = z + dz
     r_new = hoisted(z_new, fixed)
     r_inf = ca.norm_inf(r_new)
-    done = ca.logic_or(ca.logic_or(r_inf <= stop, ca.norm_inf(dz) <= STEP_STOP),
-                       ca.logic_not(ca.norm_2(r_new) < np.inf))  # (NaN or inf: stop)
-    step = ca.Function(f"{name}_step", [z, r_old, j, fixed],
-                       [z_new, r_new, dz, ca.norm_2(r_new) <= QUASI_PROGRESS * ca.norm_2(r_old), done])
+    done = ca.logic_or(
+        ca.logic_or(r_inf <= stop, ca.norm_inf(dz) <= STEP_STOP), ca.logic_not(ca.norm_2(r_new) < np.inf)
+    )  # (NaN or inf: stop)
+    step = ca.Function(
+        f"{name}_step",
+        [z, r_old, j, fixed],
+        [z_new, r_new, dz, ca.norm_2(r_new) <= QUASI_PROGRESS * ca.norm_2(r_old), done],
+    )
     dz_s, r_s = ca.SX.sym("dz", k), ca.SX.sym("r_new", k)
-    update = ca.Function(f"{name}_update", [z, r_s, dz_s, j, fixed],
-                         [j + r_s @ dz_s.T / ca.dot(dz_s, dz_s), r_s])  # Broyden: J dz = -r, so y - J dz = r_new
+    update = ca.Function(
+        f"{name}_update", [z, r_s, dz_s, j, fixed], [j + r_s @ dz_s.T / ca.dot(dz_s, dz_s), r_s]
+    )  # Broyden: J dz = -r, so y - J dz = r_new
     zm, rm, jm, fm = ca.MX.sym("z", k), ca.MX.sym("r", k), ca.MX.sym("J", k, k), ca.MX.sym("fixed", fixed.numel())
     dzm = ca.MX.sym("dz", k)
     refresh = ca.Function(f"{name}_refresh", [zm, rm, dzm, jm, fm], jacobian(zm, fm))  # (a call: one copy of J)
@@ -200,9 +213,15 @@ class BufferedFunction:
             flat = np.zeros(ends[-1] if ends else 0)  # all outputs in one array: one copy per call
             for i, a in enumerate(args):
                 buffer.set_arg(i, memoryview(a))
-            for i, (start, end) in enumerate(zip([0, *ends], ends)):
+            for i, (start, end) in enumerate(zip([0, *ends], ends, strict=True)):
                 buffer.set_res(i, memoryview(flat[start:end]))
-            state = self._local.state = (buffer, evaluate, args, (flat, list(zip([0, *ends], ends))), version)
+            state = self._local.state = (
+                buffer,
+                evaluate,
+                args,
+                (flat, list(zip([0, *ends], ends, strict=True))),
+                version,
+            )
         return state
 
     def __call__(self, *inputs) -> list[np.ndarray]:
@@ -213,7 +232,7 @@ class BufferedFunction:
         if self.pending is not None:
             self.refresh()
         _, evaluate, args, (flat, bounds), _ = self._state()
-        for arg, value in zip(args, inputs):
+        for arg, value in zip(args, inputs, strict=True):
             arg[:] = value  # dense column inputs
         evaluate()
         out = flat.copy()
@@ -248,8 +267,9 @@ class NewtonKernel:
                 self._maps[key] = self.function.map(n)
             return self._maps[key]
 
-    def solve_one(self, z0: np.ndarray, fixed: np.ndarray, rounds: int = MAX_ROUNDS
-                  ) -> tuple[np.ndarray, bool, list[np.ndarray]]:
+    def solve_one(
+        self, z0: np.ndarray, fixed: np.ndarray, rounds: int = MAX_ROUNDS
+    ) -> tuple[np.ndarray, bool, list[np.ndarray]]:
         """Newton from one start z0 with parameters ``fixed``: (z, converged, extra outputs), in
         calls (rounds of the kernel's iterations) until converged, non-finite or ``rounds``."""
         z = z0
@@ -270,12 +290,14 @@ class NewtonKernel:
         ok, extra = np.zeros(n, dtype=bool), None
         active = np.arange(n)
         for _ in range(MAX_ROUNDS):
-            out = [np.array(v, dtype=float).reshape(-1, active.size)
-                   for v in self._mapped(active.size)(z[:, active], fixed[:, active])]
+            out = [
+                np.array(v, dtype=float).reshape(-1, active.size)
+                for v in self._mapped(active.size)(z[:, active], fixed[:, active])
+            ]
             if extra is None:
                 extra = [np.full((v.shape[0], n), np.nan) for v in out[2:]]
             z[:, active] = out[0]
-            for full, part in zip(extra, out[2:]):
+            for full, part in zip(extra, out[2:], strict=True):
                 full[:, active] = part
             finite = np.all(np.isfinite(out[0]), axis=0)
             done = out[1][0] <= CONVERGED
@@ -326,13 +348,18 @@ def _native_target(cc: str) -> str | None:
     either is unknown or the compiler refuses the flag."""
     try:
         info = Path("/proc/cpuinfo").read_text()
-        probe = subprocess.run([cc, "-march=native", "-###", "-x", "c", "-c", os.devnull, "-o", os.devnull],
-                               capture_output=True, text=True, timeout=60)
+        probe = subprocess.run(
+            [cc, "-march=native", "-###", "-x", "c", "-c", os.devnull, "-o", os.devnull],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     except (OSError, subprocess.SubprocessError):
         return None
     lines = [line for line in info.splitlines() if line.startswith(("model name", "flags"))]
-    expanded = sorted({token.strip('"') for token in probe.stderr.split()
-                       if token.strip('"').startswith(("-m", "+"))})  # (gcc's -m options, clang's +features)
+    expanded = sorted(
+        {token.strip('"') for token in probe.stderr.split() if token.strip('"').startswith(("-m", "+"))}
+    )  # (gcc's -m options, clang's +features)
     if not (lines and probe.returncode == 0 and expanded):
         return None
     return "\n".join([*dict.fromkeys(lines), " ".join(expanded)])
@@ -341,8 +368,12 @@ def _native_target(cc: str) -> str | None:
 def _accepts(cc: str, flag: str) -> bool:
     """Whether the compiler ``cc`` compiles (an empty file) with ``flag``."""
     try:
-        probe = subprocess.run([cc, flag, "-Werror", "-x", "c", "-c", os.devnull, "-o", os.devnull],
-                               capture_output=True, text=True, timeout=60)
+        probe = subprocess.run(
+            [cc, flag, "-Werror", "-x", "c", "-c", os.devnull, "-o", os.devnull],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     except (OSError, subprocess.SubprocessError):
         return False
     return probe.returncode == 0
@@ -362,8 +393,10 @@ def _load(function: ca.Function, name: str, library: Path) -> ca.Function:
     try:
         return ca.external(name, str(library))
     except RuntimeError as exc:
-        raise ModelError(f"loading the compiled {function.name()} from {library} failed (delete the file to "
-                         f"rebuild it): {' '.join(str(exc).split())[:200]}") from None
+        raise ModelError(
+            f"loading the compiled {function.name()} from {library} failed (delete the file to "
+            f"rebuild it): {' '.join(str(exc).split())[:200]}"
+        ) from None
 
 
 def _compile_command(function: ca.Function, name: str, library: Path) -> str:
@@ -378,8 +411,9 @@ def _compile_command(function: ca.Function, name: str, library: Path) -> str:
         library.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix="build-", dir=library.parent))  # (not named like the C file: CasADi refuses)
     except OSError as exc:
-        raise ModelError(f"cannot write compiled kernels to {library.parent}: {exc} "
-                         "(set GLIDER_CASADI_CACHE to a writable folder)") from None
+        raise ModelError(
+            f"cannot write compiled kernels to {library.parent}: {exc} (set GLIDER_CASADI_CACHE to a writable folder)"
+        ) from None
     try:
         inputs = function.mx_in() if function.is_a("MXFunction") else function.sx_in()
         renamed = ca.Function(name, inputs, function.call(inputs), function.name_in(), function.name_out())
@@ -391,9 +425,11 @@ def _compile_command(function: ca.Function, name: str, library: Path) -> str:
         raise ModelError(f"generating C for {function.name()} failed: {' '.join(str(exc).split())[:300]}") from None
     q = shlex.quote
     source, built, log = (q(str(tmp / f"{name}{ext}")) for ext in (".c", ".so", ".log"))
-    return (f"if {q(cc)} {compile_flags()[0]} -shared -fPIC {source} -o {built} -lm 2> {log}; "
-            f"then mv -f {built} {q(str(library))}; status=$?; "
-            f"else status=1; mv -f {log} {q(str(library))}.log; fi; rm -rf {q(str(tmp))}; exit $status")
+    return (
+        f"if {q(cc)} {compile_flags()[0]} -shared -fPIC {source} -o {built} -lm 2> {log}; "
+        f"then mv -f {built} {q(str(library))}; status=$?; "
+        f"else status=1; mv -f {log} {q(str(library))}.log; fi; rm -rf {q(str(tmp))}; exit $status"
+    )
 
 
 def _failure(function: ca.Function, library: Path) -> ModelError:
@@ -415,18 +451,19 @@ def compile_function(function: ca.Function) -> ca.Function:
     name = _library_name(function)
     library = cache_dir() / f"{name}.so"
     with _LOCK:
-        if not library.exists():
-            if subprocess.run(_compile_command(function, name, library), shell=True).returncode != 0 \
-                    or not library.exists():
-                raise _failure(function, library)
+        if not library.exists() and (
+            subprocess.run(_compile_command(function, name, library), shell=True).returncode != 0
+            or not library.exists()
+        ):
+            raise _failure(function, library)
     return _load(function, name, library)
 
 
 MAX_BACKGROUND_COMPILES = 1  # compiler processes at a time (the other core keeps solving)
 # one lock for the queue and every job (reentrant: polling may start the next job)
 _LOCK = threading.RLock()
-_QUEUED: list["BackgroundCompile"] = []  # waiting for a compiler slot, in order of request
-_RUNNING: list["BackgroundCompile"] = []
+_QUEUED: list[BackgroundCompile] = []  # waiting for a compiler slot, in order of request
+_RUNNING: list[BackgroundCompile] = []
 
 
 def _reset_after_fork() -> None:
@@ -475,9 +512,13 @@ class BackgroundCompile:
         called with the lock held."""
         try:
             if not self.library.exists():
-                self._process = subprocess.Popen(_compile_command(self.function, self.name, self.library),
-                                                 shell=True, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                                 stderr=subprocess.DEVNULL)
+                self._process = subprocess.Popen(
+                    _compile_command(self.function, self.name, self.library),
+                    shell=True,
+                    stdin=subprocess.DEVNULL,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
         except ModelError as exc:
             self._error = exc
         except OSError as exc:

@@ -11,7 +11,6 @@ import numpy as np
 
 from glider_casadi.frames import gravity_direction, rot_zyx
 
-
 RESIDUAL_TOL = 1e-9
 SPEC_TOL = 1e-9
 MIN_YAW_RATE = 1e-9  # [rad/s]: a "spiral" slower than this is a straight glide
@@ -66,8 +65,9 @@ class TrimPoint:
         ``object.__setattr__`` (1.3 instead of 2.3 us: the trim solvers build one per solve; valid
         while the class has no ``__post_init__`` and no slots)."""
         if values.keys() != _TRIM_FIELDS:
-            raise TypeError(f"TrimPoint.of_fields needs exactly the fields {sorted(_TRIM_FIELDS)}, "
-                            f"got {sorted(values)}")
+            raise TypeError(
+                f"TrimPoint.of_fields needs exactly the fields {sorted(_TRIM_FIELDS)}, got {sorted(values)}"
+            )
         trim = object.__new__(cls)
         trim.__dict__.update(values)
         return trim
@@ -85,10 +85,8 @@ class TrimPoint:
         t = np.atleast_1d(np.asarray(t, float))
         v_ned = np.array(rot_zyx(self.phi, self.theta, 0.0) @ ca.DM(self.x[6:9])).ravel()
         z0 = v_ned[0] + 1j * v_ned[1]
-        if abs(self.yaw_rate) < 1e-12:
-            z = z0 * t
-        else:
-            z = z0 * (np.exp(1j * self.yaw_rate * t) - 1) / (1j * self.yaw_rate)
+        r = self.yaw_rate
+        z = z0 * t if abs(r) < 1e-12 else z0 * (np.exp(1j * r * t) - 1) / (1j * r)
         return np.column_stack([z.real, z.imag, v_ned[2] * t])
 
     def control(self, name: str) -> float:

@@ -16,17 +16,48 @@ import numpy as np
 
 from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
-from glider_casadi.vehicle import Vehicle
-from glider_casadi.trim.check import (CHECK_BRANCH, CHECK_H_SPEED, CHECK_INSIDE, CHECK_LIFT, CHECK_MASS,
-                                     CHECK_NORM, CHECK_RESIDUAL, CHECK_SIN_GAMMA, CHECK_SINK, CHECK_X,
-                                     check_function, glide_path_angle, straight_flight_drag_lift)
+from glider_casadi.trim.check import (
+    CHECK_BRANCH,
+    CHECK_H_SPEED,
+    CHECK_INSIDE,
+    CHECK_LIFT,
+    CHECK_MASS,
+    CHECK_NORM,
+    CHECK_RESIDUAL,
+    CHECK_SIN_GAMMA,
+    CHECK_SINK,
+    CHECK_X,
+    check_function,
+    glide_path_angle,
+    straight_flight_drag_lift,
+)
 from glider_casadi.trim.context import parameter_context, residual_scales, scale_expression
-from glider_casadi.trim.newton import (ROUND_ITER, BackgroundCompile, BufferedFunction, NewtonKernel,
-                                      compile_function, compiler, newton_solve_function, quasi_newton_solve_function)
-from glider_casadi.trim.point import (ANGLE_MAX, BETA_MAX, LONGITUDINAL_ROWS, MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL,
-                                      SPEED_BOUNDS, STEADY_NAMES, TrimPoint, YAW_RATE_MAX, horizontal_speed_of,
-                                      sink_rate_of, steady_state)
-
+from glider_casadi.trim.newton import (
+    ROUND_ITER,
+    BackgroundCompile,
+    BufferedFunction,
+    NewtonKernel,
+    compile_function,
+    compiler,
+    newton_solve_function,
+    quasi_newton_solve_function,
+)
+from glider_casadi.trim.point import (
+    ANGLE_MAX,
+    BETA_MAX,
+    LONGITUDINAL_ROWS,
+    MIN_YAW_RATE,
+    RESIDUAL_TOL,
+    SPEC_TOL,
+    SPEED_BOUNDS,
+    STEADY_NAMES,
+    YAW_RATE_MAX,
+    TrimPoint,
+    horizontal_speed_of,
+    sink_rate_of,
+    steady_state,
+)
+from glider_casadi.vehicle import Vehicle
 
 # ----------------------------------------------------------------------------- solvers (built once)
 # ||r||_inf at which the half-input test's spiral stops (a topological test: its scaled equations
@@ -37,6 +68,8 @@ FIXED_HEAD = 3  # entries after p in a square problem's ``fixed``: v_scale [m/s]
 SIN_GAMMA_ROW = {"glide": 3, "spiral": 6}
 SPIRAL_GAMMA_ROWS = tuple(range(7))  # the spiral's force rows and its flight-path angle (no radius row)
 RADIUS_ROW = 7
+
+
 class _TrimSolvers:
     """CasADi functions and solvers of one model, built on first use."""
 
@@ -59,15 +92,23 @@ class _TrimSolvers:
         self.check = check_function(model)
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
-                "ipopt.constr_viol_tol": 1e-12, "ipopt.max_iter": 300,
-                "ipopt.fixed_variable_treatment": "make_parameter", "ipopt.sb": "yes"}
+        opts = {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.tol": 1e-12,
+            "ipopt.constr_viol_tol": 1e-12,
+            "ipopt.max_iter": 300,
+            "ipopt.fixed_variable_treatment": "make_parameter",
+            "ipopt.sb": "yes",
+        }
         glide_g = ca.vertcat(residual[list(LONGITUDINAL_ROWS)], -sink / speed)
         radius_row = h_speed - target[0] * target[1] * w[5]
         spiral_g = ca.vertcat(residual, -sink / speed, radius_row)
         # IPOPT problems, built on first use (most trims are square and never need them)
-        self._nlp_specs = {"glide": {"x": w, "p": params, "f": objective, "g": glide_g},
-                           "spiral": {"x": w, "p": params, "f": objective, "g": spiral_g}}
+        self._nlp_specs = {
+            "glide": {"x": w, "p": params, "f": objective, "g": glide_g},
+            "spiral": {"x": w, "p": params, "f": objective, "g": spiral_g},
+        }
         self._nlp_options = opts
         # the equations g(w) of each kind, for the square Newton solves (rows chosen per problem)
         self.equations = {
@@ -82,8 +123,11 @@ class _TrimSolvers:
         u_sym = ca.SX.sym("u_polar", nu)
         tau, cor, _, _ = model.terms(steady_state(v_polar, alpha, 0, 0, 0, 0), u_sym, p)
         drag, lift = straight_flight_drag_lift(model, v_polar, alpha, u_sym, p)
-        self.polar = ca.Function("polar", [alpha, u_sym, p, v_polar], [ca.cse(ca.vertcat(
-            drag, lift, tau[4] + cor[4]) / v_polar**2), glide_path_angle(drag, lift)])
+        self.polar = ca.Function(
+            "polar",
+            [alpha, u_sym, p, v_polar],
+            [ca.cse(ca.vertcat(drag, lift, tau[4] + cor[4]) / v_polar**2), glide_path_angle(drag, lift)],
+        )
         self.residual_raw = ca.Function("steady_residual_raw", [w, p], [model.F(x, u, p)])
         self._maps: dict[tuple[str, int], ca.Function] = {}
 
@@ -116,8 +160,13 @@ class _TrimSolvers:
             rows = select_rows @ (equations(w, p, scale_expression(self.model, v_scale, p), target) - goal)
             fixed = ca.vertcat(p, v_scale, target, w_base, ca.vec(select_vars), ca.vec(select_rows), goal)
             residual = ca.Function(f"{kind}_square_residual_{k}", [z, fixed], [rows])
-            check = ca.Function(f"{kind}_square_check_{k}", [z, fixed], self.kind_check(kind).call([w, p]),
-                                ["z", "fixed"], self.check.name_out())
+            check = ca.Function(
+                f"{kind}_square_check_{k}",
+                [z, fixed],
+                self.kind_check(kind).call([w, p]),
+                ["z", "fixed"],
+                self.check.name_out(),
+            )
             self._functions[key] = (residual, check)
         return self._functions[key]
 
@@ -135,13 +184,19 @@ class _TrimSolvers:
         entries of w0 not selected are held)."""
         n_w, head = 6 + self.n_u, len(self.model.param_names) + FIXED_HEAD
         w0, fixed = ca.MX.sym("w0", n_w), ca.MX.sym("fixed", residual.size1_in(1) - n_w)
-        select_vars = ca.reshape(fixed[head:head + n_w * k], n_w, k)
+        select_vars = ca.reshape(fixed[head : head + n_w * k], n_w, k)
         z0 = select_vars.T @ w0
         base = w0 - select_vars @ z0
         z, norm, *out = newton_solve_function(f"{name}_z", residual, extra, ROUND_ITER)(
-            z0, ca.vertcat(fixed[:head], base, fixed[head:]))
-        return ca.Function(name, [w0, fixed], [base + select_vars @ z, norm, *out], ["w0", "fixed"],
-                           ["w", "newton_residual", *extra.name_out()])
+            z0, ca.vertcat(fixed[:head], base, fixed[head:])
+        )
+        return ca.Function(
+            name,
+            [w0, fixed],
+            [base + select_vars @ z, norm, *out],
+            ["w0", "fixed"],
+            ["w", "newton_residual", *extra.name_out()],
+        )
 
     def kernel(self, kind: str, k: int) -> NewtonKernel:
         """Newton kernel ``(w0, fixed) -> (w, ||r||_2, checked)`` of :meth:`square_residual` (fixed
@@ -150,12 +205,12 @@ class _TrimSolvers:
         key = ("kernel", kind, k)
         if key not in self._functions:
             residual, check = self._square(kind, k)
-            self._functions[key] = NewtonKernel(*self._compiled(self._w_form(f"{kind}_newton_{k}", k, residual,
-                                                                             check)))
+            self._functions[key] = NewtonKernel(*self._compiled(self._w_form(f"{kind}_newton_{k}", k, residual, check)))
         return self._functions[key]
 
-    def inverse_spiral_kernel(self, free: tuple[int, ...], rows: tuple[int, ...], step_free: tuple[int, ...],
-                              k_turn: int) -> NewtonKernel:
+    def inverse_spiral_kernel(
+        self, free: tuple[int, ...], rows: tuple[int, ...], step_free: tuple[int, ...], k_turn: int
+    ) -> NewtonKernel:
         """The inverse spiral with its branch test in one call, ``(w0, fixed) -> (w, ||r||_2, checked,
         step_w, step ||r||_2, step_checked)``: the spiral equations ``rows`` solved for the entries
         ``free`` of w (the others held at w0's), then the half-input test's step problem: the rows
@@ -173,19 +228,25 @@ class _TrimSolvers:
             p, head, sin_gamma, w_start = ca.vertsplit(fixed, [0, n_p, n_p + 3, n_p + 4, n_p + 4 + n_w])
             direct = self._selected_spiral(f"spiral_inverse_{n_w}_{len(free)}", free, rows)
             z, norm = quasi_newton_solve_function(direct.name(), direct)(
-                w0[list(free)], ca.vertcat(p, head, sin_gamma, w0))
+                w0[list(free)], ca.vertcat(p, head, sin_gamma, w0)
+            )
             w = _placed(w0, z, free)
             step = self._selected_spiral(f"spiral_step_{n_w}_{len(step_free)}", step_free, SPIRAL_GAMMA_ROWS)
             half_pin = np.array([0.0 if i in step_free else 0.5 if i == turn else 1.0 for i in range(n_w)])
             w_mid, step_base = 0.5 * (w_start + w), half_pin * w
             z_step, step_norm = quasi_newton_solve_function(step.name(), step, stop=BRANCH_TEST_STOP)(
-                w_mid[list(step_free)], ca.vertcat(p, w_mid[0], 0, 1, sin_gamma, step_base))
+                w_mid[list(step_free)], ca.vertcat(p, w_mid[0], 0, 1, sin_gamma, step_base)
+            )
             step_w = _placed(step_base, z_step, step_free)
             check = self.kind_check("spiral")
             name = f"spiral_inverse_{'_'.join(map(str, free))}_r{len(rows)}_s{'_'.join(map(str, step_free))}"
-            solve = ca.Function(name, [w0, fixed], [w, norm, *check.call([w, p]), step_w, step_norm,
-                                                    *check.call([step_w, p])], ["w0", "fixed"],
-                                ["w", "newton_residual", "checked", "step_w", "step_residual", "step_checked"])
+            solve = ca.Function(
+                name,
+                [w0, fixed],
+                [w, norm, *check.call([w, p]), step_w, step_norm, *check.call([step_w, p])],
+                ["w0", "fixed"],
+                ["w", "newton_residual", "checked", "step_w", "step_residual", "step_checked"],
+            )
             self._functions[key] = NewtonKernel(*self._compiled(solve))
         return self._functions[key]
 
@@ -194,8 +255,13 @@ class _TrimSolvers:
         (scaled at v_scale) at w_base with the entries ``free`` replaced by z, minus the goal (sin
         gamma in its row)."""
         n_w, n_p = 6 + self.n_u, len(self.model.param_names)
-        z, p, head, sin_gamma, base = (ca.SX.sym("z", len(free)), ca.SX.sym("p", n_p), ca.SX.sym("head", 3),
-                                       ca.SX.sym("sin_gamma"), ca.SX.sym("w_base", n_w))
+        z, p, head, sin_gamma, base = (
+            ca.SX.sym("z", len(free)),
+            ca.SX.sym("p", n_p),
+            ca.SX.sym("head", 3),
+            ca.SX.sym("sin_gamma"),
+            ca.SX.sym("w_base", n_w),
+        )
         w = ca.vertcat(*[z[free.index(i)] if i in free else base[i] for i in range(n_w)])
         g = self.equations["spiral"](w, p, scale_expression(self.model, head[0], p), head[1:])
         goal = ca.SX.zeros(g.numel())
@@ -207,6 +273,7 @@ class _TrimSolvers:
         by the model's ``compiled`` mode: True compiles now, "auto" in the background once the
         function is hot (HOT_CALLS evaluations), False never; failures keep the interpreted
         function and say why in ``model.cache['compiled_fallback']``."""
+
         def failed(exc: GliderError) -> None:
             self.model.cache["compiled_fallback"] = str(exc)
 
@@ -226,8 +293,11 @@ class _TrimSolvers:
     def wait_compiled(self, timeout: float | None = None) -> None:
         """Start the background compilation of every kernel built so far (hot or not), block
         until they have finished, and use them."""
-        holders = [h.single if isinstance(h, NewtonKernel) else h for h in self._functions.values()
-                   if isinstance(h, (NewtonKernel, BufferedFunction))]
+        holders = [
+            h.single if isinstance(h, NewtonKernel) else h
+            for h in self._functions.values()
+            if isinstance(h, (NewtonKernel, BufferedFunction))
+        ]
         for holder in holders:
             holder.start_compile()
         for pending in self._pending:
@@ -255,8 +325,9 @@ class _TrimSolvers:
             fractions = ca.DM(FORWARD_SCAN_FRACTIONS).T
             m0 = u[self.model.input_index("net_buoyancy")]
             alphas = ca.if_else(m0 >= 0, 1, -1) * p[self.model.param_index("max_angle_of_attack")] * fractions
-            point = _forward_scan_point(self.model, ca.SX.sym("u", self.n_u), ca.SX.sym("p", p.numel()),
-                                        ca.SX.sym("alpha"))
+            point = _forward_scan_point(
+                self.model, ca.SX.sym("u", self.n_u), ca.SX.sym("p", p.numel()), ca.SX.sym("alpha")
+            )
             scan = point.map(len(FORWARD_SCAN_FRACTIONS))(alphas, u, p)
             self._functions[key] = BufferedFunction(*self._compiled(ca.Function("forward_scan", [u, p], [scan])))
         return self._functions[key]
@@ -302,8 +373,9 @@ def _forward_scan_point(model: GliderModel, u: ca.SX, p: ca.SX, alpha: ca.SX) ->
     speed = ca.sqrt(weight / ca.sqrt(drag**2 + lift**2))
     theta = alpha + gamma
     pitch = model.F(steady_state(speed, alpha, 0, 0, theta, 0), u, p)[4]
-    return ca.Function("forward_scan_point", [alpha, u, p],
-                       [ca.vertcat(speed, theta, pitch, ca.fabs(lift) / ca.fmax(drag, 1e-300))])
+    return ca.Function(
+        "forward_scan_point", [alpha, u, p], [ca.vertcat(speed, theta, pitch, ca.fabs(lift) / ca.fmax(drag, 1e-300))]
+    )
 
 
 def _solvers(model: GliderModel) -> _TrimSolvers:
@@ -342,17 +414,21 @@ def parameters_of_trim(model: GliderModel, trim: TrimPoint, p=None, error=ModelE
     if not isinstance(trim, TrimPoint):
         raise error(f"expected a TrimPoint, got {type(trim).__name__}")
     if tuple(trim.input_names) != tuple(model.input_names) or trim.p.shape != model.p.shape:
-        raise error(f"the trim's inputs and parameters do not match this model: trim of '{trim.vehicle_name}' has "
-                    f"inputs {trim.input_names} and {trim.p.size} parameters, the model of '{model.vehicle.name}' "
-                    f"{model.input_names} and {model.p.size}")
+        raise error(
+            f"the trim's inputs and parameters do not match this model: trim of '{trim.vehicle_name}' has "
+            f"inputs {trim.input_names} and {trim.p.size} parameters, the model of '{model.vehicle.name}' "
+            f"{model.input_names} and {model.p.size}"
+        )
     if p is None:
         return trim.p
     p = model.check_p(p)
     norm = trim_residual_norm(model, trim, p)
     if not norm <= 10 * RESIDUAL_TOL:
-        raise error(f"p does not describe the vehicle this trim was solved for: its scaled residual under p is "
-                    f"{norm:.3g} (expected <= {10 * RESIDUAL_TOL:g}); omit p to use trim.p "
-                    f"({model.describe_vehicle(trim.p)})")
+        raise error(
+            f"p does not describe the vehicle this trim was solved for: its scaled residual under p is "
+            f"{norm:.3g} (expected <= {10 * RESIDUAL_TOL:g}); omit p to use trim.p "
+            f"({model.describe_vehicle(trim.p)})"
+        )
     return p
 
 
@@ -372,7 +448,8 @@ def _check_limit(model: GliderModel, name: str, value: float, what: str, p: np.n
         conv = (lambda z: z) if unit != "deg" else math.degrees
         raise TrimInfeasibleError(
             f"{what} needs {name} = {conv(value):.4g} {unit}, outside the actuator range "
-            f"[{conv(lo):.4g}, {conv(hi):.4g}] {unit}")
+            f"[{conv(lo):.4g}, {conv(hi):.4g}] {unit}"
+        )
 
 
 def _describe(model: GliderModel, controls: dict[str, float]) -> str:
@@ -400,24 +477,38 @@ def _check_controls(model: GliderModel, controls: dict[str, float | None], p: np
         if name not in model.input_names:
             if value == 0.0:
                 continue
-            raise ModelError(f"vehicle '{model.vehicle.name}' has no actuator '{name}' "
-                             f"(inputs: {list(model.input_names)}), got {_describe(model, {name: value})}")
+            raise ModelError(
+                f"vehicle '{model.vehicle.name}' has no actuator '{name}' "
+                f"(inputs: {list(model.input_names)}), got {_describe(model, {name: value})}"
+            )
         if not math.isfinite(value):
             raise TrimInfeasibleError(f"{name} must be finite, got {value}")
         lo, hi = limits[name]
         if not lo - 1e-9 <= value <= hi + 1e-9:
             angle = name in ("roll_mass_angle", "elevator", "rudder")
             conv, unit = (math.degrees, "deg") if angle else ((lambda z: z), INPUT_UNITS[name])
-            raise TrimInfeasibleError(f"{name} = {conv(value):.4g} {unit} is outside the actuator range "
-                                      f"[{conv(lo):.4g}, {conv(hi):.4g}] {unit}")
+            raise TrimInfeasibleError(
+                f"{name} = {conv(value):.4g} {unit} is outside the actuator range "
+                f"[{conv(lo):.4g}, {conv(hi):.4g}] {unit}"
+            )
         out[name] = float(value)
     return out
 
 
-def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status: str,
-            iterations: int, t0: float, solver: str, extra: dict | None = None,
-            targets: dict[str, float] | None = None, checked: np.ndarray | None = None,
-            unbalanced_rows: tuple[int, ...] = ()) -> TrimPoint:
+def _finish(
+    model: GliderModel,
+    kind: str,
+    w: np.ndarray,
+    p: np.ndarray,
+    status: str,
+    iterations: int,
+    t0: float,
+    solver: str,
+    extra: dict | None = None,
+    targets: dict[str, float] | None = None,
+    checked: np.ndarray | None = None,
+    unbalanced_rows: tuple[int, ...] = (),
+) -> TrimPoint:
     """Verify a steady motion and wrap it as a TrimPoint.
 
     Raises TrimFailedError if the scaled force residual exceeds RESIDUAL_TOL or a requested
@@ -433,8 +524,7 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     extra = dict(extra) if extra else {}
     if kind == "spiral":  # the seed paper's R = m V^2 / L beside the true radius (physics.md §7; not valid)
         lift, mass = check[CHECK_LIFT], check[CHECK_MASS]
-        extra = {"paper_turn_radius_m": mass * values[0] ** 2 / lift if lift != 0 else None, "lift_n": lift,
-                 **extra}
+        extra = {"paper_turn_radius_m": mass * values[0] ** 2 / lift if lift != 0 else None, "lift_n": lift, **extra}
     norm = check[CHECK_NORM]
     if unbalanced_rows:
         res = check[CHECK_RESIDUAL]
@@ -443,41 +533,71 @@ def _finish(model: GliderModel, kind: str, w: np.ndarray, p: np.ndarray, status:
     if not norm <= RESIDUAL_TOL:  # also NaN
         raise TrimFailedError(
             f"{kind} trim rejected: scaled residual {norm:.3g} exceeds {RESIDUAL_TOL:g} "
-            f"(solver {solver}, status {status})", status=status,
-            last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
+            f"(solver {solver}, status {status})",
+            status=status,
+            last_iterate=dict(zip(STEADY_NAMES + model.input_names, values, strict=True)),
+        )
     sink, h_speed, sin_gamma = check[CHECK_SINK], check[CHECK_H_SPEED], check[CHECK_SIN_GAMMA]
     speed, alpha, beta, phi, theta, yaw = values[:6]
     if kind == "spiral" and abs(yaw) < MIN_YAW_RATE:
         raise TrimInfeasibleError(
             f"these controls give no turn (yaw rate {yaw:.3g} rad/s): with the roll mass centred and the rudder "
-            "neutral the steady motion is a straight glide; use a glide trim, or give a roll-mass angle or rudder")
+            "neutral the steady motion is a straight glide; use a glide trim, or give a roll-mass angle or rudder"
+        )
     radius = None if kind == "glide" else h_speed / abs(yaw)
     c = parameter_context(model, p)
-    controls = dict(zip(model.input_names, values[6:]))
+    controls = dict(zip(model.input_names, values[6:], strict=True))
     if check[CHECK_INSIDE] != 1.0:  # outside the solvers' box: within the limits (1e-9) all the same?
-        outside = [n for n, v, a, b in zip(model.input_names, values[6:], c.lower_list, c.upper_list)
-                   if not a - 1e-9 <= v <= b + 1e-9]
+        outside = [
+            n
+            for n, v, a, b in zip(model.input_names, values[6:], c.lower_list, c.upper_list, strict=True)
+            if not a - 1e-9 <= v <= b + 1e-9
+        ]
         if outside or abs(alpha) > c.max_alpha + 1e-9:
             raise TrimInfeasibleError(
                 f"{kind} trim rejected: it needs {_describe(model, controls)} at angle of attack "
                 f"{math.degrees(alpha):.3g} deg, beyond the limits of this vehicle "
-                f"({', '.join(outside) or 'max_angle_of_attack'} out of range)")
-    achieved = {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": speed,
-                "pitch": theta} if targets else None
-    for name, target in (targets.items() if targets else ()):
+                f"({', '.join(outside) or 'max_angle_of_attack'} out of range)"
+            )
+    achieved = (
+        {"flight_path_angle": sin_gamma, "turn_radius": radius, "yaw_rate": yaw, "speed": speed, "pitch": theta}
+        if targets
+        else None
+    )
+    for name, target in targets.items() if targets else ():
         value = achieved[name]
         goal = math.sin(target) if name == "flight_path_angle" else target
         if value is None or not abs(value - goal) <= SPEC_TOL * max(1.0, abs(goal)):
             raise TrimFailedError(
                 f"{kind} trim rejected: {name} target {target:.6g} missed (got {value}) with solver {solver}, "
-                f"status {status}", status=status, last_iterate=dict(zip(STEADY_NAMES + model.input_names, values)))
+                f"status {status}",
+                status=status,
+                last_iterate=dict(zip(STEADY_NAMES + model.input_names, values, strict=True)),
+            )
     return TrimPoint.of_fields(
-        kind=kind, vehicle_name=c.vehicle_name, x=checked[CHECK_X].copy(), u=w[6:].copy(),
-        input_names=model.input_names, p=p, speed=speed, alpha=alpha, beta=beta, phi=phi, theta=theta,
-        flight_path_angle=math.asin(max(-1.0, min(1.0, sin_gamma))), yaw_rate=yaw, turn_radius=radius,
-        horizontal_speed=h_speed, sink_rate=sink, controls=controls,
-        residual_norm=norm, status=status, iterations=iterations, solve_time_s=time.perf_counter() - t0,
-        solver=solver, extra=extra,
+        kind=kind,
+        vehicle_name=c.vehicle_name,
+        x=checked[CHECK_X].copy(),
+        u=w[6:].copy(),
+        input_names=model.input_names,
+        p=p,
+        speed=speed,
+        alpha=alpha,
+        beta=beta,
+        phi=phi,
+        theta=theta,
+        flight_path_angle=math.asin(max(-1.0, min(1.0, sin_gamma))),
+        yaw_rate=yaw,
+        turn_radius=radius,
+        horizontal_speed=h_speed,
+        sink_rate=sink,
+        controls=controls,
+        residual_norm=norm,
+        status=status,
+        iterations=iterations,
+        solve_time_s=time.perf_counter() - t0,
+        solver=solver,
+        extra=extra,
     )
 
 
@@ -504,9 +624,19 @@ def _bounds(model: GliderModel, fixed: dict[int, float], kind: str, p: np.ndarra
     return np.array(lbw), np.array(ubw)
 
 
-def _ipopt(model: GliderModel, kind: str, w0: np.ndarray, fixed: dict[int, float], p: np.ndarray,
-           gamma: float | None, radius: float | None, direction: float, u_ref: np.ndarray,
-           weights: np.ndarray, moment_balance: bool = True):
+def _ipopt(
+    model: GliderModel,
+    kind: str,
+    w0: np.ndarray,
+    fixed: dict[int, float],
+    p: np.ndarray,
+    gamma: float | None,
+    radius: float | None,
+    direction: float,
+    u_ref: np.ndarray,
+    weights: np.ndarray,
+    moment_balance: bool = True,
+):
     """IPOPT trim from w0 with the entries ``fixed`` pinned (targets: sin gamma, radius); without
     the ``moment_balance`` the pitch-moment row of a glide is left free."""
     s = _solvers(model)
@@ -540,13 +670,23 @@ def _ipopt_or_fail(model, kind, *args, infeasible: str | None = None, **kwargs):
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
         raise TrimFailedError(
             f"IPOPT did not find the {kind} trim: status {status} after {iters} iterations",
-            status=status, last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w))))
+            status=status,
+            last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w), strict=True)),
+        )
     return w, status, iters
 
 
-def square_newton(model: GliderModel, kind: str, w0: np.ndarray, free: list[int], rows: list[int], p: np.ndarray,
-                  sin_gamma: float = 0.0, radius: float = 0.0, direction: float = 1.0
-                  ) -> tuple[np.ndarray, bool, np.ndarray]:
+def square_newton(
+    model: GliderModel,
+    kind: str,
+    w0: np.ndarray,
+    free: list[int],
+    rows: list[int],
+    p: np.ndarray,
+    sin_gamma: float = 0.0,
+    radius: float = 0.0,
+    direction: float = 1.0,
+) -> tuple[np.ndarray, bool, np.ndarray]:
     """Solve the rows ``rows`` of the ``kind`` equations (glide: 3 longitudinal force rows, sin gamma;
     spiral: 6 force rows, sin gamma, radius) for the entries ``free`` of w, the others held at w0's
     values; targets sin_gamma and radius [m] with turn ``direction``. Returns (w, ok, checked): ok
@@ -559,8 +699,17 @@ def square_newton(model: GliderModel, kind: str, w0: np.ndarray, free: list[int]
     return w, converged and checked[CHECK_INSIDE] == 1.0, checked
 
 
-def newton_fixed(model: GliderModel, kind: str, w0: np.ndarray, free, rows, p: np.ndarray, sin_gamma: float = 0.0,
-                 radius: float = 0.0, direction: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def newton_fixed(
+    model: GliderModel,
+    kind: str,
+    w0: np.ndarray,
+    free,
+    rows,
+    p: np.ndarray,
+    sin_gamma: float = 0.0,
+    radius: float = 0.0,
+    direction: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray]:
     """The start w0 (as floats) and the ``fixed`` vector of :meth:`_TrimSolvers.kernel` of a square
     problem: the ``rows`` of the ``kind`` equations solved for the entries ``free`` of w, scaled at
     w0's speed."""

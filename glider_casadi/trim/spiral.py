@@ -14,21 +14,34 @@ import numpy as np
 from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
-from glider_casadi.vehicle import Vehicle
-from glider_casadi.trim.point import RESIDUAL_TOL, STEADY_NAMES, TrimPoint, YAW_RATE_MAX
 from glider_casadi.trim.check import CHECK_H_SPEED, CHECK_INSIDE
-from glider_casadi.trim.solvers import (RADIUS_ROW, SPIRAL_GAMMA_ROWS, square_newton, _as_model, _check_controls,
-                                        _controls_dict, _describe, _finish, _ipopt, _ipopt_or_fail, _newton,
-                                        _parameters, _solvers, _w_of)
 from glider_casadi.trim.glide import NAIVE_ALPHA, solve_steady_glide
-
+from glider_casadi.trim.point import RESIDUAL_TOL, STEADY_NAMES, YAW_RATE_MAX, TrimPoint
+from glider_casadi.trim.solvers import (
+    RADIUS_ROW,
+    SPIRAL_GAMMA_ROWS,
+    _as_model,
+    _check_controls,
+    _controls_dict,
+    _describe,
+    _finish,
+    _ipopt,
+    _ipopt_or_fail,
+    _newton,
+    _parameters,
+    _solvers,
+    _w_of,
+    square_newton,
+)
+from glider_casadi.vehicle import Vehicle
 
 # ----------------------------------------------------------------------------- spiral
 SUBSTEPS = 4  # Newton steps a missed continuation step is split into
 
 
-def _continue_spiral(model: GliderModel, w_start: np.ndarray, u_target: np.ndarray, p: np.ndarray,
-                     steps: int = 12) -> tuple[np.ndarray, int]:
+def _continue_spiral(
+    model: GliderModel, w_start: np.ndarray, u_target: np.ndarray, p: np.ndarray, steps: int = 12
+) -> tuple[np.ndarray, int]:
     """Newton continuation from a steady motion at w_start's controls to u_target; a step Newton
     misses is retried in SUBSTEPS smaller steps before IPOPT decides whether the branch ends."""
     w = w_start.copy()
@@ -48,19 +61,23 @@ def _continue_spiral(model: GliderModel, w_start: np.ndarray, u_target: np.ndarr
             w_new = w_sub if ok else w_new
         if not ok:
             fixed = {6 + i: u[i] for i in range(len(u))}
-            w_new, status, _ = _ipopt(model, "spiral", np.concatenate([w[:6], u]), fixed, p, None, None,
-                                      1.0, u, np.zeros(len(u)))
+            w_new, status, _ = _ipopt(
+                model, "spiral", np.concatenate([w[:6], u]), fixed, p, None, None, 1.0, u, np.zeros(len(u))
+            )
             if status == "Infeasible_Problem_Detected":
                 last = _controls_dict(model, u0 + (u_target - u0) * (k - 1) / steps)
                 raise TrimInfeasibleError(
                     f"no steady spiral exists for {_describe(model, _controls_dict(model, u))}: the spiral "
                     f"branch ends (speed falls, alpha rises towards stall) between "
-                    f"{_describe(model, last)} and that; admissible inputs stop near the former")
+                    f"{_describe(model, last)} and that; admissible inputs stop near the former"
+                )
             if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
                 raise TrimFailedError(
                     f"spiral continuation failed at step {k}/{steps} towards "
-                    f"{_controls_dict(model, u_target)}: IPOPT status {status}", status=status,
-                    last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w_new))))
+                    f"{_controls_dict(model, u_target)}: IPOPT status {status}",
+                    status=status,
+                    last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w_new), strict=True)),
+                )
         w = w_new
     return w, total
 
@@ -110,32 +127,69 @@ def solve_steady_spiral(
     model = _as_model(vehicle_or_model)
     p = _parameters(model, p)
     net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
-    given = _check_controls(model, {"net_buoyancy": net_buoyancy, "movable_mass_x": movable_mass_x,
-                                     "roll_mass_angle": roll_mass_angle, "rudder": rudder,
-                                     "elevator": elevator}, p)
+    given = _check_controls(
+        model,
+        {
+            "net_buoyancy": net_buoyancy,
+            "movable_mass_x": movable_mass_x,
+            "roll_mass_angle": roll_mass_angle,
+            "rudder": rudder,
+            "elevator": elevator,
+        },
+        p,
+    )
     if direction not in (1, -1):
         raise TrimInfeasibleError(f"direction must be +1 (starboard) or -1 (port), got {direction}")
-    if free is not None and (turn_radius is not None or yaw_rate is not None) and flight_path_angle is not None \
-            and bank_angle is None and speed is None:
-        raise ModelError("free= does not apply to the inverse spiral (turn_radius or yaw_rate with flight_path_angle): "
-                         "it solves for the turn and pitch inputs itself (give speed to free the net buoyancy too)")
-    classic_forward = (turn_radius is None and yaw_rate is None and flight_path_angle is None and speed is None
-                       and bank_angle is None and free is None)
-    classic_inverse = (turn_radius is not None or yaw_rate is not None) and flight_path_angle is not None \
-        and bank_angle is None and free is None
+    if (
+        free is not None
+        and (turn_radius is not None or yaw_rate is not None)
+        and flight_path_angle is not None
+        and bank_angle is None
+        and speed is None
+    ):
+        raise ModelError(
+            "free= does not apply to the inverse spiral (turn_radius or yaw_rate with flight_path_angle): "
+            "it solves for the turn and pitch inputs itself (give speed to free the net buoyancy too)"
+        )
+    classic_forward = (
+        turn_radius is None
+        and yaw_rate is None
+        and flight_path_angle is None
+        and speed is None
+        and bank_angle is None
+        and free is None
+    )
+    classic_inverse = (
+        (turn_radius is not None or yaw_rate is not None)
+        and flight_path_angle is not None
+        and bank_angle is None
+        and free is None
+    )
     if not (classic_forward or classic_inverse):
-        if turn_radius is not None or (yaw_rate is not None and flight_path_angle is None and speed is None
-                                       and "net_buoyancy" not in given):
+        if turn_radius is not None or (
+            yaw_rate is not None and flight_path_angle is None and speed is None and "net_buoyancy" not in given
+        ):
             raise TrimInfeasibleError(
                 "an inverse spiral needs flight_path_angle with turn_radius/yaw_rate (optionally speed); a yaw rate "
-                "also goes with net_buoyancy or speed, and other target sets take yaw_rate or bank_angle")
-        return _general_spiral(model, p, t0, given=given, flight_path_angle=flight_path_angle, speed=speed,
-                               bank_angle=bank_angle, yaw_rate=None if yaw_rate is None else direction * abs(yaw_rate),
-                               free=free)
+                "also goes with net_buoyancy or speed, and other target sets take yaw_rate or bank_angle"
+            )
+        return _general_spiral(
+            model,
+            p,
+            t0,
+            given=given,
+            flight_path_angle=flight_path_angle,
+            speed=speed,
+            bank_angle=bank_angle,
+            yaw_rate=None if yaw_rate is None else direction * abs(yaw_rate),
+            free=free,
+        )
     if turn_radius is None and yaw_rate is None:
         if "net_buoyancy" not in given:
-            raise TrimInfeasibleError("a forward spiral needs net_buoyancy (and a roll-mass angle or rudder); "
-                                      "an inverse spiral needs turn_radius or yaw_rate and flight_path_angle")
+            raise TrimInfeasibleError(
+                "a forward spiral needs net_buoyancy (and a roll-mass angle or rudder); "
+                "an inverse spiral needs turn_radius or yaw_rate and flight_path_angle"
+            )
         u = model.input_vector(**given)
         if warm_start is not None and warm_start.kind == "spiral":
             w, ok, checked = _newton(model, "spiral", _w_of(warm_start)[:6], u, p)  # straight from the neighbour
@@ -156,11 +210,16 @@ def solve_steady_spiral(
     if req.direct is not None:  # the glide is only a start: first from a small-angle glide at the held controls
         direct = _direct_inverse_spiral(model, req.direct)
         if direct is not None:
-            return _finish(model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets,
-                           checked=direct[1])
-    glide = solve_steady_glide(model, flight_path_angle=flight_path_angle,
-                               speed=speed if speed is not None else model.value("reference_speed", p),
-                               elevator=held.get("elevator"), p=p)
+            return _finish(
+                model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets, checked=direct[1]
+            )
+    glide = solve_steady_glide(
+        model,
+        flight_path_angle=flight_path_angle,
+        speed=speed if speed is not None else model.value("reference_speed", p),
+        elevator=held.get("elevator"),
+        p=p,
+    )
     w_start = _w_of(glide)
     u_base = model.input_vector(**{**glide.controls, **held})
     lo, hi = model.input_limits(p)[turn_input]
@@ -168,11 +227,14 @@ def solve_steady_spiral(
     for i, name in enumerate(model.input_names):
         if name not in free:
             fixed_base[6 + i] = u_base[i]
-    direct = _direct_inverse_spiral(model, _direct_inputs(model, w_start, fixed_base, k_turn, flight_path_angle,
-                                                          turn_radius, yaw_rate, direction, p))
+    direct = _direct_inverse_spiral(
+        model,
+        _direct_inputs(model, w_start, fixed_base, k_turn, flight_path_angle, turn_radius, yaw_rate, direction, p),
+    )
     if direct is not None:
-        return _finish(model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets,
-                       checked=direct[1])
+        return _finish(
+            model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets, checked=direct[1]
+        )
     # probe which sign of the turn input turns in the requested direction
     u_probe = u_base.copy()
     u_probe[k_turn] = 0.05 * (hi if hi > 0 else lo)
@@ -199,10 +261,12 @@ def solve_steady_spiral(
             start = _pinned(w_prev, {**fixed_base, 6 + k_turn: frac_next * limit})
             if len(path) >= 2:  # secant predictor of the whole steady motion
                 (f_a, w_a, _), (f_b, w_b, _) = path[-2], path[-1]
-                start = _pinned(w_b + (w_b - w_a) * (frac_next - f_b) / (f_b - f_a),
-                                {**fixed_base, 6 + k_turn: frac_next * limit})
-            w_step, ok, step_checked = square_newton(model, "spiral", start, step_free, gamma_rows, p,
-                                                     sin_gamma=math.sin(flight_path_angle))
+                start = _pinned(
+                    w_b + (w_b - w_a) * (frac_next - f_b) / (f_b - f_a), {**fixed_base, 6 + k_turn: frac_next * limit}
+                )
+            w_step, ok, step_checked = square_newton(
+                model, "spiral", start, step_free, gamma_rows, p, sin_gamma=math.sin(flight_path_angle)
+            )
             if not ok and frac_next > frac + 1.0 / 24 + 1e-12:
                 predict = False  # the long step failed: the plain grid from here
                 continue
@@ -210,26 +274,40 @@ def solve_steady_spiral(
             fixed_step = {**fixed_base, 6 + k_turn: frac * limit}
             status = "Newton_Converged"
             if not ok:  # IPOPT with the box as bounds decides whether the branch ends here
-                w_step, status, _ = _ipopt(model, "spiral", w_prev, fixed_step, p, flight_path_angle, None,
-                                           float(direction), u_base, np.zeros(len(u_base)))
+                w_step, status, _ = _ipopt(
+                    model,
+                    "spiral",
+                    w_prev,
+                    fixed_step,
+                    p,
+                    flight_path_angle,
+                    None,
+                    float(direction),
+                    u_base,
+                    np.zeros(len(u_base)),
+                )
                 step_checked = None
             if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"):
-                ended = (f" (no steady spiral at this flight-path angle beyond {turn_input} = "
-                         f"{math.degrees(frac * limit):.3g} deg: IPOPT {status})")
+                ended = (
+                    f" (no steady spiral at this flight-path angle beyond {turn_input} = "
+                    f"{math.degrees(frac * limit):.3g} deg: IPOPT {status})"
+                )
                 break
             w_prev = w_step
             if np.sign(w_prev[5]) != direction:
                 path.append((frac, w_prev, 0.0))
                 continue  # turning the other way at this input
-            h_speed = (step_checked if step_checked is not None
-                       else _solvers(model).fast_check(w_prev, p)[0])[CHECK_H_SPEED]
+            h_speed = (step_checked if step_checked is not None else _solvers(model).fast_check(w_prev, p)[0])[
+                CHECK_H_SPEED
+            ]
             radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
             path.append((frac, w_prev, 1.0 / radius_now))
             if radius_now < best_radius:
                 best_radius, best_input = radius_now, frac * limit
             best_rate = max(best_rate, abs(w_prev[5]))
             if (turn_radius is not None and radius_now <= turn_radius) or (
-                    yaw_rate is not None and abs(w_prev[5]) >= abs(yaw_rate)):
+                yaw_rate is not None and abs(w_prev[5]) >= abs(yaw_rate)
+            ):
                 reached = True
                 break
         if reached:
@@ -239,24 +317,44 @@ def solve_steady_spiral(
             raise TrimInfeasibleError(
                 f"turn radius {turn_radius:.4g} m is tighter than the {turn_input} range allows: the tightest "
                 f"turn at this flight-path angle is {best_radius:.4g} m, at {turn_input} = "
-                f"{math.degrees(best_input):.3g} deg{ended} (admissible radius >= {best_radius:.4g} m)")
+                f"{math.degrees(best_input):.3g} deg{ended} (admissible radius >= {best_radius:.4g} m)"
+            )
         raise TrimInfeasibleError(
             f"yaw rate {abs(yaw_rate):.4g} rad/s is beyond the {turn_input} range: the fastest turn at this "
-            f"flight-path angle is {best_rate:.4g} rad/s{ended}")
+            f"flight-path angle is {best_rate:.4g} rad/s{ended}"
+        )
     fixed = {**fixed_base, **({5: direction * abs(yaw_rate)} if yaw_rate is not None else {})}
     final_free = [i for i in range(6 + len(u_base)) if i not in fixed]
-    w, ok, checked = square_newton(model, "spiral", _pinned(w_prev, fixed), final_free,
-                                   gamma_rows + ([RADIUS_ROW] if turn_radius is not None else []), p,
-                                   sin_gamma=math.sin(flight_path_angle), radius=turn_radius or 0.0,
-                                   direction=float(direction))
+    w, ok, checked = square_newton(
+        model,
+        "spiral",
+        _pinned(w_prev, fixed),
+        final_free,
+        gamma_rows + ([RADIUS_ROW] if turn_radius is not None else []),
+        p,
+        sin_gamma=math.sin(flight_path_angle),
+        radius=turn_radius or 0.0,
+        direction=float(direction),
+    )
     solver, status, iters = "newton", "Newton_Converged", 0
     if not ok or np.sign(w[5]) != direction:
-        w, status, iters = _ipopt_or_fail(model, "spiral", w_prev, fixed, p, flight_path_angle, turn_radius,
-                                          float(direction), u_base, np.zeros(len(u_base)))
+        w, status, iters = _ipopt_or_fail(
+            model,
+            "spiral",
+            w_prev,
+            fixed,
+            p,
+            flight_path_angle,
+            turn_radius,
+            float(direction),
+            u_base,
+            np.zeros(len(u_base)),
+        )
         solver, checked = "ipopt", None
     if np.sign(w[5]) != direction:
-        raise TrimFailedError(f"spiral solve converged to a turn in the wrong direction (yaw rate {w[5]:.4g} rad/s)",
-                              status=status)
+        raise TrimFailedError(
+            f"spiral solve converged to a turn in the wrong direction (yaw rate {w[5]:.4g} rad/s)", status=status
+        )
     return _finish(model, "spiral", w, p, status, iters, t0, solver, targets=targets, checked=checked)
 
 
@@ -274,36 +372,56 @@ class _InverseRequest:
     direct: _DirectInputs | None
 
 
-def _inverse_request(model: GliderModel, p: np.ndarray, given: dict[str, float], flight_path_angle, turn_radius,
-                     yaw_rate, speed, direction: int) -> _InverseRequest:
+def _inverse_request(
+    model: GliderModel,
+    p: np.ndarray,
+    given: dict[str, float],
+    flight_path_angle,
+    turn_radius,
+    yaw_rate,
+    speed,
+    direction: int,
+) -> _InverseRequest:
     """Check an inverse spiral request (arguments as :func:`solve_steady_spiral`, the controls
     checked) and prepare it; accepted requests are cached per model (repeated trims skip this)."""
     try:
-        key = (p.tobytes(), *(None if v is None else float(v) for v in (flight_path_angle, turn_radius, yaw_rate,
-                                                                        speed)), direction, *sorted(given.items()))
+        key = (
+            p.tobytes(),
+            *(None if v is None else float(v) for v in (flight_path_angle, turn_radius, yaw_rate, speed)),
+            direction,
+            *sorted(given.items()),
+        )
         hash(key)
     except (TypeError, ValueError):  # not numbers: the checks below say what is wrong
         return _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
     cache = model.cache.setdefault("inverse_spiral_requests", {})
     request = cache.get(key)
     if request is None:
-        request = _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed,
-                                           direction)
+        request = _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
         if len(cache) > 1024:
             cache.clear()
         cache[key] = request
     return request
 
 
-def _resolve_inverse_request(model: GliderModel, p: np.ndarray, given: dict[str, float], flight_path_angle,
-                             turn_radius, yaw_rate, speed, direction: int) -> _InverseRequest:
+def _resolve_inverse_request(
+    model: GliderModel,
+    p: np.ndarray,
+    given: dict[str, float],
+    flight_path_angle,
+    turn_radius,
+    yaw_rate,
+    speed,
+    direction: int,
+) -> _InverseRequest:
     """:func:`_inverse_request` without the cache."""
     if flight_path_angle is None:
         raise TrimInfeasibleError("an inverse spiral needs flight_path_angle with turn_radius/yaw_rate")
     if not 0 < abs(flight_path_angle) < math.radians(85):  # (also NaN)
         raise TrimInfeasibleError(
             f"flight-path angle must be nonzero but below 85 deg in magnitude (a buoyancy glider has no level "
-            f"steady flight), got {math.degrees(flight_path_angle):.3g} deg")
+            f"steady flight), got {math.degrees(flight_path_angle):.3g} deg"
+        )
     if turn_radius is not None and not (turn_radius > 0 and math.isfinite(turn_radius)):
         raise TrimInfeasibleError(f"turn_radius must be positive and finite [m], got {turn_radius}")
     if yaw_rate is not None and not 0 < abs(yaw_rate) <= YAW_RATE_MAX:
@@ -317,22 +435,38 @@ def _resolve_inverse_request(model: GliderModel, p: np.ndarray, given: dict[str,
     if clash:
         raise TrimInfeasibleError(
             f"an inverse spiral solves for {sorted(free)}; do not also give {clash} (hold other controls, "
-            "or give speed to free the net buoyancy)")
+            "or give speed to free the net buoyancy)"
+        )
     held = {k: v for k, v in given.items() if k not in free}
     k_turn = model.input_index(turn_input)
     targets = {"flight_path_angle": flight_path_angle}
-    targets.update({k: v for k, v in (("turn_radius", turn_radius), ("speed", speed),
-                                      ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)))
-                    if v is not None})
+    targets.update(
+        {
+            k: v
+            for k, v in (
+                ("turn_radius", turn_radius),
+                ("speed", speed),
+                ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)),
+            )
+            if v is not None
+        }
+    )
     direct = None
     if "net_buoyancy" in held:
         u_held = model.input_vector(**held)
         alpha = math.copysign(NAIVE_ALPHA, -flight_path_angle)
-        start = np.concatenate([[model.value("reference_speed", p), alpha, 0, 0, flight_path_angle + alpha, 0],
-                                u_held])
-        direct = _direct_inputs(model, start, {6 + i: u_held[i] for i, n in enumerate(model.input_names)
-                                               if n not in free}, k_turn, flight_path_angle, turn_radius, yaw_rate,
-                                direction, p)
+        start = np.concatenate([[model.value("reference_speed", p), alpha, 0, 0, flight_path_angle + alpha, 0], u_held])
+        direct = _direct_inputs(
+            model,
+            start,
+            {6 + i: u_held[i] for i, n in enumerate(model.input_names) if n not in free},
+            k_turn,
+            flight_path_angle,
+            turn_radius,
+            yaw_rate,
+            direction,
+            p,
+        )
     return _InverseRequest(MappingProxyType(held), free, turn_input, k_turn, MappingProxyType(targets), direct)
 
 
@@ -348,19 +482,31 @@ class _DirectInputs:
     direction: int
 
 
-def _direct_inputs(model: GliderModel, w_start: np.ndarray, fixed_base: dict[int, float], k_turn: int,
-                   flight_path_angle: float, turn_radius: float | None, yaw_rate: float | None,
-                   direction: int, p: np.ndarray) -> _DirectInputs:
+def _direct_inputs(
+    model: GliderModel,
+    w_start: np.ndarray,
+    fixed_base: dict[int, float],
+    k_turn: int,
+    flight_path_angle: float,
+    turn_radius: float | None,
+    yaw_rate: float | None,
+    direction: int,
+    p: np.ndarray,
+) -> _DirectInputs:
     """The inverse spiral's kernel inputs from w_start (the glide, or a small-angle glide at the
     held controls ``fixed_base``) with the requested turn rate (see :func:`_direct_inverse_spiral`)."""
     w_start = np.asarray(w_start, float)
-    rate = (direction * abs(yaw_rate) if yaw_rate is not None
-            else direction * w_start[0] * math.cos(flight_path_angle) / turn_radius)
+    rate = (
+        direction * abs(yaw_rate)
+        if yaw_rate is not None
+        else direction * w_start[0] * math.cos(flight_path_angle) / turn_radius
+    )
     fixed = {**fixed_base, **({5: rate} if yaw_rate is not None else {})}
     plan = _inverse_plan(len(w_start), tuple(sorted(fixed)), k_turn, turn_radius is not None)
     w0 = _pinned(w_start, {**fixed, 5: rate})
-    fixed_vector = np.concatenate([p, (w0[0], turn_radius or 0.0, float(direction), math.sin(flight_path_angle)),
-                                   w_start])
+    fixed_vector = np.concatenate(
+        [p, (w0[0], turn_radius or 0.0, float(direction), math.sin(flight_path_angle)), w_start]
+    )
     w0.flags.writeable = fixed_vector.flags.writeable = False  # (shared by the cached request)
     return _DirectInputs(w0, fixed_vector, plan, k_turn, direction)
 
@@ -376,8 +522,9 @@ def _direct_inverse_spiral(model: GliderModel, inputs: _DirectInputs) -> tuple[n
     with the smaller input where the continuation, stepping past the tightest turn, returns the
     other. (w, checked) when accepted."""
     direction = inputs.direction
-    w, converged, (checked, step_w, step_residual, step_checked) = _solvers(model).inverse_spiral_kernel(
-        *inputs.plan, inputs.k_turn).solve_one(inputs.w0, inputs.fixed, rounds=1)  # (QUASI_ITER iterations)
+    w, converged, (checked, step_w, step_residual, step_checked) = (
+        _solvers(model).inverse_spiral_kernel(*inputs.plan, inputs.k_turn).solve_one(inputs.w0, inputs.fixed, rounds=1)
+    )  # (QUASI_ITER iterations)
     rate, step_rate = float(w[5]) * direction, float(step_w[5]) * direction  # (> 0: turning as requested)
     if not (converged and checked[CHECK_INSIDE] == 1.0 and rate > 0 and w[6 + inputs.k_turn] != 0):
         return None
@@ -404,8 +551,18 @@ CONTINUATION_STEPS = 12
 BRANCH_JUMP_RATE = 4.0  # a continuation step whose unknowns change this many times faster than the last fails
 
 
-def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict[str, float], flight_path_angle,
-                    speed, bank_angle, yaw_rate, free) -> TrimPoint:
+def _general_spiral(
+    model: GliderModel,
+    p: np.ndarray,
+    t0: float,
+    *,
+    given: dict[str, float],
+    flight_path_angle,
+    speed,
+    bank_angle,
+    yaw_rate,
+    free,
+) -> TrimPoint:
     """A spiral from any consistent target set (see :func:`solve_steady_spiral`): Newton
     continuation in the turning targets (turn inputs, bank angle, yaw rate scaled from 0) from the
     glide at the longitudinal targets, the free controls found at every step. Where the branch
@@ -416,31 +573,54 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
     unknown_states = [i for i in range(6) if i not in fixed_states]
     needed = len(rows) - len(unknown_states)
     available = [n for n in SPIRAL_CONTROL_ORDER if n in model.input_names and n not in given]
-    named = [n for n, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("bank_angle", bank_angle),
-                            ("yaw_rate", yaw_rate)) if v is not None] + sorted(given)
+    named = [
+        n
+        for n, v in (
+            ("flight_path_angle", flight_path_angle),
+            ("speed", speed),
+            ("bank_angle", bank_angle),
+            ("yaw_rate", yaw_rate),
+        )
+        if v is not None
+    ] + sorted(given)
     if needed < 0 or needed > len(available):
-        raise TrimInfeasibleError(f"this spiral is over-specified: {len(rows)} equations, {len(unknown_states)} unknown "
-                                  f"states and the free controls {available} after fixing {named}; drop one of {named}")
+        raise TrimInfeasibleError(
+            f"this spiral is over-specified: {len(rows)} equations, {len(unknown_states)} unknown "
+            f"states and the free controls {available} after fixing {named}; drop one of {named}"
+        )
     if free is None:  # the turn input first when the turn itself is a target, then buoyancy and pitch
         lateral_target = bank_angle is not None or yaw_rate is not None
-        turn = [n for n in TURN_INPUTS if n in available][:1] if lateral_target and not (
-            set(given) & set(TURN_INPUTS)) else []
+        turn = (
+            [n for n in TURN_INPUTS if n in available][:1]
+            if lateral_target and not (set(given) & set(TURN_INPUTS))
+            else []
+        )
         pitch = [n for n in ("movable_mass_x", "elevator") if n in available][:1]
         ballast = ["net_buoyancy"] if "net_buoyancy" in available else []
         order = turn + ballast + pitch + [n for n in available if n not in turn + ballast + pitch]
         free = tuple(order[:needed])
     free = tuple(free)
     if [n for n in free if n not in available] or len(free) != needed:
-        raise TrimInfeasibleError(f"fixing {named} leaves {len(unknown_states)} unknown states for {len(rows)} "
-                                  f"equations: free exactly {needed} of {available}, got {list(free)}")
-    turning = {**{6 + model.input_index(n): v for n, v in given.items() if n in TURN_INPUTS},
-               **{i: v for i, v in fixed_states.items() if i in (3, 5)}}
+        raise TrimInfeasibleError(
+            f"fixing {named} leaves {len(unknown_states)} unknown states for {len(rows)} "
+            f"equations: free exactly {needed} of {available}, got {list(free)}"
+        )
+    turning = {
+        **{6 + model.input_index(n): v for n, v in given.items() if n in TURN_INPUTS},
+        **{i: v for i, v in fixed_states.items() if i in (3, 5)},
+    }
     if not any(turning.values()):
-        raise TrimInfeasibleError(f"these targets {named} give no turn: give a roll-mass angle or rudder, a bank "
-                                  "angle or a yaw rate (or use a glide trim)")
+        raise TrimInfeasibleError(
+            f"these targets {named} give no turn: give a roll-mass angle or rudder, a bank "
+            "angle or a yaw rate (or use a glide trim)"
+        )
     glide = solve_steady_glide(model, p=p, **_glide_targets(model, p, given, flight_path_angle, speed))
-    w = np.concatenate([[glide.speed, glide.alpha, 0, 0, glide.theta, 0], model.input_vector(
-        **{**glide.controls, **{n: v for n, v in given.items() if n not in TURN_INPUTS}})])
+    w = np.concatenate(
+        [
+            [glide.speed, glide.alpha, 0, 0, glide.theta, 0],
+            model.input_vector(**{**glide.controls, **{n: v for n, v in given.items() if n not in TURN_INPUTS}}),
+        ]
+    )
     free_vars = unknown_states + [6 + model.input_index(n) for n in free]
     sin_gamma = 0.0 if flight_path_angle is None else math.sin(flight_path_angle)
     base = {i: v for i, v in fixed_states.items() if i not in turning}
@@ -463,8 +643,9 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
         else:
             jumped = _jump_fold(model, w, {**base, **turning}, free_vars, rows, p, sin_gamma)
             if jumped is None:
-                jumped = _bank_scan(model, p, w, {**base, **turning}, free_vars, rows, sin_gamma, given,
-                                    flight_path_angle, speed)
+                jumped = _bank_scan(
+                    model, p, w, {**base, **turning}, free_vars, rows, sin_gamma, given, flight_path_angle, speed
+                )
             if jumped is not None:  # past a fold: another branch reaches the targets
                 fold = fraction
                 w, fraction = jumped, 1.0
@@ -472,15 +653,22 @@ def _general_spiral(model: GliderModel, p: np.ndarray, t0: float, *, given: dict
             raise TrimInfeasibleError(
                 f"no steady spiral with {named}: the branch from the glide ends at {100 * fraction:.0f} % of the "
                 f"turning targets ({_describe(model, _controls_dict(model, w[6:]))}, bank "
-                f"{math.degrees(w[3]):.3g} deg, yaw rate {w[5]:.3g} rad/s)")
-    targets = {k: v for k, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("yaw_rate", yaw_rate))
-               if v is not None}
+                f"{math.degrees(w[3]):.3g} deg, yaw rate {w[5]:.3g} rad/s)"
+            )
+    targets = {
+        k: v
+        for k, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("yaw_rate", yaw_rate))
+        if v is not None
+    }
     extra = {}
     if fold is not None:
-        extra["branch"] = (f"beyond a fold: the branch from the glide turns back at {100 * fold:.1f} % of the "
-                           "turning targets; this spiral lies on another branch (several spirals may exist)")
-    trim = _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation",
-                   extra=extra, targets=targets)
+        extra["branch"] = (
+            f"beyond a fold: the branch from the glide turns back at {100 * fold:.1f} % of the "
+            "turning targets; this spiral lies on another branch (several spirals may exist)"
+        )
+    trim = _finish(
+        model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation", extra=extra, targets=targets
+    )
     if bank_angle is not None and not abs(trim.phi - bank_angle) <= 1e-9:
         raise TrimFailedError(f"spiral rejected: bank angle target {bank_angle:.6g} missed (got {trim.phi:.6g})")
     return trim
@@ -491,8 +679,11 @@ def _glide_targets(model: GliderModel, p: np.ndarray, given: dict[str, float], f
     longitudinal targets, at most two of them, completed with the reference speed of ``p`` when
     they alone do not make a glide."""
     longitudinal = {n: v for n, v in given.items() if n not in TURN_INPUTS}
-    targets = {**({"flight_path_angle": flight_path_angle} if flight_path_angle is not None else {}),
-               **({"speed": speed} if speed is not None else {}), **longitudinal}
+    targets = {
+        **({"flight_path_angle": flight_path_angle} if flight_path_angle is not None else {}),
+        **({"speed": speed} if speed is not None else {}),
+        **longitudinal,
+    }
     targets = dict(list(targets.items())[:2])  # the first two: angle and speed before the controls
     if len(targets) < 2 and "speed" not in targets:
         targets["speed"] = model.value("reference_speed", p)
@@ -504,8 +695,9 @@ def _glide_targets(model: GliderModel, p: np.ndarray, given: dict[str, float], f
 FOLD_JUMP_SCALES = (1.0, 1.5, 2.0, 3.0, 0.5)
 
 
-def _jump_fold(model: GliderModel, w: np.ndarray, fixed: dict[int, float], free_vars, rows, p: np.ndarray,
-               sin_gamma: float) -> np.ndarray | None:
+def _jump_fold(
+    model: GliderModel, w: np.ndarray, fixed: dict[int, float], free_vars, rows, p: np.ndarray, sin_gamma: float
+) -> np.ndarray | None:
     """Newton at the full targets from the last point of a branch that folded, with its bank
     angle and turn rate scaled (unless pinned) by FOLD_JUMP_SCALES; None when none converges."""
     for scale in FOLD_JUMP_SCALES:
@@ -523,8 +715,18 @@ BANK_STEP = math.radians(1.0)  # [rad] bank-angle step of the scan past a fold
 BANK_MAX = math.radians(80.0)
 
 
-def _bank_scan(model: GliderModel, p: np.ndarray, w: np.ndarray, fixed: dict[int, float], free_vars, rows,
-               sin_gamma: float, given: dict[str, float], flight_path_angle, speed) -> np.ndarray | None:
+def _bank_scan(
+    model: GliderModel,
+    p: np.ndarray,
+    w: np.ndarray,
+    fixed: dict[int, float],
+    free_vars,
+    rows,
+    sin_gamma: float,
+    given: dict[str, float],
+    flight_path_angle,
+    speed,
+) -> np.ndarray | None:
     """Past a fold in one turn input: spirals at bank angles stepping outward from the fold, each
     with that input free (the bank angle parametrises the branch where the input does not); where
     the input crosses its target, Newton at the full targets from the bracketing pair."""
@@ -540,8 +742,17 @@ def _bank_scan(model: GliderModel, p: np.ndarray, w: np.ndarray, fixed: dict[int
     while phi + BANK_STEP < BANK_MAX:
         phi += BANK_STEP
         try:
-            trim = _general_spiral(model, p, time.perf_counter(), given=held, flight_path_angle=flight_path_angle,
-                                   speed=speed, bank_angle=side * phi, yaw_rate=None, free=None)
+            trim = _general_spiral(
+                model,
+                p,
+                time.perf_counter(),
+                given=held,
+                flight_path_angle=flight_path_angle,
+                speed=speed,
+                bank_angle=side * phi,
+                yaw_rate=None,
+                free=None,
+            )
         except GliderError:
             continue
         current = np.concatenate([[trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate], trim.u])

@@ -17,16 +17,38 @@ from pathlib import Path
 from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
+from glider_casadi.vehicle import (
+    _ANGLE_FIELDS,
+    ANGLE_INPUTS,
+    INPUT_ORDER,
+    METADATA_FIELDS,
+    Ballast,
+    Buoyancy,
+    FlightCoefficients,
+    Hull,
+    KCoefficients,
+    LiftingSurface,
+    MassBudget,
+    MovableMass,
+    Vehicle,
+    _is_number,
+    _require,
+)
 from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
-from glider_casadi.vehicle import _ANGLE_FIELDS, ANGLE_INPUTS, INPUT_ORDER, METADATA_FIELDS, Ballast, Buoyancy, FlightCoefficients, _is_number, _require, Hull, KCoefficients, LiftingSurface, MassBudget, MovableMass, Vehicle
 
 PRESET_DIR = Path(__file__).parent
 
 # ----------------------------------------------------------------------------- dict <-> dataclass
 _NESTED = {
-    Vehicle: {"hull": Hull, "wing": LiftingSurface, "horizontal_tail": LiftingSurface,
-              "vertical_tail": LiftingSurface, "coefficients": KCoefficients, "mass": MassBudget,
-              "buoyancy": Buoyancy},
+    Vehicle: {
+        "hull": Hull,
+        "wing": LiftingSurface,
+        "horizontal_tail": LiftingSurface,
+        "vertical_tail": LiftingSurface,
+        "coefficients": KCoefficients,
+        "mass": MassBudget,
+        "buoyancy": Buoyancy,
+    },
     MassBudget: {"movable": MovableMass, "ballast": Ballast},
 }
 
@@ -52,14 +74,23 @@ def _convert(path: str, value: Any, annotation: str) -> Any:
         return _to_float(path, value)
     if ann in ("Vec3", "tuple[float,float]"):
         n = 3 if ann == "Vec3" else 2
-        _require(isinstance(value, list) and len(value) == n and all(_is_number(v) for v in value),
-                 path, f"a list of {n} numbers", value)
+        _require(
+            isinstance(value, list) and len(value) == n and all(_is_number(v) for v in value),
+            path,
+            f"a list of {n} numbers",
+            value,
+        )
         return tuple(_to_float(path, v) for v in value)
     if ann in ("Mat3", "tuple[tuple[float,...],...]"):
         n = 3 if ann == "Mat3" else 6
-        _require(isinstance(value, list) and len(value) == n
-                 and all(isinstance(r, list) and len(r) == n and all(_is_number(v) for v in r)
-                         for r in value), path, f"a {n}x{n} list of lists of numbers", value)
+        _require(
+            isinstance(value, list)
+            and len(value) == n
+            and all(isinstance(r, list) and len(r) == n and all(_is_number(v) for v in r) for r in value),
+            path,
+            f"a {n}x{n} list of lists of numbers",
+            value,
+        )
         return tuple(tuple(_to_float(path, v) for v in r) for r in value)
     raise AssertionError(f"unsupported annotation {annotation}")  # programming error
 
@@ -73,8 +104,7 @@ def _build(cls: type, data: Any, path: str) -> Any:
     toml_names.update({f"{n}_rad": n for n in known if n in _ANGLE_FIELDS})
     unknown = sorted(set(data) - set(toml_names))
     if unknown:
-        raise VehicleValidationError(
-            f"{path}: unknown key(s) {unknown}; expected some of {sorted(toml_names)}")
+        raise VehicleValidationError(f"{path}: unknown key(s) {unknown}; expected some of {sorted(toml_names)}")
     kwargs = {}
     for key, value in data.items():
         name = toml_names[key]
@@ -88,8 +118,12 @@ def _build(cls: type, data: Any, path: str) -> Any:
             kwargs[name] = _build(target, value, where)
             continue
         if cls is Vehicle and name == "sources":
-            _require(isinstance(value, dict) and all(isinstance(v, str) for v in value.values()),
-                     "sources", "a table of strings", value)
+            _require(
+                isinstance(value, dict) and all(isinstance(v, str) for v in value.values()),
+                "sources",
+                "a table of strings",
+                value,
+            )
             kwargs[name] = tuple(sorted(value.items()))
             continue
         if cls is Vehicle and name == "rate_limits":
@@ -97,12 +131,15 @@ def _build(cls: type, data: Any, path: str) -> Any:
             continue
         converted = _convert(where, value, str(known[name].type))
         if name in _ANGLE_FIELDS and key.endswith("_deg"):
-            converted = (tuple(math.radians(v) for v in converted) if isinstance(converted, tuple)
-                         else math.radians(converted))
+            converted = (
+                tuple(math.radians(v) for v in converted) if isinstance(converted, tuple) else math.radians(converted)
+            )
         kwargs[name] = converted
-    missing = [n for n, f in known.items()
-               if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
-               and n not in kwargs]
+    missing = [
+        n
+        for n, f in known.items()
+        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING and n not in kwargs
+    ]
     if missing:
         pretty = [f"{m}_deg" if m in _ANGLE_FIELDS else m for m in missing]
         raise VehicleValidationError(f"{path}: missing required key(s) {pretty}")
@@ -193,8 +230,11 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, (int, float)):
         return repr(float(value))
     if isinstance(value, str):
-        return '"' + "".join(_TOML_ESCAPES.get(ch, ch if ch >= " " and ch != "\x7f" else f"\\u{ord(ch):04x}")
-                             for ch in value) + '"'
+        return (
+            '"'
+            + "".join(_TOML_ESCAPES.get(ch, ch if ch >= " " and ch != "\x7f" else f"\\u{ord(ch):04x}") for ch in value)
+            + '"'
+        )
     if isinstance(value, list):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(type(value))  # pragma: no cover
@@ -214,7 +254,9 @@ def _toml_table(lines: list[str], header: str, table: dict) -> None:
 
 def dumps_vehicle(vehicle: Vehicle) -> str:
     """TOML text of a vehicle; :func:`loads_vehicle` reads it back to an equal vehicle."""
-    lines: list[str] = [f"# glider_casadi vehicle '{vehicle.name}'. Angles in degrees (keys *_deg) or radians (*_rad), all else SI."]
+    lines: list[str] = [
+        f"# glider_casadi vehicle '{vehicle.name}'. Angles in degrees (keys *_deg) or radians (*_rad), all else SI."
+    ]
     _toml_table(lines, "", vehicle_to_dict(vehicle))
     return "\n".join(lines) + "\n"
 
@@ -252,7 +294,8 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
         candidate = PRESET_DIR / f"{name_or_path}.toml"
     if not candidate.is_file():
         raise UnknownVehicleError(
-            f"vehicle must be a preset name {preset_names()} or an existing TOML file, got {str(name_or_path)!r}")
+            f"vehicle must be a preset name {preset_names()} or an existing TOML file, got {str(name_or_path)!r}"
+        )
     try:
         text = candidate.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -265,5 +308,13 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
     return vehicle
 
 
-__all__ = ["load_vehicle", "save_vehicle", "loads_vehicle", "dumps_vehicle", "preset_names", "vehicle_from_dict",
-           "vehicle_to_dict", "PRESET_DIR"]
+__all__ = [
+    "load_vehicle",
+    "save_vehicle",
+    "loads_vehicle",
+    "dumps_vehicle",
+    "preset_names",
+    "vehicle_from_dict",
+    "vehicle_to_dict",
+    "PRESET_DIR",
+]
