@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import glider_casadi.trim.solvers as trim_mod
+import glider_casadi.trim.verify as trim_mod
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import (
     GliderError,
@@ -710,7 +710,7 @@ def test_direct_inverse_spiral_agrees_with_the_continuation(model_of, name, monk
 
     model = model_of(name)
     turn = model.input_index("roll_mass_angle")
-    real_direct = spiral_mod._direct_inverse_spiral
+    real_direct = spiral_mod.direct_inverse_spiral
     accepted = []
 
     def direct_solver(*args, **kwargs):  # the real one, counting the solves it accepts
@@ -729,9 +729,9 @@ def test_direct_inverse_spiral_agrees_with_the_continuation(model_of, name, monk
             {"yaw_rate": 0.01, "direction": -1},
         ):
             kwargs = {"flight_path_angle": gamma, "net_buoyancy": glide.control("net_buoyancy"), **target}
-            monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral", lambda *a, **k: None)
+            monkeypatch.setattr(spiral_mod, "direct_inverse_spiral", lambda *a, **k: None)
             reference = _outcome(model, solve_steady_spiral, **kwargs)
-            monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral", direct_solver)
+            monkeypatch.setattr(spiral_mod, "direct_inverse_spiral", direct_solver)
             direct = _outcome(model, solve_steady_spiral, **kwargs)
             if isinstance(direct, TrimPoint):
                 assert direct.residual_norm <= RESIDUAL_TOL
@@ -751,16 +751,16 @@ def test_forward_glide_from_the_scan_equals_the_exact_polar_start(model_of, name
     import glider_casadi.trim.glide as glide_mod
 
     model = model_of(name)
-    real_scan = glide_mod._glide_guess_forward_scan
+    real_scan = glide_mod.forward_glide_scan_guess
     for gamma_deg in (-12.0, -25.0, -50.0, 20.0, 40.0):
         inverse = solve_steady_glide(model, flight_path_angle=math.radians(gamma_deg), speed=0.3)
         controls = {n: inverse.control(n) for n in ("net_buoyancy", "movable_mass_x") if n in model.input_names}
         assert real_scan(model, model.input_vector(**controls), model.p) is not None  # the scan gives a start
         scanned = solve_steady_glide(model, **controls)
-        monkeypatch.setattr(glide_mod, "_glide_guess_forward", lambda *a, **k: pytest.fail("scan start not used"))
+        monkeypatch.setattr(glide_mod, "forward_glide_guess", lambda *a, **k: pytest.fail("scan start not used"))
         assert solve_steady_glide(model, **controls).x.tolist() == scanned.x.tolist()  # Newton took the scan start
         monkeypatch.undo()
-        monkeypatch.setattr(glide_mod, "_glide_guess_forward_scan", lambda *a, **k: None)
+        monkeypatch.setattr(glide_mod, "forward_glide_scan_guess", lambda *a, **k: None)
         exact = solve_steady_glide(model, **controls)
         monkeypatch.undo()
         np.testing.assert_allclose(scanned.x, exact.x, rtol=1e-9, atol=1e-12)
@@ -772,7 +772,7 @@ def test_branch_test_agrees_with_the_polar(model_of, name):
     """on_small_alpha_branch (exact derivative in the check function) agrees with |gamma| of the
     straight-flight polar falling as alpha moves away from zero lift (central differences), over
     the alpha range."""
-    from glider_casadi.trim.envelope import glide_polar
+    from glider_casadi.trim.polar import glide_polar
 
     model = model_of(name)
     u = model.input_vector()

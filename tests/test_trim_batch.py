@@ -15,9 +15,9 @@ import glider_casadi as gc
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.batch import solve_glide_batch
-from glider_casadi.trim.glide import glide_request
 from glider_casadi.trim.newton import NewtonKernel, compile_function, compiler, newton_solve_function
 from glider_casadi.trim.point import RESIDUAL_TOL
+from glider_casadi.trim.request import glide_request
 
 GAMMA = math.radians(-25.0)
 
@@ -260,10 +260,10 @@ def test_box_flag_of_the_check_is_the_solvers_box(model_of):
     actuator limits of p to 1e-12), and 0 for NaN; written out here from the limits by hand."""
     from glider_casadi.trim import point
     from glider_casadi.trim.check import CHECK_INSIDE
-    from glider_casadi.trim.solvers import _solvers
+    from glider_casadi.trim.functions import trim_functions
 
     model = model_of("utp-tapered")
-    check = _solvers(model).fast_check
+    check = trim_functions(model).fast_check
     limits = list(model.input_limits().values())
     a_max = model.value("max_angle_of_attack")
     centre = np.concatenate([[0.3, 0.01, 0.0, 0.0, -0.3, 0.0], [0.5 * (lo + hi) for lo, hi in limits]])
@@ -338,13 +338,15 @@ def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target, 
     V cos(gamma) / R or the one given), and the trim is that root, from the direct path."""
     import glider_casadi.trim.spiral as spiral_mod
     from glider_casadi.trim.check import CHECK_H_SPEED
-    from glider_casadi.trim.solvers import _solvers, square_newton
+    from glider_casadi.trim.functions import trim_functions
+    from glider_casadi.trim.request import inverse_spiral_request
+    from glider_casadi.trim.solve import square_newton
 
     model = model_of("slocum-like")
     net_buoyancy = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3).control("net_buoyancy")
     accepted = []
-    real = spiral_mod._direct_inverse_spiral
-    monkeypatch.setattr(spiral_mod, "_direct_inverse_spiral", lambda *a: accepted.append(real(*a)) or accepted[-1])
+    real = spiral_mod.direct_inverse_spiral
+    monkeypatch.setattr(spiral_mod, "direct_inverse_spiral", lambda *a: accepted.append(real(*a)) or accepted[-1])
     spiral = gc.solve_steady_spiral(model, flight_path_angle=GAMMA, net_buoyancy=net_buoyancy, **target)
     assert len(accepted) == 1 and accepted[0] is not None  # the first direct solve gave the trim
     direction = target.get("direction", 1)
@@ -380,12 +382,14 @@ def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target, 
     step, ok, step_checked = square_newton(model, "spiral", half, step_free, list(range(7)), model.p, math.sin(GAMMA))
     assert ok and np.sign(step[5]) == direction
     assert abs(step[5]) / step_checked[CHECK_H_SPEED] < abs(w[5]) / checked[CHECK_H_SPEED]
-    inputs = spiral_mod._inverse_request(
+    inputs = inverse_spiral_request(
         model, model.p, {"net_buoyancy": net_buoyancy}, GAMMA, radius, target.get("yaw_rate"), None, direction
     ).direct
     np.testing.assert_array_equal(inputs.w0, start)
     kernel_w, converged, (_, kernel_step, step_norm, _) = (
-        _solvers(model).inverse_spiral_kernel(*inputs.plan, inputs.k_turn).solve_one(inputs.w0, inputs.fixed, rounds=1)
+        trim_functions(model)
+        .inverse_spiral_kernel(*inputs.plan, inputs.k_turn)
+        .solve_one(inputs.w0, inputs.fixed, rounds=1)
     )
     assert converged and step_norm[0] <= RESIDUAL_TOL
     np.testing.assert_allclose(kernel_w, w, rtol=1e-10, atol=1e-13)
@@ -395,11 +399,12 @@ def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target, 
 
 def test_a_nan_start_never_counts_as_converged(model_of):
     """CasADi's norm_inf drops NaN; the kernels' 2-norm does not: a NaN start is not converged."""
-    from glider_casadi.trim.solvers import _solvers, newton_fixed
+    from glider_casadi.trim.functions import trim_functions
+    from glider_casadi.trim.solve import newton_fixed
 
     model = model_of("slocum-like")
     spiral = gc.solve_steady_spiral(model, net_buoyancy=-0.2, roll_mass_angle=0.3)
     w = np.concatenate([[spiral.speed, spiral.alpha, spiral.beta, spiral.phi, spiral.theta, math.nan], spiral.u])
     w0, fixed = newton_fixed(model, "spiral", w, range(6), range(6), model.p)
-    z, converged, _ = _solvers(model).kernel("spiral", 6).solve_one(w0, fixed)
+    z, converged, _ = trim_functions(model).kernel("spiral", 6).solve_one(w0, fixed)
     assert not converged and not np.isfinite(z).all()

@@ -29,13 +29,13 @@ from glider_casadi.parameters import with_parameters
 from glider_casadi.stability import stability_margins
 from glider_casadi.trim import ANGLE_MAX, BETA_MAX, SPEED_BOUNDS, YAW_RATE_MAX, TrimPoint, sink_rate_of, steady_state
 from glider_casadi.trim.glide import solve_steady_glide
-from glider_casadi.trim.solvers import _finish
 from glider_casadi.trim.spiral import solve_steady_spiral
+from glider_casadi.trim.verify import verified_trim
 
 SPECIAL = ("max_real_eigenvalue", "G_H", "G_V")
 FEASIBILITY_TOL = 1e-6  # scaled constraint violation accepted as feasible
 ACTIVE_TOL = 1e-6  # relative distance to a bound counted as active
-IPOPT_OPTIONS = {
+IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.print_level": 0,
     "print_time": False,
     "ipopt.sb": "yes",
@@ -121,13 +121,14 @@ class PointMetrics:
 
     def __getitem__(self, name: str):
         metric = get_metric(name)
-        if not metric.smooth:
+        expression = metric.expression
+        if expression is None:
             raise ModelError(f"metric {name!r} is not a smooth expression; smooth ones can enter an optimisation")
         if self.point.kind not in metric.kinds:
             raise ModelError(
                 f"metric {name!r} is defined for {metric.kinds}, not at the {self.point.kind} {self.point.name}"
             )
-        return metric.expression(self._symbols)
+        return expression(self._symbols)
 
 
 def _parse_objective(objective):
@@ -252,7 +253,7 @@ class _DesignProblem:
         self.user = np.concatenate([np.full(r.lower.size, r.user) for r in rows])
         self.metric_fn = ca.Function("design_objective", [z, par], [self.objective_expr])
         self.g_fn = ca.Function("design_constraints", [z, par], [self.g])
-        self._solvers: dict[str, Any] = {}
+        self._solvers: dict[str | tuple[str, tuple[int, ...]], Any] = {}
 
     def _objective_expression(self, name, function):
         """Weighted mission mean of metric ``name``, or ``function(points)``."""
@@ -310,10 +311,9 @@ class _DesignProblem:
     def solver(self, kind: str, relaxed: tuple[int, ...] = ()):
         """'optimal' (objective, hard constraints) or 'phase1' (minimise the relaxation of the
         constraint rows ``relaxed``, every other row hard)."""
-        if kind == "phase1":
-            kind = ("phase1", relaxed)
-        if kind in self._solvers:
-            return self._solvers[kind]
+        key: str | tuple[str, tuple[int, ...]] = ("phase1", relaxed) if kind == "phase1" else kind
+        if key in self._solvers:
+            return self._solvers[key]
         obj_scale = ca.SX.sym("objective_scale")
         par = ca.vertcat(self.par, obj_scale)
         sign = -1.0 if self.sense == "max" else 1.0
@@ -325,16 +325,14 @@ class _DesignProblem:
             relax = ca.SX.zeros(self.g.shape[0])
             relax[list(relaxed)] = s
             nlp = {"x": ca.vertcat(self.z, s), "p": par, "f": ca.sum1(s), "g": ca.vertcat(g + relax, g - relax)}
-        self._solvers[kind] = ca.nlpsol(
-            "design_" + (kind if isinstance(kind, str) else "phase1"), "ipopt", nlp, IPOPT_OPTIONS
-        )
+        self._solvers[key] = ca.nlpsol("design_" + kind, "ipopt", nlp, IPOPT_OPTIONS)
         if kind == "optimal":
             lam = ca.SX.sym("lam_g", self.g.shape[0])
             lagrangian = sign * self.objective_expr / obj_scale + ca.dot(lam, self.g)
             self._solvers["sensitivity"] = ca.Function(
                 "design_sensitivity", [self.z, par, lam], [ca.gradient(lagrangian, self.par)]
             )
-        return self._solvers[kind]
+        return self._solvers[key]
 
 
 def _bounds(problem: _DesignProblem, design: dict, p0: np.ndarray):
@@ -479,11 +477,12 @@ def _optimize(
     status = stats.get("return_status", "unknown")
     z = np.array(sol["x"]).ravel()
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-        kind = DesignInfeasibleError if status == "Infeasible_Problem_Detected" else TrimFailedError
         message = (
             f"IPOPT did not solve the design problem: status {status} after {stats.get('iter_count', 0)} iterations"
         )
-        raise kind(message) if kind is DesignInfeasibleError else kind(message, status=status)
+        if status == "Infeasible_Problem_Detected":
+            raise DesignInfeasibleError(message)
+        raise TrimFailedError(message, status=status)
     lam_g = np.array(sol["lam_g"]).ravel()
     lam_x = np.array(sol["lam_x"]).ravel()
     p_opt = p0.copy()
@@ -586,14 +585,15 @@ def _verify(problem: _DesignProblem, z, p_opt, lbg, ubg, t0):
     for k, pt in enumerate(problem.points):
         w = z[nd + k * problem.nw : nd + (k + 1) * problem.nw]
         try:
-            trim = _finish(model, pt.kind, w, p_opt, "Solve_Succeeded", 0, t0, "design-nlp", targets=pt.targets)
+            trim = verified_trim(model, pt.kind, w, p_opt, "Solve_Succeeded", 0, t0, "design-nlp", targets=pt.targets)
         except GliderError as exc:
             raise TrimFailedError(
                 f"the optimum fails re-verification at mission point {k}: {exc}", status="verification"
             ) from None
-        values = {
-            "max_real_eigenvalue": get_metric("max_real_eigenvalue").evaluate(model, trim)
-        }  # ordinary linearisation
+        max_real_eigenvalue = get_metric("max_real_eigenvalue").evaluate
+        if max_real_eigenvalue is None:
+            raise ModelError("metric 'max_real_eigenvalue' must be a numeric (evaluate=) metric")
+        values = {"max_real_eigenvalue": max_real_eigenvalue(model, trim)}  # ordinary linearisation
         if pt.kind == "glide":
             margins = stability_margins(model, trim, p=p_opt)
             values.update(G_H=margins.G_H, G_V=margins.G_V)

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,8 +34,11 @@ from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.parameters import parameter_unit
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
 from glider_casadi.trim.batch import solve_glide_batch
-from glider_casadi.trim.glide import glide_request
+from glider_casadi.trim.request import glide_request
 from glider_casadi.vehicles import dumps_vehicle, loads_vehicle
+
+if TYPE_CHECKING:
+    from glider_casadi.trim.request import GlideRequest
 
 DEFAULT_CHUNK = 64
 PROGRESS_MIN_POINTS = 50
@@ -81,7 +84,7 @@ class SweepSpec:
     vehicle_toml: str
     symbolic: str
     viscous: bool
-    compiled: bool
+    compiled: bool | str
     base_p: tuple[float, ...]
     names: tuple[str, ...]
     values: tuple[tuple[float, ...], ...]
@@ -168,7 +171,8 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
 
 def _glide_chunk(model: GliderModel, points: list[tuple[np.ndarray, dict]]):
     """Glides of a chunk by the batched Newton (square requests), the rest one by one."""
-    requests, messages = [], []
+    requests: list[GlideRequest | None] = []
+    messages: list[str] = []
     for p, targets in points:
         if (
             "pitch" in targets
@@ -219,7 +223,7 @@ def _solve_point(model: GliderModel, solve: Solver, p: np.ndarray, targets: dict
 
 
 @lru_cache(maxsize=8)
-def _worker_model(vehicle_toml: str, symbolic: str, viscous: bool, compiled: bool) -> GliderModel:
+def _worker_model(vehicle_toml: str, symbolic: str, viscous: bool, compiled: bool | str) -> GliderModel:
     """The model of a worker process, rebuilt once per vehicle (not pickled per point); its lock
     serialises the worker's threads."""
     return build_model(loads_vehicle(vehicle_toml), symbolic=symbolic, viscous=viscous, compiled=compiled)
@@ -247,7 +251,7 @@ def _forked_chunk(spec: SweepSpec, k: int):
 # ----------------------------------------------------------------------------- the sweep
 def sweep(
     model: GliderModel,
-    grid: Mapping[str, Sequence[float]],
+    grid: Mapping[str, Sequence[float] | np.ndarray],
     *,
     operating_point: Mapping[str, Any] | None = None,
     metrics: Sequence[str] | None = None,

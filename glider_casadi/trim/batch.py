@@ -18,9 +18,12 @@ import numpy as np
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.check import CHECK_INSIDE
-from glider_casadi.trim.glide import GlideRequest, solve_steady_glide
-from glider_casadi.trim.point import TrimPoint
-from glider_casadi.trim.solvers import _finish, _solvers, newton_fixed
+from glider_casadi.trim.functions import trim_functions
+from glider_casadi.trim.glide import solve_steady_glide
+from glider_casadi.trim.point import TrimPoint, steady_variables
+from glider_casadi.trim.request import GlideRequest
+from glider_casadi.trim.solve import newton_fixed
+from glider_casadi.trim.verify import verified_trim
 
 
 @synchronized
@@ -47,7 +50,7 @@ def solve_glide_batch(
                 return
             return single(i, None)
         results[i] = trim
-        solved[i] = _w(trim)
+        solved[i] = steady_variables(trim)
 
     single(pending.pop(0), None)  # the seed: one ordinary cold solve
     while pending:
@@ -60,7 +63,7 @@ def solve_glide_batch(
             trim = converged.get(i)
             if isinstance(trim, TrimPoint):
                 results[i] = trim
-                solved[i] = _w(trim)
+                solved[i] = steady_variables(trim)
         remaining = [i for i in pending if i not in converged]
         if len(remaining) == len(pending):
             break
@@ -69,10 +72,6 @@ def solve_glide_batch(
         nearest = _nearest(i, solved)
         single(i, results[nearest] if nearest is not None else None)
     return results
-
-
-def _w(trim: TrimPoint) -> np.ndarray:
-    return np.concatenate([[trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate], trim.u])
 
 
 def _nearest(i: int, solved: dict[int, np.ndarray]) -> int | None:
@@ -89,7 +88,7 @@ def _newton_round(model: GliderModel, requests, ps, batch, starts, solved) -> di
     groups: dict[int, list[int]] = {}
     for i in batch:
         groups.setdefault(len(requests[i].free_vars), []).append(i)
-    s = _solvers(model)
+    s = trim_functions(model)
     for k, members in groups.items():
         w0, fixed = [], []
         for i in members:
@@ -105,7 +104,7 @@ def _newton_round(model: GliderModel, requests, ps, batch, starts, solved) -> di
             if not (ok[col] and checked[CHECK_INSIDE, col] == 1.0):
                 continue
             try:
-                out[i] = _finish(
+                out[i] = verified_trim(
                     model,
                     "glide",
                     w[:, col].copy(),

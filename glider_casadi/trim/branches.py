@@ -10,10 +10,13 @@ import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import ModelError, TrimInfeasibleError
-from glider_casadi.trim.envelope import glide_polar
-from glider_casadi.trim.glide import _inverse_guess_at_alpha, glide_request
+from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.point import TrimPoint
-from glider_casadi.trim.solvers import _as_model, _finish, _parameters, square_newton
+from glider_casadi.trim.polar import glide_polar
+from glider_casadi.trim.request import as_model, checked_parameters, glide_request
+from glider_casadi.trim.solve import square_newton
+from glider_casadi.trim.start import inverse_guess_at_alpha
+from glider_casadi.trim.verify import verified_trim
 from glider_casadi.vehicle import Vehicle
 
 ROOT_TOL = 1e-12  # [rad] bisection tolerance on the polar's root angles of attack
@@ -25,7 +28,7 @@ def _polar_roots(
 ) -> list[tuple[float, bool]]:
     """Angles of attack [rad] where the straight-flight polar at ``speed`` glides at ``gamma``, on
     the glide's side (alpha > 0 dives), each with whether |gamma| falls as |alpha| grows there."""
-    a_max = model.value("max_angle_of_attack", p)
+    a_max = parameter_context(model, p).max_alpha
     side = -math.copysign(1.0, gamma)
     alphas = side * np.linspace(0.0, a_max, samples)[1:]
     # signed, so that climbs at positive alpha (negative lift at low Re) are not dives; the jump
@@ -84,8 +87,8 @@ def glide_branches(
     t0 = time.perf_counter()
     if not isinstance(samples, int) or samples < 3:
         raise ModelError(f"samples must be an integer >= 3 (angles of attack scanned for roots), got {samples!r}")
-    model = _as_model(vehicle_or_model)
-    p = _parameters(model, p)
+    model = as_model(vehicle_or_model)
+    p = checked_parameters(model, p)
     req = glide_request(
         model,
         p,
@@ -110,7 +113,7 @@ def glide_branches(
             f"{'falls' if falling else 'rises'} with |alpha|"
         )
         try:
-            w0 = _inverse_guess_at_alpha(model, flight_path_angle, speed, alpha, req.held, req.free_set, p)
+            w0 = inverse_guess_at_alpha(model, flight_path_angle, speed, alpha, req.held, req.free_set, p)
         except TrimInfeasibleError as exc:
             unreachable[label] = str(exc)
             continue
@@ -128,7 +131,7 @@ def glide_branches(
             + (f"; {unreachable}" if unreachable else " up to max_angle_of_attack")
         )
     return [
-        _finish(
+        verified_trim(
             model,
             "glide",
             w,

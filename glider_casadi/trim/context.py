@@ -5,7 +5,9 @@ residual scale factors, numeric and symbolic."""
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import casadi as ca
 import numpy as np
@@ -24,15 +26,18 @@ def scale_factors(speed, rho, mass, length) -> list:
 class ParameterContext:
     """What the trim solvers read from one parameter vector on every call (cached per p):
     actuator ranges by name (``input_names`` order), max angle of attack [rad], density
-    [kg/m^3], total mass [kg], hull length [m]; the vehicle's description on first use."""
+    [kg/m^3], total mass [kg], hull length [m], reference speed [m/s], gravity [m/s^2]; the
+    vehicle's description on first use."""
 
     model: GliderModel
     p: np.ndarray
-    limits: dict[str, tuple[float, float]]
+    limits: Mapping[str, tuple[float, float]]
     max_alpha: float
     density: float
     mass: float
     length: float
+    reference_speed: float
+    gravity: float
 
     @functools.cached_property
     def lower_list(self) -> list[float]:
@@ -63,11 +68,13 @@ def parameter_context(model: GliderModel, p: np.ndarray) -> ParameterContext:
         context = ParameterContext(
             model,
             p.copy(),
-            model.input_limits(p),
+            MappingProxyType(model.input_limits(p)),
             values[model.param_index("max_angle_of_attack")],
             values[model.param_index("water_density")],
             mass,
             values[model.param_index("hull.length")],
+            values[model.param_index("reference_speed")],
+            values[model.param_index("gravity")],
         )
         if len(cache) > 256:
             cache.clear()

@@ -213,13 +213,13 @@ class BufferedFunction:
             flat = np.zeros(ends[-1] if ends else 0)  # all outputs in one array: one copy per call
             for i, a in enumerate(args):
                 buffer.set_arg(i, memoryview(a))
-            for i, (start, end) in enumerate(zip([0, *ends], ends, strict=True)):
+            for i, (start, end) in enumerate(zip([0, *ends], ends, strict=False)):
                 buffer.set_res(i, memoryview(flat[start:end]))
             state = self._local.state = (
                 buffer,
                 evaluate,
                 args,
-                (flat, list(zip([0, *ends], ends, strict=True))),
+                (flat, list(zip([0, *ends], ends, strict=False))),
                 version,
             )
         return state

@@ -144,3 +144,16 @@ def horizontal_speed_of(speed, sink) -> Any:
     """Horizontal speed sqrt(V^2 - D_dot^2) [m/s] of a steady motion at speed V and sink rate
     D_dot [m/s] (floored at 1e-6 m/s, so it stays differentiable in a vertical dive)."""
     return ca.sqrt(ca.fmax(speed**2 - sink**2, 1e-12))
+
+
+def steady_variables(trim: TrimPoint) -> np.ndarray:
+    """Steady-motion variables [V, alpha, beta, phi, theta, Omega, u] of a trim."""
+    return np.concatenate([[trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate], trim.u])
+
+
+def pinned(w: np.ndarray, fixed: dict[int, float]) -> np.ndarray:
+    """Copy of w with the entries ``fixed`` set."""
+    out = np.array(w, float)
+    for i, value in fixed.items():
+        out[i] = value
+    return out

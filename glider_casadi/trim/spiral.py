@@ -1,41 +1,41 @@
-"""Steady spirals: forward by Newton continuation from the glide, inverse by continuation in the turn input."""
+"""Steady spirals: the public entry point. Forward spirals by Newton continuation from the glide,
+inverse spirals by one direct kernel solve (with its branch test) or continuation in the turn
+input, general target sets by continuation in the turning targets; each result verified."""
 
 from __future__ import annotations
 
-import functools
 import math
 import time
-from collections.abc import Mapping
-from dataclasses import dataclass
-from types import MappingProxyType
 
 import numpy as np
 
 from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
-from glider_casadi.trim.check import CHECK_H_SPEED, CHECK_INSIDE
-from glider_casadi.trim.glide import NAIVE_ALPHA, solve_steady_glide
-from glider_casadi.trim.point import RESIDUAL_TOL, STEADY_NAMES, YAW_RATE_MAX, TrimPoint
-from glider_casadi.trim.solvers import (
-    RADIUS_ROW,
-    SPIRAL_GAMMA_ROWS,
-    _as_model,
-    _check_controls,
-    _controls_dict,
-    _describe,
-    _finish,
-    _ipopt,
-    _ipopt_or_fail,
-    _newton,
-    _parameters,
-    _solvers,
-    _w_of,
+from glider_casadi.trim.check import CHECK_H_SPEED
+from glider_casadi.trim.context import parameter_context
+from glider_casadi.trim.functions import RADIUS_ROW, SPIRAL_GAMMA_ROWS, trim_functions
+from glider_casadi.trim.glide import solve_steady_glide
+from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, pinned, steady_variables
+from glider_casadi.trim.request import (
+    as_model,
+    check_controls,
+    checked_parameters,
+    controls_dict,
+    describe_controls,
+    direct_inputs,
+    inverse_spiral_request,
+)
+from glider_casadi.trim.solve import (
+    direct_inverse_spiral,
+    forward_newton,
+    ipopt_trim,
+    ipopt_trim_or_fail,
     square_newton,
 )
+from glider_casadi.trim.verify import verified_trim
 from glider_casadi.vehicle import Vehicle
 
-# ----------------------------------------------------------------------------- spiral
 SUBSTEPS = 4  # Newton steps a missed continuation step is split into
 
 
@@ -49,32 +49,32 @@ def _continue_spiral(
     total = 0
     for k in range(1, steps + 1):
         u = u0 + (u_target - u0) * k / steps
-        w_new, ok, _ = _newton(model, "spiral", w[:6], u, p)
+        w_new, ok, _ = forward_newton(model, "spiral", w[:6], u, p)
         total += 1
         if not ok:  # smaller steps from the last spiral
             w_sub, u_prev = w, u0 + (u_target - u0) * (k - 1) / steps
             for j in range(1, SUBSTEPS + 1):
-                w_sub, ok, _ = _newton(model, "spiral", w_sub[:6], u_prev + (u - u_prev) * j / SUBSTEPS, p)
+                w_sub, ok, _ = forward_newton(model, "spiral", w_sub[:6], u_prev + (u - u_prev) * j / SUBSTEPS, p)
                 total += 1
                 if not ok:
                     break
             w_new = w_sub if ok else w_new
         if not ok:
             fixed = {6 + i: u[i] for i in range(len(u))}
-            w_new, status, _ = _ipopt(
+            w_new, status, _ = ipopt_trim(
                 model, "spiral", np.concatenate([w[:6], u]), fixed, p, None, None, 1.0, u, np.zeros(len(u))
             )
             if status == "Infeasible_Problem_Detected":
-                last = _controls_dict(model, u0 + (u_target - u0) * (k - 1) / steps)
+                last = controls_dict(model, u0 + (u_target - u0) * (k - 1) / steps)
                 raise TrimInfeasibleError(
-                    f"no steady spiral exists for {_describe(model, _controls_dict(model, u))}: the spiral "
+                    f"no steady spiral exists for {describe_controls(model, controls_dict(model, u))}: the spiral "
                     f"branch ends (speed falls, alpha rises towards stall) between "
-                    f"{_describe(model, last)} and that; admissible inputs stop near the former"
+                    f"{describe_controls(model, last)} and that; admissible inputs stop near the former"
                 )
             if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
                 raise TrimFailedError(
                     f"spiral continuation failed at step {k}/{steps} towards "
-                    f"{_controls_dict(model, u_target)}: IPOPT status {status}",
+                    f"{controls_dict(model, u_target)}: IPOPT status {status}",
                     status=status,
                     last_iterate=dict(zip(STEADY_NAMES + model.input_names, map(float, w_new), strict=True)),
                 )
@@ -124,10 +124,10 @@ def solve_steady_spiral(
     by Newton continuation from the glide at the same longitudinal targets.
     """
     t0 = time.perf_counter()
-    model = _as_model(vehicle_or_model)
-    p = _parameters(model, p)
+    model = as_model(vehicle_or_model)
+    p = checked_parameters(model, p)
     net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
-    given = _check_controls(
+    given = check_controls(
         model,
         {
             "net_buoyancy": net_buoyancy,
@@ -192,47 +192,49 @@ def solve_steady_spiral(
             )
         u = model.input_vector(**given)
         if warm_start is not None and warm_start.kind == "spiral":
-            w, ok, checked = _newton(model, "spiral", _w_of(warm_start)[:6], u, p)  # straight from the neighbour
+            w, ok, checked = forward_newton(
+                model, "spiral", steady_variables(warm_start)[:6], u, p
+            )  # straight from the neighbour
             if ok:
-                return _finish(model, "spiral", w, p, "Newton_Converged", 0, t0, "newton", checked=checked)
+                return verified_trim(model, "spiral", w, p, "Newton_Converged", 0, t0, "newton", checked=checked)
             try:
-                w, steps = _continue_spiral(model, _w_of(warm_start), u, p, steps=2)
-                return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation")
+                w, steps = _continue_spiral(model, steady_variables(warm_start), u, p, steps=2)
+                return verified_trim(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation")
             except (TrimFailedError, TrimInfeasibleError):
                 pass  # fall back to continuation from the glide
         lateral = {k: v for k, v in given.items() if k in ("roll_mass_angle", "rudder")}
         glide = solve_steady_glide(model, **{k: v for k, v in given.items() if k not in lateral}, p=p)
-        w, steps = _continue_spiral(model, _w_of(glide), u, p)
-        return _finish(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation")
+        w, steps = _continue_spiral(model, steady_variables(glide), u, p)
+        return verified_trim(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation")
     # inverse
-    req = _inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
+    req = inverse_spiral_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
     held, free, turn_input, k_turn, targets = req.held, req.free, req.turn_input, req.k_turn, req.targets
     if req.direct is not None:  # the glide is only a start: first from a small-angle glide at the held controls
-        direct = _direct_inverse_spiral(model, req.direct)
+        direct = direct_inverse_spiral(model, req.direct)
         if direct is not None:
-            return _finish(
+            return verified_trim(
                 model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets, checked=direct[1]
             )
     glide = solve_steady_glide(
         model,
         flight_path_angle=flight_path_angle,
-        speed=speed if speed is not None else model.value("reference_speed", p),
+        speed=speed if speed is not None else parameter_context(model, p).reference_speed,
         elevator=held.get("elevator"),
         p=p,
     )
-    w_start = _w_of(glide)
+    w_start = steady_variables(glide)
     u_base = model.input_vector(**{**glide.controls, **held})
-    lo, hi = model.input_limits(p)[turn_input]
+    lo, hi = parameter_context(model, p).limits[turn_input]
     fixed_base = {0: speed} if speed is not None else {}
     for i, name in enumerate(model.input_names):
         if name not in free:
             fixed_base[6 + i] = u_base[i]
-    direct = _direct_inverse_spiral(
+    direct = direct_inverse_spiral(
         model,
-        _direct_inputs(model, w_start, fixed_base, k_turn, flight_path_angle, turn_radius, yaw_rate, direction, p),
+        direct_inputs(model, w_start, fixed_base, k_turn, flight_path_angle, turn_radius, yaw_rate, direction, p),
     )
     if direct is not None:
-        return _finish(
+        return verified_trim(
             model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets, checked=direct[1]
         )
     # probe which sign of the turn input turns in the requested direction
@@ -258,10 +260,10 @@ def solve_steady_spiral(
                 (f_a, _, k_a), (f_b, _, k_b) = path[-2], path[-1]
                 target = f_b + (1.0 / turn_radius - k_b) * (f_b - f_a) / (k_b - k_a)
                 frac_next = min(1.0, frac + 4.0 / 24, max(frac + 1.0 / 24, 1.02 * target))
-            start = _pinned(w_prev, {**fixed_base, 6 + k_turn: frac_next * limit})
+            start = pinned(w_prev, {**fixed_base, 6 + k_turn: frac_next * limit})
             if len(path) >= 2:  # secant predictor of the whole steady motion
                 (f_a, w_a, _), (f_b, w_b, _) = path[-2], path[-1]
-                start = _pinned(
+                start = pinned(
                     w_b + (w_b - w_a) * (frac_next - f_b) / (f_b - f_a), {**fixed_base, 6 + k_turn: frac_next * limit}
                 )
             w_step, ok, step_checked = square_newton(
@@ -274,7 +276,7 @@ def solve_steady_spiral(
             fixed_step = {**fixed_base, 6 + k_turn: frac * limit}
             status = "Newton_Converged"
             if not ok:  # IPOPT with the box as bounds decides whether the branch ends here
-                w_step, status, _ = _ipopt(
+                w_step, status, _ = ipopt_trim(
                     model,
                     "spiral",
                     w_prev,
@@ -297,7 +299,7 @@ def solve_steady_spiral(
             if np.sign(w_prev[5]) != direction:
                 path.append((frac, w_prev, 0.0))
                 continue  # turning the other way at this input
-            h_speed = (step_checked if step_checked is not None else _solvers(model).fast_check(w_prev, p)[0])[
+            h_speed = (step_checked if step_checked is not None else trim_functions(model).fast_check(w_prev, p)[0])[
                 CHECK_H_SPEED
             ]
             radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
@@ -328,7 +330,7 @@ def solve_steady_spiral(
     w, ok, checked = square_newton(
         model,
         "spiral",
-        _pinned(w_prev, fixed),
+        pinned(w_prev, fixed),
         final_free,
         gamma_rows + ([RADIUS_ROW] if turn_radius is not None else []),
         p,
@@ -338,7 +340,7 @@ def solve_steady_spiral(
     )
     solver, status, iters = "newton", "Newton_Converged", 0
     if not ok or np.sign(w[5]) != direction:
-        w, status, iters = _ipopt_or_fail(
+        w, status, iters = ipopt_trim_or_fail(
             model,
             "spiral",
             w_prev,
@@ -355,199 +357,16 @@ def solve_steady_spiral(
         raise TrimFailedError(
             f"spiral solve converged to a turn in the wrong direction (yaw rate {w[5]:.4g} rad/s)", status=status
         )
-    return _finish(model, "spiral", w, p, status, iters, t0, solver, targets=targets, checked=checked)
-
-
-@dataclass(frozen=True)
-class _InverseRequest:
-    """A checked inverse spiral request: the held controls by name, the free ones, the turn input
-    and its index, the targets the acceptance test re-checks, and the kernel inputs of the direct
-    solve from a small-angle glide at the held controls (None unless the net buoyancy is held)."""
-
-    held: Mapping[str, float]
-    free: frozenset[str]
-    turn_input: str
-    k_turn: int
-    targets: Mapping[str, float]
-    direct: _DirectInputs | None
-
-
-def _inverse_request(
-    model: GliderModel,
-    p: np.ndarray,
-    given: dict[str, float],
-    flight_path_angle,
-    turn_radius,
-    yaw_rate,
-    speed,
-    direction: int,
-) -> _InverseRequest:
-    """Check an inverse spiral request (arguments as :func:`solve_steady_spiral`, the controls
-    checked) and prepare it; accepted requests are cached per model (repeated trims skip this)."""
-    try:
-        key = (
-            p.tobytes(),
-            *(None if v is None else float(v) for v in (flight_path_angle, turn_radius, yaw_rate, speed)),
-            direction,
-            *sorted(given.items()),
-        )
-        hash(key)
-    except (TypeError, ValueError):  # not numbers: the checks below say what is wrong
-        return _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
-    cache = model.cache.setdefault("inverse_spiral_requests", {})
-    request = cache.get(key)
-    if request is None:
-        request = _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
-        if len(cache) > 1024:
-            cache.clear()
-        cache[key] = request
-    return request
-
-
-def _resolve_inverse_request(
-    model: GliderModel,
-    p: np.ndarray,
-    given: dict[str, float],
-    flight_path_angle,
-    turn_radius,
-    yaw_rate,
-    speed,
-    direction: int,
-) -> _InverseRequest:
-    """:func:`_inverse_request` without the cache."""
-    if flight_path_angle is None:
-        raise TrimInfeasibleError("an inverse spiral needs flight_path_angle with turn_radius/yaw_rate")
-    if not 0 < abs(flight_path_angle) < math.radians(85):  # (also NaN)
-        raise TrimInfeasibleError(
-            f"flight-path angle must be nonzero but below 85 deg in magnitude (a buoyancy glider has no level "
-            f"steady flight), got {math.degrees(flight_path_angle):.3g} deg"
-        )
-    if turn_radius is not None and not (turn_radius > 0 and math.isfinite(turn_radius)):
-        raise TrimInfeasibleError(f"turn_radius must be positive and finite [m], got {turn_radius}")
-    if yaw_rate is not None and not 0 < abs(yaw_rate) <= YAW_RATE_MAX:
-        raise TrimInfeasibleError(f"yaw_rate magnitude must be in (0, {YAW_RATE_MAX}] rad/s, got {yaw_rate}")
-    turn_input = next((n for n in ("roll_mass_angle", "rudder") if n in model.input_names), None)
-    if turn_input is None:
-        raise TrimInfeasibleError(f"vehicle '{model.vehicle.name}' has no roll mass or rudder to turn with")
-    pitch_input = next(n for n in ("movable_mass_x", "elevator", "net_buoyancy") if n in model.input_names)
-    free = frozenset({turn_input, pitch_input} | ({"net_buoyancy"} if speed is not None else set()))
-    clash = sorted(set(given) & free)
-    if clash:
-        raise TrimInfeasibleError(
-            f"an inverse spiral solves for {sorted(free)}; do not also give {clash} (hold other controls, "
-            "or give speed to free the net buoyancy)"
-        )
-    held = {k: v for k, v in given.items() if k not in free}
-    k_turn = model.input_index(turn_input)
-    targets = {"flight_path_angle": flight_path_angle}
-    targets.update(
-        {
-            k: v
-            for k, v in (
-                ("turn_radius", turn_radius),
-                ("speed", speed),
-                ("yaw_rate", None if yaw_rate is None else direction * abs(yaw_rate)),
-            )
-            if v is not None
-        }
-    )
-    direct = None
-    if "net_buoyancy" in held:
-        u_held = model.input_vector(**held)
-        alpha = math.copysign(NAIVE_ALPHA, -flight_path_angle)
-        start = np.concatenate([[model.value("reference_speed", p), alpha, 0, 0, flight_path_angle + alpha, 0], u_held])
-        direct = _direct_inputs(
-            model,
-            start,
-            {6 + i: u_held[i] for i, n in enumerate(model.input_names) if n not in free},
-            k_turn,
-            flight_path_angle,
-            turn_radius,
-            yaw_rate,
-            direction,
-            p,
-        )
-    return _InverseRequest(MappingProxyType(held), free, turn_input, k_turn, MappingProxyType(targets), direct)
-
-
-@dataclass(frozen=True)
-class _DirectInputs:
-    """The kernel call of a direct inverse spiral (:func:`_direct_inputs`): start w0, ``fixed``,
-    the kernel's selection (:func:`_inverse_plan`), the turn input's index and the turn direction."""
-
-    w0: np.ndarray
-    fixed: np.ndarray
-    plan: tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]
-    k_turn: int
-    direction: int
-
-
-def _direct_inputs(
-    model: GliderModel,
-    w_start: np.ndarray,
-    fixed_base: dict[int, float],
-    k_turn: int,
-    flight_path_angle: float,
-    turn_radius: float | None,
-    yaw_rate: float | None,
-    direction: int,
-    p: np.ndarray,
-) -> _DirectInputs:
-    """The inverse spiral's kernel inputs from w_start (the glide, or a small-angle glide at the
-    held controls ``fixed_base``) with the requested turn rate (see :func:`_direct_inverse_spiral`)."""
-    w_start = np.asarray(w_start, float)
-    rate = (
-        direction * abs(yaw_rate)
-        if yaw_rate is not None
-        else direction * w_start[0] * math.cos(flight_path_angle) / turn_radius
-    )
-    fixed = {**fixed_base, **({5: rate} if yaw_rate is not None else {})}
-    plan = _inverse_plan(len(w_start), tuple(sorted(fixed)), k_turn, turn_radius is not None)
-    w0 = _pinned(w_start, {**fixed, 5: rate})
-    fixed_vector = np.concatenate(
-        [p, (w0[0], turn_radius or 0.0, float(direction), math.sin(flight_path_angle)), w_start]
-    )
-    w0.flags.writeable = fixed_vector.flags.writeable = False  # (shared by the cached request)
-    return _DirectInputs(w0, fixed_vector, plan, k_turn, direction)
-
-
-def _direct_inverse_spiral(model: GliderModel, inputs: _DirectInputs) -> tuple[np.ndarray, np.ndarray] | None:
-    """The inverse spiral by one solve from the start of ``inputs`` with the requested turn rate,
-    or None.
-
-    Accepted only on the branch from the glide: turning in the requested direction, and at half
-    its turn input (the continuation's step problem, from half-way) a converged spiral turning
-    the same way, less tightly; both solves are one call of the inverse-spiral kernel. Where the
-    curvature is not monotonic in the turn input (near the tightest turn) this can be the root
-    with the smaller input where the continuation, stepping past the tightest turn, returns the
-    other. (w, checked) when accepted."""
-    direction = inputs.direction
-    w, converged, (checked, step_w, step_residual, step_checked) = (
-        _solvers(model).inverse_spiral_kernel(*inputs.plan, inputs.k_turn).solve_one(inputs.w0, inputs.fixed, rounds=1)
-    )  # (QUASI_ITER iterations)
-    rate, step_rate = float(w[5]) * direction, float(step_w[5]) * direction  # (> 0: turning as requested)
-    if not (converged and checked[CHECK_INSIDE] == 1.0 and rate > 0 and w[6 + inputs.k_turn] != 0):
-        return None
-    if not (step_residual[0] <= RESIDUAL_TOL and step_checked[CHECK_INSIDE] == 1.0 and step_rate > 0):
-        return None
-    return (w, checked) if step_rate / step_checked[CHECK_H_SPEED] < rate / checked[CHECK_H_SPEED] else None
-
-
-@functools.lru_cache(maxsize=64)
-def _inverse_plan(n_w: int, fixed: tuple[int, ...], k_turn: int, radius: bool):
-    """The selection of a direct inverse spiral's kernel: the unknowns (the entries of w not
-    ``fixed``) and rows of the spiral (the radius row with a radius), and the step problem's
-    unknowns (it holds the held controls and speed, not the rate, and pins the turn input)."""
-    held = [i for i in fixed if i != 5]
-    free = tuple(i for i in range(n_w) if i not in fixed)
-    step_free = tuple(i for i in range(n_w) if i not in held and i != 6 + k_turn)
-    return free, SPIRAL_GAMMA_ROWS + ((RADIUS_ROW,) if radius else ()), step_free
+    return verified_trim(model, "spiral", w, p, status, iters, t0, solver, targets=targets, checked=checked)
 
 
 SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "rudder", "elevator")
+
 # (one pitch input before the turn inputs; the elevator last, a second pitch input is nearly redundant)
 TURN_INPUTS = ("roll_mass_angle", "rudder")
+
 CONTINUATION_STEPS = 12
+
 BRANCH_JUMP_RATE = 4.0  # a continuation step whose unknowns change this many times faster than the last fails
 
 
@@ -627,8 +446,8 @@ def _general_spiral(
     fraction, step, steps, fold, rate = 0.0, 1.0 / CONTINUATION_STEPS, 0, None, None
     while fraction < 1.0 - 1e-12:
         target = min(1.0, fraction + step)
-        pinned = _pinned(w, {**base, **{i: target * v for i, v in turning.items()}})
-        w_new, ok, _ = square_newton(model, "spiral", pinned, free_vars, rows, p, sin_gamma=sin_gamma)
+        start = pinned(w, {**base, **{i: target * v for i, v in turning.items()}})
+        w_new, ok, _ = square_newton(model, "spiral", start, free_vars, rows, p, sin_gamma=sin_gamma)
         steps += 1
         # a step whose unknowns change much faster than the last one's has left the branch
         # (jumped past a fold to another branch): taken as a failed step
@@ -652,7 +471,7 @@ def _general_spiral(
                 break
             raise TrimInfeasibleError(
                 f"no steady spiral with {named}: the branch from the glide ends at {100 * fraction:.0f} % of the "
-                f"turning targets ({_describe(model, _controls_dict(model, w[6:]))}, bank "
+                f"turning targets ({describe_controls(model, controls_dict(model, w[6:]))}, bank "
                 f"{math.degrees(w[3]):.3g} deg, yaw rate {w[5]:.3g} rad/s)"
             )
     targets = {
@@ -666,7 +485,7 @@ def _general_spiral(
             f"beyond a fold: the branch from the glide turns back at {100 * fold:.1f} % of the "
             "turning targets; this spiral lies on another branch (several spirals may exist)"
         )
-    trim = _finish(
+    trim = verified_trim(
         model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation", extra=extra, targets=targets
     )
     if bank_angle is not None and not abs(trim.phi - bank_angle) <= 1e-9:
@@ -686,7 +505,7 @@ def _glide_targets(model: GliderModel, p: np.ndarray, given: dict[str, float], f
     }
     targets = dict(list(targets.items())[:2])  # the first two: angle and speed before the controls
     if len(targets) < 2 and "speed" not in targets:
-        targets["speed"] = model.value("reference_speed", p)
+        targets["speed"] = parameter_context(model, p).reference_speed
     if len(targets) < 2:
         targets["flight_path_angle"] = math.radians(-25.0)
     return targets
@@ -705,13 +524,14 @@ def _jump_fold(
         for i in (3, 5):
             if i not in fixed:
                 start[i] *= scale
-        w_new, ok, _ = square_newton(model, "spiral", _pinned(start, fixed), free_vars, rows, p, sin_gamma=sin_gamma)
+        w_new, ok, _ = square_newton(model, "spiral", pinned(start, fixed), free_vars, rows, p, sin_gamma=sin_gamma)
         if ok:
             return w_new
     return None
 
 
 BANK_STEP = math.radians(1.0)  # [rad] bank-angle step of the scan past a fold
+
 BANK_MAX = math.radians(80.0)
 
 
@@ -755,19 +575,11 @@ def _bank_scan(
             )
         except GliderError:
             continue
-        current = np.concatenate([[trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate], trim.u])
+        current = steady_variables(trim)
         if (current[k] - target) * (previous[k] - target) <= 0:
             share = (target - previous[k]) / (current[k] - previous[k]) if current[k] != previous[k] else 1.0
-            start = _pinned(previous + share * (current - previous), fixed)
+            start = pinned(previous + share * (current - previous), fixed)
             w_end, ok, _ = square_newton(model, "spiral", start, free_vars, rows, p, sin_gamma=sin_gamma)
             return w_end if ok else None
         previous = current
     return None
-
-
-def _pinned(w: np.ndarray, fixed: dict[int, float]) -> np.ndarray:
-    """Copy of w with the entries ``fixed`` set."""
-    out = np.array(w, float)
-    for i, value in fixed.items():
-        out[i] = value
-    return out
