@@ -10,8 +10,6 @@ equilibria and for the free response, physics.md §5). The model is built once p
 
 from __future__ import annotations
 
-import functools
-import math
 import os
 import threading
 from dataclasses import dataclass
@@ -24,88 +22,52 @@ from glider_casadi import parameters as parameters_mod
 from glider_casadi.errors import ModelError
 from glider_casadi.frames import euler_rate_matrix, flow_angles, gravity_direction, rot_x, rot_zyx, skew
 from glider_casadi.hydro import hydrodynamics_for
-from glider_casadi.vehicle import INPUT_ORDER, Vehicle
-from glider_casadi.vehicle_checks import check_layout
-
-STATE_NAMES = ("N", "E", "D", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
-# descriptive state names for other tools (Fossen's u, p clash with the usual input/parameter names)
-STATE_LABELS = (
-    "north",
-    "east",
-    "down",
-    "roll",
-    "pitch",
-    "yaw",
-    "surge_velocity",
-    "sway_velocity",
-    "heave_velocity",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
+from glider_casadi.model_evaluation import NumericEvaluation, synchronized
+from glider_casadi.model_parameters import ParameterVector
+from glider_casadi.names import (
+    EULER_LIMIT,
+    INPUT_UNITS,
+    LIMIT_PARAMETERS,
+    OUTPUT_NAMES,
+    OUTPUT_UNITS,
+    PARAMETER_ROLES,
+    STATE_LABELS,
+    STATE_NAMES,
+    STATE_UNITS,
+    ModelUnits,
+    input_limits,
+    input_names,
 )
-STATE_UNITS = dict(
-    zip(STATE_NAMES, ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"), strict=True)
-)
-OUTPUT_UNITS = {
-    "speed": "m/s",
-    "angle_of_attack": "rad",
-    "sideslip": "rad",
-    "flight_path_angle": "rad",
-    "sink_rate": "m/s",
-    "horizontal_speed": "m/s",
-    "depth": "m",
-    "turn_rate": "rad/s",
-}
-OUTPUT_NAMES = tuple(OUTPUT_UNITS)
-# Euler angles stay inside the zyx chart (theta = +-90 deg is its singularity); surge forward
-EULER_LIMIT = math.radians(85.0)
-INPUT_UNITS = {
-    "net_buoyancy": "kg",
-    "movable_mass_x": "m",
-    "roll_mass_angle": "rad",
-    "elevator": "rad",
-    "rudder": "rad",
-}
+from glider_casadi.symbols import ModelSymbols, model_symbols
+from glider_casadi.vehicle import Vehicle
 
-
-def input_names(vehicle: Vehicle) -> tuple[str, ...]:
-    """Inputs of the actuators this vehicle has, in the fixed order of ``INPUT_ORDER``.
-
-    Flaps are inputs only with the geometry build-up: the K-coefficient model has no control
-    derivatives, so an elevator or rudder there would have no effect.
-    """
-    movable = vehicle.mass.movable
-    geometric = vehicle.coefficients is None
-    present = {
-        "net_buoyancy": True,
-        "movable_mass_x": movable is not None and movable.can_slide,
-        "roll_mass_angle": movable is not None and movable.can_roll,
-        "elevator": geometric and vehicle.horizontal_tail is not None and vehicle.horizontal_tail.has_control,
-        "rudder": geometric and vehicle.vertical_tail is not None and vehicle.vertical_tail.has_control,
-    }
-    return tuple(name for name in INPUT_ORDER if present[name])
-
-
-LIMIT_PARAMETERS = {
-    "net_buoyancy": ("mass.ballast.net_buoyancy_range[0]", "mass.ballast.net_buoyancy_range[1]"),
-    "movable_mass_x": ("mass.movable.x_range[0]", "mass.movable.x_range[1]"),
-    "roll_mass_angle": ("mass.movable.roll_angle_range[0]", "mass.movable.roll_angle_range[1]"),
-    "elevator": ("horizontal_tail.control_max_deflection",),
-    "rudder": ("vertical_tail.control_max_deflection",),
-}
-
-
-def input_limits(vehicle: Vehicle) -> dict[str, tuple[float, float]]:
-    """Actuator ranges by input name [SI units, rad]."""
-    mass = vehicle.mass
-    limits = {"net_buoyancy": tuple(mass.ballast.net_buoyancy_range)}
-    if mass.movable is not None:
-        limits["movable_mass_x"] = tuple(mass.movable.x_range)
-        limits["roll_mass_angle"] = tuple(mass.movable.roll_angle_range)
-    for name, surf in (("elevator", vehicle.horizontal_tail), ("rudder", vehicle.vertical_tail)):
-        if surf is not None:
-            limits[name] = (-surf.control_max_deflection, surf.control_max_deflection)
-    return {k: v for k, v in limits.items() if k in input_names(vehicle)}
+# (the names and the evaluation helpers are re-exported: ``glider_casadi.dynamics`` is where
+# the model's users import them from)
+__all__ = [
+    "EULER_LIMIT",
+    "INPUT_UNITS",
+    "LIMIT_PARAMETERS",
+    "OUTPUT_NAMES",
+    "OUTPUT_UNITS",
+    "PARAMETER_ROLES",
+    "STATE_LABELS",
+    "STATE_NAMES",
+    "STATE_UNITS",
+    "DynamicsTerms",
+    "GliderModel",
+    "MassProperties",
+    "ModelUnits",
+    "build_model",
+    "dynamics_terms",
+    "flight_outputs",
+    "input_limits",
+    "input_names",
+    "kirchhoff_terms",
+    "mass_properties",
+    "restoring_forces",
+    "rigid_body_mass_matrix",
+    "synchronized",
+]
 
 
 @dataclass(frozen=True)
@@ -278,44 +240,7 @@ def flight_outputs(x):
     return ca.vertcat(speed, alpha, beta, gamma, velocity[2], horizontal, x[2], turn_rate)
 
 
-@dataclass(frozen=True)
-class ModelUnits:
-    """SI units by name: ``state`` (Fossen symbols), ``input``, ``output`` and ``parameter``
-    (dotted names); ``units[name]`` looks a name up in all four."""
-
-    state: dict[str, str]
-    input: dict[str, str]
-    output: dict[str, str]
-    parameter: dict[str, str]
-
-    def __getitem__(self, name: str) -> str:
-        for table in (self.state, self.input, self.output, self.parameter):
-            if name in table:
-                return table[name]
-        raise ModelError(f"no unit for {name!r}: not a state, input, output or parameter of this model")
-
-
-PARAMETER_ROLES = ("dynamics", "limit", "metadata")
-
-
-def synchronized(function):
-    """Run ``function(model, ...)`` holding the model's lock: cached CasADi solvers (IPOPT,
-    integrators, evaluation buffers' owners) are not safe to run concurrently, so threads sharing
-    a model take turns (re-entrant, so nested calls work). A first argument that is not a
-    GliderModel (a Vehicle) runs unlocked: it builds its own model."""
-
-    @functools.wraps(function)
-    def locked(model, *args, **kwargs):
-        lock = getattr(model, "lock", None)
-        if lock is None:
-            return function(model, *args, **kwargs)
-        with lock:
-            return function(model, *args, **kwargs)
-
-    return locked
-
-
-class GliderModel:
+class GliderModel(ParameterVector, NumericEvaluation):
     """Compiled 6-DOF model of one vehicle structure.
 
     Safe to share across threads: the public solvers (trims, linearisation, simulation, sweeps)
@@ -413,146 +338,6 @@ class GliderModel:
         self.outputs = ca.Function("outputs", [x, u, p], [flight_outputs(x)], ["x", "u", "p"], ["y"])
         self.state_labels = STATE_LABELS
 
-    # ------------------------------------------------------------------ names and vectors
-    def state_index(self, name: str) -> int:
-        """Index of a state by Fossen symbol."""
-        if name not in self.state_names:
-            raise ModelError(f"state must be one of {self.state_names}, got {name!r}")
-        return self.state_names.index(name)
-
-    def input_index(self, name: str) -> int:
-        """Index of an input by name."""
-        if name not in self.input_names:
-            raise ModelError(f"input must be one of {self.input_names} for vehicle '{self.vehicle.name}', got {name!r}")
-        return self.input_names.index(name)
-
-    def param_index(self, name: str) -> int:
-        """Index of a parameter by dotted name (e.g. 'wing.root_chord')."""
-        index = self._param_position.get(name)
-        if index is None:
-            raise ModelError(f"parameter {name!r} is not in this model; see model.param_names")
-        return index
-
-    def state_vector(self, **values: float) -> np.ndarray:
-        """12-vector from named states; unnamed states are 0."""
-        x = np.zeros(12)
-        for name, value in values.items():
-            x[self.state_index(name)] = value
-        return x
-
-    def nominal_inputs(self) -> dict[str, float]:
-        """Neutral actuator settings: zero net buoyancy and flaps, movable mass at nominal."""
-        nominal = {"net_buoyancy": 0.0, "roll_mass_angle": 0.0, "elevator": 0.0, "rudder": 0.0}
-        if self.vehicle.mass.movable is not None:
-            nominal["movable_mass_x"] = self.vehicle.mass.movable.x_nominal
-        return {name: nominal[name] for name in self.input_names}
-
-    def input_vector(self, **values: float) -> np.ndarray:
-        """Input vector from named inputs; unnamed inputs take their nominal value."""
-        u = self._nominal_vector.copy()
-        for name, value in values.items():
-            u[self.input_index(name)] = value
-        return u
-
-    @functools.cached_property
-    def _nominal_vector(self) -> np.ndarray:
-        """:meth:`nominal_inputs` as a vector (the vehicle does not change)."""
-        return np.array(list(self.nominal_inputs().values()), dtype=float)
-
-    def input_limits(self, p=None) -> dict[str, tuple[float, float]]:
-        """Actuator ranges by input name [SI, rad], read from the parameter vector ``p``
-        (default ``self.p``), so a vehicle varied through ``p`` has its own limits."""
-        p = self.p if p is None else p
-        return {
-            name: (float(lo), float(hi))
-            for name, (lo, hi) in zip(self.input_names, self.input_limit_entries(p), strict=True)
-        }
-
-    def input_limit_entries(self, p) -> list[tuple]:
-        """(lower, upper) actuator bound of each input (``input_names`` order) as entries of ``p``
-        (numbers, or CasADi expressions of a symbolic p)."""
-        out = []
-        for name in self.input_names:
-            index = self._limit_index[name]
-            out.append((p[index[0]], p[index[1]]) if len(index) == 2 else (-p[index[0]], p[index[0]]))
-        return out
-
-    def input_bounds(self, p=None) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper actuator bounds as vectors in ``input_names`` order."""
-        limits = self.input_limits(p)
-        return (np.array([limits[n][0] for n in self.input_names]), np.array([limits[n][1] for n in self.input_names]))
-
-    def value(self, name: str, p=None) -> float:
-        """One named parameter [SI] of ``p`` (default ``self.p``), e.g. 'max_angle_of_attack'."""
-        return float((self.p if p is None else p)[self.param_index(name)])
-
-    def check_p(self, p) -> np.ndarray:
-        """``p`` as a float vector of this model's length with finite entries (default ``self.p``)."""
-        if p is None:
-            return self.p
-        try:
-            arr = np.asarray(p, dtype=float)
-        except (TypeError, ValueError):
-            raise ModelError(f"p must be a vector of {len(self.param_names)} numbers, got {type(p).__name__}") from None
-        if arr.shape != (len(self.param_names),):
-            raise ModelError(f"p must have {len(self.param_names)} entries (model.param_names), got shape {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            bad = [self.param_names[i] for i in np.where(~np.isfinite(arr))[0][:5]]
-            raise ModelError(f"p must be finite, got non-finite entries {bad}")
-        return arr
-
-    def vehicle_at(self, p=None) -> Vehicle:
-        """The validated numeric vehicle of parameter vector ``p`` (cached for the last few p)."""
-        p = self.check_p(p)
-        if p is self.p:
-            return self.vehicle
-        key = p.tobytes()
-        cache = self.cache.setdefault("vehicle_at", {})
-        vehicle = cache.get(key)
-        if vehicle is None:  # rebuild (and validate) only what p changes
-            vehicle = check_layout(
-                parameters_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)), numeric=True
-            )
-            if len(cache) > 64:
-                cache.clear()
-            cache[key] = vehicle
-        return vehicle
-
-    def changed_parameters(self, p) -> dict[str, float]:
-        """Entries of ``p`` that differ from the model's own vehicle, by dotted name."""
-        p = self.check_p(p)
-        return {self.param_names[i]: float(p[i]) for i in np.where(p != self.p)[0]}
-
-    def describe_vehicle(self, p=None) -> str:
-        """The vehicle's name, with the parameters ``p`` changes (e.g. 'utp-tapered [wing.taper=0.5]')."""
-        changed = self.changed_parameters(p)
-        if not changed:
-            return self.vehicle.name
-        items = [f"{k}={v:.6g}" for k, v in list(changed.items())[:4]]
-        more = f", +{len(changed) - 4} more" if len(changed) > 4 else ""
-        return f"{self.vehicle.name} [{', '.join(items)}{more}]"
-
-    def parameters_of(self, vehicle: Vehicle) -> np.ndarray:
-        """Parameter vector of another vehicle with this model's structure."""
-        names = tuple(parameters_mod.parameter_names(vehicle))
-        if names != self.param_names or input_names(vehicle) != self.input_names:
-            raise ModelError(
-                f"vehicle '{vehicle.name}' does not have the structure of the model "
-                f"built for '{self.vehicle.name}'; build a model for it"
-            )
-        return parameters_mod.parameter_values(vehicle)
-
-    # ------------------------------------------------------------------ interfaces
-    @property
-    def units(self) -> ModelUnits:
-        """SI units of every state, input, output and parameter."""
-        return ModelUnits(
-            dict(STATE_UNITS),
-            {n: INPUT_UNITS[n] for n in self.input_names},
-            dict(OUTPUT_UNITS),
-            {n: parameters_mod.parameter_unit(n) for n in self.param_names},
-        )
-
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper state bounds (12-vectors, ``STATE_NAMES`` order) where the model is
         valid: roll and pitch within +-85 deg (the zyx Euler chart), surge velocity u >= 0
@@ -568,52 +353,9 @@ class GliderModel:
         """The vehicle file's actuator rate limits [SI/s] for this model's inputs (may be empty)."""
         return {name: rate for name, rate in self.vehicle.rate_limits if name in self.input_names}
 
-    @property
-    def parameter_roles(self) -> dict[str, str]:
-        """Role of every entry of ``p``: 'dynamics' (enters f), 'limit' (actuator ranges and
-        max_angle_of_attack: bounds of trims and optimisers) or 'metadata' (enters neither,
-        e.g. the hull geometry of a K-coefficient vehicle or the movable mass's nominal position)."""
-        if "parameter_roles" not in self.cache:
-            sym = getattr(ca, self.symbolic)
-            x, u, p = sym.sym("x", 12), sym.sym("u", len(self.input_names)), sym.sym("p", len(self.param_names))
-            used = set(ca.jacobian(self.f(x, u, p), p).sparsity().get_col())
-            limits = {name for name in self.param_names if name == "max_angle_of_attack"}
-            limits.update(self.param_names[i] for idx in self._limit_index.values() for i in idx)
-            self.cache["parameter_roles"] = {
-                name: "dynamics" if i in used else "limit" if name in limits else "metadata"
-                for i, name in enumerate(self.param_names)
-            }
-        return dict(self.cache["parameter_roles"])
-
-    @property
-    def dynamic_parameter_names(self) -> tuple[str, ...]:
-        """The entries of ``p`` that enter the dynamics f (see :attr:`parameter_roles`)."""
-        roles = self.parameter_roles
-        return tuple(name for name in self.param_names if roles[name] == "dynamics")
-
-    def symbols(self, kind: str = "SX", parameters: str | tuple[str, ...] = "dynamic", p=None):
-        """Named CasADi symbols and expressions of the model (see
-        :func:`glider_casadi.interfaces.model_symbols`)."""
-        from glider_casadi.interfaces.symbols import model_symbols
-
+    def symbols(self, kind: str = "SX", parameters: str | tuple[str, ...] = "dynamic", p=None) -> ModelSymbols:
+        """Named CasADi symbols and expressions of the model (see :func:`glider_casadi.symbols.model_symbols`)."""
         return model_symbols(self, kind=kind, parameters=parameters, p=p)
-
-    # ------------------------------------------------------------------ numeric evaluation
-    def xdot(self, x, u, p=None) -> np.ndarray:
-        """Numeric xdot for state x and input u (default parameters ``self.p``)."""
-        return np.array(self.f(x, u, self.p if p is None else p)).ravel()
-
-    def residual(self, x, u, p=None) -> np.ndarray:
-        """Numeric force residual F [N, N m]."""
-        return np.array(self.F(x, u, self.p if p is None else p)).ravel()
-
-    def mass_matrix(self, u, p=None) -> np.ndarray:
-        """Numeric 6x6 mass matrix M_RB + M_A."""
-        return np.array(self.M(u, self.p if p is None else p))
-
-    def acceleration_matrix(self, x, u, p=None) -> np.ndarray:
-        """Numeric 6x6 matrix of nu_dot in M_acc nu_dot = F (mass matrix plus downwash lag)."""
-        return np.array(self.M_acc(x, u, self.p if p is None else p))
 
 
 def build_model(

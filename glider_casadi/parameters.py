@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from glider_casadi.errors import VehicleValidationError
-from glider_casadi.vehicle import _ANGLE_FIELDS, METADATA_FIELDS, Vehicle
+from glider_casadi.vehicle import ANGLE_FIELDS, METADATA_FIELDS, Vehicle
 
 
 def _leaves(obj: Any, prefix: str):
@@ -141,7 +141,7 @@ def parameter_unit(name: str) -> str:
 
 def is_angle_parameter(name: str) -> bool:
     """Whether a dotted parameter is an angle [rad] (given in degrees at the human edge)."""
-    return re.sub(r"\[\d+\]", "", name).split(".")[-1] in _ANGLE_FIELDS
+    return re.sub(r"\[\d+\]", "", name).split(".")[-1] in ANGLE_FIELDS
 
 
 def with_parameters(vehicle: Vehicle, p: Any) -> Vehicle:

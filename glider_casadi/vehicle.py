@@ -29,40 +29,40 @@ Mat3 = tuple[Vec3, Vec3, Vec3]
 
 
 # ----------------------------------------------------------------------------- checks
-def _is_number(value: Any) -> bool:
+def is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def _require(cond: bool, name: str, expected: str, value: Any) -> None:
+def require(cond: bool, name: str, expected: str, value: Any) -> None:
     if not cond:
         raise VehicleValidationError(f"{name} must be {expected}, got {value!r}")
 
 
 def _check_positive(name: str, value: Any, unit: str) -> None:
-    if _is_number(value):
-        _require(math.isfinite(value) and value > 0, name, f"positive [{unit}]", value)
+    if is_number(value):
+        require(math.isfinite(value) and value > 0, name, f"positive [{unit}]", value)
 
 
 def _check_nonneg(name: str, value: Any, unit: str) -> None:
-    if _is_number(value):
-        _require(math.isfinite(value) and value >= 0, name, f"non-negative [{unit}]", value)
+    if is_number(value):
+        require(math.isfinite(value) and value >= 0, name, f"non-negative [{unit}]", value)
 
 
 def _check_finite(name: str, value: Any, unit: str) -> None:
-    if _is_number(value):
-        _require(math.isfinite(value), name, f"a finite number [{unit}]", value)
+    if is_number(value):
+        require(math.isfinite(value), name, f"a finite number [{unit}]", value)
 
 
 def _check_interval(name: str, value: Any, lo: float, hi: float, unit: str, lo_open=False) -> None:
-    if _is_number(value):
+    if is_number(value):
         ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
         bracket = "(" if lo_open else "["
-        _require(ok, name, f"in {bracket}{lo:g}, {hi:g}] [{unit}]", value)
+        require(ok, name, f"in {bracket}{lo:g}, {hi:g}] [{unit}]", value)
 
 
 def _check_range(name: str, rng: Any, unit: str) -> None:
-    if all(_is_number(v) for v in rng):
-        _require(
+    if all(is_number(v) for v in rng):
+        require(
             all(math.isfinite(v) for v in rng) and rng[0] <= rng[1],
             name,
             f"an interval [min, max] with min <= max [{unit}]",
@@ -71,17 +71,17 @@ def _check_range(name: str, rng: Any, unit: str) -> None:
 
 
 def _check_inertia(name: str, inertia: Any) -> None:
-    if all(_is_number(v) for row in inertia for v in row):
+    if all(is_number(v) for row in inertia for v in row):
         mat = np.array(inertia, dtype=float)
-        _require(bool(np.all(np.isfinite(mat))), name, "a matrix of finite numbers [kg m^2]", inertia)
-        _require(
+        require(bool(np.all(np.isfinite(mat))), name, "a matrix of finite numbers [kg m^2]", inertia)
+        require(
             np.allclose(mat, mat.T, rtol=0, atol=1e-12 * max(1.0, np.abs(mat).max())),
             name,
             "a symmetric 3x3 matrix [kg m^2]",
             inertia,
         )
         eig = np.linalg.eigvalsh(0.5 * (mat + mat.T))
-        _require(
+        require(
             bool(np.all(eig > 0)),
             name,
             f"positive definite [kg m^2] (eigenvalues {np.round(eig, 6).tolist()})",
@@ -138,8 +138,8 @@ class Hull:
     def __post_init__(self):
         _check_positive("hull.length", self.length, "m")
         _check_positive("hull.diameter", self.diameter, "m")
-        if _is_number(self.length) and _is_number(self.diameter):
-            _require(
+        if is_number(self.length) and is_number(self.diameter):
+            require(
                 self.diameter <= 0.95 * self.length,
                 "hull.diameter",
                 f"at most 0.95 x hull.length = {0.95 * self.length:g} m (a prolate spheroid; the "
@@ -147,7 +147,7 @@ class Hull:
                 self.diameter,
             )
         _check_finite("hull.x_center", self.x_center, "m")
-        _require(
+        require(
             self.skin_friction in ("laminar", "turbulent", "ittc"),
             "hull.skin_friction",
             "one of 'laminar', 'turbulent', 'ittc'",
@@ -198,7 +198,7 @@ class LiftingSurface:
     section_model: str = "thin-airfoil"
 
     def validate(self, name: str) -> None:
-        _require(
+        require(
             self.section_model in ("thin-airfoil", "polar"),
             f"{name}.section_model",
             "'thin-airfoil' (linear lift, Hoerner profile drag) or 'polar' (NeuralFoil C_l, C_d tables)",
@@ -207,28 +207,28 @@ class LiftingSurface:
         _check_positive(f"{name}.span", self.span, "m")
         _check_positive(f"{name}.root_chord", self.root_chord, "m")
         _check_interval(f"{name}.taper", self.taper, 0.0, 1.0, "-", lo_open=True)
-        if _is_number(self.sweep):
+        if is_number(self.sweep):
             _check_interval(f"{name}.sweep_deg", math.degrees(self.sweep), -60.0, 60.0, "deg")
         section_thickness(self.section, f"{name}.section")
         _check_finite(f"{name}.x", self.x, "m")
         _check_finite(f"{name}.z", self.z, "m")
         _check_nonneg(f"{name}.exposed_root_offset", self.exposed_root_offset, "m")
-        if _is_number(self.exposed_root_offset) and _is_number(self.span):
-            _require(
+        if is_number(self.exposed_root_offset) and is_number(self.span):
+            require(
                 self.exposed_root_offset < 0.45 * self.span,
                 f"{name}.exposed_root_offset",
                 f"less than 0.45 * span = {0.45 * self.span:g} [m]",
                 self.exposed_root_offset,
             )
         _check_interval(f"{name}.control_chord_fraction", self.control_chord_fraction, 0.0, 0.8, "-")
-        if _is_number(self.control_max_deflection):
+        if is_number(self.control_max_deflection):
             _check_interval(
                 f"{name}.control_max_deflection_deg", math.degrees(self.control_max_deflection), 0.0, 45.0, "deg"
             )
         _check_interval(f"{name}.efficiency", self.efficiency, 0.0, 1.5, "-", lo_open=True)
         _check_interval(f"{name}.section_lift_slope_factor", self.section_lift_slope_factor, 0.3, 1.2, "-")
         _check_interval(f"{name}.profile_drag_factor", self.profile_drag_factor, 0.0, 5.0, "-", lo_open=True)
-        _require(
+        require(
             self.skin_friction in ("laminar", "turbulent", "ittc"),
             f"{name}.skin_friction",
             "one of 'laminar', 'turbulent', 'ittc'",
@@ -238,7 +238,7 @@ class LiftingSurface:
     @property
     def has_control(self) -> bool:
         """Whether the surface carries a flap (elevator or rudder); structural, not a parameter."""
-        return bool(_is_number(self.control_chord_fraction) and self.control_chord_fraction > 0)
+        return bool(is_number(self.control_chord_fraction) and self.control_chord_fraction > 0)
 
 
 _VALID_SURFACES: weakref.WeakSet[LiftingSurface] = weakref.WeakSet()
@@ -279,8 +279,8 @@ class MovableMass:
     def __post_init__(self):
         _check_positive("mass.movable.mass", self.mass, "kg")
         _check_range("mass.movable.x_range", self.x_range, "m")
-        if _is_number(self.x_nominal) and all(_is_number(v) for v in self.x_range):
-            _require(
+        if is_number(self.x_nominal) and all(is_number(v) for v in self.x_range):
+            require(
                 self.x_range[0] <= self.x_nominal <= self.x_range[1],
                 "mass.movable.x_nominal",
                 f"inside x_range [{self.x_range[0]:g}, {self.x_range[1]:g}] [m]",
@@ -288,10 +288,10 @@ class MovableMass:
             )
         _check_finite("mass.movable.axis_z", self.axis_z, "m")
         _check_nonneg("mass.movable.eccentric_radius", self.eccentric_radius, "m")
-        if all(_is_number(v) for v in self.roll_angle_range):
+        if all(is_number(v) for v in self.roll_angle_range):
             degrees = [math.degrees(v) for v in self.roll_angle_range]
             _check_range("mass.movable.roll_angle_range_deg", degrees, "deg")
-            _require(
+            require(
                 degrees[0] >= -180.0 and degrees[1] <= 180.0,
                 "mass.movable.roll_angle_range_deg",
                 "within [-180, 180] [deg]",
@@ -325,7 +325,7 @@ class Ballast:
         _check_range("mass.ballast.net_buoyancy_range", self.net_buoyancy_range, "kg")
         for i, v in enumerate(self.position):
             _check_finite(f"mass.ballast.position[{i}]", v, "m")
-        _require(self.kind in ("pump", "bladder"), "mass.ballast.kind", "'pump' or 'bladder'", self.kind)
+        require(self.kind in ("pump", "bladder"), "mass.ballast.kind", "'pump' or 'bladder'", self.kind)
 
 
 @dataclass(frozen=True)
@@ -359,10 +359,10 @@ class MassBudget:
         for i, v in enumerate(self.buoyancy_center):
             _check_finite(f"mass.buoyancy_center[{i}]", v, "m")
         _check_inertia("mass.static_inertia", self.static_inertia)
-        if _is_number(self.static_mass) and all(_is_number(v) for v in self.ballast.net_buoyancy_range):
+        if is_number(self.static_mass) and all(is_number(v) for v in self.ballast.net_buoyancy_range):
             lo, hi = self.ballast.net_buoyancy_range
             total = self.static_mass + (self.movable.mass if self.movable else 0.0)
-            _require(
+            require(
                 max(abs(lo), abs(hi)) < 0.2 * total,
                 "mass.ballast.net_buoyancy_range",
                 f"within +-20 % of the vehicle mass {total:g} kg",
@@ -478,31 +478,31 @@ def _check_coefficients(coefficients, prefix: str, units: tuple[str, str, str, s
     for name in ("L0", "M0", "M", "q", "beta", "MR", "p", "MY", "r"):
         _check_finite(f"coefficients.{prefix}_{name}", value(name), "SI")
     q = value("q")
-    _check_nonneg(f"coefficients.-{prefix}_q (pitch damping)", -q if _is_number(q) else 0.0, units[3])
+    _check_nonneg(f"coefficients.-{prefix}_q (pitch damping)", -q if is_number(q) else 0.0, units[3])
     added_mass = coefficients.added_mass
-    _require(
+    require(
         len(added_mass) == 6 and all(len(r) == 6 for r in added_mass),
         "coefficients.added_mass",
         "a 6x6 matrix",
         added_mass,
     )
-    if all(_is_number(v) for row in added_mass for v in row):
+    if all(is_number(v) for row in added_mass for v in row):
         mat = np.array(added_mass, dtype=float)
-        _require(bool(np.all(np.isfinite(mat))), "coefficients.added_mass", "a matrix of finite numbers", added_mass)
-        _require(
+        require(bool(np.all(np.isfinite(mat))), "coefficients.added_mass", "a matrix of finite numbers", added_mass)
+        require(
             np.allclose(mat, mat.T, atol=1e-9 * max(1.0, np.abs(mat).max())),
             "coefficients.added_mass",
             "symmetric (M_A = M_A^T)",
             added_mass,
         )
         eig = np.linalg.eigvalsh(mat)
-        _require(
+        require(
             bool(np.all(eig >= -1e-12 * max(1.0, eig.max()))),
             "coefficients.added_mass",
             f"positive semi-definite (eigenvalues {np.round(eig, 6).tolist()})",
             added_mass,
         )
-        _require(
+        require(
             bool(np.all(np.diag(mat)[:3] > 0)),
             "coefficients.added_mass",
             "a matrix with positive translational added masses (a body in water always has them)",
@@ -576,27 +576,27 @@ class Vehicle:
         _check_interval("kinematic_viscosity", self.kinematic_viscosity, 1e-7, 1e-4, "m^2/s", lo_open=True)
         _check_interval("gravity", self.gravity, 9.7, 9.9, "m/s^2")
         _check_interval("reference_speed", self.reference_speed, 0.01, 5.0, "m/s")
-        _require(
+        require(
             self.downwash in ("datcom", "far-wake"),
             "downwash",
             "'datcom' (DATCOM 4.4.1 downwash gradient at the tail) or 'far-wake' (2 a/(pi A))",
             self.downwash,
         )
-        _require(isinstance(self.downwash_lag, bool), "downwash_lag", "true or false", self.downwash_lag)
-        _require(
+        require(isinstance(self.downwash_lag, bool), "downwash_lag", "true or false", self.downwash_lag)
+        require(
             self.reynolds_speed in ("actual", "reference"),
             "reynolds_speed",
             "'actual' (Reynolds numbers follow the flow speed) or 'reference' (frozen at reference_speed)",
             self.reynolds_speed,
         )
-        if _is_number(self.max_angle_of_attack):
+        if is_number(self.max_angle_of_attack):
             _check_interval("max_angle_of_attack_deg", math.degrees(self.max_angle_of_attack), 2.0, 30.0, "deg")
         for name in ("wing", "horizontal_tail", "vertical_tail"):
             surface = getattr(self, name)
             if surface is not None:
                 _validate_surface(surface, name)
         for name, rate in self.rate_limits:
-            _require(name in INPUT_ORDER, f"rate_limits.{name}", f"an input, one of {INPUT_ORDER}", name)
+            require(name in INPUT_ORDER, f"rate_limits.{name}", f"an input, one of {INPUT_ORDER}", name)
             _check_positive(f"rate_limits.{name}", rate, "SI units per second")
         if self.coefficients is None and self.wing is None:
             raise VehicleValidationError(
@@ -623,7 +623,7 @@ INPUT_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "elevator", 
 ANGLE_INPUTS = ("roll_mass_angle", "elevator", "rudder")
 METADATA_FIELDS = ("sources", "rate_limits")  # Vehicle fields that are not parameters
 
-_ANGLE_FIELDS = {"sweep", "control_max_deflection", "roll_angle_range", "max_angle_of_attack"}
+ANGLE_FIELDS = {"sweep", "control_max_deflection", "roll_angle_range", "max_angle_of_attack"}
 
 
 __all__ = [

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from glider_casadi.vehicle import METADATA_FIELDS, SURFACE_NAMES, Hull, Mat3, Vehicle, _is_number, _require
+from glider_casadi.vehicle import METADATA_FIELDS, SURFACE_NAMES, Hull, Mat3, Vehicle, is_number, require
 
 ENVELOPE_TOL = 0.05  # positions may lie this fraction of the hull's semi-axes outside its envelope
 DISPLACEMENT_RANGE = (0.5, 2.0)  # hull-envelope displacement over the mass budget, outside: an error
@@ -29,7 +29,7 @@ def _numeric(obj: Any) -> bool:
         )
     if isinstance(obj, tuple):
         return all(_numeric(v) for v in obj)
-    return _is_number(obj)
+    return is_number(obj)
 
 
 def _inside_hull(hull: Hull, point, tol: float = ENVELOPE_TOL) -> bool:
@@ -71,24 +71,24 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
         for end, x in zip(("min", "max"), movable.x_range, strict=True):
             points[f"mass.movable.x_range ({end})"] = (x, 0.0, movable.axis_z + movable.eccentric_radius)
     for name, point in points.items():
-        _require(_inside_hull(hull, point), name, f"inside {where}", list(point))
+        require(_inside_hull(hull, point), name, f"inside {where}", list(point))
     for name in SURFACE_NAMES:
         surf = getattr(vehicle, name)
         if surf is None:
             continue
-        _require(
+        require(
             _inside_hull(hull, (surf.x, 0.0, surf.z), tol=0.25),
             f"{name}.x, {name}.z",
             f"a root near {where}",
             [surf.x, surf.z],
         )
-        _require(
+        require(
             surf.span <= SPAN_PER_LENGTH * hull.length,
             f"{name}.span",
             f"at most {SPAN_PER_LENGTH:g} hull lengths ({SPAN_PER_LENGTH * hull.length:g} m)",
             surf.span,
         )
-        _require(
+        require(
             surf.root_chord <= hull.length,
             f"{name}.root_chord",
             f"at most the hull length {hull.length:g} m",
@@ -99,7 +99,7 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
         ratio = volume * vehicle.water_density / (mass.neutral_mass + vehicle.water_density * mass.free_flooding_volume)
     except OverflowError:
         volume, ratio = math.inf, math.inf
-    _require(
+    require(
         DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1],
         "mass",
         f"a mass budget the hull can carry: its envelope displaces {volume * vehicle.water_density:.4g} kg, "
@@ -117,7 +117,7 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
         if value is None:
             continue
         largest = _largest_moment(value)
-        _require(
+        require(
             largest <= m * reach * (1 + 1e-9),
             name,
             f"at most m (L^2 + D^2)/4 = {m * reach:.4g} kg m^2 (no mass inside the hull has more)",

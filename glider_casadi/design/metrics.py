@@ -25,10 +25,11 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi import geometry
-from glider_casadi.dynamics import INPUT_ORDER, INPUT_UNITS, GliderModel, synchronized
+from glider_casadi.dynamics import INPUT_UNITS, GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.parameters import with_parameters
 from glider_casadi.trim import TrimPoint, sink_rate_of, steady_state
+from glider_casadi.vehicle import INPUT_ORDER
 
 KINDS = ("glide", "spiral")
 SURFACES = ("wing", "horizontal_tail", "vertical_tail")
@@ -408,17 +409,25 @@ def resolve_metrics(model: GliderModel, kind: str, names) -> tuple[Metric, ...]:
     return tuple(out)
 
 
+def _expression_of(name: str) -> Callable[[PointSymbols], Any]:
+    """CasADi expression builder of the smooth metric ``name``."""
+    expression = get_metric(name).expression
+    if expression is None:
+        raise ModelError(f"metric {name!r} is not smooth (it has no CasADi expression)")
+    return expression
+
+
 def smooth_metric_function(model: GliderModel, names: tuple[str, ...]) -> ca.Function:
     """``(w, p) -> values`` of the smooth metrics ``names``, built once per model and name set."""
-    key = ("metrics", names)
-    function = model.cache.get(key)
+    cache = model.cache.setdefault("metric_functions", {})
+    function = cache.get(names)
     if function is None:
         w = ca.SX.sym("w", 6 + len(model.input_names))
         p = ca.SX.sym("p", len(model.param_names))
         symbols = point_symbols(model, w, p)
-        values = [ca.SX(get_metric(n).expression(symbols)) for n in names]
+        values = [ca.SX(_expression_of(n)(symbols)) for n in names]
         function = ca.Function("metrics", [w, p], [ca.vertcat(*values) if values else ca.SX(0, 1)])
-        model.cache[key] = function
+        cache[names] = function
     return function
 
 
@@ -449,8 +458,11 @@ def evaluate_metrics(
         for i, metric in enumerate(metrics):
             if metric.smooth:
                 continue
+            evaluate = metric.evaluate
+            if evaluate is None:
+                raise ModelError(f"metric {metric.name!r} has neither an expression nor an evaluate function")
             try:
-                out[k, i] = metric.evaluate(model, trim)
+                out[k, i] = evaluate(model, trim)
             except (GliderError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
                 errors[k] += f"metric {metric.name}: {type(exc).__name__}: {exc}; "
     return out, errors

@@ -29,6 +29,7 @@ from glider_casadi.parameters import with_parameters
 from glider_casadi.stability import stability_margins
 from glider_casadi.trim import ANGLE_MAX, BETA_MAX, SPEED_BOUNDS, YAW_RATE_MAX, TrimPoint, sink_rate_of, steady_state
 from glider_casadi.trim.glide import solve_steady_glide
+from glider_casadi.trim.point import steady_variables
 from glider_casadi.trim.spiral import solve_steady_spiral
 from glider_casadi.trim.verify import verified_trim
 
@@ -131,7 +132,7 @@ class PointMetrics:
         return expression(self._symbols)
 
 
-def _parse_objective(objective):
+def parse_objective(objective):
     """(sense, metric name or None, callable or None, description)."""
     if callable(objective):
         return "min", None, objective, getattr(objective, "__name__", "callable")
@@ -232,7 +233,7 @@ class _DesignProblem:
                         False,
                     )
                 )
-        self.sense, self.metric, self.callable, self.description = _parse_objective(objective)
+        self.sense, self.metric, self.callable, self.description = parse_objective(objective)
         self.constraints = _parse_constraints(constraints, len(points))
         self.point_metrics = [PointMetrics(model, pt, w, p_expr) for pt, w in zip(points, self.ws, strict=True)]
         self.objective_expr = self._objective_expression(self.metric, self.callable)
@@ -240,7 +241,7 @@ class _DesignProblem:
             rows += self._constraint_rows(name, lo, hi, index)
         self.secondary_row = None
         if secondary is not None:  # a second objective as a constraint row (Pareto fronts)
-            sense, metric, function, _ = _parse_objective(secondary)
+            sense, metric, function, _ = parse_objective(secondary)
             expr = self._objective_expression(metric, function)
             self.secondary_fn = ca.Function("secondary_objective", [z, par], [expr])
             self.secondary_row = sum(r.lower.size for r in rows)
@@ -364,7 +365,7 @@ def _bounds(problem: _DesignProblem, design: dict, p0: np.ndarray):
     return np.array(lbz, float), np.array(ubz, float)
 
 
-def _start_trims(model: GliderModel, points, p0: np.ndarray) -> list[TrimPoint]:
+def start_trims(model: GliderModel, points, p0: np.ndarray) -> list[TrimPoint]:
     """Trims of the mission at the starting design by the ordinary solvers (the initial guess)."""
     trims = []
     for k, pt in enumerate(points):
@@ -379,16 +380,12 @@ def _start_trims(model: GliderModel, points, p0: np.ndarray) -> list[TrimPoint]:
     return trims
 
 
-def _w(trim: TrimPoint) -> np.ndarray:
-    return np.concatenate([[trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate], trim.u])
-
-
 def _violation(problem: _DesignProblem, z: np.ndarray, p: np.ndarray) -> np.ndarray:
     g = np.array(problem.g_fn(z, p)).ravel()
     return np.maximum(problem.lbg - g, 0) + np.maximum(g - problem.ubg, 0)
 
 
-def _check_design_bounds(model: GliderModel, design: dict, p0: np.ndarray) -> None:
+def check_design_bounds(model: GliderModel, design: dict, p0: np.ndarray) -> None:
     if not isinstance(design, dict) or not design:
         raise ModelError(f"design must map dotted parameter names to (lower, upper), got {design!r}")
     limit_names = {k for v in LIMIT_PARAMETERS.values() for k in v}
@@ -439,13 +436,13 @@ def optimize_design(
     or the optimum failed re-verification).
     """
     p0 = model.check_p(p)
-    _check_design_bounds(model, design, p0)
+    check_design_bounds(model, design, p0)
     points = parse_mission(model, mission)
-    problem = _problem(model, design, points, objective, constraints)
-    return _optimize(problem, design, p0, _start_trims(model, points, p0))
+    problem = design_problem(model, design, points, objective, constraints)
+    return optimize_problem(problem, design, p0, start_trims(model, points, p0))
 
 
-def _optimize(
+def optimize_problem(
     problem: _DesignProblem,
     design: dict,
     p0: np.ndarray,
@@ -458,7 +455,7 @@ def _optimize(
     t0 = time.perf_counter()
     model, points = problem.model, problem.points
     lbz, ubz = _bounds(problem, design, p0)
-    z_start = np.clip(np.concatenate([p0[problem.index]] + [_w(t) for t in start]), lbz, ubz)
+    z_start = np.clip(np.concatenate([p0[problem.index]] + [steady_variables(t) for t in start]), lbz, ubz)
     baseline = float(problem.metric_fn(z_start, p0))
     obj_scale = max(abs(baseline), 1e-9)
     par = np.concatenate([p0, [obj_scale]])
@@ -515,7 +512,7 @@ def _optimize(
     )
 
 
-def _problem(model, design, points, objective, constraints, secondary=None) -> _DesignProblem:
+def design_problem(model, design, points, objective, constraints, secondary=None) -> _DesignProblem:
     """The NLP of a request, cached on the model (keyed by the request's structure; callables
     are part of the key themselves, so the cache keeps them alive and an id is never reused)."""
 

@@ -7,9 +7,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from glider_casadi.design.mission import parse_mission
-from glider_casadi.design.optimum import _check_design_bounds, _optimize, _parse_objective, _problem, _start_trims, _w
+from glider_casadi.design.optimum import (
+    check_design_bounds,
+    design_problem,
+    optimize_problem,
+    parse_objective,
+    start_trims,
+)
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
+from glider_casadi.trim.point import steady_variables
 
 if TYPE_CHECKING:
     import xarray
@@ -17,7 +24,7 @@ if TYPE_CHECKING:
 
 def _decision_vector(names, result) -> np.ndarray:
     """The NLP's unknowns at a result: design values, then every point's steady motion w."""
-    return np.concatenate([[result.design[k] for k in names]] + [_w(t) for t in result.trims])
+    return np.concatenate([[result.design[k] for k in names]] + [steady_variables(t) for t in result.trims])
 
 
 @synchronized
@@ -47,15 +54,15 @@ def pareto(
     if not isinstance(n, int) or n < 2:
         raise ModelError(f"n must be an integer >= 2, got {n!r}")
     obj_a, obj_b = objectives
-    sense_b, _, _, description_b = _parse_objective(obj_b)
-    _, _, _, description_a = _parse_objective(obj_a)
+    sense_b, _, _, description_b = parse_objective(obj_b)
+    _, _, _, description_a = parse_objective(obj_a)
     p0 = model.check_p(p)
-    _check_design_bounds(model, design, p0)
+    check_design_bounds(model, design, p0)
     points = parse_mission(model, mission)
-    along_a = _problem(model, design, points, obj_a, constraints, secondary=obj_b)
-    start = _start_trims(model, points, p0)  # the starting design's trims, solved once
-    best_a = _optimize(along_a, design, p0, start)
-    best_b = _optimize(_problem(model, design, points, obj_b, constraints), design, p0, start)
+    along_a = design_problem(model, design, points, obj_a, constraints, secondary=obj_b)
+    start = start_trims(model, points, p0)  # the starting design's trims, solved once
+    best_a = optimize_problem(along_a, design, p0, start)
+    best_b = optimize_problem(design_problem(model, design, points, obj_b, constraints), design, p0, start)
     z_a = _decision_vector(along_a.names, best_a)
     b_at_a = float(along_a.secondary_fn(z_a, p0))
     levels = np.linspace(b_at_a, best_b.objective_value, n)
@@ -66,7 +73,7 @@ def pareto(
     for i, level in enumerate(levels):
         bounds = (level, np.inf) if sense_b == "max" else (-np.inf, level)
         try:
-            result = _optimize(along_a, design, p0, start, secondary_bounds=bounds, warm=warm)
+            result = optimize_problem(along_a, design, p0, start, secondary_bounds=bounds, warm=warm)
         except GliderError as exc:
             status[i], failure[i] = "failed", f"{type(exc).__name__}: {exc}"
             continue

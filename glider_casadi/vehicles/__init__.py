@@ -18,7 +18,7 @@ from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
 from glider_casadi.vehicle import (
-    _ANGLE_FIELDS,
+    ANGLE_FIELDS,
     ANGLE_INPUTS,
     INPUT_ORDER,
     METADATA_FIELDS,
@@ -31,8 +31,8 @@ from glider_casadi.vehicle import (
     MassBudget,
     MovableMass,
     Vehicle,
-    _is_number,
-    _require,
+    is_number,
+    require,
 )
 from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
 
@@ -64,18 +64,18 @@ def _convert(path: str, value: Any, annotation: str) -> Any:
     """Check the TOML type of one value against the dataclass annotation and convert."""
     ann = annotation.replace(" ", "")
     if ann == "str":
-        _require(isinstance(value, str), path, "a string", value)
+        require(isinstance(value, str), path, "a string", value)
         return value
     if ann == "bool":
-        _require(isinstance(value, bool), path, "true or false", value)
+        require(isinstance(value, bool), path, "true or false", value)
         return value
     if ann == "float":
-        _require(_is_number(value), path, "a number", value)
+        require(is_number(value), path, "a number", value)
         return _to_float(path, value)
     if ann in ("Vec3", "tuple[float,float]"):
         n = 3 if ann == "Vec3" else 2
-        _require(
-            isinstance(value, list) and len(value) == n and all(_is_number(v) for v in value),
+        require(
+            isinstance(value, list) and len(value) == n and all(is_number(v) for v in value),
             path,
             f"a list of {n} numbers",
             value,
@@ -83,10 +83,10 @@ def _convert(path: str, value: Any, annotation: str) -> Any:
         return tuple(_to_float(path, v) for v in value)
     if ann in ("Mat3", "tuple[tuple[float,...],...]"):
         n = 3 if ann == "Mat3" else 6
-        _require(
+        require(
             isinstance(value, list)
             and len(value) == n
-            and all(isinstance(r, list) and len(r) == n and all(_is_number(v) for v in r) for r in value),
+            and all(isinstance(r, list) and len(r) == n and all(is_number(v) for v in r) for r in value),
             path,
             f"a {n}x{n} list of lists of numbers",
             value,
@@ -97,11 +97,11 @@ def _convert(path: str, value: Any, annotation: str) -> Any:
 
 def _build(cls: type, data: Any, path: str) -> Any:
     """Dataclass ``cls`` from a TOML table, with type checks, angle keys and nested tables."""
-    _require(isinstance(data, dict), path, "a table", data)
+    require(isinstance(data, dict), path, "a table", data)
     known = {f.name: f for f in fields(cls)}
     nested = _NESTED.get(cls, {})
-    toml_names = {(f"{n}_deg" if n in _ANGLE_FIELDS else n): n for n in known}
-    toml_names.update({f"{n}_rad": n for n in known if n in _ANGLE_FIELDS})
+    toml_names = {(f"{n}_deg" if n in ANGLE_FIELDS else n): n for n in known}
+    toml_names.update({f"{n}_rad": n for n in known if n in ANGLE_FIELDS})
     unknown = sorted(set(data) - set(toml_names))
     if unknown:
         raise VehicleValidationError(f"{path}: unknown key(s) {unknown}; expected some of {sorted(toml_names)}")
@@ -118,7 +118,7 @@ def _build(cls: type, data: Any, path: str) -> Any:
             kwargs[name] = _build(target, value, where)
             continue
         if cls is Vehicle and name == "sources":
-            _require(
+            require(
                 isinstance(value, dict) and all(isinstance(v, str) for v in value.values()),
                 "sources",
                 "a table of strings",
@@ -130,7 +130,7 @@ def _build(cls: type, data: Any, path: str) -> Any:
             kwargs[name] = _rate_limits(value)
             continue
         converted = _convert(where, value, str(known[name].type))
-        if name in _ANGLE_FIELDS and key.endswith("_deg"):
+        if name in ANGLE_FIELDS and key.endswith("_deg"):
             converted = (
                 tuple(math.radians(v) for v in converted) if isinstance(converted, tuple) else math.radians(converted)
             )
@@ -141,21 +141,21 @@ def _build(cls: type, data: Any, path: str) -> Any:
         if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING and n not in kwargs
     ]
     if missing:
-        pretty = [f"{m}_deg" if m in _ANGLE_FIELDS else m for m in missing]
+        pretty = [f"{m}_deg" if m in ANGLE_FIELDS else m for m in missing]
         raise VehicleValidationError(f"{path}: missing required key(s) {pretty}")
     return cls(**kwargs)
 
 
 def _rate_limits(table: Any) -> tuple[tuple[str, float], ...]:
     """``[rate_limits]``: input name = largest rate [SI/s], or ``<angle input>_deg`` [deg/s]."""
-    _require(isinstance(table, dict), "rate_limits", "a table of input rates", table)
+    require(isinstance(table, dict), "rate_limits", "a table of input rates", table)
     out = {}
     for key, value in table.items():
         name = key[:-4] if key.endswith("_deg") else key
-        _require(name in INPUT_ORDER, f"rate_limits.{key}", f"an input name, one of {INPUT_ORDER}", key)
+        require(name in INPUT_ORDER, f"rate_limits.{key}", f"an input name, one of {INPUT_ORDER}", key)
         if key.endswith("_deg"):
-            _require(name in ANGLE_INPUTS, f"rate_limits.{key}", f"an angle input, one of {ANGLE_INPUTS}", key)
-        _require(name not in out, f"rate_limits.{name}", "given once (SI or _deg)", table)
+            require(name in ANGLE_INPUTS, f"rate_limits.{key}", f"an angle input, one of {ANGLE_INPUTS}", key)
+        require(name not in out, f"rate_limits.{name}", "given once (SI or _deg)", table)
         rate = _to_float(f"rate_limits.{key}", value)
         out[name] = math.radians(rate) if key.endswith("_deg") else rate
     return tuple(sorted(out.items()))
@@ -199,7 +199,7 @@ def _to_plain(obj: Any) -> Any:
             value = getattr(obj, f.name)
             if value is None or f.name in METADATA_FIELDS:
                 continue
-            if f.name in _ANGLE_FIELDS:
+            if f.name in ANGLE_FIELDS:
                 key, value = _angle_entry(f.name, value)
             else:
                 key = f.name
