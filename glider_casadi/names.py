@@ -87,10 +87,11 @@ LIMIT_PARAMETERS = {
 def input_limits(vehicle: Vehicle) -> dict[str, tuple[float, float]]:
     """Actuator ranges by input name [SI units, rad]."""
     mass = vehicle.mass
-    limits = {"net_buoyancy": tuple(mass.ballast.net_buoyancy_range)}
+    lo, hi = mass.ballast.net_buoyancy_range
+    limits = {"net_buoyancy": (lo, hi)}
     if mass.movable is not None:
-        limits["movable_mass_x"] = tuple(mass.movable.x_range)
-        limits["roll_mass_angle"] = tuple(mass.movable.roll_angle_range)
+        limits["movable_mass_x"] = (mass.movable.x_range[0], mass.movable.x_range[1])
+        limits["roll_mass_angle"] = (mass.movable.roll_angle_range[0], mass.movable.roll_angle_range[1])
     for name, surf in (("elevator", vehicle.horizontal_tail), ("rudder", vehicle.vertical_tail)):
         if surf is not None:
             limits[name] = (-surf.control_max_deflection, surf.control_max_deflection)

@@ -43,7 +43,7 @@ def parameter_values(vehicle: Vehicle) -> np.ndarray:
 
 
 def _rebuild(obj: Any, values: list) -> Any:
-    if dataclasses.is_dataclass(obj):
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         changes = {}
         for f in fields(obj):
             value = getattr(obj, f.name)

@@ -70,7 +70,8 @@ def solve_glide_batch(
         pending = remaining
     for i in pending:  # one by one: warm from the nearest solved point, then cold
         nearest = _nearest(i, solved)
-        single(i, results[nearest] if nearest is not None else None)
+        warm = results[nearest] if nearest is not None else None
+        single(i, warm if isinstance(warm, TrimPoint) else None)
     return results
 
 

@@ -5,6 +5,8 @@ check fused in), the straight-flight polar and the forward-glide scan; compiled 
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 import casadi as ca
 import numpy as np
 
@@ -60,7 +62,7 @@ class TrimFunctions:
         self.check = check_function(model)
         objective = ca.sumsqr(weight * (u - u_ref))
         params = ca.vertcat(p, scale, target, u_ref, weight)
-        opts = {
+        opts: dict[str, Any] = {
             "ipopt.print_level": 0,
             "print_time": False,
             "ipopt.tol": 1e-12,
@@ -83,7 +85,7 @@ class TrimFunctions:
             "glide": ca.Function("glide_equations", [w, p, scale, target], [glide_g]),
             "spiral": ca.Function("spiral_equations", [w, p, scale, target], [spiral_g]),
         }
-        self._functions: dict[tuple, object] = {}
+        self._functions: dict[tuple, Any] = {}
         self._pending: list[BackgroundCompile] = []
         # straight flight per V^2 at speed V: drag, lift, pitch moment incl. Munk; its glide's angle
         alpha = ca.SX.sym("alpha")
@@ -319,7 +321,7 @@ def _placed(w: ca.MX, z: ca.MX, free: tuple[int, ...]) -> ca.MX:
     keep = np.ones(n_w)
     keep[list(free)] = 0.0
     place = ca.DM(ca.Sparsity.triplet(n_w, len(free), list(free), list(range(len(free)))), 1.0)
-    return keep * w + place @ z
+    return cast(ca.MX, keep * w + place @ z)
 
 
 def _forward_scan_point(model: GliderModel, u: ca.SX, p: ca.SX, alpha: ca.SX) -> ca.Function:

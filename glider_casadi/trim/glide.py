@@ -77,6 +77,7 @@ def _general_glide(model: GliderModel, p: np.ndarray, t0: float, req: GeneralGli
             unbalanced_rows=unbalanced,
             checked=beyond[1],
         )
+    assert first is not None  # (general_glide_starts gives four starts)
     fixed = {i: first[i] for i in range(6 + len(model.input_names)) if i not in free_vars}
     w, status, iters = ipopt_trim(
         model,
@@ -169,6 +170,7 @@ def solve_steady_glide(
         Solver failure (status and last iterate attached) or residual above tolerance.
     """
     t0 = time.perf_counter()
+    checked: np.ndarray | None  # the check vector of a Newton root (None: evaluated by verified_trim)
     model = as_model(vehicle_or_model)
     p = checked_parameters(model, p)
     net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
@@ -199,6 +201,7 @@ def solve_steady_glide(
         free=free,
     )
     if req.inverse:
+        assert flight_path_angle is not None and speed is not None  # (glide_request: an inverse glide has both)
         w0 = steady_variables(warm_start) if warm_start is not None else None
         if w0 is None and req.square:  # cheapest first: Newton from a naive small-angle start
             w, ok, checked = square_newton(
@@ -251,6 +254,7 @@ def solve_steady_glide(
         w, ok, checked = forward_newton(model, "glide", w0[[0, 1, 4]], u, p)
     status, iters, solver = "Newton_Converged", 0, "newton"
     if not ok:
+        assert w0 is not None  # (the exact-polar guess above)
         fixed = {6 + i: u[i] for i in range(len(u))}
         a_max = math.degrees(parameter_context(model, p).max_alpha)
         w, status, iters = ipopt_trim_or_fail(
@@ -265,9 +269,8 @@ def solve_steady_glide(
             u,
             np.zeros(len(u)),
             infeasible=f"no wings-level glide with {describe_controls(model, req.held)} inside the solvers' "
-            f"limits (speed "
-            f"{SPEED_BOUNDS[0]}-{SPEED_BOUNDS[1]} m/s, |alpha| <= max_angle_of_attack = {a_max:.3g} deg): "
-            f"the polar puts it near {w0[0]:.3g} m/s and alpha {math.degrees(w0[1]):.3g} deg",
+            f"limits (speed {SPEED_BOUNDS[0]}-{SPEED_BOUNDS[1]} m/s, |alpha| <= max_angle_of_attack = "
+            f"{a_max:.3g} deg): the polar puts it near {w0[0]:.3g} m/s and alpha {math.degrees(w0[1]):.3g} deg",
         )
         solver, checked = "ipopt", None
     return verified_trim(model, "glide", w, p, status, iters, t0, solver, checked=checked)

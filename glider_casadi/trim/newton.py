@@ -130,7 +130,7 @@ def quasi_newton_solve_function(
     )  # Broyden: J dz = -r, so y - J dz = r_new
     zm, rm, jm, fm = ca.MX.sym("z", k), ca.MX.sym("r", k), ca.MX.sym("J", k, k), ca.MX.sym("fixed", fixed.numel())
     dzm = ca.MX.sym("dz", k)
-    refresh = ca.Function(f"{name}_refresh", [zm, rm, dzm, jm, fm], jacobian(zm, fm))  # (a call: one copy of J)
+    refresh = ca.Function(f"{name}_refresh", [zm, rm, dzm, jm, fm], jacobian.call([zm, fm]))  # (a call: one copy of J)
     new_jacobian = ca.Function.conditional(f"{name}_new_jacobian", [refresh], update)  # case 0: refresh
 
     z1, r1, dz1, good, done1 = step(zm, rm, jm, fm)
@@ -272,10 +272,10 @@ class NewtonKernel:
     ) -> tuple[np.ndarray, bool, list[np.ndarray]]:
         """Newton from one start z0 with parameters ``fixed``: (z, converged, extra outputs), in
         calls (rounds of the kernel's iterations) until converged, non-finite or ``rounds``."""
-        z = z0
+        z, norm, extra = z0, math.inf, []
         for _ in range(rounds):
-            z, norm, *extra = self.single(z, fixed)
-            norm = float(norm[0])
+            z, norms, *extra = self.single(z, fixed)
+            norm = float(norms[0])
             if norm <= CONVERGED or not math.isfinite(norm):
                 break
         return z, norm <= CONVERGED, extra  # (NaN or inf in z: a NaN or inf 2-norm, not converged)
@@ -287,7 +287,8 @@ class NewtonKernel:
         z = np.array(z0, dtype=float, ndmin=2, copy=True)
         fixed = np.asarray(fixed, dtype=float)
         n = z.shape[1]
-        ok, extra = np.zeros(n, dtype=bool), None
+        ok = np.zeros(n, dtype=bool)
+        extra: list[np.ndarray] | None = None
         active = np.arange(n)
         for _ in range(MAX_ROUNDS):
             out = [
@@ -305,7 +306,7 @@ class NewtonKernel:
             active = active[~done & finite]
             if active.size == 0:
                 break
-        return z, ok, extra
+        return z, ok, extra or []
 
 
 def compiler() -> str | None:
@@ -384,7 +385,8 @@ def _library_name(function: ca.Function) -> str:
     version, of the machine's architecture (and CPU, for native code), of the compiler and its
     flags (a shared home folder may serve several machines)."""
     flags, cpu = compile_flags()
-    key = "\n".join([ca.__version__, platform.machine(), cpu, compiler() or "", flags, function.serialize()])
+    version = ca.__version__  # type: ignore[attr-defined]  # (missing from CasADi's stubs)
+    key = "\n".join([version, platform.machine(), cpu, compiler() or "", flags, function.serialize()])
     return f"gc_{function.name()}_{hashlib.sha256(key.encode()).hexdigest()[:24]}"
 
 
@@ -416,7 +418,7 @@ def _compile_command(function: ca.Function, name: str, library: Path) -> str:
         ) from None
     try:
         inputs = function.mx_in() if function.is_a("MXFunction") else function.sx_in()
-        renamed = ca.Function(name, inputs, function.call(inputs), function.name_in(), function.name_out())
+        renamed = ca.Function(name, inputs, function.call(inputs), function.name_in(), function.name_out())  # type: ignore[arg-type]  # (SX or MX, matched)
         generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         generator.add(renamed)
         generator.generate(f"{tmp}/")
@@ -500,7 +502,9 @@ class BackgroundCompile:
         self.function = function
         self.name = _library_name(function)
         self.library = cache_dir() / f"{self.name}.so"
-        self._process, self._error, self._pid = None, None, os.getpid()
+        self._process: subprocess.Popen[bytes] | None = None
+        self._error: ModelError | None = None
+        self._pid = os.getpid()
         self._started = self.library.exists()
         if not self._started:
             with _LOCK:

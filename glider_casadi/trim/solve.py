@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -87,8 +88,8 @@ def square_newton(
     model: GliderModel,
     kind: str,
     w0: np.ndarray,
-    free: list[int],
-    rows: list[int],
+    free: Sequence[int],
+    rows: Sequence[int],
     p: np.ndarray,
     sin_gamma: float = 0.0,
     radius: float = 0.0,

@@ -207,8 +207,9 @@ def solve_steady_spiral(
         w, steps = _continue_spiral(model, steady_variables(glide), u, p)
         return verified_trim(model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation")
     # inverse
+    assert flight_path_angle is not None  # (classic_inverse)
     req = inverse_spiral_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
-    held, free, turn_input, k_turn, targets = req.held, req.free, req.turn_input, req.k_turn, req.targets
+    held, free_inputs, turn_input, k_turn, targets = req.held, req.free, req.turn_input, req.k_turn, req.targets
     if req.direct is not None:  # the glide is only a start: first from a small-angle glide at the held controls
         direct = direct_inverse_spiral(model, req.direct)
         if direct is not None:
@@ -227,7 +228,7 @@ def solve_steady_spiral(
     lo, hi = parameter_context(model, p).limits[turn_input]
     fixed_base = {0: speed} if speed is not None else {}
     for i, name in enumerate(model.input_names):
-        if name not in free:
+        if name not in free_inputs:
             fixed_base[6 + i] = u_base[i]
     direct = direct_inverse_spiral(
         model,
@@ -249,6 +250,7 @@ def solve_steady_spiral(
     step_free = [i for i in range(6 + len(u_base)) if i not in fixed_base and i != 6 + k_turn]
     gamma_rows = list(SPIRAL_GAMMA_ROWS)
     reached = False
+    step_checked: np.ndarray | None  # the check vector of a Newton step (None after IPOPT)
     for limit in (first, lo if first == hi else hi):
         w_prev, path = w_start, [(0.0, w_start, 0.0)]  # (fraction of the limit, steady motion, curvature)
         frac, predict = 0.0, True
@@ -321,6 +323,7 @@ def solve_steady_spiral(
                 f"turn at this flight-path angle is {best_radius:.4g} m, at {turn_input} = "
                 f"{math.degrees(best_input):.3g} deg{ended} (admissible radius >= {best_radius:.4g} m)"
             )
+        assert yaw_rate is not None  # (no radius: a yaw-rate target)
         raise TrimInfeasibleError(
             f"yaw rate {abs(yaw_rate):.4g} rad/s is beyond the {turn_input} range: the fastest turn at this "
             f"flight-path angle is {best_rate:.4g} rad/s{ended}"

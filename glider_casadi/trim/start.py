@@ -5,6 +5,7 @@ and the pitch-trim estimates that refuse requests beyond the pitch actuator earl
 from __future__ import annotations
 
 import math
+from collections.abc import Set as AbstractSet
 
 import numpy as np
 
@@ -59,7 +60,7 @@ def inverse_glide_guess(
     gamma: float,
     speed: float,
     controls: dict[str, float],
-    free: set[str],
+    free: AbstractSet[str],
     p: np.ndarray,
     coarse: bool = False,
 ) -> np.ndarray:
@@ -96,7 +97,7 @@ def inverse_guess_at_alpha(
     speed: float,
     alpha: float,
     controls: dict[str, float],
-    free: set[str],
+    free: AbstractSet[str],
     p: np.ndarray,
 ) -> np.ndarray:
     """Guess w of an inverse glide at a given angle of attack [rad] on the polar: net buoyancy from

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -40,7 +41,7 @@ def verified_trim(
     t0: float,
     solver: str,
     extra: dict | None = None,
-    targets: dict[str, float] | None = None,
+    targets: Mapping[str, float] | None = None,
     checked: np.ndarray | None = None,
     unbalanced_rows: tuple[int, ...] = (),
 ) -> TrimPoint:
@@ -100,7 +101,7 @@ def verified_trim(
         else None
     )
     for name, target in targets.items() if targets else ():
-        value = achieved[name]
+        value = achieved[name] if achieved else None
         goal = math.sin(target) if name == "flight_path_angle" else target
         if value is None or not abs(value - goal) <= SPEC_TOL * max(1.0, abs(goal)):
             raise TrimFailedError(
