@@ -67,13 +67,13 @@ def linearize(settings: Settings) -> list[dict]:
     return rows
 
 
-def riccati_residual(a, b, q, r, gain_p: np.ndarray) -> float:
+def riccati_residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, gain_p: np.ndarray) -> float:
     """||A^T P + P A - P B R^-1 B^T P + Q|| / max(1, ||Q||, ||P||) (Frobenius norms)."""
     res = a.T @ gain_p + gain_p @ a - gain_p @ b @ np.linalg.solve(r, b.T @ gain_p) + q
-    return float(np.linalg.norm(res) / max(1.0, np.linalg.norm(q), np.linalg.norm(gain_p)))
+    return float(np.linalg.norm(res) / max(1.0, float(np.linalg.norm(q)), float(np.linalg.norm(gain_p))))
 
 
-def care_gain(a, b, q, r) -> tuple[np.ndarray, np.ndarray]:
+def care_gain(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """LQR gain K = R^-1 B^T P and Riccati solution P from scipy's CARE solver."""
     solution = solve_continuous_are(a, b, q, r)
     return np.linalg.solve(r, b.T @ solution), solution

@@ -8,6 +8,8 @@ grid from a reference solution (DOP853 at REFERENCE_RTOL/REFERENCE_ATOL, compute
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 import glider_casadi as gc
@@ -44,7 +46,7 @@ def simulate(settings: Settings) -> list[dict]:
         baselines = [
             Candidate(
                 f"solve_ivp-{method}",
-                lambda method=method: solve_ivp_model(p.model, x0, u, SIM_TIME, method, t_eval=GRID),
+                partial(solve_ivp_model, p.model, x0, u, SIM_TIME, method, t_eval=GRID),
                 lambda sol, _: deviation(sol.y.T),
             )
             for method in ("LSODA", "RK45")

@@ -145,7 +145,8 @@ def sweep_grid(settings: Settings) -> list[dict]:
         clock=time.perf_counter,
     )
     for timing in (serial, forked):
-        if not timing.worst_accuracy <= TRIM_ACCURACY.target:
+        worst, target = timing.worst_accuracy, TRIM_ACCURACY.target
+        if worst is None or target is None or not worst <= target:
             raise RuntimeError(
                 f"the {timing.label} sweep missed the accuracy bound or differs from the serial one: "
                 f"{timing.worst_accuracy}"

@@ -117,12 +117,21 @@ def _settle(p: Preset, x0: np.ndarray, u: np.ndarray) -> np.ndarray:
     """State reached by LSODA from x0 at inputs u when the scaled residual first falls below
     SETTLE_FRACTION * RESIDUAL_TOL, or at SETTLE_T_MAX [s]."""
 
-    def event(t, x):
-        return p.accuracy(x, u) - SETTLE_FRACTION * RESIDUAL_TOL
+    return solve_ivp_model(p.model, x0, u, SETTLE_T_MAX, "LSODA", events=_SettleEvent(p, u)).y[:, -1]
 
-    event.terminal = True
-    event.direction = -1
-    return solve_ivp_model(p.model, x0, u, SETTLE_T_MAX, "LSODA", events=event).y[:, -1]
+
+class _SettleEvent:
+    """solve_ivp event: the scaled residual at inputs u crossing SETTLE_FRACTION * RESIDUAL_TOL
+    downwards, terminal."""
+
+    terminal = True
+    direction = -1
+
+    def __init__(self, p: Preset, u: np.ndarray):
+        self.p, self.u = p, u
+
+    def __call__(self, t: float, x: np.ndarray) -> float:
+        return self.p.accuracy(x, self.u) - SETTLE_FRACTION * RESIDUAL_TOL
 
 
 @case

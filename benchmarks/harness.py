@@ -142,7 +142,8 @@ def measure(
             if cand.accuracy is not None:
                 values = [float(cand.accuracy(r, reference)) for r in results]
                 value = max(v if math.isfinite(v) else math.inf for v in values)
-                worst[k] = value if worst[k] is None else max(worst[k], value)
+                previous = worst[k]
+                worst[k] = value if previous is None else max(previous, value)
     return [Timing(c.label, tuple(t), n, w) for c, t, n, w in zip(candidates, times, calls, worst, strict=True)]
 
 
@@ -301,7 +302,7 @@ def machine_info() -> dict[str, Any]:
         "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
         "python": platform.python_version(),
         "python_implementation": platform.python_implementation(),
-        "casadi": casadi.__version__,
+        "casadi": casadi.__version__,  # type: ignore[attr-defined]  # casadi's bundled __init__.pyi omits it
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "control": control.__version__,

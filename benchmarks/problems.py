@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import control
@@ -63,11 +65,13 @@ class Preset:
         self.neighbour_glide = gc.solve_steady_glide(m, flight_path_angle=NEIGHBOUR_FLIGHT_PATH_ANGLE, speed=self.speed)
         self.pitch_controls = {n: self.glide.control(n) for n in PITCH_CONTROLS}
 
-    def indices(self, names) -> tuple[int, ...]:
+    def indices(self, names: Sequence[str]) -> tuple[int, ...]:
         """Positions of steady variables and inputs (by name) in w."""
         return tuple(STEADY_NAMES.index(n) if n in STEADY_NAMES else 6 + self.model.input_index(n) for n in names)
 
-    def accuracy(self, x, u, flight_path_angle: float | None = None, turn_radius: float | None = None) -> float:
+    def accuracy(
+        self, x: np.ndarray, u: np.ndarray, flight_path_angle: float | None = None, turn_radius: float | None = None
+    ) -> float:
         """Scaled residual of a steady motion at state x and input u: the norm of
         F / ``residual_scales`` at the speed |nu1| with the target errors of :func:`equations` appended."""
         speed = float(np.linalg.norm(np.asarray(x, float)[6:9]))
@@ -132,7 +136,12 @@ def preset(name: str) -> Preset:
 
 
 def equations(
-    raw: np.ndarray, speed: float, scale: np.ndarray, rows, flight_path_angle: float | None, turn_radius: float | None
+    raw: np.ndarray,
+    speed: float,
+    scale: np.ndarray,
+    rows: Sequence[int],
+    flight_path_angle: float | None,
+    turn_radius: float | None,
 ) -> np.ndarray:
     """Steady-motion equations from ``raw`` = [F; N_dot, E_dot, D_dot, psi_dot]: the force rows
     ``rows`` of F / ``scale``, then sin(gamma) - sin(gamma_target) with sin(gamma) = -D_dot / V if
@@ -212,8 +221,8 @@ def solve_ivp_model(
     method: str,
     rtol: float = SIM_RTOL,
     atol: float = SIM_ATOL,
-    **kwargs,
-):
+    **kwargs: Any,
+) -> Any:
     """``scipy.integrate.solve_ivp`` of xdot = model.f(x, u, p) from x0 over [0, t_final] [s]
     (no Jacobian supplied); ``kwargs`` go to solve_ivp."""
     return solve_ivp(lambda t, x: model.xdot(x, u), (0.0, t_final), x0, method=method, rtol=rtol, atol=atol, **kwargs)

@@ -16,6 +16,7 @@ import math
 import os
 import sys
 import warnings
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -359,6 +360,8 @@ def _cmd_calibrate_study(args) -> int:
             "../shared/data/slocum-baltic-2016/slocum_flight.csv beside the project)"
         )
     results = calibrate_study(args.out, quick=args.quick, data=data)
+    if results is None:  # the study skips a missing record (checked above)
+        raise CalibrationError(f"the flight record {str(data)!r} does not exist")
     ours = results["glider_casadi"]
     print(
         f"C_d0 = {ours['C_d0']:.5f}, m_g = {ours['m_g_kg']:.4f} kg, RMS vertical speed {ours['rms_m_s']:.5f} m/s "
@@ -411,11 +414,12 @@ def _cmd_sweep(args) -> int:
         if not sep:
             raise ModelError(f"--set takes NAME=VALUE, got {item!r}")
         if name in OPERATING_OPTIONS[args.kind]:
-            parsed = {
+            parsers: dict[str, Callable[[str], Any]] = {
                 "free": lambda t: tuple(t.split(",")),
                 "direction": {"port": -1, "starboard": 1}.get,
                 "moment_balance": {"true": True, "false": False}.get,
-            }[name](text.lower() if name != "free" else text)
+            }
+            parsed = parsers[name](text.lower() if name != "free" else text)
             if parsed is None:
                 raise ModelError(
                     f"--set {name} takes {'port or starboard' if name == 'direction' else 'true or false'}, "

@@ -10,7 +10,7 @@ import numpy as np
 
 from glider_casadi import geometry
 from glider_casadi.errors import VehicleValidationError
-from glider_casadi.hydro import GeometryHydrodynamics, hydrodynamics_for
+from glider_casadi.hydro import GeometryHydrodynamics, KCoefficientHydrodynamics, hydrodynamics_for
 from glider_casadi.sections import section_polar
 from glider_casadi.vehicle import Vehicle
 
@@ -132,7 +132,7 @@ def derived_coefficients(vehicle: Vehicle) -> dict[str, Any]:
         out["surfaces"] = surfaces
         if vehicle.horizontal_tail is not None:
             out["downwash_gradient"] = _num(hydro.downwash_gradient())
-    else:
+    elif isinstance(hydro, KCoefficientHydrodynamics):  # hydrodynamics_for builds one of the two
         k = hydro.k_coefficients()  # from the dimensionless form at water_density when given so
         out["k_coefficients"] = {
             name: float(getattr(k, name))

@@ -21,15 +21,20 @@ All functions accept floats or CasADi expressions.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeAlias
 
 import casadi as ca
 import numpy as np
 
 from glider_casadi import geometry
+from glider_casadi.errors import ModelError
 from glider_casadi.frames import body_from_flow, flow_angles, skew
 from glider_casadi.sections import section_polar
-from glider_casadi.vehicle import FlightCoefficients, LiftingSurface, Vehicle, section_thickness
+from glider_casadi.vehicle import FlightCoefficients, Hull, KCoefficients, LiftingSurface, Vehicle, section_thickness
+
+# a float, or a CasADi SX/MX/DM expression (every function here accepts both; CasADi's operators
+# do not type-check as one union, hence Any)
+Expr: TypeAlias = Any
 
 # regularisation of |v| in divisions [m/s]; changes forces by O(1e-18) relative at glide speeds
 SPEED_EPS = 1e-9
@@ -39,7 +44,7 @@ MAX_THICKNESS_CHORD = 0.3  # chordwise position of maximum thickness of NACA 00x
 
 
 # ----------------------------------------------------------------------------- section and wing
-def skin_friction(reynolds, law: str):
+def skin_friction(reynolds: Expr, law: str) -> Expr:
     """Flat-plate skin-friction coefficient C_f(Re) [-]: 'laminar' (Blasius 1.328/sqrt(Re)),
     'turbulent' (Prandtl-Schlichting 0.455/log10(Re)^2.58) or 'ittc' (0.075/(log10 Re - 2)^2)."""
     # smooth floor: Re + F exp(-Re/F) equals Re to 3e-7 F above 15 F, and stays >= F near V = 0
@@ -53,12 +58,12 @@ def skin_friction(reynolds, law: str):
     raise ValueError(f"unknown skin-friction law {law!r}")  # validated in Hull
 
 
-def section_lift_slope(thickness_ratio, factor):
+def section_lift_slope(thickness_ratio: Expr, factor: Expr) -> Expr:
     """2-D lift slope a0 [1/rad] = 2 pi (1 + 0.77 t/c) * factor (thickness, viscous factor)."""
     return 2 * np.pi * (1 + 0.77 * thickness_ratio) * factor
 
 
-def datcom_lift_slope(a0, aspect, sweep_max_thickness):
+def datcom_lift_slope(a0: Expr, aspect: Expr, sweep_max_thickness: Expr) -> Expr:
     """DATCOM/Raymer finite-wing lift slope [1/rad] (incompressible, no body factor):
     2 pi A / (2 + sqrt(4 + (A/kappa)^2 (1 + tan^2 L_t))), kappa = a0/(2 pi); equals Helmbold
     for an unswept wing (physics.md §4(c))."""
@@ -66,12 +71,14 @@ def datcom_lift_slope(a0, aspect, sweep_max_thickness):
     return 2 * np.pi * aspect / (2 + ca.sqrt(4 + (aspect / kappa) ** 2 * (1 + ca.tan(sweep_max_thickness) ** 2)))
 
 
-def sweep_at_chord_fraction(sweep_quarter, aspect, taper, fraction):
+def sweep_at_chord_fraction(sweep_quarter: Expr, aspect: Expr, taper: Expr, fraction: Expr) -> Expr:
     """Sweep [rad] of the chord line at ``fraction`` from the quarter-chord sweep (physics.md §4(c))."""
     return ca.atan(ca.tan(sweep_quarter) - 4 / aspect * (fraction - 0.25) * (1 - taper) / (1 + taper))
 
 
-def body_lift_factor(exposed_area, ref_area, body_diameter, span, mounted=None):
+def body_lift_factor(
+    exposed_area: Expr, ref_area: Expr, body_diameter: Expr, span: Expr, mounted: Expr | None = None
+) -> Expr:
     """DATCOM/Raymer fuselage factor (S_exp/S_ref) 1.07 (1 + d/b)^2, capped at 0.98 [-], for a
     surface mounted on a body of local diameter d; 1 for a whole surface (no exposed-root
     offset). ``mounted`` (default d > 0): whether the surface has its root cut-out; a cut-out
@@ -80,7 +87,7 @@ def body_lift_factor(exposed_area, ref_area, body_diameter, span, mounted=None):
     return ca.if_else(body_diameter > 0 if mounted is None else mounted, factor, 1.0)
 
 
-def local_hull_diameter(hull, x_leading, x_trailing, nodes: int = 8):
+def local_hull_diameter(hull: Hull, x_leading: Expr, x_trailing: Expr, nodes: int = 8) -> Expr:
     """Mean hull diameter [m] over the body-x interval of a surface's root chord (Gauss-Legendre
     over the spheroid's local diameter D sqrt(1 - ((x - x_c)/(L/2))^2), zero beyond its ends)."""
     points, weights = np.polynomial.legendre.leggauss(nodes)
@@ -92,7 +99,7 @@ def local_hull_diameter(hull, x_leading, x_trailing, nodes: int = 8):
     return total
 
 
-def oswald_efficiency(taper, aspect, sweep, body_diameter, span):
+def oswald_efficiency(taper: Expr, aspect: Expr, sweep: Expr, body_diameter: Expr, span: Expr) -> Expr:
     """Oswald factor e [-]: Nita & Scholz planform factor e_th(taper, A, sweep [rad]) times the
     body interference factor 1 - 2 (d/b)^2 (physics.md §4(c), with the sign of the sweep term
     corrected)."""
@@ -104,18 +111,18 @@ def oswald_efficiency(taper, aspect, sweep, body_diameter, span):
     return 1 / (1 + f * aspect) * (1 - 2 * (body_diameter / span) ** 2)
 
 
-def profile_drag(chord, thickness_ratio, speed, viscosity, law: str):
+def profile_drag(chord: Expr, thickness_ratio: Expr, speed: Expr, viscosity: Expr, law: str) -> Expr:
     """Section profile drag C_d0 = 2 C_f(Re_c) (1 + 2 t/c + 60 (t/c)^4) [-] (Hoerner)."""
     return 2 * skin_friction(speed * chord / viscosity, law) * (1 + 2 * thickness_ratio + 60 * thickness_ratio**4)
 
 
-def hull_axial_drag_coefficient(length, diameter, speed, viscosity, law: str):
+def hull_axial_drag_coefficient(length: Expr, diameter: Expr, speed: Expr, viscosity: Expr, law: str) -> Expr:
     """Hull axial drag on frontal area C_D,F = C_f(Re_L)[3 l/d + 4.5 (d/l)^0.5 + 21 (d/l)^2]."""
     ratio = diameter / length
     return skin_friction(speed * length / viscosity, law) * (3 / ratio + 4.5 * ca.sqrt(ratio) + 21 * ratio**2)
 
 
-def complete_elliptic_e(m):
+def complete_elliptic_e(m: Expr) -> Expr:
     """Complete elliptic integral of the second kind E(m), m = k^2 (A&S 17.3.36, |err| < 2e-8)."""
     m1 = ca.fmax(1 - m, 1e-12)
     poly = 1 + m1 * (0.44325141463 + m1 * (0.06260601220 + m1 * (0.04757383546 + m1 * 0.01736506451)))
@@ -123,12 +130,12 @@ def complete_elliptic_e(m):
     return poly + logp * ca.log(1 / m1)
 
 
-def finite_span_added_mass_factor(aspect):
+def finite_span_added_mass_factor(aspect: Expr) -> Expr:
     """K3D = 1/E(k), k^2 = 1 - (4/(pi A))^2: elliptic-planform added-mass ratio [-] (physics.md §2.2)."""
     return 1 / complete_elliptic_e(ca.fmax(1 - (4 / (np.pi * aspect)) ** 2, 0))
 
 
-def flap_effectiveness(chord_fraction):
+def flap_effectiveness(chord_fraction: Expr) -> Expr:
     """Thin-airfoil flap effectiveness tau = d(alpha_0)/d(delta) [-]."""
     theta_f = ca.acos(2 * chord_fraction - 1)
     return 1 - (theta_f - ca.sin(theta_f)) / np.pi
@@ -212,7 +219,7 @@ def _transport(matrix, r):
     return h.T @ matrix @ h
 
 
-def hull_added_mass(vehicle: Vehicle):
+def hull_added_mass(vehicle: Vehicle) -> Expr:
     """Lamb added mass of the spheroidal hull about the CO, diag(k1 m, k2 m, k2 m, 0, k' I, k' I)."""
     hull = vehicle.hull
     a, b = geometry.hull_semi_axes(hull)
@@ -245,7 +252,7 @@ def _added_mass_strips(vehicle: Vehicle, surface: LiftingSurface, vertical: bool
         yield (k3d * rho * np.pi * chord**2 / 4 * weight, r_mid, n, span_axis, rho * np.pi * chord**4 / 128 * weight)
 
 
-def surface_added_mass(vehicle: Vehicle, surface: LiftingSurface, vertical: bool):
+def surface_added_mass(vehicle: Vehicle, surface: LiftingSurface, vertical: bool) -> Expr:
     """Strip-theory added mass of a surface: sum mu_i xi_i xi_i^T + section pitch inertia."""
     total = ca.DM.zeros(6, 6)
     for mu, r_mid, n, span_axis, pitch in _added_mass_strips(vehicle, surface, vertical):
@@ -255,7 +262,7 @@ def surface_added_mass(vehicle: Vehicle, surface: LiftingSurface, vertical: bool
     return total
 
 
-def surface_munk_couple(vehicle: Vehicle, surface: LiftingSurface, vertical: bool, nu):
+def surface_munk_couple(vehicle: Vehicle, surface: LiftingSurface, vertical: bool, nu: Expr) -> Expr:
     """Sum of the strips' 2-D Munk couples mu (n.v)((n x v).e_s) e_s [N m] at local velocity v.
 
     Lift applied at the quarter chord already contains this couple (for a flat plate
@@ -343,19 +350,19 @@ class Hydrodynamics:
         # numeric twin of ``vehicle`` deciding structure (which flaps exist) when values are symbolic
         self.structure = structure if structure is not None else vehicle
 
-    def added_mass(self):
+    def added_mass(self) -> Expr:
         """6x6 added-mass matrix M_A [kg, kg m, kg m^2] about the CO (positive diagonal)."""
         raise NotImplementedError
 
-    def forces(self, nu, elevator=0.0, rudder=0.0):
+    def forces(self, nu: Expr, elevator: Expr = 0.0, rudder: Expr = 0.0) -> Expr:
         """tau_hyd [N, N m] for body velocity nu (relative to the water) and flap angles [rad]."""
         raise NotImplementedError
 
-    def munk_correction(self, nu):
+    def munk_correction(self, nu: Expr) -> Expr:
         """Moment [N m] added to the Coriolis term to avoid double-counting the Munk moment."""
         return ca.DM.zeros(3, 1)
 
-    def downwash_lag_matrix(self, nu):
+    def downwash_lag_matrix(self, nu: Expr) -> Expr:
         """A(nu) with tau_lag = A(nu) nu_dot [kg, kg m]: forces from flow-angle rates (none here)."""
         return ca.DM.zeros(6, 6)
 
@@ -375,7 +382,7 @@ class GeometryHydrodynamics(Hydrodynamics):
         """Derived coefficients of each surface by name."""
         return {name: surface_coefficients(self.vehicle, surf, vert) for name, surf, vert in self._surfaces()}
 
-    def hull_drag_coefficient(self, speed=None):
+    def hull_drag_coefficient(self, speed: Expr | None = None) -> Expr:
         """Hull axial drag coefficient on frontal area at ``speed`` [m/s] (default the reference speed) [-]."""
         v = self.vehicle
         speed = v.reference_speed if speed is None else speed
@@ -383,13 +390,13 @@ class GeometryHydrodynamics(Hydrodynamics):
             v.hull.length, v.hull.diameter, speed, v.kinematic_viscosity, v.hull.skin_friction
         )
 
-    def reynolds_speed(self, nu1):
+    def reynolds_speed(self, nu1: Expr) -> Expr:
         """Speed [m/s] that sets the Reynolds numbers: |nu1| (smooth) or the frozen reference speed."""
         if self.structure.reynolds_speed == "reference":
             return self.vehicle.reference_speed
         return ca.sqrt(ca.sumsqr(nu1) + SPEED_EPS**2)
 
-    def downwash_gradient(self):
+    def downwash_gradient(self) -> Expr:
         """d(epsilon)/d(alpha) at the horizontal tail [-]: the vehicle's ``downwash`` model,
         "datcom" (DATCOM 4.4.1, low speed: 4.44 [K_A K_lambda K_H sqrt(cos L_c/4)]^1.19 with
         K_A = 1/A - 1/(1 + A^1.7), K_lambda = (10 - 3 lambda)/7, K_H = (1 - |h_H|/b)/(2 l_H/b)^(1/3),
@@ -400,6 +407,8 @@ class GeometryHydrodynamics(Hydrodynamics):
         if self.structure.downwash == "far-wake":
             return 2 * wing.lift_slope / (np.pi * wing.aspect_ratio)
         w, t = v.wing, v.horizontal_tail
+        if w is None or t is None:
+            raise ModelError(f"vehicle '{v.name}': the downwash gradient needs a wing and a horizontal tail")
         aspect = wing.aspect_ratio
         k_a = 1 / aspect - 1 / (1 + aspect**1.7)
         k_lambda = (10 - 3 * w.taper) / 7
@@ -409,13 +418,13 @@ class GeometryHydrodynamics(Hydrodynamics):
         k_h = (1 - ca.fabs(t.z - w.z) / w.span) / (2 * arm / w.span) ** (1 / 3)
         return 4.44 * (k_a * k_lambda * k_h * ca.sqrt(ca.cos(w.sweep))) ** 1.19
 
-    def added_mass(self):
+    def added_mass(self) -> Expr:
         total = hull_added_mass(self.vehicle)
         for _, surf, vert in self._surfaces():
             total = total + surface_added_mass(self.vehicle, surf, vert)
         return 0.5 * (total + total.T)
 
-    def munk_correction(self, nu):
+    def munk_correction(self, nu: Expr) -> Expr:
         """Remove the surfaces' 2-D Munk couples, already in their quarter-chord lift."""
         total = ca.DM.zeros(3, 1)
         for _, surf, vert in self._surfaces():
@@ -431,9 +440,11 @@ class GeometryHydrodynamics(Hydrodynamics):
             if self.vehicle.wing is not None:
                 u, w = nu1[0], nu1[2]
                 shift = -self.downwash_gradient() * u * w / (u**2 + w**2 + SPEED_EPS**2)
-            if self.structure.horizontal_tail.has_control:
+            horizontal_tail = self.structure.horizontal_tail
+            if horizontal_tail is not None and horizontal_tail.has_control:
                 shift = shift + coeffs.control_effectiveness * elevator
-        if name == "vertical_tail" and self.structure.vertical_tail.has_control:
+        vertical_tail = self.structure.vertical_tail
+        if name == "vertical_tail" and vertical_tail is not None and vertical_tail.has_control:
             shift = coeffs.control_effectiveness * rudder
         return shift
 
@@ -474,7 +485,7 @@ class GeometryHydrodynamics(Hydrodynamics):
         elements += [carry, (r0, n0, carry[2], 0.0, 0.0, None)]
         return _surface_forces(v.water_density, surf.efficiency, c, elements, shift)
 
-    def downwash_lag_matrix(self, nu):
+    def downwash_lag_matrix(self, nu: Expr) -> Expr:
         """A(nu) [kg, kg m] with tau_lag = A(nu) nu_dot: the downwash lag at the horizontal tail.
 
         The tail sees the wing's downwash of tau = l/V earlier (l from the wing's to the tail's MAC
@@ -487,7 +498,7 @@ class GeometryHydrodynamics(Hydrodynamics):
             return ca.DM.zeros(6, 6)
         nu1 = nu[0:3]
         sym = ca.MX if isinstance(nu, ca.MX) else ca.SX
-        extra = sym.sym("shift")
+        extra: Expr = sym.sym("shift")  # SX or MX like nu (one type for CasADi's overloads)
         base = self._tail_shift("horizontal_tail", nu1, 0.0, 0.0)
         f, m = self._surface_force("horizontal_tail", v.horizontal_tail, False, nu, base + extra)
         per_shift = ca.substitute(ca.jacobian(ca.vertcat(f, m), extra), extra, 0.0)
@@ -504,7 +515,7 @@ class GeometryHydrodynamics(Hydrodynamics):
             out = ca.evalf(out)
         return out
 
-    def hull_lift(self, nu):
+    def hull_lift(self, nu: Expr) -> tuple[Expr, Expr]:
         """Linear viscous lift of the hull [N, N m]: L = 1/2 rho d^2 c_L,d V^2 sin(a) cos(a) normal to
         the flow in the plane of the body axis, at viscous_lift_center of the length aft of the nose
         (Z = -1/2 rho d^2 c_L,d u w for small angles; Prestero 2001, sec. 3.4, after Hoerner; the
@@ -517,7 +528,7 @@ class GeometryHydrodynamics(Hydrodynamics):
         f = scale * ca.vertcat(vel[1] ** 2 + vel[2] ** 2, -vel[0] * vel[1], -vel[0] * vel[2])
         return f, ca.cross(r, f)
 
-    def forces(self, nu, elevator=0.0, rudder=0.0):
+    def forces(self, nu: Expr, elevator: Expr = 0.0, rudder: Expr = 0.0) -> Expr:
         v = self.vehicle
         rho = v.water_density
         nu1, nu2 = nu[0:3], nu[3:6]
@@ -557,16 +568,18 @@ class GeometryHydrodynamics(Hydrodynamics):
 class KCoefficientHydrodynamics(Hydrodynamics):
     """Given K coefficients in the flow frame (physics.md §4(b), [LG01], [Z13])."""
 
-    def added_mass(self):
-        mat = ca.vertcat(*[ca.horzcat(*row) for row in self.vehicle.coefficients.added_mass])
+    def added_mass(self) -> Expr:
+        mat = ca.vertcat(*[ca.horzcat(*row) for row in self.k_coefficients().added_mass])
         return 0.5 * (mat + mat.T)
 
-    def k_coefficients(self):
+    def k_coefficients(self) -> KCoefficients:
         """The K coefficients (from the dimensionless form at the water density when given so)."""
         k = self.vehicle.coefficients
+        if k is None:
+            raise ModelError(f"vehicle '{self.vehicle.name}' has no K coefficients (it uses the geometry build-up)")
         return k.k_form(self.vehicle.water_density) if isinstance(k, FlightCoefficients) else k
 
-    def forces(self, nu, elevator=0.0, rudder=0.0):
+    def forces(self, nu: Expr, elevator: Expr = 0.0, rudder: Expr = 0.0) -> Expr:
         k = self.k_coefficients()
         speed, alpha, beta = flow_angles(nu[0:3])
         v2 = speed**2
@@ -580,8 +593,8 @@ class KCoefficientHydrodynamics(Hydrodynamics):
         rbf = body_from_flow(alpha, beta)
         return ca.vertcat(rbf @ ca.vertcat(-drag, side, -lift), rbf @ ca.vertcat(t1, t2, t3))
 
-    def munk_correction(self, nu):
-        if not self.vehicle.coefficients.munk_in_coefficients:
+    def munk_correction(self, nu: Expr) -> Expr:
+        if not self.k_coefficients().munk_in_coefficients:
             return ca.DM.zeros(3, 1)
         a11 = self.added_mass()[0:3, 0:3]
         nu1 = nu[0:3]

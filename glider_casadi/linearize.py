@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import OUTPUT_NAMES, STATE_NAMES, GliderModel, flight_outputs, synchronized
 from glider_casadi.errors import LinearizationError
@@ -55,7 +57,7 @@ class LinearModel:
         turn = f" R={t.turn_radius:.4g}m" if t.turn_radius is not None else ""
         return f"{t.vehicle_name} {t.kind} gamma={math.degrees(t.flight_path_angle):.2f}deg V={t.speed:.4f}m/s{turn}"
 
-    def to_statespace(self, outputs=None) -> control.StateSpace:
+    def to_statespace(self, outputs: Sequence[str] | None = None) -> control.StateSpace:
         """python-control StateSpace in deviation variables: x - x_trim, u - u_trim and
         y - y_trim, named after the vehicle and trim (:attr:`name` with decimal commas: python-control
         names take no '.'), with states and inputs
@@ -139,7 +141,9 @@ def _jacobians(model: GliderModel) -> ca.Function:
 
 
 @synchronized
-def full_jacobians(model: GliderModel, x, u, p=None) -> tuple[np.ndarray, np.ndarray]:
+def full_jacobians(
+    model: GliderModel, x: np.ndarray, u: np.ndarray, p: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """A = df/dx (12 x 12) and B = df/du of the model at any (x, u) [SI]."""
     a, b, _ = _jacobians(model)(x, u, model.p if p is None else p)
     return np.array(a), np.array(b)
@@ -157,7 +161,11 @@ def default_inputs(model: GliderModel, reduce: str) -> tuple[str, ...]:
 
 @synchronized
 def linearize(
-    model: GliderModel, trim: TrimPoint, reduce: str = "full", inputs: tuple[str, ...] | None = None, p=None
+    model: GliderModel,
+    trim: TrimPoint,
+    reduce: str = "full",
+    inputs: tuple[str, ...] | None = None,
+    p: ArrayLike | None = None,
 ) -> LinearModel:
     """Linear model at ``trim``: ``reduce`` 'full' (12 states), 'reduced' (8: nu, phi, theta;
     use for spirals, whose heading and position are cyclic), 'longitudinal' [u, w, q, theta] or

@@ -2,16 +2,23 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
 
 from glider_casadi.simulate import SimulationResult  # noqa: E402
 from glider_casadi.trim import TrimPoint  # noqa: E402
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from matplotlib.figure import Figure
 
 STATE_LABELS = {
     "u": ("surge velocity u", "m/s", 1.0),
@@ -42,7 +49,7 @@ def plot_state_history(path: str | Path, runs: dict[str, SimulationResult], stat
 
 def plot_curves(
     path: str | Path,
-    curves: dict[str, tuple[np.ndarray, np.ndarray]],
+    curves: Mapping[str, tuple[ArrayLike, ArrayLike]],
     xlabel: str,
     ylabel: str,
     title: str,
@@ -92,7 +99,7 @@ def plot_spirals(path: str | Path, spirals: dict[str, TrimPoint], turns: float =
     return save_figure(fig, path)
 
 
-def save_figure(fig, path: str | Path) -> Path:
+def save_figure(fig: Figure, path: str | Path) -> Path:
     """Lay out ``fig``, write it to ``path`` (folders created) and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -111,7 +118,7 @@ def _axis(ds, name: str) -> tuple[np.ndarray, str]:
     return values, f"{name} [{unit}]"
 
 
-def plot_sweep(path: str | Path, ds, x: str, var: str, y: str | None = None) -> Path:
+def plot_sweep(path: str | Path, ds: xr.Dataset, x: str, var: str, y: str | None = None) -> Path:
     """A sweep variable over one (curve) or two (filled contours) grid dimensions of a 1-D/2-D
     ``xarray.Dataset`` slice; failed points are hatched (2-D) or marked (1-D), with the units."""
     data = ds[var]

@@ -22,9 +22,11 @@ import sys
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from glider_casadi.errors import VehicleValidationError
 from glider_casadi.vehicle import section_thickness
@@ -56,7 +58,9 @@ def naca4_coordinates(section: str, n: int = 161) -> np.ndarray:
     return np.vstack([upper[::-1], lower[1:]])
 
 
-def generate_table(section: str, alpha_deg=ALPHA_DEG, log10_re=LOG10_RE, model_size: str = "xlarge") -> dict:
+def generate_table(
+    section: str, alpha_deg: ArrayLike = ALPHA_DEG, log10_re: ArrayLike = LOG10_RE, model_size: str = "xlarge"
+) -> dict:
     """A NeuralFoil table of ``section``: CL, CD, CM and the analysis confidence, each
     (n_alpha x n_re), with the grids and the generator's name and version."""
     try:
@@ -150,17 +154,17 @@ class SectionPolar:
         blend = t**3 * (10 - 15 * t + 6 * t**2)  # C2 smoothstep: exactly the table below BLEND_FROM
         return ca.vertcat(a, log_re), blend
 
-    def cl(self, alpha, reynolds):
+    def cl(self, alpha: Any, reynolds: Any) -> Any:
         """Lift coefficient [-]."""
         args, blend = self._arguments(alpha, reynolds)
         return (1 - blend) * self.cl_table(args) + blend * ca.sin(2 * alpha)
 
-    def cd(self, alpha, reynolds):
+    def cd(self, alpha: Any, reynolds: Any) -> Any:
         """Profile drag coefficient [-]."""
         args, blend = self._arguments(alpha, reynolds)
         return (1 - blend) * self.cd_table(args) + blend * (self.cd_min + 2 * ca.sin(alpha) ** 2)
 
-    def cm(self, alpha, reynolds):
+    def cm(self, alpha: Any, reynolds: Any) -> Any:
         """Quarter-chord pitching moment coefficient [-] (nose-up positive)."""
         args, blend = self._arguments(alpha, reynolds)
         return (1 - blend) * self.cm_table(args) - blend * 0.5 * ca.sin(alpha)  # flat plate: C_N = 2 sin a at mid-chord

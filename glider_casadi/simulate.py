@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
@@ -141,7 +142,9 @@ class InputSchedule:
 MAX_OUTPUT_STEPS = 1_000_000  # default guard on t_final / dt
 
 
-def input_schedule(model: GliderModel, base_u, changes: list[tuple[float, dict[str, float]]]) -> InputSchedule:
+def input_schedule(
+    model: GliderModel, base_u: ArrayLike, changes: list[tuple[float, dict[str, float]]]
+) -> InputSchedule:
     """Open-loop schedule: ``base_u`` until the first change; each ``(t, {name: value})`` sets the
     named inputs from time t [s] on (steps). Use as ``simulate(..., control=input_schedule(...))``."""
     u = np.asarray(base_u, float).copy()
@@ -161,11 +164,11 @@ def simulate(
     x0: np.ndarray | TrimPoint,
     t_final: float,
     *,
-    u=None,
+    u: ArrayLike | None = None,
     control: Callable[[float, np.ndarray], np.ndarray] | None = None,
     dt: float = 0.1,
     saturate: bool = True,
-    p=None,
+    p: ArrayLike | None = None,
     rtol: float = 1e-9,
     atol: float = 1e-11,
     max_steps: int = MAX_OUTPUT_STEPS,
@@ -223,10 +226,10 @@ def simulate(
             raise SimulationError(f"inputs must have {n_u} entries {model.input_names}, got shape {uk.shape}")
         return np.clip(uk, lo, hi) if saturate else uk
 
-    def schedule_inputs(k: int) -> np.ndarray:
+    def schedule_inputs(schedule: InputSchedule, k: int) -> np.ndarray:
         """The schedule's input from output k on, by the same rule as the segment boundaries."""
-        uk = control.base
-        for t_step, u_step in zip(control.times, control.inputs, strict=True):
+        uk = schedule.base
+        for t_step, u_step in zip(schedule.times, schedule.inputs, strict=True):
             if np.searchsorted(times, t_step - 1e-9 * dt) <= k:
                 uk = u_step
         uk = np.asarray(uk, float)
@@ -236,12 +239,12 @@ def simulate(
     if control is None:
         bounds = [0, steps]
     elif isinstance(control, InputSchedule):
-        changes = sorted({int(min(steps, np.searchsorted(times, t - 1e-9 * dt))) for t in control.times})
+        changes = sorted({min(steps, int(np.searchsorted(times, t - 1e-9 * dt))) for t in control.times})
         bounds = sorted({0, steps, *changes})
     else:
         bounds = list(range(steps + 1))
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
-        us[start:stop] = schedule_inputs(start) if isinstance(control, InputSchedule) else inputs_at(start)
+        us[start:stop] = schedule_inputs(control, start) if isinstance(control, InputSchedule) else inputs_at(start)
         sim = _integrator(model, tuple(np.round(times[start + 1 : stop + 1] - times[start], 12)), rtol, atol)
         try:
             out = np.array(sim(x0=xs[start], p=np.concatenate([us[start], p]))["xf"]).T
@@ -253,5 +256,5 @@ def simulate(
         if not np.all(np.isfinite(out)):
             bad = start + 1 + int(np.argmax(~np.all(np.isfinite(out), axis=1)))
             raise SimulationError(f"non-finite state at t = {times[bad]:.3g} s")
-    us[steps] = schedule_inputs(steps) if isinstance(control, InputSchedule) else inputs_at(steps)
+    us[steps] = schedule_inputs(control, steps) if isinstance(control, InputSchedule) else inputs_at(steps)
     return SimulationResult(times, xs, us, STATE_NAMES, tuple(model.input_names), p)

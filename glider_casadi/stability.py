@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import GliderModel, mass_properties, synchronized
 from glider_casadi.errors import ControlDesignError, LinearizationError
@@ -102,7 +103,7 @@ def modes(linear_model: LinearModel) -> list[Mode]:
 
 
 # ----------------------------------------------------------------------------- margins
-def routh_hurwitz(coefficients) -> tuple[bool, list[float]]:
+def routh_hurwitz(coefficients: ArrayLike) -> tuple[bool, list[float]]:
     """Routh-Hurwitz test of a real polynomial (highest power first).
 
     Returns (all roots in the open left half-plane, first column of the Routh array).
@@ -172,7 +173,7 @@ def _residual_jacobian(model: GliderModel):
 
 
 @synchronized
-def stability_margins(model: GliderModel, trim: TrimPoint, p=None) -> StabilityMargins:
+def stability_margins(model: GliderModel, trim: TrimPoint, p: ArrayLike | None = None) -> StabilityMargins:
     """G_H, G_V (correct and as printed in the paper), Routh tests and the eigenvalue verdict;
     ``p`` defaults to ``trim.p`` (another p must keep the trim an equilibrium)."""
     if trim.kind != "glide":
@@ -315,7 +316,7 @@ def bryson_weights(
 RICCATI_TOL = 1e-8  # relative Riccati residual a verified LQR design must reach
 
 
-def design_lqr(linear_model: LinearModel, Q, R) -> LqrDesign:
+def design_lqr(linear_model: LinearModel, Q: ArrayLike, R: ArrayLike) -> LqrDesign:
     """Continuous LQR (python-control ``lqr``), returned only when verified: finite gains, relative
     Riccati residual <= RICCATI_TOL and every closed-loop eigenvalue in the open left half-plane
     (else ControlDesignError)."""
@@ -343,7 +344,7 @@ def design_lqr(linear_model: LinearModel, Q, R) -> LqrDesign:
         raise ControlDesignError(f"LQR design failed ({type(exc).__name__}: {exc}); is (A, B) stabilisable?") from None
     K, P = np.asarray(K), np.asarray(P)
     res = a.T @ P + P @ a - P @ b @ np.linalg.solve(R, b.T @ P) + Q
-    rel = float(np.linalg.norm(res) / max(1.0, np.linalg.norm(Q), np.linalg.norm(P)))
+    rel = float(np.linalg.norm(res) / max(1.0, float(np.linalg.norm(Q)), float(np.linalg.norm(P))))
     closed = np.linalg.eigvals(a - b @ K)
     if not (np.all(np.isfinite(K)) and np.all(np.isfinite(closed))):
         raise ControlDesignError(

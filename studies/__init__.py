@@ -1,4 +1,4 @@
-def study_arguments(default_out: str, argv: list[str] | None = None):
+def study_arguments(default_out: str, argv: list[str] | None = None) -> tuple[str, bool]:
     """Command line of a study script: ``[OUT | --out OUT] [--quick]``."""
     import argparse
 

@@ -15,7 +15,7 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -25,6 +25,9 @@ from glider_casadi.dynamics import build_model
 from glider_casadi.errors import CalibrationError
 from glider_casadi.vehicles import load_vehicle
 
+if TYPE_CHECKING:
+    import xarray as xr
+
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "slocum-baltic-2016" / "slocum_flight.csv"
 VEHICLE = "slocum-gliderflight"
 FIT = ("coefficients.C_D0", "mass.static_mass")
@@ -33,7 +36,7 @@ REFERENCE_DENSITY = 1004.0  # [kg/m^3] pressure -> depth, gliderflight's rho0
 GLIDERFLIGHT_README = {"C_d0": 0.14962, "m_g_kg": 70.1028, "rms_m_s": 0.0392, "samples": 6280, "time_s": 1.0}
 
 
-def run_gliderflight(data, mask) -> dict[str, Any] | None:
+def run_gliderflight(data: xr.Dataset, mask: np.ndarray) -> dict[str, Any] | None:
     """gliderflight's steady-state calibration on the same record and mask (None when absent)."""
     try:
         import gliderflight
@@ -71,7 +74,7 @@ def run_gliderflight(data, mask) -> dict[str, Any] | None:
     }
 
 
-def run_study(data_path=DEFAULT_DATA, quick: bool = False) -> dict[str, Any]:
+def run_study(data_path: str | Path = DEFAULT_DATA, quick: bool = False) -> dict[str, Any]:
     data = load_flight_data(data_path, reference_density=REFERENCE_DENSITY)
     model = build_model(load_vehicle(VEHICLE))
     dbar = data["pressure"].values / 1e4
@@ -237,7 +240,9 @@ def write_report(results: dict[str, Any], out: Path) -> None:
     (out / "report.md").write_text("\n".join(lines) + "\n")
 
 
-def main(out_dir: str | Path = "results/calibrate_slocum", quick: bool = False, data=DEFAULT_DATA):
+def main(
+    out_dir: str | Path = "results/calibrate_slocum", quick: bool = False, data: str | Path = DEFAULT_DATA
+) -> dict[str, Any] | None:
     data_path = Path(data)
     if not data_path.exists():
         print(

@@ -16,17 +16,20 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from glider_casadi import io, plotting
-from glider_casadi.dynamics import build_model
+from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.errors import ControlDesignError
 from glider_casadi.interfaces import to_do_mpc
 from glider_casadi.simulate import simulate
-from glider_casadi.trim import solve_steady_glide
+from glider_casadi.trim import TrimPoint, solve_steady_glide
 from glider_casadi.vehicles import load_vehicle
+
+if TYPE_CHECKING:
+    import do_mpc
 
 VEHICLE = "utp-tapered"
 START_DEG, TARGET_DEG, SPEED = -25.0, -35.0, 0.3
@@ -38,7 +41,7 @@ SCALES = {"flight_path_angle": math.radians(0.5), "speed": 0.005}
 PITCH_RATE_SCALE = math.radians(0.5)
 
 
-def build_controller(model, target, do_mpc_model):
+def build_controller(model: GliderModel, target: TrimPoint, do_mpc_model: do_mpc.model.Model) -> do_mpc.controller.MPC:
     """A do-mpc MPC tracking the target glide's flight-path angle and speed."""
     import warnings
 
@@ -88,7 +91,10 @@ def run_study(quick: bool = False) -> dict[str, Any]:
     mpc.x0 = x
     mpc.u0 = start.u
     mpc.set_initial_guess()
-    xs, us, ys, step_s = [x.copy()], [], [np.array(model.outputs(x, start.u, start.p)).ravel()], []
+    xs = [x.copy()]
+    us: list[np.ndarray] = []
+    outputs = [np.array(model.outputs(x, start.u, start.p)).ravel()]
+    step_s: list[float] = []
     for _ in range(steps):
         tick = time.process_time()
         u = np.array(mpc.make_step(x)).ravel()
@@ -100,8 +106,8 @@ def run_study(quick: bool = False) -> dict[str, Any]:
         x = simulate(model, x, T_STEP, u=u, dt=T_STEP, p=start.p).x[-1]  # plant: the nonlinear model
         xs.append(x.copy())
         us.append(u)
-        ys.append(np.array(model.outputs(x, u, start.p)).ravel())
-    ys = np.array(ys)
+        outputs.append(np.array(model.outputs(x, u, start.p)).ravel())
+    ys = np.array(outputs)
     y_target = np.array(model.outputs(target.x, target.u, target.p)).ravel()
     gamma, speed = (ys[:, model.output_names.index(n)] for n in ("flight_path_angle", "speed"))
     g_t, v_t = (y_target[model.output_names.index(n)] for n in ("flight_path_angle", "speed"))

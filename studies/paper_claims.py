@@ -6,15 +6,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from glider_casadi.coefficient_report import damping_derivatives
 from glider_casadi.dynamics import GliderModel
+from glider_casadi.errors import ModelError
 from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.parameters import with_parameters
 from glider_casadi.stability import modes, stability_margins
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
+from glider_casadi.vehicle import LiftingSurface, Vehicle
 
 GLIDERS = {"rectangular": "utp-rectangular", "tapered": "utp-tapered"}
 OPERATING_SPEED = 0.3  # paper, "Motion Simulation": steady forward speed 0.3 m/s
@@ -26,7 +29,7 @@ PUMP_EFFICIENCY = 0.5  # assumed
 DIVE_DEPTH_M = 100.0  # assumed yo depth
 
 # The paper's own numbers, quoted with where they stand.
-PAPER = {
+PAPER: dict[str, tuple[Any, str]] = {
     "surge_velocity_tapered_pct": (
         17.0,
         "Figs. 9-10 text; Conclusion: 'surge velocity of a tapered wing glider is 17% more'",
@@ -72,6 +75,13 @@ NO_DIFFERENCE_PCT = 100 * MATERIAL  # percentage claims: a smaller |difference| 
 
 
 # ----------------------------------------------------------------------------- small computations
+def wing_of(vehicle: Vehicle) -> LiftingSurface:
+    """The vehicle's wing (the paper compares winged gliders)."""
+    if vehicle.wing is None:
+        raise ModelError(f"vehicle '{vehicle.name}' has no wing; the paper's comparison needs one")
+    return vehicle.wing
+
+
 def percent_difference(value: float, reference: float) -> float:
     """100 (value/reference - 1) [%]: how much larger ``value`` is than ``reference``."""
     if reference == 0:

@@ -32,6 +32,7 @@ from studies.paper_claims import (
     claim_verdicts,
     pair_metrics,
     percent_difference,
+    wing_of,
 )
 
 COMPARISONS = {"paper": "same span and root chord (the paper's)", "fair": "same span and area"}
@@ -100,7 +101,7 @@ def comparison_vehicles(vehicles: dict[str, Vehicle], comparison: str) -> dict[s
     """The pair of a comparison: the paper's presets, or the tapered wing at the rectangular area."""
     if comparison == "paper":
         return dict(vehicles)
-    rect, tapered = vehicles["rectangular"].wing, vehicles["tapered"].wing
+    rect, tapered = wing_of(vehicles["rectangular"]), wing_of(vehicles["tapered"])
     area = float(planform_area(rect.span, rect.root_chord, rect.taper))
     chord = 2 * area / (tapered.span * (1 + tapered.taper))
     return {
@@ -140,7 +141,7 @@ def evaluate_pair(vehicles: dict[str, Vehicle]) -> dict[str, Any]:
     )
     values["spiral_radius_constant_gamma_rectangular_m"] = radii["rectangular"]
     values["spiral_radius_constant_gamma_tapered_m"] = radii["tapered"]
-    wings = {k: v.wing for k, v in vehicles.items()}
+    wings = {k: wing_of(v) for k, v in vehicles.items()}
     areas = {k: float(planform_area(w.span, w.root_chord, w.taper)) for k, w in wings.items()}
     return {
         "values": {k: float(v) for k, v in values.items()},

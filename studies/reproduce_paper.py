@@ -36,9 +36,17 @@ from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.parameters import with_changes
 from glider_casadi.sections import section_polar
 from glider_casadi.simulate import lqr_law, simulate
-from glider_casadi.stability import bryson_weights, design_lqr, modes, paper_weights, stability_margins
+from glider_casadi.stability import (
+    LqrDesign,
+    StabilityMargins,
+    bryson_weights,
+    design_lqr,
+    modes,
+    paper_weights,
+    stability_margins,
+)
 from glider_casadi.trim import TrimPoint
-from glider_casadi.vehicle import section_thickness
+from glider_casadi.vehicle import Vehicle, section_thickness
 from glider_casadi.vehicles import load_vehicle
 from studies.paper_claims import (
     DIVE_DEPTH_M,
@@ -57,6 +65,7 @@ from studies.paper_claims import (
     circle_radius_from_track,
     claim_verdicts,
     pair_metrics,
+    wing_of,
 )
 from studies.paper_decisive import decisive_claims
 from studies.paper_report import write_report
@@ -84,7 +93,7 @@ def paper_longitudinal_model(model: GliderModel, trim: TrimPoint) -> tuple[np.nd
     rho, vel = v.water_density, OPERATING_SPEED
     hull_area = math.pi * v.hull.diameter**2 / 4
     cd_hull = float(hydro.hull_drag_coefficient())
-    x_w = -v.wing.x  # lever, positive aft as the paper's x_w
+    x_w = -wing_of(v).x  # lever, positive aft as the paper's x_w
     a_w = float(wing.lift_slope)
     s_w = float(wing.area)
     X_u = -rho * vel * hull_area * cd_hull
@@ -333,7 +342,7 @@ def run_study(out_dir: Path, quick: bool = False) -> dict[str, Any]:
             f"horizontal range per {DIVE_DEPTH_M:.0f} m dive [m]",
         ).name
     )
-    polar: dict[str, dict[str, list]] = {k: {} for k in GLIDERS}
+    polar: dict[str, dict[str, dict[str, list]]] = {k: {} for k in GLIDERS}
     m0_grid = np.linspace(0.05, 0.25, 3 if quick else 5)
     curves = {}
     for k in GLIDERS:
@@ -403,14 +412,15 @@ def run_study(out_dir: Path, quick: bool = False) -> dict[str, Any]:
     return results
 
 
-def _section_polar_figure(out_dir: Path, vehicles) -> Path:
+def _section_polar_figure(out_dir: Path, vehicles: dict[str, Vehicle]) -> Path:
     """C_l and C_d of the wing section at each glider's MAC Reynolds number at the operating
     speed: the thin-airfoil model (lift slope with the viscous factor, Hoerner drag) and the
     NeuralFoil polar."""
     alphas = np.radians(np.linspace(-12, 12, 97))
-    lift, drag = {}, {}
+    lift: dict[str, tuple[np.ndarray, np.ndarray | list[float]]] = {}
+    drag: dict[str, tuple[np.ndarray, np.ndarray | list[float]]] = {}
     for k, vehicle in vehicles.items():
-        wing = vehicle.wing
+        wing = wing_of(vehicle)
         mac = float(mean_aerodynamic_chord(wing.root_chord, wing.taper))
         re = OPERATING_SPEED * mac / vehicle.kinematic_viscosity
         t = section_thickness(wing.section)
@@ -428,7 +438,7 @@ def _section_polar_figure(out_dir: Path, vehicles) -> Path:
             (
                 lift,
                 "section lift coefficient C_l [-]",
-                f"{vehicles['rectangular'].wing.section} lift at the operating Re",
+                f"{wing_of(vehicles['rectangular']).section} lift at the operating Re",
             ),
             (drag, "section drag coefficient C_d [-]", "profile drag"),
         ],
@@ -440,7 +450,7 @@ def _section_polar_figure(out_dir: Path, vehicles) -> Path:
 def claim_rows(
     values: dict[str, float],
     verdicts: dict[str, tuple[str, str]],
-    lqr_paper,
+    lqr_paper: dict[str, LqrDesign],
     paper_form_gains: dict[str, Any],
     sensitivity_rows: list[dict[str, Any]],
 ) -> list[dict[str, Any]]:
@@ -483,8 +493,8 @@ def claim_rows(
         )
     for key, glider in (("k_RW", "rectangular"), ("k_TW", "tapered")):
         paper_value, source = PAPER[key]
-        ours = lqr_paper[glider].K.ravel()
-        same_signs = bool(np.all(np.sign(ours) == np.sign(paper_value)))
+        gains = lqr_paper[glider].K.ravel()
+        same_signs = bool(np.all(np.sign(gains) == np.sign(paper_value)))
         rows.append(
             {
                 "id": key,
@@ -492,7 +502,7 @@ def claim_rows(
                 "paper_value": paper_value,
                 "robust_to_assumptions": "-",
                 "paper_source": source,
-                "our_value": [round(float(v), 4) for v in ours],
+                "our_value": [round(float(v), 4) for v in gains],
                 "verdict": "not comparable",
                 "reason": (
                     "the paper does not give its A, B, the elevator sign or the exact trim; our gains are "
@@ -505,7 +515,13 @@ def claim_rows(
     return rows
 
 
-def paper_error_rows(models, base: PairMetrics, lqr_paper, lqr_bryson, margins) -> list[dict[str, Any]]:
+def paper_error_rows(
+    models: dict[str, GliderModel],
+    base: PairMetrics,
+    lqr_paper: dict[str, LqrDesign],
+    lqr_bryson: dict[str, LqrDesign],
+    margins: dict[str, StabilityMargins],
+) -> list[dict[str, Any]]:
     """The paper's errors (physics.md §11) with as-printed and corrected numbers side by side."""
     rows = []
     k = "rectangular"
@@ -514,7 +530,7 @@ def paper_error_rows(models, base: PairMetrics, lqr_paper, lqr_bryson, margins) 
     # 1 and 5: strip-theory derivatives and the heave row of C_d
     hydro = GeometryHydrodynamics(v)
     wing = hydro.coefficients()["wing"]
-    rho, vel, lever = v.water_density, OPERATING_SPEED, -v.wing.x
+    rho, vel, lever = v.water_density, OPERATING_SPEED, -wing_of(v).x
     a_w, s_w = float(wing.lift_slope), float(wing.area)
     d_trim = margins[k].derivatives
     rows.append(
@@ -665,7 +681,12 @@ def paper_error_rows(models, base: PairMetrics, lqr_paper, lqr_bryson, margins) 
     return rows
 
 
-def sensitivity(models, vehicles, base_verdicts, quick: bool) -> list[dict[str, Any]]:
+def sensitivity(
+    models: dict[str, GliderModel],
+    vehicles: dict[str, Vehicle],
+    base_verdicts: dict[str, tuple[str, str]],
+    quick: bool,
+) -> list[dict[str, Any]]:
     """Re-evaluate each verdict with one assumed parameter (group) scaled by 1 -+ 30 %."""
     rows = []
     groups = list(SENSITIVITY.items())[:2] if quick else list(SENSITIVITY.items())

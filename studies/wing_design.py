@@ -18,6 +18,7 @@ import json
 import math
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,8 @@ import numpy as np
 from glider_casadi import plotting
 from glider_casadi.design import optimize_design, pareto
 from glider_casadi.design.metrics import evaluate_metrics, resolve_metrics
-from glider_casadi.dynamics import build_model
+from glider_casadi.design.optimum import PointMetrics
+from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.errors import GliderError
 from glider_casadi.io import dumps as strict_json
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
@@ -43,7 +45,7 @@ OBJECTIVE = ("max", "range_per_energy")
 SPIRAL_INDEX = len(ANGLES_DEG)  # the spiral is the mission's last point
 
 
-def spiral_turn_radius(points):
+def spiral_turn_radius(points: Sequence[PointMetrics]) -> Any:
     """Turn radius [m] of the mission's spiral (the front's second objective)."""
     return points[SPIRAL_INDEX]["turn_radius_magnitude"]
 
@@ -78,7 +80,7 @@ def constraints(spiral_index: int) -> list[tuple]:
     ]
 
 
-def preset_point(name: str, model) -> dict[str, Any]:
+def preset_point(name: str, model: GliderModel) -> dict[str, Any]:
     """Objective and turn radius of a preset's planform on the same mission, by ordinary trims
     and the registry's metric."""
     p = model.p.copy()
@@ -230,7 +232,7 @@ def write_report(results: dict[str, Any], out_dir: Path) -> None:
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
 
 
-def main(out_dir="results/wing_design", quick: bool = False) -> dict[str, Any]:
+def main(out_dir: str | Path = "results/wing_design", quick: bool = False) -> dict[str, Any]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = run_study(quick)

@@ -25,6 +25,7 @@ from glider_casadi import plotting
 from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.design.sweep import sweep
 from glider_casadi.dynamics import build_model
+from glider_casadi.errors import ModelError
 from glider_casadi.geometry import planform_area
 from glider_casadi.trim import best_glide, solve_steady_glide
 from glider_casadi.vehicles import load_vehicle
@@ -55,8 +56,11 @@ def taper_sweep(quick: bool = False) -> dict[str, Any]:
     vehicle = load_vehicle("utp-tapered")
     model = build_model(vehicle)
     tapers = np.linspace(0.3, 1.0, 4 if quick else 15)
-    span = vehicle.wing.span
-    area_fixed = float(planform_area(span, vehicle.wing.root_chord, 1.0))  # the rectangular wing's area
+    wing = vehicle.wing
+    if wing is None:
+        raise ModelError(f"vehicle '{vehicle.name}' has no wing")
+    span = wing.span
+    area_fixed = float(planform_area(span, wing.root_chord, 1.0))  # the rectangular wing's area
     out: dict[str, Any] = {"tapers": tapers.tolist(), "fixed_area_m2": area_fixed, "cases": {}}
     for label, solve in (("fixed span and root chord", None), ("fixed span and area", _fixed_area_glide(area_fixed))):
         ds = sweep(model, {"wing.taper": tapers}, operating_point=GLIDE, metrics=METRICS, solve=solve, progress=False)

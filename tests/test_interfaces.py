@@ -262,7 +262,7 @@ def test_to_do_mpc_model(tapered):
     pytest.importorskip("do_mpc", reason="do-mpc is not installed")
     dm = gc.to_do_mpc(tapered, uncertain={"hull.drag_factor": [0.9, 1.1]})
     assert list(dm.x.keys())[:12] == list(tapered.state_labels)
-    assert "hull_drag_factor" in dm.p and dm.glider_uncertainty_values["hull_drag_factor"].tolist() == [0.9, 1.1]
+    assert "hull_drag_factor" in dm.p.keys() and dm.glider_uncertainty_values["hull_drag_factor"].tolist() == [0.9, 1.1]  # noqa: SIM118 (a CasADi struct: no __contains__)
     x = tapered.state_vector(u=0.3, w=0.02, theta=-0.4)
     u = tapered.input_vector(net_buoyancy=0.05)
     p = tapered.p.copy()

@@ -4,10 +4,15 @@ from the pressure record."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from glider_casadi.errors import CalibrationError
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 GRAVITY = 9.81  # [m/s^2] for pressure -> depth, as gliderflight
 # CSV column suffixes and their factor to SI (pressure to Pa gauge, angles to rad)
@@ -39,7 +44,7 @@ SERIES = (
 )
 
 
-def vertical_speed_from_pressure(time, pressure, density=1004.0) -> np.ndarray:
+def vertical_speed_from_pressure(time: ArrayLike, pressure: ArrayLike, density: ArrayLike = 1004.0) -> np.ndarray:
     """Vertical speed [m/s, positive up] = -dP/dt / (rho g), dP/dt by the central secant
     (P[i+1] - P[i-1]) / (t[i+1] - t[i-1]) (one-sided at the ends; no further smoothing; the
     filter gliderflight uses), with P gauge pressure [Pa],
@@ -54,7 +59,7 @@ def vertical_speed_from_pressure(time, pressure, density=1004.0) -> np.ndarray:
     return -np.gradient(pressure) / np.gradient(time) / (np.asarray(density, float) * GRAVITY)
 
 
-def load_flight_data(path, *, reference_density: float = 1004.0):
+def load_flight_data(path: str | Path, *, reference_density: float = 1004.0) -> xr.Dataset:
     """A flight record as an ``xarray.Dataset`` over ``time`` [s] in SI: ``pressure`` [Pa gauge],
     ``pitch`` [rad], ``buoyancy_drive`` [cm^3] or ``net_buoyancy`` [kg], ``density`` [kg/m^3],
     optionally ``temperature`` [deg C] and ``speed_through_water`` [m/s], and ``vertical_speed``
@@ -73,8 +78,11 @@ def load_flight_data(path, *, reference_density: float = 1004.0):
             ds = ds.set_coords("time")
     elif path.suffix.lower() == ".csv":
         table = np.genfromtxt(path, delimiter=",", names=True)
+        columns = table.dtype.names
+        if columns is None:
+            raise CalibrationError(f"{path.name}: no header row with column names")
         series = {}
-        for column in table.dtype.names:
+        for column in columns:
             for suffix, factor in sorted(UNIT_SUFFIXES.items(), key=lambda kv: -len(kv[0])):
                 name = column[: -len(suffix)]
                 if column.lower().endswith(suffix) and name in SERIES:

@@ -19,13 +19,17 @@ import time as clock
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from glider_casadi.calibration.steady import OUTPUTS, sample_environment, solve_samples
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import CalibrationError, CalibrationWarning, GliderError, IdentifiabilityWarning
+
+# an xarray Dataset or a pandas DataFrame with the named series (pandas is optional, so not named here)
+FlightData: TypeAlias = Any
 
 TARGETS = ("vertical_speed", "speed_through_water")
 MAX_CONDITION = 1e8  # of J^T J with the parameters scaled by their magnitude
@@ -144,15 +148,15 @@ def _targets(targets) -> dict[str, float]:
 @synchronized
 def calibrate(
     model: GliderModel,
-    data,
+    data: FlightData,
     *,
     fit: Sequence[str],
-    targets=("vertical_speed",),
-    mask=None,
+    targets: str | Sequence[str] | Mapping[str, float] = ("vertical_speed",),
+    mask: ArrayLike | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
-    p=None,
+    p: ArrayLike | None = None,
     max_iterations: int = 100,
-):
+) -> CalibrationResult:
     """Fit the parameters ``fit`` (dotted names, e.g. 'coefficients.C_D0', 'mass.static_mass',
     'buoyancy.hull_volume') to the measured ``targets`` ({name: weight} or names:
     'vertical_speed' [m/s, up], 'speed_through_water') of ``data`` (xarray Dataset or pandas
@@ -201,7 +205,7 @@ def calibrate(
         raise CalibrationError(f"{int(use.sum())} usable samples for {len(fit)} parameters: widen the mask")
     sel = np.nonzero(use)[0]
     kwargs = {k: (v[sel] if v is not None else None) for k, v in inputs.items()}
-    kwargs["pressure"] = 0.0 if kwargs["pressure"] is None else kwargs["pressure"]
+    pressure = kwargs["pressure"]
     env = sample_environment(
         model,
         sel.size,
@@ -209,7 +213,7 @@ def calibrate(
         net_buoyancy=kwargs["net_buoyancy"],
         buoyancy_drive=kwargs["buoyancy_drive"],
         density=kwargs["density"],
-        pressure=kwargs["pressure"],
+        pressure=0.0 if pressure is None else pressure,
         temperature=kwargs["temperature"],
         p=p0,
     )
@@ -371,10 +375,10 @@ def calibrate(
         out[f"residual_{name}"] = (dim, res)
         rms[name] = float(np.sqrt(np.nanmean(res[full_used] ** 2)))
     modelled = xr.Dataset(out, coords=coords)
-    values = {name: float(v) for name, v in zip(fit, q, strict=True)}
+    fitted = {name: float(v) for name, v in zip(fit, q, strict=True)}
     return CalibrationResult(
         fit,
-        values,
+        fitted,
         {name: float(v) for name, v in zip(fit, p0[index], strict=True)},
         {name: float(v) for name, v in zip(fit, se, strict=True)},
         cov,

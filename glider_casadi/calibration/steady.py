@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from glider_casadi.buoyancy import net_buoyancy_expression
 from glider_casadi.dynamics import GliderModel, synchronized
@@ -24,6 +25,9 @@ from glider_casadi.errors import CalibrationError
 from glider_casadi.interfaces.symbols import sx_model
 from glider_casadi.parameters import with_parameters
 from glider_casadi.trim.point import steady_state
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 NEWTON_TOL = 1e-10  # on the residual scaled by the net buoyancy's weight
 MAX_NEWTON = 15
@@ -172,7 +176,7 @@ def solve_samples(
     y0: np.ndarray | None = None,
     sensitivity: tuple[int, ...] = (),
     symbolic: tuple[int, ...] | None = None,
-):
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """Vectorised steady glides of the samples ``env`` (7 x n, see SteadyKernel): y (2 x n),
     outputs h (6 x n), feasible mask, reason strings, and the derivatives at y (G_y, h_y and,
     for the parameter entries ``sensitivity``, G_p). ``symbolic``: the entries of p the kernel
@@ -231,13 +235,13 @@ def sample_environment(
     model: GliderModel,
     n: int,
     *,
-    pitch,
-    net_buoyancy=None,
-    buoyancy_drive=None,
-    density=None,
-    pressure=0.0,
-    temperature=None,
-    p=None,
+    pitch: ArrayLike,
+    net_buoyancy: ArrayLike | None = None,
+    buoyancy_drive: ArrayLike | None = None,
+    density: ArrayLike | None = None,
+    pressure: ArrayLike = 0.0,
+    temperature: ArrayLike | None = None,
+    p: ArrayLike | None = None,
 ) -> np.ndarray:
     """The 7 x n environment matrix of :func:`solve_samples` from named arrays (scalars broadcast)."""
     vehicle = model.vehicle_at(p)
@@ -286,15 +290,15 @@ def sample_environment(
 def steady_glides(
     model: GliderModel,
     *,
-    pitch,
-    net_buoyancy=None,
-    buoyancy_drive=None,
-    density=None,
-    pressure=0.0,
-    temperature=None,
-    p=None,
-    time=None,
-):
+    pitch: ArrayLike,
+    net_buoyancy: ArrayLike | None = None,
+    buoyancy_drive: ArrayLike | None = None,
+    density: ArrayLike | None = None,
+    pressure: ArrayLike = 0.0,
+    temperature: ArrayLike | None = None,
+    p: ArrayLike | None = None,
+    time: ArrayLike | None = None,
+) -> xr.Dataset:
     """Steady glides at measured pitch [rad] for arrays of samples, as an ``xarray.Dataset`` over
     ``sample`` (or ``time`` [s] when given): speed_through_water, angle_of_attack,
     flight_path_angle [rad], vertical_speed (positive up) and horizontal_speed [m/s],
@@ -325,7 +329,7 @@ def steady_glides(
         raise CalibrationError(f"time must be a series of the {n} samples, got shape {np.shape(time)}")
     dim = "time" if time is not None else "sample"
     coords = {dim: np.asarray(time, float)} if time is not None else {dim: np.arange(n)}
-    data = {}
+    data: dict[str, tuple[Any, ...]] = {}
     units = {
         "vertical_speed": "m/s (positive up)",
         "speed_through_water": "m/s",

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import re
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -52,14 +52,14 @@ class PointSymbols:
     sink: Any
 
     @property
-    def speed(self):
+    def speed(self) -> Any:
         return self.w[0]
 
     @property
-    def horizontal_speed(self):
+    def horizontal_speed(self) -> Any:
         return ca.sqrt(ca.fmax(self.w[0] ** 2 - self.sink**2, 1e-12))
 
-    def control(self, name: str):
+    def control(self, name: str) -> Any:
         """Input by name; 0 for actuators the vehicle does not have."""
         return self.u[self.model.input_names.index(name)] if name in self.model.input_names else 0.0
 
@@ -90,8 +90,8 @@ def register_metric(
     unit: str,
     description: str,
     *,
-    expression=None,
-    evaluate=None,
+    expression: Callable[[PointSymbols], Any] | None = None,
+    evaluate: Callable[[GliderModel, TrimPoint], float] | None = None,
     kinds: tuple[str, ...] = KINDS,
     replace: bool = False,
 ) -> Metric:
@@ -392,7 +392,7 @@ def default_metrics(model: GliderModel, kind: str) -> tuple[str, ...]:
     return tuple(out)
 
 
-def resolve_metrics(model: GliderModel, kind: str, names) -> tuple[Metric, ...]:
+def resolve_metrics(model: GliderModel, kind: str, names: Sequence[str] | None) -> tuple[Metric, ...]:
     """Metrics by name, checked against the motion kind and the vehicle's surfaces and inputs."""
     names = default_metrics(model, kind) if names is None else tuple(names)
     if len(set(names)) != len(names):
@@ -431,7 +431,7 @@ def smooth_metric_function(model: GliderModel, names: tuple[str, ...]) -> ca.Fun
     return function
 
 
-def point_symbols(model: GliderModel, w, p) -> PointSymbols:
+def point_symbols(model: GliderModel, w: Any, p: Any) -> PointSymbols:
     """Symbols of a steady motion w under parameters p (SX or MX), for metric expressions."""
     x = steady_state(*[w[i] for i in range(6)])
     vehicle = with_parameters(model.vehicle, p)

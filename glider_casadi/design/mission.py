@@ -15,7 +15,10 @@ expressions of the total derivatives dF/dnu.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import casadi as ca
 
@@ -52,7 +55,7 @@ class MissionPoint:
         return f"{self.kind} ({', '.join(parts)})"
 
 
-def parse_mission(model: GliderModel, mission) -> tuple[MissionPoint, ...]:
+def parse_mission(model: GliderModel, mission: Sequence[Mapping[str, Any]]) -> tuple[MissionPoint, ...]:
     """Checked mission points from a list of dicts (see :func:`glider_casadi.optimize_design`)."""
     if not isinstance(mission, (list, tuple)) or not mission:
         raise ModelError(f"mission must be a non-empty list of operating points (dicts), got {mission!r}")
@@ -132,10 +135,10 @@ def _jacobian_functions(model: GliderModel):
     return model.cache[key]
 
 
-def characteristic_polynomial(a):
+def characteristic_polynomial(a: Any) -> list[Any]:
     """Coefficients [1, c1, ..., cn] of det(s I - A) (Faddeev-LeVerrier; symbolic or numeric)."""
     n = a.shape[0]
-    coeffs = [1]
+    coeffs: list[Any] = [1]
     m = ca.SX.zeros(n, n) if isinstance(a, ca.SX) else ca.MX.zeros(n, n) if isinstance(a, ca.MX) else ca.DM.zeros(n, n)
     for k in range(1, n + 1):
         m = a @ m + coeffs[-1] * ca.DM.eye(n)
@@ -143,7 +146,7 @@ def characteristic_polynomial(a):
     return coeffs
 
 
-def routh_first_column(coeffs):
+def routh_first_column(coeffs: Sequence[Any]) -> list[Any]:
     """First column of the Routh array of a polynomial (leading coefficient first); all entries
     positive iff every root has a negative real part (no zero pivots on the way)."""
     n = len(coeffs) - 1
@@ -160,7 +163,7 @@ def routh_first_column(coeffs):
     return column
 
 
-def stability_conditions(model: GliderModel, kind: str, w, p, sigma: float):
+def stability_conditions(model: GliderModel, kind: str, w: Any, p: Any, sigma: float) -> Any:
     """Routh first-column entries [units of s^-k, normalised] that are all positive iff the
     reduced model's eigenvalues have real parts below -sigma [1/s]."""
     x = steady_state(*[w[i] for i in range(6)])
@@ -177,7 +180,7 @@ def stability_conditions(model: GliderModel, kind: str, w, p, sigma: float):
     return ca.vertcat(*out[1:])  # the leading 1 is not a condition
 
 
-def margin_expressions(model: GliderModel, w, p):
+def margin_expressions(model: GliderModel, w: Any, p: Any) -> tuple[Any, Any]:
     """(G_H, G_V) [-] of a glide as expressions of the total derivatives dF/dnu (as in
     :func:`glider_casadi.stability_margins`)."""
     x = steady_state(*[w[i] for i in range(6)])
@@ -187,11 +190,10 @@ def margin_expressions(model: GliderModel, w, p):
     return 1 - nv * yr / (nr * yv), 1 - mw * zq / (mq * zw)
 
 
-def load_mission(path) -> list[dict]:
+def load_mission(path: str | Path) -> list[dict]:
     """Mission points from a TOML file of ``[[point]]`` tables (kind, weight, free, targets and
     controls in SI; angles as ``<name>_deg`` in degrees or ``<name>`` in rad)."""
     import tomllib
-    from pathlib import Path
 
     try:
         data = tomllib.loads(Path(path).read_text())

@@ -112,10 +112,10 @@ def optimize_glide_design(
     t0 = time.perf_counter()
     if objective not in OBJECTIVES:
         raise ModelError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
-    if objective == "speed" and net_buoyancy is None:
-        raise ModelError("objective 'speed' needs net_buoyancy [kg]")
-    if objective == "net_buoyancy" and speed is None:
-        raise ModelError("objective 'net_buoyancy' needs speed [m/s]")
+    held = net_buoyancy if objective == "speed" else speed  # the value the objective holds fixed
+    if held is None:
+        needed = "net_buoyancy [kg]" if objective == "speed" else "speed [m/s]"
+        raise ModelError(f"objective {objective!r} needs {needed}")
     if not 0 < abs(flight_path_angle) < math.radians(85):
         raise TrimInfeasibleError(
             f"flight-path angle must be nonzero and below 85 deg, got {math.degrees(flight_path_angle):.3g} deg"
@@ -156,9 +156,9 @@ def optimize_glide_design(
     lbz = [SPEED_BOUNDS[0], -a_max, -ANGLE_MAX, *limits["net_buoyancy"][:1], limits[pitch][0]]
     ubz = [SPEED_BOUNDS[1], a_max, ANGLE_MAX, limits["net_buoyancy"][1], limits[pitch][1]]
     if objective == "speed":
-        lbz[3] = ubz[3] = net_buoyancy
+        lbz[3] = ubz[3] = held
     else:
-        lbz[0] = ubz[0] = speed
+        lbz[0] = ubz[0] = held
     lbz += [design[n][0] for n in design]
     ubz += [design[n][1] for n in design]
 
@@ -209,9 +209,10 @@ def optimize_glide_design(
 def _design_nlp(model: GliderModel, index: tuple[int, ...], pitch: str, objective: str, with_area: bool):
     """IPOPT solver of the design problem, built once per (design set, objective, area flag) and
     cached on the model. NLP parameters: [p (all vehicle values), target area, dive sign]."""
-    key = ("glide_design", index, pitch, objective, with_area)
-    if key in model.cache:
-        return model.cache[key]
+    cache = model.cache.setdefault("glide_design", {})
+    key = (index, pitch, objective, with_area)
+    if key in cache:
+        return cache[key]
     z = ca.SX.sym("z", 5 + len(index))  # V, alpha, theta, m0, pitch control, design parameters
     par = ca.SX.sym("par", len(model.param_names) + 2)
     speed_v, alpha, theta, m0, pitch_u = (z[i] for i in range(5))
@@ -248,8 +249,8 @@ def _design_nlp(model: GliderModel, index: tuple[int, ...], pitch: str, objectiv
         },
     )
     area_fn = ca.Function("design_wing_area", [z, par[: len(model.param_names)]], [area])
-    model.cache[key] = (nlp, area_fn)
-    return model.cache[key]
+    cache[key] = (nlp, area_fn)
+    return cache[key]
 
 
 class _Bound:

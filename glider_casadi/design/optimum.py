@@ -14,8 +14,9 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeAlias
 
 import casadi as ca
 import numpy as np
@@ -36,6 +37,11 @@ from glider_casadi.trim.verify import verified_trim
 SPECIAL = ("max_real_eigenvalue", "G_H", "G_V")
 FEASIBILITY_TOL = 1e-6  # scaled constraint violation accepted as feasible
 ACTIVE_TOL = 1e-6  # relative distance to a bound counted as active
+# an objective: ("max" | "min", metric name or f), or f alone (minimised), with
+# f(points) -> CasADi scalar where points[k][metric] is mission point k's expression
+Objective: TypeAlias = tuple[str, str | Callable[..., Any]] | Callable[..., Any]
+# a constraint: (metric, lower, upper) or (metric, lower, upper, point_index); a bound may be None
+Constraint: TypeAlias = tuple[Any, ...]
 IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.print_level": 0,
     "print_time": False,
@@ -132,7 +138,7 @@ class PointMetrics:
         return expression(self._symbols)
 
 
-def parse_objective(objective):
+def parse_objective(objective: Objective) -> tuple[str, str | None, Callable[..., Any] | None, str]:
     """(sense, metric name or None, callable or None, description)."""
     if callable(objective):
         return "min", None, objective, getattr(objective, "__name__", "callable")
@@ -365,7 +371,7 @@ def _bounds(problem: _DesignProblem, design: dict, p0: np.ndarray):
     return np.array(lbz, float), np.array(ubz, float)
 
 
-def start_trims(model: GliderModel, points, p0: np.ndarray) -> list[TrimPoint]:
+def start_trims(model: GliderModel, points: Sequence[MissionPoint], p0: np.ndarray) -> list[TrimPoint]:
     """Trims of the mission at the starting design by the ordinary solvers (the initial guess)."""
     trims = []
     for k, pt in enumerate(points):
@@ -413,8 +419,8 @@ def optimize_design(
     *,
     design: dict[str, tuple[float, float]],
     mission: list[dict],
-    objective,
-    constraints=(),
+    objective: Objective,
+    constraints: Sequence[Constraint] = (),
     p: np.ndarray | None = None,
 ) -> DesignResult:
     """Optimise design parameters over a mission of glides and spirals (one NLP, exact derivatives).
@@ -447,7 +453,7 @@ def optimize_problem(
     design: dict,
     p0: np.ndarray,
     start: list[TrimPoint],
-    secondary_bounds=None,
+    secondary_bounds: tuple[float, float] | None = None,
     warm: np.ndarray | None = None,
 ) -> DesignResult:
     """Solve a built problem from the starting design's trims ``start`` (the baseline), or from
@@ -512,7 +518,14 @@ def optimize_problem(
     )
 
 
-def design_problem(model, design, points, objective, constraints, secondary=None) -> _DesignProblem:
+def design_problem(
+    model: GliderModel,
+    design: dict,
+    points: tuple[MissionPoint, ...],
+    objective: Objective,
+    constraints: Sequence[Constraint],
+    secondary: Objective | None = None,
+) -> _DesignProblem:
     """The NLP of a request, cached on the model (keyed by the request's structure; callables
     are part of the key themselves, so the cache keeps them alive and an id is never reused)."""
 
@@ -523,17 +536,17 @@ def design_problem(model, design, points, objective, constraints, secondary=None
         except TypeError:
             return repr(obj)
 
+    cache = model.cache.setdefault("design_problems", {})
     key = (
-        "design_problem",
         tuple(design),
         tuple(repr(pt.raw) for pt in points),
         tag(objective),
         repr(tuple(map(tuple, constraints))),
         tag(secondary),
     )
-    if key not in model.cache:
-        model.cache[key] = _DesignProblem(model, design, points, objective, constraints, secondary)
-    return model.cache[key]
+    if key not in cache:
+        cache[key] = _DesignProblem(model, design, points, objective, constraints, secondary)
+    return cache[key]
 
 
 def _phase1(problem: _DesignProblem, z0, lbz, ubz, par, violation):

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from glider_casadi.design.mission import parse_mission
 from glider_casadi.design.optimum import (
+    Constraint,
     check_design_bounds,
     design_problem,
     optimize_problem,
@@ -35,7 +37,7 @@ def pareto(
     mission: list[dict],
     objectives: tuple,
     n: int = 11,
-    constraints=(),
+    constraints: Sequence[Constraint] = (),
     p: np.ndarray | None = None,
 ) -> xarray.Dataset:
     """Pareto front of ``objectives = (a, b)`` (each as ``objective`` of

@@ -38,6 +38,9 @@ from glider_casadi.trim.request import glide_request
 from glider_casadi.vehicles import dumps_vehicle, loads_vehicle
 
 if TYPE_CHECKING:
+    import xarray as xr
+    from distributed import Client
+
     from glider_casadi.trim.request import GlideRequest
 
 DEFAULT_CHUNK = 64
@@ -256,14 +259,14 @@ def sweep(
     operating_point: Mapping[str, Any] | None = None,
     metrics: Sequence[str] | None = None,
     workers: int = 1,
-    client=None,
+    client: Client | None = None,
     checkpoint: str | Path | None = None,
     resume: bool = False,
     progress: bool = True,
     solve: Solver | None = None,
     p: np.ndarray | None = None,
     chunk_size: int = DEFAULT_CHUNK,
-):
+) -> xr.Dataset:
     """Trims and metrics over the Cartesian product of ``grid`` as an ``xarray.Dataset``.
 
     Parameters
@@ -597,7 +600,7 @@ def _load_checkpoint(path: Path, spec: SweepSpec, values, failures, done) -> Non
     failures[:] = ds["failure"].values.reshape(-1).astype(str)
 
 
-def open_sweep(path: str | Path):
+def open_sweep(path: str | Path) -> xr.Dataset:
     """Open a sweep written by ``sweep(..., checkpoint=...)`` or the CLI (loaded into memory)."""
     import xarray as xr
 

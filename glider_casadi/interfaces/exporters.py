@@ -10,12 +10,14 @@ from __future__ import annotations
 import re
 import subprocess
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from glider_casadi import io
 from glider_casadi.dynamics import GliderModel
@@ -23,6 +25,10 @@ from glider_casadi.errors import ExportError
 from glider_casadi.interfaces.symbols import model_symbols, parameter_expression, select_parameters, sx_model
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 from glider_casadi.trim.newton import compiler
+
+if TYPE_CHECKING:
+    import control
+    import do_mpc
 
 C_TOLERANCE = 1e-12  # generated C against model.f, relative to max(1, |xdot|)
 
@@ -34,7 +40,9 @@ def _identifier(text: str) -> str:
 
 
 # ----------------------------------------------------------------------------- do-mpc
-def to_do_mpc(model: GliderModel, *, uncertain=(), p=None):
+def to_do_mpc(
+    model: GliderModel, *, uncertain: Sequence[str] | dict[str, Sequence[float]] = (), p: ArrayLike | None = None
+) -> do_mpc.model.Model:
     """A set-up ``do_mpc.model.Model`` ('continuous', SX) of the glider.
 
     States ``model.state_labels``, inputs ``model.input_names``, the flight outputs as
@@ -77,7 +85,9 @@ def _import_do_mpc():
 
 
 # ----------------------------------------------------------------------------- python-control
-def to_nlsys(model: GliderModel, *, p=None, outputs: str = "states", name: str | None = None):
+def to_nlsys(
+    model: GliderModel, *, p: ArrayLike | None = None, outputs: str = "states", name: str | None = None
+) -> control.NonlinearIOSystem:
     """``control.NonlinearIOSystem`` of the model: states ``model.state_labels``, inputs
     ``model.input_names``; ``outputs`` 'states' (y = x), 'flight' (``model.output_names``) or
     'all' (both). ``p`` (default ``model.p``) is the system parameter ``params['p']``."""
@@ -115,7 +125,7 @@ def to_nlsys(model: GliderModel, *, p=None, outputs: str = "states", name: str |
     )
 
 
-def nlsys_operating_point(model: GliderModel, trim: TrimPoint, outputs: str = "states"):
+def nlsys_operating_point(model: GliderModel, trim: TrimPoint, outputs: str = "states") -> control.OperatingPoint:
     """``control.OperatingPoint`` of a verified trim for :func:`to_nlsys` (states, inputs and
     outputs in its order); linearise with ``control.linearize(sys, op, params={'p': trim.p})``."""
     import control
@@ -149,10 +159,11 @@ class AcadosModelFields:
     parameter_names: tuple[str, ...]
     output_names: tuple[str, ...]
 
-    def to_acados(self):
+    def to_acados(self) -> Any:
         """An ``acados_template.AcadosModel`` with these fields (needs acados installed)."""
         try:
-            from acados_template import AcadosModel
+            # optional dependency without stubs, usually not installed where mypy runs
+            from acados_template import AcadosModel  # type: ignore[import-not-found]
         except ImportError:
             raise ExportError(
                 "to_acados needs acados_template (acados' Python interface); the fields themselves need no acados"
@@ -163,7 +174,13 @@ class AcadosModelFields:
         return model
 
 
-def to_acados_model(model: GliderModel, *, parameters="dynamic", p=None, name: str | None = None) -> AcadosModelFields:
+def to_acados_model(
+    model: GliderModel,
+    *,
+    parameters: str | tuple[str, ...] = "dynamic",
+    p: ArrayLike | None = None,
+    name: str | None = None,
+) -> AcadosModelFields:
     """acados model fields of the glider (no acados needed): ``parameters`` 'dynamic' (default,
     the entries of p that enter f), 'all', or a list of names become acados parameters; the rest
     are fixed at ``p``."""
@@ -223,7 +240,7 @@ def _c_functions(model: GliderModel, prefix: str) -> list[ca.Function]:
 
 def export_c(
     model: GliderModel,
-    directory,
+    directory: str | Path,
     *,
     prefix: str = "glider",
     compile: bool = True,
