@@ -22,8 +22,8 @@ from numpy.typing import ArrayLike
 from glider_casadi.buoyancy import net_buoyancy_expression
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import CalibrationError
-from glider_casadi.interfaces.symbols import sx_model
 from glider_casadi.parameters import with_parameters
+from glider_casadi.symbols import sx_model
 from glider_casadi.trim.point import steady_state
 
 if TYPE_CHECKING:

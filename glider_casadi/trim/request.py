@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
@@ -135,25 +136,35 @@ def glide_request(
     (arguments as :func:`solve_steady_glide`); raises a GliderError naming what is wrong.
     Accepted requests are cached per model (repeated trims skip the checks)."""
     free = None if free is None else tuple(free)
+    return _cached(
+        model,
+        "glide_requests",
+        p,
+        (flight_path_angle, speed, net_buoyancy, movable_mass_x, elevator),
+        (free,),
+        lambda: _resolve_glide_request(
+            model, p, flight_path_angle, speed, net_buoyancy, movable_mass_x, elevator, free
+        ),
+    )
+
+
+REQUEST_CACHE_SIZE = 1024  # accepted requests kept per model and kind (then the cache starts afresh)
+
+
+def _cached(model: GliderModel, name: str, p: np.ndarray, numbers: tuple, extra: tuple, resolve: Callable[[], Any]):
+    """``resolve()`` cached in ``model.cache[name]`` by the bytes of p, the ``numbers`` of the request
+    (as floats; None kept) and the hashable ``extra``; not cached when the numbers are not
+    numbers (``resolve``'s checks say what is wrong)."""
     try:
-        key = (
-            p.tobytes(),
-            *(
-                None if v is None else float(v)
-                for v in (flight_path_angle, speed, net_buoyancy, movable_mass_x, elevator)
-            ),
-            free,
-        )
+        key = (p.tobytes(), *(None if v is None else float(v) for v in numbers), *extra)
         hash(key)
-    except (TypeError, ValueError):  # not numbers: the checks below say what is wrong
-        return _resolve_glide_request(model, p, flight_path_angle, speed, net_buoyancy, movable_mass_x, elevator, free)
-    cache = model.cache.setdefault("glide_requests", {})
+    except (TypeError, ValueError):
+        return resolve()
+    cache = model.cache.setdefault(name, {})
     request = cache.get(key)
     if request is None:
-        request = _resolve_glide_request(
-            model, p, flight_path_angle, speed, net_buoyancy, movable_mass_x, elevator, free
-        )
-        if len(cache) > 1024:
+        request = resolve()
+        if len(cache) > REQUEST_CACHE_SIZE:
             cache.clear()
         cache[key] = request
     return request
@@ -248,24 +259,14 @@ def inverse_spiral_request(
 ) -> InverseSpiralRequest:
     """Check an inverse spiral request (arguments as :func:`solve_steady_spiral`, the controls
     checked) and prepare it; accepted requests are cached per model (repeated trims skip this)."""
-    try:
-        key = (
-            p.tobytes(),
-            *(None if v is None else float(v) for v in (flight_path_angle, turn_radius, yaw_rate, speed)),
-            direction,
-            *sorted(given.items()),
-        )
-        hash(key)
-    except (TypeError, ValueError):  # not numbers: the checks below say what is wrong
-        return _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
-    cache = model.cache.setdefault("inverse_spiral_requests", {})
-    request = cache.get(key)
-    if request is None:
-        request = _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction)
-        if len(cache) > 1024:
-            cache.clear()
-        cache[key] = request
-    return request
+    return _cached(
+        model,
+        "inverse_spiral_requests",
+        p,
+        (flight_path_angle, turn_radius, yaw_rate, speed),
+        (direction, *sorted(given.items())),
+        lambda: _resolve_inverse_request(model, p, given, flight_path_angle, turn_radius, yaw_rate, speed, direction),
+    )
 
 
 def _resolve_inverse_request(
