@@ -18,7 +18,15 @@ from datetime import UTC, datetime
 from benchmarks import NUMPY_PRELOADED, THREAD_VARIABLES, harness
 
 # case modules, each registering its cases on import (add new modules here, e.g. "cases_sweep")
-CASE_MODULES = ("cases_trim", "cases_linear", "cases_simulate", "cases_sweep", "cases_calibration", "cases_import")
+CASE_MODULES = (
+    "cases_trim",
+    "cases_linear",
+    "cases_simulate",
+    "cases_sweep",
+    "cases_peer",
+    "cases_calibration",
+    "cases_import",
+)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -44,6 +44,8 @@ BASELINE_NAMES = frozenset(
         "finite-differences",
         "scipy-care",
         "gliderflight",
+        "casadi-rootfinder-compiled",
+        "casadi-map-rootfinder-compiled",
     }
 )
 # a first call longer than this [s] is timed one call per sample without a calibration call

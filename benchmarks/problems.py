@@ -24,7 +24,7 @@ from scipy.optimize import fsolve
 import glider_casadi as gc
 from benchmarks.harness import Accuracy
 from glider_casadi.trim import RESIDUAL_TOL, TrimPoint, steady_state
-from glider_casadi.trim.context import residual_scales
+from glider_casadi.trim.context import residual_scales, scale_expression
 
 PRESETS = ("slocum-like", "utp-tapered")
 SPEED = {"slocum-like": 0.3, "utp-tapered": 0.3}  # [m/s] of the reference glide
@@ -156,6 +156,33 @@ def equations(
     return np.concatenate(out)
 
 
+def steady_equations_function(
+    model: gc.GliderModel, free: Sequence[int], rows: Sequence[int], flight_path_angle: bool, turn_radius: bool
+) -> ca.Function:
+    """:func:`equations` as a CasADi Function, written from the model's public ``F`` and ``f``:
+    ``(z, q) -> g`` of the unknowns z (the entries ``free`` of w) with q = [p, w_base,
+    sin(gamma_target), R [m]]; w is w_base with its entries ``free`` replaced by z, F is scaled by
+    ``residual_scales`` at w_base's speed (the start's, as :class:`SteadyProblem` scales); the
+    flight-path row if ``flight_path_angle``, the turn-radius row if ``turn_radius``."""
+    free = list(free)
+    n_w, n_p = 6 + len(model.input_names), len(model.param_names)
+    z, p, base, target = (
+        ca.SX.sym("z", len(free)),
+        ca.SX.sym("p", n_p),
+        ca.SX.sym("w_base", n_w),
+        ca.SX.sym("target", 2),
+    )
+    w = ca.vertcat(*[z[free.index(i)] if i in free else base[i] for i in range(n_w)])
+    x, u = steady_state(*ca.vertsplit(w[:6])), w[6:]
+    force, xdot = model.F(x, u, p), model.f(x, u, p)
+    g = [force[list(rows)] / scale_expression(model, base[0], p)[list(rows)]]
+    if flight_path_angle:
+        g.append(-xdot[2] / w[0] - target[0])
+    if turn_radius:
+        g.append(1.0 - target[1] * xdot[5] / ca.sqrt(xdot[0] ** 2 + xdot[1] ** 2))
+    return ca.Function("steady_equations", [z, ca.vertcat(p, base, target)], [ca.vertcat(*g)], ["z", "q"], ["g"])
+
+
 def w_of(trim: TrimPoint) -> np.ndarray:
     """Steady variables w of a TrimPoint."""
     return np.concatenate([[getattr(trim, n) for n in STEADY_NAMES], trim.u])
@@ -199,6 +226,14 @@ class SteadyProblem:
         model = self.preset.model
         scale = residual_scales(model, self.w(z0)[0], model.p)
         return self.w(fsolve(self.residual, z0, args=(scale,), xtol=ROOT_XTOL))
+
+    def peer_inputs(self, w0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(z0, q) of :func:`steady_equations_function` for this problem from the start w0: the
+        unknowns of w0 and q = [p, w(z0), sin(gamma_target), R] (0 for a target not given)."""
+        z0 = np.asarray(w0, float)[list(self.free)]
+        sin_gamma = 0.0 if self.flight_path_angle is None else math.sin(self.flight_path_angle)
+        q = np.concatenate([self.preset.model.p, self.w(z0), [sin_gamma, self.turn_radius or 0.0]])
+        return z0, q
 
     def accuracy(self, w: np.ndarray) -> float:
         """:meth:`Preset.accuracy` of a solution w (all six force rows and the targets)."""

@@ -24,7 +24,10 @@ BASELINE_NAMES = {
     "finite-differences",
     "scipy-care",
     "gliderflight",  # issue 13: calibration (skipped without gliderflight or the shared record)
+    "casadi-rootfinder-compiled",  # issue 29: the compiled CasADi peer (needs a C compiler)
+    "casadi-map-rootfinder-compiled",
 }
+PEER_NAMES = {"casadi-rootfinder-compiled", "casadi-map-rootfinder-compiled"}
 MACHINE_KEYS = {"platform", "cpu_count", "python", "casadi", "numpy", "scipy", "blas_threads"}
 ROW_KEYS = {"name", "unit", "project", "baseline_name", "baseline", "ratio"}
 ACCURACY_KEYS = {"metric", "target", "project", "baseline", "project_reached", "baseline_reached"}
@@ -67,6 +70,10 @@ def test_quick_benchmarks_write_valid_json(tmp_path):
         assert row["accuracy"]["baseline_reached"] in (True, False, None), row
         assert row["accuracy"]["project_reached"] is not False, row  # the project always meets the bound
     optional = set() if _gliderflight_case_runs() else {"gliderflight"}
+    if _has_compiler():
+        assert {r["baseline_name"] for r in rows} >= PEER_NAMES  # the peer rows are part of --quick
+    else:
+        optional |= PEER_NAMES
     assert {r["baseline_name"] for r in rows} == (BASELINE_NAMES - optional) | {None}
 
 
@@ -91,3 +98,9 @@ def _gliderflight_case_runs() -> bool:
     except ImportError:
         return False
     return DEFAULT_DATA.exists()
+
+
+def _has_compiler() -> bool:
+    from glider_casadi.trim.newton import compiler
+
+    return compiler() is not None
