@@ -72,9 +72,17 @@ def mission() -> list[dict]:
     return points
 
 
-def constraints(spiral_index: int) -> list[tuple]:
+def constraints(spiral_index: int, quick: bool = False) -> list[tuple]:
+    """Stable modes at every point (quick: at the glides only, the smoke run's cheap problem: the
+    spiral's stability constraint is most of the full study's time), the spiral's turn radius and
+    the tip-chord Reynolds number."""
+    stability = (
+        [("max_real_eigenvalue", None, -SIGMA, i) for i in range(spiral_index)]
+        if quick
+        else [("max_real_eigenvalue", None, -SIGMA)]
+    )
     return [
-        ("max_real_eigenvalue", None, -SIGMA),
+        *stability,
         ("turn_radius_magnitude", None, TURN_RADIUS_MAX, spiral_index),
         ("wing.tip_chord_reynolds", TIP_REYNOLDS_MIN, None),
     ]
@@ -107,7 +115,7 @@ def preset_point(name: str, model: GliderModel) -> dict[str, Any]:
 def run_study(quick: bool = False) -> dict[str, Any]:
     model = build_model(load_vehicle("utp-rectangular"))
     points = mission()
-    cons = constraints(SPIRAL_INDEX)
+    cons = constraints(SPIRAL_INDEX, quick)
     t0 = time.perf_counter()
     optimum = optimize_design(model, design=DESIGN, mission=points, objective=OBJECTIVE, constraints=cons)
     print(f"optimum in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
@@ -127,6 +135,7 @@ def run_study(quick: bool = False) -> dict[str, Any]:
             "roll_mass_angle_deg": ROLL_DEG,
             "design": DESIGN,
             "sigma_1_s": SIGMA,
+            "stability_at": "the glides (quick run)" if quick else "every point",
             "turn_radius_max_m": TURN_RADIUS_MAX,
             "tip_reynolds_min": TIP_REYNOLDS_MIN,
             "objective": optimum.objective,
@@ -171,7 +180,8 @@ def write_report(results: dict[str, Any], out_dir: Path) -> None:
         "",
         f"Objective: {opt['objective']} ({setup['energy_model']}), over glides at "
         f"{', '.join(f'{a:+.0f}' for a in setup['angles_deg'])} deg and {setup['speed_m_s']} m/s.",
-        f"Constraints: every mode decays at least at {setup['sigma_1_s']} 1/s; turn radius <= "
+        f"Constraints: every mode decays at least at {setup['sigma_1_s']} 1/s (at {setup['stability_at']}); "
+        f"turn radius <= "
         f"{setup['turn_radius_max_m']} m in a -25 deg spiral at {setup['roll_mass_angle_deg']} deg roll-mass "
         f"angle; wing tip-chord Reynolds number >= {setup['tip_reynolds_min']:.0f}; actuator and angle-of-attack "
         "limits.",

@@ -1,10 +1,17 @@
 """Smoke test of ``python -m benchmarks --quick``: it runs and writes a well-formed JSON report.
 
-No timing thresholds: timings are reported by the benchmarks, not tested (about 30 s).
+No timing thresholds: timings are reported by the benchmarks, not tested. The quick run is made
+one case module at a time, in a fresh process each (``benchmarks.__main__.main`` as ``python -m
+benchmarks --quick --json FILE`` runs it, with ``CASE_MODULES`` and the registered cases cut down
+to those one module defines), so that the modules run in parallel under pytest-xdist and no test
+takes the whole run (about 90 s of CPU). Each module's run is made once per session
+(conftest.run_once) and read by its checks and by the check that the modules together give every
+baseline.
 """
 
 from __future__ import annotations
 
+import ast
 import json
 import math
 import os
@@ -12,7 +19,36 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+def _case_modules() -> tuple[str, ...]:
+    """``benchmarks.__main__.CASE_MODULES``, read from the source (importing ``benchmarks`` here
+    would set its BLAS thread variables in the test process)."""
+    tree = ast.parse((REPO_ROOT / "benchmarks" / "__main__.py").read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "CASE_MODULES" for t in node.targets):
+            return tuple(ast.literal_eval(node.value))
+    raise AssertionError("benchmarks/__main__.py defines no CASE_MODULES")
+
+
+CASE_MODULES = _case_modules()
+# ``python -m benchmarks --quick --json FILE`` with only the cases of one case module (a module
+# may import another's, registering its cases too: those are run with their own module)
+QUICK_RUN = (
+    "import importlib, sys\n"
+    "import benchmarks.__main__ as bench\n"
+    "from benchmarks import harness\n"
+    "module = 'benchmarks.' + sys.argv[1]\n"
+    "importlib.import_module(module)\n"
+    "harness.CASES[:] = [case for case in harness.CASES if case.__module__ == module]\n"
+    "bench.CASE_MODULES = (sys.argv[1],)\n"
+    "sys.exit(bench.main(['--quick', '--json', sys.argv[2]]))\n"
+)
+
+
 BASELINE_NAMES = {
     "scipy-fsolve",
     "scipy-fsolve-warm",
@@ -37,24 +73,39 @@ def _positive_time(value) -> bool:
     return isinstance(value, float) and math.isfinite(value) and value > 0
 
 
-def test_quick_benchmarks_write_valid_json(tmp_path):
-    out = tmp_path / "bench.json"
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    proc = subprocess.run(
-        [sys.executable, "-m", "benchmarks", "--quick", "--json", str(out)],
-        cwd=REPO_ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    assert "OPENBLAS_NUM_THREADS=1" in proc.stdout and "| case | project | baseline |" in proc.stdout
+def _quick_run(shared_run, module: str) -> tuple[dict, str]:
+    """(JSON report, standard output) of the quick benchmarks of one case module, run once per session."""
 
-    report = json.loads(out.read_text())
+    def produce(folder: Path) -> str:
+        proc = subprocess.run(
+            [sys.executable, "-c", QUICK_RUN, module, str(folder / "bench.json")],
+            cwd=REPO_ROOT,
+            env={**os.environ, "MPLBACKEND": "Agg"},
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+        return proc.stdout
+
+    folder, stdout = shared_run(f"bench-{module}", produce)
+    return json.loads((folder / "bench.json").read_text()), stdout
+
+
+# case modules whose quick run takes a few seconds (the others, 8-20 s of CPU each, are slow tests)
+FAST_MODULES = {"cases_linear"}
+
+
+@pytest.mark.parametrize(
+    "module", [pytest.param(m, marks=[] if m in FAST_MODULES else [pytest.mark.slow]) for m in CASE_MODULES]
+)
+def test_quick_benchmarks_write_valid_json(shared_run, module):
+    report, stdout = _quick_run(shared_run, module)
+    assert "OPENBLAS_NUM_THREADS=1" in stdout and "| case | project | baseline |" in stdout
     assert {"machine", "cases"} <= set(report)
     assert set(report["machine"]) >= MACHINE_KEYS
     assert report["machine"]["blas_threads"] == {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    assert report["run"]["mode"] == "quick" and report["run"]["failed_cases"] == []
     rows = report["cases"]
     assert rows and len({r["name"] + str(r["baseline_name"]) for r in rows}) == len(rows)
     for row in rows:
@@ -69,12 +120,30 @@ def test_quick_benchmarks_write_valid_json(tmp_path):
         assert set(row["accuracy"]) >= ACCURACY_KEYS, row
         assert row["accuracy"]["baseline_reached"] in (True, False, None), row
         assert row["accuracy"]["project_reached"] is not False, row  # the project always meets the bound
+
+
+@pytest.mark.slow
+def test_quick_benchmarks_together_give_every_baseline(shared_run):
+    """The case modules' quick runs (shared with the test above) together hold every baseline,
+    each row once."""
+    rows = [row for module in CASE_MODULES for row in _quick_run(shared_run, module)[0]["cases"]]
+    assert len({r["name"] + str(r["baseline_name"]) for r in rows}) == len(rows)
     optional = set() if _gliderflight_case_runs() else {"gliderflight"}
     if _has_compiler():
         assert {r["baseline_name"] for r in rows} >= PEER_NAMES  # the peer rows are part of --quick
     else:
         optional |= PEER_NAMES
     assert {r["baseline_name"] for r in rows} == (BASELINE_NAMES - optional) | {None}
+
+
+@pytest.mark.slow  # imports the benchmarks' baselines (about 5 s)
+def test_benchmarks_command_line():
+    """``python -m benchmarks`` is the entry point (its options; the runs above call its main)."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "--help"], cwd=REPO_ROOT, capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "--quick" in proc.stdout and "--json" in proc.stdout
 
 
 def test_import_leaves_heavy_optional_modules_unloaded():

@@ -144,6 +144,7 @@ def _synthetic(model, true_p, noise, seed=3, n=3000):
     )
 
 
+@pytest.mark.slow  # calibrations on synthetic records
 def test_calibration_recovers_synthetic_parameters_within_their_covariance(slocum):
     true_p = slocum.p.copy()
     true_p[slocum.param_index("coefficients.C_D0")] = 0.17
@@ -170,6 +171,7 @@ def test_calibration_recovers_synthetic_parameters_within_their_covariance(slocu
     )
 
 
+@pytest.mark.slow  # a calibration from a poor start
 def test_a_poor_start_still_finds_the_fit(slocum):
     """From 1 kg off, half the samples have no steady glide at the start; they count as modelled
     zero (as in gliderflight), so the fit moves back to where they fly (no silent wrong answer)."""
@@ -248,6 +250,7 @@ def study(tmp_path_factory):
     return calibrate_slocum.main(out, data=DATA), out
 
 
+@pytest.mark.slow  # the whole study, gliderflight's fit beside ours
 def test_slocum_study_matches_gliderflight(study):
     results, out = study
     ours = results["glider_casadi"]
@@ -271,16 +274,21 @@ def test_slocum_study_matches_gliderflight(study):
     assert f"{ours['rms_m_s']:.5f}" in (out / "report.md").read_text()
 
 
-def test_calibrate_study_cli(tmp_path, capsys):
+def test_calibrate_study_cli_refuses_a_missing_record(tmp_path, capsys):
     from glider_casadi.cli import main
 
     assert main(["calibrate-study", "--data", str(tmp_path / "missing.csv"), "--out", str(tmp_path)]) == 2
     assert "does not exist" in capsys.readouterr().err
-    if not DATA.exists():
-        pytest.skip("the shared flight record is absent")
-    assert main(["calibrate-study", "--data", str(DATA), "--out", str(tmp_path / "cal"), "--quick"]) == 0
-    assert "RMS vertical speed 0.0392" in capsys.readouterr().out
-    assert math.isfinite(json.loads((tmp_path / "cal" / "results.json").read_text())["glider_casadi"]["rms_m_s"])
+
+
+@pytest.mark.xdist_group("calibrate-quick")
+def test_calibrate_study_cli(calibrate_quick):
+    """``glider-casadi calibrate-study --data DATA --quick`` (run once per session, conftest)."""
+    out, printed = calibrate_quick
+    assert "RMS vertical speed 0.0392" in printed
+    saved = json.loads((out / "results.json").read_text())
+    assert math.isfinite(saved["glider_casadi"]["rms_m_s"])
+    assert f"{saved['glider_casadi']['rms_m_s']:.5f}" in (out / "report.md").read_text()
 
 
 def test_trims_take_the_engine_volume_at_any_density(slocum, presets):

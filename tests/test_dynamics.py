@@ -458,6 +458,7 @@ def test_residual_is_differentiable_in_geometry_parameters():
         assert np.abs(ad[:, i]).max() > 0, name
 
 
+@pytest.mark.slow  # builds two geometry models
 def test_free_flooding_water_adds_mass_and_inertia_not_buoyancy(presets):
     """Water entrained inside the envelope (3.7 L of the utp hull's fairing) moves with the vehicle:
     the mass matrix grows by rho V in the translational diagonal and by its point inertia, net

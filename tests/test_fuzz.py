@@ -59,6 +59,7 @@ def preset_dicts():
     return {name: vehicle_to_dict(gc.load_vehicle(name)) for name in gc.preset_names()}
 
 
+@pytest.mark.slow  # a campaign of 400 examples
 @FUZZ
 @given(
     name=st.sampled_from(["slocum-like", "utp-tapered"]),
@@ -89,6 +90,7 @@ SPEEDS = st.floats(0.0, 2.0, allow_nan=False)
 BUOYANCY = st.floats(-0.6, 0.6, allow_nan=False)
 
 
+@pytest.mark.slow  # a campaign of 400 examples
 @FUZZ
 @given(
     kind=st.sampled_from(["glide", "spiral"]),
@@ -144,6 +146,7 @@ def glide_model(models):
     return model, gc.linearize(model, trim, "longitudinal", inputs=("elevator",))
 
 
+@pytest.mark.slow  # a campaign of 400 examples
 @FUZZ
 @given(q=st.floats(-30, 30), r=st.floats(-40, 40), negative=st.booleans())
 def test_controller_weights_give_verified_designs_or_errors(glide_model, q, r, negative):
@@ -157,6 +160,7 @@ def test_controller_weights_give_verified_designs_or_errors(glide_model, q, r, n
     assert np.max(design.closed_loop_eigenvalues.real) < 0 and design.riccati_residual <= 1e-8
 
 
+@pytest.mark.slow  # a campaign of 400 examples
 @FUZZ
 @given(
     t_final=st.floats(-1, 1e6) | st.sampled_from([math.inf, math.nan]),
@@ -225,6 +229,7 @@ def test_cli_prints_strict_json_or_one_error_line(command, vehicle, flags):
         assert len(lines) == 1 and lines[0].startswith("glider-casadi: error: "), err.getvalue()
 
 
+@pytest.mark.slow  # three threads, 12 random mixes of trims
 @settings(
     max_examples=12,
     deadline=None,

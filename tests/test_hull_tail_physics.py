@@ -57,6 +57,7 @@ def test_downwash_lag_enters_the_dynamics_and_can_be_switched_off(presets):
     np.testing.assert_allclose(with_lag.residual(x, u), without.residual(x, u), atol=0)
 
 
+@pytest.mark.slow  # builds two geometry models
 def test_downwash_lag_adds_pitch_damping_in_the_short_period(presets):
     """The alpha-dot term is stabilising: the oscillatory pitch-heave mode decays faster with it."""
     from glider_casadi import linearize, solve_steady_glide

@@ -219,6 +219,7 @@ def test_acados_fields(tapered, glide):
             fields.to_acados()
 
 
+@pytest.mark.slow  # generates and compiles C
 def test_export_c_equals_f(tmp_path, tapered):
     result = gc.export_c(tapered, tmp_path / "c", cflags=("-O0",), check_points=10)
     if result.library is None:
@@ -249,6 +250,7 @@ def mpc_study(tmp_path_factory):
     return results
 
 
+@pytest.mark.slow  # the quick MPC study (about 12 s)
 def test_do_mpc_closed_loop_reaches_the_target_glide(mpc_study, tapered):
     assert mpc_study["setup"]["steps"] == 10
     assert abs(mpc_study["final_error"]["flight_path_angle_deg"]) < 0.05

@@ -4,18 +4,50 @@ Independent checks: every result is re-simulated by ``simulate`` (CVODES) and co
 collocation states; the minimum time is at least the hand bound |delta m0| / rate of the
 rate-limited pump; a time-optimal manoeuvre followed by steady flight is feasible for twice the
 time, so the pump-work optimum over twice the time cannot need more work.
+
+Convergence must not depend on the BLAS thread count (issue 31): the least-work inflection is solved
+again in a subprocess with another OpenBLAS/OpenMP thread count and must take as many IPOPT iterations (within
+20 %) to the same optimum, and both solves stay well inside the iteration budget.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import glider_casadi as gc
+from glider_casadi.dynamics import STATE_NAMES
 from glider_casadi.errors import ManoeuvreError
+from glider_casadi.interfaces import manoeuvre
+
+ROOT = Path(__file__).resolve().parents[1]
+# the readers of the module's study run share one pytest-xdist worker (with --dist loadgroup), so it runs once
+STUDY_GROUP = pytest.mark.xdist_group("inflection-quick")
+# the study's least-work inflection (quick mode) over a given duration [s] (argv[1]); prints iterations and work
+THRIFTY_SCRIPT = """
+import json, math, sys
+from glider_casadi import optimal_manoeuvre
+from glider_casadi.dynamics import build_model
+from glider_casadi.trim import solve_steady_glide
+from glider_casadi.vehicles import load_vehicle
+from studies import inflection as s
+model = build_model(load_vehicle(s.VEHICLE))
+dive, climb = (solve_steady_glide(model, flight_path_angle=math.radians(a), speed=s.SPEED) for a in s.ANGLES_DEG)
+limits = model.input_limits()
+rates = {n: (limits[n][1] - limits[n][0]) / t for n, t in s.FULL_RANGE_TIME_S.items()}
+r = optimal_manoeuvre(
+    model, dive, climb, objective="energy", N=20, rate_limits=rates, duration=float(sys.argv[1]),
+    start_depth=s.START_DEPTH,
+)
+print(json.dumps({"iterations": r.iterations, "pump_energy_J": r.pump_energy_J}))
+"""
 
 
 @pytest.fixture(scope="module")
@@ -31,11 +63,14 @@ def study(tmp_path_factory):
     return results, out
 
 
+@STUDY_GROUP
 def test_inflection_solves_and_resimulates(study):
     results, out = study
     for kind in ("time", "energy"):
         r = results["_results"][kind]
         assert r.status == "Solve_Succeeded"
+        # 28 and 40 iterations with any BLAS thread count; the singular formulation took 64-95, or 1000
+        assert 0 < r.iterations <= 80
         assert r.max_deviation <= 5e-3 and r.end_deviation <= 5e-3
         assert r.simulation.t[-1] == pytest.approx(r.duration, rel=1e-12)
         # the simulated path ends on the climb: speed and flight-path angle within 0.1 %/0.05 deg
@@ -50,6 +85,7 @@ def test_inflection_solves_and_resimulates(study):
     assert f"{saved['time']['duration_s']:.2f}" in (out / "report.md").read_text()
 
 
+@STUDY_GROUP
 def test_manoeuvre_respects_limits_and_hand_bounds(study):
     results, _ = study
     model = results["_model"]
@@ -98,3 +134,50 @@ def test_manoeuvre_errors(model_of, presets):
         gc.optimal_manoeuvre(
             model, a, b, N=6, substeps=1, max_duration=0.5, rate_limits={"net_buoyancy": 1e-4, "movable_mass_x": 1e-4}
         )
+
+
+@STUDY_GROUP
+def test_manoeuvre_converges_alike_with_other_blas_thread_counts(study):
+    """The same solve in a subprocess with another OpenBLAS/OpenMP thread count: as many iterations
+    (within 20 %) to the same optimum. Rounding in the factorisation must not steer IPOPT."""
+    thrifty = study[0]["_results"]["energy"]  # the solve that took 95 iterations, or hit 1000 with one thread
+    threads = "2" if os.environ.get("OPENBLAS_NUM_THREADS") == "1" else "1"
+    env = dict(os.environ, OPENBLAS_NUM_THREADS=threads, OMP_NUM_THREADS=threads, GLIDER_CASADI_COMPILE="0")
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
+    run = subprocess.run(
+        [sys.executable, "-c", THRIFTY_SCRIPT, repr(thrifty.duration)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    other = json.loads(run.stdout.strip().splitlines()[-1])
+    assert abs(other["iterations"] - thrifty.iterations) <= 0.2 * thrifty.iterations
+    assert other["pump_energy_J"] == pytest.approx(thrifty.pump_energy_J, rel=1e-6)
+
+
+@STUDY_GROUP
+def test_end_trim_pins_only_the_states_the_inputs_move(study):
+    """The lateral states of the symmetric dive-to-climb are not pinned at the end (that made the
+    collocation Jacobian rank-deficient), yet the re-simulation ends on them."""
+    results, _ = study
+    model, r = results["_model"], results["_results"]["time"]
+    free = manoeuvre._free_inputs(model, r.start, r.end, None)
+    pinned = manoeuvre._pinned_end_states(model, r.start, r.end, free, r.p)
+    assert [STATE_NAMES[i] for i in pinned] == ["theta", "u", "w", "q"]
+    lateral = [STATE_NAMES.index(name) for name in ("phi", "v", "p", "r")]
+    assert np.abs(r.simulation.x[:, lateral]).max() <= 1e-9
+
+
+def test_manoeuvre_iteration_budget(model_of, monkeypatch):
+    """A solve that needs more than MAX_ITERATIONS stops with a ManoeuvreError saying so."""
+    model = model_of("utp-tapered")
+    a = gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3)
+    b = gc.solve_steady_glide(model, flight_path_angle=math.radians(25), speed=0.3)
+    monkeypatch.setattr(manoeuvre, "MAX_ITERATIONS", 3)
+    with pytest.raises(
+        ManoeuvreError, match=r"iteration budget: expected IPOPT to converge in at most 3 iterations, got 'Maximum_"
+    ):
+        gc.optimal_manoeuvre(model, a, b, N=6, substeps=1)

@@ -58,6 +58,7 @@ def _grid_value(model, chord, span):
     return float(np.mean(speeds))
 
 
+@pytest.mark.slow  # the mission NLP (the module's optimum) and a 2-D grid of trims
 def test_optimum_beats_a_dense_grid_of_full_trims(model, result):
     values = [
         _grid_value(model, c, s) for c, s in itertools.product(np.linspace(0.06, 0.2, 8), np.linspace(0.6, 1.2, 8))
@@ -68,6 +69,7 @@ def test_optimum_beats_a_dense_grid_of_full_trims(model, result):
     assert result.objective_value >= result.baseline_value
 
 
+@pytest.mark.slow  # the module's optimum (about 5 s)
 def test_every_constraint_holds_by_independent_linearisation_and_trim(model, result):
     p = result.p
     assert result.status == "Solve_Succeeded"
@@ -93,6 +95,7 @@ def test_every_constraint_holds_by_independent_linearisation_and_trim(model, res
     assert '"sensitivities"' in json_text and "NaN" not in json_text
 
 
+@pytest.mark.slow  # re-optimisations
 @pytest.mark.parametrize("name, step", [("hull.drag_factor", 1e-3), ("wing.profile_drag_factor", 1e-3)])
 def test_sensitivities_equal_finite_differences_of_reoptimised_objectives(model, result, name, step):
     i = model.param_index(name)
@@ -189,6 +192,7 @@ def test_a_spiral_constraint_and_a_pareto_front_are_monotone(model):
     assert result.metrics[1]["turn_radius_magnitude"] <= level + 1e-6
 
 
+@pytest.mark.slow  # the command line builds and solves the NLP again (about 10 s)
 def test_cli_round_trip_with_a_mission_file(model, result, tmp_path, capsys):
     import json
 
@@ -229,22 +233,22 @@ def test_cli_round_trip_with_a_mission_file(model, result, tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_wing_design_study_quick(tmp_path):
-    import json
-
-    from studies.wing_design import main
-
-    main(tmp_path, quick=True)
-    results = json.loads((tmp_path / "results.json").read_text())
-    report = (tmp_path / "report.md").read_text()
+@pytest.mark.xdist_group("design-quick")
+def test_wing_design_study_quick(design_quick):
+    """``glider-casadi design-study --quick`` (run once per session, conftest.design_quick; about a
+    minute and 3 GB, in its own process)."""
+    out, results = design_quick
+    report = (out / "report.md").read_text()
     opt = results["optimum"]
     assert f"{opt['objective_value']:.6g}" in report
     assert opt["objective_value"] > opt["baseline_value"]
     assert opt["metrics"][-1]["turn_radius_magnitude"] <= 25 + 1e-6
-    assert all(m["max_real_eigenvalue"] <= -0.01 for m in opt["metrics"])
+    # (the quick run constrains the modes at the glides only; the full study at every point)
+    assert results["setup"]["stability_at"] == "the glides (quick run)"
+    assert all(m["max_real_eigenvalue"] <= -0.01 for m in opt["metrics"][:-1])
     front = results["front"]
     ok = [k for k, s in enumerate(front["status"]) if s == "Solve_Succeeded"]
     assert len(ok) >= 3
     radii = [front["turn_radius_m"][k] for k in ok]
     assert radii == sorted(radii, reverse=True)
-    assert (tmp_path / "wing_design_front.png").stat().st_size > 1000
+    assert (out / "wing_design_front.png").stat().st_size > 1000

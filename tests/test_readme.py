@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from glider_casadi.cli import main
+from glider_casadi.cli import build_parser, main
 
 README = (Path(__file__).parents[1] / "README.md").read_text()
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "slocum-baltic-2016" / "slocum_flight.csv"
@@ -50,19 +50,46 @@ def test_readme_has_the_examples():
 SWEEP_COMMANDS = ("sweep", "plot-sweep")
 
 
+# The studies' commands (their quick runs are made once per session by these conftest fixtures,
+# shared with the studies' own tests, on the xdist worker of their group): the paper and design
+# studies take about a minute each.
+STUDY_RUNS = {
+    "reproduce-paper": ("paper_quick", [pytest.mark.slow, pytest.mark.xdist_group("paper-quick")]),
+    "design-study": ("design_quick", [pytest.mark.slow, pytest.mark.xdist_group("design-quick")]),
+    "calibrate-study": ("calibrate_quick", [pytest.mark.xdist_group("calibrate-quick")]),
+}
+STUDY_EXAMPLES = [c for c in CLI_EXAMPLES if c[0] in STUDY_RUNS]
+
+
+CLI_RUNS = [c for c in CLI_EXAMPLES if c[0] not in SWEEP_COMMANDS + tuple(STUDY_RUNS)]
+
+
 @pytest.mark.parametrize(
     "args",
-    [c for c in CLI_EXAMPLES if c[0] not in SWEEP_COMMANDS],
-    ids=[" ".join(c)[:60] for c in CLI_EXAMPLES if c[0] not in SWEEP_COMMANDS],
+    # a mission design builds and solves its NLP (about 8 s)
+    [pytest.param(c, marks=[pytest.mark.slow] if "--mission" in c else []) for c in CLI_RUNS],
+    ids=[" ".join(c)[:60] for c in CLI_RUNS],
 )
 def test_readme_cli_example_runs(args, tmp_path, capsys):
-    if args[0] in ("reproduce-paper", "design-study"):
-        args = [args[0], "--out", str(tmp_path), "--quick"]
-    if args[0] == "calibrate-study":
-        if not DATA.exists():
-            pytest.skip(f"the shared flight record is absent ({DATA})")
-        args = [args[0], "--data", str(DATA), "--out", str(tmp_path), "--quick"]
     assert main(args) == 0, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args", STUDY_EXAMPLES, ids=[" ".join(c)[:60] for c in STUDY_EXAMPLES])
+def test_readme_study_example_parses(args):
+    """A study's README command is a valid command line as written."""
+    assert build_parser().parse_args(args).out
+
+
+@pytest.mark.parametrize(
+    "args",
+    [pytest.param(c, marks=STUDY_RUNS[c[0]][1]) for c in STUDY_EXAMPLES],
+    ids=[" ".join(c)[:60] for c in STUDY_EXAMPLES],
+)
+def test_readme_study_example_runs(args, request):
+    """A study's README command, in quick mode into a scratch folder (once per session), exits with
+    status 0 (checked by the shared run) and writes its report."""
+    folder, _ = request.getfixturevalue(STUDY_RUNS[args[0]][0])
+    assert (folder / "report.md").stat().st_size > 1000
 
 
 def test_readme_sweep_examples_run_in_order(tmp_path, monkeypatch, capsys):

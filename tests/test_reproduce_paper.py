@@ -11,7 +11,6 @@ import pytest
 
 matplotlib.use("Agg")
 
-from glider_casadi.cli import main as cli_main  # noqa: E402
 from studies import paper_claims as claims  # noqa: E402
 from studies import reproduce_paper as study  # noqa: E402
 from studies.paper_decisive import CLAIMS  # noqa: E402
@@ -29,13 +28,17 @@ CLAIM_IDS = {
 }
 
 
+# The quick study takes about a minute: its readers are slow tests, kept on one xdist worker
+# (``--dist loadgroup``).
 @pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("paper")
-    results = study.main(out, quick=True)
-    return out, results
+def quick_run(paper_quick):
+    """(folder, results) of the quick study, run once per session through the command line
+    (``glider-casadi reproduce-paper --quick``, conftest.paper_quick); results as in results.json."""
+    return paper_quick
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("paper-quick")
 def test_quick_study_writes_report_json_and_figures(quick_run):
     out, results = quick_run
     report = (out / "report.md").read_text()
@@ -53,6 +56,8 @@ def test_quick_study_writes_report_json_and_figures(quick_run):
     assert "## Sensitivity" in report and "## Errors in the paper" in report
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("paper-quick")
 def test_quick_study_numbers_are_trims_not_typed_values(quick_run):
     _, results = quick_run
     for group in ("own_operating_point", "same_controls", "spiral_same_controls"):
@@ -63,10 +68,14 @@ def test_quick_study_numbers_are_trims_not_typed_values(quick_run):
         assert check["radius_from_simulated_track_m"] == pytest.approx(check["turn_radius_m"], rel=1e-6)
 
 
-def test_cli_reproduce_paper_quick(tmp_path):
-    assert cli_main(["reproduce-paper", "--out", str(tmp_path), "--quick"]) == 0
-    assert (tmp_path / "report.md").stat().st_size > 1000
-    assert json.loads((tmp_path / "results.json").read_text())["quick"] is True
+@pytest.mark.slow
+@pytest.mark.xdist_group("paper-quick")
+def test_cli_reproduce_paper_quick(quick_run):
+    """The command line ran the study (exit status 0, checked by the shared run) in quick mode."""
+    out, results = quick_run
+    assert (out / "report.md").stat().st_size > 1000
+    assert json.loads((out / "results.json").read_text())["quick"] is True
+    assert results["quick"] is True
 
 
 def test_percent_difference_known_values():
@@ -106,7 +115,8 @@ def test_paper_rotation_matrix_is_not_orthogonal_but_ours_is():
     assert np.allclose(good.T @ good, np.eye(3), atol=1e-14)
 
 
-def test_wing_planform_study_quick(tmp_path):
+@pytest.mark.slow
+def test_wing_planform_study_quick(tmp_path, model_of):
     from studies import wing_planform
 
     results = wing_planform.main(tmp_path, quick=True)
@@ -119,7 +129,7 @@ def test_wing_planform_study_quick(tmp_path):
 
     import glider_casadi as gc
 
-    model = gc.build_model(gc.load_vehicle("utp-tapered"))
+    model = model_of("utp-tapered")
     for case in results["cases"].values():
         for k in (0, -1):
             p = model.p.copy()
@@ -131,6 +141,8 @@ def test_wing_planform_study_quick(tmp_path):
     assert results["optimum_fixed_area"]["net_buoyancy_kg"] <= min(fixed_area["net_buoyancy_for_0.3_m_s_kg"]) + 1e-9
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("paper-quick")
 def test_quick_study_gives_both_comparisons_and_three_way_verdicts(quick_run):
     out, results = quick_run
     decisive = results["decisive"]

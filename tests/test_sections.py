@@ -103,6 +103,7 @@ def test_polar_wing_lift_by_hand(presets, alpha_deg):
     assert lift_polar - lift_thin == pytest.approx(expected, rel=1e-9)
 
 
+@pytest.mark.slow  # NeuralFoil polar models
 def test_polar_wing_glide_trims_and_costs_more_buoyancy(presets):
     base = presets["utp-tapered"]
     results = {}

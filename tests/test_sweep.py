@@ -58,41 +58,40 @@ def test_dataset_layout_units_and_attrs(base_sweep):
     assert float(ds["residual_norm"].max()) <= RESIDUAL_TOL
 
 
-def test_values_equal_independent_solves_of_vehicles_from_files(base_sweep, model_of, presets):
+@pytest.mark.parametrize(("chord", "taper"), [(0.08, 0.4), (0.08, 1.0), (0.16, 0.4), (0.16, 1.0)])
+def test_values_equal_independent_solves_of_vehicles_from_files(base_sweep, model_of, presets, chord, taper):
     """Each grid point equals a cold trim of that vehicle written to TOML, read back and built."""
     model = model_of("utp-tapered")
     ds = base_sweep
-    for chord in (0.08, 0.16):
-        for taper in (0.4, 1.0):
-            p = model.p.copy()
-            p[model.param_index("wing.root_chord")], p[model.param_index("wing.taper")] = chord, taper
-            vehicle = loads_vehicle(dumps_vehicle(with_parameters(presets["utp-tapered"], p)))
-            own = build_model(vehicle)
-            trim = solve_steady_glide(own, flight_path_angle=GAMMA, speed=0.3)
-            point = ds.sel({"wing.root_chord": chord, "wing.taper": taper})
-            assert float(point["net_buoyancy"]) == pytest.approx(trim.control("net_buoyancy"), rel=1e-8)
-            assert float(point["movable_mass_x"]) == pytest.approx(trim.control("movable_mass_x"), rel=1e-7)
-            assert float(point["alpha"]) == pytest.approx(trim.alpha, rel=1e-7)
-            lin = gc.linearize(own, trim, "reduced", inputs=())
-            assert float(point["max_real_eigenvalue"]) == pytest.approx(max(lin.eigenvalues().real), rel=1e-6)
-            # hand formulas: trapezoid area and aspect ratio, tip-chord Reynolds number
-            span = vehicle.wing.span
-            area = span * chord * (1 + taper) / 2
-            assert float(point["wing.area"]) == pytest.approx(area, rel=1e-12)
-            assert float(point["wing.aspect_ratio"]) == pytest.approx(span**2 / area, rel=1e-12)
-            assert float(point["min_chord_reynolds"]) == pytest.approx(
-                0.3
-                * min(
-                    chord * taper,
-                    vehicle.horizontal_tail.root_chord * vehicle.horizontal_tail.taper,
-                    vehicle.vertical_tail.root_chord * vehicle.vertical_tail.taper,
-                )
-                / vehicle.kinematic_viscosity,
-                rel=1e-9,
-            )
-            # in a steady glide L/D = cot|gamma| and the glide ratio is the same number
-            assert float(point["lift_to_drag"]) == pytest.approx(1 / math.tan(abs(GAMMA)), rel=1e-7)
-            assert float(point["glide_ratio"]) == pytest.approx(1 / math.tan(abs(GAMMA)), rel=1e-7)
+    p = model.p.copy()
+    p[model.param_index("wing.root_chord")], p[model.param_index("wing.taper")] = chord, taper
+    vehicle = loads_vehicle(dumps_vehicle(with_parameters(presets["utp-tapered"], p)))
+    own = build_model(vehicle)
+    trim = solve_steady_glide(own, flight_path_angle=GAMMA, speed=0.3)
+    point = ds.sel({"wing.root_chord": chord, "wing.taper": taper})
+    assert float(point["net_buoyancy"]) == pytest.approx(trim.control("net_buoyancy"), rel=1e-8)
+    assert float(point["movable_mass_x"]) == pytest.approx(trim.control("movable_mass_x"), rel=1e-7)
+    assert float(point["alpha"]) == pytest.approx(trim.alpha, rel=1e-7)
+    lin = gc.linearize(own, trim, "reduced", inputs=())
+    assert float(point["max_real_eigenvalue"]) == pytest.approx(max(lin.eigenvalues().real), rel=1e-6)
+    # hand formulas: trapezoid area and aspect ratio, tip-chord Reynolds number
+    span = vehicle.wing.span
+    area = span * chord * (1 + taper) / 2
+    assert float(point["wing.area"]) == pytest.approx(area, rel=1e-12)
+    assert float(point["wing.aspect_ratio"]) == pytest.approx(span**2 / area, rel=1e-12)
+    assert float(point["min_chord_reynolds"]) == pytest.approx(
+        0.3
+        * min(
+            chord * taper,
+            vehicle.horizontal_tail.root_chord * vehicle.horizontal_tail.taper,
+            vehicle.vertical_tail.root_chord * vehicle.vertical_tail.taper,
+        )
+        / vehicle.kinematic_viscosity,
+        rel=1e-9,
+    )
+    # in a steady glide L/D = cot|gamma| and the glide ratio is the same number
+    assert float(point["lift_to_drag"]) == pytest.approx(1 / math.tan(abs(GAMMA)), rel=1e-7)
+    assert float(point["glide_ratio"]) == pytest.approx(1 / math.tan(abs(GAMMA)), rel=1e-7)
 
 
 def test_operating_point_grid_and_spiral_sweep(model_of):
@@ -156,10 +155,15 @@ def test_limits_in_p_match_the_vehicle_file(model_of, presets):
         solve_steady_glide(own, flight_path_angle=GAMMA, speed=0.3)
 
 
-def test_workers_and_dask_equal_serial(model_of, base_sweep):
+def test_workers_equal_serial(model_of, base_sweep):
     model = model_of("utp-tapered")
     forked = gc.sweep(model, GRID, operating_point=GLIDE, metrics=METRICS, progress=False, chunk_size=4, workers=2)
     assert forked.identical(base_sweep)
+
+
+@pytest.mark.slow  # a local Dask cluster of two processes
+def test_dask_equals_serial(model_of, base_sweep):
+    model = model_of("utp-tapered")
     distributed = pytest.importorskip("distributed")
     with (
         distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster,
@@ -285,6 +289,7 @@ def slow_solve(model, **kwargs):
     return solve_steady_glide(model, **kwargs)
 
 
+@pytest.mark.slow  # a sweep in another process, killed
 def test_resume_after_killed_process_equals_clean_run(model_of, tmp_path):
     path = tmp_path / "killed.nc"
     proc = subprocess.Popen([sys.executable, "-c", KILLED_SCRIPT, str(path)], env={**os.environ, "MPLBACKEND": "Agg"})

@@ -126,6 +126,7 @@ def test_batch_equals_single_solves_including_failures(model_of, rng):
     assert isinstance(results[5], gc.errors.TrimInfeasibleError)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(compiler() is None, reason="no C compiler on this machine: the compiled path is not available")
 def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng):
     monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))

@@ -419,6 +419,7 @@ def _moderate_state(draw_floats):
     return x
 
 
+@pytest.mark.slow  # 25 models built (about 12 s)
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=_perturbed_vehicle_dict(), draw=st.data())
 def test_random_vehicle_dicts_build_finite_models_or_raise_glider_errors(data, draw):
