@@ -19,6 +19,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -103,9 +104,16 @@ def load_table(section: str) -> dict:
     table = generate_table(name)
     folder = _cache_dir()
     folder.mkdir(parents=True, exist_ok=True)
-    tmp = folder / f"{name}.json.tmp"
-    tmp.write_text(json.dumps(table))
-    os.replace(tmp, folder / f"{name}.json")
+    # a private temporary file (created exclusively, never through a link; unique, so processes
+    # generating the same table do not write into each other's), then renamed into place
+    handle, tmp = tempfile.mkstemp(prefix=f".{name}-", suffix=".json.tmp", dir=folder)
+    try:
+        with os.fdopen(handle, "w") as out:
+            out.write(json.dumps(table))
+        os.replace(tmp, folder / f"{name}.json")
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return table
 
 
