@@ -13,6 +13,14 @@ the collocation points satisfies ``model.f_impl`` (x, xdot, u, p) = 0 with xdot 
 of the interval's Lagrange polynomial. Bounds: the vehicle's actuator ranges (from ``p``),
 ``model.state_bounds()``, |angle of attack| <= max_angle_of_attack along the path, and the
 surface (depth >= 0 with the start at ``start_depth``).
+
+IPOPT starts from a dynamically consistent guess: ``simulate`` of the free inputs ramped from the
+start trim's settings to the end trim's as fast as the rate limits allow. At the end, the NLP fixes
+only the steady states the free inputs can move (:func:`_pinned_end_states`): pinning states the
+dynamics already hold (the lateral states of a symmetric glider in a longitudinal manoeuvre) makes
+the constraint Jacobian rank-deficient, so the KKT matrix is singular and IPOPT's path, and its
+iteration count, depend on rounding in the factorisation (on the BLAS thread count). Every solve
+has an iteration budget, ``MAX_ITERATIONS``.
 """
 
 from __future__ import annotations
@@ -25,8 +33,9 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import ManoeuvreError
+from glider_casadi.errors import ManoeuvreError, SimulationError
 from glider_casadi.interfaces.symbols import sx_model
+from glider_casadi.linearize import full_jacobians
 from glider_casadi.simulate import SimulationResult, input_schedule, simulate
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
@@ -38,6 +47,10 @@ END_STATES = (3, 4, 6, 7, 8, 9, 10, 11)
 SMOOTHING = 1e-1  # weight of the input-step penalty against the scaled objective
 ELEMENT_S = 1.0  # [s] default collocation element length
 MAX_SUBSTEPS = 16
+# IPOPT iterations per solve: the inflection study converges in 28-40 (N = 20 and 60, any BLAS thread count),
+# other presets' inflections and a glide-to-spiral entry in up to about 100; a failing solve stops within tens
+# of seconds instead of grinding on
+MAX_ITERATIONS = 200
 
 
 @dataclass(frozen=True)
@@ -135,8 +148,9 @@ def optimal_manoeuvre(
     re-simulation check fails, up to ``MAX_SUBSTEPS``).
     The result is returned only when re-simulating its inputs with ``simulate`` reproduces the
     collocation states within ``verify_tol`` (scaled, see ``STATE_SCALE``: 5e-3 is 2.5e-4 rad/s
-    of pitch rate), and ends at the end trim as closely; else ManoeuvreError. IPOPT finds a
-    local optimum of a non-convex problem: another N may find another one.
+    of pitch rate), and ends at the end trim as closely; else ManoeuvreError. So does a solve that
+    needs more than ``MAX_ITERATIONS`` IPOPT iterations. IPOPT finds a local optimum of a non-convex
+    problem: another N may find another one.
     """
     if objective not in OBJECTIVES:
         raise ManoeuvreError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
@@ -265,6 +279,35 @@ def _pump_energy(model: GliderModel, x, u, start: TrimPoint, start_depth: float,
     return float(np.sum(model.value("gravity", p) * (start_depth + x[:-1, 2]) * lighter))
 
 
+def _pinned_end_states(model: GliderModel, start: TrimPoint, end: TrimPoint, free, p) -> list[int]:
+    """The steady states (of ``END_STATES``) that the NLP fixes at the end trim's values: those the free
+    inputs can move, and those that differ between the trims.
+
+    Reach is structural, through the linearisations at both trims (scaled by ``STATE_SCALE`` and the input
+    ranges): a state no free input reaches and that is equal at both trims stays at that value all along,
+    as the lateral states of a symmetric glider do in a longitudinal manoeuvre. Fixing such a state at the
+    end too would repeat what the collocation equations already imply and make their Jacobian
+    rank-deficient (a singular KKT matrix for IPOPT). The re-simulation still checks every steady state.
+    """
+    lo, hi = model.input_bounds(p)
+    columns = [model.input_index(name) for name in free]
+    reached = np.zeros(12, dtype=bool)
+    for trim in (start, end):
+        A, B = full_jacobians(model, trim.x, trim.u, p)
+        A = np.abs(A) * STATE_SCALE[None, :] / STATE_SCALE[:, None]
+        B = np.abs(B[:, columns]) * ((hi - lo)[columns] / 2)[None, :] / STATE_SCALE[:, None]
+        tol = 1e-12 * max(A.max(), B.max(initial=0.0))
+        seen = B.max(axis=1, initial=0.0) > tol
+        while True:  # close under x_i' depends on x_j
+            grown = seen | (A[:, seen].max(axis=1, initial=0.0) > tol)
+            if np.array_equal(grown, seen):
+                break
+            seen = grown
+        reached |= seen
+    differ = np.abs(end.x - start.x) > 1e-12 * STATE_SCALE
+    return [i for i in END_STATES if reached[i] or differ[i]]
+
+
 class _Collocation:
     """The collocation NLP of one (model, p, N, degree, substeps, objective, free inputs,
     rate-limited inputs), built once and re-solved for new trims, rates and durations.
@@ -284,7 +327,7 @@ class _Collocation:
         K = N * substeps  # collocation elements
         M = K * degree  # collocation points
         self.model, self.N, self.degree, self.substeps, self.objective = model, N, degree, substeps, objective
-        self.free, self.rated = free, rated
+        self.free, self.rated, self.p, self.tau = free, rated, p, tau
         lo, hi = model.input_bounds(p)
         self.u_lo, self.u_hi = lo, hi
         self.u_scale = u_scale = np.maximum(hi - lo, 1e-9) / 2
@@ -372,13 +415,21 @@ class _Collocation:
                 "print_time": False,
                 "ipopt.print_level": 0,
                 "ipopt.sb": "yes",
-                "ipopt.max_iter": 1000,
+                "ipopt.max_iter": MAX_ITERATIONS,
                 "ipopt.tol": 1e-9,
                 "hess_lag": hess,
                 "jac_g": jac,
                 "ipopt.mumps_pivot_order": 5,
+                "ipopt.mumps_permuting_scaling": 0,
+                "ipopt.bound_relax_factor": 0.0,
             },
-        )  # METIS ordering: 2-4x faster here than AMF
+        )
+        # METIS ordering: 2-4x faster here than AMF. No maximum-transversal permutation and scaling (MUMPS's
+        # automatic default): with it the factorisation misjudged the inertia of these KKT matrices (a few
+        # negative eigenvalues too many, solves with residual ratios of 1e20) from some initial guesses, and
+        # IPOPT's inertia correction went astray (MUMPS still scales each matrix, and the unknowns are scaled by
+        # STATE_SCALE and u_scale). Bounds and inequalities hold exactly, not relaxed by IPOPT's default 1e-8
+        # (1e-6 of a sliding-mass step, in metres).
         # constraint bounds: collocation = 0, then the pairs (<= 0, >= 0) and the energy slack (>= 0)
         lbg, ubg = [np.zeros(self.n_col)], [np.zeros(self.n_col)]
         pairs = len(rest) - (1 if objective == "energy" else 0)
@@ -402,7 +453,7 @@ class _Collocation:
         X_hi = np.tile((x_hi / STATE_SCALE)[:, None], (1, M + 1))
         X_lo[2, 1:] = -depth0 / STATE_SCALE[2]  # never above the surface
         X_lo[:, 0] = X_hi[:, 0] = start.x / STATE_SCALE
-        steady = list(END_STATES)
+        steady = _pinned_end_states(model, start, end, self.free, self.p)
         X_lo[steady, -1] = X_hi[steady, -1] = end.x[steady] / STATE_SCALE[steady]
         U_lo = np.tile((self.u_lo / self.u_scale)[:, None], (1, N))
         U_hi = np.tile((self.u_hi / self.u_scale)[:, None], (1, N))
@@ -412,41 +463,80 @@ class _Collocation:
                 U_lo[i, :] = U_hi[i, :] = start.u[i] / self.u_scale[i]
         lbx[: self.n_x], ubx[: self.n_x] = X_lo.T.ravel(), X_hi.T.ravel()
         lbx[self.n_x : self.i_T], ubx[self.n_x : self.i_T] = U_lo.T.ravel(), U_hi.T.ravel()
+        # the shortest ramp [s] of the rate-limited free inputs from their start settings to their end ones
+        ramp = max(
+            [0.0]
+            + [
+                abs(end.u[model.input_index(name)] - start.u[model.input_index(name)]) / rate
+                for name, rate in zip(self.rated, rates, strict=True)
+                if name in self.free
+            ]
+        )
         if duration is not None:
-            lbx[self.i_T] = ubx[self.i_T] = duration
+            lbx[self.i_T] = ubx[self.i_T] = T0 = duration
         else:
             lbx[self.i_T], ubx[self.i_T] = 1e-2, max_duration
+            T0 = max(1e-2, min(2.0 * ramp if ramp > 0 else 60.0, max_duration))  # the ramp, as long again to settle
+        X0, U0 = self._guess(start, end, T0, ramp)
+        w0 = np.zeros(self.n_w)
+        w0[: self.n_x] = (X0 / STATE_SCALE[:, None]).T.ravel()
+        w0[self.n_x : self.i_T] = (U0 / self.u_scale).ravel()
+        w0[self.i_T] = T0
         if self.objective == "energy":
             lbx[self.i_T + 1 :] = 0.0
-        s = np.linspace(0.0, 1.0, M + 1)  # initial guess: a blend of the two motions
-        guess = (1 - s)[None, :] * start.x[:, None] + s[None, :] * end.x[:, None]
-        guess[0:3] = 0.0
-        su = np.linspace(0.0, 1.0, N)
-        u_guess = (1 - su)[None, :] * start.u[:, None] + su[None, :] * end.u[:, None]
-        w0 = np.zeros(self.n_w)
-        w0[: self.n_x] = (guess / STATE_SCALE[:, None]).T.ravel()
-        w0[self.n_x : self.i_T] = (u_guess / self.u_scale[:, None]).T.ravel()
-        w0[self.i_T] = duration if duration is not None else min(60.0, max_duration)
+            k = model.input_index("net_buoyancy")
+            w0[self.i_T + 1 :] = np.maximum(0.0, -np.diff(np.append(start.u[k], U0[:, k]))) / self.u_scale[k]
         w0 = np.clip(w0, lbx, ubx)
         params = np.concatenate([rates, [depth0], start.u])
         sol = self.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, p=params)
         stats = self.solver.stats()
         if not stats["success"]:
+            status, iterations = stats.get("return_status"), stats.get("iter_count")
+            if status == "Maximum_Iterations_Exceeded":
+                raise ManoeuvreError(
+                    f"no optimal manoeuvre found within the iteration budget: expected IPOPT to converge in at most "
+                    f"{MAX_ITERATIONS} iterations, got {status!r} after {iterations} (objective {self.objective!r}, "
+                    f"N={N}, {substeps} elements per interval)"
+                )
             limit = max_duration if duration is None else duration
             raise ManoeuvreError(
-                f"no optimal manoeuvre found: IPOPT returned {stats.get('return_status')!r} after "
-                f"{stats.get('iter_count')} iterations (is the end motion reachable within "
-                f"{limit:g} s under the rate limits?)"
+                f"no optimal manoeuvre found: IPOPT returned {status!r} after {iterations} iterations (is the end "
+                f"motion reachable within {limit:g} s under the rate limits?)"
             )
         w = np.array(sol["x"]).ravel()
         X = w[: self.n_x].reshape(M + 1, 12).T * STATE_SCALE[:, None]
         U = w[self.n_x : self.i_T].reshape(N, n_u).T * self.u_scale[:, None]
         return X[:, :: degree * substeps].T, U.T, float(w[self.i_T]), stats
 
+    def _guess(self, start: TrimPoint, end: TrimPoint, T: float, ramp: float) -> tuple[np.ndarray, np.ndarray]:
+        """First guess of the states at the collocation points (12 x M+1) [SI] and of the held inputs (N x m).
+
+        The inputs ramp together from the start trim's settings to the end trim's over ``ramp`` [s] (at least
+        one interval), so no faster than the rate limits allow, then hold; the states are ``simulate`` of those
+        inputs from start.x, so the guess nearly satisfies the collocation equations and lies close to the end
+        trim. A blend of the two motions only when the simulation fails.
+        """
+        model, N, K = self.model, self.N, self.K
+        h = T / N
+        s = np.clip(np.arange(1, N + 1) * h / max(ramp, h), 0.0, 1.0)
+        U = (1 - s)[:, None] * start.u[None, :] + s[:, None] * end.u[None, :]
+        t = np.append(0.0, (np.arange(K)[:, None] + self.tau[None, 1:]).ravel() * (T / K))
+        try:
+            schedule = input_schedule(
+                model, U[0], [(k * h, dict(zip(model.input_names, U[k], strict=True))) for k in range(1, N)]
+            )
+            sim = simulate(model, start.x, T, control=schedule, dt=h / (4 * self.substeps), p=self.p, saturate=False)
+            X = np.array([np.interp(t, sim.t, sim.x[:, r]) for r in range(12)])
+        except SimulationError:
+            blend = t / T
+            X = (1 - blend)[None, :] * start.x[:, None] + blend[None, :] * end.x[:, None]
+            X[0:3] = 0.0
+        return X, U
+
 
 def _solve(model, start, end, objective, N, rates, degree, substeps, duration, max_duration, start_depth, free, p):
     rated = tuple(sorted(rates))
-    key = ("manoeuvre", p.tobytes(), N, degree, substeps, objective, tuple(free), rated)
+    key = ("manoeuvre", p.tobytes(), N, degree, substeps, objective, tuple(free), rated, MAX_ITERATIONS)
     cache = model.cache.setdefault("manoeuvres", {})
     if key not in cache:
         if len(cache) > 8:
