@@ -339,19 +339,29 @@ class _Collocation:
         i_T = n_x + n_uu
         # z_i = P_i w for every point, stacked: z = [x (12), x' (12), u (n_u), T]
         n_z = 24 + n_u + 1
-        rows, cols, vals = [], [], []
+        rows: list[int] = []
+        cols: list[int] = []
+        vals: list[float] = []
+
+        def add(entries: list[tuple[int, int, float]]) -> None:
+            for row, col, value in entries:
+                rows.append(row)
+                cols.append(col)
+                vals.append(value)
+
         for e in range(K):
             for j in range(1, degree + 1):
                 base = (e * degree + j - 1) * n_z
                 for r in range(12):
-                    rows.append(base + r), cols.append(i_x(e * degree + j, r)), vals.append(STATE_SCALE[r])
-                    for q_ in range(degree + 1):
-                        if c[q_, j] != 0.0:
-                            rows.append(base + 12 + r), cols.append(i_x(e * degree + q_, r))
-                            vals.append(c[q_, j] * STATE_SCALE[r])
-                for r in range(n_u):
-                    rows.append(base + 24 + r), cols.append(i_u(e // substeps, r)), vals.append(u_scale[r])
-                rows.append(base + n_z - 1), cols.append(i_T), vals.append(1.0)
+                    entries = [(base + r, i_x(e * degree + j, r), STATE_SCALE[r])]
+                    entries += [
+                        (base + 12 + r, i_x(e * degree + q_, r), c[q_, j] * STATE_SCALE[r])
+                        for q_ in range(degree + 1)
+                        if c[q_, j] != 0.0
+                    ]
+                    add(entries)
+                add([(base + 24 + r, i_u(e // substeps, r), u_scale[r]) for r in range(n_u)])
+                add([(base + n_z - 1, i_T, 1.0)])
         P = ca.DM.triplet(rows, cols, ca.DM(vals), M * n_z, n_w)
         z = ca.SX.sym("z", n_z)
         x, xs, u, T = z[0:12], z[12:24], z[24 : 24 + n_u], z[-1]
@@ -435,12 +445,11 @@ class _Collocation:
         pairs = len(rest) - (1 if objective == "energy" else 0)
         for r_ in range(pairs):
             n = rest[r_].numel()
-            (
-                lbg.append(np.full(n, -np.inf if r_ % 2 == 0 else 0.0)),
-                ubg.append(np.full(n, 0.0 if r_ % 2 == 0 else np.inf)),
-            )
+            lbg.append(np.full(n, -np.inf if r_ % 2 == 0 else 0.0))
+            ubg.append(np.full(n, 0.0 if r_ % 2 == 0 else np.inf))
         if objective == "energy":
-            lbg.append(np.zeros(N)), ubg.append(np.full(N, np.inf))
+            lbg.append(np.zeros(N))
+            ubg.append(np.full(N, np.inf))
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.M, self.K, self.i_T = M, K, i_T
 
