@@ -107,6 +107,9 @@ def test_quick_benchmarks_write_valid_json(shared_run, module):
     assert report["machine"]["blas_threads"] == {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     assert report["run"]["mode"] == "quick" and report["run"]["failed_cases"] == []
     rows = report["cases"]
+    if not rows and module == "cases_calibration" and "calibration: skipped" in stdout:
+        reason = next(line.strip() for line in stdout.splitlines() if "calibration: skipped" in line)
+        pytest.skip(f"the calibration benchmark needs gliderflight and the shared Slocum record ({reason})")
     assert rows and len({r["name"] + str(r["baseline_name"]) for r in rows}) == len(rows)
     for row in rows:
         assert set(row) >= ROW_KEYS, row
