@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
 
@@ -240,6 +241,16 @@ def flight_outputs(x):
     return ca.vertcat(speed, alpha, beta, gamma, velocity[2], horizontal, x[2], turn_rate)
 
 
+def compile_mode(compiled: bool | str) -> bool | str:
+    """The trim kernels' compile mode: True, False or "auto" (False when the environment
+    variable ``GLIDER_CASADI_COMPILE`` is 0, off or no)."""
+    if compiled not in (True, False, "auto"):
+        raise ModelError(f"compiled must be True, False or 'auto', got {compiled!r}")
+    if compiled == "auto" and os.environ.get("GLIDER_CASADI_COMPILE", "auto").strip().lower() in ("0", "off", "no"):
+        return False
+    return compiled
+
+
 class GliderModel(ParameterVector, NumericEvaluation):
     """Compiled 6-DOF model of one vehicle structure.
 
@@ -271,18 +282,24 @@ class GliderModel(ParameterVector, NumericEvaluation):
         ``(x, u, p) -> y``, the named flight outputs ``OUTPUT_NAMES`` (units ``OUTPUT_UNITS``).
     p : numpy.ndarray
         The vehicle's numeric parameter vector; ``param_names`` names its entries.
+    cache, shared : dict
+        What solvers built on this model keep: ``cache`` for this vehicle's values, ``shared``
+        (trim kernels, Jacobians; functions of p) for every model of its structure.
     """
 
-    def __init__(self, vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True, compiled: bool | str = "auto"):
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        symbolic: str = "SX",
+        viscous: bool = True,
+        compiled: bool | str = "auto",
+        source: GliderModel | None = None,
+    ):
         if symbolic not in ("SX", "MX"):
             raise ModelError(f"symbolic must be 'SX' or 'MX', got {symbolic!r}")
-        if compiled not in (True, False, "auto"):
-            raise ModelError(f"compiled must be True, False or 'auto', got {compiled!r}")
-        if compiled == "auto" and os.environ.get("GLIDER_CASADI_COMPILE", "auto").strip().lower() in ("0", "off", "no"):
-            compiled = False
         self.vehicle = vehicle
-        self.compiled = compiled
-        self.lock = threading.RLock()
+        self.compiled = compile_mode(compiled)
+        self.lock = threading.RLock() if source is None else source.lock
         self.symbolic = symbolic
         self.viscous = viscous
         self.state_names = STATE_NAMES
@@ -296,6 +313,16 @@ class GliderModel(ParameterVector, NumericEvaluation):
         self._limit_index = {
             name: tuple(self.param_names.index(k) for k in LIMIT_PARAMETERS[name]) for name in self.input_names
         }
+        self.output_names = OUTPUT_NAMES
+        self.state_labels = STATE_LABELS
+        if source is not None:  # same structure: the source's graph with this vehicle's p
+            for name in MODEL_FUNCTIONS:
+                setattr(self, name, getattr(source, name))
+            self.shared = source.shared
+            return
+        # functions of p built on the model (trim kernels, Jacobians): shared with the models of
+        # the same structure that build_model makes from this one
+        self.shared: dict[str, Any] = {}
         sym = getattr(ca, symbolic)
         x = sym.sym("x", 12)
         u = sym.sym("u", len(self.input_names))
@@ -334,9 +361,7 @@ class GliderModel(ParameterVector, NumericEvaluation):
             ["tau_hyd", "coriolis", "restoring", "energy"],
         )
         self.f_impl = ca.Function("f_impl", [x, xdot_sym, u, p], [implicit], ["x", "xdot", "u", "p"], ["residual"])
-        self.output_names = OUTPUT_NAMES
         self.outputs = ca.Function("outputs", [x, u, p], [flight_outputs(x)], ["x", "u", "p"], ["y"])
-        self.state_labels = STATE_LABELS
 
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper state bounds (12-vectors, ``STATE_NAMES`` order) where the model is
@@ -358,8 +383,21 @@ class GliderModel(ParameterVector, NumericEvaluation):
         return model_symbols(self, kind=kind, parameters=parameters, p=p)
 
 
+# the model's CasADi functions of (x, u, p): shared by every model of one structure
+MODEL_FUNCTIONS = ("f", "F", "M", "M_acc", "terms", "f_impl", "outputs")
+
+BUILT_STRUCTURES = 16  # models kept for reuse by build_model (least recently used dropped)
+
+_built: OrderedDict[tuple, GliderModel] = OrderedDict()
+_built_lock = threading.Lock()
+
+
 def build_model(
-    vehicle: Vehicle, symbolic: str = "SX", viscous: bool = True, compiled: bool | str = "auto"
+    vehicle: Vehicle,
+    symbolic: str = "SX",
+    viscous: bool = True,
+    compiled: bool | str = "auto",
+    reuse: bool = True,
 ) -> GliderModel:
     """Build the CasADi 6-DOF model of ``vehicle`` (``symbolic`` 'SX' or 'MX').
 
@@ -373,6 +411,27 @@ def build_model(
     ``gc.trim.wait_compiled(model)`` compiles every kernel now); ``True`` compiles on first use
     and waits; ``False`` never compiles. Compiled and interpreted kernels agree to 1e-12.
     Without a compiler, or when compilation fails, the interpreted kernels are used and
-    ``model.cache["compiled_fallback"]`` says why.
+    ``model.shared["compiled_fallback"]`` says why.
+
+    ``reuse`` (default): a vehicle with the structure of one built before (equal
+    :func:`glider_casadi.parameters.structure_key`: it differs only in values of p) gets a model
+    that shares that model's functions, trim kernels and lock (0.1 ms instead of a build), so
+    studies and sweeps over variants pay one build; the last ``BUILT_STRUCTURES`` structures
+    are kept. Models that share a lock serve one call at a time: for threads that solve at once,
+    build their models with ``reuse=False`` (an independent build).
     """
-    return GliderModel(vehicle, symbolic=symbolic, viscous=viscous, compiled=compiled)
+    if not reuse:
+        return GliderModel(vehicle, symbolic=symbolic, viscous=viscous, compiled=compiled)
+    key = (parameters_mod.structure_key(vehicle), symbolic, viscous, compile_mode(compiled))
+    with _built_lock:
+        source = _built.get(key)
+        if source is not None:
+            _built.move_to_end(key)
+    if source is not None:
+        return GliderModel(vehicle, symbolic=symbolic, viscous=viscous, compiled=compiled, source=source)
+    model = GliderModel(vehicle, symbolic=symbolic, viscous=viscous, compiled=compiled)
+    with _built_lock:
+        _built[key] = model
+        while len(_built) > BUILT_STRUCTURES:
+            _built.popitem(last=False)
+    return model

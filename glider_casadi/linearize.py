@@ -124,20 +124,20 @@ def _output_jacobian() -> ca.Function:
 
 
 def _jacobians(model: GliderModel) -> ca.Function:
-    if "jacobians" not in model.cache:
+    if "jacobians" not in model.shared:
         sym = getattr(ca, model.symbolic)  # f of an MX model holds a linear solve SX cannot call
         x = sym.sym("x", 12)
         u = sym.sym("u", len(model.input_names))
         p = sym.sym("p", len(model.param_names))
         xdot = model.f(x, u, p)
-        model.cache["jacobians"] = ca.Function(
+        model.shared["jacobians"] = ca.Function(
             "jacobians",
             [x, u, p],
             [ca.jacobian(xdot, x), ca.jacobian(xdot, u), xdot],
             ["x", "u", "p"],
             ["A", "B", "xdot"],
         )
-    return model.cache["jacobians"]
+    return model.shared["jacobians"]
 
 
 @synchronized

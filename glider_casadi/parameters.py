@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 
 from glider_casadi.errors import VehicleValidationError
-from glider_casadi.vehicle import ANGLE_FIELDS, METADATA_FIELDS, Vehicle
+from glider_casadi.names import input_names
+from glider_casadi.vehicle import ANGLE_FIELDS, METADATA_FIELDS, LiftingSurface, Vehicle
 
 
 def _leaves(obj: Any, prefix: str):
@@ -30,6 +31,36 @@ def _leaves(obj: Any, prefix: str):
             yield from _leaves(v, f"{prefix}[{i}]")
     else:
         yield prefix, obj
+
+
+# fields that neither enter p nor shape the model: the vehicle's labels
+LABEL_FIELDS = ("name", "description")
+
+
+def _skeleton(obj: Any) -> Any:
+    """``obj`` with every numeric leaf replaced by "#": the strings, flags, optional parts
+    (None) and tuple lengths that decide which graph the model builder makes."""
+    if dataclasses.is_dataclass(obj):
+        parts: list[Any] = [type(obj).__name__]
+        for f in fields(obj):
+            if f.name not in METADATA_FIELDS and f.name not in LABEL_FIELDS:
+                parts.append((f.name, _skeleton(getattr(obj, f.name))))
+        if isinstance(obj, LiftingSurface):
+            parts.append(("has_control", obj.has_control))  # a flap exists: read from a number
+        return tuple(parts)
+    if isinstance(obj, tuple):
+        return ("tuple", *(_skeleton(v) for v in obj))
+    if obj is None or isinstance(obj, (str, bool)):
+        return obj
+    return "#"
+
+
+def structure_key(vehicle: Vehicle) -> tuple:
+    """What shapes a vehicle's model besides the values in p (hashable): its parts, strings,
+    flags, tuple lengths and the predicates read from numbers (which flaps and movable-mass
+    motions exist, hence the inputs). Two vehicles with equal keys have one model graph: the
+    model of one, given the other's p, is the other's model (``build_model`` reuses it)."""
+    return (_skeleton(vehicle), input_names(vehicle))
 
 
 def parameter_names(vehicle: Vehicle) -> list[str]:
@@ -211,8 +242,10 @@ def with_changes(vehicle: Vehicle, **dotted: float) -> Vehicle:
 
 
 __all__ = [
+    "LABEL_FIELDS",
     "parameter_names",
     "parameter_values",
+    "structure_key",
     "parameter_unit",
     "is_angle_parameter",
     "with_parameters",

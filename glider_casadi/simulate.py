@@ -70,7 +70,7 @@ def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: 
     """CVODES from t = 0 with outputs at the times ``grid`` [s] (one call integrates a whole
     segment of constant input), built once per (grid, tolerances)."""
     key = ("integrator", grid, rtol, atol)
-    cache = model.cache.setdefault("integrators", {})
+    cache = model.shared.setdefault("integrators", {})
     if key not in cache:
         if len(cache) > 32:
             cache.clear()

@@ -156,20 +156,20 @@ class StabilityMargins:
 
 
 def _residual_jacobian(model: GliderModel):
-    if "residual_jacobian" not in model.cache:
+    if "residual_jacobian" not in model.shared:
         x = ca.SX.sym("x", 12)
         u = ca.SX.sym("u", len(model.input_names))
         p = ca.SX.sym("p", len(model.param_names))
         tau, _, _, _ = model.terms(x, u, p)
         nu = x[6:12]
-        model.cache["residual_jacobian"] = ca.Function(
+        model.shared["residual_jacobian"] = ca.Function(
             "residual_jacobian",
             [x, u, p],
             [ca.jacobian(model.F(x, u, p), nu), ca.jacobian(tau, nu)],
             ["x", "u", "p"],
             ["dF", "dtau"],
         )
-    return model.cache["residual_jacobian"]
+    return model.shared["residual_jacobian"]
 
 
 @synchronized

@@ -613,23 +613,23 @@ def test_inverse_spiral_does_not_silently_discard_given_turn_input(slocum):
 
 # ----------------------------------------------------------------------------- solver cache
 def test_solvers_are_built_once_per_model():
-    model = build_model(load_vehicle("slocum-like"))
-    assert "trim" not in model.cache
+    model = build_model(load_vehicle("slocum-like"), reuse=False)
+    assert "trim" not in model.shared
     first = solve_steady_glide(model, flight_path_angle=DEG(-25.0), speed=0.3)
-    cached = model.cache["trim"]
+    cached = model.shared["trim"]
     nlp, newton = cached.nlp("glide"), cached.kernel("glide", 4)
     second = solve_steady_glide(model, flight_path_angle=DEG(-30.0), speed=0.25)
     solve_steady_spiral(model, net_buoyancy=first.control("net_buoyancy"), roll_mass_angle=0.1)
-    assert model.cache["trim"] is cached
-    assert model.cache["trim"].nlp("glide") is nlp and model.cache["trim"].kernel("glide", 4) is newton
+    assert model.shared["trim"] is cached
+    assert model.shared["trim"].nlp("glide") is nlp and model.shared["trim"].kernel("glide", 4) is newton
     check_trim(model, second)
 
 
-def test_models_do_not_share_solvers(slocum):
-    other = build_model(load_vehicle("slocum-like"))
+def test_independent_models_do_not_share_solvers(slocum):
+    other = build_model(load_vehicle("slocum-like"), reuse=False)
     solve_steady_glide(other, flight_path_angle=DEG(-25.0), speed=0.3)
     solve_steady_glide(slocum, flight_path_angle=DEG(-25.0), speed=0.3)
-    assert other.cache["trim"] is not slocum.cache["trim"]
+    assert other.shared["trim"] is not slocum.shared["trim"] and other.lock is not slocum.lock
 
 
 def test_casadi_is_not_leaked_into_trim_points(slocum):

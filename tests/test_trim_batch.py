@@ -130,13 +130,13 @@ def test_batch_equals_single_solves_including_failures(model_of, rng):
 @pytest.mark.skipif(compiler() is None, reason="no C compiler on this machine: the compiled path is not available")
 def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng):
     monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))
-    interpreted = build_model(presets["utp-tapered"])
-    compiled = build_model(presets["utp-tapered"], compiled=True)
+    interpreted = build_model(presets["utp-tapered"], reuse=False)
+    compiled = build_model(presets["utp-tapered"], compiled=True, reuse=False)
     ps, args = _points(interpreted, rng, n=6)
     requests = [glide_request(interpreted, p, **a) for p, a in zip(ps, args, strict=True)]
     a = solve_glide_batch(interpreted, requests, ps, args)
     b = solve_glide_batch(compiled, requests, ps, args)
-    assert "compiled_fallback" not in compiled.cache
+    assert "compiled_fallback" not in compiled.shared
     assert any(p.suffix == ".so" for p in tmp_path.iterdir())  # cached on disk
     for x, y in zip(a, b, strict=True):
         if isinstance(x, gc.TrimPoint):
@@ -144,7 +144,7 @@ def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng)
             np.testing.assert_allclose(y.x, x.x, rtol=1e-12, atol=1e-15)
         else:
             assert type(x) is type(y)
-    step = compiled.cache["trim"].square_residual("glide", 4)
+    step = compiled.shared["trim"].square_residual("glide", 4)
     kernel = newton_solve_function("check", step)
     ext = compile_function(kernel)  # cached: no second compilation
     z, fixed = np.full(4, 0.1), np.random.default_rng(3).uniform(0.1, 1.0, step.size1_in(1))
@@ -161,24 +161,24 @@ def test_auto_mode_compiles_in_the_background_then_switches(presets, tmp_path, m
 
     monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))
     monkeypatch.setenv("GLIDER_CASADI_COMPILE", "auto")
-    model = build_model(presets["slocum-like"])
+    model = build_model(presets["slocum-like"], reuse=False)
     assert model.compiled == "auto"
     first = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
-    kernel = model.cache["trim"].kernel("glide", 4)
+    kernel = model.shared["trim"].kernel("glide", 4)
     assert not kernel.function.is_a("External") and kernel.single.pending is None  # one trim: not hot
     for _ in range(HOT_CALLS):
         gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3, warm_start=first)
     assert kernel.single.pending is not None or kernel.function.is_a("External")  # hot: compiling
     wait_compiled(model, timeout=120)
-    assert kernel.function.is_a("External") and "compiled_fallback" not in model.cache
+    assert kernel.function.is_a("External") and "compiled_fallback" not in model.shared
     assert any(p.suffix == ".so" for p in tmp_path.iterdir())
     again = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
     np.testing.assert_allclose(again.u, first.u, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(again.x, first.x, rtol=1e-12, atol=1e-15)
-    reused = build_model(presets["slocum-like"])  # a hot kernel takes the cached library at once
+    reused = build_model(presets["slocum-like"], reuse=False)  # a hot kernel takes the cached library at once
     for _ in range(HOT_CALLS + 1):
         gc.solve_steady_glide(reused, flight_path_angle=GAMMA, speed=0.3)
-    assert reused.cache["trim"].kernel("glide", 4).function.is_a("External")
+    assert reused.shared["trim"].kernel("glide", 4).function.is_a("External")
     monkeypatch.setenv("GLIDER_CASADI_COMPILE", "0")
     assert build_model(presets["slocum-like"]).compiled is False
 
@@ -188,12 +188,12 @@ def test_failed_background_compilation_falls_back_to_the_interpreted_kernel(pres
     monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))
     monkeypatch.setenv("GLIDER_CASADI_COMPILE", "auto")
     monkeypatch.setenv("CC", "false")  # a "compiler" that always fails
-    model = build_model(presets["slocum-like"])
+    model = build_model(presets["slocum-like"], reuse=False)
     first = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
     gc.trim.wait_compiled(model, timeout=60)
     again = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
-    assert "compiling" in model.cache["compiled_fallback"] and "failed" in model.cache["compiled_fallback"]
-    assert not model.cache["trim"].kernel("glide", 4).function.is_a("External")
+    assert "compiling" in model.shared["compiled_fallback"] and "failed" in model.shared["compiled_fallback"]
+    assert not model.shared["trim"].kernel("glide", 4).function.is_a("External")
     np.testing.assert_array_equal(again.u, first.u)
     assert not any(p.suffix == ".so" for p in tmp_path.iterdir())
 
@@ -233,7 +233,7 @@ def test_unloadable_cached_library_falls_back_to_the_interpreted_kernel(tmp_path
         + trim
         + "gc.trim.wait_compiled(model)\n"
         + trim
-        + "print(model.cache.get('compiled_fallback'))\n"
+        + "print(model.shared.get('compiled_fallback'))\n"
     )
     u_again, fallback = again.splitlines()[-2:]
     assert "loading the compiled" in fallback

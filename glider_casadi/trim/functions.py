@@ -242,10 +242,10 @@ class TrimFunctions:
         """(function to use now, starter of its background compilation or None, failure callback)
         by the model's ``compiled`` mode: True compiles now, "auto" in the background once the
         function is hot (HOT_CALLS evaluations), False never; failures keep the interpreted
-        function and say why in ``model.cache['compiled_fallback']``."""
+        function and say why in ``model.shared['compiled_fallback']``."""
 
         def failed(exc: GliderError) -> None:
-            self.model.cache["compiled_fallback"] = str(exc)
+            self.model.shared["compiled_fallback"] = str(exc)
 
         def compile_later() -> BackgroundCompile:
             pending = BackgroundCompile(function)
@@ -349,9 +349,10 @@ def _forward_scan_point(model: GliderModel, u: ca.SX, p: ca.SX, alpha: ca.SX) ->
 
 
 def trim_functions(model: GliderModel) -> TrimFunctions:
-    if "trim" not in model.cache:
-        model.cache["trim"] = TrimFunctions(model)
-    return model.cache["trim"]
+    """The model's :class:`TrimFunctions` (shared by the models of its structure)."""
+    if "trim" not in model.shared:
+        model.shared["trim"] = TrimFunctions(model)
+    return model.shared["trim"]
 
 
 @synchronized
