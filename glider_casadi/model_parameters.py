@@ -11,7 +11,7 @@ import numpy as np
 
 from glider_casadi import parameters as parameters_mod
 from glider_casadi.errors import ModelError
-from glider_casadi.names import INPUT_UNITS, OUTPUT_UNITS, STATE_UNITS, ModelUnits, input_names
+from glider_casadi.names import INPUT_UNITS, OUTPUT_UNITS, STATE_UNITS, ModelUnits
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.vehicle_checks import check_layout
 
@@ -111,8 +111,7 @@ class ParameterVector:
 
     def parameters_of(self, vehicle: Vehicle) -> np.ndarray:
         """Parameter vector of another vehicle with this model's structure."""
-        names = tuple(parameters_mod.parameter_names(vehicle))
-        if names != self.param_names or input_names(vehicle) != self.input_names:
+        if parameters_mod.structure_key(vehicle) != parameters_mod.structure_key(self.vehicle):
             raise ModelError(
                 f"vehicle '{vehicle.name}' does not have the structure of the model "
                 f"built for '{self.vehicle.name}'; build a model for it"

@@ -115,3 +115,13 @@ def test_the_reused_models_are_bounded(presets, monkeypatch):
     gc.build_model(_replace(base, "reynolds_speed", "reference"))  # a third structure: the first goes
     assert len(dynamics._built) == 2
     assert gc.build_model(base).f is not first.f
+
+
+def test_parameters_of_refuses_a_vehicle_of_another_structure_with_the_same_names(presets):
+    """Another section has the same parameter names but another graph: its p must not be used."""
+    model = gc.build_model(presets["utp-tapered"])
+    other = _replace(presets["utp-tapered"], "wing.section", "NACA0012")
+    with pytest.raises(gc.errors.ModelError, match="does not have the structure"):
+        model.parameters_of(other)
+    p = model.parameters_of(with_changes(model.vehicle, **{"wing.span": 1.1}))
+    assert p[model.param_index("wing.span")] == 1.1
