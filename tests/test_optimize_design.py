@@ -58,6 +58,24 @@ def _grid_value(model, chord, span):
     return float(np.mean(speeds))
 
 
+def test_the_exact_hessian_takes_over_when_the_limited_memory_one_stops_early(model, result, monkeypatch):
+    """IPOPT starts with L-BFGS (no Hessian to build); when it stops short of full tolerance the
+    exact Hessian resumes from its iterate: the same optimum, to IPOPT's tolerance."""
+    from glider_casadi.design import optimum
+
+    monkeypatch.setattr(optimum, "LIMITED_MEMORY_ITERATIONS", 2)
+    problem = optimum.design_problem(model, DESIGN, optimum.parse_mission(model, MISSION), OBJECTIVE, CONSTRAINTS)
+    problem._solvers.clear()  # (rebuilt with the two-iteration budget)
+    resumed = gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=OBJECTIVE, constraints=CONSTRAINTS)
+    built = {key[2] for key in problem._solvers if isinstance(key, tuple)}
+    assert built == {"limited-memory", "exact"} and resumed.status == "Solve_Succeeded"
+    assert resumed.iterations > 2
+    for name in DESIGN:
+        assert resumed.design[name] == pytest.approx(result.design[name], rel=1e-7, abs=1e-9)
+    assert resumed.objective_value == pytest.approx(result.objective_value, rel=1e-9)
+    problem._solvers.clear()  # (the module's other tests get the default budget back)
+
+
 @pytest.mark.slow  # the mission NLP (the module's optimum) and a 2-D grid of trims
 def test_optimum_beats_a_dense_grid_of_full_trims(model, result):
     values = [

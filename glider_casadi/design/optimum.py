@@ -51,6 +51,10 @@ IPOPT_OPTIONS: dict[str, Any] = {
     "ipopt.max_iter": 1000,
 }
 
+# IPOPT iterations with the limited-memory Hessian before the exact one takes over (L-BFGS
+# converges in 20-60 iterations on the missions here, or crawls)
+LIMITED_MEMORY_ITERATIONS = 200
+
 
 @dataclass(frozen=True)
 class DesignResult:
@@ -260,7 +264,7 @@ class _DesignProblem:
         self.user = np.concatenate([np.full(r.lower.size, r.user) for r in rows])
         self.metric_fn = ca.Function("design_objective", [z, par], [self.objective_expr])
         self.g_fn = ca.Function("design_constraints", [z, par], [self.g])
-        self._solvers: dict[str | tuple[str, tuple[int, ...]], Any] = {}
+        self._solvers: dict[str | tuple[str, tuple[int, ...], str], Any] = {}
 
     def _objective_expression(self, name, function):
         """Weighted mission mean of metric ``name``, or ``function(points)``."""
@@ -315,10 +319,12 @@ class _DesignProblem:
         return out
 
     # ------------------------------------------------------------------ solvers
-    def solver(self, kind: str, relaxed: tuple[int, ...] = ()):
+    def solver(self, kind: str, relaxed: tuple[int, ...] = (), hessian: str = "exact"):
         """'optimal' (objective, hard constraints) or 'phase1' (minimise the relaxation of the
-        constraint rows ``relaxed``, every other row hard)."""
-        key: str | tuple[str, tuple[int, ...]] = ("phase1", relaxed) if kind == "phase1" else kind
+        constraint rows ``relaxed``, every other row hard); ``hessian`` "exact" (the Lagrangian's
+        Hessian, built with the solver: most of a spiral mission's build time and memory) or
+        "limited-memory" (IPOPT's L-BFGS, no second derivatives)."""
+        key = (kind, relaxed, hessian)
         if key in self._solvers:
             return self._solvers[key]
         obj_scale = ca.SX.sym("objective_scale")
@@ -332,14 +338,38 @@ class _DesignProblem:
             relax = ca.SX.zeros(self.g.shape[0])
             relax[list(relaxed)] = s
             nlp = {"x": ca.vertcat(self.z, s), "p": par, "f": ca.sum1(s), "g": ca.vertcat(g + relax, g - relax)}
-        self._solvers[key] = ca.nlpsol("design_" + kind, "ipopt", nlp, IPOPT_OPTIONS)
-        if kind == "optimal":
+        options = {**IPOPT_OPTIONS, "ipopt.hessian_approximation": hessian}
+        if hessian == "limited-memory":
+            options["ipopt.max_iter"] = LIMITED_MEMORY_ITERATIONS
+        self._solvers[key] = ca.nlpsol(f"design_{kind}", "ipopt", nlp, options)
+        return self._solvers[key]
+
+    def sensitivity(self) -> ca.Function:
+        """``(z, [p, objective_scale], lam_g) -> d(Lagrangian)/dp``: the optimum's sensitivities."""
+        if "sensitivity" not in self._solvers:
+            obj_scale = ca.SX.sym("objective_scale")
+            sign = -1.0 if self.sense == "max" else 1.0
             lam = ca.SX.sym("lam_g", self.g.shape[0])
             lagrangian = sign * self.objective_expr / obj_scale + ca.dot(lam, self.g)
+            arguments = [self.z, ca.vertcat(self.par, obj_scale), lam]
             self._solvers["sensitivity"] = ca.Function(
-                "design_sensitivity", [self.z, par, lam], [ca.gradient(lagrangian, self.par)]
+                "design_sensitivity", arguments, [ca.gradient(lagrangian, self.par)]
             )
-        return self._solvers[key]
+        return self._solvers["sensitivity"]
+
+    def solve(self, kind: str, relaxed: tuple[int, ...] = (), **arguments) -> tuple[dict, dict]:
+        """(solution, IPOPT stats) of the problem ``kind``: first with the limited-memory Hessian
+        (cheap to build and to iterate); if that does not converge to IPOPT's full tolerance within
+        LIMITED_MEMORY_ITERATIONS, from its last iterate with the exact Hessian (built then), which
+        then answers."""
+        solver = self.solver(kind, relaxed, "limited-memory")
+        sol = solver(**arguments)
+        stats = solver.stats()
+        if stats.get("return_status") == "Solve_Succeeded":
+            return sol, stats
+        solver = self.solver(kind, relaxed, "exact")
+        sol = solver(**{**arguments, "x0": sol["x"]})
+        return sol, {**solver.stats(), "iter_count": solver.stats().get("iter_count", 0) + stats.get("iter_count", 0)}
 
 
 def _bounds(problem: _DesignProblem, design: dict, p0: np.ndarray):
@@ -474,9 +504,7 @@ def optimize_problem(
     z0 = z_start if warm is None else np.clip(warm, lbz, ubz)
     if warm is None and not baseline_feasible:
         z0, phase1 = _phase1(problem, z0, lbz, ubz, par, violation)
-    solver = problem.solver("optimal")
-    sol = solver(x0=z0, lbx=lbz, ubx=ubz, lbg=lbg, ubg=ubg, p=par)
-    stats = solver.stats()
+    sol, stats = problem.solve("optimal", x0=z0, lbx=lbz, ubx=ubz, lbg=lbg, ubg=ubg, p=par)
     status = stats.get("return_status", "unknown")
     z = np.array(sol["x"]).ravel()
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
@@ -492,7 +520,7 @@ def optimize_problem(
     p_opt[problem.index] = z[: len(problem.index)]
     value = float(problem.metric_fn(z, p0))
     trims, metrics = _verify(problem, z, p_opt, lbg, ubg, t0)
-    grad = np.array(problem._solvers["sensitivity"](z, par, lam_g)).ravel()
+    grad = np.array(problem.sensitivity()(z, par, lam_g)).ravel()
     sign = -1.0 if problem.sense == "max" else 1.0
     sensitivities = {
         n: float(grad[i] * obj_scale / sign) for i, n in enumerate(model.param_names) if i not in problem.index
@@ -554,12 +582,13 @@ def _phase1(problem: _DesignProblem, z0, lbz, ubz, par, violation):
     hard: they hold at the start, and relaxing them only makes the problem degenerate); the
     relaxed point starts the optimisation."""
     user = np.where(problem.user & (violation > FEASIBILITY_TOL))[0]
-    solver = problem.solver("phase1", tuple(int(i) for i in user))
     s0 = violation[user] + 1e-3
     n = len(problem.lbg)
     lo = np.concatenate([problem.lbg, np.full(n, -np.inf)])  # g + s >= lbg and g - s <= ubg
     hi = np.concatenate([np.full(n, np.inf), problem.ubg])
-    sol = solver(
+    sol, stats = problem.solve(
+        "phase1",
+        tuple(int(i) for i in user),
         x0=np.concatenate([z0, s0]),
         lbx=np.concatenate([lbz, np.zeros(len(user))]),
         ubx=np.concatenate([ubz, np.full(len(user), np.inf)]),
@@ -567,7 +596,7 @@ def _phase1(problem: _DesignProblem, z0, lbz, ubz, par, violation):
         ubg=hi,
         p=par,
     )
-    status = solver.stats().get("return_status", "unknown")
+    status = stats.get("return_status", "unknown")
     x = np.array(sol["x"]).ravel()
     z, s = x[: len(z0)], x[len(z0) :]
     worst = int(np.argmax(s)) if s.size else 0
