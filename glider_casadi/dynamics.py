@@ -287,6 +287,9 @@ class GliderModel(ParameterVector, NumericEvaluation):
         (trim kernels, Jacobians; functions of p) for every model of its structure.
     """
 
+    lock: threading.RLock
+    shared: dict[str, Any]
+
     def __init__(
         self,
         vehicle: Vehicle,
@@ -322,7 +325,7 @@ class GliderModel(ParameterVector, NumericEvaluation):
             return
         # functions of p built on the model (trim kernels, Jacobians): shared with the models of
         # the same structure that build_model makes from this one
-        self.shared: dict[str, Any] = {}
+        self.shared = {}
         sym = getattr(ca, symbolic)
         x = sym.sym("x", 12)
         u = sym.sym("u", len(self.input_names))

@@ -122,16 +122,28 @@ def test_readme_python_example_runs():
 
 
 @pytest.mark.slow
-def test_readme_interfaces_example_runs(tmp_path, monkeypatch):
-    """The 'model in other tools' block, run after the first Python block (it uses its names)."""
-    monkeypatch.chdir(tmp_path)
+def _after_first_block(marker: str) -> dict:
+    """Namespace of the README's first Python block followed by the block that holds ``marker``
+    (it uses the first block's names)."""
     blocks = re.findall(r"```python\n(.*?)```", README, re.S)
     namespace: dict = {}
     exec(compile(blocks[0], "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
-    block = next(b for b in blocks if "gc.optimal_manoeuvre(" in b)
+    block = next(b for b in blocks if marker in b)
     exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
-    assert namespace["best"].max_deviation <= 5e-3
+    return namespace
+
+
+def test_readme_interfaces_example_runs(tmp_path, monkeypatch):
+    """The 'model in other tools' block (the C export compiled and checked against f)."""
+    monkeypatch.chdir(tmp_path)
+    namespace = _after_first_block("gc.export_c(")
     assert (tmp_path / "build" / "c" / "glider.h").exists()
+    assert namespace["gc"].__name__ == "glider_casadi"
+
+
+def test_readme_manoeuvre_example_runs():
+    namespace = _after_first_block("gc.optimal_manoeuvre(")
+    assert namespace["best"].max_deviation <= 5e-3
 
 
 def test_readme_calibration_example_runs(monkeypatch):
