@@ -136,6 +136,7 @@ def test_manoeuvre_errors(model_of, presets):
         )
 
 
+@pytest.mark.slow  # a second solve in a child process
 @STUDY_GROUP
 def test_manoeuvre_converges_alike_with_other_blas_thread_counts(study):
     """The same solve in a subprocess with another OpenBLAS/OpenMP thread count: as many iterations

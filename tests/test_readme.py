@@ -133,6 +133,7 @@ def _after_first_block(marker: str) -> dict:
     return namespace
 
 
+@pytest.mark.slow  # the C export compiled at -O2 (about 13 s)
 def test_readme_interfaces_example_runs(tmp_path, monkeypatch):
     """The 'model in other tools' block (the C export compiled and checked against f)."""
     monkeypatch.chdir(tmp_path)
@@ -141,6 +142,7 @@ def test_readme_interfaces_example_runs(tmp_path, monkeypatch):
     assert namespace["gc"].__name__ == "glider_casadi"
 
 
+@pytest.mark.slow  # a 30-interval trajectory optimisation (the inflection study's test is in the fast subset)
 def test_readme_manoeuvre_example_runs():
     namespace = _after_first_block("gc.optimal_manoeuvre(")
     assert namespace["best"].max_deviation <= 5e-3
