@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi import geometry
+from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import VehicleValidationError
 from glider_casadi.hydro import GeometryHydrodynamics, KCoefficientHydrodynamics, hydrodynamics_for
 from glider_casadi.sections import section_polar
@@ -50,11 +51,49 @@ def damping_derivatives(vehicle: Vehicle, speed: float | None = None) -> dict[st
     tau = hydro.forces(nu, delta[0], delta[1])
     jac = ca.Function("hydro_jacobian", [nu, delta], [ca.jacobian(tau, nu), ca.jacobian(tau, delta), tau])
     j_nu, j_delta, tau0 = (np.array(m) for m in jac(ca.DM([speed, 0, 0, 0, 0, 0]), ca.DM.zeros(2)))
+    flaps = [name for name in ("elevator", "rudder") if _has_flap(vehicle, name)]
+    return _derivatives(j_nu, {name: j_delta[:, ("elevator", "rudder").index(name)] for name in flaps}, tau0, speed)
+
+
+def model_damping_derivatives(model: GliderModel, p=None, speed: float | None = None) -> dict[str, float]:
+    """:func:`damping_derivatives` of the vehicle of ``p`` (default ``model.p``) from the model's
+    own tau_hyd (one Jacobian function per structure, no graph built per vehicle); control
+    derivatives for the flaps that are inputs of the model."""
+    p = model.check_p(p)
+    speed = float(p[model.param_index("reference_speed")]) if speed is None else speed
+    if "hydro_jacobian" not in model.shared:
+        x = ca.SX.sym("x", 12)
+        u = ca.SX.sym("u", len(model.input_names))
+        p_sym = ca.SX.sym("p", len(model.param_names))
+        tau = model.terms(x, u, p_sym)[0]
+        model.shared["hydro_jacobian"] = ca.Function(
+            "hydro_jacobian", [x, u, p_sym], [ca.jacobian(tau, x[6:12]), ca.jacobian(tau, u), tau]
+        )
+    x0 = np.zeros(12)
+    x0[6] = speed
+    u0 = np.array([model.nominal_inputs()[name] for name in model.input_names])
+    for name in ("elevator", "rudder"):
+        if name in model.input_names:
+            u0[model.input_index(name)] = 0.0
+    j_nu, j_u, tau0 = (np.array(m) for m in model.shared["hydro_jacobian"](x0, u0, p))
+    flaps = {name: j_u[:, model.input_index(name)] for name in ("elevator", "rudder") if name in model.input_names}
+    return _derivatives(j_nu, flaps, tau0, speed)
+
+
+def _has_flap(vehicle: Vehicle, name: str) -> bool:
+    surface = vehicle.horizontal_tail if name == "elevator" else vehicle.vertical_tail
+    return surface is not None and surface.has_control
+
+
+def _derivatives(j_nu: np.ndarray, flaps: dict[str, np.ndarray], tau0: np.ndarray, speed: float) -> dict[str, float]:
+    """The named derivatives from dtau/dnu (6x6), dtau/d(flap) columns and tau at (speed, 0, ...)."""
     out = {name: float(j_nu[_FORCE_INDEX[f], _VEL_INDEX[v]]) for name, (f, v) in DERIVATIVE_NAMES.items()}
-    if vehicle.horizontal_tail is not None and vehicle.horizontal_tail.has_control:
-        out.update(X_ds=float(j_delta[0, 0]), Z_ds=float(j_delta[2, 0]), M_ds=float(j_delta[4, 0]))
-    if vehicle.vertical_tail is not None and vehicle.vertical_tail.has_control:
-        out.update(Y_dr=float(j_delta[1, 1]), N_dr=float(j_delta[5, 1]))
+    if "elevator" in flaps:
+        column = flaps["elevator"]
+        out.update(X_ds=float(column[0]), Z_ds=float(column[2]), M_ds=float(column[4]))
+    if "rudder" in flaps:
+        column = flaps["rudder"]
+        out.update(Y_dr=float(column[1]), N_dr=float(column[5]))
     out["X_uu"] = float(tau0[0, 0]) / speed**2  # X = X_uu u^2 in straight flow [kg/m]
     return out
 

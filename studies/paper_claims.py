@@ -10,11 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from glider_casadi.coefficient_report import damping_derivatives
+from glider_casadi.coefficient_report import model_damping_derivatives
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ModelError
 from glider_casadi.linearize import LinearModel, linearize
-from glider_casadi.parameters import with_parameters
 from glider_casadi.stability import modes, stability_margins
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
 from glider_casadi.vehicle import LiftingSurface, Vehicle
@@ -144,7 +143,7 @@ def _pitch_derivatives(model: GliderModel, trim: TrimPoint, p: np.ndarray) -> di
     """Hydrodynamic derivatives at the trim (Z_w, Z_q, M_w, M_q) and control/drag derivatives in
     straight flow at the reference speed (Z_ds, M_ds, X_u)."""
     at_trim = stability_margins(model, trim, p=p).derivatives
-    level = damping_derivatives(with_parameters(model.vehicle, p))
+    level = model_damping_derivatives(model, p)
     out = {k: at_trim[f"{k}_hydro"] for k in ("Z_w", "Z_q", "M_w", "M_q")}
     out.update({k: level[k] for k in ("M_ds", "Z_ds", "X_u")})
     return out

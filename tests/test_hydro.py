@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+import glider_casadi as gc
 from glider_casadi import coefficient_report, hydro
 from glider_casadi.dynamics import build_model
 from glider_casadi.parameters import parameter_values, with_parameters
@@ -646,3 +647,20 @@ def test_carry_over_follows_the_local_hull_diameter(presets):
     behind = dataclasses.replace(vehicle, horizontal_tail=dataclasses.replace(tail, x=hull.x_center - hull.length))
     far = _num(hydro.surface_coefficients(behind, behind.horizontal_tail, False).carryover_lift)
     assert 0 <= far < 0.15 * mid
+
+
+@pytest.mark.parametrize("preset", ["slocum-like", "utp-rectangular", "utp-tapered"])
+def test_model_damping_derivatives_equal_the_vehicle_graph(presets, model_of, preset):
+    """The model's tau_hyd Jacobian (one function per structure, p varied) gives the derivatives of
+    the vehicle's own graph, at the reference speed and another, for a changed hull and wing."""
+    model = model_of(preset)
+    changes = {"hull.length": presets[preset].hull.length * 1.1}
+    if presets[preset].wing is not None:
+        changes["wing.span"] = presets[preset].wing.span * 0.9
+    vehicle = gc.parameters.with_changes(presets[preset], **changes)
+    for speed in (None, 0.45):
+        expected = coefficient_report.damping_derivatives(vehicle, speed)
+        got = coefficient_report.model_damping_derivatives(model, model.parameters_of(vehicle), speed)
+        assert set(got) == set(expected)
+        for name, value in expected.items():
+            assert got[name] == pytest.approx(value, rel=1e-12, abs=1e-14), name
