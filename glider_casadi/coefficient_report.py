@@ -51,8 +51,10 @@ def damping_derivatives(vehicle: Vehicle, speed: float | None = None) -> dict[st
     tau = hydro.forces(nu, delta[0], delta[1])
     jac = ca.Function("hydro_jacobian", [nu, delta], [ca.jacobian(tau, nu), ca.jacobian(tau, delta), tau])
     j_nu, j_delta, tau0 = (np.array(m) for m in jac(ca.DM([speed, 0, 0, 0, 0, 0]), ca.DM.zeros(2)))
-    flaps = [name for name in ("elevator", "rudder") if _has_flap(vehicle, name)]
-    return _derivatives(j_nu, {name: j_delta[:, ("elevator", "rudder").index(name)] for name in flaps}, tau0, speed)
+    flaps: dict[str, np.ndarray] = {
+        name: j_delta[:, k] for k, name in enumerate(("elevator", "rudder")) if _has_flap(vehicle, name)
+    }
+    return _derivatives(j_nu, flaps, tau0, speed)
 
 
 def model_damping_derivatives(model: GliderModel, p=None, speed: float | None = None) -> dict[str, float]:
@@ -76,7 +78,9 @@ def model_damping_derivatives(model: GliderModel, p=None, speed: float | None = 
         if name in model.input_names:
             u0[model.input_index(name)] = 0.0
     j_nu, j_u, tau0 = (np.array(m) for m in model.shared["hydro_jacobian"](x0, u0, p))
-    flaps = {name: j_u[:, model.input_index(name)] for name in ("elevator", "rudder") if name in model.input_names}
+    flaps: dict[str, np.ndarray] = {
+        name: j_u[:, model.input_index(name)] for name in ("elevator", "rudder") if name in model.input_names
+    }
     return _derivatives(j_nu, flaps, tau0, speed)
 
 

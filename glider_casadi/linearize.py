@@ -123,19 +123,35 @@ def _output_jacobian() -> ca.Function:
     return ca.Function("output_jacobian", [x], [y, ca.jacobian(y, x)])
 
 
+def jacobian_expressions(model: GliderModel, x, u, p) -> tuple:
+    """(A, B, xdot) = (df/dx, df/du, f) as expressions of the symbols x, u, p (SX; MX for an
+    MX-built model, differentiated through f), from the implicit form M_acc nu_dot = F: with
+    r = M_acc nd - F, d(nu_dot)/d(x, u) = -M_acc^-1 dr/d(x, u) at nd = nu_dot, one
+    factorisation of M_acc for all columns (differentiating through f's linear solve makes a
+    50 % larger graph: the C export's Jacobians compiled in 17 s instead of 6 s)."""
+    sym = type(x)
+    if sym is ca.MX:  # (MX: CasADi's Jacobian through f, whose MX solve node it differentiates whole)
+        xdot = model.f(x, u, p)
+        return ca.jacobian(xdot, x), ca.jacobian(xdot, u), xdot
+    nd = sym.sym("nu_dot", 6)
+    implicit = model.f_impl(x, ca.vertcat(sym.zeros(6), nd), u, p)  # [-J(eta) nu ; M_acc nd - F]
+    kinematics, r = -implicit[0:6], implicit[6:12]
+    m_acc = ca.jacobian(r, nd)  # (r is linear in nd)
+    nu_dot = ca.solve(m_acc, -ca.substitute(r, nd, sym.zeros(6)))
+    xu = ca.vertcat(x, u)
+    dr = ca.substitute(ca.jacobian(r, xu), nd, nu_dot)
+    jacobian = ca.vertcat(ca.jacobian(kinematics, xu), -ca.solve(m_acc, dr))
+    return jacobian[:, 0:12], jacobian[:, 12:], ca.vertcat(kinematics, nu_dot)
+
+
 def _jacobians(model: GliderModel) -> ca.Function:
     if "jacobians" not in model.shared:
         sym = getattr(ca, model.symbolic)  # f of an MX model holds a linear solve SX cannot call
         x = sym.sym("x", 12)
         u = sym.sym("u", len(model.input_names))
         p = sym.sym("p", len(model.param_names))
-        xdot = model.f(x, u, p)
         model.shared["jacobians"] = ca.Function(
-            "jacobians",
-            [x, u, p],
-            [ca.jacobian(xdot, x), ca.jacobian(xdot, u), xdot],
-            ["x", "u", "p"],
-            ["A", "B", "xdot"],
+            "jacobians", [x, u, p], list(jacobian_expressions(model, x, u, p)), ["x", "u", "p"], ["A", "B", "xdot"]
         )
     return model.shared["jacobians"]
 

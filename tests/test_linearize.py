@@ -128,6 +128,35 @@ def test_jacobians_away_from_equilibrium(model_of, trim_of):
     np.testing.assert_allclose(b, b_fd, rtol=0, atol=1e-8 * np.abs(b).max())
 
 
+@pytest.mark.parametrize("name", PRESETS)
+def test_implicit_form_jacobians_equal_differentiating_through_f(model_of, name):
+    """A, B from the implicit form (one factorisation of M_acc) equal the Jacobians of f itself
+    (CasADi through f's linear solve) at random states and inputs, away from equilibrium."""
+    from glider_casadi.linearize import jacobian_expressions
+
+    model = model_of(name)
+    x, u, p = ca.SX.sym("x", 12), ca.SX.sym("u", len(model.input_names)), ca.SX.sym("p", len(model.param_names))
+    xdot = model.f(x, u, p)
+    through_f = ca.Function("through_f", [x, u, p], [ca.jacobian(xdot, x), ca.jacobian(xdot, u), xdot])
+    implicit = ca.Function("implicit", [x, u, p], list(jacobian_expressions(model, x, u, p)))
+    rng = np.random.default_rng(7)
+    lo, hi = model.input_bounds()
+    for _ in range(10):
+        xs = np.concatenate(
+            [
+                rng.normal(0, 5, 3),
+                rng.uniform(-0.6, 0.6, 3),
+                [rng.uniform(0.1, 0.6)],
+                rng.normal(0, 0.05, 2),
+                rng.normal(0, 0.1, 3),
+            ]
+        )
+        us = rng.uniform(lo, hi)
+        for want, got in zip(through_f(xs, us, model.p), implicit(xs, us, model.p), strict=True):
+            want, got = np.array(want), np.array(got)
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * max(1.0, np.abs(want).max()))
+
+
 # ----------------------------------------------------------------------------- structure
 @pytest.mark.parametrize("name", PRESETS)
 @pytest.mark.parametrize("kind", ["glide", "climb"])

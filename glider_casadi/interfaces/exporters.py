@@ -23,6 +23,7 @@ from glider_casadi import io
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ExportError
 from glider_casadi.interfaces.symbols import model_symbols, parameter_expression, select_parameters, sx_model
+from glider_casadi.linearize import jacobian_expressions
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 from glider_casadi.trim.newton import compiler
 
@@ -226,11 +227,10 @@ def _c_functions(model: GliderModel, prefix: str) -> list[ca.Function]:
     x, xdot = ca.SX.sym("x", 12), ca.SX.sym("xdot", 12)
     u, p = ca.SX.sym("u", len(model.input_names)), ca.SX.sym("p", len(model.param_names))
     f = base.f(x, u, p)
+    a, b, _ = jacobian_expressions(base, x, u, p)
     return [
         ca.Function(f"{prefix}_f", [x, u, p], [f], ["x", "u", "p"], ["xdot"]),
-        ca.Function(
-            f"{prefix}_jacobians", [x, u, p], [ca.jacobian(f, x), ca.jacobian(f, u)], ["x", "u", "p"], ["A", "B"]
-        ),
+        ca.Function(f"{prefix}_jacobians", [x, u, p], [a, b], ["x", "u", "p"], ["A", "B"]),
         ca.Function(
             f"{prefix}_f_impl", [x, xdot, u, p], [base.f_impl(x, xdot, u, p)], ["x", "xdot", "u", "p"], ["residual"]
         ),
