@@ -136,8 +136,10 @@ def jacobian_expressions(model: GliderModel, x, u, p) -> tuple:
     nd = sym.sym("nu_dot", 6)
     implicit = model.f_impl(x, ca.vertcat(sym.zeros(6), nd), u, p)  # [-J(eta) nu ; M_acc nd - F]
     kinematics, r = -implicit[0:6], implicit[6:12]
-    m_acc = ca.jacobian(r, nd)  # (r is linear in nd)
-    nu_dot = ca.solve(m_acc, -ca.substitute(r, nd, sym.zeros(6)))
+    # r is linear in nd (f_impl is M_acc xdot - F), but the Jacobian of a section-polar graph
+    # still names nd (in terms that vanish): M_acc and F are taken at nd = 0
+    m_acc, minus_f = ca.substitute([ca.jacobian(r, nd), r], [nd], [sym.zeros(6)])
+    nu_dot = ca.solve(m_acc, -minus_f)
     xu = ca.vertcat(x, u)
     dr = ca.substitute(ca.jacobian(r, xu), nd, nu_dot)
     jacobian = ca.vertcat(ca.jacobian(kinematics, xu), -ca.solve(m_acc, dr))

@@ -128,13 +128,22 @@ def test_jacobians_away_from_equilibrium(model_of, trim_of):
     np.testing.assert_allclose(b, b_fd, rtol=0, atol=1e-8 * np.abs(b).max())
 
 
-@pytest.mark.parametrize("name", PRESETS)
-def test_implicit_form_jacobians_equal_differentiating_through_f(model_of, name):
+@pytest.mark.parametrize("name", [*PRESETS, "utp-tapered-polar"])
+def test_implicit_form_jacobians_equal_differentiating_through_f(model_of, presets, name):
     """A, B from the implicit form (one factorisation of M_acc) equal the Jacobians of f itself
-    (CasADi through f's linear solve) at random states and inputs, away from equilibrium."""
+    (CasADi through f's linear solve) at random states and inputs, away from equilibrium; also
+    with section polars (whose graph names nu_dot in vanishing terms)."""
+    import dataclasses
+
+    from glider_casadi.dynamics import build_model
     from glider_casadi.linearize import jacobian_expressions
 
-    model = model_of(name)
+    if name == "utp-tapered-polar":
+        v = presets["utp-tapered"]
+        polar = {s: dataclasses.replace(getattr(v, s), section_model="polar") for s in ("wing", "horizontal_tail")}
+        model = build_model(dataclasses.replace(v, **polar))
+    else:
+        model = model_of(name)
     x, u, p = ca.SX.sym("x", 12), ca.SX.sym("u", len(model.input_names)), ca.SX.sym("p", len(model.param_names))
     xdot = model.f(x, u, p)
     through_f = ca.Function("through_f", [x, u, p], [ca.jacobian(xdot, x), ca.jacobian(xdot, u), xdot])
