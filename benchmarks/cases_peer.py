@@ -56,16 +56,9 @@ from benchmarks.problems import (
 )
 from glider_casadi.design.metrics import smooth_metric_function
 from glider_casadi.trim import RESIDUAL_TOL, steady_state
+from glider_casadi.trim.compiled import compile_flags, compiler, private_cache_dir
 from glider_casadi.trim.context import scale_expression
-from glider_casadi.trim.newton import (
-    MAX_ROUNDS,
-    RESIDUAL_STOP,
-    ROUND_ITER,
-    STEP_STOP,
-    cache_dir,
-    compile_flags,
-    compiler,
-)
+from glider_casadi.trim.newton import MAX_ROUNDS, RESIDUAL_STOP, ROUND_ITER, STEP_STOP
 
 PEER = "casadi-rootfinder-compiled"
 MAP_PEER = "casadi-map-rootfinder-compiled"
@@ -109,7 +102,7 @@ def compile_peer(function: ca.Function) -> PeerLibrary:
     version = ca.__version__  # type: ignore[attr-defined]  # (missing from CasADi's stubs)
     key = "\n".join([version, platform.machine(), target, cc, flags, function.serialize()])
     name = function.name()
-    folder = cache_dir() / PEER_FOLDER
+    folder = private_cache_dir() / PEER_FOLDER
     stem = f"{name}_{hashlib.sha256(key.encode()).hexdigest()[:24]}"
     library, record = folder / f"{stem}.so", folder / f"{stem}.json"
     command = f"{Path(cc).name} {flags} -fPIC -shared"

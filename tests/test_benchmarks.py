@@ -173,6 +173,6 @@ def _gliderflight_case_runs() -> bool:
 
 
 def _has_compiler() -> bool:
-    from glider_casadi.trim.newton import compiler
+    from glider_casadi.trim.compiled import compiler
 
     return compiler() is not None

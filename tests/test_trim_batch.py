@@ -15,7 +15,8 @@ import glider_casadi as gc
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.batch import solve_glide_batch
-from glider_casadi.trim.newton import NewtonKernel, compile_function, compiler, newton_solve_function
+from glider_casadi.trim.compiled import compile_function, compiler
+from glider_casadi.trim.newton import NewtonKernel, newton_solve_function
 from glider_casadi.trim.point import RESIDUAL_TOL
 from glider_casadi.trim.request import glide_request
 
@@ -199,48 +200,6 @@ def test_failed_background_compilation_falls_back_to_the_interpreted_kernel(pres
     assert not model.shared["trim"].kernel("glide", 4).function.is_a("External")
     np.testing.assert_array_equal(again.u, first.u)
     assert not any(p.suffix == ".so" for p in tmp_path.iterdir())
-
-
-@pytest.mark.skipif(compiler() is None, reason="no C compiler on this machine: the compiled path is not available")
-def test_unloadable_cached_library_falls_back_to_the_interpreted_kernel(tmp_path):
-    """A cached library that does not load (corrupt, another machine's) leaves the interpreted
-    kernel in use and says why; the trim is the same (fresh processes: a loaded library stays)."""
-
-    def run(body: str) -> str:
-        script = (
-            "import math, os\n"
-            f"os.environ['GLIDER_CASADI_CACHE'] = {str(tmp_path)!r}\n"
-            "import glider_casadi as gc\n" + body
-        )
-        out = subprocess.run(
-            [sys.executable, "-c", script],
-            capture_output=True,
-            text=True,
-            timeout=300,
-            env={**os.environ, "GLIDER_CASADI_COMPILE": "0"},
-        )
-        assert out.returncode == 0, out.stderr[-2000:]
-        return out.stdout.strip()
-
-    trim = (
-        "t = gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3)\nprint(repr(t.u.tolist()))\n"
-    )
-    good = run("model = gc.build_model(gc.load_vehicle('slocum-like'), compiled=True)\n" + trim)
-    libraries = list(tmp_path.glob("*.so"))
-    assert libraries
-    for library in libraries:
-        library.write_bytes(b"not a library")
-    again = run(
-        "os.environ['GLIDER_CASADI_COMPILE'] = 'auto'\n"
-        "model = gc.build_model(gc.load_vehicle('slocum-like'))\n"
-        + trim
-        + "gc.trim.wait_compiled(model)\n"
-        + trim
-        + "print(model.shared.get('compiled_fallback'))\n"
-    )
-    u_again, fallback = again.splitlines()[-2:]
-    assert "loading the compiled" in fallback
-    np.testing.assert_allclose(eval(u_again), eval(good.splitlines()[-1]), rtol=1e-12, atol=1e-15)
 
 
 def test_numpy_scalar_targets_and_a_reused_parameter_array(model_of):

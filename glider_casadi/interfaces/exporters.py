@@ -25,7 +25,7 @@ from glider_casadi.errors import ExportError
 from glider_casadi.interfaces.symbols import model_symbols, parameter_expression, select_parameters, sx_model
 from glider_casadi.linearize import jacobian_expressions
 from glider_casadi.trim import TrimPoint, parameters_of_trim
-from glider_casadi.trim.newton import compiler
+from glider_casadi.trim.compiled import compiler
 
 if TYPE_CHECKING:
     import control

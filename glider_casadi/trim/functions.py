@@ -13,14 +13,12 @@ import numpy as np
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.check import check_function, glide_path_angle, straight_flight_drag_lift
+from glider_casadi.trim.compiled import BackgroundCompile, compile_function, compiler
 from glider_casadi.trim.context import scale_expression
 from glider_casadi.trim.newton import (
     ROUND_ITER,
-    BackgroundCompile,
     BufferedFunction,
     NewtonKernel,
-    compile_function,
-    compiler,
     newton_solve_function,
     quasi_newton_solve_function,
 )
