@@ -366,6 +366,11 @@ class GliderModel(ParameterVector, NumericEvaluation):
         self.f_impl = ca.Function("f_impl", [x, xdot_sym, u, p], [implicit], ["x", "xdot", "u", "p"], ["residual"])
         self.outputs = ca.Function("outputs", [x, u, p], [flight_outputs(x)], ["x", "u", "p"], ["y"])
 
+    def __reduce__(self):
+        """Pickled as its vehicle and options: unpickling builds the model (reused per structure
+        in the receiving process), with fresh caches and lock; the CasADi functions are not sent."""
+        return (build_model, (self.vehicle, self.symbolic, self.viscous, self.compiled))
+
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper state bounds (12-vectors, ``STATE_NAMES`` order) where the model is
         valid: roll and pitch within +-85 deg (the zyx Euler chart), surge velocity u >= 0
