@@ -17,9 +17,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -30,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from glider_casadi.errors import VehicleValidationError
+from glider_casadi.private_cache import cache_root, private_folder, verified_bytes, write_private
 from glider_casadi.vehicle import section_thickness
 
 TABLE_DIR = Path(__file__).parent / "section_tables"
@@ -91,30 +90,79 @@ def generate_table(
 
 
 def _cache_dir() -> Path:
-    return Path(os.environ.get("GLIDER_CASADI_CACHE", Path.home() / ".cache" / "glider_casadi")) / "section_tables"
+    return private_folder(cache_root() / "section_tables", "section-table cache folder", VehicleValidationError)
+
+
+def check_table(table: Any, section: str) -> dict:
+    """``table`` when it is a physically plausible polar table of ``section`` (VehicleValidationError
+    otherwise, saying what is wrong): the section's name, increasing grids covering -12...12 deg
+    and Re 1e4...1e6, finite (n_alpha x n_re) CL, CD, CM; C_d positive and below 1 within
+    |alpha| <= 12 deg; at Re >= 2e5 (past the laminar-bubble range) a lift slope near zero lift
+    of 2...12 per rad (thin-airfoil theory: 2 pi) and, for a symmetric (NACA 00xx) section, C_l odd in alpha to 0.05."""
+
+    def bad(what: str) -> VehicleValidationError:
+        return VehicleValidationError(f"polar table of {section!r}: {what}")
+
+    if not isinstance(table, dict):
+        raise bad(f"expected a JSON object, got {type(table).__name__}")
+    if str(table.get("section", "")).upper() != section.upper():
+        raise bad(f"it is the table of {table.get('section')!r}")
+    try:
+        alpha = np.asarray(table["alpha_deg"], float)
+        log_re = np.asarray(table["log10_re"], float)
+        coefficients = {key: np.asarray(table[key], float) for key in ("CL", "CD", "CM")}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise bad(f"missing or non-numeric entry ({exc})") from None
+    for name, grid, lo, hi in (("alpha_deg", alpha, -12.0, 12.0), ("log10_re", log_re, 4.0, 6.0)):
+        if grid.ndim != 1 or grid.size < 4 or not np.all(np.diff(grid) > 0) or grid[0] > lo or grid[-1] < hi:
+            raise bad(f"{name} must increase and cover [{lo}, {hi}]")
+    for key, values in coefficients.items():
+        if values.shape != (alpha.size, log_re.size) or not np.all(np.isfinite(values)):
+            raise bad(f"{key} must be a finite {alpha.size} x {log_re.size} array")
+    inner = np.abs(alpha) <= 12.0
+    cd = coefficients["CD"][inner]
+    if not (np.all(cd > 0) and np.all(cd < 1)):
+        raise bad(f"C_d must be in (0, 1) within |alpha| <= 12 deg, got {cd.min():.3g} ... {cd.max():.3g}")
+    high = log_re >= math.log10(2e5)
+    near = np.abs(alpha) <= 4.0
+    cl = coefficients["CL"]
+    slope = np.array([np.polyfit(np.radians(alpha[near]), cl[near, j], 1)[0] for j in np.where(high)[0]])
+    if not np.all((slope > 2.0) & (slope < 12.0)):
+        raise bad(
+            f"the lift slope near zero lift at Re >= 2e5 must be 2...12 per rad, got {slope.min():.3g} ... "
+            f"{slope.max():.3g}"
+        )
+    digits = section.upper().removeprefix("NACA")
+    if digits[:2] == "00":
+        mirrored = np.array([np.interp(-a, alpha, cl[:, j]) for j in range(log_re.size) for a in alpha[inner]])
+        odd = np.abs(cl[inner].T.ravel() + mirrored).max()
+        if odd > 0.05:
+            raise bad(f"a symmetric section's C_l must be odd in alpha (to 0.05), got an asymmetry of {odd:.3g}")
+    return table
 
 
 def load_table(section: str) -> dict:
-    """The polar table of a section: shipped, else cached on disk, else generated (NeuralFoil)."""
+    """The polar table of a section: shipped, else cached on disk (its recorded SHA-256 checked),
+    else generated (NeuralFoil) and cached; every table passes :func:`check_table`. A cached
+    table that fails its hash is made anew; one that fails the physical check is refused."""
     name = section.upper()
-    for folder in (TABLE_DIR, _cache_dir()):
-        path = folder / f"{name}.json"
-        if path.exists():
-            return json.loads(path.read_text())
-    table = generate_table(name)
-    folder = _cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    # a private temporary file (created exclusively, never through a link; unique, so processes
-    # generating the same table do not write into each other's), then renamed into place
-    handle, tmp = tempfile.mkstemp(prefix=f".{name}-", suffix=".json.tmp", dir=folder)
-    try:
-        with os.fdopen(handle, "w") as out:
-            out.write(json.dumps(table))
-        os.replace(tmp, folder / f"{name}.json")
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    shipped = TABLE_DIR / f"{name}.json"
+    if shipped.exists():
+        return check_table(_decoded(shipped.read_bytes(), shipped), name)
+    path = _cache_dir() / f"{name}.json"
+    data = verified_bytes(path, "cached section table", VehicleValidationError)
+    if data is not None:
+        return check_table(_decoded(data, path), name)
+    table = check_table(generate_table(name), name)
+    write_private(path, json.dumps(table).encode())
     return table
+
+
+def _decoded(data: bytes, path: Path) -> Any:
+    try:
+        return json.loads(data)
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise VehicleValidationError(f"the section table {str(path)!r} is not valid JSON ({exc}); delete it") from None
 
 
 @dataclass(frozen=True)

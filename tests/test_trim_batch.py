@@ -253,21 +253,21 @@ def test_native_code_is_keyed_by_the_cpu(monkeypatch):
     compiler refuses, generic -O1 code."""
     from types import SimpleNamespace
 
-    from glider_casadi.trim import newton
+    from glider_casadi.trim import compiled
 
     function = ca.Function("f", [ca.SX.sym("x")], [ca.SX.sym("x") * 0 + 1])
     cpu = {"info": "model name : CPU A\nflags : fpu sse2\n", "probe": (0, 'cc1 "-march=znver3" -mavx2 -mno-sgx')}
-    monkeypatch.setattr(newton, "compiler", lambda: "/usr/bin/cc")
-    monkeypatch.setattr(newton.platform, "system", lambda: "Linux")
-    monkeypatch.setattr(newton.Path, "read_text", lambda self: cpu["info"])
+    monkeypatch.setattr(compiled, "compiler", lambda: "/usr/bin/cc")
+    monkeypatch.setattr(compiled.platform, "system", lambda: "Linux")
+    monkeypatch.setattr(compiled.Path, "read_text", lambda self: cpu["info"])
     monkeypatch.setattr(
-        newton.subprocess, "run", lambda *a, **k: SimpleNamespace(returncode=cpu["probe"][0], stderr=cpu["probe"][1])
+        compiled.subprocess, "run", lambda *a, **k: SimpleNamespace(returncode=cpu["probe"][0], stderr=cpu["probe"][1])
     )
 
     def flags(machine: str):
-        monkeypatch.setattr(newton.platform, "machine", lambda: machine)
-        newton.compile_flags.cache_clear()
-        return newton.compile_flags(), newton._library_name(function)
+        monkeypatch.setattr(compiled.platform, "machine", lambda: machine)
+        compiled.compile_flags.cache_clear()
+        return compiled.compile_flags(), compiled._library_name(function)
 
     try:
         generic, arm = flags("aarch64")
@@ -284,13 +284,13 @@ def test_native_code_is_keyed_by_the_cpu(monkeypatch):
         assert flags("x86_64")[0] == ("-O1", "x86_64")  # (and refuses -fno-semantic-interposition too)
         # refusing -march=native only: generic code, still without PLT calls
         monkeypatch.setattr(
-            newton.subprocess,
+            compiled.subprocess,
             "run",
             lambda args, **k: SimpleNamespace(returncode=1 if "-march=native" in args else 0, stderr=""),
         )
         assert flags("x86_64")[0] == ("-O1 -fno-semantic-interposition", "x86_64")
     finally:
-        newton.compile_flags.cache_clear()
+        compiled.compile_flags.cache_clear()
 
 
 @pytest.mark.parametrize("target", [{"turn_radius": 25.0}, {"yaw_rate": 0.008, "direction": -1}])

@@ -18,7 +18,6 @@ import os
 import platform
 import shlex
 import shutil
-import stat
 import subprocess
 import tempfile
 import threading
@@ -27,6 +26,7 @@ from pathlib import Path
 import casadi as ca
 
 from glider_casadi.errors import ModelError
+from glider_casadi.private_cache import cache_root, private_folder, record_digest, verified_bytes
 
 
 def compiler() -> str | None:
@@ -37,71 +37,16 @@ def compiler() -> str | None:
     return None
 
 
-def cache_dir() -> Path:
-    """Folder of compiled kernels: ``GLIDER_CASADI_CACHE`` or ~/.cache/glider_casadi."""
-    return Path(os.environ.get("GLIDER_CASADI_CACHE", Path.home() / ".cache" / "glider_casadi"))
-
-
 def private_cache_dir() -> Path:
-    """:func:`cache_dir`, created 0700 when missing; ModelError when it is not a folder of this
-    user that only the user can write (compiled code from it would run in this process)."""
-    folder = cache_dir()
-    try:
-        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-        info = folder.lstat()
-    except OSError as exc:
-        raise ModelError(
-            f"cannot create the kernel cache {str(folder)!r}: {exc} (set GLIDER_CASADI_CACHE to a writable folder)"
-        ) from None
-    _check_private(folder, info, "kernel cache folder", stat.S_ISDIR(info.st_mode))
-    return folder
-
-
-def _check_private(path: Path, info: os.stat_result, what: str, right_kind: bool) -> None:
-    """ModelError unless ``path`` (its lstat ``info``) is of the right kind (no symlink), owned
-    by this user and not writable by group or others."""
-    owner = getattr(os, "getuid", lambda: info.st_uid)()
-    if not right_kind or info.st_uid != owner or info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
-        raise ModelError(
-            f"refusing the {what} {str(path)!r} (mode {stat.filemode(info.st_mode)}, owner uid {info.st_uid}): "
-            f"compiled code is loaded only from a folder and files of this user (uid {owner}) that group and "
-            "others cannot write; run `chmod 700` on it (files 600) or set GLIDER_CASADI_CACHE to a private folder"
-        )
-
-
-def _digest_path(library: Path) -> Path:
-    return library.with_name(library.name + ".sha256")
-
-
-def _record_digest(library: Path) -> None:
-    """Record the SHA-256 of a library this process has just built (0600, written atomically;
-    the library made 0700 whatever the umask)."""
-    os.chmod(library, 0o700)
-    digest = hashlib.sha256(library.read_bytes()).hexdigest()
-    fd, tmp = tempfile.mkstemp(prefix=".digest-", dir=library.parent)  # (0600, O_EXCL: no symlink followed)
-    with os.fdopen(fd, "w") as out:
-        out.write(digest + "\n")
-    os.replace(tmp, _digest_path(library))
+    """The kernel cache folder (:func:`glider_casadi.private_cache.cache_root`), created 0700;
+    ModelError when it is not this user's own folder that only the user can write (compiled
+    code from it would run in this process)."""
+    return private_folder(cache_root(), "kernel cache folder", ModelError)
 
 
 def _verified_bytes(library: Path) -> bytes | None:
-    """The bytes of ``library`` when they match its recorded SHA-256; None when the library or
-    its record is missing or they do not match (the stale files are then removed, so the kernel
-    is rebuilt). ModelError when either is not the user's own private regular file."""
-    record = _digest_path(library)
-    try:
-        for path in (library, record):
-            info = path.lstat()
-            _check_private(path, info, "compiled kernel file", stat.S_ISREG(info.st_mode))
-        data = library.read_bytes()
-        expected = record.read_text().strip()
-    except FileNotFoundError:
-        return None
-    if hashlib.sha256(data).hexdigest() != expected:
-        for path in (library, record):
-            path.unlink(missing_ok=True)
-        return None
-    return data
+    """The library's bytes when they match their record (see :func:`verified_bytes`)."""
+    return verified_bytes(library, "compiled kernel file", ModelError)
 
 
 @functools.cache
@@ -253,7 +198,7 @@ def compile_function(function: ca.Function) -> ca.Function:
                 or not library.exists()
             ):
                 raise _failure(function, library)
-            _record_digest(library)
+            record_digest(library)
     return _load(function, name, library)
 
 
@@ -345,7 +290,7 @@ class BackgroundCompile:
                 if status != 0 or not self.library.exists():
                     self._error = _failure(self.function, self.library)
                     raise self._error
-                _record_digest(self.library)
+                record_digest(self.library)
         return _load(self.function, self.name, self.library)
 
     def wait(self, timeout: float | None = None) -> None:
