@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.errors import VehicleValidationError
 from glider_casadi.private_cache import cache_root, private_folder, verified_bytes, write_private
-from glider_casadi.vehicle import section_thickness
+from glider_casadi.vehicle import canonical_section, section_thickness
 
 TABLE_DIR = Path(__file__).parent / "section_tables"
 ALPHA_DEG = np.arange(-30.0, 30.5, 1.0)  # table angles [deg]
@@ -41,8 +41,8 @@ BLEND_TO = math.radians(26.0)  # [rad] |alpha| from which the coefficients are t
 def naca4_coordinates(section: str, n: int = 161) -> np.ndarray:
     """Closed-trailing-edge coordinates (x, y)/c of a NACA 4-digit section, upper surface from the
     trailing edge to the leading edge, then the lower surface back (cosine spacing)."""
-    digits = section.upper().removeprefix("NACA")
     section_thickness(section, "section")  # validates the name
+    digits = canonical_section(section).removeprefix("NACA")
     m, p, t = int(digits[0]) / 100, int(digits[1]) / 10, int(digits[2:]) / 100
     x = (1 - np.cos(np.linspace(0.0, np.pi, n))) / 2
     yt = 5 * t * (0.2969 * np.sqrt(x) - 0.1260 * x - 0.3516 * x**2 + 0.2843 * x**3 - 0.1036 * x**4)
@@ -132,7 +132,7 @@ def check_table(table: Any, section: str) -> dict:
             f"the lift slope near zero lift at Re >= 2e5 must be 2...12 per rad, got {slope.min():.3g} ... "
             f"{slope.max():.3g}"
         )
-    digits = section.upper().removeprefix("NACA")
+    digits = canonical_section(section).removeprefix("NACA")
     if digits[:2] == "00":
         mirrored = np.array([np.interp(-a, alpha, cl[:, j]) for j in range(log_re.size) for a in alpha[inner]])
         odd = np.abs(cl[inner].T.ravel() + mirrored).max()
@@ -145,7 +145,8 @@ def load_table(section: str) -> dict:
     """The polar table of a section: shipped, else cached on disk (its recorded SHA-256 checked),
     else generated (NeuralFoil) and cached; every table passes :func:`check_table`. A cached
     table that fails its hash is made anew; one that fails the physical check is refused."""
-    name = section.upper()
+    section_thickness(section, "section")  # validates the name
+    name = canonical_section(section)
     shipped = TABLE_DIR / f"{name}.json"
     if shipped.exists():
         return check_table(_decoded(shipped.read_bytes(), shipped), name)
@@ -229,7 +230,7 @@ class SectionPolar:
 @lru_cache(maxsize=32)
 def section_polar(section: str) -> SectionPolar:
     """The :class:`SectionPolar` of a NACA 4-digit section, built once per process."""
-    return SectionPolar.from_table(load_table(section))
+    return SectionPolar.from_table(load_table(canonical_section(section)))
 
 
 def main(argv: list[str] | None = None) -> int:

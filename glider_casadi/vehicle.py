@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import re
+import unicodedata
 import weakref
 from dataclasses import dataclass
 from typing import Any
@@ -91,13 +92,18 @@ def _check_inertia(name: str, inertia: Any) -> None:
         # data sets break it
 
 
+def canonical_section(section: str) -> str:
+    """The section's name as the tables know it: 'naca 0016', 'NACA-0016' -> 'NACA0016'."""
+    return section.strip().upper().replace(" ", "").replace("-", "")
+
+
 def section_thickness(section: str, name: str = "section") -> float:
     """Thickness ratio t/c [-] of a symmetric or cambered NACA 4-digit section name.
 
     ``"NACA0016"`` gives 0.16. Only the thickness is used by the build-up; camber is rejected
     because the coefficient model assumes symmetric sections.
     """
-    match = re.fullmatch(r"NACA(\d)(\d)(\d\d)", section.strip().upper().replace(" ", "").replace("-", ""))
+    match = re.fullmatch(r"NACA(\d)(\d)(\d\d)", canonical_section(section))
     if not match:
         raise VehicleValidationError(f"{name} must be a NACA 4-digit name such as 'NACA0016', got {section!r}")
     if match.group(1) != "0" or match.group(2) != "0":
@@ -572,6 +578,21 @@ class Vehicle:
     sources: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self):
+        require(
+            isinstance(self.name, str)
+            and 0 < len(self.name) <= 200
+            and not any(unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") for ch in self.name),
+            "name",
+            "a string of 1 to 200 printable characters (no control characters or line breaks)",
+            self.name,
+        )
+        require(
+            isinstance(self.description, str)
+            and not any(unicodedata.category(ch) in ("Cc", "Cf") and ch not in "\n\t" for ch in self.description),
+            "description",
+            "a string without control characters other than newline and tab",
+            self.description,
+        )
         _check_interval("water_density", self.water_density, 900.0, 1100.0, "kg/m^3")
         _check_interval("kinematic_viscosity", self.kinematic_viscosity, 1e-7, 1e-4, "m^2/s", lo_open=True)
         _check_interval("gravity", self.gravity, 9.7, 9.9, "m/s^2")

@@ -255,19 +255,61 @@ def _toml_table(lines: list[str], header: str, table: dict) -> None:
 def dumps_vehicle(vehicle: Vehicle) -> str:
     """TOML text of a vehicle; :func:`loads_vehicle` reads it back to an equal vehicle."""
     lines: list[str] = [
-        f"# glider_casadi vehicle '{vehicle.name}'. Angles in degrees (keys *_deg) or radians (*_rad), all else SI."
+        f"# glider_casadi vehicle {_toml_value(vehicle.name)}. Angles in degrees (keys *_deg) or radians (*_rad), "
+        "all else SI."
     ]
     _toml_table(lines, "", vehicle_to_dict(vehicle))
     return "\n".join(lines) + "\n"
 
 
+MAX_FILE_CHARS = 1_000_000  # a vehicle file is a few kB; larger text is refused unparsed
+MAX_NESTING = 32  # brackets or braces open at once (a vehicle file needs 3)
+
+
 def loads_vehicle(text: str) -> Vehicle:
-    """Vehicle from TOML text."""
+    """Vehicle from TOML text (at most MAX_FILE_CHARS characters and MAX_NESTING levels of
+    arrays and inline tables, checked before parsing)."""
+    if len(text) > MAX_FILE_CHARS:
+        raise VehicleValidationError(f"vehicle file must have at most {MAX_FILE_CHARS} characters, got {len(text)}")
+    depth = _nesting(text)
+    if depth > MAX_NESTING:
+        raise VehicleValidationError(
+            f"vehicle file must nest arrays and inline tables at most {MAX_NESTING} deep, got {depth}"
+        )
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:
         raise VehicleValidationError(f"vehicle file is not valid TOML: {exc}") from None
     return vehicle_from_dict(data)
+
+
+def _nesting(text: str) -> int:
+    """Deepest nesting of [ and { outside strings and comments (an upper bound of TOML's: table
+    headers count one level)."""
+    depth = deepest = 0
+    quote = ""
+    comment = False
+    escaped = False
+    for ch in text:
+        if comment:
+            comment = ch != "\n"
+        elif quote:
+            if escaped:
+                escaped = False
+            elif ch == "\\" and quote == '"':
+                escaped = True
+            elif ch in (quote, "\n"):  # (a line break ends a one-line string: TOML's error then)
+                quote = ""
+        elif ch in "'\"":
+            quote = ch
+        elif ch == "#":
+            comment = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+    return deepest
 
 
 def save_vehicle(vehicle: Vehicle, path: str | Path) -> Path:
