@@ -403,7 +403,7 @@ def test_inverse_spiral_never_returns_the_straight_glide(slocum, radius):
 
 
 def test_inverse_spiral_by_yaw_rate(slocum):
-    s = solve_steady_spiral(slocum, yaw_rate=0.004, flight_path_angle=DEG(-25.0), direction=-1)
+    s = solve_steady_spiral(slocum, yaw_rate=-0.004, flight_path_angle=DEG(-25.0))  # (signed: port)
     check_trim(slocum, s)
     np.testing.assert_allclose(s.yaw_rate, -0.004, rtol=1e-9)
     np.testing.assert_allclose(s.flight_path_angle, DEG(-25.0), rtol=1e-8)

@@ -203,13 +203,20 @@ def _resolve_glide_request(
     for name in free_set:
         if name not in pitch_controls:
             raise ModelError(f"free controls of a glide must be among the vehicle's {pitch_controls}, got {name!r}")
-    if len(free_set) < 2:
-        raise TrimInfeasibleError(
-            f"an inverse glide with flight path and speed given needs two free controls, got {sorted(free_set)}: "
-            "do not hold both the sliding mass and the elevator (free=('net_buoyancy', 'elevator') or "
-            "CLI --free net_buoyancy,elevator)"
+    clash = sorted(free_set & set(given))
+    if clash:
+        raise ModelError(
+            f"{clash} both given and listed in free: an inverse glide solves for its free controls, so give "
+            "each control either as a value (held) or in free"
         )
-    held = {k: v for k, v in given.items() if k not in free_set}
+    if len(free_set) < 2:
+        open_controls = [n for n in pitch_controls if n not in given]
+        raise TrimInfeasibleError(
+            f"an inverse glide with flight path and speed given needs two free controls of {pitch_controls}, "
+            f"got {sorted(free_set)} with {sorted(given)} held: hold fewer controls"
+            + (f", or free two others (free={tuple(open_controls[:2])})" if len(open_controls) >= 2 else "")
+        )
+    held = dict(given)
     free_vars = (1, 4) + tuple(6 + model.input_index(n) for n in sorted(free_set))
     return GlideRequest(
         True,

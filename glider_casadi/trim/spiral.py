@@ -82,6 +82,24 @@ def _continue_spiral(
     return w, total
 
 
+def turn_direction(direction: int | None, yaw_rate: float | None) -> int:
+    """The turn direction (+1 starboard, -1 port) of a spiral request: ``direction`` when given,
+    else the sign of ``yaw_rate``, else +1; TrimInfeasibleError for any other value or when the two
+    contradict each other (a yaw rate is never silently turned round)."""
+    if direction is not None and direction not in (1, -1):
+        raise TrimInfeasibleError(f"direction must be +1 (starboard) or -1 (port), got {direction}")
+    if yaw_rate is None or not np.isfinite(yaw_rate) or yaw_rate == 0:
+        return 1 if direction is None else direction
+    sign = 1 if yaw_rate > 0 else -1
+    if direction is not None and direction != sign:
+        side = {1: "starboard", -1: "port"}
+        raise TrimInfeasibleError(
+            f"yaw_rate {yaw_rate:.6g} rad/s turns to {side[sign]} but direction={direction:+d} asks for "
+            f"{side[direction]}: give one of them, or both with the same sign"
+        )
+    return sign
+
+
 @synchronized
 def solve_steady_spiral(
     vehicle_or_model: Vehicle | GliderModel,
@@ -96,7 +114,7 @@ def solve_steady_spiral(
     flight_path_angle: float | None = None,
     speed: float | None = None,
     bank_angle: float | None = None,
-    direction: int = 1,
+    direction: int | None = None,
     free: tuple[str, ...] | None = None,
     p: np.ndarray | None = None,
     warm_start: TrimPoint | None = None,
@@ -110,7 +128,8 @@ def solve_steady_spiral(
     ``rudder`` [rad]; optionally ``movable_mass_x`` [m], ``elevator``); solved by Newton
     continuation from the glide with the same buoyancy.
     Inverse: give ``turn_radius`` [m] (or ``yaw_rate`` [rad/s]) and ``flight_path_angle`` [rad];
-    ``direction`` +1 turns to starboard (yaw rate > 0), -1 to port. The turn actuator (roll
+    ``direction`` +1 turns to starboard (yaw rate > 0), -1 to port (default: the sign of a given
+    ``yaw_rate``, else +1; a direction that contradicts the yaw rate's sign is refused). The turn actuator (roll
     mass, else rudder) and the pitch actuator (movable mass, else elevator) are solved for;
     net buoyancy is held (given, or that of the glide at the same angle and the reference
     speed), or freed too when ``speed`` is given. The trivial Omega = 0 glide is excluded by
@@ -138,8 +157,7 @@ def solve_steady_spiral(
         },
         p,
     )
-    if direction not in (1, -1):
-        raise TrimInfeasibleError(f"direction must be +1 (starboard) or -1 (port), got {direction}")
+    direction = turn_direction(direction, yaw_rate)
     if (
         free is not None
         and (turn_radius is not None or yaw_rate is not None)
