@@ -315,3 +315,13 @@ def test_trims_take_the_engine_volume_at_any_density(slocum, presets):
     assert spiral.control("net_buoyancy") == pytest.approx(m0, rel=1e-12) and spiral.turn_radius > 0
     with pytest.raises(gc.errors.ModelError, match="not both"):
         gc.solve_steady_glide(slocum, pitch=-0.4, net_buoyancy=0.1, buoyancy_drive=-100.0, moment_balance=False)
+
+
+def test_a_fit_that_ends_without_enough_steady_samples_is_refused(slocum):
+    """Vertical speeds of zero for diving inputs are best "explained" by no steady glide at all
+    (an unmodelled sample counts as 0): the iterates run to a drag where (almost) no sample has a
+    steady glide. No "fit" is returned: a CalibrationError names the count and the reasons."""
+    data = _synthetic(slocum, slocum.p, noise=0.004, n=60)
+    data["vertical_speed"] = data["vertical_speed"] * 0.0
+    with pytest.raises(CalibrationError, match=r"only \d+ of \d+ samples have a steady glide"):
+        gc.calibrate(slocum, data, fit=("coefficients.C_D0",))

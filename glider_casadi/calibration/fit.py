@@ -288,6 +288,13 @@ def calibrate(
         )
     # statistics at the optimum, over the samples with a steady glide
     f = state["feasible"]
+    if int(f.sum()) <= len(fit):
+        reasons = sorted(set(state["reason"][~f]))[:3]
+        raise CalibrationError(
+            f"the fit ended where only {int(f.sum())} of {f.size} samples have a steady glide, no more than the "
+            f"{len(fit)} fitted parameters {list(fit)}: no fit is returned (reasons: {reasons}); start closer "
+            "(p=...), bound the parameters (bounds=...) or check the data"
+        )
     J = (state["J"][:, f] * scale).reshape(-1, len(fit))
     r = state["r"][:, f].ravel()
     A = J.T @ J

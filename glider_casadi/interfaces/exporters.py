@@ -254,6 +254,10 @@ def export_c(
     ``compile`` (``cflags``: -O2 takes about 13 s for a geometry vehicle, -O0 under 2 s), then
     checked against ``model.f`` at ``check_points`` random states (relative 1e-12, else
     ExportError). Every function takes the full parameter vector p."""
+    if not (isinstance(check_points, int) and not isinstance(check_points, bool) and 1 <= check_points <= 10_000):
+        raise ExportError(
+            f"check_points must be an integer in [1, 10000] (the compiled f is always checked), got {check_points!r}"
+        )
     directory = Path(directory)
     prefix = _identifier(prefix)
     try:

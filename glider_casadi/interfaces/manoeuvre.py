@@ -47,6 +47,10 @@ END_STATES = (3, 4, 6, 7, 8, 9, 10, 11)
 SMOOTHING = 1e-1  # weight of the input-step penalty against the scaled objective
 ELEMENT_S = 1.0  # [s] default collocation element length
 MAX_SUBSTEPS = 16
+VERIFY_TOL_MIN = (
+    1e-6  # smallest verify_tol: the re-simulation is CVODES at rtol 1e-9 (scaled deviations of 1e-7 and less)
+)
+
 # IPOPT iterations per solve: the inflection study converges in 28-40 (N = 20 and 60, any BLAS thread count),
 # other presets' inflections and a glide-to-spiral entry in up to about 100; a failing solve stops within tens
 # of seconds instead of grinding on
@@ -166,6 +170,11 @@ def optimal_manoeuvre(
     for name, value in (("max_duration", max_duration), ("start_depth", start_depth), ("verify_tol", verify_tol)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
             raise ManoeuvreError(f"{name} must be a non-negative number, got {value!r}")
+    if verify_tol < VERIFY_TOL_MIN:
+        raise ManoeuvreError(
+            f"verify_tol must be at least {VERIFY_TOL_MIN:g} (the re-simulation's own integration error; a "
+            f"smaller bound cannot be met by refining), got {verify_tol!r}"
+        )
     p = parameters_of_trim(model, start, p, ManoeuvreError)
     parameters_of_trim(model, end, p, ManoeuvreError)
     rates = _rates(model, rate_limits)
