@@ -163,9 +163,10 @@ def routh_first_column(coeffs: Sequence[Any]) -> list[Any]:
     return column
 
 
-def stability_conditions(model: GliderModel, kind: str, w: Any, p: Any, sigma: float) -> Any:
+def stability_conditions(model: GliderModel, kind: str, w: Any, p: Any, sigma: Any) -> Any:
     """Routh first-column entries [units of s^-k, normalised] that are all positive iff the
-    reduced model's eigenvalues have real parts below -sigma [1/s]."""
+    reduced model's eigenvalues have real parts below -sigma [1/s] (a number, or a symbol: an
+    NLP parameter)."""
     x = steady_state(*[w[i] for i in range(6)])
     a_full, _ = _jacobian_functions(model)(x, w[6:], p)
     blocks = (LONGITUDINAL_STATES, LATERAL_STATES) if kind == "glide" else (REDUCED_STATES,)

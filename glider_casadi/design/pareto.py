@@ -8,14 +8,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from glider_casadi.design.mission import parse_mission
-from glider_casadi.design.optimum import (
-    Constraint,
-    check_design_bounds,
-    design_problem,
-    optimize_problem,
-    parse_objective,
-    start_trims,
-)
+from glider_casadi.design.optimum import optimize_problem
+from glider_casadi.design.problem import Constraint, design_problem, parse_objective
+from glider_casadi.design.start import check_design_bounds, find_start
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.trim.point import steady_variables
@@ -62,9 +57,10 @@ def pareto(
     check_design_bounds(model, design, p0)
     points = parse_mission(model, mission)
     along_a = design_problem(model, design, points, obj_a, constraints, secondary=obj_b)
-    start = start_trims(model, points, p0)  # the starting design's trims, solved once
-    best_a = optimize_problem(along_a, design, p0, start)
-    best_b = optimize_problem(design_problem(model, design, points, obj_b, constraints), design, p0, start)
+    start = find_start(model, design, points, p0)  # a design flying the mission, and its trims: solved once
+    best_a = optimize_problem(along_a, design, points, constraints, start)
+    along_b = design_problem(model, design, points, obj_b, constraints)
+    best_b = optimize_problem(along_b, design, points, constraints, start)
     z_a = _decision_vector(along_a.names, best_a)
     b_at_a = float(along_a.secondary_fn(z_a, p0))
     levels = np.linspace(b_at_a, best_b.objective_value, n)
@@ -75,7 +71,7 @@ def pareto(
     for i, level in enumerate(levels):
         bounds = (level, np.inf) if sense_b == "max" else (-np.inf, level)
         try:
-            result = optimize_problem(along_a, design, p0, start, secondary_bounds=bounds, warm=warm)
+            result = optimize_problem(along_a, design, points, constraints, start, secondary_bounds=bounds, warm=warm)
         except GliderError as exc:
             status[i], failure[i] = "failed", f"{type(exc).__name__}: {exc}"
             continue
