@@ -51,3 +51,19 @@ def test_an_underdetermined_glide_names_the_held_controls(model_of):
         model, flight_path_angle=GAMMA, speed=0.3, net_buoyancy=0.1, free=("movable_mass_x", "elevator")
     )
     assert trim.control("net_buoyancy") == 0.1
+
+
+@pytest.mark.parametrize("offset", ["mass.static_cg[1]", "mass.buoyancy_center[1]", "mass.ballast.position[1]"])
+def test_a_laterally_asymmetric_vehicle_has_no_wings_level_glide_and_says_so(presets, offset):
+    """A few mm of lateral offset: not a solver failure but a clear infeasibility naming the
+    offset (the longitudinal rows hold, the lateral ones cannot at a wings-level glide)."""
+    vehicle = gc.parameters.with_changes(presets["utp-tapered"], **{offset: 0.003})
+    model = gc.build_model(vehicle)
+    for kwargs in ({"flight_path_angle": GAMMA, "speed": 0.3}, {"net_buoyancy": 0.1}):
+        with pytest.raises(TrimInfeasibleError, match="no wings-level glide") as info:
+            gc.solve_steady_glide(model, **kwargs)
+        assert f"{offset} = 0.003 m" in str(info.value)
+    symmetric = gc.solve_steady_glide(
+        model, flight_path_angle=GAMMA, speed=0.3, p=model.parameters_of(presets["utp-tapered"])
+    )
+    assert symmetric.residual_norm <= gc.trim.RESIDUAL_TOL

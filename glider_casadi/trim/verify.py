@@ -30,6 +30,35 @@ from glider_casadi.trim.functions import trim_functions
 from glider_casadi.trim.point import MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL, STEADY_NAMES, TrimPoint
 from glider_casadi.trim.request import describe_controls
 
+LATERAL_ROWS = (1, 3, 5)  # sway force, roll and yaw moments: zero by symmetry at a wings-level glide
+
+# lateral offsets (metres) that make a vehicle laterally asymmetric
+LATERAL_OFFSETS = (
+    "mass.static_cg[1]",
+    "mass.buoyancy_center[1]",
+    "mass.ballast.position[1]",
+    "mass.free_flooding_center[1]",
+)
+
+
+def _refuse_asymmetric_glide(model: GliderModel, p: np.ndarray, residual, unbalanced_rows: tuple[int, ...]) -> None:
+    """TrimInfeasibleError when a glide's longitudinal rows hold (the solve converged) but its
+    lateral rows do not: a wings-level glide does not exist for a laterally asymmetric vehicle
+    (the message names its lateral offsets and the steady motion to ask for instead)."""
+    longitudinal = [r for i, r in enumerate(residual) if i not in LATERAL_ROWS and i not in unbalanced_rows]
+    lateral = [residual[i] for i in LATERAL_ROWS]
+    if not (all(math.isfinite(r) for r in residual) and math.sqrt(sum(r * r for r in longitudinal)) <= RESIDUAL_TOL):
+        return
+    offsets = {n: float(p[model.param_index(n)]) for n in LATERAL_OFFSETS if n in model.param_names}
+    nonzero = {n: v for n, v in offsets.items() if v != 0.0}
+    raise TrimInfeasibleError(
+        "no wings-level glide: the longitudinal balance holds but the sway, roll and yaw rows do not "
+        f"(scaled residual {math.sqrt(sum(r * r for r in lateral)):.3g}); the vehicle is laterally asymmetric"
+        + (f" ({', '.join(f'{n} = {v:.4g} m' for n, v in nonzero.items())})" if nonzero else "")
+        + ": its steady flight is a turn, which the trims here (glides, and spirals continued from the glide "
+        "of the same controls) do not reach yet; centre the offsets, or give the asymmetry as a roll-mass angle"
+    )
+
 
 def verified_trim(
     model: GliderModel,
@@ -67,6 +96,8 @@ def verified_trim(
         extra["unbalanced_residual"] = {int(i): res[i] for i in unbalanced_rows}
         norm = math.sqrt(sum(r * r for i, r in enumerate(res) if i not in unbalanced_rows))
     if not norm <= RESIDUAL_TOL:  # also NaN
+        if kind == "glide":
+            _refuse_asymmetric_glide(model, p, check[CHECK_RESIDUAL], unbalanced_rows)
         raise TrimFailedError(
             f"{kind} trim rejected: scaled residual {norm:.3g} exceeds {RESIDUAL_TOL:g} "
             f"(solver {solver}, status {status})",
