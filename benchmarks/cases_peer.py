@@ -378,7 +378,7 @@ def peer_sweep(settings: Settings) -> list[dict]:
         lambda: gc.sweep(
             model, grid, operating_point=operating_point, metrics=(*SWEEP_METRICS, "residual_norm"), progress=False
         ),
-        lambda ds, _: float(ds["residual_norm"].max()) if (ds["failure"].values == "").all() else math.inf,
+        lambda ds, _: float(ds["residual_norm"].max()) if (ds["failure"].values == 0).all() else math.inf,
     )
     # the peer: points in the sweep's order (last name fastest), p per point, cold small-angle starts
     points = n * n

@@ -77,7 +77,7 @@ def _loop_accuracy(model: gc.GliderModel, solutions: np.ndarray) -> float:
 
 def _sweep_accuracy(ds) -> float:
     """Worst scaled residual of a sweep; inf if any point failed."""
-    return float(ds["residual_norm"].max()) if (ds["failure"].values == "").all() else math.inf
+    return float(ds["residual_norm"].max()) if (ds["failure"].values == 0).all() else math.inf
 
 
 @case

@@ -2,7 +2,7 @@
 
 Subcommands: ``vehicles``, ``show``, ``trim glide``, ``trim spiral``, ``linearize``, ``lqr``,
 ``optimize-wing``, ``sweep``, ``plot-sweep``, ``design-study``, ``calibrate-study``, ``reproduce-paper``.
-Degrees at this edge, SI/radians inside.
+Degrees at this edge, SI/radians inside (:data:`UNITS_RULE`).
 Every error from glider_casadi is printed as one line on stderr with exit status 2.
 """
 
@@ -21,6 +21,14 @@ from typing import Any
 
 import numpy as np
 
+from glider_casadi.cli_units import (
+    UNITS_RULE,
+    constraint_in_si,
+    design_bounds,
+    number,
+    shown_parameter,
+    sweep_value,
+)
 from glider_casadi.coefficient_report import derived_coefficients
 from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.dynamics import build_model, input_limits, input_names, mass_properties
@@ -255,23 +263,9 @@ def _cmd_lqr(args) -> int:
     return 0
 
 
-def _design_bounds(items) -> dict[str, tuple[float, float]]:
-    design = {}
-    for item in items:
-        try:
-            name, bounds = item.split("=")
-            lo, hi = (float(v) for v in bounds.split(":"))
-        except ValueError:
-            raise ModelError(f"--design takes NAME=LOWER:UPPER (e.g. wing.root_chord=0.06:0.2), got {item!r}") from None
-        if name in design:
-            raise ModelError(f"--design names {name} twice")
-        design[name] = (lo, hi)
-    return design
-
-
 def _cmd_optimize(args) -> int:
+    design = design_bounds(args.design)  # (refused before the model is built)
     model = build_model(load_vehicle(args.vehicle))
-    design = _design_bounds(args.design)
     if args.mission is not None:
         return _optimize_mission(model, design, args)
     if args.objective not in ("speed", "net_buoyancy") or args.flight_path_angle is None or args.constraint:
@@ -289,12 +283,16 @@ def _cmd_optimize(args) -> int:
         speed=args.speed,
         wing_area=args.wing_area,
     )
+    baseline = {n: float(model.p[model.param_index(n)]) for n in design}
+    shown = (
+        (lambda values: values) if args.json else (lambda values: {n: shown_parameter(n, v) for n, v in values.items()})
+    )
     _print_json_or_table(
         {
             "objective": result.objective,
             "objective_value": result.objective_value,
-            "parameters": result.parameters,
-            "baseline_parameters": {n: float(model.p[model.param_index(n)]) for n in design},
+            "parameters": shown(result.parameters),
+            "baseline_parameters": shown(baseline),
             "baseline_objective_value": (
                 result.baseline.speed if result.objective == "speed" else result.baseline.control("net_buoyancy")
             ),
@@ -321,7 +319,7 @@ def _optimize_mission(model, design, args) -> int:
             f"--objective with --mission takes max:METRIC or min:METRIC (e.g. max:horizontal_speed), "
             f"got {args.objective!r}"
         )
-    constraints = [parse_constraint(c) for c in args.constraint or ()]
+    constraints = [constraint_in_si(parse_constraint(c)) for c in args.constraint or ()]
     result = optimize_design(
         model, design=design, mission=load_mission(args.mission), objective=(sense, metric), constraints=constraints
     )
@@ -333,7 +331,8 @@ def _optimize_mission(model, design, args) -> int:
         f"{result.iterations} iterations, {result.solve_time_s:.2f} s"
     )
     for name, value in result.design.items():
-        print(f"  {name:32s} {value:.6g}{'  (' + result.active[name] + ' bound)' if name in result.active else ''}")
+        bound = f"  ({result.active[name]} bound)" if name in result.active else ""
+        print(f"  {name:32s} {shown_parameter(name, value)}{bound}")
     for label, side in result.active.items():
         if label not in result.design:
             print(f"  active: {label} ({side})")
@@ -370,39 +369,27 @@ def _cmd_calibrate_study(args) -> int:
     return 0
 
 
-OPERATING_ANGLES = ("flight_path_angle", "roll_mass_angle", "rudder", "elevator", "pitch", "bank_angle")
-
-
-def _sweep_value(model, name: str, text: str) -> tuple[str, float]:
-    """A CLI grid/--set entry in SI: angles (operating-point angles, vehicle angle parameters,
-    names ending in _deg) are given in degrees."""
-    from glider_casadi.parameters import is_angle_parameter
-
-    base = name[:-4] if name.endswith("_deg") else name
-    try:
-        value = float(text)
-    except ValueError:
-        raise ModelError(f"{name} must be a number, got {text!r}") from None
-    angle = base in OPERATING_ANGLES or (base in model.param_names and is_angle_parameter(base))
-    return base, math.radians(value) if angle else value
-
-
 def _cmd_sweep(args) -> int:
+    import shlex
     import time
 
     from glider_casadi.design.sweep import OPERATING_OPTIONS, sweep
+    from glider_casadi.design.sweep_io import failure_counts
 
     model = build_model(load_vehicle(args.vehicle))
     grid: dict[str, np.ndarray] = {}
     for item in args.grid:
+        name, _, spec = item.partition("=")
+        parts = spec.split(":")
+        if len(parts) != 3 or not name:
+            raise ModelError(f"--grid takes NAME=START:STOP:N (e.g. wing.taper=0.3:1:8), got {item!r}")
+        start, stop, count = parts
         try:
-            name, spec = item.split("=")
-            start, stop, count = spec.split(":")
-            start_si, stop_si = (_sweep_value(model, name, v)[1] for v in (start, stop))
             n = int(count)
         except ValueError:
-            raise ModelError(f"--grid takes NAME=START:STOP:N (e.g. wing.taper=0.3:1:8), got {item!r}") from None
-        base = _sweep_value(model, name, start)[0]
+            raise ModelError(f"--grid {name}: N must be a whole number, got {count!r}") from None
+        base, start_si = sweep_value(model, name, start)
+        stop_si = sweep_value(model, name, stop)[1]
         if base in grid:
             raise ModelError(f"--grid names {base} twice")
         if n < 1:
@@ -427,7 +414,7 @@ def _cmd_sweep(args) -> int:
                 )
             op[name] = parsed
             continue
-        base, value = _sweep_value(model, name, text)
+        base, value = sweep_value(model, name, text)
         op[base] = value
     p = model.p.copy()
     for name in [k for k in op if k in model.param_names]:
@@ -459,6 +446,7 @@ def _cmd_sweep(args) -> int:
             resume=args.resume,
             progress=not args.json,
             p=p,
+            command=shlex.join(["glider-casadi", *getattr(args, "argv", ["sweep"])]),
         )
     finally:
         if client is not None:
@@ -472,6 +460,7 @@ def _cmd_sweep(args) -> int:
         "dims": {n: int(ds.sizes[n]) for n in grid},
         "n_points": int(np.prod([ds.sizes[n] for n in grid])),
         "n_failed": int(ds.attrs["n_failed"]),
+        "failures_by_error": failure_counts(ds),
         "metrics": json.loads(ds.attrs["metrics"]),
         "time_s": time.perf_counter() - t0,
     }
@@ -484,24 +473,30 @@ def _cmd_plot_sweep(args) -> int:
     from glider_casadi.plotting import plot_sweep
 
     ds = open_sweep(args.file)
+    dims = list(ds["failure"].dims) if "failure" in ds else list(ds.dims)  # the grid's
     for name in [args.x] + ([args.y] if args.y else []):
-        if name not in ds.dims:
-            raise ModelError(f"{name!r} is not a dimension of {args.file} (dimensions: {list(ds.dims)})")
-    if args.var not in ds.data_vars or args.var in ("failure", "chunk_done"):
+        if name not in dims:
+            raise ModelError(f"{name!r} is not a dimension of {args.file} (dimensions: {dims})")
+    if args.var not in ds.data_vars or args.var in ("failure", "failure_message", "chunk_done"):
         raise ModelError(
             f"--var must be a metric of {args.file}: {json.loads(ds.attrs.get('metrics', '[]'))}, got {args.var!r}"
         )
     selection = {}
     for item in args.at or []:
-        name, _, text = item.partition("=")
-        if name not in ds.dims:
-            raise ModelError(f"--at {name!r} is not a dimension of {args.file} ({list(ds.dims)})")
-        selection[name] = float(text)
-    ds = ds.sel(selection, method="nearest") if selection else ds
-    extra = [d for d in ds[args.var].dims if d not in (args.x, args.y)]
+        name, sep, text = item.partition("=")
+        if not sep:
+            raise ModelError(f"--at takes NAME=VALUE (angles in deg), got {item!r}")
+        if name not in dims:
+            raise ModelError(f"--at {name!r} is not a dimension of {args.file} ({dims})")
+        angle = ds[name].attrs.get("units") == "rad"
+        value = number(f"--at {name}", text, angle)
+        selection[name] = math.radians(value) if angle else value
+    extra = [d for d in ds[args.var].dims if d not in (args.x, args.y) and d not in selection]
     if extra:
-        raise ModelError(f"the sweep has further dimensions {extra}: choose a slice with --at NAME=VALUE (SI)")
-    path = plot_sweep(args.out, ds, args.x, args.var, args.y)
+        raise ModelError(
+            f"the sweep has further dimensions {extra}: choose a slice with --at NAME=VALUE (SI; angles in deg)"
+        )
+    path = plot_sweep(args.out, ds, args.x, args.var, args.y, at=selection)
     print(path)
     return 0
 
@@ -576,7 +571,11 @@ def _native_output_silenced():
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``glider-casadi``."""
-    parser = _Parser(prog="glider-casadi", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="glider-casadi",
+        description="Steady glides and spirals, linear models, LQR, sweeps and design optimisation of "
+        f"underwater gliders. {UNITS_RULE}",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("vehicles", help="list the preset vehicles")
     p.set_defaults(func=_cmd_vehicles)
@@ -606,7 +605,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--constraint",
         action="append",
         metavar="METRIC<=VALUE",
-        help="with --mission: METRIC<=VALUE or METRIC>=VALUE [@POINT], SI units (repeatable)",
+        help="with --mission: METRIC<=VALUE or METRIC>=VALUE [@POINT], SI units, angle metrics (alpha, theta, "
+        "...) in deg (repeatable)",
     )
     p.add_argument("--flight-path-angle", type=float, help="without --mission: glide flight-path angle [deg]")
     p.add_argument(
@@ -622,7 +622,8 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         required=True,
         metavar="NAME=LO:HI",
-        help="design parameters with bounds, e.g. wing.root_chord=0.06:0.2 wing.taper=0.3:1",
+        help="design parameters with bounds (SI; angle parameters such as wing.sweep in deg), e.g. "
+        "wing.root_chord=0.06:0.2 wing.taper=0.3:1 wing.sweep=0:30",
     )
     p.add_argument("--wing-area", type=float, help="hold the wing planform area fixed [m^2]")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -636,7 +637,8 @@ def build_parser() -> argparse.ArgumentParser:
         action="extend",
         required=True,
         metavar="NAME=START:STOP:N",
-        help="swept parameter or operating-point quantity (angles in deg), e.g. wing.taper=0.3:1:8",
+        help="swept parameter or operating-point quantity (SI; angles in deg), e.g. wing.taper=0.3:1:8 "
+        "flight_path_angle=-45:-15:7",
     )
     p.add_argument(
         "--set",
@@ -644,7 +646,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="extend",
         metavar="NAME=VALUE",
         help="fixed targets/controls (flight_path_angle=-25 speed=0.3, free=a,b, direction=port) "
-        "or vehicle parameters; angles in deg",
+        "or vehicle parameters (SI; angles in deg)",
     )
     p.add_argument("--metrics", help="comma-separated metric names (default: the kind's standard set)")
     p.add_argument("--out", required=True, help="NetCDF file (also the checkpoint for --resume)")
@@ -658,7 +660,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--x", required=True, help="dimension on the x axis")
     p.add_argument("--y", help="dimension on the y axis (omit for a curve)")
     p.add_argument("--var", required=True, help="metric to plot")
-    p.add_argument("--at", nargs="+", metavar="NAME=VALUE", help="slice of further dimensions (SI, nearest)")
+    p.add_argument(
+        "--at",
+        nargs="+",
+        metavar="NAME=VALUE",
+        help="slice of further dimensions at the nearest grid value (SI; angles in deg), e.g. flight_path_angle=-25",
+    )
     p.add_argument("--out", required=True, help="PNG path")
     p.set_defaults(func=_cmd_plot_sweep)
     p = sub.add_parser("design-study", help="the UTP wing-design study: mission optimum, Pareto front, report")
@@ -685,6 +692,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     args = build_parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # (the provenance of written files)
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"), _native_output_silenced():
             warnings.simplefilter("ignore")

@@ -13,6 +13,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
+from glider_casadi.design.sweep_io import failure_mask  # noqa: E402
+from glider_casadi.errors import ModelError  # noqa: E402
 from glider_casadi.simulate import SimulationResult  # noqa: E402
 from glider_casadi.trim import TrimPoint  # noqa: E402
 
@@ -111,21 +113,53 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
 
 def _axis(ds, name: str) -> tuple[np.ndarray, str]:
     """Coordinate values and label, angles shown in degrees."""
-    unit = ds[name].attrs.get("units", "-")
+    unit = ds[name].attrs.get("units", "1")
     values = np.asarray(ds[name].values, float)
     if unit == "rad":
         return np.degrees(values), f"{name} [deg]"
     return values, f"{name} [{unit}]"
 
 
-def plot_sweep(path: str | Path, ds: xr.Dataset, x: str, var: str, y: str | None = None) -> Path:
+def sweep_slice(ds: xr.Dataset, names: Mapping[str, float] | None = None, skip: tuple[str, ...] = ()) -> str:
+    """The slice a sweep Dataset was cut at, for titles: ``"flight_path_angle = -25 deg,
+    speed = 0.3 m s-1"`` from its scalar coordinates (what ``ds.sel(...)`` left; angles in
+    degrees), or from ``names`` {coordinate: value [SI]} when given; ``skip`` the plotted ones."""
+    if names is None:
+        names = {str(c): float(ds[c].values) for c in ds.coords if ds[c].ndim == 0 and c not in skip}
+    parts = []
+    for name, value in names.items():
+        unit = ds[name].attrs.get("units", "1") if name in ds.coords else "1"
+        if unit == "rad":
+            parts.append(f"{name} = {np.degrees(value):.4g} deg")
+        else:
+            parts.append(f"{name} = {value:.4g}" + ("" if unit == "1" else f" {unit}"))
+    return ", ".join(parts)
+
+
+def plot_sweep(
+    path: str | Path, ds: xr.Dataset, x: str, var: str, y: str | None = None, at: Mapping[str, float] | None = None
+) -> Path:
     """A sweep variable over one (curve) or two (filled contours) grid dimensions of a 1-D/2-D
-    ``xarray.Dataset`` slice; failed points are hatched (2-D) or marked (1-D), with the units."""
+    ``xarray.Dataset`` slice; failed points are hatched (2-D) or marked (1-D), with the units.
+
+    ``at`` {dimension: value [SI, rad]} selects the slice of further dimensions (nearest grid
+    values). The title names the slice, from the scalar coordinates left by ``at`` or by the
+    caller's ``ds.sel(...)`` (e.g. "at flight_path_angle = -25 deg")."""
+    if at:
+        unknown = [name for name in at if name not in ds.dims]
+        if unknown:
+            raise ModelError(f"at= names {unknown}, which are not dimensions of the sweep ({list(ds.dims)})")
+        ds = ds.sel(dict(at), method="nearest")
+    extra = [d for d in ds[var].dims if d not in (x, y)]
+    if extra:
+        raise ModelError(
+            f"the sweep has further dimensions {extra}: choose a slice with at={{NAME: VALUE}} (SI, radians)"
+        )
     data = ds[var]
-    failed = ds["failure"].astype(str) != ""
+    failed = failure_mask(ds)
     xs, xlabel = _axis(ds, x)
     values = np.asarray(data.values, float)
-    unit = data.attrs.get("units", "-")
+    unit = data.attrs.get("units", "1")
     shown, vlabel = (np.degrees(values), f"{var} [deg]") if unit == "rad" else (values, f"{var} [{unit}]")
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     if y is None:
@@ -155,6 +189,8 @@ def plot_sweep(path: str | Path, ds: xr.Dataset, x: str, var: str, y: str | None
             ax.legend(loc="upper right", fontsize=8)
         ax.set_ylabel(ylabel)
     ax.set_xlabel(xlabel)
-    ax.set_title(f"{var} — {ds.attrs.get('vehicle', '')} ({ds.attrs.get('kind', '')})")
+    title = f"{var} — {ds.attrs.get('vehicle', '')} ({ds.attrs.get('kind', '')})"
+    where = sweep_slice(ds, skip=(x,) + ((y,) if y else ()))
+    ax.set_title(title + (f"\nat {where}" if where else ""), fontsize=10 if where else None)
     ax.grid(True, alpha=0.3)
     return save_figure(fig, path)

@@ -25,6 +25,7 @@ import numpy as np
 
 from glider_casadi import plotting
 from glider_casadi.coefficient_report import damping_derivatives
+from glider_casadi.design.sweep import failure_messages
 from glider_casadi.design.sweep import sweep as design_sweep
 from glider_casadi.dynamics import GliderModel, build_model, mass_properties, restoring_forces
 from glider_casadi.errors import GliderError
@@ -296,10 +297,10 @@ def run_study(out_dir: Path, quick: bool = False) -> dict[str, Any]:
             progress=False,
             operating_point={"kind": "glide", "net_buoyancy": m0_ref, "elevator": 0.0},
         )
-        ok = ds["failure"].values == ""
+        ok = ds["failure"].values == 0
         failures += [
             f"{k} x_p={x:.4f}: {f}"
-            for x, f in zip(ds["movable_mass_x"].values[~ok], ds["failure"].values[~ok], strict=True)
+            for x, f in zip(ds["movable_mass_x"].values[~ok], failure_messages(ds)[~ok], strict=True)
         ]
         sweep[k] = {
             "movable_mass_x_m": ds["movable_mass_x"].values[ok].tolist(),
@@ -356,10 +357,10 @@ def run_study(out_dir: Path, quick: bool = False) -> dict[str, Any]:
         )
         for m0 in m0_grid:
             row = ds.sel(net_buoyancy=m0)
-            ok = row["failure"].values == ""
+            ok = row["failure"].values == 0
             failures += [
                 f"{k} m0={m0:.3f} x_p={x:.4f}: {f}"
-                for x, f in zip(row["movable_mass_x"].values[~ok], row["failure"].values[~ok], strict=True)
+                for x, f in zip(row["movable_mass_x"].values[~ok], failure_messages(row)[~ok], strict=True)
             ]
             gam = (-np.degrees(row["flight_path_angle"].values[ok])).tolist()
             spd = row["speed"].values[ok].tolist()

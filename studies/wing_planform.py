@@ -23,7 +23,7 @@ import numpy as np
 
 from glider_casadi import plotting
 from glider_casadi.design.optimize import optimize_glide_design
-from glider_casadi.design.sweep import sweep
+from glider_casadi.design.sweep import failure_messages, sweep
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import ModelError
 from glider_casadi.geometry import planform_area
@@ -64,7 +64,7 @@ def taper_sweep(quick: bool = False) -> dict[str, Any]:
     out: dict[str, Any] = {"tapers": tapers.tolist(), "fixed_area_m2": area_fixed, "cases": {}}
     for label, solve in (("fixed span and root chord", None), ("fixed span and area", _fixed_area_glide(area_fixed))):
         ds = sweep(model, {"wing.taper": tapers}, operating_point=GLIDE, metrics=METRICS, solve=solve, progress=False)
-        ok = ds["failure"].values == ""
+        ok = ds["failure"].values == 0
         rows = {
             "taper": tapers[ok].tolist(),
             "area_m2": ds["wing.area"].values[ok].tolist(),
@@ -75,7 +75,7 @@ def taper_sweep(quick: bool = False) -> dict[str, Any]:
             "max_real_eigenvalue_1_s": ds["max_real_eigenvalue"].values[ok].tolist(),
             "max_lift_to_drag": [],
             "min_glide_angle_deg": [],
-            "failures": [f"taper {t:.3f}: {f}" for t, f in zip(tapers[~ok], ds["failure"].values[~ok], strict=True)],
+            "failures": [f"taper {t:.3f}: {f}" for t, f in zip(tapers[~ok], failure_messages(ds)[~ok], strict=True)],
         }
         for taper, chord in zip(rows["taper"], rows["root_chord_m"], strict=True):
             p = model.p.copy()

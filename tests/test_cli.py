@@ -85,3 +85,18 @@ def test_console_script_runs():
     assert done.returncode == 0, done.stderr
     for name in PRESETS:
         assert name in done.stdout
+
+
+def test_help_states_the_degree_rule_once_and_the_options_name_it():
+    parser = cli.build_parser()
+    top = " ".join(parser.format_help().split())
+    assert top.count("every angle given on the command line is in degrees") == 1
+    subparsers = next(a for a in parser._actions if a.choices and "sweep" in a.choices).choices
+    for command, option in (
+        ("plot-sweep", "--at"),
+        ("sweep", "--grid"),
+        ("sweep", "--set"),
+        ("optimize-wing", "--design"),
+    ):
+        action = next(a for a in subparsers[command]._actions if option in a.option_strings)
+        assert "in deg" in action.help, (command, option)

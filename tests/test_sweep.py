@@ -17,6 +17,7 @@ import pytest
 import glider_casadi as gc
 from glider_casadi.cli import main as cli_main
 from glider_casadi.design.metrics import get_metric, register_metric
+from glider_casadi.design.sweep import failure_messages
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import ModelError
 from glider_casadi.parameters import with_parameters
@@ -47,14 +48,16 @@ def base_sweep(model_of):
 
 def test_dataset_layout_units_and_attrs(base_sweep):
     ds = base_sweep
-    assert list(ds.dims) == ["wing.root_chord", "wing.taper"]
+    assert list(ds["failure"].dims) == ["wing.root_chord", "wing.taper"]
+    assert set(ds.dims) == {"wing.root_chord", "wing.taper", "failure_kind"}  # (and the message table's)
     np.testing.assert_array_equal(ds["wing.taper"].values, GRID["wing.taper"])
-    assert ds["wing.root_chord"].attrs["units"] == "m" and ds["wing.taper"].attrs["units"] == "-"
-    assert ds["net_buoyancy"].attrs["units"] == "kg" and ds["max_real_eigenvalue"].attrs["units"] == "1/s"
+    assert ds["wing.root_chord"].attrs["units"] == "m" and ds["wing.taper"].attrs["units"] == "1"
+    assert ds["net_buoyancy"].attrs["units"] == "kg" and ds["max_real_eigenvalue"].attrs["units"] == "s-1"
     assert all(ds[m].attrs["description"] for m in METRICS)
     assert json.loads(ds.attrs["operating_point"]) == GLIDE
     assert loads_vehicle(ds.attrs["vehicle_toml"]).name == "utp-tapered"
-    assert (ds["failure"].values == "").all() and ds.attrs["n_failed"] == 0
+    assert (ds["failure"].values == 0).all() and ds.attrs["n_failed"] == 0
+    assert (failure_messages(ds) == "").all() and ds["failure_message"].values.tolist() == [""]
     assert float(ds["residual_norm"].max()) <= RESIDUAL_TOL
 
 
@@ -136,7 +139,8 @@ def test_failures_recorded_with_reasons(model_of):
         metrics=("net_buoyancy",),
         progress=False,
     )
-    failure = ds["failure"].values
+    failure = failure_messages(ds)
+    assert failure.shape == (2, 2) and (failure != "").tolist() == (ds["failure"].values != 0).tolist()
     assert "VehicleValidationError" in failure[0, 1] and "taper" in failure[0, 1]
     assert "TrimInfeasibleError" in failure[0, 0] and "movable_mass_x" in failure[0, 0]
     assert failure[1, 0] == "" and np.isfinite(ds["net_buoyancy"].values[1, 0])
@@ -270,9 +274,11 @@ def test_resume_after_keyboard_interrupt_equals_clean_run(model_of, base_sweep, 
 KILLED_SCRIPT = textwrap.dedent("""
     import math, sys, time
     import glider_casadi as gc
-    from glider_casadi.design import sweep as sweep_module
+    import importlib
     from glider_casadi.trim import solve_steady_glide
-    sweep_module.CHECKPOINT_INTERVAL_S = 0.0
+    sweep_module = importlib.import_module("glider_casadi.design.sweep")
+    sweep_module.CHECKPOINT_INTERVAL_S = 0.0  # a checkpoint after every chunk
+    sweep_module.CHECKPOINT_COST_FACTOR = 0.0
     def slow_solve(model, **kwargs):
         time.sleep(0.05)
         return solve_steady_glide(model, **kwargs)
@@ -292,12 +298,24 @@ def slow_solve(model, **kwargs):
 @pytest.mark.slow  # a sweep in another process, killed
 def test_resume_after_killed_process_equals_clean_run(model_of, tmp_path):
     path = tmp_path / "killed.nc"
+    gc.sweep(
+        model_of("utp-tapered"),
+        {"wing.taper": [0.5]},
+        operating_point=GLIDE,
+        metrics=("alpha",),
+        progress=False,
+        checkpoint=tmp_path / "warm-up.nc",
+    )
+    gc.open_sweep(tmp_path / "warm-up.nc")  # (the first read loads xarray's backends: seconds the sweep would outrun)
     proc = subprocess.Popen([sys.executable, "-c", KILLED_SCRIPT, str(path)], env={**os.environ, "MPLBACKEND": "Agg"})
     deadline = time.monotonic() + 60
     try:
         while time.monotonic() < deadline:
-            if path.exists() and 2 <= int(gc.open_sweep(path)["chunk_done"].sum()) < 9:
-                break
+            if path.exists():
+                running = gc.open_sweep(path)
+                assert "chunk_done" in running, "the sweep finished before it could be killed"
+                if 2 <= int(running["chunk_done"].sum()) <= 6:  # (two chunks to spare before the kill)
+                    break
             assert proc.poll() is None, "the sweep finished before it could be killed"
             time.sleep(0.05)
         os.kill(proc.pid, signal.SIGKILL)
@@ -317,7 +335,10 @@ def test_resume_after_killed_process_equals_clean_run(model_of, tmp_path):
     resumed = gc.sweep(model, grid, checkpoint=path, resume=True, **kwargs)
     clean = gc.sweep(model, grid, **kwargs)
     assert resumed.identical(clean.assign_attrs(resumed.attrs))
-    assert (gc.open_sweep(path)["chunk_done"].values == 1).all()
+    finished = gc.open_sweep(path)
+    assert "chunk_done" not in finished  # a finished file keeps no checkpoint variables
+    history = finished.attrs["history"].splitlines()
+    assert len(history) == 2 and history[1].endswith("]") and "(resumed)" in history[1]
 
 
 def test_registered_metric_and_bad_requests(model_of):
@@ -455,7 +476,7 @@ def test_general_targets_and_options_in_sweeps(model_of):
         metrics=("speed", "alpha"),
         progress=False,
     )
-    assert (ds["failure"].values == "").all()
+    assert (ds["failure"].values == 0).all()
     for k, pitch in enumerate(np.radians([-25, -20])):
         single = solve_steady_glide(model, pitch=pitch, net_buoyancy=0.1, moment_balance=False)
         assert ds["speed"].values[k] == pytest.approx(single.speed, rel=1e-12)

@@ -290,7 +290,7 @@ def test_native_code_is_keyed_by_the_cpu(monkeypatch):
         compiled.compile_flags.cache_clear()
 
 
-@pytest.mark.parametrize("target", [{"turn_radius": 25.0}, {"yaw_rate": 0.008, "direction": -1}])
+@pytest.mark.parametrize("target", [{"turn_radius": 25.0}, {"yaw_rate": -0.008}])
 def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target, monkeypatch):
     """The one-call inverse spiral (root and half-input step problem) gives what the two square
     Newton solves give separately from the same small-angle start (the reference speed,
@@ -309,9 +309,9 @@ def test_inverse_spiral_kernel_equals_its_two_separate_solves(model_of, target, 
     monkeypatch.setattr(spiral_mod, "direct_inverse_spiral", lambda *a: accepted.append(real(*a)) or accepted[-1])
     spiral = gc.solve_steady_spiral(model, flight_path_angle=GAMMA, net_buoyancy=net_buoyancy, **target)
     assert len(accepted) == 1 and accepted[0] is not None  # the first direct solve gave the trim
-    direction = target.get("direction", 1)
+    direction = -1 if target.get("yaw_rate", 1.0) < 0 else 1
     speed, alpha = model.value("reference_speed"), math.radians(2.0)
-    rate = direction * target.get("yaw_rate", speed * math.cos(GAMMA) / target.get("turn_radius", 1.0))
+    rate = target.get("yaw_rate", direction * speed * math.cos(GAMMA) / target.get("turn_radius", 1.0))
     start = np.concatenate(
         [[speed, alpha, 0.0, 0.0, GAMMA + alpha, rate], model.input_vector(net_buoyancy=net_buoyancy)]
     )

@@ -19,7 +19,7 @@ import re
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import casadi as ca
 import numpy as np
@@ -27,6 +27,8 @@ import numpy as np
 from glider_casadi import geometry
 from glider_casadi.dynamics import INPUT_UNITS, GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
+from glider_casadi.io import udunits, unit_quotient
+from glider_casadi.names import STATE_UNITS
 from glider_casadi.parameters import with_parameters
 from glider_casadi.trim import TrimPoint, sink_rate_of, steady_state
 from glider_casadi.vehicle import INPUT_ORDER
@@ -83,6 +85,7 @@ class Metric:
 
 _REGISTRY: dict[str, Metric] = {}
 _LOCK = threading.Lock()
+_VERSION = [0]  # incremented when a metric is replaced: caches built from the registry key on it
 
 
 def register_metric(
@@ -96,17 +99,36 @@ def register_metric(
     replace: bool = False,
 ) -> Metric:
     """Add a metric to the registry (``expression`` for smooth CasADi metrics, ``evaluate`` for
-    numeric ones); ``replace=True`` overrides an existing name."""
+    numeric ones); ``replace=True`` overrides an existing name, and every function cached from
+    the registry (sweeps' metric functions, the optimiser's problems through
+    :func:`registry_cache`) is rebuilt with the new definition on its next use.
+
+    ``unit``: SI, written as products with at most one '/' and powers as ``^`` (``"m/s"``,
+    ``"kg m^2"``, ``"1/s"``, ``"-"`` for dimensionless), so that sweep files carry it in
+    UDUNITS-2 spelling."""
     if (expression is None) == (evaluate is None):
         raise ModelError(f"metric {name!r} needs exactly one of expression= or evaluate=")
     if not kinds or any(k not in KINDS for k in kinds):
         raise ModelError(f"metric {name!r}: kinds must be among {KINDS}, got {kinds}")
+    _check_unit(name, unit)
     metric = Metric(name, unit, description, expression, evaluate, tuple(kinds))
     with _LOCK:
-        if name in _REGISTRY and not replace:
-            raise ModelError(f"metric {name!r} is already registered (pass replace=True to override)")
+        if name in _REGISTRY:
+            if not replace:
+                raise ModelError(f"metric {name!r} is already registered (pass replace=True to override)")
+            _VERSION[0] += 1  # (a new name changes no function built before: they name existing metrics)
         _REGISTRY[name] = metric
     return metric
+
+
+def _check_unit(name: str, unit: str) -> None:
+    try:
+        udunits(unit)
+    except (ValueError, AttributeError):
+        raise ModelError(
+            f"metric {name!r}: unit must be SI products with at most one '/' and powers as '^' "
+            f"(e.g. 'm/s', 'kg m^2', '1/s', '-' for dimensionless), got {unit!r}"
+        ) from None
 
 
 def registry_state() -> tuple[tuple[str, int], ...]:
@@ -114,6 +136,29 @@ def registry_state() -> tuple[tuple[str, int], ...]:
     so forked sweep workers can tell whether they inherited the current registry."""
     with _LOCK:
         return tuple((name, id(metric)) for name, metric in _REGISTRY.items())
+
+
+def registry_version() -> int:
+    """A number that changes whenever a registered metric is replaced."""
+    with _LOCK:
+        return _VERSION[0]
+
+
+CacheT = TypeVar("CacheT", bound=dict)
+
+
+def registry_cache(model: GliderModel, name: str, factory: Callable[[], CacheT] = dict) -> CacheT:  # type: ignore[assignment]
+    """``model.cache[name]`` for functions built from the metric registry: a fresh
+    ``factory()`` (a dict or OrderedDict) whenever the registry changed since the cache was filled,
+    so a replaced metric is never evaluated from a stale function (sweeps' metric functions, the
+    optimiser's design problems)."""
+    version = registry_version()
+    versions = model.cache.setdefault("registry_versions", {})
+    cache = model.cache.get(name)
+    if cache is None or versions.get(name) != version:
+        cache = model.cache[name] = factory()
+        versions[name] = version
+    return cache
 
 
 # ----------------------------------------------------------------------------- smooth metrics
@@ -334,9 +379,14 @@ def _lqr_metric(name: str) -> Metric | None:
         design = design_lqr(lin, *paper_weights(lin))
         return float(design.K[0, lin.state_index(state)])
 
+    if input_name not in INPUT_UNITS or state not in STATE_UNITS:
+        raise ModelError(
+            f"metric {name!r}: lqr_gain[INPUT,STATE] takes an input among {sorted(INPUT_UNITS)} and a state "
+            f"among {list(STATE_UNITS)}"
+        )
     return Metric(
         name,
-        f"{INPUT_UNITS.get(input_name, '?')} per state unit",
+        unit_quotient(INPUT_UNITS[input_name], STATE_UNITS[state]),
         f"LQR gain from {state} to {input_name} (longitudinal model, Q = I, R = 1)",
         evaluate=evaluate,
         kinds=("glide",),
@@ -418,8 +468,9 @@ def _expression_of(name: str) -> Callable[[PointSymbols], Any]:
 
 
 def smooth_metric_function(model: GliderModel, names: tuple[str, ...]) -> ca.Function:
-    """``(w, p) -> values`` of the smooth metrics ``names``, built once per model and name set."""
-    cache = model.cache.setdefault("metric_functions", {})
+    """``(w, p) -> values`` of the smooth metrics ``names``, built once per model, name set and
+    version of the registry."""
+    cache: dict[Any, Any] = registry_cache(model, "metric_functions")
     function = cache.get(names)
     if function is None:
         w = ca.SX.sym("w", 6 + len(model.input_names))

@@ -24,7 +24,7 @@ from typing import Any, TypeAlias
 import casadi as ca
 import numpy as np
 
-from glider_casadi.design.metrics import get_metric, point_symbols
+from glider_casadi.design.metrics import get_metric, point_symbols, registry_cache
 from glider_casadi.design.mission import MissionPoint, margin_expressions, stability_conditions
 from glider_casadi.dynamics import LIMIT_PARAMETERS, GliderModel
 from glider_casadi.errors import ModelError
@@ -393,7 +393,8 @@ def design_problem(
             return repr(obj)
 
     parsed = parse_constraints(constraints, len(points))
-    cache = model.cache.setdefault("design_problems", OrderedDict())
+    # (rebuilt when a metric is replaced)
+    cache: OrderedDict[Any, DesignProblem] = registry_cache(model, "design_problems", OrderedDict)
     key = (
         tuple(design),
         tuple((pt.kind, pt.weight, tuple(sorted(pt.targets)), tuple(sorted(pt.held)), tuple(pt.free)) for pt in points),

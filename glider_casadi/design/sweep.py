@@ -10,17 +10,12 @@ distributed and resumed sweeps compute exactly the same numbers.
 from __future__ import annotations
 
 import atexit
-import hashlib
-import json
-import math
-import os
 import threading
 import time
 import weakref
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
 from functools import lru_cache
 from multiprocessing import get_context
 from pathlib import Path
@@ -28,14 +23,25 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from glider_casadi.design.metrics import Metric, evaluate_metrics, registry_state, resolve_metrics
+from glider_casadi.design.metrics import evaluate_metrics, registry_state, resolve_metrics
+from glider_casadi.design.sweep_io import (
+    PYTHON_COMMAND,
+    failure_mask,
+    failure_messages,
+    history_line,
+    load_checkpoint,
+    open_sweep,
+    sweep_dataset,
+    write_sweep,
+)
+from glider_casadi.design.sweep_spec import OPERATING_OPTIONS, OPERATING_QUANTITIES, Solver, SweepSpec, make_spec
 from glider_casadi.dynamics import GliderModel, build_model, synchronized
-from glider_casadi.errors import GliderError, ModelError
-from glider_casadi.parameters import parameter_unit
+from glider_casadi.errors import GliderError, ModelError, TrimFailedError
+from glider_casadi.io import utc_now
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
 from glider_casadi.trim.batch import solve_glide_batch
 from glider_casadi.trim.request import glide_request
-from glider_casadi.vehicles import dumps_vehicle, loads_vehicle
+from glider_casadi.vehicles import loads_vehicle
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -45,91 +51,9 @@ if TYPE_CHECKING:
 
 DEFAULT_CHUNK = 64
 PROGRESS_MIN_POINTS = 50
-CHECKPOINT_INTERVAL_S = 1.0
-# operating-point quantities a grid or operating_point may hold, by kind (SI, radians)
-OPERATING_QUANTITIES = {
-    "glide": {
-        "flight_path_angle": "rad",
-        "speed": "m/s",
-        "pitch": "rad",
-        "net_buoyancy": "kg",
-        "movable_mass_x": "m",
-        "elevator": "rad",
-    },
-    "spiral": {
-        "flight_path_angle": "rad",
-        "speed": "m/s",
-        "net_buoyancy": "kg",
-        "movable_mass_x": "m",
-        "roll_mass_angle": "rad",
-        "rudder": "rad",
-        "elevator": "rad",
-        "turn_radius": "m",
-        "yaw_rate": "rad/s",
-        "bank_angle": "rad",
-    },
-}
-OPERATING_OPTIONS = {"glide": ("free", "moment_balance"), "spiral": ("direction", "free")}
+CHECKPOINT_INTERVAL_S = 1.0  # at least this long between checkpoint writes [s] ...
+CHECKPOINT_COST_FACTOR = 10.0  # ... and at least this many times the last write's duration
 SOLVERS = {"glide": solve_steady_glide, "spiral": solve_steady_spiral}
-
-Solver = Callable[..., TrimPoint]
-
-
-@dataclass(frozen=True)
-class SweepSpec:
-    """Everything a worker needs to solve chunks (picklable but for a custom ``solve``).
-
-    vehicle_toml, symbolic, viscous rebuild the model; base_p the parameters not swept;
-    names/values the grid; param_index the p entry of each grid name (-1 for operating-point
-    names); operating_point the fixed targets/controls; metrics by name; chunk_size points.
-    """
-
-    vehicle_toml: str
-    symbolic: str
-    viscous: bool
-    compiled: bool | str
-    base_p: tuple[float, ...]
-    names: tuple[str, ...]
-    values: tuple[tuple[float, ...], ...]
-    param_index: tuple[int, ...]
-    kind: str
-    operating_point: tuple[tuple[str, Any], ...]
-    metrics: tuple[str, ...]
-    chunk_size: int
-    solve: Solver | None = field(default=None, compare=False)
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return tuple(len(v) for v in self.values)
-
-    @property
-    def n_points(self) -> int:
-        return int(np.prod(self.shape))
-
-    @property
-    def n_chunks(self) -> int:
-        return -(-self.n_points // self.chunk_size)
-
-    def chunk(self, k: int) -> range:
-        return range(k * self.chunk_size, min((k + 1) * self.chunk_size, self.n_points))
-
-    def fingerprint(self) -> str:
-        """Hash of the sweep definition: a checkpoint resumes only the sweep that wrote it."""
-        data = [
-            self.vehicle_toml,
-            self.symbolic,
-            self.viscous,
-            self.compiled,
-            self.base_p,
-            self.names,
-            self.values,
-            self.kind,
-            [(k, repr(v)) for k, v in self.operating_point],
-            self.metrics,
-            self.chunk_size,
-            getattr(self.solve, "__qualname__", None),
-        ]
-        return hashlib.sha256(json.dumps(data).encode()).hexdigest()
 
 
 # ----------------------------------------------------------------------------- solving one chunk
@@ -209,15 +133,18 @@ def _glide_chunk(model: GliderModel, points: list[tuple[np.ndarray, dict]]):
 
 
 def _solve_point(model: GliderModel, solve: Solver, p: np.ndarray, targets: dict, warm: TrimPoint | None):
-    """One verified trim, warm-started and retried cold; (trim, "") or (None, reason)."""
+    """One verified trim, warm-started; (trim, "") or (None, reason). A solver that did not
+    converge from the warm start (TrimFailedError) is retried cold, and the cold failure names
+    the reason; a verdict on the request itself (infeasible, invalid vehicle or request) does
+    not depend on the start and is not computed twice."""
     try:
         model.vehicle_at(p)  # the grid point must be a valid vehicle
         try:
             trim = solve(model, p=p, warm_start=warm, **targets)
-        except GliderError:
+        except TrimFailedError:
             if warm is None:
                 raise
-            trim = solve(model, p=p, warm_start=None, **targets)  # the cold failure names the reason
+            trim = solve(model, p=p, warm_start=None, **targets)
     except GliderError as exc:
         return None, f"{type(exc).__name__}: {exc}"
     if not isinstance(trim, TrimPoint):
@@ -266,6 +193,7 @@ def sweep(
     solve: Solver | None = None,
     p: np.ndarray | None = None,
     chunk_size: int = DEFAULT_CHUNK,
+    command: str | None = None,
 ) -> xr.Dataset:
     """Trims and metrics over the Cartesian product of ``grid`` as an ``xarray.Dataset``.
 
@@ -287,10 +215,16 @@ def sweep(
         without recomputing a finished chunk.
     solve : optional ``solve(model, p=..., warm_start=..., **targets) -> TrimPoint``.
     p : base parameter vector (default ``model.p``); chunk_size : points per warm-start chain.
+    command : what ran the sweep, for the provenance attributes (``command``, and ``history``
+        in the checkpoint file); default the Python function.
 
-    Failed points are NaN with the reason in the ``failure`` variable; nothing raises mid-sweep.
+    Failed points are NaN, with a code in the ``failure`` variable (0 where solved) and the
+    reason in the ``failure_message`` table (:func:`failure_messages` gives every point's);
+    nothing raises mid-sweep. The Dataset follows CF-1.10 (units in UDUNITS-2 spelling, long
+    names, the package version and git commit); a checkpoint file also records its creation time
+    and history, and keeps the per-chunk flags ``chunk_done`` only until the sweep is finished.
     """
-    spec = _make_spec(model, grid, operating_point, metrics, solve, p, chunk_size)
+    spec = make_spec(model, grid, operating_point, metrics, solve, p, chunk_size)
     if not (isinstance(workers, int) and workers >= 1):
         raise ModelError(f"workers must be a positive integer, got {workers!r}")
     if client is not None and workers != 1:
@@ -299,17 +233,30 @@ def sweep(
     values = np.full((spec.n_points, len(metric_objs)), np.nan)
     failures = np.full(spec.n_points, "", dtype=object)
     done = np.zeros(spec.n_chunks, dtype=bool)
+    command = command or PYTHON_COMMAND
     path = None if checkpoint is None else Path(checkpoint)
+    provenance = {"date_created": utc_now(), "history": history_line(command)}
     if path is not None:
         if path.exists() and not resume:
             raise ModelError(f"checkpoint {str(path)!r} exists: pass resume=True to continue it, or remove it")
         if path.exists():
-            _load_checkpoint(path, spec, values, failures, done)
+            earlier = load_checkpoint(path, spec, values, failures, done)
+            provenance = {
+                "date_created": earlier["date_created"] or provenance["date_created"],
+                "history": "\n".join(h for h in (earlier["history"], history_line(command, resumed=True)) if h),
+            }
     elif resume:
         raise ModelError("resume=True needs checkpoint= the file of the interrupted sweep")
     todo = [k for k in range(spec.n_chunks) if not done[k]]
     bar = _progress_bar(progress, spec, done)
-    last_write = [time.monotonic()]
+
+    def write() -> None:
+        assert path is not None
+        finished = bool(done.all())  # a finished file keeps no internal variables
+        ds = sweep_dataset(model, spec, metric_objs, values, failures, None if finished else done, command)
+        write_sweep(path, ds, **provenance)
+
+    writes = {"last": time.monotonic(), "interval": CHECKPOINT_INTERVAL_S, "count": 0}
 
     def record(result) -> None:
         k, chunk_values, chunk_failures = result
@@ -319,9 +266,14 @@ def sweep(
         done[k] = True
         if bar is not None:
             bar.update(len(rows))
-        if path is not None and time.monotonic() - last_write[0] >= CHECKPOINT_INTERVAL_S:
-            _write(path, _dataset(model, spec, metric_objs, values, failures, done))
-            last_write[0] = time.monotonic()
+        if path is not None and time.monotonic() - writes["last"] >= writes["interval"]:
+            t0 = time.monotonic()
+            write()
+            writes["count"] += 1
+            # large sweeps spend at most 1/CHECKPOINT_COST_FACTOR of their time writing (timed
+            # from the second write: the first one also loads the NetCDF libraries)
+            took = time.monotonic() - t0 if writes["count"] > 1 else 0.0
+            writes.update(last=time.monotonic(), interval=max(CHECKPOINT_INTERVAL_S, CHECKPOINT_COST_FACTOR * took))
 
     try:
         if client is not None:
@@ -335,8 +287,8 @@ def sweep(
         if bar is not None:
             bar.close()
         if path is not None and todo:
-            _write(path, _dataset(model, spec, metric_objs, values, failures, done))
-    return _dataset(model, spec, metric_objs, values, failures, None)
+            write()
+    return sweep_dataset(model, spec, metric_objs, values, failures, None, command)
 
 
 def _run_forked(model: GliderModel, spec: SweepSpec, todo: list[int], workers: int, record) -> None:
@@ -448,170 +400,13 @@ def _progress_bar(progress: bool, spec: SweepSpec, done: np.ndarray):
     return tqdm(total=spec.n_points, initial=finished, unit="pt", desc="sweep", leave=False)
 
 
-# ----------------------------------------------------------------------------- validation
-def _make_spec(model, grid, operating_point, metrics, solve, p, chunk_size) -> SweepSpec:
-    if not isinstance(model, GliderModel):
-        raise ModelError(f"sweep needs a GliderModel (build_model(vehicle)), got {type(model).__name__}")
-    if not isinstance(grid, Mapping) or not grid:
-        raise ModelError("grid must map at least one name to 1-D values, e.g. {'wing.taper': [0.5, 1.0]}")
-    op = dict(operating_point or {})
-    kind = op.pop("kind", None)
-    if kind not in OPERATING_QUANTITIES:
-        raise ModelError(f"operating_point must give kind 'glide' or 'spiral', got {kind!r}")
-    allowed = set(OPERATING_QUANTITIES[kind]) | set(OPERATING_OPTIONS[kind])
-    for key, value in op.items():
-        if key not in allowed:
-            raise ModelError(f"operating_point of a {kind} takes {sorted(allowed)}, got {key!r}")
-        if key == "moment_balance" and not isinstance(value, bool):
-            raise ModelError(f"operating_point moment_balance must be True or False, got {value!r}")
-        if key == "direction" and value not in (1, -1):
-            raise ModelError(f"operating_point direction must be +1 (starboard) or -1 (port), got {value!r}")
-        if key == "free" and not (isinstance(value, (tuple, list)) and all(isinstance(n, str) for n in value)):
-            raise ModelError(f"operating_point free must be a tuple of control names, got {value!r}")
-        if key in OPERATING_QUANTITIES[kind] and not (isinstance(value, (int, float)) and math.isfinite(value)):
-            raise ModelError(f"operating_point {key} must be a finite number (SI, rad), got {value!r}")
-    names, values, index = [], [], []
-    for name, raw in grid.items():
-        try:
-            arr = np.asarray(raw, dtype=float)
-        except (TypeError, ValueError):
-            raise ModelError(f"grid values of {name!r} must be numbers, got {raw!r}") from None
-        if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
-            raise ModelError(f"grid values of {name!r} must be a non-empty 1-D array of finite numbers, got {raw!r}")
-        if len(np.unique(arr)) != arr.size:
-            raise ModelError(f"grid values of {name!r} must not repeat, got {arr.tolist()}")
-        if name in OPERATING_QUANTITIES[kind]:
-            if name in op:
-                raise ModelError(f"{name!r} is both swept in grid and fixed in operating_point")
-            index.append(-1)
-        elif name in model.param_names:
-            index.append(model.param_index(name))
-        else:
-            raise ModelError(
-                f"grid name {name!r} is neither a parameter of the model (model.param_names) nor an "
-                f"operating-point quantity of a {kind} ({sorted(OPERATING_QUANTITIES[kind])})"
-            )
-        names.append(name)
-        values.append(tuple(float(v) for v in arr))
-    metric_names = tuple(m.name for m in resolve_metrics(model, kind, metrics))
-    clash = [n for n in metric_names if n in names]
-    if clash and metrics is not None:
-        raise ModelError(f"metrics {clash} are grid coordinates of this sweep already; drop them from metrics")
-    metric_names = tuple(n for n in metric_names if n not in names)
-    if not (isinstance(chunk_size, int) and chunk_size >= 1):
-        raise ModelError(f"chunk_size must be a positive integer, got {chunk_size!r}")
-    base_p = model.check_p(p)
-    return SweepSpec(
-        dumps_vehicle(model.vehicle),
-        model.symbolic,
-        model.viscous,
-        model.compiled,
-        tuple(map(float, base_p)),
-        tuple(names),
-        tuple(values),
-        tuple(index),
-        kind,
-        tuple(sorted(op.items())),
-        metric_names,
-        chunk_size,
-        solve,
-    )
-
-
-# ----------------------------------------------------------------------------- Dataset and checkpoint
-def _coordinate_unit(name: str, kind: str) -> str:
-    return OPERATING_QUANTITIES[kind][name] if name in OPERATING_QUANTITIES[kind] else parameter_unit(name)
-
-
-def _dataset(model: GliderModel, spec: SweepSpec, metrics: tuple[Metric, ...], values, failures, done):
-    """The gridded Dataset; with ``done`` (a checkpoint) also the per-chunk completion flags."""
-    import xarray as xr
-
-    dims = spec.names
-    coords = {
-        n: (
-            n,
-            np.array(v),
-            {
-                "units": _coordinate_unit(n, spec.kind),
-                "description": "operating-point quantity" if i < 0 else "vehicle parameter",
-            },
-        )
-        for n, v, i in zip(spec.names, spec.values, spec.param_index, strict=True)
-    }
-    data = {
-        m.name: (dims, values[:, j].reshape(spec.shape), {"units": m.unit, "description": m.description})
-        for j, m in enumerate(metrics)
-    }
-    data["failure"] = (
-        dims,
-        np.array(failures, dtype=str).reshape(spec.shape),
-        {"description": "empty where the point succeeded, else the error and its reason"},
-    )
-    base_p = np.array(spec.base_p)
-    attrs = {
-        "title": f"glider_casadi {spec.kind} sweep of {model.describe_vehicle(base_p)}",
-        "vehicle": model.describe_vehicle(base_p),
-        "vehicle_toml": spec.vehicle_toml,
-        "base_parameters_changed": json.dumps(model.changed_parameters(base_p)),
-        "kind": spec.kind,
-        "operating_point": json.dumps({"kind": spec.kind, **{k: v for k, v in spec.operating_point}}),
-        "operating_point_units": json.dumps(
-            {k: OPERATING_QUANTITIES[spec.kind].get(k, "-") for k, _ in spec.operating_point}
-        ),
-        "metrics": json.dumps(list(spec.metrics)),
-        "chunk_size": spec.chunk_size,
-        "solve": getattr(spec.solve, "__qualname__", "default"),
-        "fingerprint": spec.fingerprint(),
-        "n_failed": int(sum(bool(f) for f in failures)),
-    }
-    ds = xr.Dataset(data, coords=coords, attrs=attrs)
-    if done is not None:
-        ds["chunk_done"] = ("chunk", done.astype(np.int8), {"description": "1 where the chunk is finished"})
-    return ds
-
-
-def _write(path: Path, ds) -> None:
-    """Write atomically (temporary file, then rename), so a kill never leaves a torn file."""
-    tmp = path.with_name(path.name + ".tmp")
-    ds.to_netcdf(tmp, engine="netcdf4")
-    os.replace(tmp, path)
-
-
-def _load_checkpoint(path: Path, spec: SweepSpec, values, failures, done) -> None:
-    import xarray as xr
-
-    try:
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            ds.load()
-    except (OSError, ValueError) as exc:
-        raise ModelError(f"checkpoint {str(path)!r} cannot be read as NetCDF: {exc}") from None
-    if ds.attrs.get("fingerprint") != spec.fingerprint():
-        raise ModelError(
-            f"checkpoint {str(path)!r} was written by a different sweep (vehicle, grid, operating "
-            "point, metrics or chunk size differ); remove it or use another path"
-        )
-    if "chunk_done" in ds:
-        done[:] = ds["chunk_done"].values.astype(bool)
-    else:
-        done[:] = True  # a finished sweep
-    for j, name in enumerate(spec.metrics):
-        values[:, j] = ds[name].values.reshape(-1)
-    failures[:] = ds["failure"].values.reshape(-1).astype(str)
-
-
-def open_sweep(path: str | Path) -> xr.Dataset:
-    """Open a sweep written by ``sweep(..., checkpoint=...)`` or the CLI (loaded into memory)."""
-    import xarray as xr
-
-    path = Path(path)
-    if not path.exists():
-        raise ModelError(f"sweep file {str(path)!r} does not exist")
-    try:
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            return ds.load()
-    except (OSError, ValueError) as exc:
-        raise ModelError(f"{str(path)!r} cannot be read as a NetCDF sweep: {exc}") from None
-
-
-__all__ = ["sweep", "solve_chunk", "open_sweep", "SweepSpec", "OPERATING_QUANTITIES"]
+__all__ = [
+    "sweep",
+    "solve_chunk",
+    "open_sweep",
+    "failure_messages",
+    "failure_mask",
+    "SweepSpec",
+    "OPERATING_QUANTITIES",
+    "OPERATING_OPTIONS",
+]

@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import GliderError
+from glider_casadi.errors import GliderError, TrimFailedError
 from glider_casadi.trim.check import CHECK_INSIDE
 from glider_casadi.trim.functions import trim_functions
 from glider_casadi.trim.glide import solve_steady_glide
@@ -45,7 +45,7 @@ def solve_glide_batch(
         try:
             trim = solve_steady_glide(model, p=ps[i], warm_start=warm, **arguments[i])
         except GliderError as exc:
-            if warm is None:
+            if warm is None or not isinstance(exc, TrimFailedError):  # a verdict does not depend on the start
                 results[i] = exc
                 return
             return single(i, None)

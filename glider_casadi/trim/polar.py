@@ -40,16 +40,31 @@ def glide_polar(
     """Lift, drag and pitch moment per V^2 of straight flight (elevator as in ``controls``) at
     ``speed`` [m/s] (scalar or one per alpha; default the reference speed), which sets the
     Reynolds numbers."""
-    solvers = trim_functions(model)
     p = checked_parameters(model, p)
-    a_max = parameter_context(model, p).max_alpha
-    alphas = np.linspace(-a_max, a_max, 241) if alphas is None else np.asarray(alphas, float)
+    if alphas is None and np.ndim(speed) == 0:  # the standard polar: cached per (p, controls, speed)
+        key = (p.tobytes(), tuple(sorted((controls or {}).items())), None if speed is None else float(speed))
+        cache = model.cache.setdefault("glide_polars", {})
+        if key not in cache:
+            if len(cache) > 256:
+                cache.clear()
+            a_max = parameter_context(model, p).max_alpha
+            cache[key] = _polar(model, controls, np.linspace(-a_max, a_max, 241), p, speed, frozen=True)
+        return cache[key]
+    return _polar(model, controls, np.asarray(alphas, float), p, speed)
+
+
+def _polar(model, controls, alphas, p, speed, frozen=False) -> GlidePolar:
+    solvers = trim_functions(model)
     speed = parameter_context(model, p).reference_speed if speed is None else speed
     speeds = np.broadcast_to(np.asarray(speed, float), alphas.shape)
     u = model.input_vector(**(controls or {}))
     forces, gamma = solvers.mapped("polar", len(alphas))(alphas[None, :], u, p, speeds[None, :])
     drag, lift, moment = np.array(forces)
-    return GlidePolar(alphas, lift, drag, moment, np.array(gamma).ravel())
+    polar = GlidePolar(alphas, lift, drag, moment, np.array(gamma).ravel())
+    if frozen:  # (shared through the cache)
+        for array in (polar.alpha, polar.lift, polar.drag, polar.moment, polar.flight_path_angle):
+            array.setflags(write=False)
+    return polar
 
 
 def small_alpha_branch(polar: GlidePolar, dive: bool):
@@ -76,7 +91,18 @@ def best_glide(
     (alpha [rad] of the largest L/D on the dive (alpha > 0) or climb side, the minimum glide
     angle |gamma| [rad],
     L/D max [-]); golden-section refined to 1e-12 rad from the polar's coarse maximum. The trim
-    solvers and :func:`glide_envelope` both use it, so their minimum glide angles agree."""
+    solvers and :func:`glide_envelope` both use it, so their minimum glide angles agree.
+    Cached per model by (p, controls, speed, side): sweeps ask it once per vehicle and speed."""
+    key = (np.asarray(p, float).tobytes(), tuple(sorted(controls.items())), float(speed), bool(dive))
+    cache = model.cache.setdefault("best_glides", {})
+    if key not in cache:
+        if len(cache) > 1024:
+            cache.clear()
+        cache[key] = _best_glide(model, controls, p, speed, dive, polar)
+    return cache[key]
+
+
+def _best_glide(model, controls, p, speed, dive, polar):
     polar = glide_polar(model, controls, p=p, speed=speed) if polar is None else polar
     ratio = np.abs(polar.lift) / np.maximum(polar.drag, 1e-300)
     side = polar.alpha > 1e-9 if dive else polar.alpha < -1e-9

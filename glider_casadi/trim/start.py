@@ -142,26 +142,46 @@ def _branch_alpha(
     gammas: np.ndarray,
 ) -> float:
     """Angle of attack [rad] of the small-alpha branch where the straight-flight polar at ``speed``
-    glides at ``gamma``: bisection between the branch samples (from alpha = 0 to the best L/D)
-    that bracket it, or between the last sample and the exact best glide, to 1e-13 rad."""
+    glides at ``gamma``: regula falsi (Illinois) between the branch samples (from alpha = 0 to
+    the best L/D) that bracket it, or between the last sample and the exact best glide, to
+    1e-13 rad (about five polar evaluations instead of the bisection's 35-45)."""
 
-    def gamma_at(a: float) -> float:
-        return float(glide_polar(model, controls, np.array([a]), p=p, speed=speed).flight_path_angle[0])
+    def excess(a: float) -> float:  # |gamma(a)| - |gamma|: >= 0 towards alpha = 0, < 0 towards the best L/D
+        return abs(float(glide_polar(model, controls, np.array([a]), p=p, speed=speed).flight_path_angle[0])) - abs(
+            gamma
+        )
 
     above = np.where(np.abs(gammas) >= abs(gamma))[0]  # samples steeper than the target
     below = np.where(np.abs(gammas) < abs(gamma))[0]
     if above.size == 0:
         return float(alphas[0])
-    lo = float(alphas[above[-1]])
-    hi = float(alphas[below[0]]) if below.size else best_glide(model, controls, p, speed, dive=gamma < 0)[0]
+    lo, f_lo = float(alphas[above[-1]]), float(abs(gammas[above[-1]]) - abs(gamma))
+    if below.size:
+        hi, f_hi = float(alphas[below[0]]), float(abs(gammas[below[0]]) - abs(gamma))
+    else:
+        hi = best_glide(model, controls, p, speed, dive=gamma < 0)[0]
+        f_hi = excess(hi)
+    # regula falsi with the Illinois modification (superlinear, the bracket always kept)
+    side = 0
     for _ in range(80):
-        if abs(hi - lo) <= 1e-13:
+        if abs(hi - lo) <= 1e-13 or f_hi >= 0:
             break
-        mid = 0.5 * (lo + hi)
-        if abs(gamma_at(mid)) >= abs(gamma):
-            lo = mid
+        mid = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+        if not min(lo, hi) < mid < max(lo, hi):
+            mid = 0.5 * (lo + hi)
+        f_mid = excess(mid)
+        if abs(f_mid) <= 1e-15:
+            return mid
+        if f_mid > 0:
+            lo, f_lo = mid, f_mid
+            if side == 1:
+                f_hi *= 0.5
+            side = 1
         else:
-            hi = mid
+            hi, f_hi = mid, f_mid
+            if side == -1:
+                f_lo *= 0.5
+            side = -1
     return 0.5 * (lo + hi)
 
 

@@ -1,0 +1,86 @@
+"""The command line's units: SI, except that every angle given on the command line is in degrees
+(:data:`UNITS_RULE`); these helpers read numbers, bounds and constraints from the command line
+into SI and show design values for people (angles in degrees, each with its unit)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from glider_casadi.design.metrics import get_metric
+from glider_casadi.dynamics import GliderModel
+from glider_casadi.errors import GliderError, ModelError
+from glider_casadi.parameters import is_angle_parameter, parameter_unit
+
+UNITS_RULE = (
+    "Units: SI, except that every angle given on the command line is in degrees: options such as "
+    "--flight-path-angle, values of angle quantities in --grid, --set and --at (flight_path_angle, elevator, "
+    "wing.sweep, ...), --design bounds of angle parameters and --constraint values of angle metrics. "
+    "JSON output and NetCDF files are SI (radians); printed tables show angles in degrees."
+)
+
+
+def number(what: str, text: str, angle: bool) -> float:
+    """A finite number from the command line; ModelError naming ``what`` otherwise."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise ModelError(f"{what} must be a finite number{' [deg]' if angle else ''}, got {text!r}")
+    return value
+
+
+def design_bounds(items: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """--design NAME=LO:HI entries in SI (bounds of angle parameters given in degrees)."""
+    design = {}
+    for item in items:
+        name, sep, bounds = item.partition("=")
+        parts = bounds.split(":")
+        if not sep or len(parts) != 2:
+            raise ModelError(f"--design takes NAME=LOWER:UPPER (e.g. wing.root_chord=0.06:0.2), got {item!r}")
+        angle = is_angle_parameter(name)
+        lo, hi = (number(f"--design {name} bound", v, angle) for v in parts)
+        if name in design:
+            raise ModelError(f"--design names {name} twice")
+        design[name] = (math.radians(lo), math.radians(hi)) if angle else (lo, hi)
+    return design
+
+
+def shown_parameter(name: str, value: float) -> str:
+    """A design value for a printed table: angles in degrees, each with its unit."""
+    if is_angle_parameter(name):
+        return f"{math.degrees(value):.6g} deg"
+    try:
+        unit = parameter_unit(name)
+    except GliderError:
+        unit = "-"
+    return f"{value:.6g}" + ("" if unit == "-" else f" {unit}")
+
+
+def constraint_in_si(constraint: tuple) -> tuple:
+    """A --constraint tuple (metric, lower, upper[, point]) with the bounds of angle metrics
+    (unit rad) converted from degrees (rates such as yaw_rate stay in rad/s)."""
+    try:
+        unit = get_metric(constraint[0]).unit
+    except GliderError:
+        return constraint  # (not a metric: optimize_design says what it takes)
+    if unit != "rad":
+        return constraint
+    lo, hi = (None if v is None else math.radians(v) for v in constraint[1:3])
+    return (constraint[0], lo, hi, *constraint[3:])
+
+
+OPERATING_ANGLES = ("flight_path_angle", "roll_mass_angle", "rudder", "elevator", "pitch", "bank_angle")
+
+
+def sweep_value(model: GliderModel, name: str, text: str) -> tuple[str, float]:
+    """A CLI grid/--set entry in SI: angles (operating-point angles, vehicle angle parameters,
+    names ending in _deg) are given in degrees."""
+    base = name[:-4] if name.endswith("_deg") else name
+    angle = base in OPERATING_ANGLES or (base in model.param_names and is_angle_parameter(base))
+    value = number(name, text, angle)
+    return base, math.radians(value) if angle else value
+
+
+__all__ = ["UNITS_RULE", "constraint_in_si", "design_bounds", "number", "shown_parameter", "sweep_value"]
