@@ -26,6 +26,7 @@ CASE_MODULES = (
     "cases_peer",
     "cases_calibration",
     "cases_import",
+    "cases_main",
 )
 
 

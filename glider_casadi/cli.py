@@ -132,7 +132,7 @@ def _trim_from_args(args):
             flight_path_angle=rad(args.flight_path_angle),
             speed=args.speed,
             bank_angle=rad(getattr(args, "bank_angle", None)),
-            direction=-1 if args.direction == "port" else 1,
+            direction={"port": -1, "starboard": 1, None: None}[args.direction],
         )
     free = tuple(args.free.split(",")) if getattr(args, "free", None) else None
     return model, solve_steady_glide(
@@ -188,7 +188,7 @@ def _add_trim_arguments(p: argparse.ArgumentParser, spiral: bool) -> None:
         p.add_argument(
             "--direction",
             choices=("starboard", "port"),
-            default="starboard",
+            default=None,
             help="turn direction of an inverse spiral (default starboard)",
         )
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -317,9 +317,13 @@ RICCATI_TOL = 1e-8  # relative Riccati residual a verified LQR design must reach
 
 
 def design_lqr(linear_model: LinearModel, Q: ArrayLike, R: ArrayLike) -> LqrDesign:
-    """Continuous LQR (python-control ``lqr``), returned only when verified: finite gains, relative
-    Riccati residual <= RICCATI_TOL and every closed-loop eigenvalue in the open left half-plane
-    (else ControlDesignError)."""
+    """Continuous LQR, returned only when verified: finite gains, relative Riccati residual <=
+    RICCATI_TOL and every closed-loop eigenvalue in the open left half-plane (else
+    ControlDesignError).
+
+    The Riccati equation is solved by SciPy's ``solve_continuous_are`` and K = R^-1 B^T P, which
+    is what python-control's ``lqr`` computes without Slycot (the same numbers), without
+    importing python-control (about 2.5 s of CPU on first use)."""
     a, b = linear_model.A, linear_model.B
     n, m = b.shape
     Q = np.atleast_2d(np.asarray(Q, float))
@@ -337,12 +341,12 @@ def design_lqr(linear_model: LinearModel, Q: ArrayLike, R: ArrayLike) -> LqrDesi
     if not np.allclose(R, R.T) or np.linalg.eigvalsh(0.5 * (R + R.T)).min() <= 0:
         raise LinearizationError(f"R must be symmetric positive definite, got {R.tolist()}")
     try:
-        import control  # imported on use: python-control takes about a second to import
+        from scipy.linalg import solve_continuous_are  # imported on use (SciPy's linalg, ~0.5 s)
 
-        K, P, eig = control.lqr(a, b, Q, R)
-    except Exception as exc:  # python-control raises several types for unstabilisable pairs
+        P = np.asarray(solve_continuous_are(a, b, Q, R))
+        K = np.linalg.solve(R, b.T @ P)
+    except Exception as exc:  # LinAlgError, ValueError for unstabilisable pairs or singular pencils
         raise ControlDesignError(f"LQR design failed ({type(exc).__name__}: {exc}); is (A, B) stabilisable?") from None
-    K, P = np.asarray(K), np.asarray(P)
     res = a.T @ P + P @ a - P @ b @ np.linalg.solve(R, b.T @ P) + Q
     rel = float(np.linalg.norm(res) / max(1.0, float(np.linalg.norm(Q)), float(np.linalg.norm(P))))
     closed = np.linalg.eigvals(a - b @ K)

@@ -1,6 +1,6 @@
 """The seed paper's claims: its values with their sources, the metrics our model gives for a
-pair of gliders (rectangular, tapered) under given parameter vectors, and the verdict rules.
-Shared by the paper study and its decisive comparisons."""
+pair of gliders (rectangular, tapered) under given parameter vectors, the verdict rules and the
+claims table. Shared by the paper study, its sensitivity and its decisive comparisons."""
 
 from __future__ import annotations
 
@@ -11,10 +11,10 @@ from typing import Any
 import numpy as np
 
 from glider_casadi.coefficient_report import model_damping_derivatives
-from glider_casadi.dynamics import GliderModel
+from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.errors import ModelError
 from glider_casadi.linearize import LinearModel, linearize
-from glider_casadi.stability import modes, stability_margins
+from glider_casadi.stability import LqrDesign, StabilityMargins, modes, stability_margins
 from glider_casadi.trim import TrimPoint, solve_steady_glide, solve_steady_spiral
 from glider_casadi.vehicle import LiftingSurface, Vehicle
 
@@ -26,6 +26,11 @@ PERTURBATION = {"w": 0.02, "theta": math.radians(5.0)}  # closed-loop initial of
 RANGE_ENERGY_J = 1.0e6  # assumed buoyancy-engine energy budget for the range comparison
 PUMP_EFFICIENCY = 0.5  # assumed
 DIVE_DEPTH_M = 100.0  # assumed yo depth
+# The study's trim kernels stay interpreted: with a cold compile cache, compiling them in the
+# background (compiled="auto") costs far more CPU than it saves here (gcc: about 20 s for the
+# thin-airfoil kernels, 100 s for the NeuralFoil-polar ones, against 13 s for the whole quick
+# run interpreted)
+COMPILED = False
 
 # The paper's own numbers, quoted with where they stand.
 PAPER: dict[str, tuple[Any, str]] = {
@@ -108,15 +113,64 @@ def percentage_verdict(paper_pct: float, ours_pct: float) -> tuple[str, str]:
 
 
 # ----------------------------------------------------------------------------- metrics of one pair
-@dataclass
-class PairMetrics:
-    """The claim metrics for one (rectangular, tapered) pair of parameter vectors."""
+def study_model(vehicle: Vehicle) -> GliderModel:
+    """The model of a vehicle for this study: built once per structure (variants that differ only
+    in p share it), with interpreted trim kernels (``COMPILED``)."""
+    return build_model(vehicle, compiled=COMPILED)
 
-    glide: dict[str, TrimPoint]  # same controls (tapered forward with the rectangular's)
-    own: dict[str, TrimPoint]  # each at the operating point
-    spiral: dict[str, TrimPoint]
-    pitch_mode_decay: dict[str, float]  # Re of the least-damped heave-pitch (non-surge) mode [1/s]
-    pitch_derivs: dict[str, dict[str, float]]  # hydrodynamic derivatives at the own trim [SI]
+
+@dataclass(frozen=True)
+class GliderMetrics:
+    """One glider's claim metrics under one parameter vector: its own trim at the operating point
+    with the longitudinal linear model, margins and derivatives there, and its glide and spiral
+    at the reference controls (the rectangular glider's)."""
+
+    own: TrimPoint
+    glide: TrimPoint  # at the reference controls (the own trim when they are its own)
+    spiral: TrimPoint
+    longitudinal: LinearModel  # [u, w, q, theta], elevator input, at the own trim
+    margins: StabilityMargins  # at the own trim
+    pitch_mode_decay: float  # Re of the least-damped heave-pitch (non-surge) mode [1/s]
+    pitch_derivs: dict[str, float]  # hydrodynamic derivatives at the own trim [SI]
+
+
+@dataclass(frozen=True)
+class PairMetrics:
+    """The claim metrics for one (rectangular, tapered) pair of parameter vectors: each glider's
+    (the tapered one's at the rectangular's controls), by glider."""
+
+    gliders: dict[str, GliderMetrics]
+
+    @property
+    def glide(self) -> dict[str, TrimPoint]:
+        """Glides at the same controls (the tapered glider with the rectangular's)."""
+        return {k: g.glide for k, g in self.gliders.items()}
+
+    @property
+    def own(self) -> dict[str, TrimPoint]:
+        """Each glider's trim at the operating point."""
+        return {k: g.own for k, g in self.gliders.items()}
+
+    @property
+    def spiral(self) -> dict[str, TrimPoint]:
+        """Spirals at the same controls and the assumed roll-mass angle."""
+        return {k: g.spiral for k, g in self.gliders.items()}
+
+    @property
+    def pitch_mode_decay(self) -> dict[str, float]:
+        return {k: g.pitch_mode_decay for k, g in self.gliders.items()}
+
+    @property
+    def pitch_derivs(self) -> dict[str, dict[str, float]]:
+        return {k: g.pitch_derivs for k, g in self.gliders.items()}
+
+    @property
+    def longitudinal(self) -> dict[str, LinearModel]:
+        return {k: g.longitudinal for k, g in self.gliders.items()}
+
+    @property
+    def margins(self) -> dict[str, StabilityMargins]:
+        return {k: g.margins for k, g in self.gliders.items()}
 
     def claim_values(self) -> dict[str, float]:
         r, t = self.glide["rectangular"], self.glide["tapered"]
@@ -139,12 +193,11 @@ class PairMetrics:
         }
 
 
-def _pitch_derivatives(model: GliderModel, trim: TrimPoint, p: np.ndarray) -> dict[str, float]:
-    """Hydrodynamic derivatives at the trim (Z_w, Z_q, M_w, M_q) and control/drag derivatives in
-    straight flow at the reference speed (Z_ds, M_ds, X_u)."""
-    at_trim = stability_margins(model, trim, p=p).derivatives
+def _pitch_derivatives(model: GliderModel, margins: StabilityMargins, p: np.ndarray) -> dict[str, float]:
+    """Hydrodynamic derivatives at the trim (Z_w, Z_q, M_w, M_q, from its margins) and
+    control/drag derivatives in straight flow at the reference speed (Z_ds, M_ds, X_u)."""
     level = model_damping_derivatives(model, p)
-    out = {k: at_trim[f"{k}_hydro"] for k in ("Z_w", "Z_q", "M_w", "M_q")}
+    out = {k: margins.derivatives[f"{k}_hydro"] for k in ("Z_w", "Z_q", "M_w", "M_q")}
     out.update({k: level[k] for k in ("M_ds", "Z_ds", "X_u")})
     return out
 
@@ -155,40 +208,39 @@ def _pitch_mode_decay(lin: LinearModel) -> float:
     return float(max(pitch)) if pitch else float("nan")
 
 
-def pair_metrics(models: dict[str, GliderModel], params: dict[str, np.ndarray]) -> PairMetrics:
-    """Trims, spirals and stability indicators of both gliders for given parameter vectors."""
-    own = {
-        k: solve_steady_glide(
-            models[k], flight_path_angle=OPERATING_GAMMA, speed=OPERATING_SPEED, elevator=0.0, p=params[k]
+def glider_metrics(model: GliderModel, p: np.ndarray, reference: dict[str, float] | None = None) -> GliderMetrics:
+    """Trims and stability indicators of one glider under ``p``: at the operating point, and at
+    the ``reference`` controls (net buoyancy, sliding mass; default its own at the operating
+    point, as for the rectangular glider)."""
+    own = solve_steady_glide(model, flight_path_angle=OPERATING_GAMMA, speed=OPERATING_SPEED, elevator=0.0, p=p)
+    ref = own.controls if reference is None else reference
+    glide = (
+        own
+        if reference is None
+        else solve_steady_glide(
+            model, net_buoyancy=ref["net_buoyancy"], movable_mass_x=ref["movable_mass_x"], elevator=0.0, p=p
         )
-        for k in GLIDERS
-    }
-    ref = own["rectangular"].controls
-    same = {
-        "rectangular": own["rectangular"],
-        "tapered": solve_steady_glide(
-            models["tapered"],
-            net_buoyancy=ref["net_buoyancy"],
-            movable_mass_x=ref["movable_mass_x"],
-            elevator=0.0,
-            p=params["tapered"],
-        ),
-    }
-    spiral = {
-        k: solve_steady_spiral(
-            models[k],
-            net_buoyancy=ref["net_buoyancy"],
-            movable_mass_x=ref["movable_mass_x"],
-            roll_mass_angle=SPIRAL_ROLL,
-            p=params[k],
-        )
-        for k in GLIDERS
-    }
-    decay = {
-        k: _pitch_mode_decay(linearize(models[k], own[k], "longitudinal", ("elevator",), p=params[k])) for k in GLIDERS
-    }
-    derivs = {k: _pitch_derivatives(models[k], own[k], params[k]) for k in GLIDERS}
-    return PairMetrics(same, own, spiral, decay, derivs)
+    )
+    spiral = solve_steady_spiral(
+        model, net_buoyancy=ref["net_buoyancy"], movable_mass_x=ref["movable_mass_x"], roll_mass_angle=SPIRAL_ROLL, p=p
+    )
+    lin = linearize(model, own, "longitudinal", ("elevator",), p=p)
+    margins = stability_margins(model, own, p=p)
+    return GliderMetrics(
+        own, glide, spiral, lin, margins, _pitch_mode_decay(lin), _pitch_derivatives(model, margins, p)
+    )
+
+
+def pair_metrics(
+    models: dict[str, GliderModel], params: dict[str, np.ndarray], rectangular: GliderMetrics | None = None
+) -> PairMetrics:
+    """Trims, spirals and stability indicators of both gliders for given parameter vectors;
+    ``rectangular``: the rectangular glider's metrics under ``params["rectangular"]`` when they
+    are known (the tapered glider flies with its controls)."""
+    if rectangular is None:
+        rectangular = glider_metrics(models["rectangular"], params["rectangular"])
+    tapered = glider_metrics(models["tapered"], params["tapered"], rectangular.own.controls)
+    return PairMetrics({"rectangular": rectangular, "tapered": tapered})
 
 
 def claim_verdicts(values: dict[str, float]) -> dict[str, tuple[str, str]]:
@@ -226,4 +278,70 @@ def claim_verdicts(values: dict[str, float]) -> dict[str, tuple[str, str]]:
     return out
 
 
-# ----------------------------------------------------------------------------- paper-form model
+# ----------------------------------------------------------------------------- the claims table
+def claim_rows(
+    values: dict[str, float],
+    verdicts: dict[str, tuple[str, str]],
+    lqr_paper: dict[str, LqrDesign],
+    paper_form_gains: dict[str, Any],
+    sensitivity_rows: list[dict[str, Any]],
+) -> list[dict[str, Any]]:
+    """One row per claim of the paper: claim, paper value and source, our value, verdict, reason."""
+    rows = []
+    texts = {
+        "surge_velocity_tapered_pct": "surge velocity higher with the tapered wing [%]",
+        "heave_velocity_tapered_pct": "heave velocity higher with the tapered wing [%]",
+        "pitch_angle_tapered_pct": "pitch angle steeper with the tapered wing [%]",
+        "pitch_moment_rectangular_higher": "rectangular wing: higher pitch moment, more dynamic stability",
+        "spiral_radius_rectangular_smaller": "rectangular wing: smaller spiral turning radius",
+        "range_tapered_pct": "horizontal range higher with the tapered wing [%]",
+        "sink_rate_tapered_pct": "sink rate higher with the tapered wing [%]",
+    }
+    for key, text in texts.items():
+        paper_value, source = PAPER[key]
+        if key == "pitch_moment_rectangular_higher":
+            ours = f"M_q rect/tapered = {values['pitch_damping_rect_over_tapered']:.3f}"
+        elif key == "spiral_radius_rectangular_smaller":
+            ours = f"{values['spiral_radius_rectangular_m']:.2f} m vs {values['spiral_radius_tapered_m']:.2f} m"
+        else:
+            ours = f"{values[key]:+.1f}"
+        verdict, reason = verdicts[key]
+        flips = [f"{r['parameter']} x{r['factor']:.2f}" for r in sensitivity_rows if key in r["flipped"]]
+        tested = len({r["parameter"] for r in sensitivity_rows})
+        robust = ("yes" if not flips else "no: flips with " + "; ".join(flips)) + (
+            f" ({tested} of {len(SENSITIVITY)} parameter groups tested)" if tested < len(SENSITIVITY) else ""
+        )
+        rows.append(
+            {
+                "id": key,
+                "claim": text,
+                "paper_value": paper_value,
+                "paper_source": source,
+                "our_value": ours,
+                "verdict": verdict,
+                "reason": reason,
+                "robust_to_assumptions": robust,
+            }
+        )
+    for key, glider in (("k_RW", "rectangular"), ("k_TW", "tapered")):
+        paper_value, source = PAPER[key]
+        gains = lqr_paper[glider].K.ravel()
+        same_signs = bool(np.all(np.sign(gains) == np.sign(paper_value)))
+        rows.append(
+            {
+                "id": key,
+                "claim": f"LQR gain {key} (Q = I, R = 1, elevator input)",
+                "paper_value": paper_value,
+                "robust_to_assumptions": "-",
+                "paper_source": source,
+                "our_value": [round(float(v), 4) for v in gains],
+                "verdict": "not comparable",
+                "reason": (
+                    "the paper does not give its A, B, the elevator sign or the exact trim; our gains are "
+                    f"for the corrected model at a {math.degrees(OPERATING_GAMMA):.0f} deg glide (sign pattern "
+                    f"{'matches' if same_signs else 'differs'}); the paper's own eq. 16 with our geometry "
+                    f"gives {paper_form_gains[glider]} (see the errors table), not the printed gains either"
+                ),
+            }
+        )
+    return rows

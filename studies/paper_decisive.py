@@ -17,21 +17,32 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Any
 
-from glider_casadi.dynamics import GliderModel, build_model
+import numpy as np
+
+from glider_casadi import plotting
+from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import GliderError
-from glider_casadi.geometry import planform_area
+from glider_casadi.geometry import mean_aerodynamic_chord, planform_area
+from glider_casadi.hydro import profile_drag, section_lift_slope
+from glider_casadi.parameters import structure_key
+from glider_casadi.sections import section_polar
 from glider_casadi.trim import solve_steady_spiral
-from glider_casadi.vehicle import Vehicle
+from glider_casadi.vehicle import Vehicle, section_thickness
 from studies.paper_claims import (
     GLIDERS,
     MATERIAL,
     OPERATING_GAMMA,
+    OPERATING_SPEED,
     SPIRAL_ROLL,
+    GliderMetrics,
+    PairMetrics,
     claim_verdicts,
-    pair_metrics,
+    glider_metrics,
     percent_difference,
+    study_model,
     wing_of,
 )
 
@@ -110,79 +121,168 @@ def comparison_vehicles(vehicles: dict[str, Vehicle], comparison: str) -> dict[s
     }
 
 
-def spiral_at_constant_gamma(models: dict[str, GliderModel], net_buoyancy: float) -> dict[str, float]:
-    """Turn radius [m] of each glider at the operating flight-path angle, the assumed roll-mass
-    angle, the same ballast and a neutral elevator (sliding mass free)."""
-    return {
-        k: solve_steady_spiral(
-            models[k],
-            flight_path_angle=OPERATING_GAMMA,
-            roll_mass_angle=SPIRAL_ROLL,
-            net_buoyancy=net_buoyancy,
-            elevator=0.0,
-        ).turn_radius
-        for k in GLIDERS
-    }
+def constant_gamma_radius(model: GliderModel, p: np.ndarray, net_buoyancy: float) -> float:
+    """Turn radius [m] of a glider at the operating flight-path angle, the assumed roll-mass
+    angle, the ballast ``net_buoyancy`` and a neutral elevator (sliding mass free)."""
+    return solve_steady_spiral(
+        model,
+        flight_path_angle=OPERATING_GAMMA,
+        roll_mass_angle=SPIRAL_ROLL,
+        net_buoyancy=net_buoyancy,
+        elevator=0.0,
+        p=p,
+    ).turn_radius
+
+
+class PairEvaluator:
+    """Claim values and verdicts of pairs of vehicles, each glider's trims solved once: the
+    rectangular glider of a band member is one vehicle in both comparisons (only the tapered
+    wing differs), so its metrics and radius are reused, found by model structure, parameter
+    vector and reference controls; ``known`` seeds them (the study's metrics of the presets).
+    Models come from :func:`study_model` (one build per structure; variants in p share it)."""
+
+    def __init__(self, known: dict[str, tuple[Vehicle, GliderMetrics]] | None = None):
+        self._metrics: dict[tuple, GliderMetrics | GliderError] = {}
+        self._radii: dict[tuple, float | GliderError] = {}
+        for k, (vehicle, metrics) in (known or {}).items():
+            reference = None if k == "rectangular" else known["rectangular"][1].own.controls  # type: ignore[index]
+            self._metrics[self._key(vehicle, study_model(vehicle).p, reference)] = metrics
+
+    @staticmethod
+    def _key(vehicle: Vehicle, p: np.ndarray, reference: dict[str, float] | None) -> tuple:
+        controls = None if reference is None else (reference["net_buoyancy"], reference["movable_mass_x"])
+        return (structure_key(vehicle), p.tobytes(), controls)
+
+    def _cached(self, store: dict, key: tuple, compute):
+        if key not in store:
+            try:
+                store[key] = compute()
+            except GliderError as exc:
+                store[key] = exc
+        value = store[key]
+        if isinstance(value, GliderError):
+            raise value
+        return value
+
+    def glider(self, vehicle: Vehicle, reference: dict[str, float] | None = None) -> GliderMetrics:
+        """:func:`glider_metrics` of ``vehicle`` (at the ``reference`` controls, default its own)."""
+        model = study_model(vehicle)
+        return self._cached(
+            self._metrics, self._key(vehicle, model.p, reference), lambda: glider_metrics(model, model.p, reference)
+        )
+
+    def radius(self, vehicle: Vehicle, net_buoyancy: float) -> float:
+        """:func:`constant_gamma_radius` of ``vehicle`` at the ballast ``net_buoyancy`` [kg]."""
+        model = study_model(vehicle)
+        key = (structure_key(vehicle), model.p.tobytes(), net_buoyancy)
+        return self._cached(self._radii, key, lambda: constant_gamma_radius(model, model.p, net_buoyancy))
+
+    def pair(self, vehicles: dict[str, Vehicle]) -> dict[str, Any]:
+        """Claim values and verdicts of one pair of vehicles."""
+        rect = self.glider(vehicles["rectangular"])
+        tapered = self.glider(vehicles["tapered"], rect.own.controls)
+        metrics = PairMetrics({"rectangular": rect, "tapered": tapered})
+        values = metrics.claim_values()
+        verdicts = claim_verdicts(values)
+        m0 = rect.own.control("net_buoyancy")
+        radii = {k: self.radius(vehicles[k], m0) for k in GLIDERS}
+        smaller = radii["rectangular"] < radii["tapered"] * (1 - MATERIAL)
+        verdicts["spiral_radius_rectangular_smaller"] = (
+            "holds" if smaller else "does not hold",
+            f"at a constant flight-path angle and equal roll-mass angle: R = {radii['rectangular']:.2f} m (rect) vs "
+            f"{radii['tapered']:.2f} m (tapered), rectangular "
+            f"{percent_difference(radii['rectangular'], radii['tapered']):+.1f} %",
+        )
+        values["spiral_radius_constant_gamma_rectangular_m"] = radii["rectangular"]
+        values["spiral_radius_constant_gamma_tapered_m"] = radii["tapered"]
+        wings = {k: wing_of(v) for k, v in vehicles.items()}
+        areas = {k: float(planform_area(w.span, w.root_chord, w.taper)) for k, w in wings.items()}
+        return {
+            "values": {k: float(v) for k, v in values.items()},
+            "verdicts": {k: verdicts[k] for k in CLAIMS},
+            "wing": {
+                k: {
+                    "area_m2": areas[k],
+                    "aspect_ratio": wings[k].span ** 2 / areas[k],
+                    "root_chord_m": wings[k].root_chord,
+                    "taper": wings[k].taper,
+                }
+                for k in GLIDERS
+            },
+        }
 
 
 def evaluate_pair(vehicles: dict[str, Vehicle]) -> dict[str, Any]:
-    """Claim values and verdicts of one pair of vehicles (models built here)."""
-    models = {k: build_model(v) for k, v in vehicles.items()}
-    metrics = pair_metrics(models, {k: m.p for k, m in models.items()})
-    values = metrics.claim_values()
-    verdicts = claim_verdicts(values)
-    radii = spiral_at_constant_gamma(models, metrics.own["rectangular"].control("net_buoyancy"))
-    smaller = radii["rectangular"] < radii["tapered"] * (1 - MATERIAL)
-    verdicts["spiral_radius_rectangular_smaller"] = (
-        "holds" if smaller else "does not hold",
-        f"at a constant flight-path angle and equal roll-mass angle: R = {radii['rectangular']:.2f} m (rect) vs "
-        f"{radii['tapered']:.2f} m (tapered), rectangular "
-        f"{percent_difference(radii['rectangular'], radii['tapered']):+.1f} %",
-    )
-    values["spiral_radius_constant_gamma_rectangular_m"] = radii["rectangular"]
-    values["spiral_radius_constant_gamma_tapered_m"] = radii["tapered"]
-    wings = {k: wing_of(v) for k, v in vehicles.items()}
-    areas = {k: float(planform_area(w.span, w.root_chord, w.taper)) for k, w in wings.items()}
-    return {
-        "values": {k: float(v) for k, v in values.items()},
-        "verdicts": {k: verdicts[k] for k in CLAIMS},
-        "wing": {
-            k: {
-                "area_m2": areas[k],
-                "aspect_ratio": wings[k].span ** 2 / areas[k],
-                "root_chord_m": wings[k].root_chord,
-                "taper": wings[k].taper,
-            }
-            for k in GLIDERS
-        },
-    }
+    """Claim values and verdicts of one pair of vehicles."""
+    return PairEvaluator().pair(vehicles)
 
 
-def decisive_claims(vehicles: dict[str, Vehicle], quick: bool = False) -> dict[str, Any]:
+def decisive_claims(
+    vehicles: dict[str, Vehicle], quick: bool = False, base: PairMetrics | None = None
+) -> dict[str, Any]:
     """Both comparisons under the baseline model and every member of the uncertainty band, and
-    the three-way verdict of every claim in each comparison."""
+    the three-way verdict of every claim in each comparison; ``base``: the study's metrics of
+    the presets ``vehicles`` (reused for the paper comparison's baseline)."""
     band = uncertainty_band(quick)
+    evaluator = PairEvaluator(None if base is None else {k: (vehicles[k], base.gliders[k]) for k in GLIDERS})
     out: dict[str, Any] = {"comparisons": COMPARISONS, "band": list(band), "results": {}, "verdicts": {}}
     for comparison in COMPARISONS:
         pair = comparison_vehicles(vehicles, comparison)
-        runs = {"baseline (thin-airfoil)": evaluate_pair(pair)}
+        runs = {"baseline (thin-airfoil)": evaluator.pair(pair)}
         for label, variant in band.items():
             try:
-                runs[label] = evaluate_pair({k: variant(v) for k, v in pair.items()})
+                runs[label] = evaluator.pair({k: variant(v) for k, v in pair.items()})
             except GliderError as exc:
                 runs[label] = {"error": f"{type(exc).__name__}: {exc}"}
         out["results"][comparison] = runs
-        base = runs["baseline (thin-airfoil)"]["verdicts"]
+        base_verdicts = runs["baseline (thin-airfoil)"]["verdicts"]
         three_way = {}
         for claim in CLAIMS:
             flips = [
-                label for label, run in runs.items() if "error" in run or run["verdicts"][claim][0] != base[claim][0]
+                label
+                for label, run in runs.items()
+                if "error" in run or run["verdicts"][claim][0] != base_verdicts[claim][0]
             ]
             three_way[claim] = {
-                "verdict": "unresolved" if flips else base[claim][0],
-                "baseline": base[claim][0],
-                "reason": base[claim][1],
+                "verdict": "unresolved" if flips else base_verdicts[claim][0],
+                "baseline": base_verdicts[claim][0],
+                "reason": base_verdicts[claim][1],
                 "flips_with": flips,
             }
         out["verdicts"][comparison] = three_way
     return out
+
+
+def section_polar_figure(out_dir: Path, vehicles: dict[str, Vehicle]) -> Path:
+    """C_l and C_d of the wing section at each glider's MAC Reynolds number at the operating
+    speed: the thin-airfoil model (lift slope with the viscous factor, Hoerner drag) and the
+    NeuralFoil polar."""
+    alphas = np.radians(np.linspace(-12, 12, 97))
+    lift: dict[str, tuple[np.ndarray, np.ndarray | list[float]]] = {}
+    drag: dict[str, tuple[np.ndarray, np.ndarray | list[float]]] = {}
+    for k, vehicle in vehicles.items():
+        wing = wing_of(vehicle)
+        mac = float(mean_aerodynamic_chord(wing.root_chord, wing.taper))
+        re = OPERATING_SPEED * mac / vehicle.kinematic_viscosity
+        t = section_thickness(wing.section)
+        polar = section_polar(wing.section)
+        a0 = section_lift_slope(t, wing.section_lift_slope_factor)
+        cd_thin = float(profile_drag(mac, t, OPERATING_SPEED, vehicle.kinematic_viscosity, wing.skin_friction))
+        deg = np.degrees(alphas)
+        lift[f"{k}: polar, Re {re:.2g}"] = (deg, [float(polar.cl(a, re)) for a in alphas])
+        drag[f"{k}: polar, Re {re:.2g}"] = (deg, [float(polar.cd(a, re)) for a in alphas])
+        lift[f"{k}: thin airfoil"] = (deg, a0 * alphas)
+        drag[f"{k}: thin airfoil"] = (deg, np.full_like(alphas, cd_thin))
+    return plotting.plot_panels(
+        out_dir / "section_polar_naca0016.png",
+        [
+            (
+                lift,
+                "section lift coefficient C_l [-]",
+                f"{wing_of(vehicles['rectangular']).section} lift at the operating Re",
+            ),
+            (drag, "section drag coefficient C_d [-]", "profile drag"),
+        ],
+        "angle of attack [deg]",
+        marker="-",
+    )

@@ -62,6 +62,7 @@ BASELINE_NAMES = {
     "gliderflight",  # issue 13: calibration (skipped without gliderflight or the shared record)
     "casadi-rootfinder-compiled",  # issue 29: the compiled CasADi peer (needs a C compiler)
     "casadi-map-rootfinder-compiled",
+    "target",  # issue 24: the main job's CPU time against its target (cases_main)
 }
 PEER_NAMES = {"casadi-rootfinder-compiled", "casadi-map-rootfinder-compiled"}
 MACHINE_KEYS = {"platform", "cpu_count", "python", "casadi", "numpy", "scipy", "blas_threads"}

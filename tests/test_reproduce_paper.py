@@ -12,7 +12,7 @@ import pytest
 matplotlib.use("Agg")
 
 from studies import paper_claims as claims  # noqa: E402
-from studies import reproduce_paper as study  # noqa: E402
+from studies import paper_errors as errors  # noqa: E402
 from studies.paper_decisive import CLAIMS  # noqa: E402
 
 CLAIM_IDS = {
@@ -109,7 +109,7 @@ def test_paper_rotation_matrix_is_not_orthogonal_but_ours_is():
     from glider_casadi.frames import rot_zyx
 
     angles = (0.2, -0.3, 0.7)
-    bad = study.paper_rotation_matrix(*angles)
+    bad = errors.paper_rotation_matrix(*angles)
     good = np.array(rot_zyx(*angles))
     assert np.linalg.norm(bad.T @ bad - np.eye(3)) > 0.1
     assert np.allclose(good.T @ good, np.eye(3), atol=1e-14)
@@ -160,3 +160,43 @@ def test_quick_study_gives_both_comparisons_and_three_way_verdicts(quick_run):
     assert (out / "section_polar_naca0016.png").stat().st_size > 10_000
     report = (out / "report.md").read_text()
     assert "two comparisons, three-way verdicts" in report and "unresolved" in report
+
+
+@pytest.mark.slow
+def test_pair_evaluator_solves_each_glider_once_and_matches_direct_metrics():
+    """The decisive comparisons' evaluator reuses the rectangular glider of a band member across
+    the paper and fair comparisons (one vehicle in both) and its values are those of a direct
+    evaluation of the pair."""
+    from glider_casadi.vehicles import load_vehicle
+    from studies import paper_decisive as decisive
+
+    vehicles = {k: load_vehicle(name) for k, name in claims.GLIDERS.items()}
+    evaluator = decisive.PairEvaluator()
+    paper = evaluator.pair(decisive.comparison_vehicles(vehicles, "paper"))
+    rectangular = evaluator.glider(vehicles["rectangular"])
+    fair = evaluator.pair(decisive.comparison_vehicles(vehicles, "fair"))
+    assert evaluator.glider(vehicles["rectangular"]) is rectangular  # solved once, reused by the fair pair
+    assert fair["values"]["spiral_radius_constant_gamma_rectangular_m"] == (
+        paper["values"]["spiral_radius_constant_gamma_rectangular_m"]
+    )
+    models = {k: claims.study_model(v) for k, v in vehicles.items()}
+    direct = claims.pair_metrics(models, {k: m.p for k, m in models.items()}).claim_values()
+    for key, value in direct.items():
+        assert paper["values"][key] == pytest.approx(value, rel=1e-12, abs=1e-12), key
+
+
+def test_glide_chain_reports_failures_and_warm_starts(model_of):
+    """The study's sliding-mass sweeps: a failed point gives the solver's reason, a solved point
+    the verified trim; the chain's trims equal cold solves to the solver tolerance."""
+    from glider_casadi.trim import TrimPoint, solve_steady_glide
+    from studies.paper_sweeps import glide_chain
+
+    model = model_of("utp-rectangular")
+    m0 = 0.09
+    settings = [{"net_buoyancy": m0, "movable_mass_x": x, "elevator": 0.0} for x in (-0.08, 0.03, 0.05)]
+    runs = glide_chain(model, settings)
+    assert isinstance(runs[0], str) and runs[0].startswith("TrimInfeasibleError: ")
+    for run, controls in zip(runs[1:], settings[1:], strict=True):
+        assert isinstance(run, TrimPoint)
+        cold = solve_steady_glide(model, **controls)
+        np.testing.assert_allclose(run.x, cold.x, rtol=1e-9, atol=1e-12)
