@@ -698,14 +698,31 @@ def main(argv: list[str] | None = None) -> int:
             warnings.simplefilter("ignore")
             return args.func(args)
     except GliderError as exc:
-        print(f"glider-casadi: error: {exc}", file=sys.stderr)
+        print(f"glider-casadi: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
         sys.stderr.close()
         return 0
     except OSError as exc:  # e.g. --out names a file or an unwritable place
-        print(f"glider-casadi: error: {exc.strerror or exc}: {exc.filename or ''}", file=sys.stderr)
+        print(f"glider-casadi: error: {_one_line(exc.strerror or exc)}: {exc.filename or ''}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("glider-casadi: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug: one line all the same (GLIDER_CASADI_DEBUG=1 shows the traceback)
+        if os.environ.get("GLIDER_CASADI_DEBUG"):
+            raise
+        print(
+            f"glider-casadi: internal error (please report it, with GLIDER_CASADI_DEBUG=1 for the traceback): "
+            f"{type(exc).__name__}: {_one_line(exc)}",
+            file=sys.stderr,
+        )
+        return 1
+
+
+def _one_line(message: object) -> str:
+    """``message`` on one line (line breaks and runs of spaces as single spaces)."""
+    return " ".join(str(message).split())
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -100,3 +100,54 @@ def test_help_states_the_degree_rule_once_and_the_options_name_it():
     ):
         action = next(a for a in subparsers[command]._actions if option in a.option_strings)
         assert "in deg" in action.help, (command, option)
+
+
+def test_ctrl_c_ends_with_one_line_and_status_130(tmp_path):
+    """SIGINT during a long command: exit 130 and one stderr line, never a traceback."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    command = [
+        sys.executable,
+        "-c",
+        "import sys; from glider_casadi.cli import main; sys.exit(main(sys.argv[1:]))",
+        "sweep",
+        "--vehicle",
+        "utp-tapered",
+        "--kind",
+        "glide",
+        "--grid",
+        "wing.taper=0.3:1:4000",
+        "--set",
+        "flight_path_angle=-25",
+        "speed=0.3",
+        "--out",
+        str(tmp_path / "s.nc"),
+    ]
+    env = {**__import__("os").environ, "GLIDER_CASADI_COMPILE": "0"}
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 120
+    while not (tmp_path / "s.nc").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.1)  # (until the first checkpoint: it is sweeping)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err[-2000:]
+    lines = [line for line in err.splitlines() if line.strip() and "\r" not in line and "%" not in line]
+    assert lines[-1] == "glider-casadi: interrupted" and "Traceback" not in err
+
+
+def test_an_internal_error_is_one_line_with_status_1(monkeypatch, capsys):
+    from glider_casadi import cli
+
+    def broken(args):
+        raise ValueError("a bug\nover two lines")
+
+    parser = cli.build_parser()
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    for action in parser._subparsers._group_actions[0].choices.values():  # every command is broken
+        action.set_defaults(func=broken)
+    assert cli.main(["vehicles"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "internal error" in err and "ValueError: a bug over two lines" in err
