@@ -1,5 +1,7 @@
 """glider_casadi: 6-DOF flight mechanics of underwater gliders in CasADi."""
 
+from importlib import metadata as _metadata
+
 from glider_casadi.buoyancy import net_buoyancy
 from glider_casadi.design import (
     DesignResult,
@@ -72,7 +74,10 @@ __all__ = [
     "solve_steady_spiral",
     "stability_margins",
 ]
-__version__ = "0.1.0"
+try:  # single-sourced: the installed distribution's version (pyproject.toml)
+    __version__ = _metadata.version("glider_casadi")
+except _metadata.PackageNotFoundError:  # (a source tree that is not installed)
+    __version__ = "0+unknown"
 
 # loaded on first use (they add about 40 ms to the import)
 _LAZY = {

@@ -151,3 +151,17 @@ def test_an_internal_error_is_one_line_with_status_1(monkeypatch, capsys):
     assert cli.main(["vehicles"]) == 1
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "internal error" in err and "ValueError: a bug over two lines" in err
+
+
+def test_python_dash_m_is_the_command_line_and_the_version_is_the_distributions():
+    import subprocess
+    import sys
+    from importlib import metadata
+
+    import glider_casadi as gc
+
+    assert gc.__version__ == metadata.version("glider_casadi")
+    out = subprocess.run(
+        [sys.executable, "-m", "glider_casadi", "vehicles"], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0 and "utp-tapered" in out.stdout
