@@ -26,10 +26,10 @@ PERTURBATION = {"w": 0.02, "theta": math.radians(5.0)}  # closed-loop initial of
 RANGE_ENERGY_J = 1.0e6  # assumed buoyancy-engine energy budget for the range comparison
 PUMP_EFFICIENCY = 0.5  # assumed
 DIVE_DEPTH_M = 100.0  # assumed yo depth
-# The study's trim kernels stay interpreted: with a cold compile cache, compiling them in the
-# background (compiled="auto") costs far more CPU than it saves here (gcc: about 20 s for the
-# thin-airfoil kernels, 100 s for the NeuralFoil-polar ones, against 13 s for the whole quick
-# run interpreted)
+# The study's trim kernels stay interpreted: with a cold compile cache, compiling them
+# (compiled="auto" compiles hot kernels in the background) costs more CPU than the whole study
+# takes interpreted (measured on the 2-core machine: about 20 CPU-s of gcc for the thin-airfoil
+# kernels of the quick run, 100 CPU-s for the NeuralFoil-polar ones; the quick run: 8-17 CPU-s)
 COMPILED = False
 
 # The paper's own numbers, quoted with where they stand.

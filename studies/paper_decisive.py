@@ -144,8 +144,9 @@ class PairEvaluator:
     def __init__(self, known: dict[str, tuple[Vehicle, GliderMetrics]] | None = None):
         self._metrics: dict[tuple, GliderMetrics | GliderError] = {}
         self._radii: dict[tuple, float | GliderError] = {}
-        for k, (vehicle, metrics) in (known or {}).items():
-            reference = None if k == "rectangular" else known["rectangular"][1].own.controls  # type: ignore[index]
+        known = known or {}
+        for k, (vehicle, metrics) in known.items():
+            reference = None if k == "rectangular" else known["rectangular"][1].own.controls
             self._metrics[self._key(vehicle, study_model(vehicle).p, reference)] = metrics
 
     @staticmethod

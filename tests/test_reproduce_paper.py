@@ -176,9 +176,8 @@ def test_pair_evaluator_solves_each_glider_once_and_matches_direct_metrics():
     rectangular = evaluator.glider(vehicles["rectangular"])
     fair = evaluator.pair(decisive.comparison_vehicles(vehicles, "fair"))
     assert evaluator.glider(vehicles["rectangular"]) is rectangular  # solved once, reused by the fair pair
-    assert fair["values"]["spiral_radius_constant_gamma_rectangular_m"] == (
-        paper["values"]["spiral_radius_constant_gamma_rectangular_m"]
-    )
+    radius = "spiral_radius_constant_gamma_rectangular_m"
+    assert fair["values"][radius] == paper["values"][radius]
     models = {k: claims.study_model(v) for k, v in vehicles.items()}
     direct = claims.pair_metrics(models, {k: m.p for k, m in models.items()}).claim_values()
     for key, value in direct.items():
