@@ -379,8 +379,13 @@ class GeometryHydrodynamics(Hydrodynamics):
         ]
 
     def coefficients(self) -> dict[str, SurfaceCoefficients]:
-        """Derived coefficients of each surface by name."""
-        return {name: surface_coefficients(self.vehicle, surf, vert) for name, surf, vert in self._surfaces()}
+        """Derived coefficients of each surface by name (computed once per instance: the model
+        build asks for them about a dozen times)."""
+        cached = self.__dict__.get("_coefficients")
+        if cached is None:
+            cached = {name: surface_coefficients(self.vehicle, surf, vert) for name, surf, vert in self._surfaces()}
+            self.__dict__["_coefficients"] = cached
+        return cached
 
     def hull_drag_coefficient(self, speed: Expr | None = None) -> Expr:
         """Hull axial drag coefficient on frontal area at ``speed`` [m/s] (default the reference speed) [-]."""
