@@ -126,15 +126,28 @@ def test_ctrl_c_ends_with_one_line_and_status_130(tmp_path):
         "--out",
         str(tmp_path / "s.nc"),
     ]
+    import threading
+
     env = {**__import__("os").environ, "GLIDER_CASADI_COMPILE": "0"}
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    chunks: list[str] = []
+
+    def read() -> None:  # (the progress bar ends its updates with carriage returns, not newlines)
+        assert proc.stderr is not None
+        while chunk := proc.stderr.read(1):
+            chunks.append(chunk)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
     deadline = time.monotonic() + 120
-    while not (tmp_path / "s.nc").exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.1)  # (until the first checkpoint: it is sweeping)
+    while "sweep:" not in "".join(chunks) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)  # (until the progress bar shows: it is sweeping)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    proc.wait(timeout=120)
+    reader.join(timeout=30)
+    err = "".join(chunks)
     assert proc.returncode == 130, err[-2000:]
-    lines = [line for line in err.splitlines() if line.strip() and "\r" not in line and "%" not in line]
+    lines = [line for line in err.replace("\r", "\n").splitlines() if line.strip() and "sweep:" not in line]
     assert lines[-1] == "glider-casadi: interrupted" and "Traceback" not in err
 
 
