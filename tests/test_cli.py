@@ -112,14 +112,17 @@ def test_ctrl_c_ends_with_one_line_and_status_130(tmp_path):
     command = [
         sys.executable,
         "-c",
-        "import sys; from glider_casadi.cli import main; sys.exit(main(sys.argv[1:]))",
+        # (Ctrl-C as in a terminal: pytest-xdist workers pass SIGINT on as ignored and blocked)
+        "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+        "signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT}); "
+        "from glider_casadi.cli import main; sys.exit(main(sys.argv[1:]))",
         "sweep",
         "--vehicle",
         "utp-tapered",
         "--kind",
         "glide",
         "--grid",
-        "wing.taper=0.3:1:4000",
+        "wing.taper=0.3:1:20000",
         "--set",
         "flight_path_angle=-25",
         "speed=0.3",
@@ -143,7 +146,10 @@ def test_ctrl_c_ends_with_one_line_and_status_130(tmp_path):
     while "sweep:" not in "".join(chunks) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)  # (until the progress bar shows: it is sweeping)
     proc.send_signal(signal.SIGINT)
-    proc.wait(timeout=120)
+    try:
+        proc.wait(timeout=120)
+    finally:
+        proc.kill()  # (when SIGINT did not end it)
     reader.join(timeout=30)
     err = "".join(chunks)
     assert proc.returncode == 130, err[-2000:]
