@@ -502,3 +502,21 @@ def general_glide_request(
         flight_path_angle,
         pitch,
     )
+
+
+def turn_direction(direction: int | None, yaw_rate: float | None) -> int:
+    """The turn direction (+1 starboard, -1 port) of a spiral request: ``direction`` when given,
+    else the sign of ``yaw_rate``, else +1; TrimInfeasibleError for any other value or when the two
+    contradict each other (a yaw rate is never silently turned round)."""
+    if direction is not None and direction not in (1, -1):
+        raise TrimInfeasibleError(f"direction must be +1 (starboard) or -1 (port), got {direction}")
+    if yaw_rate is None or not np.isfinite(yaw_rate) or yaw_rate == 0:
+        return 1 if direction is None else direction
+    sign = 1 if yaw_rate > 0 else -1
+    if direction is not None and direction != sign:
+        side = {1: "starboard", -1: "port"}
+        raise TrimInfeasibleError(
+            f"yaw_rate {yaw_rate:.6g} rad/s turns to {side[sign]} but direction={direction:+d} asks for "
+            f"{side[direction]}: give one of them, or both with the same sign"
+        )
+    return sign
