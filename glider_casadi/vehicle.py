@@ -19,77 +19,23 @@ import re
 import unicodedata
 import weakref
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from glider_casadi.errors import VehicleValidationError
+from glider_casadi.field_checks import (
+    check_finite,
+    check_inertia,
+    check_interval,
+    check_nonneg,
+    check_positive,
+    check_range,
+    is_number,
+    require,
+)
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
-
-
-# ----------------------------------------------------------------------------- checks
-def is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def require(cond: bool, name: str, expected: str, value: Any) -> None:
-    if not cond:
-        raise VehicleValidationError(f"{name} must be {expected}, got {value!r}")
-
-
-def _check_positive(name: str, value: Any, unit: str) -> None:
-    if is_number(value):
-        require(math.isfinite(value) and value > 0, name, f"positive [{unit}]", value)
-
-
-def _check_nonneg(name: str, value: Any, unit: str) -> None:
-    if is_number(value):
-        require(math.isfinite(value) and value >= 0, name, f"non-negative [{unit}]", value)
-
-
-def _check_finite(name: str, value: Any, unit: str) -> None:
-    if is_number(value):
-        require(math.isfinite(value), name, f"a finite number [{unit}]", value)
-
-
-def _check_interval(name: str, value: Any, lo: float, hi: float, unit: str, lo_open=False) -> None:
-    if is_number(value):
-        ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and value <= hi
-        bracket = "(" if lo_open else "["
-        require(ok, name, f"in {bracket}{lo:g}, {hi:g}] [{unit}]", value)
-
-
-def _check_range(name: str, rng: Any, unit: str) -> None:
-    if all(is_number(v) for v in rng):
-        require(
-            all(math.isfinite(v) for v in rng) and rng[0] <= rng[1],
-            name,
-            f"an interval [min, max] with min <= max [{unit}]",
-            list(rng),
-        )
-
-
-def _check_inertia(name: str, inertia: Any) -> None:
-    if all(is_number(v) for row in inertia for v in row):
-        mat = np.array(inertia, dtype=float)
-        require(bool(np.all(np.isfinite(mat))), name, "a matrix of finite numbers [kg m^2]", inertia)
-        require(
-            np.allclose(mat, mat.T, rtol=0, atol=1e-12 * max(1.0, np.abs(mat).max())),
-            name,
-            "a symmetric 3x3 matrix [kg m^2]",
-            inertia,
-        )
-        eig = np.linalg.eigvalsh(0.5 * (mat + mat.T))
-        require(
-            bool(np.all(eig > 0)),
-            name,
-            f"positive definite [kg m^2] (eigenvalues {np.round(eig, 6).tolist()})",
-            inertia,
-        )
-        # the triangle inequality I1 + I2 >= I3 is a warning (vehicle_warnings): published
-        # data sets break it
 
 
 def canonical_section(section: str) -> str:
@@ -142,8 +88,8 @@ class Hull:
     viscous_lift_center: float = 0.65
 
     def __post_init__(self):
-        _check_positive("hull.length", self.length, "m")
-        _check_positive("hull.diameter", self.diameter, "m")
+        check_positive("hull.length", self.length, "m")
+        check_positive("hull.diameter", self.diameter, "m")
         if is_number(self.length) and is_number(self.diameter):
             require(
                 self.diameter <= 0.95 * self.length,
@@ -152,18 +98,18 @@ class Hull:
                 "Lamb factors lose accuracy towards a sphere)",
                 self.diameter,
             )
-        _check_finite("hull.x_center", self.x_center, "m")
+        check_finite("hull.x_center", self.x_center, "m")
         require(
             self.skin_friction in ("laminar", "turbulent", "ittc"),
             "hull.skin_friction",
             "one of 'laminar', 'turbulent', 'ittc'",
             self.skin_friction,
         )
-        _check_nonneg("hull.crossflow_drag_coefficient", self.crossflow_drag_coefficient, "-")
-        _check_interval("hull.crossflow_efficiency", self.crossflow_efficiency, 0.0, 1.0, "-")
-        _check_interval("hull.drag_factor", self.drag_factor, 0.0, 5.0, "-", lo_open=True)
-        _check_interval("hull.viscous_lift_coefficient", self.viscous_lift_coefficient, 0.0, 5.0, "1/rad")
-        _check_interval("hull.viscous_lift_center", self.viscous_lift_center, 0.0, 1.0, "-")
+        check_nonneg("hull.crossflow_drag_coefficient", self.crossflow_drag_coefficient, "-")
+        check_interval("hull.crossflow_efficiency", self.crossflow_efficiency, 0.0, 1.0, "-")
+        check_interval("hull.drag_factor", self.drag_factor, 0.0, 5.0, "-", lo_open=True)
+        check_interval("hull.viscous_lift_coefficient", self.viscous_lift_coefficient, 0.0, 5.0, "1/rad")
+        check_interval("hull.viscous_lift_center", self.viscous_lift_center, 0.0, 1.0, "-")
 
 
 @dataclass(frozen=True)
@@ -210,15 +156,15 @@ class LiftingSurface:
             "'thin-airfoil' (linear lift, Hoerner profile drag) or 'polar' (NeuralFoil C_l, C_d tables)",
             self.section_model,
         )
-        _check_positive(f"{name}.span", self.span, "m")
-        _check_positive(f"{name}.root_chord", self.root_chord, "m")
-        _check_interval(f"{name}.taper", self.taper, 0.0, 1.0, "-", lo_open=True)
+        check_positive(f"{name}.span", self.span, "m")
+        check_positive(f"{name}.root_chord", self.root_chord, "m")
+        check_interval(f"{name}.taper", self.taper, 0.0, 1.0, "-", lo_open=True)
         if is_number(self.sweep):
-            _check_interval(f"{name}.sweep_deg", math.degrees(self.sweep), -60.0, 60.0, "deg")
+            check_interval(f"{name}.sweep_deg", math.degrees(self.sweep), -60.0, 60.0, "deg")
         section_thickness(self.section, f"{name}.section")
-        _check_finite(f"{name}.x", self.x, "m")
-        _check_finite(f"{name}.z", self.z, "m")
-        _check_nonneg(f"{name}.exposed_root_offset", self.exposed_root_offset, "m")
+        check_finite(f"{name}.x", self.x, "m")
+        check_finite(f"{name}.z", self.z, "m")
+        check_nonneg(f"{name}.exposed_root_offset", self.exposed_root_offset, "m")
         if is_number(self.exposed_root_offset) and is_number(self.span):
             require(
                 self.exposed_root_offset < 0.45 * self.span,
@@ -226,14 +172,14 @@ class LiftingSurface:
                 f"less than 0.45 * span = {0.45 * self.span:g} [m]",
                 self.exposed_root_offset,
             )
-        _check_interval(f"{name}.control_chord_fraction", self.control_chord_fraction, 0.0, 0.8, "-")
+        check_interval(f"{name}.control_chord_fraction", self.control_chord_fraction, 0.0, 0.8, "-")
         if is_number(self.control_max_deflection):
-            _check_interval(
+            check_interval(
                 f"{name}.control_max_deflection_deg", math.degrees(self.control_max_deflection), 0.0, 45.0, "deg"
             )
-        _check_interval(f"{name}.efficiency", self.efficiency, 0.0, 1.5, "-", lo_open=True)
-        _check_interval(f"{name}.section_lift_slope_factor", self.section_lift_slope_factor, 0.3, 1.2, "-")
-        _check_interval(f"{name}.profile_drag_factor", self.profile_drag_factor, 0.0, 5.0, "-", lo_open=True)
+        check_interval(f"{name}.efficiency", self.efficiency, 0.0, 1.5, "-", lo_open=True)
+        check_interval(f"{name}.section_lift_slope_factor", self.section_lift_slope_factor, 0.3, 1.2, "-")
+        check_interval(f"{name}.profile_drag_factor", self.profile_drag_factor, 0.0, 5.0, "-", lo_open=True)
         require(
             self.skin_friction in ("laminar", "turbulent", "ittc"),
             f"{name}.skin_friction",
@@ -283,8 +229,8 @@ class MovableMass:
     inertia: Mat3 = ((1e-3, 0.0, 0.0), (0.0, 1e-3, 0.0), (0.0, 0.0, 1e-3))
 
     def __post_init__(self):
-        _check_positive("mass.movable.mass", self.mass, "kg")
-        _check_range("mass.movable.x_range", self.x_range, "m")
+        check_positive("mass.movable.mass", self.mass, "kg")
+        check_range("mass.movable.x_range", self.x_range, "m")
         if is_number(self.x_nominal) and all(is_number(v) for v in self.x_range):
             require(
                 self.x_range[0] <= self.x_nominal <= self.x_range[1],
@@ -292,18 +238,18 @@ class MovableMass:
                 f"inside x_range [{self.x_range[0]:g}, {self.x_range[1]:g}] [m]",
                 self.x_nominal,
             )
-        _check_finite("mass.movable.axis_z", self.axis_z, "m")
-        _check_nonneg("mass.movable.eccentric_radius", self.eccentric_radius, "m")
+        check_finite("mass.movable.axis_z", self.axis_z, "m")
+        check_nonneg("mass.movable.eccentric_radius", self.eccentric_radius, "m")
         if all(is_number(v) for v in self.roll_angle_range):
             degrees = [math.degrees(v) for v in self.roll_angle_range]
-            _check_range("mass.movable.roll_angle_range_deg", degrees, "deg")
+            check_range("mass.movable.roll_angle_range_deg", degrees, "deg")
             require(
                 degrees[0] >= -180.0 and degrees[1] <= 180.0,
                 "mass.movable.roll_angle_range_deg",
                 "within [-180, 180] [deg]",
                 degrees,
             )
-        _check_inertia("mass.movable.inertia", self.inertia)
+        check_inertia("mass.movable.inertia", self.inertia)
 
     @property
     def can_slide(self) -> bool:
@@ -328,9 +274,9 @@ class Ballast:
     kind: str = "pump"
 
     def __post_init__(self):
-        _check_range("mass.ballast.net_buoyancy_range", self.net_buoyancy_range, "kg")
+        check_range("mass.ballast.net_buoyancy_range", self.net_buoyancy_range, "kg")
         for i, v in enumerate(self.position):
-            _check_finite(f"mass.ballast.position[{i}]", v, "m")
+            check_finite(f"mass.ballast.position[{i}]", v, "m")
         require(self.kind in ("pump", "bladder"), "mass.ballast.kind", "'pump' or 'bladder'", self.kind)
 
 
@@ -356,15 +302,15 @@ class MassBudget:
     free_flooding_center: Vec3 = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        _check_positive("mass.static_mass", self.static_mass, "kg")
-        _check_nonneg("mass.free_flooding_volume", self.free_flooding_volume, "m^3")
+        check_positive("mass.static_mass", self.static_mass, "kg")
+        check_nonneg("mass.free_flooding_volume", self.free_flooding_volume, "m^3")
         for i, value in enumerate(self.free_flooding_center):
-            _check_finite(f"mass.free_flooding_center[{i}]", value, "m")
+            check_finite(f"mass.free_flooding_center[{i}]", value, "m")
         for i, v in enumerate(self.static_cg):
-            _check_finite(f"mass.static_cg[{i}]", v, "m")
+            check_finite(f"mass.static_cg[{i}]", v, "m")
         for i, v in enumerate(self.buoyancy_center):
-            _check_finite(f"mass.buoyancy_center[{i}]", v, "m")
-        _check_inertia("mass.static_inertia", self.static_inertia)
+            check_finite(f"mass.buoyancy_center[{i}]", v, "m")
+        check_inertia("mass.static_inertia", self.static_inertia)
         if is_number(self.static_mass) and all(is_number(v) for v in self.ballast.net_buoyancy_range):
             lo, hi = self.ballast.net_buoyancy_range
             total = self.static_mass + (self.movable.mass if self.movable else 0.0)
@@ -444,8 +390,8 @@ class FlightCoefficients:
     munk_in_coefficients: bool = False
 
     def __post_init__(self):
-        _check_positive("coefficients.reference_area", self.reference_area, "m^2")
-        _check_positive("coefficients.reference_length", self.reference_length, "m")
+        check_positive("coefficients.reference_area", self.reference_area, "m^2")
+        check_positive("coefficients.reference_length", self.reference_length, "m")
         _check_coefficients(self, "C", ("-", "1/rad^2", "1/rad", "s"))
 
     def k_form(self, rho) -> KCoefficients:
@@ -478,13 +424,13 @@ def _check_coefficients(coefficients, prefix: str, units: tuple[str, str, str, s
     def value(name):
         return getattr(coefficients, f"{prefix}_{name}")
 
-    _check_positive(f"coefficients.{prefix}_D0", value("D0"), units[0])
-    _check_nonneg(f"coefficients.{prefix}_D", value("D"), units[1])
-    _check_positive(f"coefficients.{prefix}_L", value("L"), units[2])
+    check_positive(f"coefficients.{prefix}_D0", value("D0"), units[0])
+    check_nonneg(f"coefficients.{prefix}_D", value("D"), units[1])
+    check_positive(f"coefficients.{prefix}_L", value("L"), units[2])
     for name in ("L0", "M0", "M", "q", "beta", "MR", "p", "MY", "r"):
-        _check_finite(f"coefficients.{prefix}_{name}", value(name), "SI")
+        check_finite(f"coefficients.{prefix}_{name}", value(name), "SI")
     q = value("q")
-    _check_nonneg(f"coefficients.-{prefix}_q (pitch damping)", -q if is_number(q) else 0.0, units[3])
+    check_nonneg(f"coefficients.-{prefix}_q (pitch damping)", -q if is_number(q) else 0.0, units[3])
     added_mass = coefficients.added_mass
     require(
         len(added_mass) == 6 and all(len(r) == 6 for r in added_mass),
@@ -532,10 +478,10 @@ class Buoyancy:
     reference_temperature: float = 10.0
 
     def __post_init__(self):
-        _check_positive("buoyancy.hull_volume", self.hull_volume, "m^3")
-        _check_interval("buoyancy.compressibility", self.compressibility, 0.0, 1e-7, "1/Pa")
-        _check_interval("buoyancy.thermal_expansion", self.thermal_expansion, -1e-3, 1e-3, "1/K")
-        _check_interval("buoyancy.reference_temperature", self.reference_temperature, -5.0, 40.0, "deg C")
+        check_positive("buoyancy.hull_volume", self.hull_volume, "m^3")
+        check_interval("buoyancy.compressibility", self.compressibility, 0.0, 1e-7, "1/Pa")
+        check_interval("buoyancy.thermal_expansion", self.thermal_expansion, -1e-3, 1e-3, "1/K")
+        check_interval("buoyancy.reference_temperature", self.reference_temperature, -5.0, 40.0, "deg C")
 
 
 @dataclass(frozen=True)
@@ -593,10 +539,10 @@ class Vehicle:
             "a string without control characters other than newline and tab",
             self.description,
         )
-        _check_interval("water_density", self.water_density, 900.0, 1100.0, "kg/m^3")
-        _check_interval("kinematic_viscosity", self.kinematic_viscosity, 1e-7, 1e-4, "m^2/s", lo_open=True)
-        _check_interval("gravity", self.gravity, 9.7, 9.9, "m/s^2")
-        _check_interval("reference_speed", self.reference_speed, 0.01, 5.0, "m/s")
+        check_interval("water_density", self.water_density, 900.0, 1100.0, "kg/m^3")
+        check_interval("kinematic_viscosity", self.kinematic_viscosity, 1e-7, 1e-4, "m^2/s", lo_open=True)
+        check_interval("gravity", self.gravity, 9.7, 9.9, "m/s^2")
+        check_interval("reference_speed", self.reference_speed, 0.01, 5.0, "m/s")
         require(
             self.downwash in ("datcom", "far-wake"),
             "downwash",
@@ -611,14 +557,14 @@ class Vehicle:
             self.reynolds_speed,
         )
         if is_number(self.max_angle_of_attack):
-            _check_interval("max_angle_of_attack_deg", math.degrees(self.max_angle_of_attack), 2.0, 30.0, "deg")
+            check_interval("max_angle_of_attack_deg", math.degrees(self.max_angle_of_attack), 2.0, 30.0, "deg")
         for name in ("wing", "horizontal_tail", "vertical_tail"):
             surface = getattr(self, name)
             if surface is not None:
                 _validate_surface(surface, name)
         for name, rate in self.rate_limits:
             require(name in INPUT_ORDER, f"rate_limits.{name}", f"an input, one of {INPUT_ORDER}", name)
-            _check_positive(f"rate_limits.{name}", rate, "SI units per second")
+            check_positive(f"rate_limits.{name}", rate, "SI units per second")
         if self.coefficients is None and self.wing is None:
             raise VehicleValidationError(
                 "wing must be given when no [coefficients] table is (the geometry build-up needs a wing), got neither"

@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from glider_casadi.vehicle import METADATA_FIELDS, SURFACE_NAMES, Hull, Mat3, Vehicle, is_number, require
+from glider_casadi.field_checks import is_number, require
+from glider_casadi.vehicle import METADATA_FIELDS, SURFACE_NAMES, Hull, Mat3, Vehicle
 
 ENVELOPE_TOL = 0.05  # positions may lie this fraction of the hull's semi-axes outside its envelope
 DISPLACEMENT_RANGE = (0.5, 2.0)  # hull-envelope displacement over the mass budget, outside: an error

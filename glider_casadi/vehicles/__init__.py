@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
+from glider_casadi.field_checks import is_number, require
 from glider_casadi.vehicle import (
     ANGLE_FIELDS,
     ANGLE_INPUTS,
@@ -31,8 +32,6 @@ from glider_casadi.vehicle import (
     MassBudget,
     MovableMass,
     Vehicle,
-    is_number,
-    require,
 )
 from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
 
