@@ -9,8 +9,6 @@ Every error from glider_casadi is printed as one line on stderr with exit status
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
 import math
 import os
@@ -21,82 +19,24 @@ from typing import Any
 
 import numpy as np
 
+from glider_casadi.cli_output import native_output_silenced, print_json_or_table, print_tree, vehicle_summary
 from glider_casadi.cli_units import (
     UNITS_RULE,
     constraint_in_si,
     design_bounds,
+    lqr_weights,
     number,
     shown_parameter,
     sweep_value,
 )
-from glider_casadi.coefficient_report import derived_coefficients
 from glider_casadi.design.optimize import optimize_glide_design
-from glider_casadi.dynamics import build_model, input_limits, input_names, mass_properties
-from glider_casadi.errors import CalibrationError, GliderError, LinearizationError, ModelError
-from glider_casadi.geometry import hull_volume
+from glider_casadi.dynamics import build_model
+from glider_casadi.errors import CalibrationError, GliderError, ModelError
 from glider_casadi.io import dumps as strict_json
-from glider_casadi.io import json_ready
 from glider_casadi.linearize import linearize
-from glider_casadi.stability import bryson_weights, design_lqr
+from glider_casadi.stability import design_lqr
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
-from glider_casadi.vehicle_checks import vehicle_warnings
 from glider_casadi.vehicles import load_vehicle, preset_names
-
-
-def vehicle_summary(name_or_path: str) -> dict[str, Any]:
-    """Mass budget and every derived coefficient of a vehicle, as JSON-ready data."""
-    vehicle = load_vehicle(name_or_path)
-    neutral = mass_properties(vehicle, 0.0)
-    envelope = float(hull_volume(vehicle.hull))
-    displaced = float(neutral.displaced_volume)
-    mass = {
-        "total_mass_kg": float(neutral.mass),
-        "static_mass_kg": vehicle.mass.static_mass,
-        "movable_mass_kg": vehicle.mass.movable.mass if vehicle.mass.movable else 0.0,
-        "cg_m": np.array(neutral.cg).ravel().tolist(),
-        "buoyancy_center_m": list(vehicle.mass.buoyancy_center),
-        "inertia_about_co_kg_m2": np.array(neutral.inertia).tolist(),
-        "displaced_volume_m3": displaced,
-        "hull_envelope_volume_m3": envelope,
-        "envelope_minus_displaced_m3": envelope - displaced,
-        "ballast_kind": vehicle.mass.ballast.kind,
-        "net_buoyancy_range_kg": list(vehicle.mass.ballast.net_buoyancy_range),
-    }
-    units = {"net_buoyancy": "kg", "movable_mass_x": "m"}
-    limits = {
-        (f"{k}_{units[k]}" if k in units else f"{k}_deg"): (
-            list(rng) if k in units else [round(math.degrees(v), 9) for v in rng]
-        )
-        for k, rng in input_limits(vehicle).items()
-    }
-    return json_ready(
-        {
-            "name": vehicle.name,
-            "description": vehicle.description,
-            "inputs": list(input_names(vehicle)),
-            "input_limits": limits,
-            "mass_budget": mass,
-            "coefficients": derived_coefficients(vehicle),
-            "warnings": vehicle_warnings(vehicle),
-            "sources": dict(vehicle.sources),
-        }
-    )
-
-
-def _print_tree(data: Any, indent: int = 0) -> None:
-    pad = "  " * indent
-    for key, value in data.items():
-        if isinstance(value, dict):
-            print(f"{pad}{key}:")
-            _print_tree(value, indent + 1)
-        elif isinstance(value, list) and value and isinstance(value[0], list):
-            print(f"{pad}{key}:")
-            for row in value:
-                print(f"{pad}  [" + ", ".join(f"{v:10.4g}" for v in row) + "]")
-        elif isinstance(value, float):
-            print(f"{pad}{key}: {value:.6g}")
-        else:
-            print(f"{pad}{key}: {value}")
 
 
 def _cmd_vehicles(args) -> int:
@@ -111,7 +51,7 @@ def _cmd_show(args) -> int:
     if args.json:
         print(strict_json(summary))
     else:
-        _print_tree(summary)
+        print_tree(summary)
     return 0
 
 
@@ -148,16 +88,9 @@ def _trim_from_args(args):
     )
 
 
-def _print_json_or_table(data: dict, as_json: bool) -> None:
-    if as_json:
-        print(strict_json(data))
-    else:
-        _print_tree(json_ready(data))
-
-
 def _cmd_trim(args) -> int:
     _, trim = _trim_from_args(args)
-    _print_json_or_table(trim.to_json(), args.json)
+    print_json_or_table(trim.to_json(), args.json)
     return 0
 
 
@@ -205,7 +138,7 @@ def _linear_from_args(args, paper_input: bool = False):
 def _cmd_linearize(args) -> int:
     _, lin = _linear_from_args(args)
     eig = lin.eigenvalues()
-    _print_json_or_table(
+    print_json_or_table(
         {
             "A": lin.A.tolist(),
             "B": lin.B.tolist(),
@@ -220,33 +153,11 @@ def _cmd_linearize(args) -> int:
     return 0
 
 
-def _weights(text: str | None, lin, which: str):
-    n = len(lin.state_names) if which == "Q" else len(lin.input_names)
-    if text is None or text == "paper":
-        return np.eye(n)
-    if text == "bryson":
-        return bryson_weights(lin)[0 if which == "Q" else 1]
-    try:
-        diag = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise LinearizationError(
-            f"--{which} must be 'paper', 'bryson' or {n} comma-separated numbers, got {text!r}"
-        ) from None
-    if len(diag) == 1:
-        diag = diag * n
-    if len(diag) != n:
-        raise LinearizationError(
-            f"--{which} needs {n} diagonal entries for "
-            f"{lin.state_names if which == 'Q' else lin.input_names}, got {len(diag)}"
-        )
-    return np.diag(diag)
-
-
 def _cmd_lqr(args) -> int:
     model, lin = _linear_from_args(args, paper_input=True)
-    design = design_lqr(lin, _weights(args.Q, lin, "Q"), _weights(args.R, lin, "R"))
+    design = design_lqr(lin, lqr_weights(args.Q, lin, "Q"), lqr_weights(args.R, lin, "R"))
     eig = design.closed_loop_eigenvalues
-    _print_json_or_table(
+    print_json_or_table(
         {
             "K": design.K.tolist(),
             "closed_loop_eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
@@ -287,7 +198,7 @@ def _cmd_optimize(args) -> int:
     shown = (
         (lambda values: values) if args.json else (lambda values: {n: shown_parameter(n, v) for n, v in values.items()})
     )
-    _print_json_or_table(
+    print_json_or_table(
         {
             "objective": result.objective,
             "objective_value": result.objective_value,
@@ -464,7 +375,7 @@ def _cmd_sweep(args) -> int:
         "metrics": json.loads(ds.attrs["metrics"]),
         "time_s": time.perf_counter() - t0,
     }
-    _print_json_or_table(summary, args.json)
+    print_json_or_table(summary, args.json)
     return 0
 
 
@@ -525,48 +436,6 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str):
         print(f"glider-casadi: error: {message} (see {self.prog} --help)", file=sys.stderr)
         sys.exit(2)
-
-
-@contextlib.contextmanager
-def _native_output_silenced():
-    """Discard what compiled libraries (CasADi, IPOPT) write to the process's stdout and stderr
-    while a command runs, so the CLI prints only its own output and at most one error line;
-    Python's own sys.stdout and sys.stderr keep writing to the terminal."""
-    try:
-        real = sys.stdout.fileno() == 1 and sys.stderr.fileno() == 2
-    except (OSError, ValueError, AttributeError):  # Python-level streams (captured, embedded)
-        real = False
-    if not real:  # embedded or captured: libraries write through Python's stderr, hold it back
-        stderr = sys.stderr
-        sys.stderr = io.StringIO()
-        try:
-            yield
-        finally:
-            sys.stderr = stderr
-        return
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = {fd: os.dup(fd) for fd in (1, 2)}
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    streams = (sys.stdout, sys.stderr)
-    try:
-        sys.stdout = os.fdopen(os.dup(saved[1]), "w", buffering=1)
-        sys.stderr = os.fdopen(os.dup(saved[2]), "w", buffering=1)
-        for fd in (1, 2):
-            os.dup2(devnull, fd)
-        yield
-    finally:
-        replaced = (sys.stdout, sys.stderr)
-        sys.stdout, sys.stderr = streams
-        for fd, copy in saved.items():  # restore the descriptors first, whatever happens next
-            os.dup2(copy, fd)
-            os.close(copy)
-        os.close(devnull)
-        for stream in replaced:
-            with contextlib.suppress(OSError, ValueError):
-                stream.flush()
-            with contextlib.suppress(OSError, ValueError):
-                stream.close()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -694,7 +563,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # (the provenance of written files)
     try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"), _native_output_silenced():
+        with warnings.catch_warnings(), np.errstate(all="ignore"), native_output_silenced():
             warnings.simplefilter("ignore")
             return args.func(args)
     except GliderError as exc:

@@ -7,10 +7,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+
 from glider_casadi.design.metrics import get_metric
 from glider_casadi.dynamics import GliderModel
-from glider_casadi.errors import GliderError, ModelError
+from glider_casadi.errors import GliderError, LinearizationError, ModelError
 from glider_casadi.parameters import is_angle_parameter, parameter_unit
+from glider_casadi.stability import bryson_weights
 
 UNITS_RULE = (
     "Units: SI, except that every angle given on the command line is in degrees: options such as "
@@ -83,4 +86,30 @@ def sweep_value(model: GliderModel, name: str, text: str) -> tuple[str, float]:
     return base, math.radians(value) if angle else value
 
 
-__all__ = ["UNITS_RULE", "constraint_in_si", "design_bounds", "number", "shown_parameter", "sweep_value"]
+def lqr_weights(text: str | None, lin, which: str) -> np.ndarray:
+    """The --Q or --R weight matrix ("paper": identity, "bryson", or comma-separated finite
+    diagonal entries, one repeated) of the linear model ``lin``."""
+    n = len(lin.state_names) if which == "Q" else len(lin.input_names)
+    if text is None or text == "paper":
+        return np.eye(n)
+    if text == "bryson":
+        return bryson_weights(lin)[0 if which == "Q" else 1]
+    try:
+        diag = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise LinearizationError(
+            f"--{which} must be 'paper', 'bryson' or {n} comma-separated numbers, got {text!r}"
+        ) from None
+    if not all(math.isfinite(v) for v in diag):
+        raise LinearizationError(f"--{which} entries must be finite numbers, got {text!r}")
+    if len(diag) == 1:
+        diag = diag * n
+    if len(diag) != n:
+        raise LinearizationError(
+            f"--{which} needs {n} diagonal entries for "
+            f"{lin.state_names if which == 'Q' else lin.input_names}, got {len(diag)}"
+        )
+    return np.diag(diag)
+
+
+__all__ = ["UNITS_RULE", "constraint_in_si", "design_bounds", "lqr_weights", "number", "shown_parameter", "sweep_value"]
