@@ -29,6 +29,7 @@ import numpy as np
 
 from glider_casadi import geometry
 from glider_casadi.added_mass import hull_added_mass, surface_added_mass, surface_frames, surface_munk_couple
+from glider_casadi.coefficient_forms import angle_in_unit, drag_speed_factor, force_density
 from glider_casadi.errors import ModelError
 from glider_casadi.frames import body_from_flow, flow_angles
 from glider_casadi.hydro_coefficients import (
@@ -373,9 +374,16 @@ class KCoefficientHydrodynamics(Hydrodynamics):
         speed, alpha, beta = flow_angles(nu[0:3])
         v2 = speed**2
         p, q, r = nu[3], nu[4], nu[5]
-        drag = (k.K_D0 + k.K_D * alpha**2) * v2
+        c = self.vehicle.coefficients
+        if isinstance(c, FlightCoefficients):  # the model forms of the dimensionless table
+            a = angle_in_unit(c, alpha)
+            rho = force_density(c, self.vehicle.water_density)
+            factor = drag_speed_factor(c, v2 + SPEED_EPS**2, rho, self.vehicle.kinematic_viscosity)
+        else:
+            a, factor = alpha, 1.0
+        drag = (k.K_D0 * factor + k.K_D * a**2) * v2
         side = k.K_beta * beta * v2
-        lift = (k.K_L0 + k.K_L * alpha) * v2
+        lift = (k.K_L0 + k.K_L * a) * v2
         t1 = (k.K_MR * beta + k.K_p * p) * v2
         t2 = (k.K_M0 + k.K_M * alpha + k.K_q * q) * v2
         t3 = (k.K_MY * beta + k.K_r * r) * v2

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import OUTPUT_NAMES, STATE_NAMES, GliderModel, flight_outputs, synchronized
 from glider_casadi.errors import LinearizationError
+from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 if TYPE_CHECKING:
@@ -194,6 +195,7 @@ def linearize(
     """
     if reduce not in REDUCTIONS:
         raise LinearizationError(f"reduce must be one of {sorted(REDUCTIONS)}, got {reduce!r}")
+    require_moment_model(model.vehicle, "a linearisation")
     p = parameters_of_trim(model, trim, p, LinearizationError)
     inputs = default_inputs(model, reduce) if inputs is None else tuple(inputs)
     unknown = [n for n in inputs if n not in model.input_names]

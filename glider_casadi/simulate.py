@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
 from glider_casadi.stability import LqrDesign
+from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 
@@ -183,6 +184,7 @@ def simulate(
     runaway requests). Raises SimulationError on bad inputs, integrator failure or non-finite
     states.
     """
+    require_moment_model(model.vehicle, "a simulation")
     if (u is None) == (control is None):
         raise SimulationError("give exactly one of u (constant input) or control(t, x)")
     for name, value in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol)):

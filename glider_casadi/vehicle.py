@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from glider_casadi.coefficient_forms import check_forms, force_density
 from glider_casadi.errors import VehicleValidationError
 from glider_casadi.field_checks import (
     check_finite,
@@ -369,7 +370,10 @@ class FlightCoefficients:
     keep the K form's V^2 q (damping moment 1/2 rho S l C_q q V^2), not the aeronautical
     C_mq q l / (2 V): they match that form only at one speed.
     reference_area S [m^2], reference_length l [m]; added_mass and munk_in_coefficients as in
-    :class:`KCoefficients`.
+    :class:`KCoefficients`. Model forms (:mod:`glider_casadi.coefficient_forms`): drag_scaling
+    "constant" | "dynamic-pressure" (C_D0 (q/q_ref)^s) | "reynolds" (C_D0 (Re/Re_ref)^s) with
+    s = drag_exponent, drag_reference = q_ref [Pa] or Re_ref [-]; angle_unit "rad" | "deg" of C_L
+    and C_D; force_density "sample" | "reference" (forces at reference_density rho0 [kg/m^3]).
     """
 
     reference_area: float
@@ -388,15 +392,25 @@ class FlightCoefficients:
     C_MY: float = 0.0
     C_r: float = 0.0
     munk_in_coefficients: bool = False
+    drag_scaling: str = "constant"
+    drag_exponent: float = 0.0
+    drag_reference: float = 1.0
+    angle_unit: str = "rad"
+    force_density: str = "sample"
+    reference_density: float = 1025.0
 
     def __post_init__(self):
         check_positive("coefficients.reference_area", self.reference_area, "m^2")
         check_positive("coefficients.reference_length", self.reference_length, "m")
-        _check_coefficients(self, "C", ("-", "1/rad^2", "1/rad", "s"))
+        check_forms(self)
+        unit = self.angle_unit if self.angle_unit in ("rad", "deg") else "rad"
+        _check_coefficients(self, "C", ("-", f"1/{unit}^2", f"1/{unit}", "s"))
 
     def k_form(self, rho) -> KCoefficients:
-        """The K coefficients at water density rho [kg/m^3] (numbers or CasADi expressions)."""
-        force = 0.5 * rho * self.reference_area
+        """The K coefficients at water density rho [kg/m^3] (numbers or CasADi expressions; the
+        reference_density instead when force_density = "reference"). K_L and K_D are per
+        ``angle_unit``; the drag's speed factor is applied by the hydrodynamic model."""
+        force = 0.5 * force_density(self, rho) * self.reference_area
         moment = force * self.reference_length
         return KCoefficients(
             K_D0=force * self.C_D0,
@@ -501,6 +515,8 @@ class Vehicle:
     rad/s] (metadata for trajectory optimisation and MPC; not part of ``p``).
     ``sources`` maps a dotted field name to its provenance ("paper: ...", "derived: ...",
     "assumed: ...").
+    ``undeclared``: the moment-model parts a steady-flight vehicle file left out (filled with
+    placeholders, see :mod:`glider_casadi.steady_vehicle`; not part of ``p``).
     """
 
     name: str
@@ -522,6 +538,7 @@ class Vehicle:
     description: str = ""
     rate_limits: tuple[tuple[str, float], ...] = ()
     sources: tuple[tuple[str, str], ...] = ()
+    undeclared: tuple[str, ...] = ()
 
     def __post_init__(self):
         require(
@@ -588,7 +605,7 @@ class Vehicle:
 SURFACE_NAMES = ("wing", "horizontal_tail", "vertical_tail")
 INPUT_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "elevator", "rudder")  # model inputs
 ANGLE_INPUTS = ("roll_mass_angle", "elevator", "rudder")
-METADATA_FIELDS = ("sources", "rate_limits")  # Vehicle fields that are not parameters
+METADATA_FIELDS = ("sources", "rate_limits", "undeclared")  # Vehicle fields that are not parameters
 
 ANGLE_FIELDS = {"sweep", "control_max_deflection", "roll_angle_range", "max_angle_of_attack"}
 

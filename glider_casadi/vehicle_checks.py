@@ -57,6 +57,8 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
     leaf is a number, when the caller knows (None: inspected). Returns the vehicle."""
     if not (_numeric(vehicle) if numeric is None else numeric):  # symbolic vehicles: nothing to check
         return vehicle
+    if "hull" in vehicle.undeclared:  # a steady-flight vehicle: no envelope, no layout to check
+        return vehicle
     hull, mass = vehicle.hull, vehicle.mass
     where = (
         f"the hull envelope (length {hull.length:g} m, diameter {hull.diameter:g} m, centre x = {hull.x_center:g} m)"
@@ -101,7 +103,7 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
     except OverflowError:
         volume, ratio = math.inf, math.inf
     require(
-        DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1],
+        DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1] or vehicle.coefficients is not None,
         "mass",
         f"a mass budget the hull can carry: its envelope displaces {volume * vehicle.water_density:.4g} kg, "
         f"the budget must lie within x{1 / DISPLACEMENT_RANGE[1]:g} to x{1 / DISPLACEMENT_RANGE[0]:g} of that",
@@ -136,7 +138,7 @@ def vehicle_warnings(vehicle: Vehicle) -> list[str]:
     envelope = float(hull_volume(vehicle.hull)) * vehicle.water_density
     flooded = vehicle.water_density * float(vehicle.mass.free_flooding_volume)
     neutral = float(vehicle.mass.neutral_mass) + flooded
-    if abs(envelope - neutral) > 0.02 * neutral:
+    if "hull" not in vehicle.undeclared and abs(envelope - neutral) > 0.02 * neutral:
         out.append(
             f"the hull envelope displaces {envelope:.2f} kg but the mass budget is {neutral:.2f} kg "
             f"({100 * (envelope / neutral - 1):+.1f} %"
@@ -151,7 +153,7 @@ def vehicle_warnings(vehicle: Vehicle) -> list[str]:
             else 0.0
         )
     ) / neutral
-    if cg_z <= vehicle.mass.buoyancy_center[2]:
+    if cg_z <= vehicle.mass.buoyancy_center[2] and "mass.static_cg" not in vehicle.undeclared:
         out.append(
             f"the CG (z = {cg_z:.4f} m) is not below the CB (z = {vehicle.mass.buoyancy_center[2]:.4f} m): "
             "no pendulum stability in roll and pitch"

@@ -12,6 +12,7 @@ import numpy as np
 from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import TrimFailedError, TrimInfeasibleError
+from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.functions import trim_functions
 from glider_casadi.trim.point import SPEED_BOUNDS, STEADY_NAMES, TrimPoint, steady_variables
@@ -172,6 +173,8 @@ def solve_steady_glide(
     t0 = time.perf_counter()
     checked: np.ndarray | None  # the check vector of a Newton root (None: evaluated by verified_trim)
     model = as_model(vehicle_or_model)
+    if moment_balance:
+        require_moment_model(model.vehicle, "a glide with moment_balance=True")
     p = checked_parameters(model, p)
     net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
     classic = pitch is None and moment_balance and ((flight_path_angle is None) == (speed is None))

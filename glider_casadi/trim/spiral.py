@@ -12,6 +12,7 @@ import numpy as np
 from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
+from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim.check import CHECK_H_SPEED
 from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.functions import RADIUS_ROW, SPIRAL_GAMMA_ROWS, trim_functions
@@ -127,6 +128,7 @@ def solve_steady_spiral(
     """
     t0 = time.perf_counter()
     model = as_model(vehicle_or_model)
+    require_moment_model(model.vehicle, "a steady spiral")
     p = checked_parameters(model, p)
     net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
     given = check_controls(

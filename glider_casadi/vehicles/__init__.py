@@ -18,6 +18,7 @@ from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
 from glider_casadi.field_checks import is_number, require
+from glider_casadi.steady_vehicle import complete_steady_flight, declared_only
 from glider_casadi.vehicle import (
     ANGLE_FIELDS,
     ANGLE_INPUTS,
@@ -125,6 +126,10 @@ def _build(cls: type, data: Any, path: str) -> Any:
             )
             kwargs[name] = tuple(sorted(value.items()))
             continue
+        if cls is Vehicle and name == "undeclared":
+            raise VehicleValidationError(
+                "undeclared is set by the loader (the parts a steady-flight vehicle leaves out), not by the file"
+            )
         if cls is Vehicle and name == "rate_limits":
             kwargs[name] = _rate_limits(value)
             continue
@@ -168,7 +173,11 @@ def vehicle_from_dict(data: dict) -> Vehicle:
     VehicleValidationError
         Naming the field, the expected type or range, and the value given.
     """
-    return check_layout(_build(Vehicle, data, "vehicle"))
+    data, undeclared = complete_steady_flight(data)
+    vehicle = _build(Vehicle, data, "vehicle")
+    if undeclared:
+        vehicle = dataclasses.replace(vehicle, undeclared=undeclared)
+    return check_layout(vehicle)
 
 
 def _degrees_exact(rad: float) -> float | None:
@@ -211,7 +220,7 @@ def _to_plain(obj: Any) -> Any:
 
 def vehicle_to_dict(vehicle: Vehicle) -> dict:
     """TOML-shaped dict of a vehicle (inverse of :func:`vehicle_from_dict`)."""
-    out = _to_plain(vehicle)
+    out = declared_only(_to_plain(vehicle), vehicle.undeclared)
     if vehicle.rate_limits:
         out["rate_limits"] = dict(vehicle.rate_limits)
     if vehicle.sources:
@@ -329,7 +338,8 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
     ``strict=True`` turns the physical-consistency warnings (:func:`vehicle_warnings`: hull
     displacement vs mass budget, CG above the CB, inertias that break the triangle inequality)
     into a VehicleValidationError; by default published vehicles with such small
-    inconsistencies load."""
+    inconsistencies load. The envelope's displacement never fails a vehicle with a
+    ``[coefficients]`` table (its forces do not use the envelope): no fictitious hull is needed."""
     candidate = Path(name_or_path)
     if isinstance(name_or_path, str) and name_or_path in preset_names():
         candidate = PRESET_DIR / f"{name_or_path}.toml"
@@ -344,6 +354,8 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
     vehicle = loads_vehicle(text)
     if strict:
         problems = vehicle_warnings(vehicle)
+        if vehicle.coefficients is not None:  # the force model does not use the envelope: a warning only
+            problems = [w for w in problems if not w.startswith("the hull envelope displaces")]
         if problems:
             raise VehicleValidationError(f"vehicle {vehicle.name!r} fails the strict checks: " + "; ".join(problems))
     return vehicle
