@@ -3,28 +3,64 @@ expansion) and the buoyancy engine's pumped volume."""
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from glider_casadi.errors import ModelError
 
 
+def volume_factor(buoyancy, pressure, temperature):
+    """The hull's volume factor f(P, T) of a ``[buoyancy]`` model: 1 - kappa P + a_T (T - T_ref)
+    ("linear") or exp(-kappa P + a_T (T - T_ref)) ("exponential"); P gauge [Pa], T [deg C]
+    (numbers, arrays or CasADi expressions)."""
+    argument = -buoyancy.compressibility * pressure + buoyancy.thermal_expansion * (
+        temperature - buoyancy.reference_temperature
+    )
+    if buoyancy.compression != "exponential":
+        return 1 + argument
+    return ca.exp(argument) if isinstance(argument, (ca.SX, ca.MX, ca.DM)) else np.exp(argument)
+
+
+def displaced_volume(buoyancy, drive_cc, pressure, temperature):
+    """Displaced volume [m^3] of a ``[buoyancy]`` model: V_h f(P, T) + V_bp, with V_bp =
+    drive_cc 1e-6 m^3 multiplied by f(P, T) too when ``compress_pumped_volume``."""
+    factor = volume_factor(buoyancy, pressure, temperature)
+    pumped = drive_cc * 1e-6
+    if buoyancy.compress_pumped_volume:
+        return (buoyancy.hull_volume + pumped) * factor
+    return buoyancy.hull_volume * factor + pumped
+
+
 def net_buoyancy_expression(vehicle, drive_cc, density, pressure, temperature):
     """Net buoyancy m0 [kg] (heavy positive) of a vehicle with a ``[buoyancy]`` model:
-    m - rho (V_h (1 - eps P + a_T (T - T_ref)) + V_bp), V_bp = drive_cc 1e-6 m^3, P gauge [Pa],
-    T [deg C], m the vehicle's mass (numbers or CasADi expressions)."""
-    b = vehicle.buoyancy
-    volume = (
-        b.hull_volume
-        * (1 - b.compressibility * pressure + b.thermal_expansion * (temperature - b.reference_temperature))
-        + drive_cc * 1e-6
-    )
+    m - rho V(P, T) with V of :func:`displaced_volume`, P gauge [Pa], T [deg C], m the vehicle's
+    mass (numbers or CasADi expressions)."""
+    volume = displaced_volume(vehicle.buoyancy, drive_cc, pressure, temperature)
     return vehicle.mass.neutral_mass - density * volume
 
 
 def net_buoyancy(model, buoyancy_drive, density=None, pressure=0.0, temperature=None, p=None) -> np.ndarray:
     """Net buoyancy [kg] from the buoyancy engine's volume [cm^3, positive = more buoyant], the
     water density [kg/m^3] (default the parameter vector's), gauge pressure [Pa] and temperature
-    [deg C] (default the model's reference), by the vehicle's ``[buoyancy]`` model."""
+    [deg C] (default the model's reference), by the vehicle's ``[buoyancy]`` model:
+
+        m0 = m - rho V,   V = V_h f(P, T) + V_bp g(P, T)
+
+    with m the vehicle's mass (static + movable) [kg], V_h ``buoyancy.hull_volume`` [m^3],
+    V_bp = 1e-6 ``buoyancy_drive`` [m^3], kappa ``buoyancy.compressibility`` [1/Pa], a_T
+    ``buoyancy.thermal_expansion`` [1/K], T_ref ``buoyancy.reference_temperature`` [deg C], and
+    the forms chosen in the vehicle's ``[buoyancy]`` table:
+
+    - ``compression = "linear"`` (default): f = 1 - kappa P + a_T (T - T_ref), first order in
+      P and T (the form of gliderflight and most flight models);
+    - ``compression = "exponential"``: f = exp(-kappa P + a_T (T - T_ref)), the Seaglider
+      basestation's form (Eriksen et al. 2001; exact for constant kappa and a_T);
+    - ``compress_pumped_volume = false`` (default): g = 1, the pumped volume is not compressed
+      (an external bladder of incompressible oil);
+    - ``compress_pumped_volume = true``: g = f, the pumped volume is compressed with the hull
+      (the basestation's volmax + vbd model, where the VBD volume is part of the compressed
+      displacement).
+    """
     vehicle = model.vehicle_at(p)
     if vehicle.buoyancy is None:
         raise ModelError(

@@ -465,19 +465,29 @@ def _check_coefficients(coefficients, prefix: str, units: tuple[str, str, str, s
 @dataclass(frozen=True)
 class Buoyancy:
     """Buoyancy model for flight data (``[buoyancy]``): the displaced volume
-    V = hull_volume (1 - compressibility P + thermal_expansion (T - reference_temperature)) + V_bp
-    at gauge pressure P [Pa] and temperature T [deg C], with the buoyancy engine's pumped volume
-    V_bp [m^3] (reported in cm^3, positive = more buoyant); net buoyancy m0 = m - rho V [kg],
-    heavy positive, with m the vehicle's mass (static + movable). hull_volume [m^3] at P = 0 and
-    reference_temperature [deg C]; compressibility [1/Pa]; thermal_expansion [1/K].
+    V = hull_volume f(P, T) + V_bp (f(P, T) if compress_pumped_volume else 1) at gauge pressure
+    P [Pa] and temperature T [deg C], with the hull factor f by ``compression``:
+    "linear" (default) f = 1 - compressibility P + thermal_expansion (T - reference_temperature),
+    "exponential" f = exp(-compressibility P + thermal_expansion (T - reference_temperature))
+    (the Seaglider basestation's form); V_bp [m^3] the buoyancy engine's pumped volume (reported
+    in cm^3, positive = more buoyant), compressed with the hull when ``compress_pumped_volume``
+    (default false). Net buoyancy m0 = m - rho V [kg], heavy positive, with m the vehicle's mass
+    (static + movable). hull_volume [m^3] at P = 0 and reference_temperature [deg C];
+    compressibility [1/Pa]; thermal_expansion [1/K].
     """
 
     hull_volume: float
     compressibility: float = 0.0
     thermal_expansion: float = 0.0
     reference_temperature: float = 10.0
+    compression: str = "linear"
+    compress_pumped_volume: bool = False
 
     def __post_init__(self):
+        forms = ("linear", "exponential")
+        require(self.compression in forms, "buoyancy.compression", "'linear' or 'exponential'", self.compression)
+        flag = self.compress_pumped_volume
+        require(isinstance(flag, bool), "buoyancy.compress_pumped_volume", "true or false", flag)
         check_positive("buoyancy.hull_volume", self.hull_volume, "m^3")
         check_interval("buoyancy.compressibility", self.compressibility, 0.0, 1e-7, "1/Pa")
         check_interval("buoyancy.thermal_expansion", self.thermal_expansion, -1e-3, 1e-3, "1/K")
