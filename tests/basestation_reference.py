@@ -12,8 +12,6 @@ for U by bisection at each step) to machine precision.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 BASESTATION = {
@@ -43,56 +41,45 @@ def buoyancy_grams(consts, vbd_cc, density, pressure_dbar, temperature):
 
 
 def _speed_for_drag(drag, alpha_deg, consts, density):
-    """U [m/s] with (b q^s + c alpha^2) q l^2 = drag (monotone in U for s > -1): bisection."""
+    """U [m/s] with (b q^s + c alpha^2) q l^2 = drag for arrays (monotone in U for s > -1):
+    bisection to the last bit."""
     l2 = consts["glider_length"] ** 2
 
     def f(u):
         q = 0.5 * density * u * u
         return (consts["hd_b"] * q ** consts["hd_s"] + consts["hd_c"] * alpha_deg**2) * q * l2 - drag
 
-    lo, hi = 1e-6, 10.0
-    for _ in range(200):
+    lo, hi = np.full(np.shape(drag), 1e-6), np.full(np.shape(drag), 10.0)
+    for _ in range(80):
         mid = 0.5 * (lo + hi)
-        if f(mid) > 0:
-            hi = mid
-        else:
-            lo = mid
-        if hi - lo <= 1e-16 * hi:
-            break
+        up = f(mid) > 0
+        hi, lo = np.where(up, mid, hi), np.where(up, lo, mid)
     return 0.5 * (lo + hi)
 
 
 def steady_flight(buoyancy_g, pitch_deg, consts=BASESTATION, force_density=None):
-    """Speed through water [m/s] and glide angle [deg] of each sample (NaN where the fixed
-    point finds no glide: buoyancy and pitch of opposite signs, or no convergence). Forces at
-    rho0 unless ``force_density`` [kg/m^3] is given."""
+    """Speed through water [m/s] and glide angle [deg] of each sample (NaN where no glide:
+    buoyancy and pitch of opposite signs, or no convergence). Forces at rho0 unless
+    ``force_density`` [kg/m^3] is given."""
     rho = consts["rho0"] if force_density is None else force_density
     l2 = consts["glider_length"] ** 2
-    speeds, angles = [], []
-    for b, pitch in zip(np.atleast_1d(buoyancy_g), np.atleast_1d(pitch_deg), strict=True):
-        weight = -b * 1e-3 * consts["gravity"]  # net weight [N], heavy positive
-        if weight * pitch >= 0:  # a heavy glider must point down, a light one up
-            speeds.append(math.nan)
-            angles.append(math.nan)
-            continue
-        alpha = 0.0
-        u = math.nan
-        for _ in range(500):
-            gamma = math.radians(pitch - alpha)
-            drag = -weight * math.sin(gamma)
-            lift = weight * math.cos(gamma)
-            if drag <= 0:
-                u = math.nan
-                break
-            u = _speed_for_drag(drag, alpha, consts, rho)
-            q = 0.5 * rho * u * u
-            new = lift / (consts["hd_a"] * q * l2)
-            if abs(new - alpha) <= 1e-14 * max(1.0, abs(new)):
-                alpha = new
-                break
-            alpha = 0.5 * (alpha + new)  # damped: the plain iteration can overshoot at shallow pitch
-        else:
-            u = math.nan
-        speeds.append(u)
-        angles.append(pitch - alpha)
-    return np.array(speeds), np.array(angles)
+    b = np.atleast_1d(np.asarray(buoyancy_g, float))
+    pitch = np.atleast_1d(np.asarray(pitch_deg, float))
+    weight = -b * 1e-3 * consts["gravity"]  # net weight [N], heavy positive
+    flies = weight * pitch < 0  # a heavy glider must point down, a light one up
+    alpha = np.zeros(b.size)
+    u = np.full(b.size, np.nan)
+    converged = np.zeros(b.size, bool)
+    for _ in range(400):
+        gamma = np.radians(pitch - alpha)
+        drag = np.where(flies, -weight * np.sin(gamma), 1.0)
+        flies &= drag > 0
+        u = _speed_for_drag(np.abs(drag), alpha, consts, rho)
+        q = 0.5 * rho * u * u
+        new = weight * np.cos(gamma) / (consts["hd_a"] * q * l2)
+        converged = np.abs(new - alpha) <= 1e-13 * np.maximum(1.0, np.abs(new))
+        alpha = np.where(converged, new, 0.5 * (alpha + new))  # damped: plain steps overshoot at shallow pitch
+        if converged[flies].all():
+            break
+    ok = flies & converged
+    return np.where(ok, u, np.nan), np.where(ok, pitch - alpha, np.nan)

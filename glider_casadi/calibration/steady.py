@@ -20,11 +20,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from glider_casadi.buoyancy import net_buoyancy_expression
+from glider_casadi.coefficient_forms import describe_forms
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import CalibrationError
 from glider_casadi.parameters import with_parameters
 from glider_casadi.symbols import sx_model
 from glider_casadi.trim.point import steady_state
+from glider_casadi.vehicle import FlightCoefficients
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -61,6 +63,9 @@ class SteadyKernel:
                 self.mapped.clear()
             if name == "sensitivity":  # with respect to every entry of the (folded) parameter argument
                 base = ca.Function("steady_sensitivity", [self.y, self.env, self.p], [ca.jacobian(self.G, self.p)])
+            elif name == "drive_sensitivity":  # with respect to the engine's volume (env[1])
+                d_drive = ca.jacobian(self.G, self.env)[:, 1]
+                base = ca.Function("drive_sensitivity", [self.y, self.env, self.p], [d_drive])
             else:
                 base = getattr(self, name)
             self.mapped[key] = base.map(n)
@@ -176,19 +181,24 @@ def solve_samples(
     y0: np.ndarray | None = None,
     sensitivity: tuple[int, ...] = (),
     symbolic: tuple[int, ...] | None = None,
+    columns: np.ndarray | None = None,
+    drive_sensitivity: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """Vectorised steady glides of the samples ``env`` (7 x n, see SteadyKernel): y (2 x n),
     outputs h (6 x n), feasible mask, reason strings, and the derivatives at y (G_y, h_y and,
-    for the parameter entries ``sensitivity``, G_p). ``symbolic``: the entries of p the kernel
-    keeps symbolic (default ``sensitivity``), so calls that differ only there share one kernel."""
+    for the parameter entries ``sensitivity``, G_p; with ``drive_sensitivity``, G_drive, the
+    derivative by the engine's volume). ``symbolic``: the entries of p the kernel keeps symbolic
+    (default ``sensitivity``), so calls that differ only there share one kernel. ``columns``:
+    the values of those entries per sample (len(index) x n) instead of p's (grouped fits)."""
     index = tuple(sensitivity if symbolic is None else symbolic)  # all others are folded in as numbers
     kernel = _kernel(model, p, index)
-    arg = p[list(index)]
+    arg = p[list(index)] if columns is None else np.asarray(columns, float)
     n = env.shape[1]
     theta, drive, m0_given, rho, pressure, temperature, use_drive = env
     fn, out = kernel.map("newton", n), kernel.map("outputs", n)
     m0 = np.array(kernel.map("m0", n)(env, arg)).ravel()
-    start, reason = _branch_start(model, kernel, theta, m0, rho, p, arg)
+    table_arg = arg if arg.ndim == 1 or arg.shape[1] == 1 else arg.mean(axis=1)  # a start: one table
+    start, reason = _branch_start(model, kernel, theta, m0, rho, p, table_arg)
     y = start if y0 is None else np.where(np.isfinite(y0).all(axis=0) & (reason == ""), y0, start)
     active = reason == ""
     y[:, ~active] = 1.0  # placeholders, never reported
@@ -213,6 +223,7 @@ def solve_samples(
     if k and tuple(sensitivity) != index:
         raise CalibrationError("sensitivity must name the kernel's symbolic entries")  # programming error
     G_p = np.array(kernel.map("sensitivity", n)(y, env, arg)) if k else np.zeros((2, n * 0))
+    G_drive = np.array(kernel.map("drive_sensitivity", n)(y, env, arg)) if drive_sensitivity else np.zeros((2, 0))
     a_max = model.value("max_angle_of_attack", p)
     converged = active & (norm <= 1e3 * NEWTON_TOL) & np.isfinite(norm)
     reason[active & ~converged] = "Newton did not converge on the small-angle branch"
@@ -224,6 +235,7 @@ def solve_samples(
     feasible = converged & ~bad_branch
     y = np.where(feasible, y, np.nan)  # a warm start only where a steady glide was found
     derivatives = {
+        "G_drive": G_drive,
         "G_y": G_y,
         "G_p": G_p.reshape(2, n, k).transpose(1, 0, 2),
         "h_y": h_y.reshape(6, n, 2).transpose(1, 0, 2),
@@ -286,6 +298,49 @@ def sample_environment(
     return env
 
 
+def model_form(model: GliderModel, p: np.ndarray | None = None) -> str:
+    """The steady-flight model's form in one line: force laws and buoyancy law."""
+    vehicle = model.vehicle_at(p)
+    c = vehicle.coefficients
+    if isinstance(c, FlightCoefficients):
+        forces = describe_forms(c)
+    elif c is not None:
+        forces = "K coefficients: D = (K_D0 + K_D a^2) V^2, L = (K_L0 + K_L a) V^2, a in rad"
+    else:
+        forces = "geometry build-up (hull, wing and tails)"
+    b = vehicle.buoyancy
+    if b is None:
+        return forces + "; net buoyancy given"
+    law = (
+        "exp(-kappa P + a_T (T - T_ref))"
+        if getattr(b, "compression", "linear") == "exponential"
+        else ("1 - kappa P + a_T (T - T_ref)")
+    )
+    pumped = "(V_h + V_bp) f" if getattr(b, "compress_pumped_volume", False) else "V_h f + V_bp"
+    return f"{forces}; buoyancy m - rho V, V = {pumped}, f = {law}"
+
+
+def input_mask(pitch: np.ndarray, inputs: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """Samples whose inputs are all finite, and the reason of the others ("missing input: ..."),
+    the rule steady_glides and calibrate share (a scalar applies to every sample)."""
+    pitch = np.atleast_1d(np.asarray(pitch, float))
+    n = pitch.size
+    bad = {}
+    for name, value in {"pitch": pitch, **inputs}.items():
+        if value is None:
+            continue
+        arr = np.asarray(value, float)
+        if arr.size == 1:
+            bad[name] = np.full(n, not bool(np.isfinite(arr).all()))
+        elif arr.shape == (n,):
+            bad[name] = ~np.isfinite(arr)
+    finite = ~np.any(list(bad.values()), axis=0)
+    reason = np.full(n, "", dtype=object)
+    for i in np.nonzero(~finite)[0]:
+        reason[i] = "missing input: " + ", ".join(k for k, v in bad.items() if v[i])
+    return finite, reason
+
+
 @synchronized
 def steady_glides(
     model: GliderModel,
@@ -313,18 +368,28 @@ def steady_glides(
     p = model.check_p(p)
     pitch_arr = np.atleast_1d(np.asarray(pitch, float))
     n = pitch_arr.size
-    env = sample_environment(
-        model,
-        n,
-        pitch=pitch_arr,
-        net_buoyancy=net_buoyancy,
-        buoyancy_drive=buoyancy_drive,
-        density=density,
-        pressure=pressure,
-        temperature=temperature,
-        p=p,
-    )
-    y, h, feasible, reason, _ = solve_samples(model, env, p)
+    given = {
+        "net_buoyancy": net_buoyancy,
+        "buoyancy_drive": buoyancy_drive,
+        "density": density,
+        "pressure": pressure,
+        "temperature": temperature,
+    }
+    for name, value in given.items():
+        if value is not None and (np.ndim(value) > 1 or np.size(value) not in (1, n)):
+            raise CalibrationError(f"{name} must be a scalar or a series of {n} samples, got shape {np.shape(value)}")
+    finite, missing = input_mask(pitch_arr, given)  # reported per sample, never raised
+    keep = np.nonzero(finite)[0]
+    subset = {k: (v if v is None or np.size(v) == 1 else np.asarray(v, float)[keep]) for k, v in given.items()}
+    env = sample_environment(model, keep.size, pitch=pitch_arr[keep], p=p, **subset)
+    y_k, h_k, feasible_k, reason_k, _ = solve_samples(model, env, p) if keep.size else (None, None, None, None, None)
+    h = np.full((len(OUTPUTS), n), np.nan)
+    feasible = np.zeros(n, bool)
+    reason = missing.copy()
+    if keep.size:
+        h[:, keep] = h_k
+        feasible[keep] = feasible_k
+        reason[keep] = reason_k
     if time is not None and np.shape(time) != (n,):
         raise CalibrationError(f"time must be a series of the {n} samples, got shape {np.shape(time)}")
     dim = "time" if time is not None else "sample"
