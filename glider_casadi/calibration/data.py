@@ -1,54 +1,58 @@
-"""Flight-data series: loading CSV/NetCDF with named columns into SI, and the vertical speed
-from the pressure record."""
+"""Flight-data series: loading CSV, NetCDF (generic, Seaglider basestation per-dive, OceanGliders
+OG1) and Slocum dbd/ebd records with named series into SI, and the vertical speed from the
+pressure record (never across a dive boundary or a time gap)."""
 
 from __future__ import annotations
 
+import glob
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from glider_casadi.calibration.groups import time_gaps
+from glider_casadi.calibration.readers import read_og1, read_seaglider, read_slocum
+from glider_casadi.calibration.units import QUANTITY, SI_UNITS, gravity_from_latitude, to_si
 from glider_casadi.errors import CalibrationError
 
 if TYPE_CHECKING:
     import xarray as xr
 
-GRAVITY = 9.81  # [m/s^2] for pressure -> depth, as gliderflight
-# CSV column suffixes and their factor to SI (pressure to Pa gauge, angles to rad)
-UNIT_SUFFIXES = {
-    "_s": 1.0,
-    "_bar": 1e5,
-    "_dbar": 1e4,
-    "_pa": 1.0,
-    "_rad": 1.0,
-    "_deg": np.pi / 180,
-    "_cc": 1.0,
-    "_cm3": 1.0,
-    "_kg_m3": 1.0,
-    "_kg": 1.0,
-    "_c": 1.0,
-    "_degc": 1.0,
-    "_m_s": 1.0,
-}
+GRAVITY = 9.81  # [m/s^2] for pressure -> depth when neither gravity nor a latitude is known (gliderflight's)
 SERIES = (
     "time",
     "pressure",
     "pitch",
+    "roll",
     "buoyancy_drive",
     "net_buoyancy",
     "density",
     "temperature",
+    "salinity",
     "vertical_speed",
     "speed_through_water",
+    "depth",
 )
+FORMATS = ("csv", "netcdf", "seaglider", "og1", "slocum")
+SLOCUM_SUFFIXES = (".dbd", ".ebd", ".dcd", ".ecd", ".sbd", ".tbd", ".scd", ".tcd")
+CSV_UNIT = {"kg_m3": "kg/m3", "m_s": "m/s", "cm_s": "cm/s", "s_m": "s/m", "ms_cm": "ms/cm", "g_cm3": "g/cm3"}
 
 
-def vertical_speed_from_pressure(time: ArrayLike, pressure: ArrayLike, density: ArrayLike = 1004.0) -> np.ndarray:
+def vertical_speed_from_pressure(
+    time: ArrayLike,
+    pressure: ArrayLike,
+    density: ArrayLike = 1004.0,
+    gravity: float = GRAVITY,
+    segments: ArrayLike | None = None,
+) -> np.ndarray:
     """Vertical speed [m/s, positive up] = -dP/dt / (rho g), dP/dt by the central secant
     (P[i+1] - P[i-1]) / (t[i+1] - t[i-1]) (one-sided at the ends; no further smoothing; the
-    filter gliderflight uses), with P gauge pressure [Pa],
-    time [s] and rho [kg/m^3] a constant (gliderflight uses its rho0) or per sample."""
+    filter gliderflight uses), with P gauge pressure [Pa], time [s], rho [kg/m^3] a constant or
+    per sample and g [m/s^2]. ``segments``: a label per sample (dives); the secant never spans
+    two segments nor a time gap (a step over 10 x the median), each piece is differenced on its
+    own (a piece of fewer than 2 samples gets NaN)."""
     time, pressure = np.asarray(time, float), np.asarray(pressure, float)
     if time.shape != pressure.shape or time.ndim != 1 or time.size < 3:
         raise CalibrationError(
@@ -56,54 +60,192 @@ def vertical_speed_from_pressure(time: ArrayLike, pressure: ArrayLike, density: 
         )
     if np.any(np.diff(time) <= 0):
         raise CalibrationError("time must increase strictly (remove duplicate time stamps first)")
-    return -np.gradient(pressure) / np.gradient(time) / (np.asarray(density, float) * GRAVITY)
+    start = time_gaps(time)
+    if segments is not None:
+        labels = np.asarray(segments)
+        if labels.shape != time.shape:
+            raise CalibrationError(f"segments must label the {time.size} samples, got shape {labels.shape}")
+        start[1:] |= labels[1:] != labels[:-1]
+    edges = [*np.nonzero(start)[0].tolist(), time.size]
+    dpdt = np.full(time.size, np.nan)
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        if b - a >= 2:
+            dpdt[a:b] = np.gradient(pressure[a:b]) / np.gradient(time[a:b])  # the secant
+    return -dpdt / (np.asarray(density, float) * gravity)
 
 
-def load_flight_data(path: str | Path, *, reference_density: float = 1004.0) -> xr.Dataset:
-    """A flight record as an ``xarray.Dataset`` over ``time`` [s] in SI: ``pressure`` [Pa gauge],
-    ``pitch`` [rad], ``buoyancy_drive`` [cm^3] or ``net_buoyancy`` [kg], ``density`` [kg/m^3],
-    optionally ``temperature`` [deg C] and ``speed_through_water`` [m/s], and ``vertical_speed``
-    [m/s, up] from the pressure (:func:`vertical_speed_from_pressure` with ``reference_density``)
-    unless the file has it. CSV columns are named ``<series>_<unit>`` (e.g. ``pressure_bar``,
-    ``pitch_rad``, ``buoyancy_drive_cc``, ``density_kg_m3``, ``time_s``); NetCDF variables are the
-    series names in SI."""
+def _paths(source: Any) -> list[Path]:
+    """One file, a list of files, or a glob pattern, as existing paths (sorted for a pattern)."""
+    if isinstance(source, (str, Path)):
+        text = str(source)
+        if any(ch in text for ch in "*?[") and not Path(text).exists():
+            found = sorted(glob.glob(text))
+            if not found:
+                raise CalibrationError(f"no flight data file matches {text!r}")
+            return [Path(f) for f in found]
+        items: Sequence[Any] = [source]
+    elif isinstance(source, Sequence) and source:
+        items = source
+    else:
+        raise CalibrationError(f"flight data must be a path, a list of paths or a glob pattern, got {source!r}")
+    paths = [Path(p) for p in items]
+    for path in paths:
+        if not path.exists():
+            raise CalibrationError(f"flight data file {str(path)!r} does not exist")
+    return paths
+
+
+def _detect(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        return "csv"
+    if suffix in SLOCUM_SUFFIXES:
+        return "slocum"
+    if suffix in (".nc", ".netcdf", ".h5", ".cdf"):
+        import xarray as xr
+
+        with xr.open_dataset(path, decode_times=False) as ds:
+            names = set(map(str, ds.variables))
+        if "eng_pitchAng" in names:
+            return "seaglider"
+        if {"TIME", "PITCH"} <= names:
+            return "og1"
+        return "netcdf"
+    raise CalibrationError(
+        f"flight data must be .csv, .nc (generic, Seaglider basestation or OG1) or Slocum "
+        f"{'/'.join(SLOCUM_SUFFIXES)}, got {path.suffix!r}"
+    )
+
+
+def _read_csv(path: Path) -> dict[str, np.ndarray]:
+    table = np.genfromtxt(path, delimiter=",", names=True)
+    columns = table.dtype.names
+    if columns is None:
+        raise CalibrationError(f"{path.name}: no header row with column names")
+    series: dict[str, np.ndarray] = {}
+    for column in columns:
+        if column == "dive":
+            series["dive"] = np.asarray(table[column], float)
+            continue
+        name = max((s for s in SERIES if column.startswith(s + "_")), key=len, default=None)
+        if name is None:
+            continue  # not a series of the loader
+        suffix = column[len(name) + 1 :].lower()
+        series[name] = to_si(table[column], CSV_UNIT.get(suffix, suffix), name, f"{path.name}: column {column!r}")
+    if "time" not in series:
+        raise CalibrationError(f"{path.name}: no time column (expected 'time_s'); columns {columns}")
+    return series
+
+
+def _read_netcdf(path: Path) -> dict[str, np.ndarray]:
+    """A generic NetCDF file: variables named as the series, each with a ``units`` attribute."""
     import xarray as xr
 
-    path = Path(path)
-    if not path.exists():
-        raise CalibrationError(f"flight data file {str(path)!r} does not exist")
-    if path.suffix.lower() in (".nc", ".netcdf", ".h5"):
-        ds = xr.load_dataset(path)
-        if "time" not in ds.coords and "time" in ds:
-            ds = ds.set_coords("time")
-    elif path.suffix.lower() == ".csv":
-        table = np.genfromtxt(path, delimiter=",", names=True)
-        columns = table.dtype.names
-        if columns is None:
-            raise CalibrationError(f"{path.name}: no header row with column names")
-        series = {}
-        for column in columns:
-            for suffix, factor in sorted(UNIT_SUFFIXES.items(), key=lambda kv: -len(kv[0])):
-                name = column[: -len(suffix)]
-                if column.lower().endswith(suffix) and name in SERIES:
-                    series[name] = table[column] * factor
-                    break
-        if "time" not in series:
-            raise CalibrationError(f"{path.name}: no time column (expected 'time_s'); columns {table.dtype.names}")
-        time = series.pop("time")
-        ds = xr.Dataset({k: ("time", v) for k, v in series.items()}, coords={"time": time})
+    from glider_casadi.calibration.units import epoch_seconds
+
+    out: dict[str, np.ndarray] = {}
+    with xr.open_dataset(path, decode_times=False) as ds:
+        if "time" not in ds.variables:
+            raise CalibrationError(f"{path.name}: no 'time' variable")
+        out["time"] = epoch_seconds(ds["time"].values, ds["time"].attrs.get("units"), path.name)
+        for name in SERIES:
+            if name != "time" and name in ds.variables:
+                units = ds[name].attrs.get("units")
+                out[name] = to_si(ds[name].values, None if units is None else str(units), name, path.name)
+        if "dive" in ds.variables:
+            out["dive"] = np.asarray(ds["dive"].values, float)
+    return out
+
+
+def load_flight_data(
+    source: str | Path | Sequence[str | Path],
+    *,
+    reference_density: float = 1004.0,
+    format: str | None = None,
+    gravity: float | None = None,
+    latitude: float | None = None,
+    cache_dir: str | Path | None = None,
+) -> xr.Dataset:
+    """A flight record as an ``xarray.Dataset`` over ``time`` [s] in SI: ``pressure`` [Pa gauge],
+    ``pitch`` [rad], ``buoyancy_drive`` [cm^3] or ``net_buoyancy`` [kg], ``density`` [kg/m^3],
+    optionally ``temperature`` [deg C], ``salinity``, ``roll`` [rad], ``dive``,
+    ``speed_through_water`` [m/s], and ``vertical_speed`` [m/s, up] from the pressure
+    (:func:`vertical_speed_from_pressure` with ``reference_density``, per dive and time-gap piece)
+    unless the file has it.
+
+    ``source``: a file, a list of files or a glob pattern (files concatenated in time). ``format``
+    (default from the suffix and content): "csv" (columns ``<series>_<unit>``, e.g.
+    ``pressure_dbar``, ``pitch_deg``, ``buoyancy_drive_cc``, ``density_kg_m3``, ``time_s``, and
+    ``dive``), "netcdf" (variables named as the series, each with a ``units`` attribute),
+    "seaglider" (basestation per-dive files), "og1" (OceanGliders OG1) or "slocum" (dbd/ebd via
+    dbdreader; ``cache_dir`` for its sensor-list cache). Units are converted from the file's or
+    refused when unknown. ``gravity`` [m/s^2] for pressure <-> depth: given, else from
+    ``latitude`` [deg] or the file's latitude (1980 gravity formula), else 9.81. The Seaglider
+    sg_cal_* constants that map onto p are attributes ``p.<dotted name>``
+    (:func:`glider_casadi.calibration.readers.record_parameters`)."""
+    import xarray as xr
+
+    paths = _paths(source)
+    if format is not None and format not in FORMATS:
+        raise CalibrationError(f"format must be one of {FORMATS}, got {format!r}")
+    kinds = {path: format or _detect(path) for path in paths}
+    if len(set(kinds.values())) > 1:
+        raise CalibrationError(f"the files are of different formats: {sorted(set(kinds.values()))}")
+    kind = next(iter(kinds.values()))
+    pieces: list[dict[str, np.ndarray]] = []
+    attrs: dict[str, Any] = {}
+    if kind == "slocum":
+        series, attrs = read_slocum(paths, cache_dir)
+        pieces.append(series)
     else:
-        raise CalibrationError(f"flight data must be .csv or .nc, got {path.suffix!r}")
-    missing = [n for n in ("pressure", "pitch", "density") if n not in ds]
+        for path in paths:
+            if kind == "csv":
+                series, extra = _read_csv(path), {}
+            elif kind == "netcdf":
+                series, extra = _read_netcdf(path), {}
+            elif kind == "seaglider":
+                series, extra = read_seaglider(path)
+            else:
+                series, extra = read_og1(path)
+            pieces.append(series)
+            for key, value in extra.items():
+                attrs.setdefault(key, value)
+    names = sorted(set().union(*pieces))
+    for name in names:
+        missing = [i for i, s in enumerate(pieces) if name not in s]
+        if missing and name not in ("dive",):
+            raise CalibrationError(
+                f"series {name!r} is in some files but not in {[paths[i].name for i in missing][:3]}"
+            )
+    columns = {name: np.concatenate([s[name] for s in pieces if name in s]) for name in names}
+    order = np.argsort(columns["time"], kind="stable")
+    columns = {k: v[order] for k, v in columns.items()}
+    keep = np.concatenate([[True], np.diff(columns["time"]) > 0])  # repeated time stamps: the first
+    columns = {k: v[keep] for k, v in columns.items()}
+    where = paths[0].name if len(paths) == 1 else f"{len(paths)} files ({paths[0].name} ...)"
+    lat = latitude if latitude is not None else attrs.get("latitude")
+    g = float(gravity) if gravity is not None else (gravity_from_latitude(lat) if lat is not None else GRAVITY)
+    if "pressure" not in columns and "depth" in columns:
+        columns["pressure"] = columns["depth"] * reference_density * g  # hydrostatic, at the reference density
+    missing = [n for n in ("pressure", "pitch", "density") if n not in columns]
     if missing:
-        raise CalibrationError(f"{path.name}: missing series {missing} (have {list(ds.data_vars)})")
+        raise CalibrationError(f"{where}: missing series {missing} (have {sorted(columns)})")
+    time = columns.pop("time")
+    data = {k: ("time", v, {"units": SI_UNITS[QUANTITY[k]]} if k in QUANTITY else {}) for k, v in columns.items()}
+    ds = xr.Dataset(data, coords={"time": ("time", time, {"units": "s"})})
     if "vertical_speed" not in ds:
+        dive = columns.get("dive")
         ds["vertical_speed"] = (
             "time",
-            vertical_speed_from_pressure(ds["time"].values, ds["pressure"].values, reference_density),
+            vertical_speed_from_pressure(time, columns["pressure"], reference_density, g, segments=dive),
+            {"units": "m/s"},
         )
         ds["vertical_speed"].attrs["filter"] = (
-            f"-dP/dt / (rho g), central secant over two steps, rho = {reference_density} kg/m^3, g = {GRAVITY} m/s^2"
+            f"-dP/dt / (rho g), central secant over two steps within each dive and time-gap piece, "
+            f"rho = {reference_density} kg/m^3, g = {g:.6g} m/s^2"
         )
-    ds.attrs["source"] = str(path)
+    ds.attrs.update({k: v for k, v in attrs.items() if isinstance(v, (int, float, str))})
+    ds.attrs["gravity"] = g
+    ds.attrs["format"] = kind
+    ds.attrs["source"] = str(paths[0]) if len(paths) == 1 else ", ".join(str(p) for p in paths)
     return ds
