@@ -239,11 +239,11 @@ def read_slocum(paths: list[Path], cache_dir: str | Path | None = None) -> tuple
             units.update(getattr(dbd, "parameterUnits", {}))
         latitude = None
         if md.has_parameter("m_lat"):
-            _, lat = md.get("m_lat")
+            _, lat = md.get("m_lat")  # dbdreader gives decimal degrees
             lat = np.asarray(lat, float)
-            lat = lat[np.isfinite(lat) & (np.abs(lat) < 9000)]
+            lat = lat[np.isfinite(lat) & (np.abs(lat) <= 90)]
             if lat.size:
-                latitude = float(np.mean(dbdreader.toDec(lat)))
+                latitude = float(np.mean(lat))
         md.close()
     where = ", ".join(p.name for p in paths[:3])
     out: dict[str, np.ndarray] = {"time": np.asarray(synced[0], float)}
