@@ -263,6 +263,10 @@ def _cmd_calibrate_study(args) -> int:
     from studies.calibrate_slocum import DEFAULT_DATA
     from studies.calibrate_slocum import main as calibrate_study
 
+    if any(v is not None for v in (args.vehicle, args.format, args.fit, args.per, args.pressure_range)):
+        from studies.calibrate_record import cli_main  # any vehicle, format, fit and grouping
+
+        return cli_main(args, DEFAULT_DATA)
     data = DEFAULT_DATA if args.data is None else Path(args.data)
     if not data.exists():
         raise CalibrationError(
@@ -550,6 +554,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", default="results/calibrate_slocum", help="output folder (default results/calibrate_slocum)")
     p.add_argument("--quick", action="store_true", help="skip running gliderflight beside it")
+    p.add_argument("--vehicle", default=None, help="preset or TOML file to calibrate (default slocum-gliderflight)")
+    p.add_argument("--format", default=None, choices=("csv", "netcdf", "seaglider", "og1", "slocum"))
+    p.add_argument(
+        "--fit", default=None, help="comma-separated parameters (default coefficients.C_D0,mass.static_mass)"
+    )
+    p.add_argument("--per", action="append", default=None, help="NAME=dive|profile|segment, fitted per group")
+    p.add_argument("--pressure-range", default=None, help="MIN,MAX [dbar]: the samples used (default all)")
     p.set_defaults(func=_cmd_calibrate_study)
     p = sub.add_parser("reproduce-paper", help="the seed-paper study: report, figures, JSON")
     p.add_argument("--out", default="results/paper", help="output folder (default results/paper)")
