@@ -59,6 +59,7 @@ SLOCUM_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "slocum-
 
 PRESETS = ("slocum-gliderflight", "slocum-like", "utp-rectangular", "utp-tapered")
 GEOMETRY_PRESETS = ("utp-rectangular", "utp-tapered")
+STEADY_PRESETS = ("seaglider-basestation",)  # steady-flight vehicles: no moment model, so not in PRESETS
 
 
 @pytest.fixture(scope="session")

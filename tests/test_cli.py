@@ -7,7 +7,7 @@ import shutil
 import subprocess
 
 import pytest
-from conftest import PRESETS  # noqa: E402
+from conftest import PRESETS, STEADY_PRESETS  # noqa: E402
 
 from glider_casadi import cli
 
@@ -24,7 +24,7 @@ def test_vehicles_lists_every_preset(capsys):
     assert _run(["vehicles"]) == 0
     out = capsys.readouterr().out
     lines = [line.split()[0] for line in out.splitlines() if line.strip()]
-    assert sorted(lines) == sorted(PRESETS)
+    assert sorted(lines) == sorted(PRESETS + STEADY_PRESETS)
     assert "k-coefficients" in out and "geometry" in out
 
 

@@ -9,7 +9,7 @@ import re
 
 import numpy as np
 import pytest
-from conftest import PRESETS  # noqa: E402
+from conftest import PRESETS, STEADY_PRESETS  # noqa: E402
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -50,7 +50,7 @@ def _delete(data: dict, path: tuple) -> dict:
 
 # ----------------------------------------------------------------------------- presets and TOML
 def test_preset_names():
-    assert preset_names() == sorted(PRESETS)
+    assert preset_names() == sorted(PRESETS + STEADY_PRESETS)
 
 
 def test_presets_load(presets, preset_name):
