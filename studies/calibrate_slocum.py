@@ -218,7 +218,8 @@ def write_report(results: dict[str, Any], out: Path) -> None:
     lines += [
         "",
         f"Standard errors: C_D0 {se['coefficients.C_D0']:.2g}, mass {se['mass.static_mass']:.2g} kg; "
-        f"correlation {cal['correlation'][0][1]:+.3f}; correlation-matrix condition number {cal['condition_number']:.3g}; "
+        f"correlation {cal['correlation'][0][1]:+.3f}; correlation-matrix condition number "
+        f"{cal['condition_number']:.3g}; "
         f"identifiable: {cal['identifiable']}. Status: {cal['status']}, {cal['iterations']} iterations.",
         "",
         "Exact derivatives (implicit differentiation of every sample's steady glide) and Levenberg-Marquardt "

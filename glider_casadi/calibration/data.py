@@ -199,6 +199,7 @@ def load_flight_data(
         pieces.append(series)
     else:
         for path in paths:
+            extra: dict[str, Any]
             if kind == "csv":
                 series, extra = _read_csv(path), {}
             elif kind == "netcdf":
@@ -227,9 +228,9 @@ def load_flight_data(
     g = float(gravity) if gravity is not None else (gravity_from_latitude(lat) if lat is not None else GRAVITY)
     if "pressure" not in columns and "depth" in columns:
         columns["pressure"] = columns["depth"] * reference_density * g  # hydrostatic, at the reference density
-    missing = [n for n in ("pressure", "pitch", "density") if n not in columns]
-    if missing:
-        raise CalibrationError(f"{where}: missing series {missing} (have {sorted(columns)})")
+    absent = [n for n in ("pressure", "pitch", "density") if n not in columns]
+    if absent:
+        raise CalibrationError(f"{where}: missing series {absent} (have {sorted(columns)})")
     time = columns.pop("time")
     data = {k: ("time", v, {"units": SI_UNITS[QUANTITY[k]]} if k in QUANTITY else {}) for k, v in columns.items()}
     ds = xr.Dataset(data, coords={"time": ("time", time, {"units": "s"})})

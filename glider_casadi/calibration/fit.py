@@ -228,7 +228,7 @@ def calibrate(
                 if arg is not None:
                     arg[local[c]] = q[c]
             else:
-                arg[local[c], members[c]] = q[c]  # type: ignore[index]
+                arg[local[c], members[c]] = q[c]
         return p, arg, bias
 
     def evaluate(q, y0=None):

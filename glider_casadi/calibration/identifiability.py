@@ -43,7 +43,7 @@ def fit_statistics(
     sigma2 = float(r @ r) / dof
     notes = []
     column = np.sqrt(np.diag(A))
-    dead = [names[i] for i in np.nonzero(column <= DEAD_COLUMN * max(column.max(initial=0.0), 1e-300))[0]]
+    dead = [names[int(i)] for i in np.nonzero(column <= DEAD_COLUMN * max(column.max(initial=0.0), 1e-300))[0]]
     if dead:
         notes.append(f"the targets do not depend on {dead}: not identifiable from these data")
         cov_scaled = np.full(A.shape, np.nan)

@@ -60,7 +60,7 @@ def insitu_density(salinity_psu, temperature_c, pressure_dbar, latitude=None, lo
     """In-situ density [kg/m^3] by TEOS-10 (gsw) from practical salinity, in-situ temperature
     and sea pressure."""
     try:
-        import gsw
+        import gsw  # type: ignore[import-untyped]
     except ImportError:
         raise CalibrationError(
             "density from salinity needs TEOS-10: pip install gsw (the 'readers' extra), or give a density series"
@@ -123,10 +123,10 @@ def read_seaglider(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
                 lat = np.asarray(ds[name].values, float)
                 attrs["latitude"] = float(np.nanmean(lat))
                 break
-        for name in ds.variables:
-            if str(name).startswith("sg_cal_"):
-                key = str(name)[7:]
-                value = np.asarray(ds[name].values).ravel()
+        for variable in ds.variables:
+            if str(variable).startswith("sg_cal_"):
+                key = str(variable)[7:]
+                value = np.asarray(ds[variable].values).ravel()
                 if value.size == 1 and np.issubdtype(value.dtype, np.number):
                     attrs[f"sg_cal_{key}"] = float(value[0])
                     if key in SG_CAL_TO_P:
@@ -234,7 +234,7 @@ def read_slocum(paths: list[Path], cache_dir: str | Path | None = None) -> tuple
         except dbdreader.DbdError as exc:
             md.close()
             raise CalibrationError(f"dbdreader: {exc}") from None
-        units = {}
+        units: dict[str, str] = {}
         for dbd in [*getattr(md, "dbds", {}).get("eng", []), *getattr(md, "dbds", {}).get("sci", [])]:
             units.update(getattr(dbd, "parameterUnits", {}))
         latitude = None

@@ -381,7 +381,7 @@ def steady_glides(
     finite, missing = input_mask(pitch_arr, given)  # reported per sample, never raised
     keep = np.nonzero(finite)[0]
     subset = {k: (v if v is None or np.size(v) == 1 else np.asarray(v, float)[keep]) for k, v in given.items()}
-    env = sample_environment(model, keep.size, pitch=pitch_arr[keep], p=p, **subset)
+    env = sample_environment(model, keep.size, pitch=pitch_arr[keep], p=p, **subset)  # type: ignore[arg-type]
     y_k, h_k, feasible_k, reason_k, _ = solve_samples(model, env, p) if keep.size else (None, None, None, None, None)
     h = np.full((len(OUTPUTS), n), np.nan)
     feasible = np.zeros(n, bool)
