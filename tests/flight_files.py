@@ -43,6 +43,9 @@ def seaglider_dive(path: Path, dive: int, t0: float, *, n=60, rate_dbar_s=0.12, 
         },
         attrs={"dive_number": dive, "platform_id": "SG123"},
     )
+    ds["log_C_VBD"] = ((), 2900.0)
+    ds["log_VBD_MIN"] = ((), 500.0)
+    ds["log_VBD_CNV"] = ((), -0.245)  # cc per count: the neutral offset is -588 cc
     for key, value in (sg_cal or {}).items():
         ds[f"sg_cal_{key}"] = ((), float(value))
     ds.to_netcdf(path)

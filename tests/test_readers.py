@@ -54,7 +54,8 @@ def test_seaglider_dives_with_a_gap(tmp_path):
     assert np.unique(ds.dive.values).tolist() == [1, 2]
     assert ds.pitch.values[:30] == pytest.approx(np.radians(-20.0))
     assert ds.pressure.values[:60] == pytest.approx(first["dbar"] * 1e4)
-    assert ds.buoyancy_drive.values[-1] == 200.0
+    assert ds.buoyancy_drive.values[-1] == pytest.approx(200.0 + (2900.0 - 500.0) * -0.245)  # above volmax
+    assert ds.attrs["vbd_neutral_cc"] == pytest.approx(-588.0)
     g = _g(47.5)
     assert ds.attrs["gravity"] == pytest.approx(g, rel=1e-12)
     # density: gsw at the CTD series interpolated onto the engineering time base

@@ -2,7 +2,9 @@
 :func:`glider_casadi.calibration.data.load_flight_data`):
 
 * Seaglider basestation per-dive NetCDF (``p<glider><dive>.nc``): ``eng_pitchAng``,
-  ``eng_rollAng`` [deg], ``eng_vbdCC`` [cc], ``pressure`` [dbar] (or ``depth`` [m]) on the
+  ``eng_rollAng`` [deg], ``eng_vbdCC`` [cc] (plus the neutral offset (log_C_VBD - log_VBD_MIN)
+  log_VBD_CNV, so that buoyancy_drive is the volume above volmax, the basestation's
+  displaced volume = volmax + vbd_neutral + eng_vbdCC), ``pressure`` [dbar] (or ``depth`` [m]) on the
   engineering time base; ``temperature``, ``salinity`` or ``density_insitu`` on the CTD time base,
   interpolated onto it; the dive number; ``avg_latitude``; and the ``sg_cal_*`` constants, whose
   flight-model ones map onto p (:data:`SG_CAL_TO_P`, :func:`record_parameters`).
@@ -94,8 +96,20 @@ def read_seaglider(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         out["pitch"] = _value(ds, "eng_pitchAng", "pitch", where)
         if "eng_rollAng" in ds:
             out["roll"] = _value(ds, "eng_rollAng", "roll", where)
+        attrs: dict[str, Any] = {"format": "seaglider-basestation"}
         if "eng_vbdCC" in ds:
-            out["buoyancy_drive"] = _value(ds, "eng_vbdCC", "buoyancy_drive", where)
+            # eng_vbdCC counts from the centre C_VBD; the volume above volmax is eng_vbdCC plus the
+            # neutral offset (C_VBD - VBD_MIN) * VBD_CNV [cc] (VBD_CNV [cc/count] < 0), as the
+            # basestation's FlightModel: displaced volume = volmax + vbd_neutral + eng_vbdCC
+            drive = _value(ds, "eng_vbdCC", "buoyancy_drive", where)
+            logs = ("log_C_VBD", "log_VBD_MIN", "log_VBD_CNV")
+            if all(name in ds for name in logs):
+                c_vbd, vbd_min, cnv = (float(np.asarray(ds[name].values).ravel()[0]) for name in logs)
+                attrs["vbd_neutral_cc"] = (c_vbd - vbd_min) * cnv
+                drive = drive + attrs["vbd_neutral_cc"]
+            else:
+                attrs["vbd_neutral_cc"] = "not applied: the file has no log_C_VBD, log_VBD_MIN, log_VBD_CNV"
+            out["buoyancy_drive"] = drive
         if "pressure" in ds:
             out["pressure"] = _value(ds, "pressure", "pressure", where)
         elif "depth" in ds:
@@ -110,7 +124,6 @@ def read_seaglider(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
                 v = _value(ds, name, "density", where)
                 out["density"] = v if v.shape == t.shape and ctd_t is t else _interp(t, ctd_t, v)
                 break
-        attrs: dict[str, Any] = {"format": "seaglider-basestation"}
         dive = ds.attrs.get("dive_number")
         if dive is None:
             match = re.match(r"p\d{3}(\d{4})", path.stem)
