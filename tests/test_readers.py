@@ -178,6 +178,9 @@ def test_samples_without_inputs_are_reported_alike():
     ds = gc.steady_glides(model, pitch=pitch, buoyancy_drive=drive, density=density)
     assert ds.feasible.values.tolist() == [True, False, False, True]
     assert ds.reason.values[1] == "missing input: density" and ds.reason.values[2] == "missing input: buoyancy_drive"
+    odd = gc.steady_glides(model, pitch=[-0.4, -2.0, -0.4], net_buoyancy=0.1, density=[1005.0, 1005.0, 1.005])
+    assert odd.feasible.values.tolist() == [True, False, False]
+    assert "pitch beyond" in odd.reason.values[1] and "density outside" in odd.reason.values[2]
     data = xr.Dataset(
         {
             "pitch": ("time", pitch),

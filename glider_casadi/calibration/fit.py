@@ -351,10 +351,7 @@ def calibrate(
     for name in groups:
         if name in kernel_names:
             p_fit[model.param_index(name)] = float(np.mean(list(groups[name].values())))
-    density_all = inputs["density"] if inputs["density"] is not None else np.full(n, model.value("water_density", p0))
-    with np.errstate(invalid="ignore"):
-        valid = finite & (np.abs(pitch) < math.pi / 2) & (density_all >= 900) & (density_all <= 1100)
-    every = np.nonzero(valid)[0]
+    every = np.nonzero(finite)[0]  # inputs valid (input_mask) and a measured target
     kw_all = {k: (v[every] if v is not None else None) for k, v in inputs.items()}
     arg_all = np.repeat(p_fit[index][:, None], every.size, axis=1) if grouped_kernel else None
     bias_all = np.zeros(every.size)
@@ -397,8 +394,7 @@ def calibrate(
         out[name] = (dim, values_i)
     feasible_full = np.zeros(n, bool)
     feasible_full[every] = feasible_all
-    reason_full = np.where(finite, "pitch or density out of range", missing_reason).astype(object)
-    reason_full[~finite & (missing_reason == "")] = "missing target"
+    reason_full = np.where(missing_reason == "", "missing target", missing_reason).astype(object)
     reason_full[every] = reason_all
     out["feasible"] = (dim, feasible_full)
     out["reason"] = (dim, reason_full)

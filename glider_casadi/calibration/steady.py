@@ -321,8 +321,9 @@ def model_form(model: GliderModel, p: np.ndarray | None = None) -> str:
 
 
 def input_mask(pitch: np.ndarray, inputs: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-    """Samples whose inputs are all finite, and the reason of the others ("missing input: ..."),
-    the rule steady_glides and calibrate share (a scalar applies to every sample)."""
+    """Samples whose inputs are all finite with |pitch| < 90 deg and density in [900, 1100] kg/m^3,
+    and the reason of the others ("missing input: density" ...): the rule steady_glides and
+    calibrate share (a scalar applies to every sample)."""
     pitch = np.atleast_1d(np.asarray(pitch, float))
     n = pitch.size
     bad = {}
@@ -338,7 +339,16 @@ def input_mask(pitch: np.ndarray, inputs: dict[str, Any]) -> tuple[np.ndarray, n
     reason = np.full(n, "", dtype=object)
     for i in np.nonzero(~finite)[0]:
         reason[i] = "missing input: " + ", ".join(k for k, v in bad.items() if v[i])
-    return finite, reason
+    with np.errstate(invalid="ignore"):
+        steep = finite & (np.abs(pitch) >= math.pi / 2)
+        density = inputs.get("density")
+        odd = np.zeros(n, bool)
+        if density is not None and np.ndim(density) == 1 and np.size(density) == n:  # a series (a scalar
+            rho = np.asarray(density, float)  # out of range is an argument error, raised)
+            odd = finite & ((rho < 900) | (rho > 1100))
+    reason[steep] = "pitch beyond +-90 deg (radians expected)"
+    reason[odd & ~steep] = "density outside [900, 1100] kg/m^3"
+    return finite & ~steep & ~odd, reason
 
 
 @synchronized
