@@ -24,6 +24,7 @@ from typing import Any, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy import sparse
 
 from glider_casadi.calibration.groups import KINDS, segment_labels
 from glider_casadi.calibration.identifiability import fit_statistics
@@ -210,6 +211,10 @@ def calibrate(
     names = [name if g is None else f"{name}[{per[name]} {g}]" for name, g in columns]
     lo, hi = _column_bounds(bounds, fit, columns, start)
     grouped_kernel = any(g is not None and name in kernel_names for name, g in columns)
+    member_index = [np.nonzero(mask_c)[0] for mask_c in members]
+    n_targets = len(weights)
+    j_rows = np.concatenate([t * m + idx for idx in member_index for t in range(n_targets)])
+    j_cols = np.concatenate([np.full(idx.size, c) for c, idx in enumerate(member_index) for t in range(n_targets)])
     has_bias = "vbd_bias" in fit
     target_rows = [OUTPUTS.index(name) for name in weights]
     sqrt_w = np.sqrt(np.array(list(weights.values())))
@@ -259,9 +264,9 @@ def calibrate(
         dh = np.zeros((m, len(target_rows), G_local.shape[2]))
         dy = -np.linalg.solve(d["G_y"][feasible], G_local[feasible])
         dh[feasible] = np.einsum("mtj,mjk->mtk", d["h_y"][feasible][:, target_rows, :], dy)
-        J = np.zeros((len(target_rows), m, len(columns)))
-        for c in range(len(columns)):
-            J[:, :, c] = np.where(members[c], dh[:, :, local[c]].T, 0.0) * sqrt_w[:, None]
+        # the Jacobian (targets x samples rows, columns) is sparse: a grouped column acts on its group only
+        vals = [dh[idx, t, local[c]] * sqrt_w[t] for c, idx in enumerate(member_index) for t in range(n_targets)]
+        J = sparse.csr_matrix((np.concatenate(vals), (j_rows, j_cols)), shape=(n_targets * m, len(columns)))
         state = {"p": p, "arg": arg, "bias": bias, "y": y, "h": h, "feasible": feasible, "reason": reason}
         return {**state, "r": r, "J": J}, ""
 
@@ -281,8 +286,8 @@ def calibrate(
 
     for _ in range(max_iterations):
         r = state["r"].ravel()
-        J = (state["J"] * scale).reshape(-1, len(columns))
-        A, g = J.T @ J, J.T @ r
+        J = state["J"] @ sparse.diags(scale)
+        A, g = (J.T @ J).toarray(), J.T @ r
         accepted = negligible = False
         while lam < 1e12:
             step = -np.linalg.solve(A + lam * np.diag(np.maximum(np.diag(A), 1e-30)), g)
@@ -333,7 +338,8 @@ def calibrate(
             stacklevel=2,
         )
     empty = [names[c] for c in range(len(columns)) if not (members[c] & f).any()]
-    J = (state["J"][:, f] * scale).reshape(-1, len(columns))
+    rows_f = np.concatenate([t * m + np.nonzero(f)[0] for t in range(n_targets)])
+    J = state["J"][rows_f] @ sparse.diags(scale)
     cov, se, corr, condition, notes = fit_statistics(J, state["r"][:, f].ravel(), scale, names, q, start)
     if empty:
         notes.insert(0, f"{empty} act on no sample with a steady glide")

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -32,13 +33,14 @@ DEAD_COLUMN = 1e-12
 
 
 def fit_statistics(
-    J: np.ndarray, r: np.ndarray, scale: np.ndarray, names: Sequence[str], values: np.ndarray, initial: np.ndarray
+    J: Any, r: np.ndarray, scale: np.ndarray, names: Sequence[str], values: np.ndarray, initial: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, list[str]]:
     """Covariance (in the parameters' own units), standard errors, correlation, the correlation
     matrix's condition number and the identifiability notes (empty: identifiable) of a fit with
     residuals ``r`` and Jacobian ``J`` with respect to the parameters divided by ``scale``."""
     k = len(names)
     A = J.T @ J
+    A = A.toarray() if hasattr(A, "toarray") else np.asarray(A)  # a sparse Jacobian's information matrix
     dof = max(r.size - k, 1)
     sigma2 = float(r @ r) / dof
     notes = []
