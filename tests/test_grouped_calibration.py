@@ -116,6 +116,8 @@ def test_dives_from_the_pressure_record_equal_the_dive_column(seaglider, grouped
     assert all(np.unique(labels[data.dive.values == d]).size == 1 for d in range(1, 7))
     profiles = segment_labels("profile", time=data.time.values, pressure=data.pressure.values)
     assert np.unique(profiles).size == 12
+    segments = segment_labels("segment", time=data.time.values, pressure=data.pressure.values)
+    assert np.unique(segments).size == 6  # cut at the 600 s gaps only
     minima, maxima = turning_points(data.pressure.values)
     assert maxima.size == 6
     without = data.drop_vars("dive")
