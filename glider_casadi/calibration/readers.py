@@ -15,7 +15,8 @@
   ``sci_water_pressure`` (or ``m_pressure``), ``sci_water_temp``, ``sci_water_cond``, ``m_lat``.
 
 Every value is converted by its file's unit (:mod:`glider_casadi.calibration.units`), refused when
-the unit is unknown. In-situ density from salinity or conductivity uses TEOS-10 (``gsw``, in the
+the unit is unknown; a Seaglider or OG1 variable without a units attribute takes the unit its format
+defines (SG_UNITS, OG1_UNITS). In-situ density from salinity or conductivity uses TEOS-10 (``gsw``, in the
 ``readers`` extra).
 """
 
@@ -45,7 +46,27 @@ SG_CAL_TO_P = {
     "temp_ref": ("buoyancy.reference_temperature", 1.0),
     "glider_length": ("coefficients.reference_length", 1.0),
 }
-P_PREFIX = "p."  # attributes of a loaded record holding values of p by dotted name
+P_PREFIX = "p."
+# the units the formats define, used where a file's variable has no units attribute
+SG_UNITS = {
+    "eng_pitchAng": "degrees",
+    "eng_rollAng": "degrees",
+    "eng_vbdCC": "cc",
+    "pressure": "dbar",
+    "depth": "m",
+    "temperature": "degC",
+    "salinity": "psu",
+    "density_insitu": "kg/m^3",
+}
+OG1_UNITS = {
+    "PRES": "dbar",
+    "DEPTH": "m",
+    "PITCH": "degrees",
+    "ROLL": "degrees",
+    "TEMP": "degC",
+    "PSAL": "psu",
+    "DENSITY": "kg/m^3",
+}  # attributes of a loaded record holding values of p by dotted name
 
 
 def _attr_units(var) -> str | None:
@@ -93,15 +114,15 @@ def read_seaglider(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
             raise CalibrationError(f"{where}: not a Seaglider basestation file (no eng_pitchAng)")
         t = epoch_seconds(ds["time"].values, _attr_units(ds["time"]), where)
         out: dict[str, np.ndarray] = {"time": t}
-        out["pitch"] = _value(ds, "eng_pitchAng", "pitch", where)
+        out["pitch"] = _value(ds, "eng_pitchAng", "pitch", where, SG_UNITS["eng_pitchAng"])
         if "eng_rollAng" in ds:
-            out["roll"] = _value(ds, "eng_rollAng", "roll", where)
+            out["roll"] = _value(ds, "eng_rollAng", "roll", where, SG_UNITS["eng_rollAng"])
         attrs: dict[str, Any] = {"format": "seaglider-basestation"}
         if "eng_vbdCC" in ds:
             # eng_vbdCC counts from the centre C_VBD; the volume above volmax is eng_vbdCC plus the
             # neutral offset (C_VBD - VBD_MIN) * VBD_CNV [cc] (VBD_CNV [cc/count] < 0), as the
             # basestation's FlightModel: displaced volume = volmax + vbd_neutral + eng_vbdCC
-            drive = _value(ds, "eng_vbdCC", "buoyancy_drive", where)
+            drive = _value(ds, "eng_vbdCC", "buoyancy_drive", where, SG_UNITS["eng_vbdCC"])
             logs = ("log_C_VBD", "log_VBD_MIN", "log_VBD_CNV")
             if all(name in ds for name in logs):
                 c_vbd, vbd_min, cnv = (float(np.asarray(ds[name].values).ravel()[0]) for name in logs)
@@ -111,17 +132,17 @@ def read_seaglider(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
                 attrs["vbd_neutral_cc"] = "not applied: the file has no log_C_VBD, log_VBD_MIN, log_VBD_CNV"
             out["buoyancy_drive"] = drive
         if "pressure" in ds:
-            out["pressure"] = _value(ds, "pressure", "pressure", where)
+            out["pressure"] = _value(ds, "pressure", "pressure", where, SG_UNITS["pressure"])
         elif "depth" in ds:
-            out["depth"] = _value(ds, "depth", "depth", where)
+            out["depth"] = _value(ds, "depth", "depth", where, SG_UNITS["depth"])
         ctd_t = epoch_seconds(ds["ctd_time"].values, _attr_units(ds["ctd_time"]), where) if "ctd_time" in ds else t
         for name, series in (("temperature", "temperature"), ("salinity", "salinity")):
             if name in ds:
-                v = _value(ds, name, series, where)
+                v = _value(ds, name, series, where, SG_UNITS[name])
                 out[series] = v if v.shape == t.shape and ctd_t is t else _interp(t, ctd_t, v)
         for name in ("density_insitu", "density"):
             if name in ds and name == "density_insitu":
-                v = _value(ds, name, "density", where)
+                v = _value(ds, name, "density", where, SG_UNITS[name])
                 out["density"] = v if v.shape == t.shape and ctd_t is t else _interp(t, ctd_t, v)
                 break
         dive = ds.attrs.get("dive_number")
@@ -185,7 +206,7 @@ def read_og1(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
             if series == "latitude":
                 out["latitude"] = np.asarray(ds[name].values, float)
                 continue
-            out[series] = _value(ds, name, series, where)
+            out[series] = _value(ds, name, series, where, OG1_UNITS.get(name))
         for name in ("DIVE_NUM", "DIVE_NUMBER", "dive_num", "PROFILE_NUMBER"):
             if name in ds.variables:
                 number = np.asarray(ds[name].values, float)
