@@ -56,6 +56,8 @@ def vehicle_summary(name_or_path: str) -> dict[str, Any]:
             "mass_budget": mass,
             "coefficients": derived_coefficients(vehicle),
             "warnings": vehicle_warnings(vehicle),
+            # a steady-flight vehicle: these parts are placeholders, not the vehicle's
+            **({"undeclared_placeholders": list(vehicle.undeclared)} if vehicle.undeclared else {}),
             "sources": dict(vehicle.sources),
         }
     )

@@ -157,3 +157,38 @@ def test_envelope_displacement_only_warns_for_a_coefficient_vehicle():
     v = gc.load_vehicle("slocum-gliderflight", strict=True)
     assert v.hull.diameter == 0.22
     assert any("hull envelope displaces" in w for w in vehicle_warnings(v))
+
+
+def test_a_minimal_hand_written_steady_file_loads_and_calibrates(tmp_path):
+    """Mass, volume model and force coefficients only (no hull, inertia, CG, ballast, added mass):
+    the file loads strictly, glides and calibrates (synthetic data from its own steady glides)."""
+    path = tmp_path / "minimal.toml"
+    path.write_text(
+        'name = "minimal"\nwater_density = 1025.0\n[mass]\nstatic_mass = 60.0\n'
+        "[buoyancy]\nhull_volume = 0.058536585365853655\ncompressibility = 4e-10\n"
+        "[coefficients]\nreference_area = 0.12\nC_D0 = 0.2\nC_D = 9.0\nC_L = 7.0\n"
+    )
+    model = gc.build_model(gc.load_vehicle(path, strict=True))
+    assert "hull" in model.vehicle.undeclared
+    rng = np.random.default_rng(1)
+    n = 200
+    sign = np.where(rng.random(n) < 0.5, -1.0, 1.0)
+    pitch, drive = sign * np.radians(rng.uniform(15, 35, n)), sign * rng.uniform(100, 300, n)
+    true_p = model.p.copy()
+    true_p[model.param_index("coefficients.C_D0")] = 0.23
+    truth = gc.steady_glides(model, pitch=pitch, buoyancy_drive=drive, density=1025.0, pressure=2e5, p=true_p)
+    import xarray as xr
+
+    data = xr.Dataset(
+        {
+            "pitch": ("time", pitch),
+            "buoyancy_drive": ("time", drive),
+            "density": ("time", np.full(n, 1025.0)),
+            "pressure": ("time", np.full(n, 2e5)),
+            "vertical_speed": ("time", truth.vertical_speed.values + rng.normal(0, 0.002, n)),
+        },
+        coords={"time": np.arange(n, dtype=float)},
+    )
+    fit = gc.calibrate(model, data, fit=("coefficients.C_D0",))
+    se = fit.standard_errors["coefficients.C_D0"]
+    assert fit.identifiable and fit.values["coefficients.C_D0"] == pytest.approx(0.23, abs=3 * se)
