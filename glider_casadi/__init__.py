@@ -2,6 +2,7 @@
 
 from importlib import metadata as _metadata
 
+from glider_casadi import ocean
 from glider_casadi.buoyancy import net_buoyancy
 from glider_casadi.design import (
     DesignResult,
@@ -17,6 +18,7 @@ from glider_casadi.design import (
 )
 from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.linearize import LinearModel, linearize
+from glider_casadi.ocean import OceanProfile
 from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, simulate
 from glider_casadi.stability import LqrDesign, bryson_weights, design_lqr, modes, paper_weights, stability_margins
 from glider_casadi.trim import TrimPoint, glide_branches, glide_envelope, solve_steady_glide, solve_steady_spiral
@@ -28,6 +30,8 @@ __all__ = [
     "calibrate",
     "load_flight_data",
     "net_buoyancy",
+    "ocean",
+    "OceanProfile",
     "steady_glides",
     "vertical_speed_from_pressure",
     "AcadosModelFields",

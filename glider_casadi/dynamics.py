@@ -39,6 +39,7 @@ from glider_casadi.names import (
     input_limits,
     input_names,
 )
+from glider_casadi.sea import sea_displacement
 from glider_casadi.symbols import ModelSymbols, model_symbols
 from glider_casadi.vehicle import Vehicle
 
@@ -99,15 +100,19 @@ def _mat3(rows):
 def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0.0) -> MassProperties:
     """Mass, CG, inertia about the CO and buoyancy of the vehicle (physics.md §3, §5).
 
-    net_buoyancy m0 [kg] (heavy positive); movable_x [m] sliding-mass position (default its
-    nominal); roll_angle [rad] roll-mass angle. Ballast "pump" adds m0 of water at the ballast
-    position (volume fixed at neutral); "bladder" keeps the mass and changes the displaced
-    volume by -m0/rho at the bladder position. Free-flooding water (``mass.free_flooding_volume``)
+    net_buoyancy m0 [kg] (heavy positive) at the reference state (``reference_density``, the
+    ``[buoyancy]`` reference pressure and temperature); movable_x [m] sliding-mass position
+    (default its nominal); roll_angle [rad] roll-mass angle. Ballast "pump" adds m0 of water at
+    the ballast position (volume fixed at neutral, m_neutral / rho_ref); "bladder" keeps the mass
+    and changes the displaced volume by -m0/rho_ref at the bladder position. In other water the
+    displaced volume follows :func:`glider_casadi.sea.sea_displacement` (pressure, temperature),
+    and the restoring force takes the water's density rho. Free-flooding water (``mass.free_flooding_volume``)
     adds its mass and inertia at its centroid and the same displaced volume.
     """
     mass = vehicle.mass
     rho = vehicle.water_density
-    neutral_volume = mass.neutral_mass / rho
+    rho_ref = vehicle.reference_density  # the ballast's volumes are stated at this density
+    neutral_volume = mass.neutral_mass / rho_ref
     r_s = ca.vertcat(*mass.static_cg)
     total_m = mass.static_mass
     first_moment = mass.static_mass * r_s
@@ -132,7 +137,7 @@ def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0
     neutral_volume = neutral_volume + mass.free_flooding_volume
     r_bal = ca.vertcat(*mass.ballast.position)
     r_b0 = (
-        mass.neutral_mass / rho * ca.vertcat(*mass.buoyancy_center) + mass.free_flooding_volume * r_ff
+        mass.neutral_mass / rho_ref * ca.vertcat(*mass.buoyancy_center) + mass.free_flooding_volume * r_ff
     ) / neutral_volume
     if mass.ballast.kind == "pump":
         total_m = total_m + net_buoyancy
@@ -141,9 +146,10 @@ def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0
         volume = neutral_volume
         r_b = r_b0
     else:
-        delta = -net_buoyancy / rho
+        delta = -net_buoyancy / rho_ref
         volume = neutral_volume + delta
         r_b = (neutral_volume * r_b0 + delta * r_bal) / volume
+    volume, r_b = sea_displacement(vehicle, volume, r_b, mass.free_flooding_volume)  # pressure, temperature
     return MassProperties(total_m, first_moment / total_m, inertia, volume, r_b)
 
 

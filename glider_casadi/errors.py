@@ -75,6 +75,10 @@ class CalibrationError(GliderError, ValueError):
     no usable samples) or the fit failed."""
 
 
+class OceanProfileError(GliderError, ValueError):
+    """An ocean profile that cannot be built: bad depths, values or file contents."""
+
+
 class IdentifiabilityWarning(UserWarning):
     """A calibrated parameter is not identifiable from the data (singular or near-singular
     information matrix, correlation near +-1); its value and covariance are not to be trusted."""

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
+from glider_casadi.ocean import OceanProfile
 from glider_casadi.stability import LqrDesign
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
@@ -66,10 +67,11 @@ class SimulationResult:
         return np.linalg.norm(self.x[:, 6:9], axis=1)
 
 
-def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: float) -> ca.Function:
+def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: float, ocean=None) -> ca.Function:
     """CVODES from t = 0 with outputs at the times ``grid`` [s] (one call integrates a whole
-    segment of constant input), built once per (grid, tolerances)."""
-    key = ("integrator", grid, rtol, atol)
+    segment of constant input), built once per (grid, tolerances, ocean profile); with an
+    ``ocean`` profile the water entries of p follow the depth state."""
+    key = ("integrator", grid, rtol, atol, None if ocean is None else ocean.key())
     cache = model.shared.setdefault("integrators", {})
     if key not in cache:
         if len(cache) > 32:
@@ -78,7 +80,8 @@ def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: 
         x = sym.sym("x", 12)
         u = sym.sym("u", len(model.input_names))
         p = sym.sym("p", len(model.param_names))
-        dae = {"x": x, "p": ca.vertcat(u, p), "ode": model.f(x, u, p)}
+        p_local = p if ocean is None else ocean.local_parameters(model, p, x[STATE_NAMES.index("D")])
+        dae = {"x": x, "p": ca.vertcat(u, p), "ode": model.f(x, u, p_local)}
         cache[key] = ca.integrator(
             "simulate", "cvodes", dae, 0.0, list(grid), {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
         )
@@ -172,6 +175,7 @@ def simulate(
     rtol: float = 1e-9,
     atol: float = 1e-11,
     max_steps: int = MAX_OUTPUT_STEPS,
+    ocean: OceanProfile | None = None,
 ) -> SimulationResult:
     """Integrate the nonlinear model from ``x0`` for ``t_final`` seconds.
 
@@ -180,8 +184,11 @@ def simulate(
     limits when ``saturate``. ``x0`` may be a TrimPoint (its state and ``p``); ``p`` defaults to
     the trim's (of ``x0`` or of the control law), else the model's. The output grid is 0, dt,
     2 dt, ... and ends exactly at ``t_final``; at most ``max_steps`` output steps (a guard against
-    runaway requests). Raises SimulationError on bad inputs, integrator failure or non-finite
-    states.
+    runaway requests). ``ocean``: an :class:`glider_casadi.ocean.OceanProfile`; the water
+    (density, gauge pressure, temperature entries of p) then follows the depth D along the path,
+    so net buoyancy, forces and added mass change through a pycnocline (p's own water entries
+    are replaced; ``result.p`` is the p given). Raises SimulationError on bad inputs,
+    integrator failure or non-finite states.
     """
     if (u is None) == (control is None):
         raise SimulationError("give exactly one of u (constant input) or control(t, x)")
@@ -245,7 +252,8 @@ def simulate(
         bounds = list(range(steps + 1))
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         us[start:stop] = schedule_inputs(control, start) if isinstance(control, InputSchedule) else inputs_at(start)
-        sim = _integrator(model, tuple(np.round(times[start + 1 : stop + 1] - times[start], 12)), rtol, atol)
+        grid = tuple(np.round(times[start + 1 : stop + 1] - times[start], 12))
+        sim = _integrator(model, grid, rtol, atol, ocean)
         try:
             out = np.array(sim(x0=xs[start], p=np.concatenate([us[start], p]))["xf"]).T
         except RuntimeError as exc:

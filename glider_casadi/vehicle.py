@@ -33,6 +33,7 @@ from glider_casadi.field_checks import (
     is_number,
     require,
 )
+from glider_casadi.sea import SeaState
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
@@ -499,7 +500,11 @@ class Vehicle:
     """A complete glider. With ``coefficients`` given, the K-coefficient hydrodynamic model is
     used; otherwise the geometry build-up (which needs ``wing``; tails are optional).
 
-    water_density [kg/m^3]; kinematic_viscosity [m^2/s]; gravity [m/s^2]; reference_speed [m/s]
+    water_density [kg/m^3] of the water the vehicle flies in; reference_density [kg/m^3] the
+    density at which the mass budget's ballast (the ``net_buoyancy`` input) is stated (default
+    water_density); sea: the water's gauge pressure and temperature (:class:`SeaState`, default
+    the reference state), which act through the ``[buoyancy]`` model; kinematic_viscosity
+    [m^2/s]; gravity [m/s^2]; reference_speed [m/s]
     is the speed at which derivatives and coefficients are reported; reynolds_speed: "actual"
     (default: the build-up's Reynolds numbers follow the flow speed |nu1|, smoothly) or
     "reference" (frozen at reference_speed, so forces scale exactly with V^2); downwash: the
@@ -522,6 +527,8 @@ class Vehicle:
     coefficients: KCoefficients | FlightCoefficients | None = None
     buoyancy: Buoyancy | None = None
     water_density: float = 1025.0
+    reference_density: float | None = None
+    sea: SeaState | None = None
     kinematic_viscosity: float = 1.19e-6
     gravity: float = 9.81
     reference_speed: float = 0.3
@@ -550,6 +557,12 @@ class Vehicle:
             self.description,
         )
         check_interval("water_density", self.water_density, 900.0, 1100.0, "kg/m^3")
+        if self.reference_density is None:  # the ballast is stated in the vehicle's own water
+            object.__setattr__(self, "reference_density", self.water_density)
+        check_interval("reference_density", self.reference_density, 900.0, 1100.0, "kg/m^3")
+        if self.sea is None:  # at the reference state: P = 0, T = the [buoyancy] reference temperature
+            t_ref = self.buoyancy.reference_temperature if self.buoyancy is not None else 10.0
+            object.__setattr__(self, "sea", SeaState(temperature=t_ref))
         check_interval("kinematic_viscosity", self.kinematic_viscosity, 1e-7, 1e-4, "m^2/s", lo_open=True)
         check_interval("gravity", self.gravity, 9.7, 9.9, "m/s^2")
         check_interval("reference_speed", self.reference_speed, 0.01, 5.0, "m/s")

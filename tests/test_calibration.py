@@ -98,7 +98,8 @@ def test_batch_glides_equal_single_trims(slocum):
     assert "zero net buoyancy" in ds.reason.values[7]
     for i in range(5):
         p = slocum.p.copy()
-        p[slocum.param_index("water_density")] = rho[i]
+        # the net buoyancy is the sample's own: in the model, stated at the sample's density
+        p[slocum.param_index("water_density")] = p[slocum.param_index("reference_density")] = rho[i]
         trim = gc.solve_steady_glide(slocum, pitch=pitch[i], net_buoyancy=m0[i], moment_balance=False, p=p)
         assert ds.speed_through_water.values[i] == pytest.approx(trim.speed, rel=1e-9)
         assert ds.angle_of_attack.values[i] == pytest.approx(trim.alpha, abs=1e-10)
@@ -304,7 +305,9 @@ def test_trims_take_the_engine_volume_at_any_density(slocum, presets):
             slocum, pitch=math.radians(-25), buoyancy_drive=-200.0, pressure=2e5, moment_balance=False, p=p
         )
         m0 = 70.0 - rho * (70 / 1004 * (1 - 5e-10 * 2e5) - 200e-6)
-        assert glide.control("net_buoyancy") == pytest.approx(m0, rel=1e-12)
+        # the local net buoyancy is the hand formula's; the ballast input is stated at 1004 kg/m^3
+        assert gc.ocean.local_net_buoyancy(slocum, glide) == pytest.approx(m0, rel=1e-12)
+        p[slocum.param_index("reference_density")] = rho  # the same glide with m0 stated in this water
         same = gc.solve_steady_glide(slocum, pitch=math.radians(-25), net_buoyancy=m0, moment_balance=False, p=p)
         assert glide.speed == pytest.approx(same.speed, rel=1e-10)
         glides.append(glide)

@@ -101,8 +101,14 @@ def _kernel(model: GliderModel, p: np.ndarray, index: tuple[int, ...] | None) ->
             entries[k] = p_arg[i]
         p_full = ca.vertcat(*entries)
     theta, drive, m0_given, rho, pressure, temperature, use_drive = (env[i] for i in range(7))
-    rho_index = model.param_index("water_density")
-    p_sample = ca.vertcat(p_full[:rho_index], rho, p_full[rho_index + 1 :])
+    # the sample's water; the net buoyancy m0 is the sample's own (the model's reference state
+    # is set to the sample's water, so the model adds no density or compression change to it)
+    entries = ca.vertsplit(p_full)
+    entries[model.param_index("water_density")] = entries[model.param_index("reference_density")] = rho
+    entries[model.param_index("sea.pressure")] = ca.SX(0.0)
+    if model.vehicle.buoyancy is not None:
+        entries[model.param_index("sea.temperature")] = entries[model.param_index("buoyancy.reference_temperature")]
+    p_sample = ca.vertcat(*entries)
     vsym = with_parameters(model.vehicle, p_sample)
     if model.vehicle.buoyancy is not None:
         m0 = use_drive * net_buoyancy_expression(vsym, drive, rho, pressure, temperature) + (1 - use_drive) * m0_given

@@ -9,9 +9,9 @@ import time
 
 import numpy as np
 
-from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import TrimFailedError, TrimInfeasibleError
+from glider_casadi.ocean import OceanProfile, trim_water
 from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.functions import trim_functions
 from glider_casadi.trim.point import SPEED_BOUNDS, STEADY_NAMES, TrimPoint, steady_variables
@@ -135,8 +135,11 @@ def solve_steady_glide(
     warm_start: TrimPoint | None = None,
     moment_balance: bool = True,
     buoyancy_drive: float | None = None,
-    pressure: float = 0.0,
+    pressure: float | None = None,
     temperature: float | None = None,
+    density: float | None = None,
+    ocean: OceanProfile | None = None,
+    depth: float | None = None,
 ) -> TrimPoint:
     """Wings-level steady glide of the full 6-DOF model (physics.md §6).
 
@@ -157,9 +160,14 @@ def solve_steady_glide(
     and no targets; returns the glide they produce.
     ``p``: parameter vector of another vehicle with the model's structure (sweeps);
     ``warm_start``: a nearby glide used as the initial guess instead of the polar.
-    ``buoyancy_drive`` [cm^3] instead of ``net_buoyancy``: the engine's volume, turned into net
-    buoyancy by the vehicle's ``[buoyancy]`` model at the density of ``p``, gauge ``pressure``
-    [Pa] and ``temperature`` [deg C] (so the glide changes with the water density).
+    ``net_buoyancy`` [kg] is the ballast setting, stated at the vehicle's ``reference_density``
+    (its local net buoyancy changes with the water: :func:`glider_casadi.ocean.local_net_buoyancy`).
+    The water: that of ``p``, or at ``depth`` [m] of the ``ocean`` profile
+    (:class:`glider_casadi.ocean.OceanProfile`), and/or the given ``density`` [kg/m^3], gauge
+    ``pressure`` [Pa] and ``temperature`` [deg C] (these win); the trim's ``p`` holds it.
+    ``buoyancy_drive`` [cm^3] instead of ``net_buoyancy``: the engine's volume, turned into the
+    local net buoyancy by the vehicle's ``[buoyancy]`` model in that water (so the glide changes
+    with the water density), and into the ballast setting that gives it.
 
     Raises
     ------
@@ -173,7 +181,17 @@ def solve_steady_glide(
     checked: np.ndarray | None  # the check vector of a Newton root (None: evaluated by verified_trim)
     model = as_model(vehicle_or_model)
     p = checked_parameters(model, p)
-    net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
+    p, net_buoyancy = trim_water(
+        model,
+        p,
+        net_buoyancy,
+        buoyancy_drive,
+        ocean=ocean,
+        depth=depth,
+        density=density,
+        pressure=pressure,
+        temperature=temperature,
+    )
     classic = pitch is None and moment_balance and ((flight_path_angle is None) == (speed is None))
     if not classic:
         given = check_controls(

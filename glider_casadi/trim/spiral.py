@@ -9,9 +9,9 @@ import time
 
 import numpy as np
 
-from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
+from glider_casadi.ocean import OceanProfile, trim_water
 from glider_casadi.trim.check import CHECK_H_SPEED
 from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.functions import RADIUS_ROW, SPIRAL_GAMMA_ROWS, trim_functions
@@ -102,8 +102,11 @@ def solve_steady_spiral(
     p: np.ndarray | None = None,
     warm_start: TrimPoint | None = None,
     buoyancy_drive: float | None = None,
-    pressure: float = 0.0,
+    pressure: float | None = None,
     temperature: float | None = None,
+    density: float | None = None,
+    ocean: OceanProfile | None = None,
+    depth: float | None = None,
 ) -> TrimPoint:
     """Steady spiral (helix about the vertical) of the full 6-DOF model (physics.md §7).
 
@@ -117,8 +120,9 @@ def solve_steady_spiral(
     net buoyancy is held (given, or that of the glide at the same angle and the reference
     speed), or freed too when ``speed`` is given. The trivial Omega = 0 glide is excluded by
     the radius constraint. ``warm_start``: a nearby forward spiral to continue from.
-    ``buoyancy_drive`` [cm^3] instead of ``net_buoyancy``: through the ``[buoyancy]`` model at the
-    density of ``p``, gauge ``pressure`` [Pa] and ``temperature`` [deg C].
+    ``buoyancy_drive`` [cm^3] instead of ``net_buoyancy``: through the ``[buoyancy]`` model in
+    the water; the water (``p``, ``ocean`` and ``depth``, ``density``, ``pressure``,
+    ``temperature``) as in :func:`solve_steady_glide`.
     General targets: any other consistent set of {``flight_path_angle``, ``speed``,
     ``bank_angle`` (roll angle phi [rad], positive starboard-down), ``yaw_rate``} and the
     controls, e.g. a flight-path angle and a roll-mass angle with the ballast free (the free
@@ -128,7 +132,17 @@ def solve_steady_spiral(
     t0 = time.perf_counter()
     model = as_model(vehicle_or_model)
     p = checked_parameters(model, p)
-    net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)
+    p, net_buoyancy = trim_water(
+        model,
+        p,
+        net_buoyancy,
+        buoyancy_drive,
+        ocean=ocean,
+        depth=depth,
+        density=density,
+        pressure=pressure,
+        temperature=temperature,
+    )
     given = check_controls(
         model,
         {

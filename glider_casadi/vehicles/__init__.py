@@ -18,6 +18,7 @@ from typing import Any
 
 from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
 from glider_casadi.field_checks import is_number, require
+from glider_casadi.sea import SeaState
 from glider_casadi.vehicle import (
     ANGLE_FIELDS,
     ANGLE_INPUTS,
@@ -47,6 +48,7 @@ _NESTED = {
         "coefficients": KCoefficients,
         "mass": MassBudget,
         "buoyancy": Buoyancy,
+        "sea": SeaState,
     },
     MassBudget: {"movable": MovableMass, "ballast": Ballast},
 }
@@ -61,7 +63,7 @@ def _to_float(path: str, value: Any) -> float:
 
 def _convert(path: str, value: Any, annotation: str) -> Any:
     """Check the TOML type of one value against the dataclass annotation and convert."""
-    ann = annotation.replace(" ", "")
+    ann = annotation.replace(" ", "").removesuffix("|None")
     if ann == "str":
         require(isinstance(value, str), path, "a string", value)
         return value

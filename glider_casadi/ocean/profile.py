@@ -1,0 +1,228 @@
+"""Ocean profiles: depth -> density, temperature, salinity and gauge pressure, from a table,
+a CSV or NetCDF file, an analytic pycnocline, or TEOS-10 (``gsw``, optional extra ``ocean``).
+
+A profile sets the water of a trim (``profile.parameters(model, depth)``) and drives
+:func:`glider_casadi.simulate` through depth (``simulate(..., ocean=profile)``): the model's
+``water_density``, ``sea.pressure`` and ``sea.temperature`` follow the vehicle's depth D as
+CasADi expressions (piecewise linear in a table's depths, or the analytic form).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from glider_casadi.errors import ModelError, OceanProfileError
+from glider_casadi.ocean.local import with_sea
+
+STANDARD_GRAVITY = 9.81
+DBAR = 1e4  # Pa
+
+
+def _column(name: str, values: Any, n: int | None, lo: float, hi: float, unit: str) -> np.ndarray:
+    arr = np.asarray(values, float).ravel()
+    if n is not None and arr.size != n:
+        raise OceanProfileError(f"{name} must have one value per depth ({n}), got {arr.size}")
+    if not np.all(np.isfinite(arr)) or np.any(arr < lo) or np.any(arr > hi):
+        bad = arr[~(np.isfinite(arr) & (arr >= lo) & (arr <= hi))][:3]
+        raise OceanProfileError(f"{name} must be finite and in [{lo:g}, {hi:g}] [{unit}], got {bad.tolist()}")
+    return arr
+
+
+def _log_cosh(x, symbolic: bool):
+    """log cosh x, overflow-free: |x| + log(1 + exp(-2|x|)) - log 2."""
+    if symbolic:
+        a = ca.fabs(x)
+        return a + ca.log1p(ca.exp(-2 * a)) - math.log(2.0)
+    a = np.abs(x)
+    return a + np.log1p(np.exp(-2 * a)) - math.log(2.0)
+
+
+@dataclass(frozen=True)
+class OceanProfile:
+    """Water properties against depth D [m, positive down].
+
+    Either a table (``depth`` strictly increasing from the surface, with ``density`` [kg/m^3],
+    ``temperature`` [deg C], ``salinity`` [g/kg or PSU, informative] and gauge ``pressure`` [Pa]
+    at each depth; linear in between, constant beyond the ends) or the analytic pycnocline of
+    :meth:`pycnocline`. Build with the class methods.
+    """
+
+    depth: tuple[float, ...] = ()
+    density: tuple[float, ...] = ()
+    temperature: tuple[float, ...] = ()
+    salinity: tuple[float, ...] = ()
+    pressure: tuple[float, ...] = ()
+    analytic: tuple[float, ...] = ()  # (rho_top, rho_bottom, T_top, T_bottom, depth, thickness, g)
+    source: str = ""
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_table(
+        cls,
+        depth: Any,
+        density: Any,
+        temperature: Any = None,
+        salinity: Any = None,
+        pressure: Any = None,
+        gravity: float = STANDARD_GRAVITY,
+        source: str = "table",
+    ) -> OceanProfile:
+        """A tabulated profile. ``pressure`` [Pa gauge] default: hydrostatic, g times the
+        trapezoidal integral of the density over depth; ``temperature`` default 10 deg C."""
+        d = _column("depth", depth, None, 0.0, 12000.0, "m")
+        if d.size < 2 or np.any(np.diff(d) <= 0):
+            raise OceanProfileError(f"depth must hold at least 2 strictly increasing values [m], got {d.tolist()[:6]}")
+        rho = _column("density", density, d.size, 900.0, 1100.0, "kg/m^3")
+        temp = _column("temperature", 10.0 if temperature is None else temperature, None, -5.0, 40.0, "deg C")
+        temp = np.broadcast_to(temp, d.shape) if temp.size == 1 else _column("temperature", temp, d.size, -5, 40, "C")
+        sal = np.full(d.size, np.nan) if salinity is None else _column("salinity", salinity, d.size, 0.0, 50.0, "g/kg")
+        if pressure is None:
+            layers = 0.5 * (rho[1:] + rho[:-1]) * np.diff(d)
+            pres = gravity * (rho[0] * d[0] + np.concatenate([[0.0], np.cumsum(layers)]))
+        else:
+            pres = _column("pressure", pressure, d.size, -1e5, 1.2e8, "Pa")
+        return cls(tuple(d), tuple(rho), tuple(temp), tuple(sal), tuple(pres), (), source)
+
+    @classmethod
+    def uniform(cls, density: float, temperature: float = 10.0, max_depth: float = 12000.0) -> OceanProfile:
+        """Well-mixed water: constant density and temperature, hydrostatic pressure."""
+        return cls.from_table([0.0, max_depth], [density] * 2, [temperature] * 2, source="uniform")
+
+    @classmethod
+    def pycnocline(
+        cls,
+        density_top: float,
+        density_bottom: float,
+        depth: float,
+        thickness: float,
+        temperature_top: float = 10.0,
+        temperature_bottom: float = 10.0,
+        gravity: float = STANDARD_GRAVITY,
+    ) -> OceanProfile:
+        """Two layers joined by a tanh pycnocline at ``depth`` [m] of half-thickness
+        ``thickness`` [m]: rho(D) = rho_t + (rho_b - rho_t) (1 + tanh((D - depth)/thickness))/2,
+        T likewise; gauge pressure P(D) = g int_0^D rho, in closed form (log cosh)."""
+        _column("density", [density_top, density_bottom], 2, 900.0, 1100.0, "kg/m^3")
+        _column("temperature", [temperature_top, temperature_bottom], 2, -5.0, 40.0, "deg C")
+        _column("depth", [depth], 1, 0.0, 12000.0, "m")
+        if not (math.isfinite(thickness) and thickness > 0):
+            raise OceanProfileError(f"thickness must be positive [m], got {thickness!r}")
+        values = (density_top, density_bottom, temperature_top, temperature_bottom, depth, thickness, gravity)
+        return cls(analytic=tuple(float(v) for v in values), source="tanh pycnocline")
+
+    @classmethod
+    def from_teos10(
+        cls, depth: Any, practical_salinity: Any, temperature: Any, latitude: float = 0.0, longitude: float = 0.0
+    ) -> OceanProfile:
+        """TEOS-10 profile (``gsw``): in-situ density from practical salinity [PSU] and in-situ
+        temperature [deg C] at each depth [m], pressure from depth at ``latitude``."""
+        try:
+            import gsw
+        except ImportError:
+            raise OceanProfileError(
+                "OceanProfile.from_teos10 needs the gsw package: pip install 'glider_casadi[ocean]'"
+            ) from None
+        d = _column("depth", depth, None, 0.0, 12000.0, "m")
+        sp = _column("practical_salinity", practical_salinity, d.size, 0.0, 50.0, "PSU")
+        t = _column("temperature", temperature, d.size, -5.0, 40.0, "deg C")
+        p_dbar = gsw.p_from_z(-d, latitude)
+        sa = gsw.SA_from_SP(sp, p_dbar, longitude, latitude)
+        ct = gsw.CT_from_t(sa, t, p_dbar)
+        rho = gsw.rho(sa, ct, p_dbar)
+        return cls.from_table(d, rho, t, sa, np.asarray(p_dbar) * DBAR, source="TEOS-10 (gsw)")
+
+    @classmethod
+    def from_file(cls, path: str | Path, **names: str) -> OceanProfile:
+        """A profile from a CSV (header row) or NetCDF file with variables ``depth`` [m] (or
+        ``pressure`` [dbar] to convert), ``density`` [kg/m^3] (or ``salinity`` [PSU] with
+        ``temperature`` for TEOS-10), ``temperature`` [deg C], optional ``salinity``.
+        ``names`` maps these roles to the file's own names, e.g. ``density="sigma0"``."""
+        path = Path(path)
+        if not path.exists():
+            raise OceanProfileError(f"profile file {str(path)!r} does not exist")
+        role = {k: names.get(k, k) for k in ("depth", "density", "temperature", "salinity", "pressure")}
+        if path.suffix.lower() in (".nc", ".nc4", ".netcdf", ".cdf"):
+            import xarray as xr
+
+            with xr.open_dataset(path) as ds:
+                columns = {k: np.asarray(ds[v].values, float).ravel() for k, v in role.items() if v in ds}
+        else:
+            table = np.genfromtxt(path, delimiter=",", names=True, dtype=float, encoding="utf-8")
+            header = table.dtype.names or ()
+            columns = {k: np.asarray(table[v], float).ravel() for k, v in role.items() if v in header}
+        if "depth" not in columns:
+            if "pressure" not in columns:
+                raise OceanProfileError(f"{path.name}: needs a {role['depth']!r} or {role['pressure']!r} column")
+            columns["depth"] = columns["pressure"] * DBAR / (1025.0 * STANDARD_GRAVITY)  # dbar -> m
+        pressure = columns["pressure"] * DBAR if "pressure" in columns else None
+        if "density" not in columns:
+            if "salinity" not in columns or "temperature" not in columns:
+                raise OceanProfileError(
+                    f"{path.name}: needs {role['density']!r}, or {role['salinity']!r} and {role['temperature']!r}"
+                )
+            return cls.from_teos10(columns["depth"], columns["salinity"], columns["temperature"])
+        return cls.from_table(
+            columns["depth"],
+            columns["density"],
+            columns.get("temperature"),
+            columns.get("salinity"),
+            pressure,
+            source=path.name,
+        )
+
+    # ------------------------------------------------------------------ evaluation
+    def _expressions(self, depth, symbolic: bool):
+        if self.analytic:
+            rho_t, rho_b, t_t, t_b, center, h, g = self.analytic
+            tanh = ca.tanh if symbolic else np.tanh
+            s = 0.5 * (1 + tanh((depth - center) / h))
+            rho = rho_t + (rho_b - rho_t) * s
+            temp = t_t + (t_b - t_t) * s
+            integral = 0.5 * (rho_t + rho_b) * depth + 0.5 * (rho_b - rho_t) * h * (
+                _log_cosh((depth - center) / h, symbolic) - _log_cosh(-center / h, symbolic)
+            )
+            return rho, g * integral, temp
+        d = list(self.depth)
+        if symbolic:
+            clipped = ca.fmin(ca.fmax(depth, d[0]), d[-1])
+            return tuple(
+                ca.pw_lin(clipped, ca.DM(d), ca.DM(list(v))) for v in (self.density, self.pressure, self.temperature)
+            )
+        return tuple(np.interp(depth, d, v) for v in (self.density, self.pressure, self.temperature))
+
+    def at(self, depth: Any) -> dict[str, np.ndarray]:
+        """Density [kg/m^3], gauge pressure [Pa] and temperature [deg C] at ``depth`` [m]."""
+        d = np.asarray(depth, float)
+        if not np.all(np.isfinite(d)) or np.any(d < -1.0):
+            raise ModelError(f"depth must be finite and >= 0 [m] (positive down), got {d.ravel()[:3].tolist()}")
+        rho, pres, temp = self._expressions(np.maximum(d, 0.0), symbolic=False)
+        return {"density": np.asarray(rho), "pressure": np.asarray(pres), "temperature": np.asarray(temp)}
+
+    def parameters(self, model, depth: float, p: Any = None) -> np.ndarray:
+        """The parameter vector ``p`` (default the model's) in the water at ``depth`` [m]."""
+        w = self.at(float(depth))
+        return with_sea(
+            model, p, density=float(w["density"]), pressure=float(w["pressure"]), temperature=float(w["temperature"])
+        )
+
+    def local_parameters(self, model, p, depth):
+        """CasADi: ``p`` (a symbol) with its water entries as functions of the depth symbol."""
+        rho, pres, temp = self._expressions(ca.fmax(depth, 0.0), symbolic=True)
+        entries = ca.vertsplit(p)
+        entries[model.param_index("water_density")] = rho
+        entries[model.param_index("sea.pressure")] = pres
+        entries[model.param_index("sea.temperature")] = temp
+        return ca.vertcat(*entries)
+
+    def key(self) -> tuple:
+        """Hashable identity of the profile (for caches)."""
+        return (self.depth, self.density, self.temperature, self.pressure, self.analytic)
+
+
+__all__ = ["OceanProfile", "OceanProfileError"]
