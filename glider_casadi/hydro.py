@@ -58,6 +58,9 @@ Expr: TypeAlias = Any
 
 # regularisation of |v| in divisions [m/s]; changes forces by O(1e-18) relative at glide speeds
 SPEED_EPS = 1e-9
+# the downwash lag's smooth speed floor V_0, a fraction of reference_speed: the lag l/V and
+# alpha_dot's 1/(u^2 + w^2) take (V^4 + V_0^4)^(1/4) (so M - A stays positive definite at rest)
+LAG_SPEED_FLOOR = 0.2
 
 
 # ----------------------------------------------------------------------------- force models
@@ -281,7 +284,14 @@ class GeometryHydrodynamics(Hydrodynamics):
         quarter chord, V = |nu1|): epsilon(t - tau) = epsilon - tau d(epsilon)/dt, so its flow
         rotation grows by de/da tau cos(2 alpha) alpha_dot, alpha_dot = (u w_dot - w u_dot)/(u^2 + w^2),
         and tau_lag = d(tau_tail)/d(shift) times that (the classic Z_wdot, M_wdot of the tail; Etkin
-        & Reid, Dynamics of Flight, 3rd ed., sec. 5.8). The dynamics solve (M - A) nu_dot = F."""
+        & Reid, Dynamics of Flight, 3rd ed., sec. 5.8). The dynamics solve (M - A) nu_dot = F.
+
+        Bounded at any speed: V in l/V and u^2 + w^2 in alpha_dot take the smooth floor
+        (V^4 + V_0^4)^(1/4), V_0 = ``LAG_SPEED_FLOOR`` reference_speed (relative change
+        (V_0/V)^4/4: 4e-4 at the reference speed), and the term fades as V_f^2 / (V_f^2 +
+        |omega|^2 l^2) where the rotation dominates the tail's flow (the downwash, a flow angle
+        of the wing's flow, shrinks there; second order in the rotation: no change to a
+        linearisation about a glide). So A stays bounded and M - A positive definite."""
         v = self.vehicle
         if not self.structure.downwash_lag or v.wing is None or v.horizontal_tail is None:
             return ca.DM.zeros(6, 6)
@@ -295,9 +305,15 @@ class GeometryHydrodynamics(Hydrodynamics):
         x_w = geometry.quarter_chord_x(w_, geometry.mac_spanwise_position(w_.span, w_.taper))
         x_t = geometry.quarter_chord_x(t, geometry.mac_spanwise_position(t.span, t.taper))
         u, w = nu1[0], nu1[2]
-        plane = u**2 + w**2 + SPEED_EPS**2
-        delay = ca.fmax(x_w - x_t, 0.0) / ca.sqrt(ca.sumsqr(nu1) + SPEED_EPS**2)
-        gain = self.downwash_gradient() * delay * (u**2 - w**2) / plane / plane
+        floor4 = (LAG_SPEED_FLOOR * v.reference_speed) ** 4  # smooth floor V_0 on the speeds
+        plane = ca.sqrt((u**2 + w**2) ** 2 + floor4)
+        arm = ca.fmax(x_w - x_t, 0.0)
+        speed2 = ca.sqrt(ca.sumsqr(nu1) ** 2 + floor4)  # V_f^2 = sqrt(V^4 + V_0^4)
+        delay = arm / ca.sqrt(speed2)
+        # the downwash is a flow angle of the wing's flow (V); at a tail whose flow the rotation
+        # dominates it is that much smaller: V_f^2 / (V_f^2 + |omega|^2 l^2) (1 + O(omega^2))
+        fade = speed2 / (speed2 + ca.sumsqr(nu[3:6]) * arm**2)
+        gain = self.downwash_gradient() * delay * fade * (u**2 - w**2) / plane / plane
         row = ca.horzcat(-w, 0, u, 0, 0, 0)  # alpha_dot (u^2 + w^2) = u w_dot - w u_dot
         out = gain * per_shift @ row
         if isinstance(out, ca.SX) and not ca.symvar(out):  # numeric vehicle and state: a number

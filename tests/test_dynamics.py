@@ -158,7 +158,10 @@ def test_energy_is_kinetic_plus_potential_by_hand(ideal_models, presets):
 
 
 def test_viscous_build_up_dissipates_energy(models, geometry_preset_name):
-    """Every strip force opposes or is normal to its local velocity, so energy can only decrease."""
+    """Energy decreases along this motion. The hydrodynamic forces are passive (every strip force
+    opposes or is normal to its local velocity); the two non-passive terms, the removed Munk
+    couples of the surfaces and the downwash lag, do work of either sign when the vehicle rotates
+    (tests/test_regular_dynamics.py) and are small beside the drag here."""
     model = models[geometry_preset_name]
     u = _active_inputs(model, net_buoyancy=0.0, elevator=0.0, rudder=0.0)
     x0 = _moving_state(model)
