@@ -140,6 +140,8 @@ _FIELD_UNITS = {
     "reference_density": "kg/m^3",
     "pressure": "Pa",
     "temperature": "deg C",
+    "current_north": "m/s",
+    "current_east": "m/s",
     "kinematic_viscosity": "m^2/s",
     "gravity": "m/s^2",
     "reference_speed": "m/s",

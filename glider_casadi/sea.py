@@ -24,19 +24,27 @@ from glider_casadi.field_checks import check_interval
 
 @dataclass(frozen=True)
 class SeaState:
-    """Gauge pressure [Pa] and temperature [deg C] of the water at the vehicle (``[sea]``).
+    """Gauge pressure [Pa], temperature [deg C] and horizontal current [m/s, north and east]
+    of the water at the vehicle (``[sea]``).
 
-    They compress and expand the hull by the ``[buoyancy]`` model's compressibility and thermal
-    expansion (no effect without one). Default: 0 Pa and the ``[buoyancy]`` reference
-    temperature (10 deg C without one), the reference state the ballast is stated at.
+    Pressure and temperature compress and expand the hull by the ``[buoyancy]`` model's
+    compressibility and thermal expansion (no effect without one). Default: 0 Pa and the
+    ``[buoyancy]`` reference temperature (10 deg C without one), the reference state the ballast
+    is stated at. The current moves the water: the model's velocities (u, v, w, p, q, r) are
+    relative to the water, the position rates over ground add the current (Fossen's relative
+    velocity nu_r = nu - nu_c; a uniform current changes no force). Default: still water.
     """
 
     pressure: float = 0.0
     temperature: float = 10.0
+    current_north: float = 0.0
+    current_east: float = 0.0
 
     def __post_init__(self):
         check_interval("sea.pressure", self.pressure, -1e5, 1.2e8, "Pa")
         check_interval("sea.temperature", self.temperature, -5.0, 40.0, "deg C")
+        check_interval("sea.current_north", self.current_north, -5.0, 5.0, "m/s")
+        check_interval("sea.current_east", self.current_east, -5.0, 5.0, "m/s")
 
 
 def sea_displacement(vehicle, volume, center, free_flooding_volume):

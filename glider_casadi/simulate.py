@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
-from glider_casadi.ocean import OceanProfile
+from glider_casadi.ocean import Current, OceanProfile, water_ode
 from glider_casadi.stability import LqrDesign
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
@@ -67,11 +67,14 @@ class SimulationResult:
         return np.linalg.norm(self.x[:, 6:9], axis=1)
 
 
-def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: float, ocean=None) -> ca.Function:
+def _integrator(
+    model: GliderModel, grid: tuple[float, ...], rtol: float, atol: float, ocean=None, current=None
+) -> ca.Function:
     """CVODES from t = 0 with outputs at the times ``grid`` [s] (one call integrates a whole
-    segment of constant input), built once per (grid, tolerances, ocean profile); with an
-    ``ocean`` profile the water entries of p follow the depth state."""
-    key = ("integrator", grid, rtol, atol, None if ocean is None else ocean.key())
+    segment of constant input), built once per (grid, tolerances, ocean profile, current); with
+    an ``ocean`` profile or a ``current`` the water entries of p follow the depth state."""
+    water = (None if ocean is None else ocean.key(), None if current is None else current.key())
+    key = ("integrator", grid, rtol, atol, water)
     cache = model.shared.setdefault("integrators", {})
     if key not in cache:
         if len(cache) > 32:
@@ -80,8 +83,8 @@ def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: 
         x = sym.sym("x", 12)
         u = sym.sym("u", len(model.input_names))
         p = sym.sym("p", len(model.param_names))
-        p_local = p if ocean is None else ocean.local_parameters(model, p, x[STATE_NAMES.index("D")])
-        dae = {"x": x, "p": ca.vertcat(u, p), "ode": model.f(x, u, p_local)}
+        ode = model.f(x, u, p) if ocean is None and current is None else water_ode(model, x, u, p, ocean, current)
+        dae = {"x": x, "p": ca.vertcat(u, p), "ode": ode}
         cache[key] = ca.integrator(
             "simulate", "cvodes", dae, 0.0, list(grid), {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
         )
@@ -176,6 +179,7 @@ def simulate(
     atol: float = 1e-11,
     max_steps: int = MAX_OUTPUT_STEPS,
     ocean: OceanProfile | None = None,
+    current: Current | None = None,
 ) -> SimulationResult:
     """Integrate the nonlinear model from ``x0`` for ``t_final`` seconds.
 
@@ -187,7 +191,10 @@ def simulate(
     runaway requests). ``ocean``: an :class:`glider_casadi.ocean.OceanProfile`; the water
     (density, gauge pressure, temperature entries of p) then follows the depth D along the path,
     so net buoyancy, forces and added mass change through a pycnocline (p's own water entries
-    are replaced; ``result.p`` is the p given). Raises SimulationError on bad inputs,
+    are replaced; ``result.p`` is the p given). ``current``: a
+    :class:`glider_casadi.ocean.Current` (uniform or against depth) replacing p's
+    ``sea.current_*``: the velocity states are relative to the water, N and E over ground.
+    Raises SimulationError on bad inputs,
     integrator failure or non-finite states.
     """
     if (u is None) == (control is None):
@@ -253,7 +260,7 @@ def simulate(
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         us[start:stop] = schedule_inputs(control, start) if isinstance(control, InputSchedule) else inputs_at(start)
         grid = tuple(np.round(times[start + 1 : stop + 1] - times[start], 12))
-        sim = _integrator(model, grid, rtol, atol, ocean)
+        sim = _integrator(model, grid, rtol, atol, ocean, current)
         try:
             out = np.array(sim(x0=xs[start], p=np.concatenate([us[start], p]))["xf"]).T
         except RuntimeError as exc:

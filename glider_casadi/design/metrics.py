@@ -27,6 +27,7 @@ import numpy as np
 from glider_casadi import geometry
 from glider_casadi.dynamics import INPUT_UNITS, GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
+from glider_casadi.frames import rot_zyx
 from glider_casadi.io import udunits, unit_quotient
 from glider_casadi.names import STATE_UNITS
 from glider_casadi.parameters import with_parameters
@@ -173,6 +174,13 @@ def _flow_force(s: PointSymbols):
     return -along, lift
 
 
+def _ground_speed(s: PointSymbols):
+    """|R nu_1 + v_c| in the horizontal plane [m/s] (the current of p, a glide heading north)."""
+    velocity = rot_zyx(s.x[3], s.x[4], s.x[5]) @ s.x[6:9]
+    sea = s.vehicle.sea
+    return ca.sqrt((velocity[0] + sea.current_north) ** 2 + (velocity[1] + sea.current_east) ** 2 + 1e-24)
+
+
 def _surface_area(name: str):
     def area(s: PointSymbols):
         surf = getattr(s.vehicle, name)
@@ -279,6 +287,23 @@ def _register_builtin() -> None:
         "depth change per full turn, positive descending",
         expression=lambda s: 2 * math.pi * s.sink / ca.fabs(s.w[5]),
         kinds=("spiral",),
+    )
+    # --- currents (issue 25): the trim flies in the water of p, heading north (psi = 0), in the
+    # uniform current sea.current_north/east of p; over ground its velocity adds the current
+    register_metric(
+        "ground_speed",
+        "m/s",
+        "horizontal speed over ground in the current of p (sea.current_north/east), the glide heading north",
+        expression=lambda s: _ground_speed(s),
+        kinds=("glide",),
+    )
+    register_metric(
+        "range_over_ground",
+        "-",
+        "horizontal distance over ground per depth change in the current of p, ground_speed / |sink_rate| "
+        "(times a dive's depth: its range over ground), the glide heading north",
+        expression=lambda s: _ground_speed(s) / ca.fabs(s.sink),
+        kinds=("glide",),
     )
     for name in INPUT_ORDER:
         register_metric(

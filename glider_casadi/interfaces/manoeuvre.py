@@ -36,6 +36,7 @@ from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import ManoeuvreError, SimulationError
 from glider_casadi.interfaces.symbols import sx_model
 from glider_casadi.linearize import full_jacobians
+from glider_casadi.ocean import Current
 from glider_casadi.simulate import SimulationResult, input_schedule, simulate
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
@@ -138,6 +139,7 @@ def optimal_manoeuvre(
     inputs: tuple[str, ...] | None = None,
     verify_tol: float = 5e-3,
     p=None,
+    current: Current | None = None,
 ) -> ManoeuvreResult:
     """Optimal inputs taking the glider from the steady motion ``start`` to ``end``.
 
@@ -155,6 +157,9 @@ def optimal_manoeuvre(
     of pitch rate), and ends at the end trim as closely; else ManoeuvreError. So does a solve that
     needs more than ``MAX_ITERATIONS`` IPOPT iterations. IPOPT finds a local optimum of a non-convex
     problem: another N may find another one.
+    ``current``: a uniform :class:`glider_casadi.ocean.Current` (the trims are in the water
+    frame, unchanged by it; the positions N, E move over ground with it); a current that varies
+    with depth is refused (simulate it with ``simulate(..., current=...)``).
     """
     if objective not in OBJECTIVES:
         raise ManoeuvreError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
@@ -177,6 +182,13 @@ def optimal_manoeuvre(
         )
     p = parameters_of_trim(model, start, p, ManoeuvreError)
     parameters_of_trim(model, end, p, ManoeuvreError)
+    if current is not None:
+        if not current.is_uniform:
+            raise ManoeuvreError(
+                "optimal_manoeuvre takes a uniform current (Current.uniform), got one that varies with depth "
+                f"over {current.depth[0]:g}-{current.depth[-1]:g} m"
+            )
+        p = current.parameters(model, p)
     rates = _rates(model, rate_limits)
     free = _free_inputs(model, start, end, inputs)
     if objective == "energy" and duration is None:
