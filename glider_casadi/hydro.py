@@ -277,6 +277,17 @@ class GeometryHydrodynamics(Hydrodynamics):
         elements += [carry, (r0, n0, carry[2], 0.0, 0.0, None)]
         return _surface_forces(v.water_density, surf.efficiency, c, elements, shift)
 
+    def surface_shift(self, name: str, nu: Expr, elevator: Expr = 0.0, rudder: Expr = 0.0) -> Expr:
+        """Flow rotation [rad] the lifting surface ``name`` sees: downwash and flap."""
+        return self._tail_shift(name, nu[0:3], elevator, rudder)
+
+    def surface_force(self, name: str, nu: Expr, elevator: Expr = 0.0, rudder: Expr = 0.0, extra_shift: Expr = 0.0):
+        """Force and moment [N, N m] of the lifting surface ``name`` at body velocity nu with its
+        downwash and flap shifts plus ``extra_shift`` [rad] of flow rotation (unsteady lift)."""
+        surf = getattr(self.vehicle, name)
+        shift = self._tail_shift(name, nu[0:3], elevator, rudder) + extra_shift
+        return self._surface_force(name, surf, name == "vertical_tail", nu, shift)
+
     def downwash_lag_matrix(self, nu: Expr) -> Expr:
         """A(nu) [kg, kg m] with tau_lag = A(nu) nu_dot: the downwash lag at the horizontal tail.
 

@@ -131,7 +131,9 @@ class LiftingSurface:
     are 1e4-1e5), "turbulent" or "ittc". section_model: "thin-airfoil" (lift slope a0 times the
     viscous factor, Hoerner profile drag) or "polar" (the section's C_l and C_d over angle and
     chord Reynolds number from :mod:`glider_casadi.sections`; the profile-drag factor still
-    applies, the lift-slope factor and the friction law do not).
+    applies, the lift-slope factor and the friction law do not). unsteady_lift: "quasi-steady"
+    (default) or "indicial" (R.T. Jones' two-state circulatory lift, model states of
+    :mod:`glider_casadi.unsteady_lift`; trims unchanged).
     """
 
     span: float
@@ -149,8 +151,13 @@ class LiftingSurface:
     profile_drag_factor: float = 1.0
     skin_friction: str = "laminar"
     section_model: str = "thin-airfoil"
+    unsteady_lift: str = "quasi-steady"
 
     def validate(self, name: str) -> None:
+        kinds = ("quasi-steady", "indicial")
+        require(
+            self.unsteady_lift in kinds, f"{name}.unsteady_lift", "'quasi-steady' or 'indicial'", self.unsteady_lift
+        )
         require(
             self.section_model in ("thin-airfoil", "polar"),
             f"{name}.section_model",

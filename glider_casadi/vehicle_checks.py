@@ -39,7 +39,7 @@ def _inside_hull(hull: Hull, point, tol: float = ENVELOPE_TOL) -> bool:
     a, b = hull.length / 2 * (1 + tol), hull.diameter / 2 * (1 + tol)
     try:
         return ((x - hull.x_center) / a) ** 2 + (y * y + z * z) / (b * b) <= 1.0
-    except OverflowError:  # values beyond any vehicle: outside
+    except (OverflowError, ZeroDivisionError):  # values beyond any vehicle (b^2 underflows): outside
         return False
 
 

@@ -1,0 +1,100 @@
+"""Indicial (R.T. Jones two-state) unsteady lift (issue 25 item 3).
+
+Independent truths: Theodorsen's function from Hankel functions against its published values
+(Bisplinghoff, Ashley & Halfman, Aeroelasticity, table 5-1: F + iG at k = 0.1, 0.5); the
+linearised indicial model's captive-plunge frequency response against Theodorsen's C(k)
+(|C| within 2 %, phase within 1 deg at k = 0.05, 0.1, 0.2, 0.5); with zero indicial gains the
+model's eigenvalues are the quasi-steady model's plus the states' own poles -b_i 2V/c.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import glider_casadi as gc
+from glider_casadi import unsteady_lift as ul
+from glider_casadi.errors import ModelError, VehicleValidationError
+
+K = np.array([0.05, 0.1, 0.2, 0.5])
+
+
+@pytest.fixture(scope="module")
+def indicial(presets):
+    v = presets["utp-tapered"]
+    v = dataclasses.replace(
+        v,
+        wing=dataclasses.replace(v.wing, unsteady_lift="indicial"),
+        horizontal_tail=dataclasses.replace(v.horizontal_tail, unsteady_lift="indicial"),
+    )
+    model = gc.build_model(v)
+    trim = gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3)
+    return model, ul.build_unsteady_model(model), trim
+
+
+def test_theodorsen_function_equals_published_values():
+    c = ul.theodorsen([0.1, 0.5])
+    assert c.real == pytest.approx([0.832, 0.598], abs=1.5e-3)
+    assert c.imag == pytest.approx([-0.172, -0.151], abs=1.5e-3)
+    # R.T. Jones' 1940 constants miss the phase at k = 0.5 by more than 1 deg: hence the fitted ones
+    miss = np.degrees(np.angle(ul.jones_approximation(0.5, ul.JONES_1940) / ul.theodorsen(0.5)))
+    assert abs(miss) > 1.0
+
+
+@pytest.mark.parametrize("surface", ["wing", "horizontal_tail"])
+def test_linearised_indicial_lift_matches_theodorsen(indicial, surface):
+    _, unsteady, trim = indicial
+    c = ul.lift_deficiency(unsteady, trim, surface, K)
+    exact = ul.theodorsen(K)
+    np.testing.assert_array_less(np.abs(np.abs(c) / np.abs(exact) - 1), 0.02)
+    np.testing.assert_array_less(np.abs(np.degrees(np.angle(c / exact))), 1.0)
+    assert ul.lift_deficiency(unsteady, trim, surface, [1e-6]) == pytest.approx(1.0, abs=1e-4)  # quasi-steady
+
+
+def test_trims_are_equilibria_and_the_heave_pitch_mode_changes(indicial):
+    model, unsteady, trim = indicial
+    x0 = unsteady.steady_states(trim)
+    xdot = np.array(unsteady.f(x0, trim.u, trim.p)).ravel()
+    assert np.abs(xdot[6:]).max() < 1e-10
+    np.testing.assert_allclose(xdot[:6], np.array(model.f(trim.x, trim.u, trim.p)).ravel()[:6], rtol=0, atol=1e-14)
+    t, x = unsteady.simulate(trim, 30.0, trim.u, dt=1.0)
+    np.testing.assert_allclose(x[:, 3:], np.tile(x[0, 3:], (len(t), 1)), rtol=0, atol=1e-8)  # holds the glide
+    lin = unsteady.linearize(trim)
+    assert lin.A.shape == (16, 16) and lin.state_names[12:] == (
+        "wing.z1",
+        "wing.z2",
+        "horizontal_tail.z1",
+        "horizontal_tail.z2",
+    )
+    quasi = np.linalg.eigvals(gc.linearize(model, trim).A)
+    unsteady_eig = np.linalg.eigvals(lin.A)
+    pitch_qs = quasi[np.argmax(np.abs(quasi.imag))]
+    pitch_u = unsteady_eig[np.argmax(np.abs(unsteady_eig.imag))]
+    assert abs(pitch_u.real) < abs(pitch_qs.real)  # the lift lag takes damping from the heave-pitch mode
+
+
+def test_zero_indicial_gains_give_the_quasi_steady_model(indicial):
+    model, _, trim = indicial
+    a1, b1, a2, b2 = ul.JONES_FITTED
+    zero = ul.build_unsteady_model(model, (0.0, b1, 0.0, b2))
+    lin = zero.linearize(trim)
+    quasi = np.linalg.eigvals(gc.linearize(model, trim).A)
+    mac = {
+        s: ul.geometry.mean_aerodynamic_chord(getattr(model.vehicle, s).root_chord, getattr(model.vehicle, s).taper)
+        for s in zero.surfaces
+    }
+    own = [-b * 2 * trim.speed / float(mac[s]) for s in zero.surfaces for b in (b1, b2)]
+    expected = np.sort_complex(np.concatenate([quasi, own]))
+    # (2V/c carries a 1 mm/s speed floor: 6e-6 relative at 0.3 m/s)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(lin.A)), expected, rtol=2e-5, atol=1e-9)
+
+
+def test_bad_options_are_refused(presets, model_of):
+    v = presets["utp-tapered"]
+    with pytest.raises(VehicleValidationError, match="unsteady_lift must be 'quasi-steady' or 'indicial'"):
+        dataclasses.replace(v, wing=dataclasses.replace(v.wing, unsteady_lift="wagner"))
+    with pytest.raises(ModelError, match="no lifting surface with unsteady_lift"):
+        ul.build_unsteady_model(model_of("utp-tapered"))
