@@ -225,7 +225,9 @@ def dynamics_terms(vehicle: Vehicle, x, u, structure: Vehicle | None = None, vis
     # forces from flow-angle rates (downwash lag) move to the left: (M - A(nu)) nu_dot = F
     acceleration = mass_matrix - hydro.downwash_lag_matrix(nu) if viscous else mass_matrix
     # nu is relative to the water (Fossen's nu_r); over ground the position also moves with the current
-    current = ca.vertcat(vehicle.sea.current_north, vehicle.sea.current_east, 0.0)
+    sea = vehicle.sea
+    assert sea is not None  # (Vehicle.__post_init__ fills it)
+    current = ca.vertcat(sea.current_north, sea.current_east, 0.0)
     kin = ca.vertcat(rot_zyx(phi, theta, psi) @ nu[0:3] + current, euler_rate_matrix(phi, theta) @ nu[3:6])
     # energy of the frozen-mass system: kinetic + gravity/buoyancy potential (z down)
     g = vehicle.gravity

@@ -34,7 +34,7 @@ from glider_casadi import geometry
 from glider_casadi.added_mass import surface_frames
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import LinearizationError, ModelError, SimulationError
-from glider_casadi.hydro import hydrodynamics_for
+from glider_casadi.hydro import GeometryHydrodynamics, hydrodynamics_for
 from glider_casadi.linearize import LinearModel
 from glider_casadi.parameters import with_parameters
 from glider_casadi.trim import TrimPoint
@@ -127,6 +127,7 @@ class UnsteadyModel:
         p = ca.SX.sym("p", len(model.param_names))
         vsym = with_parameters(model.vehicle, p)
         hydro = hydrodynamics_for(vsym, model.vehicle)
+        assert isinstance(hydro, GeometryHydrodynamics)  # (lifting surfaces: the geometry build-up)
         nu, z = x[6:12], x[12:]
         inputs = {name: u[i] for i, name in enumerate(model.input_names)}
         elevator, rudder = inputs.get("elevator", 0.0), inputs.get("rudder", 0.0)
@@ -235,6 +236,7 @@ def lift_deficiency(unsteady: UnsteadyModel, trim: TrimPoint, surface: str, k: A
     _, normal, mac = _three_quarter_chord(surf, surface == "vertical_tail")
     delta = unsteady.surface_forces(xs, trim.u, trim.p)[6 * i : 6 * i + 3]
     hydro = hydrodynamics_for(with_parameters(model.vehicle, np.asarray(trim.p, float)), model.vehicle)
+    assert isinstance(hydro, GeometryHydrodynamics)
     f_q, _ = hydro.surface_force(
         surface,
         xs[6:12],
