@@ -83,9 +83,10 @@ class MovingMassModel:
         t = dynamics_terms(vsym, x[0:12], u_model, structure=model.vehicle, viscous=model.viscous)
         names = model.input_names
         gamma = u_model[names.index("roll_mass_angle")] if "roll_mass_angle" in names else 0.0
-        mp = vsym.mass.movable.mass
-        ecc = vsym.mass.movable.eccentric_radius
-        r_p = ca.vertcat(xp, -ecc * ca.sin(gamma), vsym.mass.movable.axis_z + ecc * ca.cos(gamma))
+        sliding = vsym.mass.movable
+        assert sliding is not None  # (checked above on the numeric vehicle)
+        mp, ecc = sliding.mass, sliding.eccentric_radius
+        r_p = ca.vertcat(xp, -ecc * ca.sin(gamma), sliding.axis_z + ecc * ca.cos(gamma))
         e_x = ca.DM([1.0, 0.0, 0.0])
         b = ca.vertcat(e_x, ca.cross(r_p, e_x))
         nu = x[6:12]
@@ -106,6 +107,7 @@ class MovingMassModel:
             acc = ca.solve(lhs, ca.vertcat(rhs_body, force + passive))
             nu_dot, a_p = acc[0:6], acc[6]
         else:  # the servo prescribes the mass's motion and supplies the force it takes
+            assert rate is not None
             v_cmd = rate * ca.tanh(position_bandwidth * (u[i_x] - xp) / rate)
             a_p = velocity_bandwidth * (v_cmd - vp)
             nu_dot = ca.solve(t.acceleration_matrix, rhs_body - mp * b * a_p)
