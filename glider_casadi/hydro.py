@@ -58,10 +58,10 @@ Expr: TypeAlias = Any
 
 # regularisation of |v| in divisions [m/s]; changes forces by O(1e-18) relative at glide speeds
 SPEED_EPS = 1e-9
-# the downwash lag's smooth speed floor V_0, a fraction of reference_speed: the lag l/V and
-# alpha_dot's 1/(u^2 + w^2) take V_f^2 = V^2 + V_0^2 exp(-V^2/V_0^2) (so M - A stays positive
-# definite at rest; exp(-25) = 1e-11 at the reference speed)
-LAG_SPEED_FLOOR = 0.2
+# the downwash lag's smooth speed floor V_0 [m/s]: the lag l/V and alpha_dot's 1/(u^2 + w^2) take
+# V_f^2 = V^2 + V_0^2 exp(-V^2/V_0^2) (so M - A stays positive definite at rest; exp(-25) = 1e-11
+# at 0.3 m/s). A constant, not a fraction of reference_speed, which only reports
+LAG_SPEED_FLOOR = 0.06
 
 
 def _floored(square, floor2):
@@ -304,8 +304,8 @@ class GeometryHydrodynamics(Hydrodynamics):
         & Reid, Dynamics of Flight, 3rd ed., sec. 5.8). The dynamics solve (M - A) nu_dot = F.
 
         Bounded at any speed: V^2 in l/V and u^2 + w^2 in alpha_dot take the smooth floor
-        s + V_0^2 exp(-s/V_0^2), V_0 = ``LAG_SPEED_FLOOR`` reference_speed (relative change
-        exp(-V^2/V_0^2): 1e-11 at the reference speed), and the term fades as V_f^2 / (V_f^2 +
+        s + V_0^2 exp(-s/V_0^2), V_0 = ``LAG_SPEED_FLOOR`` = 0.06 m/s (relative change
+        exp(-V^2/V_0^2): 1e-11 at 0.3 m/s), and the term fades as V_f^2 / (V_f^2 +
         |omega|^2 l^2) where the rotation dominates the tail's flow (the downwash, a flow angle
         of the wing's flow, shrinks there; second order in the rotation: no change to a
         linearisation about a glide). So A stays bounded and M - A positive definite."""
@@ -322,7 +322,7 @@ class GeometryHydrodynamics(Hydrodynamics):
         x_w = geometry.quarter_chord_x(w_, geometry.mac_spanwise_position(w_.span, w_.taper))
         x_t = geometry.quarter_chord_x(t, geometry.mac_spanwise_position(t.span, t.taper))
         u, w = nu1[0], nu1[2]
-        floor2 = (LAG_SPEED_FLOOR * v.reference_speed) ** 2  # smooth floor V_0 on the speeds
+        floor2 = LAG_SPEED_FLOOR**2  # smooth floor V_0 on the speeds
         plane = _floored(u**2 + w**2, floor2)
         arm = ca.fmax(x_w - x_t, 0.0)
         speed2 = _floored(ca.sumsqr(nu1), floor2)  # V_f^2 = V^2 + V_0^2 exp(-V^2/V_0^2)
