@@ -59,6 +59,15 @@ Expr: TypeAlias = Any
 
 # regularisation of |v| in divisions [m/s]; changes forces by O(1e-18) relative at glide speeds
 SPEED_EPS = 1e-9
+# the downwash lag's smooth speed floor V_0 [m/s]: the lag l/V and alpha_dot's 1/(u^2 + w^2) take
+# V_f^2 = V^2 + V_0^2 exp(-V^2/V_0^2) (so M - A stays positive definite at rest; exp(-25) = 1e-11
+# at 0.3 m/s). A constant, not a fraction of reference_speed, which only reports
+LAG_SPEED_FLOOR = 0.06
+
+
+def _floored(square, floor2):
+    """A squared speed with a smooth floor: s + f exp(-s/f) >= f, monotonic, s + O(exp(-s/f))."""
+    return square + floor2 * ca.exp(-square / floor2)
 
 
 # ----------------------------------------------------------------------------- force models
@@ -275,6 +284,17 @@ class GeometryHydrodynamics(Hydrodynamics):
         elements += [carry, (r0, n0, carry[2], 0.0, 0.0, None)]
         return _surface_forces(v.water_density, surf.efficiency, c, elements, shift)
 
+    def surface_shift(self, name: str, nu: Expr, elevator: Expr = 0.0, rudder: Expr = 0.0) -> Expr:
+        """Flow rotation [rad] the lifting surface ``name`` sees: downwash and flap."""
+        return self._tail_shift(name, nu[0:3], elevator, rudder)
+
+    def surface_force(self, name: str, nu: Expr, elevator: Expr = 0.0, rudder: Expr = 0.0, extra_shift: Expr = 0.0):
+        """Force and moment [N, N m] of the lifting surface ``name`` at body velocity nu with its
+        downwash and flap shifts plus ``extra_shift`` [rad] of flow rotation (unsteady lift)."""
+        surf = getattr(self.vehicle, name)
+        shift = self._tail_shift(name, nu[0:3], elevator, rudder) + extra_shift
+        return self._surface_force(name, surf, name == "vertical_tail", nu, shift)
+
     def downwash_lag_matrix(self, nu: Expr) -> Expr:
         """A(nu) [kg, kg m] with tau_lag = A(nu) nu_dot: the downwash lag at the horizontal tail.
 
@@ -282,7 +302,14 @@ class GeometryHydrodynamics(Hydrodynamics):
         quarter chord, V = |nu1|): epsilon(t - tau) = epsilon - tau d(epsilon)/dt, so its flow
         rotation grows by de/da tau cos(2 alpha) alpha_dot, alpha_dot = (u w_dot - w u_dot)/(u^2 + w^2),
         and tau_lag = d(tau_tail)/d(shift) times that (the classic Z_wdot, M_wdot of the tail; Etkin
-        & Reid, Dynamics of Flight, 3rd ed., sec. 5.8). The dynamics solve (M - A) nu_dot = F."""
+        & Reid, Dynamics of Flight, 3rd ed., sec. 5.8). The dynamics solve (M - A) nu_dot = F.
+
+        Bounded at any speed: V^2 in l/V and u^2 + w^2 in alpha_dot take the smooth floor
+        s + V_0^2 exp(-s/V_0^2), V_0 = ``LAG_SPEED_FLOOR`` = 0.06 m/s (relative change
+        exp(-V^2/V_0^2): 1e-11 at 0.3 m/s), and the term fades as V_f^2 / (V_f^2 +
+        |omega|^2 l^2) where the rotation dominates the tail's flow (the downwash, a flow angle
+        of the wing's flow, shrinks there; second order in the rotation: no change to a
+        linearisation about a glide). So A stays bounded and M - A positive definite."""
         v = self.vehicle
         if not self.structure.downwash_lag or v.wing is None or v.horizontal_tail is None:
             return ca.DM.zeros(6, 6)
@@ -296,9 +323,15 @@ class GeometryHydrodynamics(Hydrodynamics):
         x_w = geometry.quarter_chord_x(w_, geometry.mac_spanwise_position(w_.span, w_.taper))
         x_t = geometry.quarter_chord_x(t, geometry.mac_spanwise_position(t.span, t.taper))
         u, w = nu1[0], nu1[2]
-        plane = u**2 + w**2 + SPEED_EPS**2
-        delay = ca.fmax(x_w - x_t, 0.0) / ca.sqrt(ca.sumsqr(nu1) + SPEED_EPS**2)
-        gain = self.downwash_gradient() * delay * (u**2 - w**2) / plane / plane
+        floor2 = LAG_SPEED_FLOOR**2  # smooth floor V_0 on the speeds
+        plane = _floored(u**2 + w**2, floor2)
+        arm = ca.fmax(x_w - x_t, 0.0)
+        speed2 = _floored(ca.sumsqr(nu1), floor2)  # V_f^2 = V^2 + V_0^2 exp(-V^2/V_0^2)
+        delay = arm / ca.sqrt(speed2)
+        # the downwash is a flow angle of the wing's flow (V); at a tail whose flow the rotation
+        # dominates it is that much smaller: V_f^2 / (V_f^2 + |omega|^2 l^2) (1 + O(omega^2))
+        fade = speed2 / (speed2 + ca.sumsqr(nu[3:6]) * arm**2)
+        gain = self.downwash_gradient() * delay * fade * (u**2 - w**2) / plane / plane
         row = ca.horzcat(-w, 0, u, 0, 0, 0)  # alpha_dot (u^2 + w^2) = u w_dot - w u_dot
         out = gain * per_shift @ row
         if isinstance(out, ca.SX) and not ca.symvar(out):  # numeric vehicle and state: a number

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
+from glider_casadi.ocean import Current, OceanProfile, water_ode
 from glider_casadi.stability import LqrDesign
 from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim import TrimPoint, parameters_of_trim
@@ -67,10 +68,14 @@ class SimulationResult:
         return np.linalg.norm(self.x[:, 6:9], axis=1)
 
 
-def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: float) -> ca.Function:
+def _integrator(
+    model: GliderModel, grid: tuple[float, ...], rtol: float, atol: float, ocean=None, current=None
+) -> ca.Function:
     """CVODES from t = 0 with outputs at the times ``grid`` [s] (one call integrates a whole
-    segment of constant input), built once per (grid, tolerances)."""
-    key = ("integrator", grid, rtol, atol)
+    segment of constant input), built once per (grid, tolerances, ocean profile, current); with
+    an ``ocean`` profile or a ``current`` the water entries of p follow the depth state."""
+    water = (None if ocean is None else ocean.key(), None if current is None else current.key())
+    key = ("integrator", grid, rtol, atol, water)
     cache = model.shared.setdefault("integrators", {})
     if key not in cache:
         if len(cache) > 32:
@@ -79,7 +84,8 @@ def _integrator(model: GliderModel, grid: tuple[float, ...], rtol: float, atol: 
         x = sym.sym("x", 12)
         u = sym.sym("u", len(model.input_names))
         p = sym.sym("p", len(model.param_names))
-        dae = {"x": x, "p": ca.vertcat(u, p), "ode": model.f(x, u, p)}
+        ode = model.f(x, u, p) if ocean is None and current is None else water_ode(model, x, u, p, ocean, current)
+        dae = {"x": x, "p": ca.vertcat(u, p), "ode": ode}
         cache[key] = ca.integrator(
             "simulate", "cvodes", dae, 0.0, list(grid), {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
         )
@@ -173,6 +179,8 @@ def simulate(
     rtol: float = 1e-9,
     atol: float = 1e-11,
     max_steps: int = MAX_OUTPUT_STEPS,
+    ocean: OceanProfile | None = None,
+    current: Current | None = None,
 ) -> SimulationResult:
     """Integrate the nonlinear model from ``x0`` for ``t_final`` seconds.
 
@@ -181,8 +189,14 @@ def simulate(
     limits when ``saturate``. ``x0`` may be a TrimPoint (its state and ``p``); ``p`` defaults to
     the trim's (of ``x0`` or of the control law), else the model's. The output grid is 0, dt,
     2 dt, ... and ends exactly at ``t_final``; at most ``max_steps`` output steps (a guard against
-    runaway requests). Raises SimulationError on bad inputs, integrator failure or non-finite
-    states.
+    runaway requests). ``ocean``: an :class:`glider_casadi.ocean.OceanProfile`; the water
+    (density, gauge pressure, temperature entries of p) then follows the depth D along the path,
+    so net buoyancy, forces and added mass change through a pycnocline (p's own water entries
+    are replaced; ``result.p`` is the p given). ``current``: a
+    :class:`glider_casadi.ocean.Current` (uniform or against depth) replacing p's
+    ``sea.current_*``: the velocity states are relative to the water, N and E over ground.
+    Raises SimulationError on bad inputs,
+    integrator failure or non-finite states.
     """
     require_moment_model(model.vehicle, "a simulation")
     if (u is None) == (control is None):
@@ -247,7 +261,8 @@ def simulate(
         bounds = list(range(steps + 1))
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         us[start:stop] = schedule_inputs(control, start) if isinstance(control, InputSchedule) else inputs_at(start)
-        sim = _integrator(model, tuple(np.round(times[start + 1 : stop + 1] - times[start], 12)), rtol, atol)
+        grid = tuple(np.round(times[start + 1 : stop + 1] - times[start], 12))
+        sim = _integrator(model, grid, rtol, atol, ocean, current)
         try:
             out = np.array(sim(x0=xs[start], p=np.concatenate([us[start], p]))["xf"]).T
         except RuntimeError as exc:
