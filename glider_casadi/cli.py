@@ -3,7 +3,8 @@
 Subcommands: ``vehicles``, ``show``, ``trim glide``, ``trim spiral``, ``linearize``, ``lqr``,
 ``optimize-wing``, ``sweep``, ``plot-sweep``, ``design-study``, ``calibrate-study``, ``reproduce-paper``.
 Degrees at this edge, SI/radians inside (:data:`UNITS_RULE`).
-Every error from glider_casadi is printed as one line on stderr with exit status 2.
+Every error from glider_casadi is printed as one line on stderr; exit codes 2 (usage), 3
+(infeasible), 4 (solver failure): :mod:`glider_casadi.cli_run`.
 """
 
 from __future__ import annotations
@@ -11,15 +12,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
-import warnings
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from glider_casadi.cli_output import native_output_silenced, print_json_or_table, print_tree, vehicle_summary
+from glider_casadi.cli_output import metrics_table, print_json_or_table, print_tree, vehicle_summary
+from glider_casadi.cli_run import EXIT_CODES, run, study
 from glider_casadi.cli_units import (
     UNITS_RULE,
     constraint_in_si,
@@ -31,7 +31,7 @@ from glider_casadi.cli_units import (
 )
 from glider_casadi.design.optimize import optimize_glide_design
 from glider_casadi.dynamics import build_model
-from glider_casadi.errors import CalibrationError, GliderError, ModelError
+from glider_casadi.errors import CalibrationError, ModelError
 from glider_casadi.io import dumps as strict_json
 from glider_casadi.linearize import linearize
 from glider_casadi.stability import design_lqr
@@ -251,7 +251,7 @@ def _optimize_mission(model, design, args) -> int:
 
 
 def _cmd_design_study(args) -> int:
-    from studies.wing_design import main as design_study
+    design_study = study("wing_design").main
 
     design_study(args.out, quick=args.quick)
     return 0
@@ -260,8 +260,8 @@ def _cmd_design_study(args) -> int:
 def _cmd_calibrate_study(args) -> int:
     from pathlib import Path
 
-    from studies.calibrate_slocum import DEFAULT_DATA
-    from studies.calibrate_slocum import main as calibrate_study
+    calibration = study("calibrate_slocum")
+    DEFAULT_DATA, calibrate_study = calibration.DEFAULT_DATA, calibration.main  # noqa: N806
 
     data = DEFAULT_DATA if args.data is None else Path(args.data)
     if not data.exists():
@@ -413,7 +413,7 @@ def _cmd_plot_sweep(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from studies.reproduce_paper import main as reproduce
+    reproduce = study("reproduce_paper").main
 
     reproduce(args.out, quick=args.quick)
     return 0
@@ -440,12 +440,20 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``glider-casadi``."""
+    from glider_casadi import __version__
+
+    codes = "; ".join(f"{code} {meaning}" for code, meaning in EXIT_CODES.items())
     parser = _Parser(
         prog="glider-casadi",
         description="Steady glides and spirals, linear models, LQR, sweeps and design optimisation of "
         f"underwater gliders. {UNITS_RULE}",
+        epilog=f"Exit status: {codes}.",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--version", action="version", version=f"glider-casadi {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    p = sub.add_parser("metrics", help="list the metric registry (sweeps, optimiser) with units")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=lambda args: metrics_table(args.json))
     p = sub.add_parser("vehicles", help="list the preset vehicles")
     p.set_defaults(func=_cmd_vehicles)
     p = sub.add_parser("show", help="mass budget and derived coefficients of a vehicle")
@@ -555,43 +563,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/paper", help="output folder (default results/paper)")
     p.add_argument("--quick", action="store_true", help="short runs for a smoke test (< 60 s)")
     p.set_defaults(func=_cmd_reproduce)
+    _describe(parser)
     return parser
 
 
+def _describe(parser: argparse.ArgumentParser) -> None:
+    """Every subcommand's --help opens with its one-line summary (argparse shows it only in the list)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for choice in action._choices_actions:
+                sub = action.choices[choice.dest]
+                if sub.description is None and choice.help:
+                    sub.description = choice.help[0].upper() + choice.help[1:] + "."
+                _describe(sub)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
+    """Entry point; returns the exit status (:data:`glider_casadi.cli_run.EXIT_CODES`)."""
     args = build_parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # (the provenance of written files)
-    try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"), native_output_silenced():
-            warnings.simplefilter("ignore")
-            return args.func(args)
-    except GliderError as exc:
-        print(f"glider-casadi: error: {_one_line(exc)}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
-        sys.stderr.close()
-        return 0
-    except OSError as exc:  # e.g. --out names a file or an unwritable place
-        print(f"glider-casadi: error: {_one_line(exc.strerror or exc)}: {exc.filename or ''}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("glider-casadi: interrupted", file=sys.stderr)
-        return 130
-    except Exception as exc:  # a bug: one line all the same (GLIDER_CASADI_DEBUG=1 shows the traceback)
-        if os.environ.get("GLIDER_CASADI_DEBUG"):
-            raise
-        print(
-            f"glider-casadi: internal error (please report it, with GLIDER_CASADI_DEBUG=1 for the traceback): "
-            f"{type(exc).__name__}: {_one_line(exc)}",
-            file=sys.stderr,
-        )
-        return 1
-
-
-def _one_line(message: object) -> str:
-    """``message`` on one line (line breaks and runs of spaces as single spaces)."""
-    return " ".join(str(message).split())
+    return run(args.func, args)
 
 
 if __name__ == "__main__":  # pragma: no cover

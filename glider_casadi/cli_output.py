@@ -126,3 +126,33 @@ def native_output_silenced():
                 stream.flush()
             with contextlib.suppress(OSError, ValueError):
                 stream.close()
+
+
+def metrics_table(as_json: bool) -> int:
+    """Print the metric registry (``glider-casadi metrics``): name, unit, smooth (usable by the
+    optimiser), the motions it is defined for and its description; returns the exit status."""
+    from glider_casadi.design.metrics import get_metric, metric_names
+
+    rows = []
+    for name in metric_names():
+        metric = get_metric(name)
+        rows.append(
+            {
+                "name": name,
+                "unit": metric.unit,
+                "smooth": metric.smooth,
+                "kinds": list(metric.kinds),
+                "description": metric.description,
+            }
+        )
+    if as_json:
+        print(strict_json({"metrics": rows, "patterns": ["lqr_gain[INPUT,STATE]"]}))
+        return 0
+    width = max(len(row["name"]) for row in rows)
+    units = max(len(row["unit"]) for row in rows)
+    for row in rows:
+        flag = "smooth" if row["smooth"] else "numeric"
+        unit = f"[{row['unit']}]"
+        print(f"{row['name']:{width}s}  {unit:{units + 2}s}  {flag:7s}  {row['description']}")
+    print(f"{'lqr_gain[INPUT,STATE]':{width}s}  pattern: LQR gain from STATE to INPUT (glides)")
+    return 0

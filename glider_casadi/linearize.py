@@ -50,6 +50,13 @@ class LinearModel:
     reduction: str
     trim: TrimPoint
 
+    def __repr__(self) -> str:
+        """One line: size, names and the trim it was taken at (no matrices)."""
+        return (
+            f"LinearModel({self.reduction}, {len(self.state_names)} states {list(self.state_names)}, "
+            f"inputs {list(self.input_names)}, at {self.name}; max Re(eig) {self.eigenvalues().real.max():.4g} 1/s)"
+        )
+
     @property
     def name(self) -> str:
         """The vehicle and trim, e.g. 'utp-tapered glide gamma=-25.00deg V=0.3000m/s'."""
@@ -57,10 +64,21 @@ class LinearModel:
         turn = f" R={t.turn_radius:.4g}m" if t.turn_radius is not None else ""
         return f"{t.vehicle_name} {t.kind} gamma={math.degrees(t.flight_path_angle):.2f}deg V={t.speed:.4f}m/s{turn}"
 
+    @property
+    def system_name(self) -> str:
+        """:attr:`name` without '.' (python-control reserves it for subsystem signals): the
+        flight-path angle in degrees and arc minutes, the speed in mm/s and the turn radius in
+        mm, e.g. 'utp-tapered glide gamma=-25deg V=300mm/s' or 'gamma=-25deg30min'."""
+        t = self.trim
+        minutes = round(abs(math.degrees(t.flight_path_angle)) * 60)
+        sign = "-" if t.flight_path_angle < 0 and minutes else ""
+        angle = f"{sign}{minutes // 60}deg" + (f"{minutes % 60:02d}min" if minutes % 60 else "")
+        turn = f" R={round(1000 * t.turn_radius)}mm" if t.turn_radius is not None else ""
+        return f"{t.vehicle_name} {t.kind} gamma={angle} V={round(1000 * t.speed)}mm/s{turn}".replace(".", "_")
+
     def to_statespace(self, outputs: Sequence[str] | None = None) -> control.StateSpace:
         """python-control StateSpace in deviation variables: x - x_trim, u - u_trim and
-        y - y_trim, named after the vehicle and trim (:attr:`name` with decimal commas: python-control
-        names take no '.'), with states and inputs
+        y - y_trim, named :attr:`system_name` (python-control names take no '.'), with states and inputs
         named. ``outputs``: names among the states and the flight outputs ``OUTPUT_NAMES``
         (default: the states). The trim is kept as ``sys.operating_point``
         (``control.OperatingPoint`` of absolute x, u, y) and ``sys.trim``."""
@@ -96,8 +114,8 @@ class LinearModel:
             states=list(self.state_names),
             inputs=list(self.input_names),
             outputs=outputs,
-            name=self.name.replace(".", ","),
-        )  # python-control allows no '.' in names
+            name=self.system_name,
+        )
         sys.operating_point = control.OperatingPoint(
             self.trim.x[idx], self.trim.u[[self.trim.input_names.index(n) for n in self.input_names]], np.array(values)
         )

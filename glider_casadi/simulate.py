@@ -34,6 +34,13 @@ class SimulationResult:
     input_names: tuple[str, ...]
     p: np.ndarray
 
+    def __repr__(self) -> str:
+        """One line: time span, sample count and the final depth (no arrays)."""
+        return (
+            f"SimulationResult({len(self.t)} samples over {self.t[0]:.4g}..{self.t[-1]:.4g} s, "
+            f"{len(self.state_names)} states, inputs {list(self.input_names)}, final depth {self.x[-1, 2]:.4g} m)"
+        )
+
     def state(self, name: str) -> np.ndarray:
         """Time history of one state by name."""
         return self.x[:, self.state_names.index(name)]

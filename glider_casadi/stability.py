@@ -259,6 +259,14 @@ class LqrDesign:
     riccati_residual: float
     linear_model: LinearModel
 
+    def __repr__(self) -> str:
+        """One line: gain size, closed-loop decay and Riccati residual (no matrices)."""
+        return (
+            f"LqrDesign(K {self.K.shape[0]}x{self.K.shape[1]} for inputs {list(self.linear_model.input_names)}, "
+            f"closed-loop max Re(eig) {self.closed_loop_eigenvalues.real.max():.4g} 1/s, "
+            f"Riccati residual {self.riccati_residual:.1e}, at {self.linear_model.name})"
+        )
+
 
 def paper_weights(linear_model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
     """The seed paper's Q = I, R = I (mixed units, physics.md §11 item 9)."""

@@ -148,3 +148,79 @@ def test_python_dash_m_is_the_command_line_and_the_version_is_the_distributions(
         [sys.executable, "-m", "glider_casadi", "vehicles"], capture_output=True, text=True, timeout=120
     )
     assert out.returncode == 0 and "utp-tapered" in out.stdout
+
+
+def test_version_metrics_and_subcommand_descriptions(capsys):
+    import glider_casadi as gc
+    from glider_casadi import cli
+    from glider_casadi.design.metrics import metric_names
+
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["--version"])
+    assert exit_info.value.code == 0 and capsys.readouterr().out.strip() == f"glider-casadi {gc.__version__}"
+    assert cli.main(["metrics", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)["metrics"]
+    assert [m["name"] for m in listed] == metric_names()
+    assert {m["name"]: m["unit"] for m in listed}["speed"] == "m/s"
+    assert cli.main(["metrics"]) == 0 and "[m/s]" in capsys.readouterr().out
+    parser = cli.build_parser()
+    subparsers = next(a for a in parser._actions if a.dest == "command").choices
+    for name, sub in subparsers.items():
+        assert sub.description, name
+
+
+def test_exit_codes_tell_infeasible_from_usage_and_solver_failure(monkeypatch, capsys):
+    from glider_casadi import cli
+    from glider_casadi.errors import TrimFailedError
+
+    # -3 deg is shallower than the minimum glide angle of the preset: infeasible, status 3
+    assert cli.main(["trim", "glide", "--vehicle", "utp-tapered", "--flight-path-angle", "-3", "--speed", "0.3"]) == 3
+    assert "shallower than the minimum glide angle" in capsys.readouterr().err
+    assert cli.main(["show", "no-such-glider"]) == 2
+    capsys.readouterr()
+
+    def fails(args):
+        raise TrimFailedError("Newton did not converge (status: Maximum_Iterations_Exceeded)")
+
+    parser = cli.build_parser()
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    for action in parser._subparsers._group_actions[0].choices.values():
+        action.set_defaults(func=fails)
+    assert cli.main(["vehicles"]) == 4
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "glider-casadi: error: Newton did not converge (status: Maximum_Iterations_Exceeded)"
+    ]
+
+
+def test_warnings_are_shown_once_on_one_line(monkeypatch, capsys):
+    import warnings
+
+    from glider_casadi import cli
+
+    def warns(args):
+        for _ in range(3):
+            warnings.warn("the envelope displaces more\\nthan the mass budget", UserWarning, stacklevel=1)
+        return 0
+
+    parser = cli.build_parser()
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    for action in parser._subparsers._group_actions[0].choices.values():
+        action.set_defaults(func=warns)
+    assert cli.main(["vehicles"]) == 0
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == ["glider-casadi: warning: the envelope displaces more\\nthan the mass budget (UserWarning)"]
+
+
+def test_studies_are_not_installed_but_the_cli_finds_them():
+    """No top-level ``studies`` package goes into site-packages; the CLI imports the checkout's."""
+    import tomllib
+    from pathlib import Path
+
+    from glider_casadi.cli_run import study
+
+    root = Path(__file__).resolve().parents[1]
+    config = tomllib.loads((root / "pyproject.toml").read_text())
+    packages = config["tool"]["setuptools"]["packages"]
+    assert all(name == "glider_casadi" or name.startswith("glider_casadi.") for name in packages)
+    assert Path(study("reproduce_paper").__file__).resolve().parent.parent == root or "studies" in packages
+    assert callable(study("wing_design").main)

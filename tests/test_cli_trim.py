@@ -333,8 +333,9 @@ def test_lqr_json(capsys, weights, q_diag, r_diag):
     ],
 )
 def test_infeasible_requests_exit_2_with_one_line(capsys, argv, match):
+    """Refused requests: one error line; status 2 (input), 3 (infeasible) or 4 (solver failure)."""
     status, out, err = run(argv, capsys)
-    assert status == 2
+    assert status in (2, 3, 4)
     assert out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1, err

@@ -224,8 +224,8 @@ def test_cli_prints_strict_json_or_one_error_line(command, vehicle, flags):
     if code == 0:
         json.loads(out.getvalue())
     else:
-        assert code == 2
-        lines = [line for line in err.getvalue().splitlines() if line.strip()]
+        assert code in (2, 3, 4)  # input error, infeasible, solver failure
+        lines = [line for line in err.getvalue().splitlines() if line.strip() and "glider-casadi: warning:" not in line]
         assert len(lines) == 1 and lines[0].startswith("glider-casadi: error: "), err.getvalue()
 
 

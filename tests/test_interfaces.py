@@ -180,7 +180,7 @@ def test_to_nlsys_linearisation_equals_ours(tapered, glide, spiral):
 def test_statespace_is_named_and_keeps_its_trim(tapered, glide):
     lin = gc.linearize(tapered, glide, reduce="longitudinal")
     sys = lin.to_statespace(outputs=["speed", "angle_of_attack", "flight_path_angle", "theta"])
-    assert sys.name.startswith("utp-tapered glide gamma=-25,00deg")
+    assert sys.name == "utp-tapered glide gamma=-25deg V=300mm/s"  # no decimal commas, no '.'
     assert sys.trim is glide
     y0 = sys.operating_point.outputs
     assert y0 == pytest.approx([glide.speed, glide.alpha, glide.flight_path_angle, glide.theta], abs=1e-12)

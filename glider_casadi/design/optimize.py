@@ -58,6 +58,15 @@ class GlideDesign:
     iterations: int
     solve_time_s: float
 
+    def __repr__(self) -> str:
+        """One line: the optimal parameters, objective and verdicts (no parameter vector)."""
+        values = ", ".join(f"{name}={value:.4g}" for name, value in self.parameters.items())
+        return (
+            f"GlideDesign({self.objective}={self.objective_value:.6g}; {values}; active bounds "
+            f"{list(self.active_bounds)}; eigen_stable={self.eigen_stable}; IPOPT {self.status}, "
+            f"{self.iterations} iterations)"
+        )
+
 
 def _pitch_input(model: GliderModel) -> str:
     for name in ("movable_mass_x", "elevator"):

@@ -124,6 +124,15 @@ class DesignResult:
     invalid_sensitivities: dict[str, str] = field(default_factory=dict)
     start_search: dict[str, Any] | None = None
 
+    def __repr__(self) -> str:
+        """One line: the optimal design, objective and active limits (no parameter vector)."""
+        values = ", ".join(f"{name}={value:.4g}" for name, value in self.design.items())
+        return (
+            f"DesignResult({self.objective}: {self.objective_value:.6g} (baseline {self.baseline_value:.6g}); "
+            f"{values}; {len(self.trims)} mission points; active {self.active}; IPOPT {self.status}, "
+            f"{self.iterations} iterations)"
+        )
+
     def to_json(self) -> str:
         """The result as JSON text (trims as :meth:`TrimPoint.to_json`)."""
         out = {

@@ -160,6 +160,13 @@ class AcadosModelFields:
     parameter_names: tuple[str, ...]
     output_names: tuple[str, ...]
 
+    def __repr__(self) -> str:
+        """One line: the sizes and the parameter names' count (no expressions)."""
+        return (
+            f"AcadosModelFields({self.name!r}: {len(self.state_names)} states, inputs {list(self.input_names)}, "
+            f"{len(self.parameter_names)} parameters, {len(self.output_names)} outputs)"
+        )
+
     def to_acados(self) -> Any:
         """An ``acados_template.AcadosModel`` with these fields (needs acados installed)."""
         try:
@@ -220,6 +227,13 @@ class CExport:
     max_error: float | None
     reason: str = ""
     interface: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        """One line: where the files are, what was compiled and the check (no interface dump)."""
+        built = f"library {self.library.name}" if self.library is not None else f"not compiled ({self.reason})"
+        error = "unchecked" if self.max_error is None else f"max relative error {self.max_error:.1e}"
+        files = f"{self.source.name}, {self.header.name}, {built}"
+        return f"CExport({self.directory}: {files}; {error}; {list(self.functions)})"
 
 
 def _c_functions(model: GliderModel, prefix: str) -> list[ca.Function]:

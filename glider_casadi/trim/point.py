@@ -59,6 +59,17 @@ class TrimPoint:
     solver: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        """One line: the motion, its flight condition and controls (no parameter vector)."""
+        turn = f", turn_radius={self.turn_radius:.4g} m" if self.turn_radius is not None else ""
+        controls = ", ".join(f"{name}={value:.4g}" for name, value in self.controls.items())
+        return (
+            f"TrimPoint({self.kind} of {self.vehicle_name!r}: flight_path_angle="
+            f"{math.degrees(self.flight_path_angle):.3f} deg, speed={self.speed:.4g} m/s, "
+            f"alpha={math.degrees(self.alpha):.3f} deg, theta={math.degrees(self.theta):.3f} deg{turn}; "
+            f"controls [SI] {controls}; residual {self.residual_norm:.1e}, {self.solver or 'solver'} {self.status})"
+        )
+
     @classmethod
     def of_fields(cls, **values) -> TrimPoint:
         """A TrimPoint of every field by name, set without the frozen dataclass's per-field

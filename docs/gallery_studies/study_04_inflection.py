@@ -1,0 +1,31 @@
+"""
+Optimal dive-to-climb inflection
+================================
+
+Time- and pump-work-optimal inflection of the seed glider between two verified trims
+(trajectory optimisation by collocation).
+Quick mode: ``studies.inflection.main(out_dir, quick=True)``.
+"""
+
+import tempfile
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import matplotlib.pyplot as plt
+
+from studies import inflection
+
+out = Path(tempfile.mkdtemp(prefix="inflection_"))
+inflection.main(out, quick=True)
+
+# %%
+# The report (its first lines) and the figures the study wrote.
+report = out / "report.md"
+if report.exists():
+    lines = report.read_text().splitlines()
+    print("\n".join(lines if False else lines[:40]))
+for png in sorted(out.glob("**/*.png")):
+    fig, ax = plt.subplots(figsize=(8, 6), dpi=150)
+    ax.imshow(mpimg.imread(png))
+    ax.set_axis_off()
+    ax.set_title(png.name)
