@@ -1,4 +1,8 @@
-"""glider_casadi: 6-DOF flight mechanics of underwater gliders in CasADi."""
+"""glider_casadi: 6-DOF flight mechanics of underwater gliders in CasADi.
+
+Docstrings cite the documentation's theory pages as "theory §N" (docs/theory/, the section
+numbers of its index: §0 conventions ... §12 uncertainties); units are SI with angles in radians.
+"""
 
 from importlib import metadata as _metadata
 
@@ -16,6 +20,23 @@ from glider_casadi.design import (
     sweep,
 )
 from glider_casadi.dynamics import GliderModel, build_model
+from glider_casadi.errors import (
+    CalibrationError,
+    CalibrationWarning,
+    ControlDesignError,
+    DesignInfeasibleError,
+    ExportError,
+    GliderError,
+    IdentifiabilityWarning,
+    LinearizationError,
+    ManoeuvreError,
+    ModelError,
+    SimulationError,
+    TrimFailedError,
+    TrimInfeasibleError,
+    UnknownVehicleError,
+    VehicleValidationError,
+)
 from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, simulate
 from glider_casadi.stability import LqrDesign, bryson_weights, design_lqr, modes, paper_weights, stability_margins
@@ -73,6 +94,22 @@ __all__ = [
     "solve_steady_glide",
     "solve_steady_spiral",
     "stability_margins",
+    # every public exception and warning (also in glider_casadi.errors)
+    "CalibrationError",
+    "CalibrationWarning",
+    "ControlDesignError",
+    "DesignInfeasibleError",
+    "ExportError",
+    "GliderError",
+    "IdentifiabilityWarning",
+    "LinearizationError",
+    "ManoeuvreError",
+    "ModelError",
+    "SimulationError",
+    "TrimFailedError",
+    "TrimInfeasibleError",
+    "UnknownVehicleError",
+    "VehicleValidationError",
 ]
 try:  # single-sourced: the installed distribution's version (pyproject.toml)
     __version__ = _metadata.version("glider_casadi")
@@ -107,6 +144,11 @@ _LAZY = {
         )
     },
 }
+
+
+def __dir__() -> list[str]:
+    """The module's names including the lazily loaded ones (``to_nlsys``, ``calibrate``, ...)."""
+    return sorted(set(globals()) | set(_LAZY))
 
 
 def __getattr__(name: str):

@@ -1,4 +1,4 @@
-"""Added mass of the geometry build-up (physics.md §2.1-§2.3): Lamb's spheroidal hull, strip
+"""Added mass of the geometry build-up (theory §2.1-§2.3): Lamb's spheroidal hull, strip
 theory of the lifting surfaces, and the surfaces' 2-D Munk couples (already in their
 quarter-chord lift, so the model subtracts them from the added-mass Coriolis term)."""
 
@@ -19,7 +19,7 @@ Expr = Any
 
 # ----------------------------------------------------------------------------- added mass helpers
 def _transport(matrix, r):
-    """Move a 6x6 added-mass matrix from point r to the CO: H(r)^T M H(r) (physics.md §2.1)."""
+    """Move a 6x6 added-mass matrix from point r to the CO: H(r)^T M H(r) (theory §2.1)."""
     h = ca.vertcat(ca.horzcat(ca.DM.eye(3), skew(r).T), ca.horzcat(ca.DM.zeros(3, 3), ca.DM.eye(3)))
     return h.T @ matrix @ h
 
@@ -47,7 +47,7 @@ def _added_mass_strips(vehicle: Vehicle, surface: LiftingSurface, vertical: bool
     """Added-mass strips: (mu [kg], mid-chord position r [m], normal n, span axis, pitch inertia [kg m^2]).
 
     mu = K3D rho pi c^2/4 ds acts normal to the plate at mid-chord; the section's own pitch
-    inertia rho pi c^4/128 ds acts about the span axis (physics.md §2.2).
+    inertia rho pi c^4/128 ds acts about the span axis (theory §2.2).
     """
     k3d = surface_coefficients(vehicle, surface, vertical).added_mass_factor
     rho = vehicle.water_density
@@ -72,7 +72,7 @@ def surface_munk_couple(vehicle: Vehicle, surface: LiftingSurface, vertical: boo
 
     Lift applied at the quarter chord already contains this couple (for a flat plate
     L c/4 = rho pi c^2/4 u w about mid-chord), so the model subtracts it from the added-mass
-    Coriolis term of the surfaces (physics.md §2.3: count the Munk moment once).
+    Coriolis term of the surfaces (theory §2.3: count the Munk moment once).
     """
     total = ca.DM.zeros(3, 1)
     for mu, r_mid, n, span_axis, _ in _added_mass_strips(vehicle, surface, vertical):

@@ -24,7 +24,9 @@ def net_buoyancy_expression(vehicle, drive_cc, density, pressure, temperature):
 def net_buoyancy(model, buoyancy_drive, density=None, pressure=0.0, temperature=None, p=None) -> np.ndarray:
     """Net buoyancy [kg] from the buoyancy engine's volume [cm^3, positive = more buoyant], the
     water density [kg/m^3] (default the parameter vector's), gauge pressure [Pa] and temperature
-    [deg C] (default the model's reference), by the vehicle's ``[buoyancy]`` model."""
+    [deg C] (default the model's reference), by the vehicle's ``[buoyancy]`` model.
+
+    buoyancy_drive: engine volume V_bp [cm^3]; p: parameter vector [SI] (default the model's)."""
     vehicle = model.vehicle_at(p)
     if vehicle.buoyancy is None:
         raise ModelError(

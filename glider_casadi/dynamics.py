@@ -1,10 +1,10 @@
-"""Symbolic 6-DOF glider model in CasADi (physics.md §1-§3, §5).
+"""Symbolic 6-DOF glider model in CasADi (theory §1-§3, §5).
 
     M(u, p) nu_dot = F(x, u, p),   F = tau_hyd + [p1 x nu2 ; p1 x nu1 + p2 x nu2] - g(eta)
 
 with M = M_RB + M_A, [p1; p2] = M nu (Kirchhoff form of -C_RB nu - C_A nu), and
 eta_dot = J(eta) nu. The internal masses are frozen at the commanded positions (exact at
-equilibria and for the free response, physics.md §5). The model is built once per vehicle
+equilibria and for the free response, theory §5). The model is built once per vehicle
 *structure*; every numeric value of the vehicle is an entry of the parameter vector ``p``.
 """
 
@@ -97,7 +97,7 @@ def _mat3(rows):
 
 
 def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0.0) -> MassProperties:
-    """Mass, CG, inertia about the CO and buoyancy of the vehicle (physics.md §3, §5).
+    """Mass, CG, inertia about the CO and buoyancy of the vehicle (theory §3, §5).
 
     net_buoyancy m0 [kg] (heavy positive); movable_x [m] sliding-mass position (default its
     nominal); roll_angle [rad] roll-mass angle. Ballast "pump" adds m0 of water at the ballast
@@ -148,13 +148,13 @@ def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0
 
 
 def rigid_body_mass_matrix(props: MassProperties):
-    """M_RB about the CO, [[m I, -m S(r_g)], [m S(r_g), I_o]] (physics.md §2.1)."""
+    """M_RB about the CO, [[m I, -m S(r_g)], [m S(r_g), I_o]] (theory §2.1)."""
     m, s = props.mass, skew(props.cg)
     return ca.vertcat(ca.horzcat(m * ca.DM.eye(3), -m * s), ca.horzcat(m * s, props.inertia))
 
 
 def restoring_forces(vehicle: Vehicle, props: MassProperties, phi, theta):
-    """g(eta) = -[(W - B) k ; (W r_g - B r_b) x k], k = R^T e3 (physics.md §3)."""
+    """g(eta) = -[(W - B) k ; (W r_g - B r_b) x k], k = R^T e3 (theory §3)."""
     g = vehicle.gravity
     weight = props.mass * g
     buoyancy = vehicle.water_density * g * props.displaced_volume
@@ -164,7 +164,7 @@ def restoring_forces(vehicle: Vehicle, props: MassProperties, phi, theta):
 
 
 def kirchhoff_terms(mass_matrix, nu):
-    """-C(nu) nu = [p1 x nu2 ; p1 x nu1 + p2 x nu2] with [p1; p2] = M nu (physics.md §2.3)."""
+    """-C(nu) nu = [p1 x nu2 ; p1 x nu1 + p2 x nu2] with [p1; p2] = M nu (theory §2.3)."""
     mom = mass_matrix @ nu
     p1, p2 = mom[0:3], mom[3:6]
     nu1, nu2 = nu[0:3], nu[3:6]
@@ -230,7 +230,7 @@ def dynamics_terms(vehicle: Vehicle, x, u, structure: Vehicle | None = None, vis
 
 
 def flight_outputs(x):
-    """Outputs of state x (physics.md §0, §9): speed |nu1| [m/s], angle of attack and sideslip
+    """Outputs of state x (theory §0, §9): speed |nu1| [m/s], angle of attack and sideslip
     [rad], flight-path angle gamma = asin(-D_dot/V) (climb positive) [rad], sink rate D_dot
     (positive down) and horizontal speed [m/s], depth D [m], turn rate psi_dot [rad/s]."""
     speed, alpha, beta = flow_angles(x[6:9])
@@ -257,6 +257,11 @@ class GliderModel(ParameterVector, NumericEvaluation):
     Safe to share across threads: the public solvers (trims, linearisation, simulation, sweeps)
     hold ``model.lock`` while they run, so one model serves one call at a time; for parallel
     work use processes (``sweep(workers=...)``) or one model per thread.
+
+    symbolic: ``'SX'`` or ``'MX'``, the CasADi type the model was built with; viscous: hydrodynamic
+    forces on (False: ideal fluid, added mass and restoring forces only); compiled: the compile
+    policy of the trim kernels (``'auto'``, True, False); source: where the vehicle came from
+    (preset name or file path).
 
     Attributes
     ----------

@@ -1,4 +1,4 @@
-"""Rotations between body, flow and NED frames; Euler-rate map (physics.md §0, §1).
+"""Rotations between body, flow and NED frames; Euler-rate map (theory §0, §1).
 
 Functions take floats, NumPy values or CasADi expressions and return CasADi matrices
 (``casadi.DM`` for numeric input).
@@ -26,7 +26,7 @@ def rot_x(angle):
 
 
 def rot_zyx(phi, theta, psi):
-    """Body -> NED rotation R = Rz(psi) Ry(theta) Rx(phi) (physics.md §1)."""
+    """Body -> NED rotation R = Rz(psi) Ry(theta) Rx(phi) (theory §1)."""
     cphi, sphi = ca.cos(phi), ca.sin(phi)
     cth, sth = ca.cos(theta), ca.sin(theta)
     cpsi, spsi = ca.cos(psi), ca.sin(psi)
@@ -75,7 +75,7 @@ def flow_angles(nu1):
 
 
 def body_from_flow(alpha, beta):
-    """R_BF = R_y(alpha)^T R_z(beta): flow-frame vectors to body axes (physics.md §0)."""
+    """R_BF = R_y(alpha)^T R_z(beta): flow-frame vectors to body axes (theory §0)."""
     ca_, sa = ca.cos(alpha), ca.sin(alpha)
     cb, sb = ca.cos(beta), ca.sin(beta)
     return ca.vertcat(

@@ -1,4 +1,4 @@
-"""Planform and hull quantities (physics.md §2.2, §4(c)).
+"""Planform and hull quantities (theory §2.2, §4(c)).
 
 Every function accepts floats or CasADi expressions (it only uses CasADi's elementwise math,
 which returns floats for float input), so geometry can become a decision variable.
@@ -19,7 +19,7 @@ HULL_NODES = 8
 
 # ----------------------------------------------------------------------------- planforms
 def planform_area(span, root_chord, taper):
-    """Area S [m^2] of a trapezoidal planform of full span ``span`` (physics.md §4(c))."""
+    """Area S [m^2] of a trapezoidal planform of full span ``span`` (theory §4(c))."""
     return span * root_chord * (1 + taper) / 2
 
 
@@ -39,7 +39,7 @@ def aspect_ratio(span, area):
 
 
 def chord_squared_integral(span, root_chord, taper):
-    """Integral of c^2 dy over the full span [m^3] (= S c_bar, physics.md §2.2)."""
+    """Integral of c^2 dy over the full span [m^3] (= S c_bar, theory §2.2)."""
     return planform_area(span, root_chord, taper) * mean_aerodynamic_chord(root_chord, taper)
 
 
@@ -49,7 +49,7 @@ def chord_y2_integral(span, root_chord, taper):
 
 
 def chord2_y2_integral(span, root_chord, taper):
-    """Integral of c^2 y^2 dy over the full span [m^5] (roll added inertia, physics.md §2.2)."""
+    """Integral of c^2 y^2 dy over the full span [m^5] (roll added inertia, theory §2.2)."""
     one_minus = 1 - taper
     return root_chord**2 * span**3 / 4 * (1.0 / 3 - one_minus / 2 + one_minus**2 / 5)
 
@@ -140,7 +140,7 @@ def hull_planform_area(hull: Hull):
 
 
 def lamb_k_factors(hull: Hull):
-    """Lamb's added-mass factors (k1, k2, k') of a prolate spheroid (physics.md §2.2)."""
+    """Lamb's added-mass factors (k1, k2, k') of a prolate spheroid (theory §2.2)."""
     a, b = hull_semi_axes(hull)
     e = hull_eccentricity(hull)
     one_minus_e2 = (b / a) ** 2  # exact even when e rounds to 1 for very slender hulls

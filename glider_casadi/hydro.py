@@ -1,4 +1,4 @@
-"""Hydrodynamic coefficient models and added mass (physics.md §2.2, §4); the coefficient
+"""Hydrodynamic coefficient models and added mass (theory §2.2, §4); the coefficient
 formulas live in :mod:`glider_casadi.hydro_coefficients`, the added mass in
 :mod:`glider_casadi.added_mass` (re-exported here).
 
@@ -12,7 +12,7 @@ CO, Fossen sign) and ``forces(nu, elevator, rudder)`` (6-vector tau_hyd in body 
   added mass of the surfaces. Damping derivatives follow from the strip kinematics
   v_i = nu1 + nu2 x r_i, so pitch, yaw and roll damping are exact strip integrals.
   The Munk moment is *not* in these coefficients: it comes from the explicit added-mass
-  Coriolis term (physics.md §2.3 option (i)).
+  Coriolis term (theory §2.3 option (i)).
 * :class:`KCoefficientHydrodynamics` uses given Graver/Zhang K coefficients and a given
   added-mass matrix. With ``munk_in_coefficients`` the translational Munk moment is removed
   from the Coriolis term (option (ii)) so it is not counted twice.
@@ -152,7 +152,7 @@ class Hydrodynamics:
 
 
 class GeometryHydrodynamics(Hydrodynamics):
-    """Coefficients from geometry (component build-up, physics.md §4(a)/(c))."""
+    """Coefficients from geometry (component build-up, theory §4(a)/(c))."""
 
     def _surfaces(self):
         v = self.vehicle
@@ -308,7 +308,7 @@ class GeometryHydrodynamics(Hydrodynamics):
         """Linear viscous lift of the hull [N, N m]: L = 1/2 rho d^2 c_L,d V^2 sin(a) cos(a) normal to
         the flow in the plane of the body axis, at viscous_lift_center of the length aft of the nose
         (Z = -1/2 rho d^2 c_L,d u w for small angles; Prestero 2001, sec. 3.4, after Hoerner; the
-        alternative physics.md §4(c) lists beside Jorgensen's normal force)."""
+        alternative theory §4(c) lists beside Jorgensen's normal force)."""
         hull = self.vehicle.hull
         r = ca.vertcat(hull.x_center + hull.length / 2 - hull.viscous_lift_center * hull.length, 0, 0)
         vel = nu[0:3] + ca.cross(nu[3:6], r)
@@ -355,7 +355,7 @@ class GeometryHydrodynamics(Hydrodynamics):
 
 
 class KCoefficientHydrodynamics(Hydrodynamics):
-    """Given K coefficients in the flow frame (physics.md §4(b), [LG01], [Z13])."""
+    """Given K coefficients in the flow frame (theory §4(b), [LG01], [Z13])."""
 
     def added_mass(self) -> Expr:
         mat = ca.vertcat(*[ca.horzcat(*row) for row in self.k_coefficients().added_mass])

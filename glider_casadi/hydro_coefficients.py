@@ -1,4 +1,4 @@
-"""Coefficient formulas of the geometry build-up (physics.md §4(a)/(c)): skin friction, section
+"""Coefficient formulas of the geometry build-up (theory §4(a)/(c)): skin friction, section
 and finite-wing lift slopes (Helmbold/DATCOM), Oswald efficiency, body carry-over, profile and
 hull axial drag, the finite-span added-mass factor, flap effectiveness, and each lifting
 surface's derived coefficients. All functions accept floats or CasADi expressions."""
@@ -45,13 +45,13 @@ def section_lift_slope(thickness_ratio: Expr, factor: Expr) -> Expr:
 def datcom_lift_slope(a0: Expr, aspect: Expr, sweep_max_thickness: Expr) -> Expr:
     """DATCOM/Raymer finite-wing lift slope [1/rad] (incompressible, no body factor):
     2 pi A / (2 + sqrt(4 + (A/kappa)^2 (1 + tan^2 L_t))), kappa = a0/(2 pi); equals Helmbold
-    for an unswept wing (physics.md §4(c))."""
+    for an unswept wing (theory §4(c))."""
     kappa = a0 / (2 * np.pi)
     return 2 * np.pi * aspect / (2 + ca.sqrt(4 + (aspect / kappa) ** 2 * (1 + ca.tan(sweep_max_thickness) ** 2)))
 
 
 def sweep_at_chord_fraction(sweep_quarter: Expr, aspect: Expr, taper: Expr, fraction: Expr) -> Expr:
-    """Sweep [rad] of the chord line at ``fraction`` from the quarter-chord sweep (physics.md §4(c))."""
+    """Sweep [rad] of the chord line at ``fraction`` from the quarter-chord sweep (theory §4(c))."""
     return ca.atan(ca.tan(sweep_quarter) - 4 / aspect * (fraction - 0.25) * (1 - taper) / (1 + taper))
 
 
@@ -80,10 +80,10 @@ def local_hull_diameter(hull: Hull, x_leading: Expr, x_trailing: Expr, nodes: in
 
 def oswald_efficiency(taper: Expr, aspect: Expr, sweep: Expr, body_diameter: Expr, span: Expr) -> Expr:
     """Oswald factor e [-]: Nita & Scholz planform factor e_th(taper, A, sweep [rad]) times the
-    body interference factor 1 - 2 (d/b)^2 (physics.md §4(c), with the sign of the sweep term
+    body interference factor 1 - 2 (d/b)^2 (theory §4(c), with the sign of the sweep term
     corrected)."""
     # Nita & Scholz print exp(+0.0375 L25); the exponent must be negative (the optimum taper
-    # falls with sweep); physics.md §4(c) repeats the typo
+    # falls with sweep, as the theory page §4(c) states)
     dlam = -0.357 + 0.45 * ca.exp(-0.0375 * sweep * 180 / np.pi)
     t = ca.fmax(taper - dlam, 0.0)  # the fit is for taper - dlam >= 0; hold it at the boundary below
     f = 0.0524 * t**4 - 0.15 * t**3 + 0.1659 * t**2 - 0.0706 * t + 0.0119
@@ -110,7 +110,7 @@ def complete_elliptic_e(m: Expr) -> Expr:
 
 
 def finite_span_added_mass_factor(aspect: Expr) -> Expr:
-    """K3D = 1/E(k), k^2 = 1 - (4/(pi A))^2: elliptic-planform added-mass ratio [-] (physics.md §2.2)."""
+    """K3D = 1/E(k), k^2 = 1 - (4/(pi A))^2: elliptic-planform added-mass ratio [-] (theory §2.2)."""
     return 1 / complete_elliptic_e(ca.fmax(1 - (4 / (np.pi * aspect)) ** 2, 0))
 
 

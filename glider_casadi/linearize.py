@@ -1,4 +1,4 @@
-"""Exact linearisation at trim by CasADi Jacobians (physics.md §8).
+"""Exact linearisation at trim by CasADi Jacobians (theory §8).
 
 A = df/dx and B = df/du of the full model xdot = f(x, u, p), evaluated at a TrimPoint, then
 reduced to the requested state set. Never finite differences.

@@ -25,7 +25,10 @@ from glider_casadi.trim import TrimPoint, parameters_of_trim
 @dataclass(frozen=True)
 class SimulationResult:
     """Time history: t [s] (N), x (N x 12) states, u (N x m) inputs applied from t[i] to t[i+1];
-    p: the parameter vector simulated."""
+    p: the parameter vector simulated.
+
+    state_names, input_names: the names of the columns of x and u.
+    """
 
     t: np.ndarray
     x: np.ndarray
@@ -114,7 +117,9 @@ class FeedbackLaw:
 
 
 def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint | None = None) -> FeedbackLaw:
-    """Closed-loop LQR law about ``trim`` (default the trim the design was linearised at)."""
+    """Closed-loop LQR law about ``trim`` (default the trim the design was linearised at).
+
+    model: the GliderModel the law drives."""
     lin = design.linear_model
     trim = lin.trim if trim is None else trim
     parameters_of_trim(model, trim, None, SimulationError)
@@ -153,7 +158,10 @@ def input_schedule(
     model: GliderModel, base_u: ArrayLike, changes: list[tuple[float, dict[str, float]]]
 ) -> InputSchedule:
     """Open-loop schedule: ``base_u`` until the first change; each ``(t, {name: value})`` sets the
-    named inputs from time t [s] on (steps). Use as ``simulate(..., control=input_schedule(...))``."""
+    named inputs from time t [s] on (steps). Use as ``simulate(..., control=input_schedule(...))``.
+
+    model: the GliderModel; changes: ``{time [s]: {input name: value [SI]}}``, each change held
+    until the next."""
     u = np.asarray(base_u, float).copy()
     times, inputs = [], []
     for t_step, values in sorted(changes, key=lambda c: c[0]):
@@ -189,6 +197,9 @@ def simulate(
     2 dt, ... and ends exactly at ``t_final``; at most ``max_steps`` output steps (a guard against
     runaway requests). Raises SimulationError on bad inputs, integrator failure or non-finite
     states.
+
+    t_final [s]: end time; dt [s]: output step; control(t [s], x [SI]) -> u [SI]; rtol, atol:
+    relative and absolute integrator tolerances [-, SI].
     """
     if (u is None) == (control is None):
         raise SimulationError("give exactly one of u (constant input) or control(t, x)")

@@ -1,4 +1,4 @@
-"""Modes, stability margins, Routh-Hurwitz tests and LQR design (physics.md §8, §9).
+"""Modes, stability margins, Routh-Hurwitz tests and LQR design (theory §8, §9).
 
 The eigenvalues of A at trim are the primary stability criterion; the straight-line margins
 G_H, G_V are reported in the correct z-down form beside the seed paper's printed G_V.
@@ -74,7 +74,9 @@ def _mode_name(eig: complex, dominant: list[tuple[str, float]]) -> str:
 
 
 def modes(linear_model: LinearModel) -> list[Mode]:
-    """Eigenmodes of a linear model, sorted slowest (largest real part) first."""
+    """Eigenmodes of a linear model, sorted slowest (largest real part) first.
+
+    linear_model: the LinearModel whose eigenmodes are returned."""
     eigvals, eigvecs = np.linalg.eig(linear_model.A)
     scales = np.array([STATE_SCALES[s] for s in linear_model.state_names])
     # position and heading follow from the others kinematically; rank modes by the rest
@@ -134,7 +136,7 @@ def routh_hurwitz(coefficients: ArrayLike) -> tuple[bool, list[float]]:
 
 @dataclass(frozen=True)
 class StabilityMargins:
-    """Straight-line stability at a glide (physics.md §9).
+    """Straight-line stability at a glide (theory §9).
 
     G_H, G_V: correct z-down margins with total derivatives (including added-mass Coriolis and
     Munk terms): > 0 stable, < 0 unstable. G_V_paper: the seed paper's printed form with
@@ -175,7 +177,9 @@ def _residual_jacobian(model: GliderModel):
 @synchronized
 def stability_margins(model: GliderModel, trim: TrimPoint, p: ArrayLike | None = None) -> StabilityMargins:
     """G_H, G_V (correct and as printed in the paper), Routh tests and the eigenvalue verdict;
-    ``p`` defaults to ``trim.p`` (another p must keep the trim an equilibrium)."""
+    ``p`` defaults to ``trim.p`` (another p must keep the trim an equilibrium).
+
+    model: the GliderModel of the trim."""
     if trim.kind != "glide":
         raise LinearizationError("straight-line margins are defined at a wings-level glide, got a spiral")
     p = parameters_of_trim(model, trim, p, LinearizationError)
@@ -208,7 +212,7 @@ def stability_margins(model: GliderModel, trim: TrimPoint, p: ArrayLike | None =
     G_V = 1 - Mw * Zq / (Mq * Zw)
     G_V_paper = 1 - hyd["M_w"] * (hyd["Z_q"] - m * u0) / (hyd["M_q"] * hyd["Z_w"])
     G_H_paper = 1 - hyd["N_v"] * (hyd["Y_r"] - m * u0) / (hyd["N_r"] * hyd["Y_v"])
-    # controls-fixed sway-yaw pair (physics.md §9), total derivatives and the 2x2 mass block
+    # controls-fixed sway-yaw pair (theory §9), total derivatives and the 2x2 mass block
     mass = np.array(model.M(trim.u, p))
     m2 = mass[np.ix_([1, 5], [1, 5])]
     a0 = Yv * Nr - Nv * Yr
@@ -249,7 +253,11 @@ def stability_margins(model: GliderModel, trim: TrimPoint, p: ArrayLike | None =
 @dataclass(frozen=True)
 class LqrDesign:
     """LQR state feedback u = -K x for a LinearModel: gain K (m x n), Riccati solution P,
-    weights Q, R, closed-loop eigenvalues, Riccati residual norm (relative)."""
+    weights Q, R, closed-loop eigenvalues, Riccati residual norm (relative).
+
+    closed_loop_eigenvalues: eigenvalues of A - B K [1/s]; riccati_residual: relative residual of
+    the Riccati equation [-]; linear_model: the LinearModel it was designed for.
+    """
 
     K: np.ndarray
     P: np.ndarray
@@ -269,7 +277,9 @@ class LqrDesign:
 
 
 def paper_weights(linear_model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
-    """The seed paper's Q = I, R = I (mixed units, physics.md §11 item 9)."""
+    """The seed paper's Q = I, R = I (mixed units, theory §11 item 9).
+
+    linear_model: the LinearModel (sizes Q and R)."""
     return np.eye(len(linear_model.state_names)), np.eye(len(linear_model.input_names))
 
 
@@ -301,7 +311,10 @@ def bryson_weights(
     linear_model: LinearModel, max_state: dict[str, float] | None = None, max_input: dict[str, float] | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Bryson's rule Q_ii = 1/x_i,max^2, R_jj = 1/u_j,max^2 from allowed excursions [SI]
-    (defaults ``DEFAULT_MAX_STATE``/``DEFAULT_MAX_INPUT``, overridden entry by entry)."""
+    (defaults ``DEFAULT_MAX_STATE``/``DEFAULT_MAX_INPUT``, overridden entry by entry).
+
+    linear_model: the LinearModel; max_state, max_input: largest admissible deviations by state and
+    input name [SI units of each]."""
     max_state = {**DEFAULT_MAX_STATE, **(max_state or {})}
     max_input = {**DEFAULT_MAX_INPUT, **(max_input or {})}
     for name in linear_model.state_names:
@@ -331,7 +344,10 @@ def design_lqr(linear_model: LinearModel, Q: ArrayLike, R: ArrayLike) -> LqrDesi
 
     The Riccati equation is solved by SciPy's ``solve_continuous_are`` and K = R^-1 B^T P, which
     is what python-control's ``lqr`` computes without Slycot (the same numbers), without
-    importing python-control (about 2.5 s of CPU on first use)."""
+    importing python-control (about 2.5 s of CPU on first use).
+
+    linear_model: the LinearModel; Q, R: state and input weights (n x n, m x m, symmetric, Q >= 0, R
+    > 0) [1/SI^2]."""
     a, b = linear_model.A, linear_model.B
     n, m = b.shape
     Q = np.atleast_2d(np.asarray(Q, float))

@@ -33,6 +33,8 @@ class ModelSymbols:
     ``y`` (the outputs ``output_names``). Names: ``state_names`` (descriptive, e.g.
     'surge_velocity'), ``fossen_names`` (N ... r), ``input_names``, ``parameter_names``;
     ``units`` of them all.
+
+    kind: ``'SX'`` or ``'MX'``, the CasADi type of the symbols.
     """
 
     x: Any

@@ -2,7 +2,7 @@
 parameter vector: :mod:`glider_casadi.parameters`).
 
 Body frame: origin at the centre of buoyancy of the hull (CO = CB), x forward, y starboard,
-z down (physics.md §0). All values are SI with angles in radians; TOML files give angles in
+z down (theory §0). All values are SI with angles in radians; TOML files give angles in
 degrees under keys ending in ``_deg`` (the human edge), or in radians under ``_rad`` (written
 when no double in degrees converts back exactly, so the round trip is lossless).
 
@@ -65,7 +65,7 @@ def section_thickness(section: str, name: str = "section") -> float:
 # ----------------------------------------------------------------------------- dataclasses
 @dataclass(frozen=True)
 class Hull:
-    """Prolate-spheroid hull (physics.md §2.2, §4(c)).
+    """Prolate-spheroid hull (theory §2.2, §4(c)).
 
     length, diameter [m]; x_center [m] position of the hull centre on the body x axis;
     skin_friction law: "laminar", "turbulent" (Prandtl-Schlichting) or "ittc" (ITTC-57);
@@ -124,8 +124,8 @@ class LiftingSurface:
     control_chord_fraction [-]: flap (elevator/rudder) chord over local chord, 0 for none;
     control_max_deflection [rad]; efficiency [-]: dynamic-pressure ratio eta_t at the surface;
     section_lift_slope_factor [-]: ratio of the viscous section lift slope to the thin-airfoil
-    value with thickness correction (physics.md §4(c)); profile_drag_factor [-] multiplies the
-    Hoerner profile drag (C_d0 is uncertain by +-50 % at glider Reynolds numbers, physics.md §12);
+    value with thickness correction (theory §4(c)); profile_drag_factor [-] multiplies the
+    Hoerner profile drag (C_d0 is uncertain by +-50 % at glider Reynolds numbers, theory §12);
     skin_friction: law of the profile drag, "laminar" (default: chord Reynolds numbers of gliders
     are 1e4-1e5), "turbulent" or "ittc". section_model: "thin-airfoil" (lift slope a0 times the
     viscous factor, Hoerner profile drag) or "polar" (the section's C_l and C_d over angle and
@@ -214,7 +214,7 @@ def _validate_surface(surface: LiftingSurface, name: str) -> None:
 class MovableMass:
     """Internal mass (battery pack) sliding along x and/or rotating about a body-x axis.
 
-    Its CG is at r = [x, -R sin(gamma), axis_z + R cos(gamma)] (physics.md §5, [Z13]) with x the
+    Its CG is at r = [x, -R sin(gamma), axis_z + R cos(gamma)] (theory §5, [Z13]) with x the
     sliding position and gamma the roll-mass angle (positive moves it to port). mass [kg];
     x_range [m]; x_nominal [m]; axis_z [m] z of the rotation axis; eccentric_radius R [m];
     roll_angle_range [rad]; inertia [kg m^2] about its own CG at gamma = 0.
@@ -288,7 +288,7 @@ class MassBudget:
     wet payload bays) with its centroid free_flooding_center [m]: it adds its mass and inertia
     (as a point mass) and the same displaced volume, so net buoyancy is unchanged (0: none).
 
-    At zero net buoyancy the displaced volume is (static_mass + movable.mass) / rho (physics.md §3:
+    At zero net buoyancy the displaced volume is (static_mass + movable.mass) / rho (theory §3:
     the volume follows from the mass budget, not from the hull envelope).
     """
 
@@ -329,7 +329,7 @@ class MassBudget:
 
 @dataclass(frozen=True)
 class KCoefficients:
-    """Given hydrodynamic coefficients in the Graver/Zhang K form (physics.md §4(b)).
+    """Given hydrodynamic coefficients in the Graver/Zhang K form (theory §4(b)).
 
     Forces [N] D = (K_D0 + K_D a^2) V^2, SF = K_beta b V^2, L = (K_L0 + K_L a) V^2; moments [N m]
     T1 = (K_MR b + K_p p) V^2, T2 = (K_M0 + K_M a + K_q q) V^2, T3 = (K_MY b + K_r r) V^2, all in
@@ -338,7 +338,7 @@ class KCoefficients:
     about the CO (positive-definite, Fossen sign: positive diagonal). ``munk_in_coefficients``:
     True when the moment coefficients were measured (CFD/tow tank) and so already contain the
     Munk moment; the model then removes the translational part of the added-mass Coriolis
-    moment to avoid counting it twice (physics.md §2.3 option (ii)).
+    moment to avoid counting it twice (theory §2.3 option (ii)).
     """
 
     K_D0: float
@@ -501,6 +501,10 @@ class Vehicle:
     rad/s] (metadata for trajectory optimisation and MPC; not part of ``p``).
     ``sources`` maps a dotted field name to its provenance ("paper: ...", "derived: ...",
     "assumed: ...").
+
+    name: the vehicle's name; mass: the MassBudget; hull: the Hull; wing, horizontal_tail,
+    vertical_tail: LiftingSurface or None; coefficients: given hydrodynamic coefficients or None;
+    buoyancy: the Buoyancy model or None (net buoyancy is then the input); description: free text.
     """
 
     name: str

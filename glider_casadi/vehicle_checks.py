@@ -128,7 +128,7 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
 
 
 def vehicle_warnings(vehicle: Vehicle) -> list[str]:
-    """Physical consistency warnings that are not errors (physics.md §3): the hull envelope's
+    """Physical consistency warnings that are not errors (theory §3): the hull envelope's
     displacement versus the mass budget, and a CG above the CB (no pendulum stability)."""
     from glider_casadi.geometry import hull_volume  # geometry imports this module
 

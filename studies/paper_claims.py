@@ -73,7 +73,7 @@ SENSITIVITY = {
     "fin size (vertical_tail span)": (("vertical_tail.span",), ("rectangular", "tapered")),
 }
 SENSITIVITY_BAND = 0.3
-HULL_LIFT_SLOPE_CLOSED_BODY = 0.0  # potential lift of a closed body (physics.md §4(c))
+HULL_LIFT_SLOPE_CLOSED_BODY = 0.0  # potential lift of a closed body (theory §4(c))
 MATERIAL = 0.05  # a "higher"/"smaller" claim needs a difference of at least 5 %
 NO_DIFFERENCE_PCT = 100 * MATERIAL  # percentage claims: a smaller |difference| is "no material difference"
 

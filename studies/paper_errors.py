@@ -1,6 +1,6 @@
 """The seed paper's printed forms (eq. 16 matrix model, rotation matrix, margins, radius, range,
 restoring row) evaluated with our geometry beside the corrected values: the errors table of the
-paper study (physics.md §11)."""
+paper study (theory §11)."""
 
 from __future__ import annotations
 
@@ -32,11 +32,11 @@ from studies.paper_claims import (
 def paper_longitudinal_model(model: GliderModel, trim: TrimPoint) -> tuple[np.ndarray, np.ndarray]:
     """The paper's eq. 16 as printed: M x_dot = C_d x + D u with X_w, X_q in the heave row, the
     strip formulas X_u = -rho v S_H C_DH, X_w, Z_q = M_w = -rho v S_w C_LW x_w, M_q = ... x_w^2,
-    no added mass, no Coriolis terms; evaluated with our geometry (physics.md §4(a), §8, §11).
+    no added mass, no Coriolis terms; evaluated with our geometry (theory §4(a), §8, §11).
 
     Choices the paper leaves open, made here: C_LW is the wing lift slope (so the strip terms
-    carry the factor-2 error of physics.md §11 item 5); the hull's lift slope C_La,H in X_w is
-    0 (a closed body has no potential lift, physics.md §4(c)); the heave row's "X_q" is the
+    carry the factor-2 error of theory §11 item 5); the hull's lift slope C_La,H in X_w is
+    0 (a closed body has no potential lift, theory §4(c)); the heave row's "X_q" is the
     paper's Z_q formula (no separate X_q is given); x_w is the wing lever, positive aft; the
     input column uses our elevator derivatives Z_ds, M_ds (the paper's delta_s sign is unknown).
     The paper's scalar eq. 14 has Z_w, Z_q; the matrix form, rendered here, has X_w, X_q.
@@ -91,7 +91,7 @@ def paper_form_gain(paper_model: tuple[np.ndarray, np.ndarray], trim: TrimPoint)
 
 
 def paper_rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
-    """The seed paper's printed rotation matrix (garbled, physics.md §1 / §11 item 2)."""
+    """The seed paper's printed rotation matrix (garbled, theory §1 / §11 item 2)."""
     s, c = math.sin, math.cos
     return np.array(
         [
@@ -119,7 +119,7 @@ def paper_error_rows(
     paper_models: dict[str, tuple[np.ndarray, np.ndarray]],
     paper_gains: dict[str, Any],
 ) -> list[dict[str, Any]]:
-    """The paper's errors (physics.md §11) with as-printed and corrected numbers side by side;
+    """The paper's errors (theory §11) with as-printed and corrected numbers side by side;
     ``paper_models``, ``paper_gains``: each glider's eq. 16 model as printed and its LQR gain
     (:func:`paper_longitudinal_model`, :func:`paper_form_gain`)."""
     rows = []
@@ -194,7 +194,7 @@ def paper_error_rows(
             "item": "spiral radius R = m V^2/L vs R = V_h/|Omega| of the 6-DOF trim",
             "as_printed": sp.extra["paper_turn_radius_m"],
             "corrected": sp.turn_radius,
-            "note": "m V^2/L ignores bank, V_h and added mass (physics.md §7)",
+            "note": "m V^2/L ignores bank, V_h and added mass (theory §7)",
         }
     )
     # 7: range formula
@@ -240,7 +240,7 @@ def paper_error_rows(
             f"roll mass at {roll_deg:g} deg [N m]",
             "as_printed": xgw * math.cos(theta) * math.sin(phi) + ygw * math.sin(theta),
             "corrected": model_row,
-            "note": "the model's g(eta) (physics.md §3); the printed row has the opposite sign (MSS 2013 fix)",
+            "note": "the model's g(eta) (theory §3); the printed row has the opposite sign (MSS 2013 fix)",
         }
     )
     # 8: level-flight linearisation point

@@ -3,7 +3,7 @@
 Run ``glider-casadi reproduce-paper --out DIR [--quick]`` or ``main(out_dir, quick)``. Writes
 figures (PNG), ``report.md`` and ``results.json`` to ``out_dir``. Every number in the report is
 computed by the study, except the paper's own values, which are quoted with their figure or
-section (``PAPER``). Physics and the paper's errors: ../shared/physics.md §6-§11.
+section (``PAPER``). Physics and the paper's errors: ../shared/theory §6-§11.
 
 This module runs the stages; each lives in its own module: ``paper_claims`` (the claims, their
 metrics per glider and pair, the verdict rules, the claims table), ``paper_dynamics`` (linear
@@ -13,7 +13,7 @@ assumed parameters +-30 %), ``paper_decisive`` (the two comparisons and the unce
 and ``paper_report`` (report.md).
 
 Operating point. The paper's "steady forward speed 0.3 m/s" is not an equilibrium of a
-buoyancy glider (physics.md §6 flag); we use the wings-level glide at 0.3 m/s and a -25 deg
+buoyancy glider (theory §6 flag); we use the wings-level glide at 0.3 m/s and a -25 deg
 flight path for the rectangular glider. The paper compares the wings "under the same initial
 conditions", so the tapered glider is flown with the *same controls* (net buoyancy, sliding
 mass, elevator): its glide differs, and that difference is what the claims are about. The LQR

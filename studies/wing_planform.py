@@ -1,6 +1,6 @@
 """Rectangular vs tapered and everything between: a taper-ratio sweep of the seed glider's wing.
 
-Two fair comparisons (physics.md §4(c)): at the paper's fixed span and root chord (the area
+Two fair comparisons (theory §4(c)): at the paper's fixed span and root chord (the area
 shrinks with taper, as in the seed paper) and at fixed span and fixed area (the root chord
 grows as the taper falls). For each taper: best L/D and minimum glide angle, the speed reached
 at a -25 deg glide with the operating point's net buoyancy, the net buoyancy needed for

@@ -1,5 +1,6 @@
-"""The README's command-line and Python examples run as written (they are documentation that
-must not rot)."""
+"""The command-line and Python examples of the README and of the documentation's Markdown pages
+(``docs/**/*.md``) run as written: documentation that must not rot. Every Python block runs on
+its own, in a fresh namespace (a reader copies one block, not a sequence)."""
 
 from __future__ import annotations
 
@@ -11,12 +12,22 @@ import pytest
 
 from glider_casadi.cli import build_parser, main
 
-README = (Path(__file__).parents[1] / "README.md").read_text()
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+DOC_PAGES = sorted(
+    p for p in (ROOT / "docs").glob("**/*.md") if "_generated" not in p.parts and "_build" not in p.parts
+)
+DOCS = README + "\n".join(p.read_text() for p in DOC_PAGES)  # every text a user reads
+BLOCKS = [
+    (path.relative_to(ROOT).as_posix(), block)
+    for path in [ROOT / "README.md", *DOC_PAGES]
+    for block in re.findall(r"```python\n(.*?)```", path.read_text(), re.S)
+]
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "slocum-baltic-2016" / "slocum_flight.csv"
 
 
 def _cli_examples() -> list[list[str]]:
-    text = README.replace("\\\n", " ")
+    text = DOCS.replace("\\\n", " ")
     commands = []
     for line in text.splitlines():
         line = line.strip()
@@ -24,11 +35,32 @@ def _cli_examples() -> list[list[str]]:
             continue
         line = re.sub(r"\s+#.*$", "", line)  # trailing comment
         line = re.sub(r"\[[^\]]*\]", "", line)  # optional parts
-        commands.append(shlex.split(line)[1:])
+        command = shlex.split(line)[1:]
+        if command not in commands:  # the README repeats some of the guide's commands
+            commands.append(command)
     return commands
 
 
 CLI_EXAMPLES = _cli_examples()
+
+
+def test_readme_is_an_introduction():
+    """At most 150 lines, a figure, the two commands, a short Python example, links into the docs."""
+    lines = README.splitlines()
+    assert len(lines) <= 150
+    assert "    python -m pip install -e . && glider-casadi reproduce-paper --out results/paper" in lines
+    assert '    python -m pip install -e ".[test]" && python -m pytest -q' in lines
+    figure = re.search(r"!\[[^\]]+\]\(([^)]+)\)", README).group(1)
+    assert (ROOT / figure).stat().st_size > 10_000
+    first = re.search(r"```python\n(.*?)```", README, re.S).group(1)
+    assert len(first.strip().splitlines()) <= 12
+    for link in re.findall(r"\]\(((?:docs|examples)/[^)#]+)\)", README):
+        assert (ROOT / link).exists(), link
+
+
+def test_ci_runs_exactly_the_readme_test_command():
+    script = (ROOT / ".ci" / "run").read_text()
+    assert 'python -m pip install -e ".[test]" && python -m pytest -q' in script
 
 
 def test_readme_has_the_examples():
@@ -105,11 +137,11 @@ def test_readme_sweep_examples_run_in_order(tmp_path, monkeypatch, capsys):
 
 def test_readme_sweep_python_example_answers(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    block = next(b for b in re.findall(r"```python\n(.*?)```", README, re.S) if "gc.sweep(" in b)
+    block = next(b for _, b in BLOCKS if "gc.sweep(" in b and "admissible" in b)
     namespace: dict = {}
-    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
+    exec(compile(block, "sweeps.md", "exec"), namespace)  # noqa: S102 - the documentation's own example
     printed = capsys.readouterr().out.strip()
-    assert printed in README  # the answer quoted in the README is what the example prints
+    assert printed in DOCS  # the answer quoted in the documentation is what the example prints
     assert float(namespace["answer"]["max_real_eigenvalue"]) <= -0.049
 
 
@@ -121,39 +153,57 @@ def test_readme_python_example_runs():
     assert namespace["spiral"].turn_radius == pytest.approx(15.0, rel=1e-9)
 
 
-@pytest.mark.slow
-def _after_first_block(marker: str) -> dict:
-    """Namespace of the README's first Python block followed by the block that holds ``marker``
-    (it uses the first block's names)."""
-    blocks = re.findall(r"```python\n(.*?)```", README, re.S)
+def _block(marker: str) -> str:
+    return next(b for _, b in BLOCKS if marker in b)
+
+
+def _run_block(block: str, name: str) -> dict:
     namespace: dict = {}
-    exec(compile(blocks[0], "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
-    block = next(b for b in blocks if marker in b)
-    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
+    exec(compile(block, name, "exec"), namespace)  # noqa: S102 - the documentation's own example
     return namespace
 
 
+# blocks with their own test below (slow, or needing the shared flight record)
+OWN_TESTS = ("gc.export_c(", "gc.optimal_manoeuvre(", "gc.calibrate(", "gc.pareto(", "gc.sweep(")
+
+
+@pytest.mark.parametrize(
+    "source,block",
+    [(s, b) for s, b in BLOCKS if not any(marker in b for marker in OWN_TESTS)],
+    ids=[f"{s}:{b.strip().splitlines()[-1][:40]}" for s, b in BLOCKS if not any(m in b for m in OWN_TESTS)],
+)
+def test_every_python_block_runs_on_its_own(source, block, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _run_block(block, source)
+
+
 @pytest.mark.slow  # the C export compiled at -O2 (about 13 s)
-def test_readme_interfaces_example_runs(tmp_path, monkeypatch):
+def test_interfaces_example_runs(tmp_path, monkeypatch):
     """The 'model in other tools' block (the C export compiled and checked against f)."""
     monkeypatch.chdir(tmp_path)
-    namespace = _after_first_block("gc.export_c(")
+    namespace = _run_block(_block("gc.export_c("), "exporters.md")
     assert (tmp_path / "build" / "c" / "glider.h").exists()
     assert namespace["gc"].__name__ == "glider_casadi"
 
 
 @pytest.mark.slow  # a 30-interval trajectory optimisation (the inflection study's test is in the fast subset)
-def test_readme_manoeuvre_example_runs():
-    namespace = _after_first_block("gc.optimal_manoeuvre(")
+def test_manoeuvre_example_runs():
+    namespace = _run_block(_block("gc.optimal_manoeuvre("), "exporters.md")
     assert namespace["best"].max_deviation <= 5e-3
 
 
-def test_readme_calibration_example_runs(monkeypatch):
+@pytest.mark.slow  # a mission optimisation and a 9-point Pareto front
+def test_design_example_runs():
+    namespace = _run_block(_block("gc.pareto("), "design.md")
+    result = namespace["result"]
+    assert result.metrics[0]["max_real_eigenvalue"] <= -0.01 + 1e-9
+    assert all(lo - 1e-12 <= result.design[k] <= hi + 1e-12 for k, (lo, hi) in namespace["design"].items())
+
+
+def test_calibration_example_runs(monkeypatch):
     if not DATA.exists():
         pytest.skip(f"the shared flight record is absent ({DATA})")
-    monkeypatch.chdir(Path(__file__).parents[1])  # the example's data path is relative to the project
-    block = next(b for b in re.findall(r"```python\n(.*?)```", README, re.S) if "gc.calibrate(" in b)
-    namespace: dict = {"gc": __import__("glider_casadi")}
-    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
+    monkeypatch.chdir(ROOT)  # the example's data path is relative to the project
+    namespace = _run_block(_block("gc.calibrate("), "calibration.md")
     assert namespace["fit"].rms["vertical_speed"] <= 0.03924
     assert int(namespace["glides"].feasible.sum()) > 6280

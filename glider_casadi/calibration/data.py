@@ -48,7 +48,9 @@ def vertical_speed_from_pressure(time: ArrayLike, pressure: ArrayLike, density: 
     """Vertical speed [m/s, positive up] = -dP/dt / (rho g), dP/dt by the central secant
     (P[i+1] - P[i-1]) / (t[i+1] - t[i-1]) (one-sided at the ends; no further smoothing; the
     filter gliderflight uses), with P gauge pressure [Pa],
-    time [s] and rho [kg/m^3] a constant (gliderflight uses its rho0) or per sample."""
+    time [s] and rho [kg/m^3] a constant (gliderflight uses its rho0) or per sample.
+
+    density: water density rho0 [kg/m^3] (default 1004)."""
     time, pressure = np.asarray(time, float), np.asarray(pressure, float)
     if time.shape != pressure.shape or time.ndim != 1 or time.size < 3:
         raise CalibrationError(
@@ -66,7 +68,9 @@ def load_flight_data(path: str | Path, *, reference_density: float = 1004.0) -> 
     [m/s, up] from the pressure (:func:`vertical_speed_from_pressure` with ``reference_density``)
     unless the file has it. CSV columns are named ``<series>_<unit>`` (e.g. ``pressure_bar``,
     ``pitch_rad``, ``buoyancy_drive_cc``, ``density_kg_m3``, ``time_s``); NetCDF variables are the
-    series names in SI."""
+    series names in SI.
+
+    path: CSV (``<series>_<unit>`` columns) or NetCDF file."""
     import xarray as xr
 
     path = Path(path)

@@ -48,6 +48,8 @@ class CalibrationResult:
     whole record (``feasible``, ``reason``, ``speed_through_water``, ``vertical_speed``,
     ``angle_of_attack`` ..., in the mask or not) with ``residual_<target>`` (modelled - measured on
     the samples used, NaN elsewhere) and ``used``; p: the fitted parameter vector; status, iterations and time_s (CPU).
+
+    targets: the fitted series and their weights.
     """
 
     fit: tuple[str, ...]
@@ -164,7 +166,9 @@ def calibrate(
     [kg/m^3], pressure [Pa gauge], optionally temperature [deg C]; see ``load_flight_data``).
     ``mask``: boolean series of the samples to use (default all); samples without a steady glide
     are left out and counted. ``bounds`` {name: (lo, hi)} keep the iteration inside; ``p``
-    the starting parameter vector (default the model's). Returns a :class:`CalibrationResult`."""
+    the starting parameter vector (default the model's). Returns a :class:`CalibrationResult`.
+
+    max_iterations: Levenberg-Marquardt iteration budget."""
     began = clock.process_time()
     import xarray as xr
 

@@ -307,7 +307,9 @@ def steady_glides(
     Net buoyancy [kg, heavy positive] directly, or ``buoyancy_drive`` [cm^3] through the vehicle's
     ``[buoyancy]`` model with gauge ``pressure`` [Pa] and ``temperature`` [deg C]; ``density``
     [kg/m^3] per sample (default the vehicle's). Surge and heave balance only (the sliding mass
-    is free), the steady-flight model of glider operators."""
+    is free), the steady-flight model of glider operators.
+
+    p: parameter vector [SI] (default the model's; e.g. ``fit.p`` of a calibration)."""
     import xarray as xr
 
     p = model.check_p(p)

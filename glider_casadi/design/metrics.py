@@ -69,7 +69,10 @@ class PointSymbols:
 @dataclass(frozen=True)
 class Metric:
     """A named quantity [unit]; exactly one of ``expression(PointSymbols) -> CasADi scalar`` and
-    ``evaluate(model, trim) -> float`` is given; ``kinds`` lists the motions it is defined for."""
+    ``evaluate(model, trim) -> float`` is given; ``kinds`` lists the motions it is defined for.
+
+    name: the registry name; description: one line for reports and ``glider-casadi metrics``.
+    """
 
     name: str
     unit: str
@@ -80,6 +83,7 @@ class Metric:
 
     @property
     def smooth(self) -> bool:
+        """A CasADi expression (usable by the optimiser), not a numeric evaluation."""
         return self.expression is not None
 
 
@@ -105,7 +109,8 @@ def register_metric(
 
     ``unit``: SI, written as products with at most one '/' and powers as ``^`` (``"m/s"``,
     ``"kg m^2"``, ``"1/s"``, ``"-"`` for dimensionless), so that sweep files carry it in
-    UDUNITS-2 spelling."""
+    UDUNITS-2 spelling. ``description``: one line for reports and ``glider-casadi metrics``;
+    ``kinds``: the motions it is defined for (``'glide'``, ``'spiral'``)."""
     if (expression is None) == (evaluate is None):
         raise ModelError(f"metric {name!r} needs exactly one of expression= or evaluate=")
     if not kinds or any(k not in KINDS for k in kinds):

@@ -111,6 +111,8 @@ def optimize_glide_design(
     optionally holds the wing planform area fixed (a fair comparison of planforms).
     The pitch is trimmed by the sliding mass (else the elevator); other controls stay nominal.
 
+    model: the GliderModel; p: parameter vector [SI] the design starts from (default the model's).
+
     Raises
     ------
     ModelError, VehicleValidationError

@@ -43,6 +43,10 @@ def pareto(
 
     Returns an xarray.Dataset over ``point`` with ``objective_a``, ``objective_b``, each design
     parameter (by dotted name), ``status`` and ``failure``; attrs name the objectives.
+
+    model: the GliderModel; design: ``{dotted parameter name: (lower, upper)}`` [SI]; mission:
+    mission points as for :func:`optimize_design`; constraints: as for :func:`optimize_design`; p:
+    parameter vector [SI] (default the model's).
     """
     import xarray as xr  # lazily, like the sweep: keeps `import glider_casadi` fast
 

@@ -197,6 +197,8 @@ def sweep(
 ) -> xr.Dataset:
     """Trims and metrics over the Cartesian product of ``grid`` as an ``xarray.Dataset``.
 
+    progress: show a progress bar (a line log when not on a terminal).
+
     Parameters
     ----------
     grid : {name: 1-D values}

@@ -257,7 +257,9 @@ def load_checkpoint(path: Path, spec: SweepSpec, values, failures, done) -> dict
 
 def open_sweep(path: str | Path) -> xr.Dataset:
     """Open a sweep written by ``sweep(..., checkpoint=...)`` or the CLI (loaded into memory);
-    :func:`failure_messages` gives each point's reason."""
+    :func:`failure_messages` gives each point's reason.
+
+    path: a NetCDF file written by :func:`sweep`."""
     import xarray as xr
 
     path = Path(path)

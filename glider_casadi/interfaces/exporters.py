@@ -91,7 +91,9 @@ def to_nlsys(
 ) -> control.NonlinearIOSystem:
     """``control.NonlinearIOSystem`` of the model: states ``model.state_labels``, inputs
     ``model.input_names``; ``outputs`` 'states' (y = x), 'flight' (``model.output_names``) or
-    'all' (both). ``p`` (default ``model.p``) is the system parameter ``params['p']``."""
+    'all' (both). ``p`` (default ``model.p``) is the system parameter ``params['p']``.
+
+    name: the system name (default from the vehicle)."""
     import control
 
     if outputs not in ("states", "flight", "all"):
@@ -128,7 +130,9 @@ def to_nlsys(
 
 def nlsys_operating_point(model: GliderModel, trim: TrimPoint, outputs: str = "states") -> control.OperatingPoint:
     """``control.OperatingPoint`` of a verified trim for :func:`to_nlsys` (states, inputs and
-    outputs in its order); linearise with ``control.linearize(sys, op, params={'p': trim.p})``."""
+    outputs in its order); linearise with ``control.linearize(sys, op, params={'p': trim.p})``.
+
+    model: the GliderModel of the trim."""
     import control
 
     p = parameters_of_trim(model, trim, None, ExportError)
@@ -144,7 +148,11 @@ def nlsys_operating_point(model: GliderModel, trim: TrimPoint, outputs: str = "s
 class AcadosModelFields:
     """The fields of an ``acados_template.AcadosModel`` as CasADi SX expressions: name, x,
     xdot, u, p, f_expl_expr, f_impl_expr, and the flight outputs y (e.g. for a cost);
-    ``p_values`` the numeric values of p; names of every entry."""
+    ``p_values`` the numeric values of p; names of every entry.
+
+    state_names, input_names, parameter_names, output_names: the names of the entries of x, u, p and
+    y.
+    """
 
     name: str
     x: Any
@@ -191,7 +199,9 @@ def to_acados_model(
 ) -> AcadosModelFields:
     """acados model fields of the glider (no acados needed): ``parameters`` 'dynamic' (default,
     the entries of p that enter f), 'all', or a list of names become acados parameters; the rest
-    are fixed at ``p``."""
+    are fixed at ``p``.
+
+    name: the acados model name (default from the vehicle)."""
     s = model_symbols(model, "SX", parameters=parameters, p=p)
     values = model.check_p(p)
     p_values = np.array([values[model.param_index(n)] for n in s.parameter_names])
@@ -217,7 +227,11 @@ def to_acados_model(
 class CExport:
     """Generated C of the model: ``source`` and ``header`` files, ``library`` (compiled shared
     object, or None with ``reason``), the generated ``functions`` by name, and ``max_error``,
-    the largest relative difference of the compiled f from ``model.f`` at the check points."""
+    the largest relative difference of the compiled f from ``model.f`` at the check points.
+
+    directory: the folder the files were written to; interface: the contents of
+    ``<prefix>_interface.json`` (argument order, names, units, p).
+    """
 
     directory: Path
     source: Path
@@ -267,7 +281,9 @@ def export_c(
     names, units, ``p`` of the model); compiled to ``lib<prefix>.so`` when a C compiler exists and
     ``compile`` (``cflags``: -O2 takes about 13 s for a geometry vehicle, -O0 under 2 s), then
     checked against ``model.f`` at ``check_points`` random states (relative 1e-12, else
-    ExportError). Every function takes the full parameter vector p."""
+    ExportError). Every function takes the full parameter vector p.
+
+    directory: output folder (created); seed: random seed of the check points."""
     if not (isinstance(check_points, int) and not isinstance(check_points, bool) and 1 <= check_points <= 10_000):
         raise ExportError(
             f"check_points must be an integer in [1, 10000] (the compiled f is always checked), got {check_points!r}"

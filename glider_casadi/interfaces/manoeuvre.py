@@ -68,6 +68,9 @@ class ManoeuvreResult:
     difference between simulation and collocation at the interval boundaries (scales
     ``STATE_SCALE``); end_deviation: the same for the end trim's steady states; rate_limits
     applied [SI/s]; substeps: collocation elements per interval; p; solver status, iterations and solve_time_s.
+
+    input_names: names of the columns of u; objective_value: the optimal objective (duration [s] or
+    pump work [J]).
     """
 
     t: np.ndarray
@@ -155,6 +158,8 @@ def optimal_manoeuvre(
     of pitch rate), and ends at the end trim as closely; else ManoeuvreError. So does a solve that
     needs more than ``MAX_ITERATIONS`` IPOPT iterations. IPOPT finds a local optimum of a non-convex
     problem: another N may find another one.
+
+    model: the GliderModel; p: parameter vector [SI] (default the start trim's).
     """
     if objective not in OBJECTIVES:
         raise ManoeuvreError(f"objective must be one of {OBJECTIVES}, got {objective!r}")

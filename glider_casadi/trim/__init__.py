@@ -1,4 +1,4 @@
-"""Steady glides and steady spirals of the full 6-DOF model (physics.md §6, §7).
+"""Steady glides and steady spirals of the full 6-DOF model (theory §6, §7).
 
 A steady motion is parametrised by w = [V, alpha, beta, phi, theta, Omega, u], with
 nu1 = V [ca cb, sb, sa cb] and nu2 = Omega R^T e3 (rotation about the inertial vertical),

@@ -1,5 +1,5 @@
 """Every root of an inverse glide: a non-linear section polar can give several angles of attack
-that glide at the same flight-path angle and speed (physics.md §6; issue 14)."""
+that glide at the same flight-path angle and speed (theory §6; issue 14)."""
 
 from __future__ import annotations
 
@@ -83,6 +83,10 @@ def glide_branches(
     (two free controls, as :func:`solve_steady_glide` defaults to).
 
     Raises TrimInfeasibleError when no root is trimmable (with each root's reason).
+
+    vehicle_or_model: a Vehicle or a built GliderModel; net_buoyancy [kg], movable_mass_x [m],
+    elevator [rad]: held controls (None: free or nominal); p: parameter vector [SI] (default the
+    model's).
     """
     t0 = time.perf_counter()
     if not isinstance(samples, int) or samples < 3:

@@ -90,7 +90,9 @@ def glide_envelope(
     """Admissible flight-path angles and speeds of wings-level glides (elevator held) at the
     reference speed's Reynolds numbers: the best glide by :func:`best_glide`, and at ``n_alpha``
     angles of attack per side of the small-alpha branches the fastest glide from trims at the
-    limits (:func:`max_glide_speed`); ``p``: parameter vector of another vehicle."""
+    limits (:func:`max_glide_speed`); ``p``: parameter vector of another vehicle.
+
+    vehicle_or_model: a Vehicle or a built GliderModel; elevator [rad]: the held elevator."""
     model = as_model(vehicle_or_model)
     p = checked_parameters(model, p)
     controls = {"elevator": elevator} if "elevator" in model.input_names else {}

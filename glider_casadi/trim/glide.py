@@ -138,7 +138,7 @@ def solve_steady_glide(
     pressure: float = 0.0,
     temperature: float | None = None,
 ) -> TrimPoint:
-    """Wings-level steady glide of the full 6-DOF model (physics.md §6).
+    """Wings-level steady glide of the full 6-DOF model (theory §6).
 
     Any consistent set of targets from {``flight_path_angle``, ``speed``, ``pitch`` [rad]} and
     the controls {``net_buoyancy``, ``movable_mass_x``, ``elevator``} is accepted (e.g. ``pitch``
@@ -160,6 +160,8 @@ def solve_steady_glide(
     ``buoyancy_drive`` [cm^3] instead of ``net_buoyancy``: the engine's volume, turned into net
     buoyancy by the vehicle's ``[buoyancy]`` model at the density of ``p``, gauge ``pressure``
     [Pa] and ``temperature`` [deg C] (so the glide changes with the water density).
+
+    vehicle_or_model: a Vehicle or a built GliderModel (a Vehicle builds its model).
 
     Raises
     ------

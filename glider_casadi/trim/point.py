@@ -1,4 +1,4 @@
-"""A verified steady motion (TrimPoint) and the kinematics of steady motions (physics.md §6, §7)."""
+"""A verified steady motion (TrimPoint) and the kinematics of steady motions (theory §6, §7)."""
 
 from __future__ import annotations
 
@@ -33,6 +33,11 @@ class TrimPoint:
     residual_norm: scaled ||F||; status, iterations, solve_time_s of the solver that produced it
     (iterations: IPOPT's, or continuation steps; 0 for a Newton kernel solve, whose iterations
     run inside one CasADi call uncounted).
+
+    kind: ``'glide'`` or ``'spiral'``; speed [m/s], alpha (angle of attack), beta (sideslip), phi
+    (roll), theta (pitch), flight_path_angle [rad, negative descending]; horizontal_speed [m/s],
+    sink_rate [m/s, positive down]; extra: solver- and kind-specific details (e.g. ``branch``,
+    ``paper_turn_radius_m``).
     """
 
     kind: str

@@ -105,7 +105,7 @@ def solve_steady_spiral(
     pressure: float = 0.0,
     temperature: float | None = None,
 ) -> TrimPoint:
-    """Steady spiral (helix about the vertical) of the full 6-DOF model (physics.md §7).
+    """Steady spiral (helix about the vertical) of the full 6-DOF model (theory §7).
 
     Forward: give ``net_buoyancy`` and the turn inputs (``roll_mass_angle`` [rad] and/or
     ``rudder`` [rad]; optionally ``movable_mass_x`` [m], ``elevator``); solved by Newton
@@ -124,6 +124,8 @@ def solve_steady_spiral(
     controls, e.g. a flight-path angle and a roll-mass angle with the ballast free (the free
     controls: net buoyancy, the pitch input, the turn input, in that order, or ``free``); solved
     by Newton continuation from the glide at the same longitudinal targets.
+
+    vehicle_or_model: a Vehicle or a built GliderModel (a Vehicle builds its model).
     """
     t0 = time.perf_counter()
     model = as_model(vehicle_or_model)

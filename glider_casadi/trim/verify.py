@@ -87,7 +87,7 @@ def verified_trim(
     check = checked.tolist()
     values = w.tolist()
     extra = dict(extra) if extra else {}
-    if kind == "spiral":  # the seed paper's R = m V^2 / L beside the true radius (physics.md §7; not valid)
+    if kind == "spiral":  # the seed paper's R = m V^2 / L beside the true radius (theory §7; not valid)
         lift, mass = check[CHECK_LIFT], check[CHECK_MASS]
         extra = {"paper_turn_radius_m": mass * values[0] ** 2 / lift if lift != 0 else None, "lift_n": lift, **extra}
     norm = check[CHECK_NORM]

@@ -329,7 +329,9 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
     ``strict=True`` turns the physical-consistency warnings (:func:`vehicle_warnings`: hull
     displacement vs mass budget, CG above the CB, inertias that break the triangle inequality)
     into a VehicleValidationError; by default published vehicles with such small
-    inconsistencies load."""
+    inconsistencies load.
+
+    name_or_path: a preset name (``gc.preset_names()``) or the path of a TOML file."""
     candidate = Path(name_or_path)
     if isinstance(name_or_path, str) and name_or_path in preset_names():
         candidate = PRESET_DIR / f"{name_or_path}.toml"

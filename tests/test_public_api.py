@@ -1,0 +1,99 @@
+"""The public API as a user meets it: every name of ``gc.__all__`` resolves and is documented
+(docstring coverage 100 %: every function's parameters, every result dataclass's fields and every
+public method or property), every public exception and warning is reachable from the top level,
+``dir(gc)`` lists the lazily loaded names, and the reprs are concise."""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import re
+
+import pytest
+
+import glider_casadi as gc
+import glider_casadi.errors as errors
+
+SKIP_PARAMETERS = {"self", "cls", "args", "kwargs"}
+
+
+def _mentions(doc: str, name: str) -> bool:
+    return re.search(rf"(?<![A-Za-z0-9_]){re.escape(name)}(?![A-Za-z0-9_])", doc) is not None
+
+
+def _documented_names(obj) -> list[str]:
+    if inspect.isclass(obj) and dataclasses.is_dataclass(obj):
+        return [f.name for f in dataclasses.fields(obj)]
+    if inspect.isclass(obj):
+        if issubclass(obj, BaseException):
+            return []
+        return [p for p in inspect.signature(obj).parameters if p not in SKIP_PARAMETERS]
+    return [p for p in inspect.signature(obj).parameters if p not in SKIP_PARAMETERS]
+
+
+@pytest.mark.parametrize("name", sorted(gc.__all__))
+def test_public_name_is_documented(name):
+    obj = getattr(gc, name)
+    doc = inspect.getdoc(obj) or ""
+    assert len(doc) >= 20, f"{name} has no docstring"
+    missing = [p for p in _documented_names(obj) if not _mentions(doc, p)]
+    assert not missing, f"{name}: undocumented parameters/fields {missing}"
+    if inspect.isclass(obj) and not issubclass(obj, BaseException):
+        for attr, member in vars(obj).items():
+            if attr.startswith("_"):
+                continue
+            target = member.fget if isinstance(member, property) else member
+            if callable(target) or isinstance(member, property):
+                assert inspect.getdoc(target), f"{name}.{attr} has no docstring"
+
+
+@pytest.mark.parametrize("name", sorted(n for n in gc.__all__ if inspect.isfunction(getattr(gc, n))))
+def test_numeric_parameters_state_their_units(name):
+    """A function with float parameters states units somewhere in its docstring ([m], [rad], SI ...)."""
+    function = getattr(gc, name)
+    floats = [
+        p
+        for p in inspect.signature(function).parameters.values()
+        if "float" in str(p.annotation) or isinstance(p.default, float)
+    ]
+    if floats:
+        doc = inspect.getdoc(function) or ""
+        assert re.search(r"\[[^\]]+\]|\bSI\b|\bunits?\b", doc), f"{name}: no units for {[p.name for p in floats]}"
+
+
+def test_every_public_exception_and_warning_is_reachable_from_the_top_level():
+    classes = {
+        n
+        for n, o in vars(errors).items()
+        if inspect.isclass(o) and issubclass(o, (Exception, Warning)) and o.__module__ == errors.__name__
+    }
+    assert len(classes) >= 15
+    for name in classes:
+        assert getattr(gc, name) is getattr(errors, name) and name in gc.__all__
+    assert issubclass(gc.TrimInfeasibleError, ValueError) and issubclass(gc.TrimFailedError, RuntimeError)
+
+
+def test_dir_lists_every_public_name_including_lazy_ones():
+    listing = dir(gc)
+    for name in gc.__all__:
+        assert name in listing, name
+    assert {"to_nlsys", "export_c", "calibrate"} <= set(listing)
+    for name in gc.__all__:
+        getattr(gc, name)  # resolves (lazy ones import their module)
+    with pytest.raises(AttributeError, match="no attribute"):
+        gc.no_such_name  # noqa: B018
+
+
+def test_reprs_are_concise(utp_rectangular_model=None):
+    from math import radians
+
+    model = gc.build_model(gc.load_vehicle("utp-rectangular"))
+    glide = gc.solve_steady_glide(model, flight_path_angle=radians(-25), speed=0.3)
+    lin = gc.linearize(model, glide, "longitudinal", inputs=("elevator",))
+    design = gc.design_lqr(lin, *gc.bryson_weights(lin))
+    run = gc.simulate(model, glide, 5.0, u=glide.u)
+    for obj in (glide, lin, design, run):
+        text = repr(obj)
+        assert "\n" not in text and len(text) < 400 and "array(" not in text, text
+    assert "flight_path_angle=-25.000 deg" in repr(glide) and "speed=0.3 m/s" in repr(glide)
+    assert "['u', 'w', 'q', 'theta']" in repr(lin)
