@@ -18,6 +18,8 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import OUTPUT_NAMES, STATE_NAMES, GliderModel, flight_outputs, synchronized
 from glider_casadi.errors import LinearizationError
+from glider_casadi.names import SYMBOL_OF_LABEL as LABELS_TO_SYMBOLS
+from glider_casadi.names import state_symbol
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 if TYPE_CHECKING:
@@ -84,7 +86,8 @@ class LinearModel:
         (``control.OperatingPoint`` of absolute x, u, y) and ``sys.trim``."""
         import control  # imported on use: python-control takes about a second to import
 
-        outputs = list(self.state_names) if outputs is None else list(outputs)
+        # states may be named by either label (Fossen symbol or descriptive name)
+        outputs = list(self.state_names) if outputs is None else [LABELS_TO_SYMBOLS.get(o, o) for o in outputs]
         known = list(self.state_names) + list(OUTPUT_NAMES)
         bad = [o for o in outputs if o not in known]
         if bad or not outputs or len(set(outputs)) != len(outputs):
@@ -127,10 +130,11 @@ class LinearModel:
         return np.linalg.eigvals(self.A)
 
     def state_index(self, name: str) -> int:
-        """Row of a named state."""
-        if name not in self.state_names:
+        """Row of a state named by Fossen symbol (``'q'``) or descriptive name (``'pitch_rate'``)."""
+        symbol = state_symbol(name, LinearizationError)
+        if symbol not in self.state_names:
             raise LinearizationError(f"state must be one of {self.state_names}, got {name!r}")
-        return self.state_names.index(name)
+        return self.state_names.index(symbol)
 
 
 @functools.cache

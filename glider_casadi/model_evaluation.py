@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi.errors import ModelError
+from glider_casadi.names import state_symbol
 from glider_casadi.vehicle import Vehicle
 
 
@@ -43,10 +44,8 @@ class NumericEvaluation:
     M_acc: ca.Function
 
     def state_index(self, name: str) -> int:
-        """Index of a state by Fossen symbol."""
-        if name not in self.state_names:
-            raise ModelError(f"state must be one of {self.state_names}, got {name!r}")
-        return self.state_names.index(name)
+        """Index of a state by Fossen symbol (``'u'``) or descriptive name (``'surge_velocity'``)."""
+        return self.state_names.index(state_symbol(name))
 
     def input_index(self, name: str) -> int:
         """Index of an input by name."""
@@ -55,7 +54,7 @@ class NumericEvaluation:
         return self.input_names.index(name)
 
     def state_vector(self, **values: float) -> np.ndarray:
-        """12-vector from named states; unnamed states are 0."""
+        """12-vector from named states (Fossen symbols or descriptive names); unnamed states are 0."""
         x = np.zeros(12)
         for name, value in values.items():
             x[self.state_index(name)] = value

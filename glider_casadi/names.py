@@ -28,6 +28,24 @@ STATE_LABELS = (
     "yaw_rate",
 )
 
+SYMBOL_OF_LABEL = dict(zip(STATE_LABELS, STATE_NAMES, strict=True))
+LABEL_OF_SYMBOL = dict(zip(STATE_NAMES, STATE_LABELS, strict=True))
+
+
+def state_symbol(name: str, error: type[Exception] = ModelError) -> str:
+    """Fossen's symbol of a state given by either of its two labels: the symbol itself (``'u'``)
+    or the descriptive name the exporters use (``'surge_velocity'``); ``error`` is raised for
+    anything else, listing both vocabularies."""
+    if name in LABEL_OF_SYMBOL:
+        return name
+    if name in SYMBOL_OF_LABEL:
+        return SYMBOL_OF_LABEL[name]
+    raise error(
+        f"state must be one of the Fossen symbols {list(STATE_NAMES)} or their descriptive names "
+        f"{list(STATE_LABELS)}, got {name!r}"
+    )
+
+
 STATE_UNITS = dict(
     zip(STATE_NAMES, ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"), strict=True)
 )

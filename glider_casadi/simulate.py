@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
+from glider_casadi.names import state_symbol
 from glider_casadi.stability import LqrDesign
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
@@ -45,8 +46,8 @@ class SimulationResult:
         )
 
     def state(self, name: str) -> np.ndarray:
-        """Time history of one state by name."""
-        return self.x[:, self.state_names.index(name)]
+        """Time history of one state by Fossen symbol (``'w'``) or descriptive name (``'heave_velocity'``)."""
+        return self.x[:, self.state_names.index(state_symbol(name, SimulationError))]
 
     def wrapped(self, name: str) -> np.ndarray:
         """An Euler angle (phi, theta, psi) wrapped to (-pi, pi] [rad]; ``state`` keeps the

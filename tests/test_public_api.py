@@ -97,3 +97,46 @@ def test_reprs_are_concise(utp_rectangular_model=None):
         assert "\n" not in text and len(text) < 400 and "array(" not in text, text
     assert "flight_path_angle=-25.000 deg" in repr(glide) and "speed=0.3 m/s" in repr(glide)
     assert "['u', 'w', 'q', 'theta']" in repr(lin)
+
+
+def test_an_active_stability_bound_is_reported_as_the_upper_bound_it_is():
+    """``max_real_eigenvalue <= -sigma`` is an upper bound: at the optimum where it binds (the
+    fastest -25 deg glide over the span needs a longer span than the box's lower end to decay at
+    0.05 1/s) it is reported 'upper', and the verified eigenvalue sits on it."""
+    import math
+
+    model = gc.build_model(gc.load_vehicle("utp-rectangular"))
+    dive = {"kind": "glide", "flight_path_angle": math.radians(-25), "net_buoyancy": 0.1}
+    result = gc.optimize_design(
+        model,
+        design={"wing.span": (0.6, 1.2)},
+        mission=[dive],
+        objective=("max", "horizontal_speed"),
+        constraints=[("max_real_eigenvalue", None, -0.05)],
+    )
+    assert result.active == {"max_real_eigenvalue[0]": "upper"}
+    assert result.metrics[0]["max_real_eigenvalue"] == pytest.approx(-0.05, abs=1e-8)
+    assert 0.6 < result.design["wing.span"] < 1.2
+
+
+def test_states_answer_to_both_labels():
+    """Fossen symbols and the exporters' descriptive names label the same states everywhere."""
+    from math import radians
+
+    from glider_casadi.names import STATE_LABELS, STATE_NAMES
+
+    model = gc.build_model(gc.load_vehicle("utp-rectangular"))
+    assert model.state_vector(surge_velocity=0.3, pitch=-0.4).tolist() == model.state_vector(u=0.3, theta=-0.4).tolist()
+    for symbol, label in zip(STATE_NAMES, STATE_LABELS, strict=True):
+        assert model.state_index(symbol) == model.state_index(label)
+    glide = gc.solve_steady_glide(model, flight_path_angle=radians(-25), speed=0.3)
+    lin = gc.linearize(model, glide, "longitudinal")
+    assert lin.state_index("pitch_rate") == lin.state_index("q") == 2
+    sys = lin.to_statespace(outputs=["surge_velocity", "theta"])
+    assert list(sys.output_labels) == ["u", "theta"]
+    run = gc.simulate(model, glide, 2.0, u=glide.u)
+    assert (run.state("heave_velocity") == run.state("w")).all()
+    with pytest.raises(gc.ModelError, match="descriptive name"):
+        model.state_index("speed")
+    with pytest.raises(gc.LinearizationError, match="one of"):
+        lin.state_index("yaw")  # a state, but not one of the longitudinal model's

@@ -192,7 +192,7 @@ def test_manoeuvre_example_runs():
     assert namespace["best"].max_deviation <= 5e-3
 
 
-@pytest.mark.slow  # a mission optimisation and a 9-point Pareto front
+@pytest.mark.slow  # a mission optimisation and a 5-point Pareto front
 def test_design_example_runs():
     namespace = _run_block(_block("gc.pareto("), "design.md")
     result = namespace["result"]

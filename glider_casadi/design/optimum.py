@@ -577,7 +577,9 @@ def _active(problem: DesignProblem, design, internal, z, lam_g, lam_x, lbz, ubz,
         multipliers[label] = multipliers.get(label, 0.0) + float(lam_g[i])
         scale = max(1.0, abs(g[i]))
         if math.isfinite(lbg[i]) and g[i] - lbg[i] <= 1e-6 * scale and lam_g[i] < 0:
-            active[label] = "lower"
+            # a stability constraint max_real_eigenvalue <= -sigma enters as Routh conditions >= 0:
+            # a condition at its lower bound is the user's upper bound on the eigenvalue reached
+            active[label] = "upper" if label.startswith("max_real_eigenvalue") else "lower"
         elif math.isfinite(ubg[i]) and ubg[i] - g[i] <= 1e-6 * scale and lam_g[i] > 0:
             active[label] = "upper"
     return active, multipliers
