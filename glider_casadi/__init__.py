@@ -4,6 +4,7 @@ Docstrings cite the documentation's theory pages as "theory §N" (docs/theory/, 
 numbers of its index: §0 conventions ... §12 uncertainties); units are SI with angles in radians.
 """
 
+import logging as _logging
 from importlib import metadata as _metadata
 
 from glider_casadi.buoyancy import net_buoyancy
@@ -111,6 +112,9 @@ __all__ = [
     "UnknownVehicleError",
     "VehicleValidationError",
 ]
+# library code logs through the "glider_casadi" logger; applications choose what to show
+_logging.getLogger("glider_casadi").addHandler(_logging.NullHandler())
+
 try:  # single-sourced: the installed distribution's version (pyproject.toml)
     __version__ = _metadata.version("glider_casadi")
 except _metadata.PackageNotFoundError:  # (a source tree that is not installed)

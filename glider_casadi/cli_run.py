@@ -17,6 +17,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import io
+import logging
 import os
 import sys
 import warnings
@@ -92,9 +93,35 @@ def _warning_printer(stream):
     return show
 
 
+class _OneLine(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        return f"glider-casadi: {one_line(record.getMessage())}"
+
+
+def _log_to(stream) -> logging.Handler:
+    """Show the package's INFO log lines (progress of long steps) on the user's stderr;
+    ``GLIDER_CASADI_LOG_LEVEL`` (e.g. WARNING, DEBUG) changes the level."""
+
+    class Handler(logging.StreamHandler):
+        def emit(self, record: logging.LogRecord) -> None:
+            self.setStream(stream if isinstance(sys.stderr, io.StringIO) else sys.stderr)
+            super().emit(record)
+
+    handler = Handler(stream)
+    handler.setFormatter(_OneLine())
+    level = os.environ.get("GLIDER_CASADI_LOG_LEVEL", "INFO").upper()
+    handler.setLevel(level if level in logging.getLevelNamesMapping() else "INFO")
+    return handler
+
+
 def run(func: Callable[[Any], int], args: Any) -> int:
     """Run ``func(args)`` under the command line's contract (module docstring); returns the status."""
     stderr = sys.stderr
+    logger = logging.getLogger("glider_casadi")
+    handler = _log_to(stderr)
+    logger.addHandler(handler)
+    previous_level = logger.level
+    logger.setLevel(min(handler.level, logging.WARNING))
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"), native_output_silenced():
             warnings.simplefilter("ignore")
@@ -123,3 +150,6 @@ def run(func: Callable[[Any], int], args: Any) -> int:
             file=sys.stderr,
         )
         return EXIT_BUG
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(previous_level)

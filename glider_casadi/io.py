@@ -1,4 +1,5 @@
-"""Input and output helpers: strict JSON, UDUNITS-2 unit strings for files, provenance (git commit, UTC time)."""
+"""Input and output helpers: strict JSON, UDUNITS-2 unit strings for files, provenance (package
+version, git commit, vehicle name and hash, UTC time, command)."""
 
 from __future__ import annotations
 
@@ -127,3 +128,33 @@ def git_commit(folder: str | Path | None = None) -> str | None:
 def utc_now() -> str:
     """The current time as ISO 8601 UTC, to the second (``2026-01-31T12:00:00Z``)."""
     return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def vehicle_hash(vehicle_toml: str) -> str:
+    """SHA-256 of a vehicle's TOML text (``glider_casadi.vehicles.dumps_vehicle``): equal for
+    equal vehicles, so a result can be traced to the exact vehicle it was computed for."""
+    import hashlib
+
+    return hashlib.sha256(vehicle_toml.encode()).hexdigest()
+
+
+def provenance(vehicle: Any = None, command: str | None = None) -> dict[str, str]:
+    """What every written result carries: ``glider_casadi_version``, ``git_commit`` ("unknown"
+    outside a checkout), ``date_created`` (UTC), ``command`` (default the running process's
+    command line) and, for a ``vehicle`` (a Vehicle), ``vehicle`` (its name) and
+    ``vehicle_sha256`` (:func:`vehicle_hash` of its TOML)."""
+    import sys
+
+    package = sys.modules.get("glider_casadi")  # (imported before any of its modules; no import circle)
+    out = {
+        "glider_casadi_version": str(getattr(package, "__version__", "unknown")),
+        "git_commit": git_commit() or "unknown",
+        "date_created": utc_now(),
+        "command": command if command is not None else " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
+    }
+    if vehicle is not None:
+        from glider_casadi.vehicles import dumps_vehicle
+
+        out["vehicle"] = vehicle.name
+        out["vehicle_sha256"] = vehicle_hash(dumps_vehicle(vehicle))
+    return out

@@ -2,7 +2,8 @@
 of this user, each file written atomically with its SHA-256 recorded beside it, and read back
 only when it is still the user's own private regular file whose bytes match the record.
 
-``GLIDER_CASADI_CACHE`` names the cache folder (default ``~/.cache/glider_casadi``).
+``GLIDER_CASADI_CACHE`` names the cache folder (default: the platform's user cache folder,
+``$XDG_CACHE_HOME/glider_casadi`` or ``~/.cache/glider_casadi`` on Linux; see :func:`cache_root`).
 """
 
 from __future__ import annotations
@@ -19,8 +20,15 @@ FIX = "run `chmod 700` on it (files 600) or set GLIDER_CASADI_CACHE to a private
 
 
 def cache_root() -> Path:
-    """The cache folder: ``GLIDER_CASADI_CACHE`` or ~/.cache/glider_casadi."""
-    return Path(os.environ.get("GLIDER_CASADI_CACHE", Path.home() / ".cache" / "glider_casadi"))
+    """The cache folder: ``GLIDER_CASADI_CACHE``, else the platform's user cache folder from
+    platformdirs (on Linux ``$XDG_CACHE_HOME/glider_casadi``, by default ~/.cache/glider_casadi;
+    ~/Library/Caches on macOS, %LOCALAPPDATA% on Windows)."""
+    explicit = os.environ.get("GLIDER_CASADI_CACHE")
+    if explicit:
+        return Path(explicit)
+    import platformdirs
+
+    return platformdirs.user_cache_path("glider_casadi", appauthor=False)
 
 
 def private_folder(folder: Path, what: str, error: type[GliderError]) -> Path:

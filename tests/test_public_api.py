@@ -140,3 +140,71 @@ def test_states_answer_to_both_labels():
         model.state_index("speed")
     with pytest.raises(gc.LinearizationError, match="one of"):
         lin.state_index("yaw")  # a state, but not one of the longitudinal model's
+
+
+def test_cache_folder_follows_the_platform_and_the_override(monkeypatch, tmp_path):
+    from glider_casadi.private_cache import cache_root
+
+    monkeypatch.delenv("GLIDER_CASADI_CACHE", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    import sys
+
+    if sys.platform.startswith("linux"):
+        assert cache_root() == tmp_path / "xdg" / "glider_casadi"
+    monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path / "mine"))
+    assert cache_root() == tmp_path / "mine"
+
+
+def test_progress_degrades_to_log_lines_off_a_terminal(caplog):
+    """Off a terminal (as here: pytest captures stderr) a long step logs lines, never '\\r'."""
+    import logging
+
+    from glider_casadi.progress import LineProgress, progress
+
+    with caplog.at_level(logging.INFO, logger="glider_casadi"):
+        reporter = progress(100, "sweep", unit="pt")
+        assert isinstance(reporter, LineProgress)
+        for _ in range(100):
+            reporter.update(1)
+        reporter.close()
+    lines = [r.getMessage() for r in caplog.records]
+    assert lines[0] == "sweep: 100/100 pt to do" and lines[-1].startswith("sweep: 100/100 pt (100 %")
+    assert 10 <= len(lines) <= 12 and not any("\r" in line for line in lines)  # one line per 10 %
+
+
+def test_written_results_carry_their_provenance(tmp_path):
+    """A sweep file and the C export's interface JSON, read back: package version, git commit,
+    vehicle name and hash, date and command."""
+    import json
+    import math
+
+    import xarray as xr
+
+    from glider_casadi.io import vehicle_hash
+    from glider_casadi.vehicles import dumps_vehicle
+
+    vehicle = gc.load_vehicle("utp-tapered")
+    model = gc.build_model(vehicle)
+    path = tmp_path / "sweep.nc"
+    gc.sweep(
+        model,
+        {"wing.taper": [0.5, 1.0]},
+        operating_point={"kind": "glide", "flight_path_angle": math.radians(-25), "speed": 0.3},
+        metrics=["net_buoyancy"],
+        checkpoint=path,
+        progress=False,
+        command="test-sweep",
+    )
+    with xr.open_dataset(path) as ds:
+        attrs = dict(ds.attrs)
+    assert attrs["glider_casadi_version"] == gc.__version__
+    assert attrs["git_commit"] and attrs["date_created"].endswith("Z")
+    assert attrs["vehicle"].startswith("utp-tapered")
+    assert attrs["vehicle_sha256"] == vehicle_hash(attrs["vehicle_toml"])
+    assert "test-sweep" in attrs["history"]
+    export = gc.export_c(model, tmp_path / "c", compile=False)
+    record = json.loads((tmp_path / "c" / "glider_interface.json").read_text())["provenance"]
+    assert record["glider_casadi_version"] == gc.__version__ and record["vehicle"] == "utp-tapered"
+    assert record["vehicle_sha256"] == vehicle_hash(dumps_vehicle(vehicle)) and len(record["vehicle_sha256"]) == 64
+    assert record["date_created"].endswith("Z") and record["command"]
+    assert export.interface["provenance"] == record

@@ -396,10 +396,10 @@ def _run_dask(client, spec: SweepSpec, todo: list[int], record) -> None:
 def _progress_bar(progress: bool, spec: SweepSpec, done: np.ndarray):
     if not progress or spec.n_points < PROGRESS_MIN_POINTS:
         return None
-    from tqdm.auto import tqdm
+    from glider_casadi.progress import progress as reporter  # tqdm on a terminal, log lines elsewhere
 
     finished = sum(len(spec.chunk(k)) for k in np.where(done)[0])
-    return tqdm(total=spec.n_points, initial=finished, unit="pt", desc="sweep", leave=False)
+    return reporter(spec.n_points, "sweep", unit="pt", initial=finished)
 
 
 __all__ = [

@@ -24,7 +24,7 @@ from glider_casadi.design.metrics import Metric
 from glider_casadi.design.sweep_spec import OPERATING_DESCRIPTIONS, OPERATING_QUANTITIES, SweepSpec
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ModelError
-from glider_casadi.io import git_commit, udunits, utc_now
+from glider_casadi.io import git_commit, udunits, utc_now, vehicle_hash
 from glider_casadi.parameters import parameter_unit
 
 if TYPE_CHECKING:
@@ -188,6 +188,7 @@ def sweep_dataset(
         "command": command or PYTHON_COMMAND,
         "vehicle": vehicle,
         "vehicle_toml": spec.vehicle_toml,
+        "vehicle_sha256": vehicle_hash(spec.vehicle_toml),
         "base_parameters_changed": json.dumps(model.changed_parameters(base_p)),
         "kind": spec.kind,
         "operating_point": json.dumps({"kind": spec.kind, **{k: v for k, v in spec.operating_point}}),

@@ -7,6 +7,7 @@ not made symbolic are fixed at ``p`` (default ``model.p``).
 
 from __future__ import annotations
 
+import logging
 import re
 import subprocess
 import warnings
@@ -32,6 +33,9 @@ if TYPE_CHECKING:
     import do_mpc
 
 C_TOLERANCE = 1e-12  # generated C against model.f, relative to max(1, |xdot|)
+
+
+log = logging.getLogger("glider_casadi")
 
 
 def _identifier(text: str) -> str:
@@ -315,6 +319,7 @@ def export_c(
         },
         "p": model.p.tolist(),
         "vehicle": model.vehicle.name,
+        "provenance": io.provenance(model.vehicle),
     }
     (directory / f"{prefix}_interface.json").write_text(io.dumps(interface) + "\n")
     source, header = directory / f"{prefix}.c", directory / f"{prefix}.h"
@@ -324,6 +329,12 @@ def export_c(
         reason = "compile=False" if not compile else "no C compiler found (set CC, or install cc/gcc/clang)"
         return CExport(directory, source, header, None, names, None, reason, interface)
     library = directory / f"lib{prefix}.so"
+    log.info(
+        "export_c: compiling %s with %s %s (about 13 s at -O2 for a geometry vehicle)",
+        source.name,
+        cc,
+        " ".join(cflags),
+    )
     result = subprocess.run(
         [cc, *cflags, "-shared", "-fPIC", str(source), "-o", str(library), "-lm"], capture_output=True, text=True
     )
