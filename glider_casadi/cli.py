@@ -14,6 +14,7 @@ import json
 import math
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -258,8 +259,6 @@ def _cmd_design_study(args) -> int:
 
 
 def _cmd_calibrate_study(args) -> int:
-    from pathlib import Path
-
     calibration = study("calibrate_slocum")
     DEFAULT_DATA, calibrate_study = calibration.DEFAULT_DATA, calibration.main  # noqa: N806
 
@@ -407,7 +406,12 @@ def _cmd_plot_sweep(args) -> int:
         raise ModelError(
             f"the sweep has further dimensions {extra}: choose a slice with --at NAME=VALUE (SI; angles in deg)"
         )
-    path = plot_sweep(args.out, ds, args.x, args.var, args.y, at=selection)
+    out = Path(args.out)
+    if args.format is not None and out.suffix.lower() != f".{args.format}":
+        out = out.with_suffix(f".{args.format}") if not out.suffix else out
+        if out.suffix.lower() != f".{args.format}":
+            raise ModelError(f"--out {args.out!r} does not end in .{args.format} (--format {args.format})")
+    path = plot_sweep(out, ds, args.x, args.var, args.y, at=selection)
     print(path)
     return 0
 
@@ -543,7 +547,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help="slice of further dimensions at the nearest grid value (SI; angles in deg), e.g. flight_path_angle=-25",
     )
-    p.add_argument("--out", required=True, help="PNG path")
+    p.add_argument("--out", required=True, help="figure path (.png at 150 dpi, .svg or .pdf)")
+    p.add_argument("--format", choices=("png", "svg", "pdf"), help="figure format (default: from --out's suffix)")
     p.set_defaults(func=_cmd_plot_sweep)
     p = sub.add_parser("design-study", help="the UTP wing-design study: mission optimum, Pareto front, report")
     p.add_argument("--out", default="results/wing_design", help="output folder (default results/wing_design)")

@@ -101,12 +101,39 @@ def plot_spirals(path: str | Path, spirals: dict[str, TrimPoint], turns: float =
     return save_figure(fig, path)
 
 
+FIGURE_DPI = 150  # raster figures (PNG); SVG and PDF are vector
+FIGURE_FORMATS = ("png", "svg", "pdf")
+
+
+def readable_unit(unit: str) -> str:
+    """A UDUNITS-2 unit as a label shows it: ``'m s-1'`` -> ``'m/s'``, ``'s-1'`` -> ``'1/s'``,
+    ``'kg m2'`` -> ``'kg m^2'``, ``'1'`` -> ``'-'``."""
+    if unit in ("1", ""):
+        return "-"
+    top, bottom = [], []
+    for token in unit.split():
+        base, power = (token.rstrip("-0123456789") or token), token[len(token.rstrip("-0123456789")) :]
+        exponent = int(power) if power not in ("", "-") else 1
+        (top if exponent > 0 else bottom).append(base + (f"^{abs(exponent)}" if abs(exponent) != 1 else ""))
+    if not bottom:
+        return " ".join(top)
+    return f"{' '.join(top) or '1'}/{' '.join(bottom) if len(bottom) == 1 else '(' + ' '.join(bottom) + ')'}"
+
+
+def readable_name(name: str) -> str:
+    """A variable or parameter name as words: ``'wing.root_chord'`` -> ``'wing root chord'``."""
+    return name.replace(".", " ").replace("_", " ")
+
+
 def save_figure(fig: Figure, path: str | Path) -> Path:
-    """Lay out ``fig``, write it to ``path`` (folders created) and close it."""
+    """Lay out ``fig``, write it to ``path`` (folders created; PNG at :data:`FIGURE_DPI`, or SVG
+    or PDF by the suffix) and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    if path.suffix.lower().lstrip(".") not in FIGURE_FORMATS:
+        raise ModelError(f"figure files are {', '.join(FIGURE_FORMATS)}; got {str(path)!r}")
+    fig.savefig(path, dpi=FIGURE_DPI)
     plt.close(fig)
     return path
 
@@ -116,8 +143,8 @@ def _axis(ds, name: str) -> tuple[np.ndarray, str]:
     unit = ds[name].attrs.get("units", "1")
     values = np.asarray(ds[name].values, float)
     if unit == "rad":
-        return np.degrees(values), f"{name} [deg]"
-    return values, f"{name} [{unit}]"
+        return np.degrees(values), f"{readable_name(name)} [deg]"
+    return values, f"{readable_name(name)} [{readable_unit(unit)}]"
 
 
 def sweep_slice(ds: xr.Dataset, names: Mapping[str, float] | None = None, skip: tuple[str, ...] = ()) -> str:
@@ -160,7 +187,11 @@ def plot_sweep(
     xs, xlabel = _axis(ds, x)
     values = np.asarray(data.values, float)
     unit = data.attrs.get("units", "1")
-    shown, vlabel = (np.degrees(values), f"{var} [deg]") if unit == "rad" else (values, f"{var} [{unit}]")
+    shown, vlabel = (
+        (np.degrees(values), f"{readable_name(var)} [deg]")
+        if unit == "rad"
+        else (values, f"{readable_name(var)} [{readable_unit(unit)}]")
+    )
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     if y is None:
         ax.plot(xs, shown, "o-")
@@ -189,7 +220,7 @@ def plot_sweep(
             ax.legend(loc="upper right", fontsize=8)
         ax.set_ylabel(ylabel)
     ax.set_xlabel(xlabel)
-    title = f"{var} — {ds.attrs.get('vehicle', '')} ({ds.attrs.get('kind', '')})"
+    title = f"{readable_name(var)}: {ds.attrs.get('vehicle', '')}, {ds.attrs.get('kind', '')}"
     where = sweep_slice(ds, skip=(x,) + ((y,) if y else ()))
     ax.set_title(title + (f"\nat {where}" if where else ""), fontsize=10 if where else None)
     ax.grid(True, alpha=0.3)

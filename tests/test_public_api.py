@@ -208,3 +208,35 @@ def test_written_results_carry_their_provenance(tmp_path):
     assert record["vehicle_sha256"] == vehicle_hash(dumps_vehicle(vehicle)) and len(record["vehicle_sha256"]) == 64
     assert record["date_created"].endswith("Z") and record["command"]
     assert export.interface["provenance"] == record
+
+
+def test_plot_sweep_writes_png_svg_pdf_with_readable_labels(tmp_path, capsys):
+    import math
+
+    import matplotlib.image as mpimg
+
+    from glider_casadi import cli
+    from glider_casadi.plotting import readable_unit
+
+    assert [readable_unit(u) for u in ("m s-1", "s-1", "kg m2", "1", "m")] == ["m/s", "1/s", "kg m^2", "-", "m"]
+    model = gc.build_model(gc.load_vehicle("utp-tapered"))
+    path = tmp_path / "s.nc"
+    gc.sweep(
+        model,
+        {"wing.taper": [0.4, 0.7, 1.0], "wing.root_chord": [0.1, 0.14]},
+        operating_point={"kind": "glide", "flight_path_angle": math.radians(-25), "speed": 0.3},
+        metrics=["max_real_eigenvalue"],
+        checkpoint=path,
+        progress=False,
+    )
+    base = ["plot-sweep", str(path), "--x", "wing.taper", "--y", "wing.root_chord", "--var", "max_real_eigenvalue"]
+    assert cli.main([*base, "--out", str(tmp_path / "f.png")]) == 0
+    image = mpimg.imread(tmp_path / "f.png")
+    assert image.shape[1] >= 6.4 * 150 - 1  # 150 dpi
+    assert cli.main([*base, "--out", str(tmp_path / "f"), "--format", "svg"]) == 0
+    svg = (tmp_path / "f.svg").read_text()
+    assert "<svg" in svg
+    assert cli.main([*base, "--out", str(tmp_path / "g.pdf")]) == 0
+    assert (tmp_path / "g.pdf").read_bytes().startswith(b"%PDF")
+    assert cli.main([*base, "--out", str(tmp_path / "h.png"), "--format", "pdf"]) == 2
+    assert "does not end in .pdf" in capsys.readouterr().err

@@ -329,7 +329,7 @@ def test_written_sweep_file_carries_cf_attributes_and_provenance(angle_sweep_fil
         for name in ("flight_path_angle", "wing.taper"):
             assert "_FillValue" not in nc[name].ncattrs()
     ds = gc.open_sweep(angle_sweep_file)
-    assert plotting._axis(ds, "flight_path_angle")[1] == "flight_path_angle [deg]"  # readers keep 'rad'
+    assert plotting._axis(ds, "flight_path_angle")[1] == "flight path angle [deg]"  # readers keep 'rad'
     assert "failure" in ds and int(ds.attrs["n_failed"]) == 3
 
 
