@@ -133,7 +133,7 @@ def metrics_table(as_json: bool) -> int:
     optimiser), the motions it is defined for and its description; returns the exit status."""
     from glider_casadi.design.metrics import get_metric, metric_names
 
-    rows = []
+    rows: list[dict[str, Any]] = []
     for name in metric_names():
         metric = get_metric(name)
         rows.append(
@@ -148,8 +148,8 @@ def metrics_table(as_json: bool) -> int:
     if as_json:
         print(strict_json({"metrics": rows, "patterns": ["lqr_gain[INPUT,STATE]"]}))
         return 0
-    width = max(len(row["name"]) for row in rows)
-    units = max(len(row["unit"]) for row in rows)
+    width = max(len(str(row["name"])) for row in rows)
+    units = max(len(str(row["unit"])) for row in rows)
     for row in rows:
         flag = "smooth" if row["smooth"] else "numeric"
         unit = f"[{row['unit']}]"

@@ -110,7 +110,8 @@ def readable_unit(unit: str) -> str:
     ``'kg m2'`` -> ``'kg m^2'``, ``'1'`` -> ``'-'``."""
     if unit in ("1", ""):
         return "-"
-    top, bottom = [], []
+    top: list[str] = []
+    bottom: list[str] = []
     for token in unit.split():
         base, power = (token.rstrip("-0123456789") or token), token[len(token.rstrip("-0123456789")) :]
         exponent = int(power) if power not in ("", "-") else 1
