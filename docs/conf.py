@@ -9,7 +9,8 @@ Build: ``python -m sphinx -W -b html docs docs/_build/html`` (warnings are error
   framework; it builds in a fraction of pydata-sphinx-theme's time.
 - **numpydoc**: the package's docstrings follow numpydoc (house style).
 - **myst-parser**: the guide and theory pages are Markdown (the text the README and the notes
-  already are), with dollar math rendered by MathJax.
+  already are), with dollar math rendered by MathJax; **sphinx-mathjax-offline** ships MathJax
+  with the built pages, so the equations render offline (no CDN).
 
 Generated pages (``docs/_generated/``): the vehicle-file reference from the Vehicle dataclasses,
 the CLI reference from ``glider_casadi.cli.build_parser()``, the metric registry and the
@@ -53,6 +54,7 @@ extensions = [
     "numpydoc",
     "myst_parser",
     "sphinx_gallery.gen_gallery",
+    "sphinx-mathjax-offline",  # MathJax 3 copied into the build: equations render without a network
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "gallery_studies/*.py", "gallery_studies/GALLERY_HEADER.rst"]

@@ -5,7 +5,8 @@ The build runs ``python -m sphinx -W -b html docs <tmp>`` in a child process wit
 running them, since each study's quick run has its own test). Where Debian's chromium is installed
 (``which chromium``), the index and one gallery page are opened headless: the page title, the
 navigation and a rendered matplotlib figure (pixels of matplotlib's default blue) are checked on
-the screenshot and the DOM. Without chromium the browser test is skipped and says so.
+the screenshot and the DOM, and that the theory page's equations were typeset by the MathJax the
+build ships (offline). Without chromium the browser test is skipped and says so.
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ def _chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-def _browse(binary: str, page: Path, tmp_path: Path, name: str) -> tuple[str, np.ndarray]:
+def _browse(binary: str, page: Path, tmp_path: Path, name: str, screenshot: bool = True) -> tuple[str, np.ndarray]:
     shot = tmp_path / f"{name}.png"
     common = [binary, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--window-size=1280,3000"]
     dom = subprocess.run(
@@ -85,6 +86,8 @@ def _browse(binary: str, page: Path, tmp_path: Path, name: str) -> tuple[str, np
         timeout=120,
     )
     assert dom.returncode == 0, dom.stderr[-2000:]
+    if not screenshot:
+        return dom.stdout, np.zeros((1, 1, 3))
     done = subprocess.run(
         [*common, "--virtual-time-budget=5000", f"--screenshot={shot}", page.as_uri()],
         capture_output=True,
@@ -113,3 +116,6 @@ def test_pages_render_in_a_headless_browser(built_docs, tmp_path):
     c0 = np.array([31, 119, 180]) / 255
     blue = np.all(np.abs(image - c0) < 0.08, axis=-1)
     assert blue.sum() > 200, blue.sum()
+    # the theory's equations are typeset by the MathJax shipped with the pages (no network)
+    dom, _ = _browse(binary, built_docs / "theory" / "glide.html", tmp_path, "theory", screenshot=False)
+    assert dom.count("<mjx-container") >= 20 and "\\frac" not in dom.split("<mjx-container")[1][:2000]
