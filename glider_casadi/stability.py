@@ -52,7 +52,17 @@ class Mode:
 
     @property
     def stable(self) -> bool:
+        """Re(eigenvalue) < 0."""
         return self.eigenvalue.real < 0
+
+    def __repr__(self) -> str:
+        """One line: name, eigenvalue, damping, frequency, time constant and dominant states."""
+        states = ", ".join(f"{name} {share:.2g}" for name, share in self.dominant_states[:3])
+        return (
+            f"Mode({self.name}: {self.eigenvalue.real:.4g}{self.eigenvalue.imag:+.4g}j 1/s, damping "
+            f"{self.damping_ratio:.3g}, natural frequency {self.natural_frequency:.4g} rad/s, time constant "
+            f"{self.time_constant:.4g} s; {states})"
+        )
 
 
 def _mode_name(eig: complex, dominant: list[tuple[str, float]]) -> str:

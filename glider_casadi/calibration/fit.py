@@ -70,6 +70,15 @@ class CalibrationResult:
     iterations: int
     time_s: float
 
+    def __repr__(self) -> str:
+        """One line: the fitted values with standard errors, the RMS and the verdict (no arrays)."""
+        values = ", ".join(f"{name}={self.values[name]:.6g}+-{self.standard_errors[name]:.2g}" for name in self.fit)
+        rms = ", ".join(f"{name} {value:.4g}" for name, value in self.rms.items())
+        return (
+            f"CalibrationResult({values}; RMS {rms} over {self.n_samples} samples; identifiable={self.identifiable}; "
+            f"{self.status}, {self.iterations} iterations)"
+        )
+
     def to_json(self) -> dict[str, Any]:
         """JSON-ready summary (no per-sample series)."""
         return {

@@ -93,6 +93,14 @@ class ManoeuvreResult:
     iterations: int
     solve_time_s: float
 
+    def __repr__(self) -> str:
+        """One line: duration, objective, intervals and the re-simulation check (no arrays)."""
+        return (
+            f"ManoeuvreResult({self.objective}: {self.objective_value:.6g}, duration {self.duration:.4g} s, "
+            f"{len(self.u)} intervals, pump work {self.pump_energy_J:.4g} J, max scaled deviation "
+            f"{self.max_deviation:.2g}; {self.status}, {self.iterations} iterations)"
+        )
+
     def input(self, name: str) -> np.ndarray:
         """The held inputs of one actuator over the N intervals."""
         return self.u[:, self.input_names.index(name)]
