@@ -113,4 +113,5 @@ sphinx_gallery_conf = {
     "within_subsection_order": "FileNameSortKey",
     "show_memory": False,
     "min_reported_time": 10**6,
+    "capture_repr": ("_repr_html_", "__repr__"),  # the studies' reports render as HTML
 }

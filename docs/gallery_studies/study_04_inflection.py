@@ -19,13 +19,26 @@ out = Path(tempfile.mkdtemp(prefix="inflection_"))
 inflection.main(out, quick=True)
 
 # %%
-# The report (its first lines) and the figures the study wrote.
-report = out / "report.md"
-if report.exists():
-    lines = report.read_text().splitlines()
-    print("\n".join(lines if False else lines[:40]))
+# The figures the study wrote.
 for png in sorted(out.glob("**/*.png")):
     fig, ax = plt.subplots(figsize=(8, 6), dpi=150)
     ax.imshow(mpimg.imread(png))
     ax.set_axis_off()
     ax.set_title(png.name)
+
+# %%
+# The study's report (``report.md``), rendered.
+from markdown_it import MarkdownIt  # noqa: E402  (myst-parser's Markdown parser)
+
+
+class Report:
+    """The report as HTML for the gallery page (sphinx-gallery shows ``_repr_html_``)."""
+
+    def __init__(self, path):
+        self.text = path.read_text() if path.exists() else "*(this run wrote no report)*"
+
+    def _repr_html_(self):
+        return MarkdownIt("commonmark").enable("table").render(self.text)
+
+
+Report(out / "report.md" if (out / "report.md").exists() else next(iter(sorted(out.glob("*.md"))), out / "report.md"))

@@ -13,6 +13,7 @@ limits included) and the sensitivities that are meaningful.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import time
 from collections import OrderedDict
@@ -158,6 +159,9 @@ class DesignResult:
 
 
 # ---------------------------------------------------------------------- solvers
+log = logging.getLogger("glider_casadi")
+
+
 def solver(problem: DesignProblem, kind: str, relaxed: tuple[int, ...] = (), hessian: str = "exact"):
     """IPOPT of ``problem`` (built once, cached on it): 'optimal' (objective, hard constraints)
     or 'phase1' (minimise the relaxation of the constraint rows ``relaxed``, every other row
@@ -237,6 +241,7 @@ def optimize_design(
     p0 = model.check_p(p)
     check_design_bounds(model, design, p0)
     points = parse_mission(model, mission)
+    log.info("optimize_design: %d design variables over %d mission points (one NLP, IPOPT)", len(design), len(points))
     problem = design_problem(model, design, points, objective, constraints)
     return optimize_problem(problem, design, points, constraints, find_start(model, design, points, p0))
 

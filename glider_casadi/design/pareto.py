@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -73,6 +74,7 @@ def pareto(
     status, failure = [""] * n, [""] * n
     warm = z_a
     for i, level in enumerate(levels):
+        logging.getLogger("glider_casadi").info("pareto: point %d of %d", i + 1, len(levels))
         bounds = (level, np.inf) if sense_b == "max" else (-np.inf, level)
         try:
             result = optimize_problem(along_a, design, points, constraints, start, secondary_bounds=bounds, warm=warm)
