@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 from glider_casadi.dynamics import GliderModel, mass_properties, synchronized
 from glider_casadi.errors import ControlDesignError, LinearizationError
 from glider_casadi.linearize import LinearModel, linearize
+from glider_casadi.names import state_symbol
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 # typical excursions used to compare eigenvector components of mixed units
@@ -325,7 +326,9 @@ def bryson_weights(
 
     linear_model: the LinearModel; max_state, max_input: largest admissible deviations by state and
     input name [SI units of each]."""
-    max_state = {**DEFAULT_MAX_STATE, **(max_state or {})}
+    # states by either label (Fossen symbol or descriptive name)
+    given = {state_symbol(name, LinearizationError): value for name, value in (max_state or {}).items()}
+    max_state = {**DEFAULT_MAX_STATE, **given}
     max_input = {**DEFAULT_MAX_INPUT, **(max_input or {})}
     for name in linear_model.state_names:
         if name not in max_state or not max_state[name] > 0:

@@ -136,6 +136,8 @@ def test_states_answer_to_both_labels():
     assert list(sys.output_labels) == ["u", "theta"]
     run = gc.simulate(model, glide, 2.0, u=glide.u)
     assert (run.state("heave_velocity") == run.state("w")).all()
+    Q, _ = gc.bryson_weights(lin, max_state={"pitch_rate": 0.5})
+    assert Q[2, 2] == pytest.approx(1 / 0.5**2) and (gc.bryson_weights(lin, max_state={"q": 0.5})[0] == Q).all()
     with pytest.raises(gc.ModelError, match="descriptive name"):
         model.state_index("speed")
     with pytest.raises(gc.LinearizationError, match="one of"):
