@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt
 from studies import reproduce_paper
 
 out = Path(tempfile.mkdtemp(prefix="reproduce_paper_"))
-reproduce_paper.main(out, quick=True)
+results = reproduce_paper.main(out, quick=True)
 
 # %%
 # The figures the study wrote.

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 from studies import wing_design
 
 out = Path(tempfile.mkdtemp(prefix="wing_design_"))
-wing_design.main(out, quick=True)
+results = wing_design.main(out, quick=True)
 
 # %%
 # The figures the study wrote.

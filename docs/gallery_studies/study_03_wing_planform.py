@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 from studies import wing_planform
 
 out = Path(tempfile.mkdtemp(prefix="wing_planform_"))
-wing_planform.main(out, quick=True)
+results = wing_planform.main(out, quick=True)
 
 # %%
 # The figures the study wrote.

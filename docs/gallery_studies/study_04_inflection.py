@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 from studies import inflection
 
 out = Path(tempfile.mkdtemp(prefix="inflection_"))
-inflection.main(out, quick=True)
+results = inflection.main(out, quick=True)
 
 # %%
 # The figures the study wrote.

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 from studies import mpc_glide_change
 
 out = Path(tempfile.mkdtemp(prefix="mpc_glide_change_"))
-mpc_glide_change.main(out, quick=True)
+results = mpc_glide_change.main(out, quick=True)
 
 # %%
 # The figures the study wrote.

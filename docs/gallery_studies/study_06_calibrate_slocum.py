@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 from studies import calibrate_slocum
 
 out = Path(tempfile.mkdtemp(prefix="calibrate_slocum_"))
-calibrate_slocum.main(out, quick=True)
+results = calibrate_slocum.main(out, quick=True)
 
 # %%
 # The figures the study wrote.
