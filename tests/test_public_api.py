@@ -49,16 +49,21 @@ def test_public_name_is_documented(name):
 
 @pytest.mark.parametrize("name", sorted(n for n in gc.__all__ if inspect.isfunction(getattr(gc, n))))
 def test_numeric_parameters_state_their_units(name):
-    """A function with float parameters states units somewhere in its docstring ([m], [rad], SI ...)."""
+    """Every float parameter of a public function has its unit within a line or two of a mention
+    of its name in the docstring ("[m]", "[rad]", "[-]", "SI")."""
     function = getattr(gc, name)
+    doc = inspect.getdoc(function) or ""
     floats = [
-        p
+        p.name
         for p in inspect.signature(function).parameters.values()
-        if "float" in str(p.annotation) or isinstance(p.default, float)
+        if str(p.annotation) in ("float", "float | None") or isinstance(p.default, float)
     ]
-    if floats:
-        doc = inspect.getdoc(function) or ""
-        assert re.search(r"\[[^\]]+\]|\bSI\b|\bunits?\b", doc), f"{name}: no units for {[p.name for p in floats]}"
+    missing = []
+    for parameter in floats:
+        mentions = re.finditer(rf"(?<![A-Za-z0-9_]){re.escape(parameter)}(?![A-Za-z0-9_])", doc)
+        if not any(re.search(r"\[[^\]]*\]|\bSI\b", doc[m.end() : m.end() + 160]) for m in mentions):
+            missing.append(parameter)
+    assert not missing, f"{name}: no unit near {missing}"
 
 
 def test_every_public_exception_and_warning_is_reachable_from_the_top_level():

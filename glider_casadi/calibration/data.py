@@ -65,7 +65,7 @@ def load_flight_data(path: str | Path, *, reference_density: float = 1004.0) -> 
     """A flight record as an ``xarray.Dataset`` over ``time`` [s] in SI: ``pressure`` [Pa gauge],
     ``pitch`` [rad], ``buoyancy_drive`` [cm^3] or ``net_buoyancy`` [kg], ``density`` [kg/m^3],
     optionally ``temperature`` [deg C] and ``speed_through_water`` [m/s], and ``vertical_speed``
-    [m/s, up] from the pressure (:func:`vertical_speed_from_pressure` with ``reference_density``)
+    [m/s, up] from the pressure (:func:`vertical_speed_from_pressure` with ``reference_density`` [kg/m^3])
     unless the file has it. CSV columns are named ``<series>_<unit>`` (e.g. ``pressure_bar``,
     ``pitch_rad``, ``buoyancy_drive_cc``, ``density_kg_m3``, ``time_s``); NetCDF variables are the
     series names in SI.

@@ -174,7 +174,7 @@ def calibrate(
     DataFrame with series pitch [rad], buoyancy_drive [cm^3] or net_buoyancy [kg], density
     [kg/m^3], pressure [Pa gauge], optionally temperature [deg C]; see ``load_flight_data``).
     ``mask``: boolean series of the samples to use (default all); samples without a steady glide
-    are left out and counted. ``bounds`` {name: (lo, hi)} keep the iteration inside; ``p``
+    are left out and counted. ``bounds`` {name: (lo, hi)} [SI] keep the iteration inside; ``p``
     the starting parameter vector (default the model's). Returns a :class:`CalibrationResult`.
 
     max_iterations: Levenberg-Marquardt iteration budget."""

@@ -162,7 +162,7 @@ def optimal_manoeuvre(
     ``degree`` (default: elements of about ``ELEMENT_S`` s; with ``refine``, doubled while the
     re-simulation check fails, up to ``MAX_SUBSTEPS``).
     The result is returned only when re-simulating its inputs with ``simulate`` reproduces the
-    collocation states within ``verify_tol`` (scaled, see ``STATE_SCALE``: 5e-3 is 2.5e-4 rad/s
+    collocation states within ``verify_tol`` [-] (scaled, see ``STATE_SCALE``: 5e-3 is 2.5e-4 rad/s
     of pitch rate), and ends at the end trim as closely; else ManoeuvreError. So does a solve that
     needs more than ``MAX_ITERATIONS`` IPOPT iterations. IPOPT finds a local optimum of a non-convex
     problem: another N may find another one.
