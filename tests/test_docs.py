@@ -65,6 +65,30 @@ def test_sphinx_builds_every_part(built_docs):
     assert all(f"glider-casadi {name}" in cli for name in choices)
     metrics = (built_docs / "_generated" / "metrics.html").read_text()
     assert all(name in metrics for name in metric_names())
+    # the vehicle-file reference names every table and key the shipped presets use
+    import tomllib
+
+    reference = (built_docs / "_generated" / "vehicle-file.html").read_text()
+    for preset in sorted((ROOT / "glider_casadi" / "vehicles").glob("*.toml")):
+        data = tomllib.loads(preset.read_text())
+
+        def keys(table: dict, path: str = ""):
+            for key, value in table.items():
+                if path in ("sources", "rate_limits"):
+                    continue
+                if isinstance(value, dict):
+                    yield from keys(value, key)
+                else:
+                    yield key.removesuffix("_deg").removesuffix("_rad")
+
+        missing = sorted(
+            {
+                key
+                for key in keys(data)
+                if f'<code class="docutils literal notranslate"><span class="pre">{key}</span>' not in reference
+            }
+        )
+        assert not missing, (preset.name, missing)
     # the examples ran at build time and made their figures
     figures = list((built_docs / "_images").glob("sphx_glr_plot_*_001.png"))
     assert len(figures) >= 4, figures
