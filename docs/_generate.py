@@ -104,7 +104,7 @@ def vehicle_reference() -> str:
         hints = typing.get_type_hints(cls)
         doc = inspect.cleandoc(cls.__doc__ or "")
         lines += [f"## {table}", "", f"`glider_casadi.vehicle.{class_name}`.", ""]
-        lines += ["```text", doc, "```", ""]
+        lines += [" ".join(paragraph.split()) + "\n" for paragraph in doc.split("\n\n")]
         lines += ["| key | type | default | unit |", "|---|---|---|---|"]
         for field in dataclasses.fields(cls):
             if field.name in ("sources", "rate_limits"):
