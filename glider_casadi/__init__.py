@@ -1,5 +1,10 @@
-"""glider_casadi: 6-DOF flight mechanics of underwater gliders in CasADi."""
+"""glider_casadi: 6-DOF flight mechanics of underwater gliders in CasADi.
 
+Docstrings cite the documentation's theory pages as "theory §N" (docs/theory/, the section
+numbers of its index: §0 conventions ... §12 uncertainties); units are SI with angles in radians.
+"""
+
+import logging as _logging
 from importlib import metadata as _metadata
 
 from glider_casadi import ocean
@@ -17,6 +22,24 @@ from glider_casadi.design import (
     sweep,
 )
 from glider_casadi.dynamics import GliderModel, build_model
+from glider_casadi.errors import (
+    CalibrationError,
+    CalibrationWarning,
+    ControlDesignError,
+    DesignInfeasibleError,
+    ExportError,
+    GliderError,
+    IdentifiabilityWarning,
+    LinearizationError,
+    ManoeuvreError,
+    ModelError,
+    OceanProfileError,
+    SimulationError,
+    TrimFailedError,
+    TrimInfeasibleError,
+    UnknownVehicleError,
+    VehicleValidationError,
+)
 from glider_casadi.linearize import LinearModel, linearize
 from glider_casadi.ocean import OceanProfile
 from glider_casadi.simulate import SimulationResult, input_schedule, lqr_law, simulate
@@ -30,7 +53,6 @@ __all__ = [
     "calibrate",
     "load_flight_data",
     "net_buoyancy",
-    "ocean",
     "OceanProfile",
     "steady_glides",
     "vertical_speed_from_pressure",
@@ -77,7 +99,27 @@ __all__ = [
     "solve_steady_glide",
     "solve_steady_spiral",
     "stability_margins",
+    # every public exception and warning (also in glider_casadi.errors)
+    "CalibrationError",
+    "CalibrationWarning",
+    "ControlDesignError",
+    "DesignInfeasibleError",
+    "ExportError",
+    "GliderError",
+    "IdentifiabilityWarning",
+    "LinearizationError",
+    "ManoeuvreError",
+    "ModelError",
+    "OceanProfileError",
+    "SimulationError",
+    "TrimFailedError",
+    "TrimInfeasibleError",
+    "UnknownVehicleError",
+    "VehicleValidationError",
 ]
+# library code logs through the "glider_casadi" logger; applications choose what to show
+_logging.getLogger("glider_casadi").addHandler(_logging.NullHandler())
+
 try:  # single-sourced: the installed distribution's version (pyproject.toml)
     __version__ = _metadata.version("glider_casadi")
 except _metadata.PackageNotFoundError:  # (a source tree that is not installed)
@@ -111,6 +153,11 @@ _LAZY = {
         )
     },
 }
+
+
+def __dir__() -> list[str]:
+    """The module's names including the lazily loaded ones (``to_nlsys``, ``calibrate``, ...)."""
+    return sorted(set(globals()) | set(_LAZY))
 
 
 def __getattr__(name: str):

@@ -60,6 +60,8 @@ def net_buoyancy(model, buoyancy_drive, density=None, pressure=0.0, temperature=
     - ``compress_pumped_volume = true``: g = f, the pumped volume is compressed with the hull
       (the basestation's volmax + vbd model, where the VBD volume is part of the compressed
       displacement).
+
+    buoyancy_drive: engine volume V_bp [cm^3]; p: parameter vector [SI] (default the model's).
     """
     vehicle = model.vehicle_at(p)
     if vehicle.buoyancy is None:

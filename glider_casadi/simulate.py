@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
 from glider_casadi.ocean import Current, OceanProfile, water_ode
+from glider_casadi.names import state_symbol
 from glider_casadi.stability import LqrDesign
 from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim import TrimPoint, parameters_of_trim
@@ -27,7 +28,10 @@ from glider_casadi.trim import TrimPoint, parameters_of_trim
 @dataclass(frozen=True)
 class SimulationResult:
     """Time history: t [s] (N), x (N x 12) states, u (N x m) inputs applied from t[i] to t[i+1];
-    p: the parameter vector simulated."""
+    p: the parameter vector simulated.
+
+    state_names, input_names: the names of the columns of x and u.
+    """
 
     t: np.ndarray
     x: np.ndarray
@@ -36,9 +40,16 @@ class SimulationResult:
     input_names: tuple[str, ...]
     p: np.ndarray
 
+    def __repr__(self) -> str:
+        """One line: time span, sample count and the final depth (no arrays)."""
+        return (
+            f"SimulationResult({len(self.t)} samples over {self.t[0]:.4g}..{self.t[-1]:.4g} s, "
+            f"{len(self.state_names)} states, inputs {list(self.input_names)}, final depth {self.x[-1, 2]:.4g} m)"
+        )
+
     def state(self, name: str) -> np.ndarray:
-        """Time history of one state by name."""
-        return self.x[:, self.state_names.index(name)]
+        """Time history of one state by Fossen symbol (``'w'``) or descriptive name (``'heave_velocity'``)."""
+        return self.x[:, self.state_names.index(state_symbol(name, SimulationError))]
 
     def wrapped(self, name: str) -> np.ndarray:
         """An Euler angle (phi, theta, psi) wrapped to (-pi, pi] [rad]; ``state`` keeps the
@@ -114,7 +125,9 @@ class FeedbackLaw:
 
 
 def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint | None = None) -> FeedbackLaw:
-    """Closed-loop LQR law about ``trim`` (default the trim the design was linearised at)."""
+    """Closed-loop LQR law about ``trim`` (default the trim the design was linearised at).
+
+    model: the GliderModel the law drives."""
     lin = design.linear_model
     trim = lin.trim if trim is None else trim
     parameters_of_trim(model, trim, None, SimulationError)
@@ -153,7 +166,10 @@ def input_schedule(
     model: GliderModel, base_u: ArrayLike, changes: list[tuple[float, dict[str, float]]]
 ) -> InputSchedule:
     """Open-loop schedule: ``base_u`` until the first change; each ``(t, {name: value})`` sets the
-    named inputs from time t [s] on (steps). Use as ``simulate(..., control=input_schedule(...))``."""
+    named inputs from time t [s] on (steps). Use as ``simulate(..., control=input_schedule(...))``.
+
+    model: the GliderModel; changes: ``{time [s]: {input name: value [SI]}}``, each change held
+    until the next."""
     u = np.asarray(base_u, float).copy()
     times, inputs = [], []
     for t_step, values in sorted(changes, key=lambda c: c[0]):
@@ -195,8 +211,10 @@ def simulate(
     are replaced; ``result.p`` is the p given). ``current``: a
     :class:`glider_casadi.ocean.Current` (uniform or against depth) replacing p's
     ``sea.current_*``: the velocity states are relative to the water, N and E over ground.
-    Raises SimulationError on bad inputs,
-    integrator failure or non-finite states.
+    Raises SimulationError on bad inputs, integrator failure or non-finite states.
+
+    t_final [s]: end time; dt [s]: output step; control(t [s], x [SI]) -> u [SI]; rtol, atol:
+    relative and absolute integrator tolerances [-, SI].
     """
     require_moment_model(model.vehicle, "a simulation")
     if (u is None) == (control is None):

@@ -52,7 +52,9 @@ def vertical_speed_from_pressure(
     filter gliderflight uses), with P gauge pressure [Pa], time [s], rho [kg/m^3] a constant or
     per sample and g [m/s^2]. ``segments``: a label per sample (dives); the secant never spans
     two segments nor a time gap (a step over 10 x the median), each piece is differenced on its
-    own (a piece of fewer than 2 samples gets NaN)."""
+    own (a piece of fewer than 2 samples gets NaN).
+
+    density: water density rho0 [kg/m^3] (default 1004); gravity: g [m/s^2] (default 9.81)."""
     time, pressure = np.asarray(time, float), np.asarray(pressure, float)
     if time.shape != pressure.shape or time.ndim != 1 or time.size < 3:
         raise CalibrationError(
@@ -170,7 +172,7 @@ def load_flight_data(
     ``pitch`` [rad], ``buoyancy_drive`` [cm^3] or ``net_buoyancy`` [kg], ``density`` [kg/m^3],
     optionally ``temperature`` [deg C], ``salinity``, ``roll`` [rad], ``dive``,
     ``speed_through_water`` [m/s], and ``vertical_speed`` [m/s, up] from the pressure
-    (:func:`vertical_speed_from_pressure` with ``reference_density``, per dive and time-gap piece)
+    (:func:`vertical_speed_from_pressure` with ``reference_density`` [kg/m^3], per dive and time-gap piece)
     unless the file has it.
 
     ``source``: a file, a list of files or a glob pattern (files concatenated in time). ``format``

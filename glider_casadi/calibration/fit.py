@@ -134,7 +134,9 @@ def calibrate(
     in ``fit`` are added), the rest once for the record. ``mask``: boolean series of the samples
     to use (default all); samples without inputs or without a steady glide are left out and
     counted. ``bounds`` {name: (lo, hi)} keep the iteration inside; ``p`` the starting parameter
-    vector (default the model's; vbd_bias starts at 0). Returns a :class:`CalibrationResult`."""
+    vector (default the model's; vbd_bias starts at 0). Returns a :class:`CalibrationResult`.
+
+    max_iterations: Levenberg-Marquardt iteration budget."""
     began = clock.process_time()
     import xarray as xr
 

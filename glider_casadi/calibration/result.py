@@ -24,7 +24,7 @@ class CalibrationResult:
     ``angle_of_attack`` ..., in the mask or not) with ``residual_<target>`` (modelled - measured on
     the samples used, NaN elsewhere), ``used`` and ``dive``; p: the fitted parameter vector (a
     grouped p entry at the mean of its groups); status, iterations and time_s (CPU); form: the
-    model form (drag, lift, density and buoyancy laws).
+    model form (drag, lift, density and buoyancy laws); targets: the fitted series and their weights.
     """
 
     fit: tuple[str, ...]
@@ -50,6 +50,18 @@ class CalibrationResult:
     per: dict[str, str] = field(default_factory=dict)
     rms_by_dive: dict[str, dict[int, float]] = field(default_factory=dict)
     form: str = ""
+
+    def __repr__(self) -> str:
+        """One line: the fitted values with standard errors, the RMS and the verdict (no arrays)."""
+        values = ", ".join(
+            f"{name}={self.values[name]:.6g}+-{self.standard_errors.get(name, float('nan')):.2g}" for name in self.fit
+        )
+        rms = ", ".join(f"{name} {value:.4g}" for name, value in self.rms.items())
+        groups = f"; per {self.per}" if self.per else ""
+        return (
+            f"CalibrationResult({values}{groups}; RMS {rms} over {self.n_samples} samples; "
+            f"identifiable={self.identifiable}; {self.status}, {self.iterations} iterations)"
+        )
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready summary (no per-sample series)."""

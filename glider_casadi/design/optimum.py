@@ -13,6 +13,7 @@ limits included) and the sensitivities that are meaningful.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import time
 from collections import OrderedDict
@@ -124,6 +125,15 @@ class DesignResult:
     invalid_sensitivities: dict[str, str] = field(default_factory=dict)
     start_search: dict[str, Any] | None = None
 
+    def __repr__(self) -> str:
+        """One line: the optimal design, objective and active limits (no parameter vector)."""
+        values = ", ".join(f"{name}={value:.4g}" for name, value in self.design.items())
+        return (
+            f"DesignResult({self.objective}: {self.objective_value:.6g} (baseline {self.baseline_value:.6g}); "
+            f"{values}; {len(self.trims)} mission points; active {self.active}; IPOPT {self.status}, "
+            f"{self.iterations} iterations)"
+        )
+
     def to_json(self) -> str:
         """The result as JSON text (trims as :meth:`TrimPoint.to_json`)."""
         out = {
@@ -149,6 +159,9 @@ class DesignResult:
 
 
 # ---------------------------------------------------------------------- solvers
+log = logging.getLogger("glider_casadi")
+
+
 def solver(problem: DesignProblem, kind: str, relaxed: tuple[int, ...] = (), hessian: str = "exact"):
     """IPOPT of ``problem`` (built once, cached on it): 'optimal' (objective, hard constraints)
     or 'phase1' (minimise the relaxation of the constraint rows ``relaxed``, every other row
@@ -228,6 +241,7 @@ def optimize_design(
     p0 = model.check_p(p)
     check_design_bounds(model, design, p0)
     points = parse_mission(model, mission)
+    log.info("optimize_design: %d design variables over %d mission points (one NLP, IPOPT)", len(design), len(points))
     problem = design_problem(model, design, points, objective, constraints)
     return optimize_problem(problem, design, points, constraints, find_start(model, design, points, p0))
 
@@ -568,7 +582,9 @@ def _active(problem: DesignProblem, design, internal, z, lam_g, lam_x, lbz, ubz,
         multipliers[label] = multipliers.get(label, 0.0) + float(lam_g[i])
         scale = max(1.0, abs(g[i]))
         if math.isfinite(lbg[i]) and g[i] - lbg[i] <= 1e-6 * scale and lam_g[i] < 0:
-            active[label] = "lower"
+            # a stability constraint max_real_eigenvalue <= -sigma enters as Routh conditions >= 0:
+            # a condition at its lower bound is the user's upper bound on the eigenvalue reached
+            active[label] = "upper" if label.startswith("max_real_eigenvalue") else "lower"
         elif math.isfinite(ubg[i]) and ubg[i] - g[i] <= 1e-6 * scale and lam_g[i] > 0:
             active[label] = "upper"
     return active, multipliers

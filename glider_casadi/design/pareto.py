@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -43,6 +44,10 @@ def pareto(
 
     Returns an xarray.Dataset over ``point`` with ``objective_a``, ``objective_b``, each design
     parameter (by dotted name), ``status`` and ``failure``; attrs name the objectives.
+
+    model: the GliderModel; design: ``{dotted parameter name: (lower, upper)}`` [SI]; mission:
+    mission points as for :func:`optimize_design`; constraints: as for :func:`optimize_design`; p:
+    parameter vector [SI] (default the model's).
     """
     import xarray as xr  # lazily, like the sweep: keeps `import glider_casadi` fast
 
@@ -69,6 +74,7 @@ def pareto(
     status, failure = [""] * n, [""] * n
     warm = z_a
     for i, level in enumerate(levels):
+        logging.getLogger("glider_casadi").info("pareto: point %d of %d", i + 1, len(levels))
         bounds = (level, np.inf) if sense_b == "max" else (-np.inf, level)
         try:
             result = optimize_problem(along_a, design, points, constraints, start, secondary_bounds=bounds, warm=warm)

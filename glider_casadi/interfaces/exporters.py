@@ -7,6 +7,7 @@ not made symbolic are fixed at ``p`` (default ``model.p``).
 
 from __future__ import annotations
 
+import logging
 import re
 import subprocess
 import warnings
@@ -32,6 +33,9 @@ if TYPE_CHECKING:
     import do_mpc
 
 C_TOLERANCE = 1e-12  # generated C against model.f, relative to max(1, |xdot|)
+
+
+log = logging.getLogger("glider_casadi")
 
 
 def _identifier(text: str) -> str:
@@ -91,7 +95,9 @@ def to_nlsys(
 ) -> control.NonlinearIOSystem:
     """``control.NonlinearIOSystem`` of the model: states ``model.state_labels``, inputs
     ``model.input_names``; ``outputs`` 'states' (y = x), 'flight' (``model.output_names``) or
-    'all' (both). ``p`` (default ``model.p``) is the system parameter ``params['p']``."""
+    'all' (both). ``p`` (default ``model.p``) is the system parameter ``params['p']``.
+
+    name: the system name (default from the vehicle)."""
     import control
 
     if outputs not in ("states", "flight", "all"):
@@ -128,7 +134,9 @@ def to_nlsys(
 
 def nlsys_operating_point(model: GliderModel, trim: TrimPoint, outputs: str = "states") -> control.OperatingPoint:
     """``control.OperatingPoint`` of a verified trim for :func:`to_nlsys` (states, inputs and
-    outputs in its order); linearise with ``control.linearize(sys, op, params={'p': trim.p})``."""
+    outputs in its order); linearise with ``control.linearize(sys, op, params={'p': trim.p})``.
+
+    model: the GliderModel of the trim."""
     import control
 
     p = parameters_of_trim(model, trim, None, ExportError)
@@ -144,7 +152,11 @@ def nlsys_operating_point(model: GliderModel, trim: TrimPoint, outputs: str = "s
 class AcadosModelFields:
     """The fields of an ``acados_template.AcadosModel`` as CasADi SX expressions: name, x,
     xdot, u, p, f_expl_expr, f_impl_expr, and the flight outputs y (e.g. for a cost);
-    ``p_values`` the numeric values of p; names of every entry."""
+    ``p_values`` the numeric values of p; names of every entry.
+
+    state_names, input_names, parameter_names, output_names: the names of the entries of x, u, p and
+    y.
+    """
 
     name: str
     x: Any
@@ -159,6 +171,13 @@ class AcadosModelFields:
     input_names: tuple[str, ...]
     parameter_names: tuple[str, ...]
     output_names: tuple[str, ...]
+
+    def __repr__(self) -> str:
+        """One line: the sizes and the parameter names' count (no expressions)."""
+        return (
+            f"AcadosModelFields({self.name!r}: {len(self.state_names)} states, inputs {list(self.input_names)}, "
+            f"{len(self.parameter_names)} parameters, {len(self.output_names)} outputs)"
+        )
 
     def to_acados(self) -> Any:
         """An ``acados_template.AcadosModel`` with these fields (needs acados installed)."""
@@ -184,7 +203,9 @@ def to_acados_model(
 ) -> AcadosModelFields:
     """acados model fields of the glider (no acados needed): ``parameters`` 'dynamic' (default,
     the entries of p that enter f), 'all', or a list of names become acados parameters; the rest
-    are fixed at ``p``."""
+    are fixed at ``p``.
+
+    name: the acados model name (default from the vehicle)."""
     s = model_symbols(model, "SX", parameters=parameters, p=p)
     values = model.check_p(p)
     p_values = np.array([values[model.param_index(n)] for n in s.parameter_names])
@@ -210,7 +231,11 @@ def to_acados_model(
 class CExport:
     """Generated C of the model: ``source`` and ``header`` files, ``library`` (compiled shared
     object, or None with ``reason``), the generated ``functions`` by name, and ``max_error``,
-    the largest relative difference of the compiled f from ``model.f`` at the check points."""
+    the largest relative difference of the compiled f from ``model.f`` at the check points.
+
+    directory: the folder the files were written to; interface: the contents of
+    ``<prefix>_interface.json`` (argument order, names, units, p).
+    """
 
     directory: Path
     source: Path
@@ -220,6 +245,13 @@ class CExport:
     max_error: float | None
     reason: str = ""
     interface: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        """One line: where the files are, what was compiled and the check (no interface dump)."""
+        built = f"library {self.library.name}" if self.library is not None else f"not compiled ({self.reason})"
+        error = "unchecked" if self.max_error is None else f"max relative error {self.max_error:.1e}"
+        files = f"{self.source.name}, {self.header.name}, {built}"
+        return f"CExport({self.directory}: {files}; {error}; {list(self.functions)})"
 
 
 def _c_functions(model: GliderModel, prefix: str) -> list[ca.Function]:
@@ -253,7 +285,9 @@ def export_c(
     names, units, ``p`` of the model); compiled to ``lib<prefix>.so`` when a C compiler exists and
     ``compile`` (``cflags``: -O2 takes about 13 s for a geometry vehicle, -O0 under 2 s), then
     checked against ``model.f`` at ``check_points`` random states (relative 1e-12, else
-    ExportError). Every function takes the full parameter vector p."""
+    ExportError). Every function takes the full parameter vector p.
+
+    directory: output folder (created); seed: random seed of the check points."""
     if not (isinstance(check_points, int) and not isinstance(check_points, bool) and 1 <= check_points <= 10_000):
         raise ExportError(
             f"check_points must be an integer in [1, 10000] (the compiled f is always checked), got {check_points!r}"
@@ -285,6 +319,7 @@ def export_c(
         },
         "p": model.p.tolist(),
         "vehicle": model.vehicle.name,
+        "provenance": io.provenance(model.vehicle),
     }
     (directory / f"{prefix}_interface.json").write_text(io.dumps(interface) + "\n")
     source, header = directory / f"{prefix}.c", directory / f"{prefix}.h"
@@ -294,6 +329,12 @@ def export_c(
         reason = "compile=False" if not compile else "no C compiler found (set CC, or install cc/gcc/clang)"
         return CExport(directory, source, header, None, names, None, reason, interface)
     library = directory / f"lib{prefix}.so"
+    log.info(
+        "export_c: compiling %s with %s %s (about 13 s at -O2 for a geometry vehicle)",
+        source.name,
+        cc,
+        " ".join(cflags),
+    )
     result = subprocess.run(
         [cc, *cflags, "-shared", "-fPIC", str(source), "-o", str(library), "-lm"], capture_output=True, text=True
     )

@@ -69,6 +69,9 @@ class ManoeuvreResult:
     difference between simulation and collocation at the interval boundaries (scales
     ``STATE_SCALE``); end_deviation: the same for the end trim's steady states; rate_limits
     applied [SI/s]; substeps: collocation elements per interval; p; solver status, iterations and solve_time_s.
+
+    input_names: names of the columns of u; objective_value: the optimal objective (duration [s] or
+    pump work [J]).
     """
 
     t: np.ndarray
@@ -90,6 +93,14 @@ class ManoeuvreResult:
     status: str
     iterations: int
     solve_time_s: float
+
+    def __repr__(self) -> str:
+        """One line: duration, objective, intervals and the re-simulation check (no arrays)."""
+        return (
+            f"ManoeuvreResult({self.objective}: {self.objective_value:.6g}, duration {self.duration:.4g} s, "
+            f"{len(self.u)} intervals, pump work {self.pump_energy_J:.4g} J, max scaled deviation "
+            f"{self.max_deviation:.2g}; {self.status}, {self.iterations} iterations)"
+        )
 
     def input(self, name: str) -> np.ndarray:
         """The held inputs of one actuator over the N intervals."""
@@ -153,13 +164,15 @@ def optimal_manoeuvre(
     ``degree`` (default: elements of about ``ELEMENT_S`` s; with ``refine``, doubled while the
     re-simulation check fails, up to ``MAX_SUBSTEPS``).
     The result is returned only when re-simulating its inputs with ``simulate`` reproduces the
-    collocation states within ``verify_tol`` (scaled, see ``STATE_SCALE``: 5e-3 is 2.5e-4 rad/s
+    collocation states within ``verify_tol`` [-] (scaled, see ``STATE_SCALE``: 5e-3 is 2.5e-4 rad/s
     of pitch rate), and ends at the end trim as closely; else ManoeuvreError. So does a solve that
     needs more than ``MAX_ITERATIONS`` IPOPT iterations. IPOPT finds a local optimum of a non-convex
     problem: another N may find another one.
     ``current``: a uniform :class:`glider_casadi.ocean.Current` (the trims are in the water
     frame, unchanged by it; the positions N, E move over ground with it); a current that varies
     with depth is refused (simulate it with ``simulate(..., current=...)``).
+
+    model: the GliderModel; p: parameter vector [SI] (default the start trim's).
     """
     if objective not in OBJECTIVES:
         raise ManoeuvreError(f"objective must be one of {OBJECTIVES}, got {objective!r}")

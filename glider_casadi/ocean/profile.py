@@ -50,7 +50,7 @@ class OceanProfile:
     Either a table (``depth`` strictly increasing from the surface, with ``density`` [kg/m^3],
     ``temperature`` [deg C], ``salinity`` [g/kg or PSU, informative] and gauge ``pressure`` [Pa]
     at each depth; linear in between, constant beyond the ends) or the analytic pycnocline of
-    :meth:`pycnocline`. Build with the class methods.
+    :meth:`pycnocline`. Build with the class methods. ``source``: where the profile came from (free text).
     """
 
     depth: tuple[float, ...] = ()

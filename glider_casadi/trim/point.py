@@ -1,4 +1,4 @@
-"""A verified steady motion (TrimPoint) and the kinematics of steady motions (physics.md §6, §7)."""
+"""A verified steady motion (TrimPoint) and the kinematics of steady motions (theory §6, §7)."""
 
 from __future__ import annotations
 
@@ -33,6 +33,11 @@ class TrimPoint:
     residual_norm: scaled ||F||; status, iterations, solve_time_s of the solver that produced it
     (iterations: IPOPT's, or continuation steps; 0 for a Newton kernel solve, whose iterations
     run inside one CasADi call uncounted).
+
+    kind: ``'glide'`` or ``'spiral'``; speed [m/s], alpha (angle of attack), beta (sideslip), phi
+    (roll), theta (pitch), flight_path_angle [rad, negative descending]; horizontal_speed [m/s],
+    sink_rate [m/s, positive down]; extra: solver- and kind-specific details (e.g. ``branch``,
+    ``paper_turn_radius_m``).
     """
 
     kind: str
@@ -58,6 +63,17 @@ class TrimPoint:
     solve_time_s: float
     solver: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        """One line: the motion, its flight condition and controls (no parameter vector)."""
+        turn = f", turn_radius={self.turn_radius:.4g} m" if self.turn_radius is not None else ""
+        controls = ", ".join(f"{name}={value:.4g}" for name, value in self.controls.items())
+        return (
+            f"TrimPoint({self.kind} of {self.vehicle_name!r}: flight_path_angle="
+            f"{math.degrees(self.flight_path_angle):.3f} deg, speed={self.speed:.4g} m/s, "
+            f"alpha={math.degrees(self.alpha):.3f} deg, theta={math.degrees(self.theta):.3f} deg{turn}; "
+            f"controls [SI] {controls}; residual {self.residual_norm:.1e}, {self.solver or 'solver'} {self.status})"
+        )
 
     @classmethod
     def of_fields(cls, **values) -> TrimPoint:

@@ -109,7 +109,7 @@ def solve_steady_spiral(
     ocean: OceanProfile | None = None,
     depth: float | None = None,
 ) -> TrimPoint:
-    """Steady spiral (helix about the vertical) of the full 6-DOF model (physics.md §7).
+    """Steady spiral (helix about the vertical) of the full 6-DOF model (theory §7).
 
     Forward: give ``net_buoyancy`` and the turn inputs (``roll_mass_angle`` [rad] and/or
     ``rudder`` [rad]; optionally ``movable_mass_x`` [m], ``elevator``); solved by Newton
@@ -122,13 +122,15 @@ def solve_steady_spiral(
     speed), or freed too when ``speed`` is given. The trivial Omega = 0 glide is excluded by
     the radius constraint. ``warm_start``: a nearby forward spiral to continue from.
     ``buoyancy_drive`` [cm^3] instead of ``net_buoyancy``: through the ``[buoyancy]`` model in
-    the water; the water (``p``, ``ocean`` and ``depth``, ``density``, ``pressure``,
-    ``temperature``) as in :func:`solve_steady_glide`.
+    the water; the water (``p``, ``ocean`` and ``depth`` [m], ``density`` [kg/m^3],
+    ``pressure`` [Pa gauge], ``temperature`` [deg C]) as in :func:`solve_steady_glide`.
     General targets: any other consistent set of {``flight_path_angle``, ``speed``,
     ``bank_angle`` (roll angle phi [rad], positive starboard-down), ``yaw_rate``} and the
     controls, e.g. a flight-path angle and a roll-mass angle with the ballast free (the free
     controls: net buoyancy, the pitch input, the turn input, in that order, or ``free``); solved
     by Newton continuation from the glide at the same longitudinal targets.
+
+    vehicle_or_model: a Vehicle or a built GliderModel (a Vehicle builds its model).
     """
     t0 = time.perf_counter()
     model = as_model(vehicle_or_model)

@@ -341,7 +341,9 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
     displacement vs mass budget, CG above the CB, inertias that break the triangle inequality)
     into a VehicleValidationError; by default published vehicles with such small
     inconsistencies load. The envelope's displacement never fails a vehicle with a
-    ``[coefficients]`` table (its forces do not use the envelope): no fictitious hull is needed."""
+    ``[coefficients]`` table (its forces do not use the envelope): no fictitious hull is needed.
+
+    name_or_path: a preset name (``gc.preset_names()``) or the path of a TOML file."""
     candidate = Path(name_or_path)
     if isinstance(name_or_path, str) and name_or_path in preset_names():
         candidate = PRESET_DIR / f"{name_or_path}.toml"
