@@ -7,7 +7,8 @@ A metric has a name, a unit and a description, and is either
   theta, Omega, u] and the parameter vector p (one Function per set of names, built once per
   model and evaluated numerically from it; the optimiser uses the same expressions), or
 * *linear*: evaluated numerically from a verified :class:`TrimPoint` through the exact
-  linearisation (eigenvalues, stability margins, LQR gains).
+  linearisation (eigenvalues, stability margins, LQR gains); the built-in ones also evaluate a
+  whole batch of trims at once (:mod:`glider_casadi.design.linear_metrics`).
 
 Users add their own with :func:`register_metric`.
 """
@@ -25,6 +26,8 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi import geometry
+from glider_casadi.design import linear_metrics as lm
+from glider_casadi.design.linear_metrics import TrimBatch
 from glider_casadi.dynamics import INPUT_UNITS, GliderModel, synchronized
 from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.io import udunits, unit_quotient
@@ -69,7 +72,9 @@ class PointSymbols:
 @dataclass(frozen=True)
 class Metric:
     """A named quantity [unit]; exactly one of ``expression(PointSymbols) -> CasADi scalar`` and
-    ``evaluate(model, trim) -> float`` is given; ``kinds`` lists the motions it is defined for."""
+    ``evaluate(model, trim) -> float`` is given; ``kinds`` lists the motions it is defined for;
+    ``batch(TrimBatch) -> values (n,)``, optional beside ``evaluate``, computes the same values
+    for many trims at once (NaN where ``evaluate`` is asked instead, for the value or the error)."""
 
     name: str
     unit: str
@@ -77,6 +82,7 @@ class Metric:
     expression: Callable[[PointSymbols], Any] | None = None
     evaluate: Callable[[GliderModel, TrimPoint], float] | None = None
     kinds: tuple[str, ...] = KINDS
+    batch: Callable[[TrimBatch], np.ndarray] | None = None
 
     @property
     def smooth(self) -> bool:
@@ -97,6 +103,7 @@ def register_metric(
     evaluate: Callable[[GliderModel, TrimPoint], float] | None = None,
     kinds: tuple[str, ...] = KINDS,
     replace: bool = False,
+    batch: Callable[[TrimBatch], np.ndarray] | None = None,
 ) -> Metric:
     """Add a metric to the registry (``expression`` for smooth CasADi metrics, ``evaluate`` for
     numeric ones); ``replace=True`` overrides an existing name, and every function cached from
@@ -105,13 +112,18 @@ def register_metric(
 
     ``unit``: SI, written as products with at most one '/' and powers as ``^`` (``"m/s"``,
     ``"kg m^2"``, ``"1/s"``, ``"-"`` for dimensionless), so that sweep files carry it in
-    UDUNITS-2 spelling."""
+    UDUNITS-2 spelling.
+
+    ``batch``: optional with ``evaluate``, the same quantity for a :class:`TrimBatch` of trims
+    at once (an array of one value per trim; NaN entries are evaluated one by one)."""
     if (expression is None) == (evaluate is None):
         raise ModelError(f"metric {name!r} needs exactly one of expression= or evaluate=")
+    if batch is not None and evaluate is None:
+        raise ModelError(f"metric {name!r}: batch= goes with evaluate= (the one-trim definition it speeds up)")
     if not kinds or any(k not in KINDS for k in kinds):
         raise ModelError(f"metric {name!r}: kinds must be among {KINDS}, got {kinds}")
     _check_unit(name, unit)
-    metric = Metric(name, unit, description, expression, evaluate, tuple(kinds))
+    metric = Metric(name, unit, description, expression, evaluate, tuple(kinds), batch)
     with _LOCK:
         if name in _REGISTRY:
             if not replace:
@@ -300,6 +312,7 @@ def _register_builtin() -> None:
             "largest real part of the eigenvalues of the reduced 8-state model (negative: stable)",
             _max_real_eigenvalue,
             KINDS,
+            lm.max_real_eigenvalue,
         ),
         (
             "slowest_mode_damping_ratio",
@@ -307,6 +320,7 @@ def _register_builtin() -> None:
             "damping ratio of the slowest mode (reduced model)",
             lambda m, t: _slowest(m, t)[0],
             KINDS,
+            lm.slowest_mode_damping_ratio,
         ),
         (
             "slowest_mode_time_constant",
@@ -314,6 +328,7 @@ def _register_builtin() -> None:
             "time constant 1/|Re| of the slowest mode (reduced model)",
             lambda m, t: _slowest(m, t)[1],
             KINDS,
+            lm.slowest_mode_time_constant,
         ),
         (
             "G_H",
@@ -321,6 +336,7 @@ def _register_builtin() -> None:
             "horizontal-plane (sway-yaw) stability margin 1 - N_v Y_r/(N_r Y_v)",
             lambda m, t: _margins(m, t).G_H,
             ("glide",),
+            lm.horizontal_margin,
         ),
         (
             "G_V",
@@ -328,11 +344,19 @@ def _register_builtin() -> None:
             "vertical-plane (heave-pitch) stability margin 1 - M_w Z_q/(M_q Z_w)",
             lambda m, t: _margins(m, t).G_V,
             ("glide",),
+            lm.vertical_margin,
         ),
-        ("residual_norm", "-", "scaled force residual of the verified trim", lambda m, t: t.residual_norm, KINDS),
+        (
+            "residual_norm",
+            "-",
+            "scaled force residual of the verified trim",
+            lambda m, t: t.residual_norm,
+            KINDS,
+            lm.residual_norms,
+        ),
     ]
-    for name, unit, desc, fun, kinds in linear:
-        register_metric(name, unit, desc, evaluate=fun, kinds=kinds)
+    for name, unit, desc, fun, kinds, batch in linear:
+        register_metric(name, unit, desc, evaluate=fun, kinds=kinds, batch=batch)
 
 
 def _reduced(model: GliderModel, trim: TrimPoint):
@@ -505,16 +529,27 @@ def evaluate_metrics(
         w = np.array([np.concatenate([[t.speed, t.alpha, t.beta, t.phi, t.theta, t.yaw_rate], t.u]) for t in trims])
         p = np.array([t.p for t in trims])
         out[:, smooth] = np.array(function.map(len(trims))(w.T, p.T)).T
-    for k, trim in enumerate(trims):
-        for i, metric in enumerate(metrics):
-            if metric.smooth:
-                continue
-            evaluate = metric.evaluate
-            if evaluate is None:
-                raise ModelError(f"metric {metric.name!r} has neither an expression nor an evaluate function")
+    batch = TrimBatch(model, trims)  # linearisations shared by the batched metrics
+    caught = (GliderError, ValueError, ArithmeticError, np.linalg.LinAlgError)
+    for i, metric in enumerate(metrics):
+        if metric.smooth:
+            continue
+        evaluate = metric.evaluate
+        if evaluate is None:
+            raise ModelError(f"metric {metric.name!r} has neither an expression nor an evaluate function")
+        one_by_one = range(len(trims))
+        if metric.batch is not None:
             try:
-                out[k, i] = evaluate(model, trim)
-            except (GliderError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    column = np.asarray(metric.batch(batch), float).reshape(len(trims))
+            except caught:
+                column = np.full(len(trims), np.nan)
+            out[:, i] = column
+            one_by_one = np.flatnonzero(np.isnan(column)).tolist()  # the value or the reason, per trim
+        for k in one_by_one:
+            try:
+                out[k, i] = evaluate(model, trims[k])
+            except caught as exc:
                 errors[k] += f"metric {metric.name}: {type(exc).__name__}: {exc}; "
     return out, errors
 
