@@ -3,7 +3,8 @@ and control, glide performance, surface sizes, slowest mode, G_H, G_V), and the 
 optimisation (two glides and a spiral with its stability constraint): build + first solve, and
 a re-solve of the built problem, in a fresh process with its peak memory.
 
-Targets (issue 23): >= 2,000 points per CPU-s for the default-metric sweep; the mission
+Targets (issue 23): >= 2,000 points per CPU-s for the default-metric sweep, <= 2 ms per
+failing point (a grid of glides too shallow to fly, every point refused); the mission
 re-solve <= 3 s and <= 500 MB, build + first solve <= 20 s. The targets are the rows'
 baselines (``baseline_name`` "target"), so ``ratio`` = target / measured reads like the other
 rows (> 1: within the target).
@@ -28,7 +29,7 @@ from glider_casadi.design import default_metrics
 GAMMA = math.radians(-25.0)
 SPEED = 0.3
 OPERATING_POINT = {"kind": "glide", "flight_path_angle": GAMMA, "speed": SPEED}
-TARGETS = {"points_per_cpu_s": 2000.0, "resolve_s": 3.0, "build_s": 20.0, "resolve_mb": 500.0}
+TARGETS = {"points_per_cpu_s": 2000.0, "failing_point_s": 2e-3, "resolve_s": 3.0, "build_s": 20.0, "resolve_mb": 500.0}
 
 
 def _target_row(name: str, settings: Settings, value: float, target: float, note: str, samples=None) -> dict:
@@ -86,7 +87,26 @@ def design_sweep_default_metrics(settings: Settings) -> list[dict]:
         timing.worst_accuracy is not None and timing.worst_accuracy <= TRIM_ACCURACY.target
     )
     row["points_per_cpu_s"] = rate
-    return [row]
+    # failing points: glides too shallow for every wing of the grid (TrimInfeasibleError each)
+    shallow = {"flight_path_angle": np.radians(np.linspace(-1.0, -3.0, n)), "wing.root_chord": grid["wing.root_chord"]}
+
+    def run_failing():
+        return gc.sweep(model, shallow, operating_point={"kind": "glide", "speed": SPEED}, progress=False)
+
+    def all_failed(ds, _):  # every point refused with its reason, none silently NaN
+        return 0.0 if int(ds.attrs["n_failed"]) == n * n and (ds["failure"].values > 0).all() else math.inf
+
+    (failing,) = measure(settings, [Candidate("project", run_failing, all_failed)])
+    fail_row = _target_row(
+        f"sweep-{n * n}-glides all infeasible, default metrics [utp-tapered] (per failing point)",
+        settings,
+        failing.median / (n * n),
+        TARGETS["failing_point_s"],
+        f"flight-path angles -1 to -3 deg x root chord, every point TrimInfeasibleError (target <= "
+        f"{TARGETS['failing_point_s'] * 1e3:g} ms)",
+    )
+    fail_row["accuracy"].update(metric="every point failed with a code", target=None, project=failing.worst_accuracy)
+    return [row, fail_row]
 
 
 MISSION_SCRIPT = """
