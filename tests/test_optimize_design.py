@@ -61,9 +61,9 @@ def _grid_value(model, chord, span):
 def test_the_exact_hessian_takes_over_when_the_limited_memory_one_stops_early(model, result, monkeypatch):
     """IPOPT starts with L-BFGS (no Hessian to build); when it stops short of full tolerance the
     exact Hessian resumes from its iterate: the same optimum, to IPOPT's tolerance."""
-    from glider_casadi.design import optimum
+    from glider_casadi.design import nlp, optimum
 
-    monkeypatch.setattr(optimum, "LIMITED_MEMORY_ITERATIONS", 2)
+    monkeypatch.setattr(nlp, "LIMITED_MEMORY_ITERATIONS", 2)
     problem = optimum.design_problem(model, DESIGN, optimum.parse_mission(model, MISSION), OBJECTIVE, CONSTRAINTS)
     problem._solvers.clear()  # (rebuilt with the two-iteration budget)
     resumed = gc.optimize_design(model, design=DESIGN, mission=MISSION, objective=OBJECTIVE, constraints=CONSTRAINTS)

@@ -4,12 +4,15 @@ from glider_casadi.design.metrics import Metric, default_metrics, get_metric, me
 from glider_casadi.design.optimize import GlideDesign, optimize_glide_design
 from glider_casadi.design.optimum import DesignResult, optimize_design
 from glider_casadi.design.pareto import pareto
+from glider_casadi.design.robust import RobustDesignResult, paper_band
 from glider_casadi.design.sweep import open_sweep, sweep
 
 __all__ = [
     "DesignResult",
     "optimize_design",
     "pareto",
+    "paper_band",
+    "RobustDesignResult",
     "GlideDesign",
     "Metric",
     "default_metrics",

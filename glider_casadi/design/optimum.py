@@ -16,37 +16,35 @@ import json
 import math
 import time
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
-from glider_casadi.design.metrics import get_metric, smooth_metric_function
 from glider_casadi.design.mission import MissionPoint, parse_mission
+from glider_casadi.design.nlp import polish_trims as _polish
+from glider_casadi.design.nlp import solve, solver
+from glider_casadi.design.nlp import verify_points as _verify
 from glider_casadi.design.problem import (
     CACHE_SIZE,
     LATERAL_ROWS,
-    SPECIAL,
     Constraint,
     DesignProblem,
     Objective,
-    ParsedConstraint,
     PointMetrics,
     design_problem,
     parse_constraints,
     parse_objective,
 )
+from glider_casadi.design.robust import RobustDesignResult, optimize_robust
 from glider_casadi.design.start import Start, check_design_bounds, find_start, start_trims
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import DesignInfeasibleError, GliderError, ModelError, TrimFailedError
 from glider_casadi.io import json_ready
 from glider_casadi.parameters import with_parameters
-from glider_casadi.stability import stability_margins
 from glider_casadi.trim import TrimPoint
 from glider_casadi.trim.point import steady_variables
-from glider_casadi.trim.verify import verified_trim
 
 __all__ = [
     "Constraint",
@@ -66,22 +64,8 @@ FEASIBILITY_TOL = 1e-6  # scaled constraint violation accepted as feasible
 ACTIVE_TOL = 1e-6  # relative distance to a bound counted as active
 EFFECT_TOL = 1e-12  # |d [f; g] / d design| [scaled rows per SI unit] below which a design variable has no effect
 LATERAL_TOL = 1e-9  # |d lateral rows / dp| [scaled rows per SI unit] above which a glide's structure changes
-POLISH_TOL = 1e-13  # scaled residual of the trim equations after the polish at the projected design
-POLISH_ITERATIONS = 5
 # IPOPT ends an unbounded problem so: steps that blow up, or iterates that run away
 UNBOUNDED_STATUSES = ("Error_In_Step_Computation", "Diverging_Iterates")
-IPOPT_OPTIONS: dict[str, Any] = {
-    "ipopt.print_level": 0,
-    "print_time": False,
-    "ipopt.sb": "yes",
-    "ipopt.tol": 1e-10,
-    "ipopt.constr_viol_tol": 1e-10,
-    "ipopt.max_iter": 1000,
-}
-
-# IPOPT iterations with the limited-memory Hessian before the exact one takes over (L-BFGS
-# converges in 20-60 iterations on the missions here, or crawls)
-LIMITED_MEMORY_ITERATIONS = 200
 
 
 @dataclass(frozen=True)
@@ -148,49 +132,6 @@ class DesignResult:
         return json.dumps(json_ready(out), indent=2, allow_nan=False)
 
 
-# ---------------------------------------------------------------------- solvers
-def solver(problem: DesignProblem, kind: str, relaxed: tuple[int, ...] = (), hessian: str = "exact"):
-    """IPOPT of ``problem`` (built once, cached on it): 'optimal' (objective, hard constraints)
-    or 'phase1' (minimise the relaxation of the constraint rows ``relaxed``, every other row
-    hard); ``hessian`` "exact" (the Lagrangian's Hessian, built with the solver: most of a spiral
-    mission's build time and memory) or "limited-memory" (IPOPT's L-BFGS, no second
-    derivatives). NLP parameters: [q, objective scale]."""
-    key = (kind, relaxed, hessian)
-    if key in problem._solvers:
-        return problem._solvers[key]
-    obj_scale = ca.SX.sym("objective_scale")
-    par = ca.vertcat(problem.q, obj_scale)
-    sign = -1.0 if problem.sense == "max" else 1.0
-    if kind == "optimal":
-        nlp = {"x": problem.z, "p": par, "f": sign * problem.objective_expr / obj_scale, "g": problem.g}
-    else:
-        s = ca.SX.sym("s", len(relaxed))
-        g = ca.SX(problem.g)
-        relax = ca.SX.zeros(problem.g.shape[0])
-        relax[list(relaxed)] = s
-        nlp = {"x": ca.vertcat(problem.z, s), "p": par, "f": ca.sum1(s), "g": ca.vertcat(g + relax, g - relax)}
-    options = {**IPOPT_OPTIONS, "ipopt.hessian_approximation": hessian}
-    if hessian == "limited-memory":
-        options["ipopt.max_iter"] = LIMITED_MEMORY_ITERATIONS
-    problem._solvers[key] = ca.nlpsol(f"design_{kind}", "ipopt", nlp, options)
-    return problem._solvers[key]
-
-
-def solve(problem: DesignProblem, kind: str, relaxed: tuple[int, ...] = (), **arguments) -> tuple[dict, dict]:
-    """(solution, IPOPT stats) of the problem ``kind``: first with the limited-memory Hessian
-    (cheap to build and to iterate); if that does not converge to IPOPT's full tolerance within
-    LIMITED_MEMORY_ITERATIONS, from its last iterate with the exact Hessian (built then), which
-    then answers."""
-    first = solver(problem, kind, relaxed, "limited-memory")
-    sol = first(**arguments)
-    stats = first.stats()
-    if stats.get("return_status") == "Solve_Succeeded":
-        return sol, stats
-    exact = solver(problem, kind, relaxed, "exact")
-    sol = exact(**{**arguments, "x0": sol["x"]})
-    return sol, {**exact.stats(), "iter_count": exact.stats().get("iter_count", 0) + stats.get("iter_count", 0)}
-
-
 # ---------------------------------------------------------------------- entry points
 @synchronized
 def optimize_design(
@@ -201,7 +142,9 @@ def optimize_design(
     objective: Objective,
     constraints: Sequence[Constraint] = (),
     p: np.ndarray | None = None,
-) -> DesignResult:
+    scenarios: Sequence[Any] | Mapping[str, Any] | None = None,
+    scenario_objective: str = "mean",
+) -> DesignResult | RobustDesignResult:
     """Optimise design parameters over a mission of glides and spirals (one NLP, exact derivatives).
 
     ``design``: {dotted parameter: (lower, upper)} [SI]. ``mission``: list of operating points
@@ -220,6 +163,15 @@ def optimize_design(
     none exists, :class:`DesignInfeasibleError` names the blocking constraint. The optimum's
     design lies within its bounds exactly; its trims are re-solved and verified there.
 
+    ``scenarios``: robust design over model variants (a list, or a dict label -> scenario, each
+    ``{dotted parameter: value}`` changing ``p`` or a full parameter vector; e.g.
+    :func:`glider_casadi.design.robust.paper_band`): one NLP with the mission trimmed and every
+    constraint imposed in every scenario, the design shared; ``scenario_objective`` "mean" (of
+    the scenarios' mission objectives) or "worst-case" (the least favourable scenario's, by its
+    epigraph). Returns a :class:`~glider_casadi.design.robust.RobustDesignResult`, every
+    scenario's trims re-verified at the optimum; no start search, phase 1 or sensitivities (the
+    starting design must fly the mission in every scenario).
+
     Raises ModelError (malformed request, a design variable without effect),
     DesignInfeasibleError (no starting design flies the mission, or none meets the
     constraints), TrimFailedError (IPOPT failed, e.g. on an unbounded objective, or the optimum
@@ -228,6 +180,8 @@ def optimize_design(
     p0 = model.check_p(p)
     check_design_bounds(model, design, p0)
     points = parse_mission(model, mission)
+    if scenarios is not None:
+        return optimize_robust(model, design, points, objective, constraints, scenarios, scenario_objective, p0)
     problem = design_problem(model, design, points, objective, constraints)
     return optimize_problem(problem, design, points, constraints, find_start(model, design, points, p0))
 
@@ -406,82 +360,6 @@ def _unbounded_hint(problem: DesignProblem, z, p0, baseline: float, design: dict
         f"{ {n: float(z[k]) for k, n in enumerate(problem.names)} }); bound it with {what}, narrow the design "
         f"bounds{box}, or hold the free controls that let it run away"
     )
-
-
-def _polish(problem: DesignProblem, z: np.ndarray, lbz, ubz, lbg, q) -> np.ndarray:
-    """The optimum with its design entries projected into their box (IPOPT may end a bound
-    1e-10 outside) and the trim and flight-path equations of every point re-solved there by
-    Gauss-Newton in the free steady variables (least-change steps), from IPOPT's values."""
-    nd = len(problem.index)
-    z = np.array(z, float)
-    z[:nd] = np.clip(z[:nd], lbz[:nd], ubz[:nd])
-    free = nd + np.nonzero(lbz[nd:] < ubz[nd:])[0]
-    equalities = problem.function("equalities")
-    best, best_norm = z.copy(), math.inf
-    for _ in range(POLISH_ITERATIONS):
-        residual, jac = equalities(z, q)
-        r = np.array(residual).ravel() - lbg[problem.equalities]
-        norm = float(np.max(np.abs(r), initial=0.0))
-        if not norm < best_norm:  # (also NaN)
-            break
-        best, best_norm = z.copy(), norm
-        if norm <= POLISH_TOL:
-            break
-        step = np.linalg.lstsq(np.array(jac.full())[:, free], -r, rcond=None)[0]
-        z[free] += step
-    return best
-
-
-def _verify(problem: DesignProblem, points, constraints: tuple[ParsedConstraint, ...], z, p_opt, t0):
-    """Re-verify every mission point at the optimum: trim residual and limits by the ordinary
-    acceptance test, eigenvalues and margins by the ordinary linearisation, every constraint."""
-    model = problem.model
-    trims, metrics = [], []
-    nd = len(problem.index)
-    try:
-        with_parameters(model.vehicle, p_opt)
-    except GliderError as exc:
-        raise TrimFailedError(f"the optimum is not a valid vehicle: {exc}", status="verification") from None
-    names = {c[0] for c in constraints if c[0] not in SPECIAL}
-    if problem.metric:
-        names.add(problem.metric)
-    for k, pt in enumerate(points):
-        w = z[nd + k * problem.nw : nd + (k + 1) * problem.nw]
-        try:
-            trim = verified_trim(model, pt.kind, w, p_opt, "Solve_Succeeded", 0, t0, "design-nlp", targets=pt.targets)
-        except GliderError as exc:
-            raise TrimFailedError(
-                f"the optimum fails re-verification at mission point {k}: {exc}", status="verification"
-            ) from None
-        max_real_eigenvalue = get_metric("max_real_eigenvalue").evaluate
-        if max_real_eigenvalue is None:
-            raise ModelError("metric 'max_real_eigenvalue' must be a numeric (evaluate=) metric")
-        values = {"max_real_eigenvalue": max_real_eigenvalue(model, trim)}  # ordinary linearisation
-        if pt.kind == "glide":
-            margins = stability_margins(model, trim, p=p_opt)
-            values.update(G_H=margins.G_H, G_V=margins.G_V)
-        for name in sorted(names):
-            if pt.kind in get_metric(name).kinds:
-                values[name] = _numeric_metric(model, name, w, p_opt)
-        trims.append(trim)
-        metrics.append(values)
-    for name, lo, hi, index in constraints:
-        for k in [index] if index is not None else range(len(points)):
-            if name not in metrics[k]:
-                continue
-            value = metrics[k][name]
-            tol = 1e-6 * max(1.0, abs(lo) if math.isfinite(lo) else 0, abs(hi) if math.isfinite(hi) else 0)
-            if not lo - tol <= value <= hi + tol:
-                raise TrimFailedError(
-                    f"the optimum violates {name} at mission point {k} on re-verification: "
-                    f"{value:.6g} outside [{lo:.6g}, {hi:.6g}]",
-                    status="verification",
-                )
-    return trims, metrics
-
-
-def _numeric_metric(model: GliderModel, name: str, w: np.ndarray, p: np.ndarray) -> float:
-    return float(smooth_metric_function(model, (name,))(w, p))
 
 
 def invalid_sensitivities(
