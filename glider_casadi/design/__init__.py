@@ -5,7 +5,9 @@ from glider_casadi.design.optimize import GlideDesign, optimize_glide_design
 from glider_casadi.design.optimum import DesignResult, optimize_design
 from glider_casadi.design.pareto import pareto
 from glider_casadi.design.robust import RobustDesignResult, paper_band
+from glider_casadi.design.sampling import SobolIndices, global_sensitivity, sample, sobol_indices
 from glider_casadi.design.sweep import open_sweep, sweep
+from glider_casadi.design.sweep_spec import PointList
 
 __all__ = [
     "DesignResult",
@@ -22,4 +24,9 @@ __all__ = [
     "optimize_glide_design",
     "register_metric",
     "sweep",
+    "PointList",
+    "SobolIndices",
+    "global_sensitivity",
+    "sample",
+    "sobol_indices",
 ]

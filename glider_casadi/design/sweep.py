@@ -34,7 +34,14 @@ from glider_casadi.design.sweep_io import (
     sweep_dataset,
     write_sweep,
 )
-from glider_casadi.design.sweep_spec import OPERATING_OPTIONS, OPERATING_QUANTITIES, Solver, SweepSpec, make_spec
+from glider_casadi.design.sweep_spec import (
+    OPERATING_OPTIONS,
+    OPERATING_QUANTITIES,
+    PointList,
+    Solver,
+    SweepSpec,
+    make_spec,
+)
 from glider_casadi.dynamics import GliderModel, build_model, synchronized
 from glider_casadi.errors import GliderError, ModelError, TrimFailedError
 from glider_casadi.io import utc_now
@@ -67,7 +74,7 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
     op = dict(spec.operating_point)
     points = []
     for flat in indices:
-        position = np.unravel_index(flat, spec.shape)
+        position = spec.position(flat)
         p = base_p.copy()
         targets = dict(op)
         for name, idx, values, j in zip(spec.names, spec.param_index, spec.values, position, strict=True):
@@ -181,7 +188,7 @@ def _forked_chunk(spec: SweepSpec, k: int):
 # ----------------------------------------------------------------------------- the sweep
 def sweep(
     model: GliderModel,
-    grid: Mapping[str, Sequence[float] | np.ndarray],
+    grid: Mapping[str, Sequence[float] | np.ndarray] | PointList,
     *,
     operating_point: Mapping[str, Any] | None = None,
     metrics: Sequence[str] | None = None,
@@ -202,7 +209,9 @@ def sweep(
     grid : {name: 1-D values}
         Dotted vehicle parameters (``wing.root_chord`` [m], ``wing.taper`` ...) and operating-point
         quantities (``flight_path_angle`` [rad], ``speed``, ``net_buoyancy``, ``movable_mass_x``,
-        ``roll_mass_angle``, ``rudder``, ``turn_radius`` ...). One dimension per name, in order.
+        ``roll_mass_angle``, ``rudder``, ``turn_radius`` ...). One dimension per name, in order;
+        or a :class:`PointList` of n points (e.g. :func:`glider_casadi.sample`): one dimension
+        ``point``, the names coordinates along it.
     operating_point : dict
         ``{"kind": "glide" | "spiral", ...}`` with the fixed targets and controls of
         :func:`solve_steady_glide` / :func:`solve_steady_spiral` (SI, radians; ``free`` and

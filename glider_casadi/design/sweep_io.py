@@ -141,12 +141,12 @@ def sweep_dataset(
     give identical Datasets."""
     import xarray as xr
 
-    dims = spec.names
+    dims = spec.dims  # the grid names, or ("point",) for a point list
     coords = {}
     for n, v, i in zip(spec.names, spec.values, spec.param_index, strict=True):
         operating = i < 0
         coords[n] = (
-            n,
+            spec.dims[0] if spec.points else n,
             np.array(v),
             {
                 "long_name": OPERATING_DESCRIPTIONS.get(n, n) if operating else f"vehicle parameter {n}",

@@ -1,6 +1,10 @@
 """What a sweep is: the operating-point quantities a grid may hold, and the checked, picklable
 :class:`SweepSpec` (vehicle, grid, operating point, metrics, chunking) that every worker solves
-chunks of and that fingerprints a checkpoint."""
+chunks of and that fingerprints a checkpoint.
+
+A grid is a Cartesian product (a mapping name -> 1-D values, one dimension each) or a
+:class:`PointList` (n points given coordinate by coordinate, one dimension ``point``), e.g. the
+space-filling samples of :func:`glider_casadi.design.sampling.sample`."""
 
 from __future__ import annotations
 
@@ -59,6 +63,40 @@ OPERATING_DESCRIPTIONS = {
 OPERATING_OPTIONS = {"glide": ("free", "moment_balance"), "spiral": ("direction", "free")}
 
 Solver = Callable[..., TrimPoint]
+POINT_DIM = "point"  # the dimension of a point-list sweep
+
+
+@dataclass(frozen=True)
+class PointList:
+    """n sweep points given coordinate by coordinate: ``columns`` {name: n values} (vehicle
+    parameters and operating-point quantities as in a grid, SI, radians), every column of the
+    same length; a sweep over it has the one dimension ``point`` with each name a coordinate
+    along it. Values may repeat (e.g. the same wing at several speeds)."""
+
+    columns: Mapping[str, Any]
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.columns, Mapping) or not self.columns:
+            raise ModelError("a PointList needs at least one column {name: values}")
+        checked = {}
+        for name, raw in self.columns.items():
+            try:
+                arr = np.asarray(raw, dtype=float)
+            except (TypeError, ValueError):
+                raise ModelError(f"point-list values of {name!r} must be numbers, got {raw!r}") from None
+            if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
+                raise ModelError(f"point-list values of {name!r} must be a non-empty 1-D array of finite numbers")
+            checked[str(name)] = arr
+        sizes = {n: a.size for n, a in checked.items()}
+        if len(set(sizes.values())) != 1:
+            raise ModelError(f"every point-list column must have the same length, got {sizes}")
+        object.__setattr__(self, "columns", checked)
+
+    def __len__(self) -> int:
+        return next(iter(self.columns.values())).size
+
+    def items(self):
+        return self.columns.items()
 
 
 @dataclass(frozen=True)
@@ -83,10 +121,22 @@ class SweepSpec:
     metrics: tuple[str, ...]
     chunk_size: int
     solve: Solver | None = field(default=None, compare=False)
+    points: bool = False  # a point list (one dimension "point"), not a Cartesian grid
 
     @property
     def shape(self) -> tuple[int, ...]:
-        return tuple(len(v) for v in self.values)
+        return (len(self.values[0]),) if self.points else tuple(len(v) for v in self.values)
+
+    @property
+    def dims(self) -> tuple[str, ...]:
+        """The Dataset's dimensions: the grid names, or ``("point",)`` for a point list."""
+        return (POINT_DIM,) if self.points else self.names
+
+    def position(self, flat: int) -> tuple[int, ...]:
+        """Index into each name's values of the flat point number ``flat``."""
+        if self.points:
+            return (int(flat),) * len(self.names)
+        return tuple(int(i) for i in np.unravel_index(flat, self.shape))
 
     @property
     def n_points(self) -> int:
@@ -115,6 +165,8 @@ class SweepSpec:
             self.chunk_size,
             getattr(self.solve, "__qualname__", None),
         ]
+        if self.points:  # (so a Cartesian sweep's fingerprint is what it always was)
+            data.append(POINT_DIM)
         return hashlib.sha256(json.dumps(data).encode()).hexdigest()
 
 
@@ -123,8 +175,11 @@ def make_spec(model, grid, operating_point, metrics, solve, p, chunk_size) -> Sw
     (arguments as there); raises ModelError naming what is wrong."""
     if not isinstance(model, GliderModel):
         raise ModelError(f"sweep needs a GliderModel (build_model(vehicle)), got {type(model).__name__}")
-    if not isinstance(grid, Mapping) or not grid:
-        raise ModelError("grid must map at least one name to 1-D values, e.g. {'wing.taper': [0.5, 1.0]}")
+    points = isinstance(grid, PointList)
+    if not points and (not isinstance(grid, Mapping) or not grid):
+        raise ModelError(
+            "grid must map at least one name to 1-D values, e.g. {'wing.taper': [0.5, 1.0]}, or be a PointList"
+        )
     op = dict(operating_point or {})
     kind = op.pop("kind", None)
     if kind not in OPERATING_QUANTITIES:
@@ -149,7 +204,7 @@ def make_spec(model, grid, operating_point, metrics, solve, p, chunk_size) -> Sw
             raise ModelError(f"grid values of {name!r} must be numbers, got {raw!r}") from None
         if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
             raise ModelError(f"grid values of {name!r} must be a non-empty 1-D array of finite numbers, got {raw!r}")
-        if len(np.unique(arr)) != arr.size:
+        if not points and len(np.unique(arr)) != arr.size:
             raise ModelError(f"grid values of {name!r} must not repeat, got {arr.tolist()}")
         if name in OPERATING_QUANTITIES[kind]:
             if name in op:
@@ -186,7 +241,8 @@ def make_spec(model, grid, operating_point, metrics, solve, p, chunk_size) -> Sw
         metric_names,
         chunk_size,
         solve,
+        points,
     )
 
 
-__all__ = ["OPERATING_QUANTITIES", "OPERATING_OPTIONS", "SweepSpec", "make_spec"]
+__all__ = ["OPERATING_QUANTITIES", "OPERATING_OPTIONS", "POINT_DIM", "PointList", "SweepSpec", "make_spec"]
