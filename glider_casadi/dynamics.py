@@ -39,6 +39,7 @@ from glider_casadi.names import (
     input_limits,
     input_names,
 )
+from glider_casadi.surface_mass import surface_mass_budget
 from glider_casadi.symbols import ModelSymbols, model_symbols
 from glider_casadi.vehicle import Vehicle
 
@@ -124,6 +125,11 @@ def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0
         total_m = total_m + movable.mass
         first_moment = first_moment + movable.mass * r_p
         inertia = inertia + rot @ _mat3(movable.inertia) @ rot.T + _point_inertia(movable.mass, r_p)
+    surfaces = surface_mass_budget(vehicle)  # structures of the lifting surfaces (None: off)
+    if surfaces is not None:  # (with their trim ballast: neutral at rho, glider_casadi.surface_mass)
+        total_m = total_m + surfaces.mass
+        first_moment = first_moment + surfaces.first_moment
+        inertia = inertia + surfaces.inertia
     flooded = rho * mass.free_flooding_volume  # entrained water: mass and volume, no net buoyancy
     r_ff = ca.vertcat(*mass.free_flooding_center)
     total_m = total_m + flooded
@@ -131,9 +137,11 @@ def mass_properties(vehicle: Vehicle, net_buoyancy, movable_x=None, roll_angle=0
     inertia = inertia + _point_inertia(flooded, r_ff)
     neutral_volume = neutral_volume + mass.free_flooding_volume
     r_bal = ca.vertcat(*mass.ballast.position)
-    r_b0 = (
-        mass.neutral_mass / rho * ca.vertcat(*mass.buoyancy_center) + mass.free_flooding_volume * r_ff
-    ) / neutral_volume
+    volume_moment = mass.neutral_mass / rho * ca.vertcat(*mass.buoyancy_center) + mass.free_flooding_volume * r_ff
+    if surfaces is not None:
+        neutral_volume = neutral_volume + surfaces.volume
+        volume_moment = volume_moment + surfaces.volume_moment
+    r_b0 = volume_moment / neutral_volume
     if mass.ballast.kind == "pump":
         total_m = total_m + net_buoyancy
         first_moment = first_moment + net_buoyancy * r_bal

@@ -159,6 +159,11 @@ _FIELD_UNITS = {
     "compressibility": "1/Pa",
     "thermal_expansion": "1/K",
     "reference_temperature": "deg C",
+    "density": "kg/m^3",
+    "shell_thickness": "m",
+    "pump_efficiency": "-",
+    "hotel_power": "W",
+    "battery_energy": "J",
 }
 
 

@@ -33,6 +33,7 @@ from glider_casadi.field_checks import (
     is_number,
     require,
 )
+from glider_casadi.vehicle_parts import EnergyModel, SurfaceStructure
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
@@ -148,6 +149,7 @@ class LiftingSurface:
     profile_drag_factor: float = 1.0
     skin_friction: str = "laminar"
     section_model: str = "thin-airfoil"
+    structure: SurfaceStructure | None = None
 
     def validate(self, name: str) -> None:
         require(
@@ -522,6 +524,7 @@ class Vehicle:
     description: str = ""
     rate_limits: tuple[tuple[str, float], ...] = ()
     sources: tuple[tuple[str, str], ...] = ()
+    energy: EnergyModel | None = None
 
     def __post_init__(self):
         require(

@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi import geometry
+from glider_casadi.design import budget_metrics as budget
 from glider_casadi.design import linear_metrics as lm
 from glider_casadi.design.linear_metrics import TrimBatch
 from glider_casadi.dynamics import INPUT_UNITS, GliderModel, synchronized
@@ -276,15 +277,35 @@ def _register_builtin() -> None:
     register_metric(
         "range_per_energy",
         "m/J",
-        "horizontal distance per unit buoyancy-engine energy: glide_ratio / (|m0| g), pumping "
-        "|m0|/rho of volume against the pressure rho g z at the bottom of each dive of depth z "
-        "(energy |m0| g z per half cycle, 100 % efficient, no hotel load); equals horizontal speed "
-        "per unit mean pumping power",
+        "horizontal distance per unit energy: horizontal_speed / mean_power, pumping |m0|/rho of "
+        "volume against the pressure rho g z at the bottom of each dive of depth z (|m0| g z per half "
+        "cycle, i.e. |m0| g |sink_rate| on average) at the pump efficiency, plus the hotel load "
+        "(vehicle.energy; without it an ideal pump and no hotel load: glide_ratio / (|m0| g))",
+        expression=budget.range_per_energy,
+    )
+    register_metric(
+        "mean_power",
+        "W",
+        "mean electric power: |m0| g |sink_rate| / pump_efficiency + hotel_power (vehicle.energy)",
+        expression=budget.mean_power,
+    )
+    register_metric(
+        "endurance",
+        "s",
+        "battery_energy / mean_power: time until the usable battery energy is spent (vehicle.energy)",
+        expression=lambda s: budget.energy_model(s, "endurance").battery_energy / budget.mean_power(s),
+    )
+    register_metric(
+        "mission_range",
+        "m",
+        "horizontal distance flown on the battery: endurance x horizontal_speed (vehicle.energy)",
         expression=lambda s: (
-            s.horizontal_speed / ca.fabs(s.sink) / (ca.fabs(s.control("net_buoyancy")) * s.vehicle.gravity)
+            budget.energy_model(s, "mission_range").battery_energy / budget.mean_power(s) * s.horizontal_speed
         ),
     )
     register_metric("min_chord", "m", "smallest chord of the lifting surfaces (a tip chord)", expression=_min_chord)
+    for name, unit, desc, part in budget.MASS_METRICS:  # at the trim's ballast and internal-mass positions
+        register_metric(name, unit, desc, expression=(lambda f: lambda s: f(budget.mass_properties_at(s)))(part))
     register_metric(
         "depth_per_turn",
         "m",

@@ -25,12 +25,14 @@ from glider_casadi.vehicle import (
     METADATA_FIELDS,
     Ballast,
     Buoyancy,
+    EnergyModel,
     FlightCoefficients,
     Hull,
     KCoefficients,
     LiftingSurface,
     MassBudget,
     MovableMass,
+    SurfaceStructure,
     Vehicle,
 )
 from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
@@ -47,8 +49,10 @@ _NESTED = {
         "coefficients": KCoefficients,
         "mass": MassBudget,
         "buoyancy": Buoyancy,
+        "energy": EnergyModel,
     },
     MassBudget: {"movable": MovableMass, "ballast": Ballast},
+    LiftingSurface: {"structure": SurfaceStructure},
 }
 
 

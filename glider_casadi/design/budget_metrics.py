@@ -1,0 +1,60 @@
+"""Expressions of the vehicle-budget metrics (mass properties at the trim, energy use), for the
+metric registry (:mod:`glider_casadi.design.metrics` registers them); ``s`` is the registry's
+:class:`~glider_casadi.design.metrics.PointSymbols` of a steady motion."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+
+from glider_casadi.dynamics import mass_properties
+from glider_casadi.errors import ModelError
+
+
+def energy_model(s: Any, metric: str):
+    """The vehicle's energy model (ModelError naming ``metric`` without one)."""
+    if s.vehicle.energy is None:
+        raise ModelError(f"metric {metric!r} needs the vehicle's energy model ([energy] battery_energy, ...)")
+    return s.vehicle.energy
+
+
+def mean_power(s: Any):
+    """|m0| g |sink| / pump efficiency + hotel power [W] (ideal pump, no hotel load without an
+    energy model)."""
+    pumping = ca.fabs(s.control("net_buoyancy")) * s.vehicle.gravity * ca.fabs(s.sink)
+    energy = s.vehicle.energy
+    return pumping if energy is None else pumping / energy.pump_efficiency + energy.hotel_power
+
+
+def range_per_energy(s: Any):
+    """Horizontal distance per joule [m/J]."""
+    if s.vehicle.energy is None:  # (today's expression, the same numbers)
+        return s.horizontal_speed / ca.fabs(s.sink) / (ca.fabs(s.control("net_buoyancy")) * s.vehicle.gravity)
+    return s.horizontal_speed / mean_power(s)
+
+
+def mass_properties_at(s: Any):
+    """Mass properties with the internal masses at the trim's positions (dynamics.mass_properties)."""
+    movable_x = s.control("movable_mass_x") if "movable_mass_x" in s.model.input_names else None
+    return mass_properties(s.vehicle, s.control("net_buoyancy"), movable_x, s.control("roll_mass_angle"))
+
+
+MASS_METRICS = (
+    ("vehicle_mass", "kg", "rigid-body mass incl. ballast water and surface structures", lambda m: m.mass),
+    (
+        "displaced_volume",
+        "m^3",
+        "displaced volume (hull, buoyancy engine, surface structures)",
+        lambda m: m.displaced_volume,
+    ),
+    ("cg_x", "m", "x of the centre of gravity", lambda m: m.cg[0]),
+    ("cg_z", "m", "z of the centre of gravity (down positive)", lambda m: m.cg[2]),
+    ("cb_x", "m", "x of the centre of buoyancy", lambda m: m.buoyancy_center[0]),
+    ("inertia_xx", "kg m^2", "roll moment of inertia about the CO", lambda m: m.inertia[0, 0]),
+    ("inertia_yy", "kg m^2", "pitch moment of inertia about the CO", lambda m: m.inertia[1, 1]),
+    ("inertia_zz", "kg m^2", "yaw moment of inertia about the CO", lambda m: m.inertia[2, 2]),
+)
+
+
+__all__ = ["MASS_METRICS", "energy_model", "mass_properties_at", "mean_power", "range_per_energy"]
