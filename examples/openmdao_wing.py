@@ -27,7 +27,7 @@ CONSTRAINTS = [("wing.tip_chord_reynolds", RE_MIN, None), ("G_V", GV_MIN, None)]
 
 def openmdao_problem(model: gc.GliderModel) -> om.Problem:
     """The OpenMDAO problem: the mission component, the mean speed, SLSQP."""
-    prob = om.Problem()
+    prob = om.Problem(reports=False)
     metrics = ("horizontal_speed", "wing.tip_chord_reynolds", "G_V")
     prob.model.add_subsystem(
         "glider", MissionComponent(model=model, design=list(DESIGN), mission=MISSION, metrics=metrics), promotes=["*"]

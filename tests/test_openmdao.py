@@ -31,7 +31,7 @@ METRICS = ("horizontal_speed", "turn_radius_magnitude", "wing.tip_chord_reynolds
 
 
 def _problem(model, design, mission, metrics):
-    prob = om.Problem()
+    prob = om.Problem(reports=False)
     prob.model.add_subsystem("glider", MissionComponent(model=model, design=design, mission=mission, metrics=metrics))
     prob.setup(force_alloc_complex=False)
     prob.run_model()
