@@ -83,8 +83,9 @@ def design_sweep_default_metrics(settings: Settings) -> list[dict]:
         f"{rate:.0f} points/CPU-s (target >= {TARGETS['points_per_cpu_s']:.0f}); batched linear metrics",
     )
     row["accuracy"]["project"] = timing.worst_accuracy
+    target = TRIM_ACCURACY.target
     row["accuracy"]["project_reached"] = (
-        timing.worst_accuracy is not None and timing.worst_accuracy <= TRIM_ACCURACY.target
+        timing.worst_accuracy is not None and target is not None and timing.worst_accuracy <= target
     )
     row["points_per_cpu_s"] = rate
     # failing points: glides too shallow for every wing of the grid (TrimInfeasibleError each)

@@ -558,7 +558,7 @@ def evaluate_metrics(
         evaluate = metric.evaluate
         if evaluate is None:
             raise ModelError(f"metric {metric.name!r} has neither an expression nor an evaluate function")
-        one_by_one = range(len(trims))
+        one_by_one = list(range(len(trims)))
         if metric.batch is not None:
             try:
                 with np.errstate(divide="ignore", invalid="ignore"):

@@ -40,7 +40,7 @@ from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
 PRESET_DIR = Path(__file__).parent
 
 # ----------------------------------------------------------------------------- dict <-> dataclass
-_NESTED = {
+_NESTED: dict[type, dict[str, type]] = {
     Vehicle: {
         "hull": Hull,
         "wing": LiftingSurface,
