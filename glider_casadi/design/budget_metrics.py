@@ -57,4 +57,29 @@ MASS_METRICS = (
 )
 
 
-__all__ = ["MASS_METRICS", "energy_model", "mass_properties_at", "mean_power", "range_per_energy"]
+def _movable(s: Any, metric: str):
+    movable = s.vehicle.mass.movable
+    if movable is None:
+        raise ModelError(f"metric {metric!r}: vehicle '{s.model.vehicle.name}' has no movable mass")
+    return movable
+
+
+# the internal layout as metrics of p (objectives and constraints of designs that size it)
+LAYOUT_METRICS = (
+    ("battery_mass", "kg", "mass of the movable (battery) mass", lambda s: _movable(s, "battery_mass").mass),
+    (
+        "rail_travel",
+        "m",
+        "travel of the sliding mass, x_range[1] - x_range[0]",
+        lambda s: _movable(s, "rail_travel").x_range[1] - _movable(s, "rail_travel").x_range[0],
+    ),
+    (
+        "ballast_capacity",
+        "kg",
+        "stroke of the buoyancy engine, net_buoyancy_range[1] - net_buoyancy_range[0]",
+        lambda s: s.vehicle.mass.ballast.net_buoyancy_range[1] - s.vehicle.mass.ballast.net_buoyancy_range[0],
+    ),
+)
+
+
+__all__ = ["LAYOUT_METRICS", "MASS_METRICS", "energy_model", "mass_properties_at", "mean_power", "range_per_energy"]

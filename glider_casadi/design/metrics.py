@@ -306,6 +306,8 @@ def _register_builtin() -> None:
     register_metric("min_chord", "m", "smallest chord of the lifting surfaces (a tip chord)", expression=_min_chord)
     for name, unit, desc, part in budget.MASS_METRICS:  # at the trim's ballast and internal-mass positions
         register_metric(name, unit, desc, expression=(lambda f: lambda s: f(budget.mass_properties_at(s)))(part))
+    for name, unit, desc, expr in budget.LAYOUT_METRICS:
+        register_metric(name, unit, desc, expression=expr)
     register_metric(
         "depth_per_turn",
         "m",

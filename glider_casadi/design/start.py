@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from glider_casadi.design.mission import MissionPoint
-from glider_casadi.dynamics import LIMIT_PARAMETERS, GliderModel
+from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import DesignInfeasibleError, GliderError, ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.parameters import with_parameters
 from glider_casadi.trim import TrimPoint
@@ -39,15 +39,14 @@ class Start:
 
 
 def check_design_bounds(model: GliderModel, design: dict, p0: np.ndarray) -> None:
-    """Refuse malformed design bounds, actuator limits as design variables, a baseline outside
-    the box and bounds that describe invalid vehicles."""
+    """Refuse malformed design bounds, a baseline outside the box and bounds that describe
+    invalid vehicles. (Actuator limits, e.g. the sliding-mass rail ``mass.movable.x_range[1]`` or
+    the pump capacity ``mass.ballast.net_buoyancy_range[1]``, may be designed: the NLP's limit
+    rows are expressions of the design.)"""
     if not isinstance(design, dict) or not design:
         raise ModelError(f"design must map dotted parameter names to (lower, upper), got {design!r}")
-    limit_names = {k for v in LIMIT_PARAMETERS.values() for k in v}
     for name, bounds in design.items():
         i = model.param_index(name)
-        if name in limit_names:
-            raise ModelError(f"{name} is an actuator limit; designing it is not supported (it bounds the trims)")
         try:
             lo, hi = (float(v) for v in bounds)
         except (TypeError, ValueError):
