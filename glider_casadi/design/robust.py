@@ -265,7 +265,12 @@ def optimize_robust(
             f"IPOPT did not solve the robust design problem over {len(vectors)} scenarios: status {status} after "
             f"{stats.get('iter_count', 0)} iterations"
         )
-        raise (DesignInfeasibleError if status == "Infeasible_Problem_Detected" else TrimFailedError)(message)
+        if status == "Infeasible_Problem_Detected":
+            raise DesignInfeasibleError(
+                f"{message}: no design within the bounds meets the constraints in every scenario at once; "
+                f"optimize_design(..., p=<a scenario's p>) names the blocking constraint of each scenario alone"
+            )
+        raise TrimFailedError(message, status=status)
     z_opt = np.array(sol["x"]).ravel()
     d_opt = np.clip(z_opt[:nd], lbz[:nd], ubz[:nd])
     trims, metrics, p_scen, scenario_values = [], [], [], []
