@@ -11,8 +11,9 @@ from the implicit-function theorem: with R(y, d) = 0,
 
 for every metric m (smooth registry metrics, and G_H, G_V at glides), all Jacobians by CasADi
 (exact, no finite differences). Variable names: a dotted name with ':' for '.' (OpenMDAO reserves
-the dot), an output per metric and point as ``<metric>_<k>`` and each point's steady variables
-[V, alpha, beta, phi, theta, Omega, u] as ``trim_<k>``.
+the dot), an output per metric and point as ``<metric>_<k>``, each point's steady variables
+[V, alpha, beta, phi, theta, Omega, u] as ``trim_<k>`` and, with ``stability_sigma``, the Routh
+conditions ``stability_<k>`` (all > 0 iff max Re(eig) < -sigma).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi.design.metrics import get_metric
-from glider_casadi.design.mission import margin_expressions, parse_mission
+from glider_casadi.design.mission import margin_expressions, parse_mission, stability_conditions
 from glider_casadi.design.nlp import polish_trims
 from glider_casadi.design.problem import design_problem
 from glider_casadi.design.start import start_trims
@@ -55,7 +56,10 @@ class MissionComponent(om.ExplicitComponent):
     ``mission`` (mission points as for :func:`glider_casadi.optimize_design`; every point's
     trim must be square: as many free steady variables as equations), ``metrics`` (names; each
     output at every mission point where it is defined: smooth registry metrics, ``G_H``,
-    ``G_V`` at glides), ``p`` (base parameter vector, default ``model.p``).
+    ``G_V`` at glides), ``p`` (base parameter vector, default ``model.p``), ``stability_sigma``
+    (optional decay rate sigma [1/s]: outputs ``stability_<k>``, the Routh conditions of the
+    reduced model shifted by sigma at each point, all positive iff every mode decays faster than
+    sigma, as the ``max_real_eigenvalue`` constraint of :func:`glider_casadi.optimize_design`).
     """
 
     def initialize(self) -> None:
@@ -64,6 +68,12 @@ class MissionComponent(om.ExplicitComponent):
         self.options.declare("mission", types=(list, tuple), desc="mission points (dicts)")
         self.options.declare("metrics", types=(list, tuple), default=("horizontal_speed",), desc="metric names")
         self.options.declare("p", default=None, allow_none=True, desc="base parameter vector")
+        self.options.declare(
+            "stability_sigma",
+            default=None,
+            allow_none=True,
+            desc="decay rate sigma [1/s]: outputs stability_<k>, all > 0 iff every mode decays faster than sigma",
+        )
 
     # ------------------------------------------------------------------ setup
     def setup(self) -> None:
@@ -89,6 +99,13 @@ class MissionComponent(om.ExplicitComponent):
                 f"{len(problem.equalities)} trim equations; hold or free controls so that they match"
             )
         self._gc_outputs, expressions = self._metric_expressions(problem)
+        sigma = self.options["stability_sigma"]
+        self._gc_stability: list[tuple[str, int, int]] = []  # (label, first row, size)
+        if sigma is not None:
+            for k, pt in enumerate(self._gc_points):
+                cond = stability_conditions(model, pt.kind, problem.ws[k], problem.p_expr, float(sigma))
+                self._gc_stability.append((f"stability_{k}", sum(int(e.shape[0]) for e in expressions), cond.shape[0]))
+                expressions.append(cond)
         values = ca.vertcat(*expressions) if expressions else ca.SX(0, 1)
         self._gc_metric_fn = ca.Function(
             "om_metrics", [problem.z, problem.par], [values, ca.jacobian(values, problem.z)]
@@ -101,6 +118,10 @@ class MissionComponent(om.ExplicitComponent):
             )
         for label, _, _ in self._gc_outputs:
             self.add_output(label, 0.0)
+        for label, _, size in self._gc_stability:
+            self.add_output(
+                label, np.zeros(size), desc="Routh conditions of the shifted reduced model (all > 0: stable)"
+            )
         self.declare_partials("*", "*", method="exact")
         self._gc_last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
@@ -161,8 +182,10 @@ class MissionComponent(om.ExplicitComponent):
         for k in range(len(self._gc_points)):
             outputs[f"trim_{k}"] = z[nd + k * nw : nd + (k + 1) * nw]
         values = np.array(self._gc_metric_fn(z, p)[0]).ravel()
-        for (label, _, _), value in zip(self._gc_outputs, values, strict=True):
+        for (label, _, _), value in zip(self._gc_outputs, values, strict=False):
             outputs[label] = value
+        for label, start, size in self._gc_stability:
+            outputs[label] = values[start : start + size]
 
     def compute_partials(self, inputs, partials) -> None:
         z, p = self._gc_solve(inputs)
@@ -179,6 +202,8 @@ class MissionComponent(om.ExplicitComponent):
                 partials[f"trim_{k}", om_name(name)] = dz_dd[nd + k * nw : nd + (k + 1) * nw, j]
             for i, (label, _, _) in enumerate(self._gc_outputs):
                 partials[label, om_name(name)] = dm_dd[i, j]
+            for label, start, size in self._gc_stability:
+                partials[label, om_name(name)] = dm_dd[start : start + size, j]
 
 
 def mission_component(
