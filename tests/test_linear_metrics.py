@@ -97,3 +97,13 @@ def test_batch_nan_falls_back_to_the_one_trim_evaluation(model_of):
 def test_batch_needs_an_evaluate_function():
     with pytest.raises(gc.errors.ModelError, match="batch= goes with evaluate="):
         register_metric("test_batch_only", "-", "x", expression=lambda s: s.speed, batch=lambda b: np.zeros(1))
+
+
+def test_batched_linear_metrics_of_an_mx_model(model_of, mx_models):
+    """The batch kernel of an MX-built model (differentiated by whole symbols) gives the SX model's values."""
+    grid = {"flight_path_angle": np.radians([-20.0, -30.0])}
+    op = {"kind": "glide", "speed": 0.3}
+    sx = gc.sweep(model_of("utp-tapered"), grid, operating_point=op, metrics=LINEAR, progress=False)
+    mx = gc.sweep(mx_models["utp-tapered"], grid, operating_point=op, metrics=LINEAR, progress=False)
+    for name in LINEAR:
+        np.testing.assert_allclose(mx[name].values, sx[name].values, rtol=1e-9, atol=1e-12)

@@ -37,7 +37,9 @@ def linear_kernel(model: GliderModel) -> ca.Function:
         u = sym.sym("u", len(model.input_names))
         p = sym.sym("p", len(model.param_names))
         a, _, _ = jacobian_expressions(model, x, u, p)
-        d_force = ca.jacobian(model.F(x, u, p), x[6:12])
+        eta, nu = sym.sym("eta", 6), sym.sym("nu", 6)  # (MX differentiates by whole symbols only)
+        force = ca.Function("force_jacobian", [eta, nu, u, p], [ca.jacobian(model.F(ca.vertcat(eta, nu), u, p), nu)])
+        d_force = force(x[0:6], x[6:12], u, p)
         kernel = ca.Function(
             "linear_metric_kernel", [x, u, p], [a[REDUCED, REDUCED], d_force], ["x", "u", "p"], ["A", "dF"]
         )
