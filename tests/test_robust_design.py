@@ -9,6 +9,7 @@ optimum."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -82,6 +83,8 @@ def test_robust_optimum_meets_every_constraint_in_every_member_by_independent_tr
     assert result.objective_value == pytest.approx(np.mean(result.scenario_values), rel=1e-12)
     lo, hi = DESIGN["wing.root_chord"]
     assert lo <= result.design["wing.root_chord"] <= hi
+    text = json.loads(result.to_json())
+    assert text["scenario_names"] == list(MEMBERS) and len(text["trims"][MEMBERS[0]]) == len(MISSION)
 
 
 def test_the_nominal_optimum_is_not_robust(model, members, robust_mean):

@@ -14,6 +14,7 @@ scenario's trims are re-solved there and each mission point is re-verified in ev
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections import OrderedDict
@@ -38,6 +39,7 @@ from glider_casadi.design.problem import (
 from glider_casadi.design.start import start_trims
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import DesignInfeasibleError, GliderError, ModelError, TrimFailedError
+from glider_casadi.io import json_ready
 from glider_casadi.parameters import with_parameters
 from glider_casadi.trim import TrimPoint
 from glider_casadi.trim.point import steady_variables
@@ -86,6 +88,26 @@ class RobustDesignResult:
     iterations: int
     solve_time_s: float
     mission: tuple[MissionPoint, ...] = field(default=(), repr=False)
+
+    def to_json(self) -> str:
+        """The result as JSON text (trims as :meth:`TrimPoint.to_json`, per scenario)."""
+        out = {
+            "design": self.design,
+            "scenario_names": list(self.scenario_names),
+            "objective": self.objective,
+            "scenario_objective": self.scenario_objective,
+            "objective_value": self.objective_value,
+            "scenario_values": list(self.scenario_values),
+            "baseline_value": self.baseline_value,
+            "mission": [pt.describe() for pt in self.mission],
+            "trims": {n: [t.to_json() for t in ts] for n, ts in zip(self.scenario_names, self.trims, strict=True)},
+            "metrics": {n: list(ms) for n, ms in zip(self.scenario_names, self.metrics, strict=True)},
+            "active": self.active,
+            "status": self.status,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+        }
+        return json.dumps(json_ready(out), indent=2, allow_nan=False)
 
 
 def combine(values: np.ndarray, scenario_objective: str, sense: str) -> float:
