@@ -59,9 +59,18 @@ def _target_row(name: str, settings: Settings, value: float, target: float, note
 @case
 def design_sweep_default_metrics(settings: Settings) -> list[dict]:
     """A 20 x 20 (quick: 8 x 8) wing grid (root chord x taper of utp-tapered at -25 deg,
-    0.3 m/s) with the default metrics: CPU time per sweep and points per CPU-s."""
+    0.3 m/s) with the default metrics: CPU time per point and points per CPU-s; and an
+    all-infeasible grid: CPU time per failing point. With the compiled trim kernels (what
+    ``compiled="auto"`` gives once compiled) and the interpreted ones (no C compiler)."""
     n = 8 if settings.quick else 20
-    model = gc.build_model(gc.load_vehicle("utp-tapered"))
+    rows = []
+    for variant, compiled in (("", True), ("interpreted, ", False)):
+        model = gc.build_model(gc.load_vehicle("utp-tapered"), compiled=compiled)
+        rows += _sweep_rows(settings, model, n, variant)
+    return rows
+
+
+def _sweep_rows(settings: Settings, model: gc.GliderModel, n: int, variant: str) -> list[dict]:
     grid = {"wing.root_chord": np.linspace(0.08, 0.16, n), "wing.taper": np.linspace(0.3, 1.0, n)}
 
     def run():
@@ -76,7 +85,7 @@ def design_sweep_default_metrics(settings: Settings) -> list[dict]:
     per_point = timing.median / (n * n)
     rate = 1 / per_point
     row = _target_row(
-        f"sweep-{n * n}-glides default metrics [utp-tapered] (per point)",
+        f"sweep-{n * n}-glides default metrics [{variant}utp-tapered] (per point)",
         settings,
         per_point,
         1 / TARGETS["points_per_cpu_s"],
@@ -99,7 +108,7 @@ def design_sweep_default_metrics(settings: Settings) -> list[dict]:
 
     (failing,) = measure(settings, [Candidate("project", run_failing, all_failed)])
     fail_row = _target_row(
-        f"sweep-{n * n}-glides all infeasible, default metrics [utp-tapered] (per failing point)",
+        f"sweep-{n * n}-glides all infeasible, default metrics [{variant}utp-tapered] (per failing point)",
         settings,
         failing.median / (n * n),
         TARGETS["failing_point_s"],

@@ -35,6 +35,10 @@ from glider_casadi.trim.start import (
 from glider_casadi.trim.verify import on_small_alpha_branch, verified_trim
 from glider_casadi.vehicle import Vehicle
 
+# kernel calls of the cheap first try from a naive start (3 iterations each): an inverse glide
+# it converges from needs one or two; one outside the envelope would run all MAX_ROUNDS
+NAIVE_ROUNDS = 4
+
 
 def _general_glide(model: GliderModel, p: np.ndarray, t0: float, req: GeneralGlideRequest) -> TrimPoint:
     """A glide from any consistent set of targets (:func:`general_glide_request`): Newton from the
@@ -212,6 +216,7 @@ def solve_steady_glide(
                 req.rows,
                 p,
                 sin_gamma=req.sin_gamma,
+                rounds=NAIVE_ROUNDS,  # (a start that needs more goes on to the polar guesses)
             )
             if ok and on_small_alpha_branch(model, w, p, checked):
                 return verified_trim(

@@ -15,6 +15,7 @@ from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleErro
 from glider_casadi.trim.check import CHECK_H_SPEED, CHECK_INSIDE
 from glider_casadi.trim.context import parameter_context, residual_scales
 from glider_casadi.trim.functions import SIN_GAMMA_ROW, trim_functions
+from glider_casadi.trim.newton import MAX_ROUNDS
 from glider_casadi.trim.point import ANGLE_MAX, BETA_MAX, RESIDUAL_TOL, SPEED_BOUNDS, STEADY_NAMES, YAW_RATE_MAX
 from glider_casadi.trim.request import DirectInputs
 
@@ -94,16 +95,18 @@ def square_newton(
     sin_gamma: float = 0.0,
     radius: float = 0.0,
     direction: float = 1.0,
+    rounds: int = MAX_ROUNDS,
 ) -> tuple[np.ndarray, bool, np.ndarray]:
     """Solve the rows ``rows`` of the ``kind`` equations (glide: 3 longitudinal force rows, sin gamma;
     spiral: 6 force rows, sin gamma, radius) for the entries ``free`` of w, the others held at w0's
     values; targets sin_gamma and radius [m] with turn ``direction``. Returns (w, ok, checked): ok
     only for a converged root inside the speed, angle and actuator box; checked the check vector
-    at w (for :func:`verified_trim`)."""
+    at w (for :func:`verified_trim`); ``rounds``: at most that many kernel calls (a cheap first
+    try gives up early)."""
     if len(free) != len(rows):
         raise ModelError(f"a square Newton solve needs as many unknowns as equations, got {len(free)} and {len(rows)}")
     w0, fixed = newton_fixed(model, kind, w0, free, rows, p, sin_gamma, radius, direction)
-    w, converged, (checked,) = trim_functions(model).kernel(kind, len(free)).solve_one(w0, fixed)
+    w, converged, (checked,) = trim_functions(model).kernel(kind, len(free)).solve_one(w0, fixed, rounds)
     return w, converged and checked[CHECK_INSIDE] == 1.0, checked
 
 
