@@ -7,18 +7,22 @@ numbers of its index: §0 conventions ... §12 uncertainties); units are SI with
 import logging as _logging
 from importlib import metadata as _metadata
 
-from glider_casadi import ocean
+from glider_casadi import ocean as ocean
 from glider_casadi.buoyancy import net_buoyancy
 from glider_casadi.design import (
     DesignResult,
     GlideDesign,
     Metric,
+    PointList,
+    RobustDesignResult,
+    global_sensitivity,
     metric_names,
     open_sweep,
     optimize_design,
     optimize_glide_design,
     pareto,
     register_metric,
+    sample,
     sweep,
 )
 from glider_casadi.dynamics import GliderModel, build_model
@@ -71,6 +75,10 @@ __all__ = [
     "GliderModel",
     "optimize_design",
     "pareto",
+    "PointList",
+    "RobustDesignResult",
+    "global_sensitivity",
+    "sample",
     "LinearModel",
     "LqrDesign",
     "SimulationResult",

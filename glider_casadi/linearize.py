@@ -18,9 +18,9 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import OUTPUT_NAMES, STATE_NAMES, GliderModel, flight_outputs, synchronized
 from glider_casadi.errors import LinearizationError
-from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.names import SYMBOL_OF_LABEL as LABELS_TO_SYMBOLS
 from glider_casadi.names import state_symbol
+from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 if TYPE_CHECKING:

@@ -18,8 +18,8 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
-from glider_casadi.ocean import Current, OceanProfile, water_ode
 from glider_casadi.names import state_symbol
+from glider_casadi.ocean import Current, OceanProfile, water_ode
 from glider_casadi.stability import LqrDesign
 from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim import TrimPoint, parameters_of_trim

@@ -35,6 +35,7 @@ from glider_casadi.field_checks import (
     require,
 )
 from glider_casadi.sea import SeaState
+from glider_casadi.vehicle_parts import EnergyModel, SurfaceStructure
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
@@ -153,6 +154,7 @@ class LiftingSurface:
     skin_friction: str = "laminar"
     section_model: str = "thin-airfoil"
     unsteady_lift: str = "quasi-steady"
+    structure: SurfaceStructure | None = None
 
     def validate(self, name: str) -> None:
         kinds = ("quasi-steady", "indicial")
@@ -542,7 +544,8 @@ class Vehicle:
 
     name: the vehicle's name; mass: the MassBudget; hull: the Hull; wing, horizontal_tail,
     vertical_tail: LiftingSurface or None; coefficients: given hydrodynamic coefficients or None;
-    buoyancy: the Buoyancy model or None (net buoyancy is then the input); description: free text.
+    buoyancy: the Buoyancy model or None (net buoyancy is then the input); description: free text;
+    energy: the EnergyModel (pump efficiency, hotel load, battery) or None.
     """
 
     name: str
@@ -567,6 +570,7 @@ class Vehicle:
     rate_limits: tuple[tuple[str, float], ...] = ()
     sources: tuple[tuple[str, str], ...] = ()
     undeclared: tuple[str, ...] = ()
+    energy: EnergyModel | None = None
 
     def __post_init__(self):
         require(

@@ -27,12 +27,14 @@ from glider_casadi.vehicle import (
     METADATA_FIELDS,
     Ballast,
     Buoyancy,
+    EnergyModel,
     FlightCoefficients,
     Hull,
     KCoefficients,
     LiftingSurface,
     MassBudget,
     MovableMass,
+    SurfaceStructure,
     Vehicle,
 )
 from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
@@ -40,7 +42,7 @@ from glider_casadi.vehicle_checks import check_layout, vehicle_warnings
 PRESET_DIR = Path(__file__).parent
 
 # ----------------------------------------------------------------------------- dict <-> dataclass
-_NESTED = {
+_NESTED: dict[type, dict[str, type]] = {
     Vehicle: {
         "hull": Hull,
         "wing": LiftingSurface,
@@ -50,8 +52,10 @@ _NESTED = {
         "mass": MassBudget,
         "buoyancy": Buoyancy,
         "sea": SeaState,
+        "energy": EnergyModel,
     },
     MassBudget: {"movable": MovableMass, "ballast": Ballast},
+    LiftingSurface: {"structure": SurfaceStructure},
 }
 
 
