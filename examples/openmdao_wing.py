@@ -1,5 +1,9 @@
-"""A glider wing designed in OpenMDAO (SLSQP on the exact partials of glider_casadi's
-MissionComponent), against ``gc.optimize_design`` on the same problem.
+"""
+A wing designed in OpenMDAO, against optimize_design
+====================================================
+
+SLSQP on the exact partials of glider_casadi's MissionComponent, against
+``gc.optimize_design`` on the same problem.
 
 Two problems on utp-rectangular, both maximising the mean horizontal speed of the glides:
 

@@ -125,7 +125,7 @@ class ParameterVector:
             dict(STATE_UNITS),
             {n: INPUT_UNITS[n] for n in self.input_names},
             dict(OUTPUT_UNITS),
-            {n: parameters_mod.parameter_unit(n) for n in self.param_names},
+            {n: parameters_mod.parameter_unit(n, self.vehicle) for n in self.param_names},
         )
 
     @property

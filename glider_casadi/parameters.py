@@ -169,14 +169,22 @@ _FIELD_UNITS = {
     "pump_efficiency": "-",
     "hotel_power": "W",
     "battery_energy": "J",
+    "drag_exponent": "-",
+    "drag_reference": "Pa",  # q_ref; Re_ref ("-") for drag_scaling = "reynolds": see parameter_unit
 }
 
 
-def parameter_unit(name: str) -> str:
-    """SI unit of a dotted parameter name (e.g. 'wing.sweep' -> 'rad', 'mass.static_cg[2]' -> 'm')."""
+def parameter_unit(name: str, vehicle: Vehicle | None = None) -> str:
+    """SI unit of a dotted parameter name (e.g. 'wing.sweep' -> 'rad', 'mass.static_cg[2]' -> 'm').
+    ``vehicle``: where a unit depends on the vehicle's model form (``coefficients.drag_reference``
+    is a dynamic pressure q_ref [Pa], or a Reynolds number Re_ref [-] for ``drag_scaling =
+    "reynolds"``)."""
     field_name = re.sub(r"\[\d+\]", "", name).split(".")[-1]
     if field_name not in _FIELD_UNITS:
         raise VehicleValidationError(f"unknown parameter {name!r}")
+    coefficients = getattr(vehicle, "coefficients", None)
+    if field_name == "drag_reference" and getattr(coefficients, "drag_scaling", None) == "reynolds":
+        return "-"
     return _FIELD_UNITS[field_name]
 
 
