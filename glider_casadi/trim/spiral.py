@@ -11,13 +11,15 @@ import numpy as np
 
 from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import GliderError, ModelError, TrimFailedError, TrimInfeasibleError
+from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.trim.check import CHECK_H_SPEED
 from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.functions import RADIUS_ROW, SPIRAL_GAMMA_ROWS, trim_functions
 from glider_casadi.trim.glide import solve_steady_glide
 from glider_casadi.trim.point import STEADY_NAMES, TrimPoint, pinned, steady_variables
+from glider_casadi.trim.relaxed import relaxed_glide_start, relaxed_newton
 from glider_casadi.trim.request import (
+    PITCH_CONTROLS,
     as_model,
     check_controls,
     checked_parameters,
@@ -34,6 +36,7 @@ from glider_casadi.trim.solve import (
     ipopt_trim_or_fail,
     square_newton,
 )
+from glider_casadi.trim.spiral_general import general_spiral
 from glider_casadi.trim.verify import verified_trim
 from glider_casadi.vehicle import Vehicle
 
@@ -174,7 +177,7 @@ def solve_steady_spiral(
                 "an inverse spiral needs flight_path_angle with turn_radius/yaw_rate (optionally speed); a yaw rate "
                 "also goes with net_buoyancy or speed, and other target sets take yaw_rate or bank_angle"
             )
-        return _general_spiral(
+        return general_spiral(
             model,
             p,
             t0,
@@ -217,15 +220,8 @@ def solve_steady_spiral(
             return verified_trim(
                 model, "spiral", direct[0], p, "Newton_Converged", 0, t0, "newton", targets=targets, checked=direct[1]
             )
-    glide = solve_steady_glide(
-        model,
-        flight_path_angle=flight_path_angle,
-        speed=speed if speed is not None else parameter_context(model, p).reference_speed,
-        elevator=held.get("elevator"),
-        p=p,
-    )
-    w_start = steady_variables(glide)
-    u_base = model.input_vector(**{**glide.controls, **held})
+    w_start = _inverse_start_glide(model, p, held, free_inputs - {turn_input}, flight_path_angle, speed)
+    u_base = model.input_vector(**{**controls_dict(model, w_start[6:]), **held})
     lo, hi = parameter_context(model, p).limits[turn_input]
     fixed_base = {0: speed} if speed is not None else {}
     for i, name in enumerate(model.input_names):
@@ -269,7 +265,7 @@ def solve_steady_spiral(
                 start = pinned(
                     w_b + (w_b - w_a) * (frac_next - f_b) / (f_b - f_a), {**fixed_base, 6 + k_turn: frac_next * limit}
                 )
-            w_step, ok, step_checked = square_newton(
+            w_step, ok, inside, step_checked = relaxed_newton(
                 model, "spiral", start, step_free, gamma_rows, p, sin_gamma=math.sin(flight_path_angle)
             )
             if not ok and frac_next > frac + 1.0 / 24 + 1e-12:
@@ -291,7 +287,7 @@ def solve_steady_spiral(
                     u_base,
                     np.zeros(len(u_base)),
                 )
-                step_checked = None
+                step_checked, inside = None, True
             if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Newton_Converged"):
                 ended = (
                     f" (no steady spiral at this flight-path angle beyond {turn_input} = "
@@ -307,6 +303,8 @@ def solve_steady_spiral(
             ]
             radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
             path.append((frac, w_prev, 1.0 / radius_now))
+            if not inside:  # a step beyond the pitch actuator's range (a start only): on to the next
+                continue
             if radius_now < best_radius:
                 best_radius, best_input = radius_now, frac * limit
             best_rate = max(best_rate, abs(w_prev[5]))
@@ -364,226 +362,34 @@ def solve_steady_spiral(
     return verified_trim(model, "spiral", w, p, status, iters, t0, solver, targets=targets, checked=checked)
 
 
-SPIRAL_CONTROL_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "rudder", "elevator")
-
-# (one pitch input before the turn inputs; the elevator last, a second pitch input is nearly redundant)
-TURN_INPUTS = ("roll_mass_angle", "rudder")
-
-CONTINUATION_STEPS = 12
-
-BRANCH_JUMP_RATE = 4.0  # a continuation step whose unknowns change this many times faster than the last fails
-
-
-def _general_spiral(
-    model: GliderModel,
-    p: np.ndarray,
-    t0: float,
-    *,
-    given: dict[str, float],
-    flight_path_angle,
-    speed,
-    bank_angle,
-    yaw_rate,
-    free,
-) -> TrimPoint:
-    """A spiral from any consistent target set (see :func:`solve_steady_spiral`): Newton
-    continuation in the turning targets (turn inputs, bank angle, yaw rate scaled from 0) from the
-    glide at the longitudinal targets, the free controls found at every step. Where the branch
-    folds back before the targets, a jump (:func:`_jump_fold`) and then a bank-angle scan
-    (:func:`_bank_scan`) look for another branch; such a spiral says so in ``extra["branch"]``."""
-    fixed_states = {i: v for i, v in ((0, speed), (3, bank_angle), (5, yaw_rate)) if v is not None}
-    rows = list(range(6)) + ([6] if flight_path_angle is not None else [])
-    unknown_states = [i for i in range(6) if i not in fixed_states]
-    needed = len(rows) - len(unknown_states)
-    available = [n for n in SPIRAL_CONTROL_ORDER if n in model.input_names and n not in given]
-    named = [
-        n
-        for n, v in (
-            ("flight_path_angle", flight_path_angle),
-            ("speed", speed),
-            ("bank_angle", bank_angle),
-            ("yaw_rate", yaw_rate),
+def _inverse_start_glide(
+    model: GliderModel, p: np.ndarray, held, free_pitch, flight_path_angle: float, speed: float | None
+) -> np.ndarray:
+    """Steady variables of the wings-level glide an inverse spiral's continuation starts from: at
+    the flight-path angle and the held net buoyancy (else the given speed, else the reference
+    speed) with the other held pitch controls. That glide is only a start, so where it is refused
+    (steep spirals whose wings-level glide needs the pitch actuator beyond its rail, speeds the
+    ballast cannot reach) the same glide with the actuators allowed beyond their limits is used;
+    the error of the glide is raised only when neither exists."""
+    longitudinal = {n: v for n, v in held.items() if n in PITCH_CONTROLS}
+    if "net_buoyancy" in longitudinal or speed is not None:
+        targets = {"speed": speed} if speed is not None else {}
+        start_speed = speed
+    else:
+        start_speed = parameter_context(model, p).reference_speed
+        targets = {"speed": start_speed}
+    try:
+        glide = solve_steady_glide(model, flight_path_angle=flight_path_angle, p=p, **targets, **longitudinal)
+        return steady_variables(glide)
+    except (TrimInfeasibleError, TrimFailedError) as exc:
+        w = relaxed_glide_start(
+            model,
+            p,
+            flight_path_angle=flight_path_angle,
+            speed=start_speed,
+            given=longitudinal,
+            free=tuple(n for n in PITCH_CONTROLS if n in free_pitch or n == "net_buoyancy" and n not in longitudinal),
         )
-        if v is not None
-    ] + sorted(given)
-    if needed < 0 or needed > len(available):
-        raise TrimInfeasibleError(
-            f"this spiral is over-specified: {len(rows)} equations, {len(unknown_states)} unknown "
-            f"states and the free controls {available} after fixing {named}; drop one of {named}"
-        )
-    if free is None:  # the turn input first when the turn itself is a target, then buoyancy and pitch
-        lateral_target = bank_angle is not None or yaw_rate is not None
-        turn = (
-            [n for n in TURN_INPUTS if n in available][:1]
-            if lateral_target and not (set(given) & set(TURN_INPUTS))
-            else []
-        )
-        pitch = [n for n in ("movable_mass_x", "elevator") if n in available][:1]
-        ballast = ["net_buoyancy"] if "net_buoyancy" in available else []
-        order = turn + ballast + pitch + [n for n in available if n not in turn + ballast + pitch]
-        free = tuple(order[:needed])
-    free = tuple(free)
-    if [n for n in free if n not in available] or len(free) != needed:
-        raise TrimInfeasibleError(
-            f"fixing {named} leaves {len(unknown_states)} unknown states for {len(rows)} "
-            f"equations: free exactly {needed} of {available}, got {list(free)}"
-        )
-    turning = {
-        **{6 + model.input_index(n): v for n, v in given.items() if n in TURN_INPUTS},
-        **{i: v for i, v in fixed_states.items() if i in (3, 5)},
-    }
-    if not any(turning.values()):
-        raise TrimInfeasibleError(
-            f"these targets {named} give no turn: give a roll-mass angle or rudder, a bank "
-            "angle or a yaw rate (or use a glide trim)"
-        )
-    glide = solve_steady_glide(model, p=p, **_glide_targets(model, p, given, flight_path_angle, speed))
-    w = np.concatenate(
-        [
-            [glide.speed, glide.alpha, 0, 0, glide.theta, 0],
-            model.input_vector(**{**glide.controls, **{n: v for n, v in given.items() if n not in TURN_INPUTS}}),
-        ]
-    )
-    free_vars = unknown_states + [6 + model.input_index(n) for n in free]
-    sin_gamma = 0.0 if flight_path_angle is None else math.sin(flight_path_angle)
-    base = {i: v for i, v in fixed_states.items() if i not in turning}
-    fraction, step, steps, fold, rate = 0.0, 1.0 / CONTINUATION_STEPS, 0, None, None
-    while fraction < 1.0 - 1e-12:
-        target = min(1.0, fraction + step)
-        start = pinned(w, {**base, **{i: target * v for i, v in turning.items()}})
-        w_new, ok, _ = square_newton(model, "spiral", start, free_vars, rows, p, sin_gamma=sin_gamma)
-        steps += 1
-        # a step whose unknowns change much faster than the last one's has left the branch
-        # (jumped past a fold to another branch): taken as a failed step
-        step_rate = float(np.abs(w_new - w)[free_vars].max()) / (target - fraction)
-        if ok and rate is not None and step_rate > BRANCH_JUMP_RATE * rate:
-            ok = False
-        if ok:
-            w, fraction, rate = w_new, target, step_rate
-            step = min(2 * step, 0.25)
-        elif step > 1e-3:
-            step /= 2
-        else:
-            jumped = _jump_fold(model, w, {**base, **turning}, free_vars, rows, p, sin_gamma)
-            if jumped is None:
-                jumped = _bank_scan(
-                    model, p, w, {**base, **turning}, free_vars, rows, sin_gamma, given, flight_path_angle, speed
-                )
-            if jumped is not None:  # past a fold: another branch reaches the targets
-                fold = fraction
-                w, fraction = jumped, 1.0
-                break
-            raise TrimInfeasibleError(
-                f"no steady spiral with {named}: the branch from the glide ends at {100 * fraction:.0f} % of the "
-                f"turning targets ({describe_controls(model, controls_dict(model, w[6:]))}, bank "
-                f"{math.degrees(w[3]):.3g} deg, yaw rate {w[5]:.3g} rad/s)"
-            )
-    targets = {
-        k: v
-        for k, v in (("flight_path_angle", flight_path_angle), ("speed", speed), ("yaw_rate", yaw_rate))
-        if v is not None
-    }
-    extra = {}
-    if fold is not None:
-        extra["branch"] = (
-            f"beyond a fold: the branch from the glide turns back at {100 * fold:.1f} % of the "
-            "turning targets; this spiral lies on another branch (several spirals may exist)"
-        )
-    trim = verified_trim(
-        model, "spiral", w, p, "Newton_Converged", steps, t0, "newton-continuation", extra=extra, targets=targets
-    )
-    if bank_angle is not None and not abs(trim.phi - bank_angle) <= 1e-9:
-        raise TrimFailedError(f"spiral rejected: bank angle target {bank_angle:.6g} missed (got {trim.phi:.6g})")
-    return trim
-
-
-def _glide_targets(model: GliderModel, p: np.ndarray, given: dict[str, float], flight_path_angle, speed) -> dict:
-    """Targets of the glide a general spiral starts from (only a starting point): its
-    longitudinal targets, at most two of them, completed with the reference speed of ``p`` when
-    they alone do not make a glide."""
-    longitudinal = {n: v for n, v in given.items() if n not in TURN_INPUTS}
-    targets = {
-        **({"flight_path_angle": flight_path_angle} if flight_path_angle is not None else {}),
-        **({"speed": speed} if speed is not None else {}),
-        **longitudinal,
-    }
-    targets = dict(list(targets.items())[:2])  # the first two: angle and speed before the controls
-    if len(targets) < 2 and "speed" not in targets:
-        targets["speed"] = parameter_context(model, p).reference_speed
-    if len(targets) < 2:
-        targets["flight_path_angle"] = math.radians(-25.0)
-    return targets
-
-
-FOLD_JUMP_SCALES = (1.0, 1.5, 2.0, 3.0, 0.5)
-
-
-def _jump_fold(
-    model: GliderModel, w: np.ndarray, fixed: dict[int, float], free_vars, rows, p: np.ndarray, sin_gamma: float
-) -> np.ndarray | None:
-    """Newton at the full targets from the last point of a branch that folded, with its bank
-    angle and turn rate scaled (unless pinned) by FOLD_JUMP_SCALES; None when none converges."""
-    for scale in FOLD_JUMP_SCALES:
-        start = np.array(w, float)
-        for i in (3, 5):
-            if i not in fixed:
-                start[i] *= scale
-        w_new, ok, _ = square_newton(model, "spiral", pinned(start, fixed), free_vars, rows, p, sin_gamma=sin_gamma)
-        if ok:
-            return w_new
-    return None
-
-
-BANK_STEP = math.radians(1.0)  # [rad] bank-angle step of the scan past a fold
-
-BANK_MAX = math.radians(80.0)
-
-
-def _bank_scan(
-    model: GliderModel,
-    p: np.ndarray,
-    w: np.ndarray,
-    fixed: dict[int, float],
-    free_vars,
-    rows,
-    sin_gamma: float,
-    given: dict[str, float],
-    flight_path_angle,
-    speed,
-) -> np.ndarray | None:
-    """Past a fold in one turn input: spirals at bank angles stepping outward from the fold, each
-    with that input free (the bank angle parametrises the branch where the input does not); where
-    the input crosses its target, Newton at the full targets from the bracketing pair."""
-    inputs = [i for i in fixed if i >= 6 and model.input_names[i - 6] in TURN_INPUTS]
-    if len(inputs) != 1 or 3 in fixed:
-        return None
-    k = inputs[0]
-    target = fixed[k]
-    held = {n: v for n, v in given.items() if 6 + model.input_index(n) != k}
-    side = math.copysign(1.0, w[3]) if w[3] != 0 else -math.copysign(1.0, target)
-    previous = np.array(w, float)
-    phi = abs(w[3])
-    while phi + BANK_STEP < BANK_MAX:
-        phi += BANK_STEP
-        try:
-            trim = _general_spiral(
-                model,
-                p,
-                time.perf_counter(),
-                given=held,
-                flight_path_angle=flight_path_angle,
-                speed=speed,
-                bank_angle=side * phi,
-                yaw_rate=None,
-                free=None,
-            )
-        except GliderError:
-            continue
-        current = steady_variables(trim)
-        if (current[k] - target) * (previous[k] - target) <= 0:
-            share = (target - previous[k]) / (current[k] - previous[k]) if current[k] != previous[k] else 1.0
-            start = pinned(previous + share * (current - previous), fixed)
-            w_end, ok, _ = square_newton(model, "spiral", start, free_vars, rows, p, sin_gamma=sin_gamma)
-            return w_end if ok else None
-        previous = current
-    return None
+        if w is None:
+            raise exc
+        return w
