@@ -303,7 +303,27 @@ def solve_steady_spiral(
             ]
             radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
             path.append((frac, w_prev, 1.0 / radius_now))
-            if not inside:  # a step beyond the pitch actuator's range (a start only): on to the next
+            if not inside:  # a step beyond an actuator's range (a start only): on to the next, unless
+                # it passes the target, whose root may lie on the limits (then one Newton solve there)
+                if (turn_radius is not None and radius_now <= turn_radius) or (
+                    yaw_rate is not None and abs(w_prev[5]) >= abs(yaw_rate)
+                ):
+                    edge = _final_inverse_solve(
+                        model, p, w_prev, fixed_base, flight_path_angle, turn_radius, yaw_rate, direction
+                    )
+                    if edge is not None:
+                        return verified_trim(
+                            model,
+                            "spiral",
+                            edge[0],
+                            p,
+                            "Newton_Converged",
+                            0,
+                            t0,
+                            "newton",
+                            targets=targets,
+                            checked=edge[1],
+                        )
                 continue
             if radius_now < best_radius:
                 best_radius, best_input = radius_now, frac * limit
@@ -328,20 +348,11 @@ def solve_steady_spiral(
             f"flight-path angle is {best_rate:.4g} rad/s{ended}"
         )
     fixed = {**fixed_base, **({5: direction * abs(yaw_rate)} if yaw_rate is not None else {})}
-    final_free = [i for i in range(6 + len(u_base)) if i not in fixed]
-    w, ok, checked = square_newton(
-        model,
-        "spiral",
-        pinned(w_prev, fixed),
-        final_free,
-        gamma_rows + ([RADIUS_ROW] if turn_radius is not None else []),
-        p,
-        sin_gamma=math.sin(flight_path_angle),
-        radius=turn_radius or 0.0,
-        direction=float(direction),
-    )
+    final = _final_inverse_solve(model, p, w_prev, fixed_base, flight_path_angle, turn_radius, yaw_rate, direction)
     solver, status, iters = "newton", "Newton_Converged", 0
-    if not ok or np.sign(w[5]) != direction:
+    if final is not None:
+        w, checked = final
+    else:
         w, status, iters = ipopt_trim_or_fail(
             model,
             "spiral",
@@ -360,6 +371,34 @@ def solve_steady_spiral(
             f"spiral solve converged to a turn in the wrong direction (yaw rate {w[5]:.4g} rad/s)", status=status
         )
     return verified_trim(model, "spiral", w, p, status, iters, t0, solver, targets=targets, checked=checked)
+
+
+def _final_inverse_solve(
+    model: GliderModel,
+    p: np.ndarray,
+    w_prev: np.ndarray,
+    fixed_base: dict[int, float],
+    flight_path_angle: float,
+    turn_radius: float | None,
+    yaw_rate: float | None,
+    direction: int,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Newton from a continuation step at the inverse spiral's targets (radius, or yaw rate, and
+    flight-path angle) with the turn input free: (w, checked) of a root inside the limits turning
+    in the requested direction, else None."""
+    fixed = {**fixed_base, **({5: direction * abs(yaw_rate)} if yaw_rate is not None else {})}
+    w, ok, checked = square_newton(
+        model,
+        "spiral",
+        pinned(w_prev, fixed),
+        [i for i in range(len(w_prev)) if i not in fixed],
+        list(SPIRAL_GAMMA_ROWS) + ([RADIUS_ROW] if turn_radius is not None else []),
+        p,
+        sin_gamma=math.sin(flight_path_angle),
+        radius=turn_radius or 0.0,
+        direction=float(direction),
+    )
+    return (w, checked) if ok and np.sign(w[5]) == direction else None
 
 
 def _inverse_start_glide(

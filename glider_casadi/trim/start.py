@@ -261,10 +261,15 @@ GENERAL_START_ALPHAS_DEG = (2.0, 5.0, 0.5, 9.0)  # [deg] angles of attack of a g
 def general_glide_starts(req: GeneralGlideRequest) -> list[np.ndarray]:
     """Small-angle starts of a general glide (:class:`GeneralGlideRequest`), in the order tried:
     alpha of GENERAL_START_ALPHAS_DEG towards the glide, the pitch given, or gamma + alpha, or
-    25 deg steeper than alpha; the request's start speed and held controls."""
+    25 deg steeper than alpha; the request's start speed and held controls. Where neither the
+    flight-path angle nor the net buoyancy says whether the glide dives or climbs (e.g. speed and
+    the sliding mass given), the starts of the other side follow."""
     starts = []
-    sign, pitch, gamma = req.sign, req.pitch, req.flight_path_angle
-    for alpha_deg in GENERAL_START_ALPHAS_DEG:
+    pitch, gamma = req.pitch, req.flight_path_angle
+    signs = [req.sign]
+    if gamma is None and not req.given.get("net_buoyancy"):
+        signs.append(-req.sign)
+    for sign, alpha_deg in ((s, a) for s in signs for a in GENERAL_START_ALPHAS_DEG):
         alpha0 = sign * math.radians(alpha_deg)
         theta0 = (
             pitch if pitch is not None else (gamma + alpha0 if gamma is not None else alpha0 - sign * math.radians(25))
