@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 import glider_casadi as gc
 from glider_casadi.cli import main as cli_main
-from glider_casadi.errors import GliderError
+from glider_casadi.errors import GliderError, TrimInfeasibleError
 from glider_casadi.io import dumps
 from glider_casadi.vehicle_checks import vehicle_warnings
 from glider_casadi.vehicles import vehicle_from_dict, vehicle_to_dict
@@ -267,3 +267,163 @@ def test_threads_sharing_a_model_keep_the_contract(models, requests):
     serial = [run(item) for item in requests]
     with ThreadPoolExecutor(max_workers=3) as pool:
         assert list(pool.map(run, requests)) == serial
+
+
+# ----------------------------------------------------------------------------- round trips
+# Every request built from a verified trim's own targets must solve (issue 26, item 1): seeded
+# sources (forward and inverse glides, forward spirals; dives and climbs, controls at their limits,
+# both presets, p perturbed by up to 10 %), and from each the targets asked back in six forms.
+
+ROUND_TRIP_PRESETS = ("slocum-like", "utp-tapered")
+PERTURBED = ("mass.static_mass", "hull.length", "wing.span", "wing.root_chord", "mass.movable.mass", "wing.x")
+
+
+def _round_trip_source(model, rng, kind, p):
+    """A verified trim to ask back: a glide (inverse or forward) or a forward spiral."""
+    lo, hi = model.input_bounds(p)
+    names = model.input_names
+    climb = rng.random() < 0.35
+    sign = -1.0 if climb else 1.0
+    held = {}
+    if "elevator" in names and rng.random() < 0.4:
+        k = names.index("elevator")
+        held["elevator"] = rng.uniform(lo[k], hi[k]) * 0.5
+    if kind == "glide" and rng.random() < 0.5:
+        gamma = -sign * math.radians(rng.uniform(12, 60))
+        return gc.solve_steady_glide(model, p=p, flight_path_angle=gamma, speed=rng.uniform(0.1, 0.6), **held)
+    k_nb, k_mm = names.index("net_buoyancy"), names.index("movable_mass_x")
+    controls = dict(held)
+    controls["net_buoyancy"] = sign * rng.uniform(0.05, 1.0) * (hi[k_nb] if not climb else -lo[k_nb])
+    controls["movable_mass_x"] = sign * rng.uniform(0.0, 1.0) * (hi[k_mm] if not climb else -lo[k_mm])
+    if rng.random() < 0.15:  # the sliding mass at its stop
+        controls["movable_mass_x"] = hi[k_mm] if not climb else lo[k_mm]
+    if rng.random() < 0.1:  # both at a limit
+        controls["movable_mass_x"] = float(rng.choice([lo[k_mm], hi[k_mm]]))
+        controls["net_buoyancy"] = hi[k_nb] if not climb else lo[k_nb]
+    if kind == "spiral":
+        k = names.index("roll_mass_angle")
+        controls["roll_mass_angle"] = float(rng.choice([-1, 1])) * rng.uniform(0.03, 1.0) * hi[k]
+        return gc.solve_steady_spiral(model, p=p, **controls)
+    return gc.solve_steady_glide(model, p=p, **controls)
+
+
+def _round_trip_requests(trim):
+    """(label, solver, request, targets to re-check) built from the trim's own targets."""
+    c = trim.controls
+    el = {"elevator": c["elevator"]} if "elevator" in c else {}
+    gamma, speed, nb, mm = trim.flight_path_angle, trim.speed, c["net_buoyancy"], c["movable_mass_x"]
+    if trim.kind == "glide":
+        glide = gc.solve_steady_glide
+        return [
+            ("glide forward", glide, {"net_buoyancy": nb, "movable_mass_x": mm, **el}, {}),
+            ("glide inverse", glide, {"flight_path_angle": gamma, "speed": speed, **el}, {}),
+            ("glide pitch+ballast", glide, {"pitch": trim.theta, "net_buoyancy": nb, **el}, {"theta": trim.theta}),
+            ("glide pitch+speed", glide, {"pitch": trim.theta, "speed": speed, **el}, {"theta": trim.theta}),
+            ("glide speed+mass", glide, {"speed": speed, "movable_mass_x": mm, **el}, {"speed": speed}),
+            ("glide angle+ballast", glide, {"flight_path_angle": gamma, "net_buoyancy": nb, **el}, {}),
+            ("glide angle+mass", glide, {"flight_path_angle": gamma, "movable_mass_x": mm, **el}, {}),
+        ]
+    spiral, roll, d = gc.solve_steady_spiral, c["roll_mass_angle"], int(np.sign(trim.yaw_rate))
+    radius = {"turn_radius": trim.turn_radius, "flight_path_angle": gamma, "direction": d}
+    return [
+        ("spiral forward", spiral, {"net_buoyancy": nb, "movable_mass_x": mm, "roll_mass_angle": roll, **el}, {}),
+        ("spiral inverse radius", spiral, {**radius, "net_buoyancy": nb, **el}, {"turn_radius": trim.turn_radius}),
+        (
+            "spiral inverse rate",
+            spiral,
+            {"yaw_rate": trim.yaw_rate, "flight_path_angle": gamma, "net_buoyancy": nb, **el},
+            {"yaw_rate": trim.yaw_rate},
+        ),
+        ("spiral inverse speed", spiral, {**radius, "speed": speed, **el}, {"speed": speed}),
+        (
+            "spiral angle+roll",
+            spiral,
+            {"flight_path_angle": gamma, "roll_mass_angle": roll, "movable_mass_x": mm, **el},
+            {},
+        ),
+        (
+            "spiral bank",
+            spiral,
+            {"bank_angle": trim.phi, "flight_path_angle": gamma, "net_buoyancy": nb, **el},
+            {"phi": trim.phi},
+        ),
+    ]
+
+
+def round_trip_campaign(models, n_sources: int, seed: int):
+    """(requests asked, failures as (label, error, request)) of the round trips of n_sources
+    seeded sources; a solved request must meet its targets and the limits."""
+    rng = np.random.default_rng(seed)
+    asked, failures = 0, []
+    for i in range(n_sources):
+        model = models[ROUND_TRIP_PRESETS[i % 2]]
+        p = model.p.copy()
+        if rng.random() < 0.5:
+            names = [n for n in PERTURBED if n in model.param_names]
+            for name in rng.choice(names, 2, replace=False):
+                p[model.param_index(str(name))] *= rng.uniform(0.9, 1.1)
+        try:
+            source = _round_trip_source(model, rng, "glide" if rng.random() < 0.5 else "spiral", p)
+        except GliderError:
+            continue  # (random controls need not trim: only verified trims are asked back)
+        for label, solve, request, targets in _round_trip_requests(source):
+            asked += 1
+            try:
+                trim = solve(model, p=p, **request)
+            except GliderError as exc:
+                failures.append((label, f"{type(exc).__name__}: {exc}", request))
+                continue
+            assert trim.residual_norm <= gc.trim.RESIDUAL_TOL
+            lo, hi = model.input_bounds(p)
+            assert np.all(trim.u >= lo - 1e-9) and np.all(trim.u <= hi + 1e-9), label
+            for key in ("flight_path_angle", "speed", "net_buoyancy", "movable_mass_x", "roll_mass_angle"):
+                if key in request:
+                    value = trim.control(key) if key in trim.controls else getattr(trim, key)
+                    assert value == pytest.approx(request[key], rel=1e-7, abs=1e-9), (label, key)
+            for key, value in targets.items():
+                assert getattr(trim, key) == pytest.approx(value, rel=1e-7, abs=1e-9), (label, key)
+    return asked, failures
+
+
+def test_round_trips_of_verified_trims_solve(models):
+    """A fast seeded subset (about 200 requests): before the fixes of issue 26, 8 of these 208
+    were refused (inverse spirals about a 0.3 m/s glide, general spirals from a glide beyond the
+    pitch rail, climbs started as dives, steep glides whose Newton fell to V = 0)."""
+    asked, failures = round_trip_campaign(models, 36, seed=26)
+    assert asked >= 180
+    assert not failures, failures[:5]
+
+
+@pytest.mark.slow  # about 1,140 requests, 5-15 s
+def test_round_trip_campaign_of_a_thousand_requests(models):
+    """The seeded campaign of at least 1,000 requests: every one solves (before the fixes of
+    issue 26: 98 of 1,139 refused; a 2,877-request campaign of another seed still finds 1, a
+    general spiral of roll angle, sliding mass and elevator past a fold, notes/reliab.md)."""
+    asked, failures = round_trip_campaign(models, 200, seed=2)
+    assert asked >= 1000
+    assert not failures, failures[:5]
+
+
+def test_envelope_speed_range_claims_only_trimmable_speeds(models):
+    """speed_range at random angles (seeded) claims only speeds the solver trims, at their own
+    Reynolds numbers: the lower end rises above 0 where slow flight cannot reach the angle
+    (before: (0, v_max), and 6 of 189 such checks on this vehicle refused)."""
+    model = models["utp-tapered"]
+    env = gc.glide_envelope(model, n_alpha=10)
+    rng = np.random.default_rng(5)
+    raised = [i for i, v in enumerate(env.min_speed) if v > 0]
+    assert raised  # the low-Reynolds-number limit is present on this vehicle
+    for i in raised[:2]:
+        with pytest.raises(TrimInfeasibleError):
+            gc.solve_steady_glide(model, flight_path_angle=env.flight_path_angle[i], speed=0.98 * env.min_speed[i])
+        gc.solve_steady_glide(model, flight_path_angle=env.flight_path_angle[i], speed=env.min_speed[i])
+    checked = 0
+    for _ in range(80):
+        gamma = rng.uniform(env.flight_path_angle.min(), env.flight_path_angle.max())
+        lo, hi = env.speed_range(gamma)
+        if hi <= 0:
+            continue
+        for speed in (max(lo, 0.01), rng.uniform(max(lo, 0.01), hi)):  # the slowest claimed, and any
+            gc.solve_steady_glide(model, flight_path_angle=gamma, speed=speed)
+        checked += 1
+    assert checked >= 25

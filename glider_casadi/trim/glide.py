@@ -62,6 +62,22 @@ def _general_glide(model: GliderModel, p: np.ndarray, t0: float, req: GeneralGli
             )
         if ok and beyond is None:
             beyond = (w, checked)
+    if beyond is not None and first is not None:  # IPOPT may still find the small-alpha root
+        small = _small_alpha_by_ipopt(model, p, req, first)
+        if small is not None:
+            return verified_trim(
+                model,
+                "glide",
+                small[0],
+                p,
+                small[1],
+                small[2],
+                t0,
+                "ipopt",
+                targets=targets,
+                extra={"branch": "small-alpha"},
+                unbalanced_rows=unbalanced,
+            )
     if beyond is not None:
         return verified_trim(
             model,
@@ -118,6 +134,30 @@ def _general_glide(model: GliderModel, p: np.ndarray, t0: float, req: GeneralGli
         extra={"branch": "small-alpha" if on_small_alpha_branch(model, w, p, checked) else "beyond the best L/D"},
         unbalanced_rows=unbalanced,
     )
+
+
+def _small_alpha_by_ipopt(model: GliderModel, p: np.ndarray, req: GeneralGlideRequest, first: np.ndarray):
+    """(w, status, iterations) of IPOPT's glide from the first start when it lies on the
+    small-alpha branch, else None (a general glide whose Newton starts found only a root beyond
+    the best L/D: near the minimum glide angle the two roots lie close together)."""
+    fixed = {i: first[i] for i in range(6 + len(model.input_names)) if i not in req.free_vars}
+    w, status, iters = ipopt_trim(
+        model,
+        "glide",
+        first,
+        fixed,
+        p,
+        req.flight_path_angle,
+        None,
+        1.0,
+        req.u_held,
+        np.zeros(len(req.u_held)),
+        moment_balance=not req.unbalanced,
+    )
+    if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+        return None
+    checked = trim_functions(model).fast_check(w, p)[0]
+    return (w, status, iters) if on_small_alpha_branch(model, w, p, checked) else None
 
 
 @synchronized

@@ -257,22 +257,28 @@ def naive_inverse_start(req: GlideRequest, gamma: float) -> np.ndarray:
 
 GENERAL_START_ALPHAS_DEG = (2.0, 5.0, 0.5, 9.0)  # [deg] angles of attack of a general glide's starts
 
+GENERAL_START_SPEED_FACTORS = (2.5, 5.0)  # the faster starts of a general glide with the speed free
+
 
 def general_glide_starts(req: GeneralGlideRequest) -> list[np.ndarray]:
     """Small-angle starts of a general glide (:class:`GeneralGlideRequest`), in the order tried:
     alpha of GENERAL_START_ALPHAS_DEG towards the glide, the pitch given, or gamma + alpha, or
     25 deg steeper than alpha; the request's start speed and held controls. Where neither the
     flight-path angle nor the net buoyancy says whether the glide dives or climbs (e.g. speed and
-    the sliding mass given), the starts of the other side follow."""
+    the sliding mass given), the starts of the other side follow; with the speed free, starts at
+    GENERAL_START_SPEED_FACTORS times the start speed last."""
     starts = []
     pitch, gamma = req.pitch, req.flight_path_angle
     signs = [req.sign]
     if gamma is None and not req.given.get("net_buoyancy"):
         signs.append(-req.sign)
-    for sign, alpha_deg in ((s, a) for s in signs for a in GENERAL_START_ALPHAS_DEG):
+    plan = [(sign, alpha_deg, 1.0) for sign in signs for alpha_deg in GENERAL_START_ALPHAS_DEG]
+    if 0 in req.free_vars:  # the speed free: faster starts too (from a slow one Newton can fall to V = 0)
+        plan += [(req.sign, alpha_deg, factor) for factor in GENERAL_START_SPEED_FACTORS for alpha_deg in (2.0, 0.5)]
+    for sign, alpha_deg, factor in plan:
         alpha0 = sign * math.radians(alpha_deg)
         theta0 = (
             pitch if pitch is not None else (gamma + alpha0 if gamma is not None else alpha0 - sign * math.radians(25))
         )
-        starts.append(np.concatenate([[req.start_speed, alpha0, 0, 0, theta0, 0], req.u_held]))
+        starts.append(np.concatenate([[factor * req.start_speed, alpha0, 0, 0, theta0, 0], req.u_held]))
     return starts
