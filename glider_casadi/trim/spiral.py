@@ -243,7 +243,7 @@ def solve_steady_spiral(
     # continuation in the turn input at the requested flight-path angle (pitch input free) until
     # the turn is at least as tight as requested and in the requested direction; both signs of
     # the turn input are tried (climbing spirals reverse their turn direction at large inputs)
-    best_radius, best_rate, best_input, ended = math.inf, 0.0, 0.0, ""
+    best_radius, best_rate, best_input, ended, outside = math.inf, 0.0, 0.0, "", None
     step_free = [i for i in range(6 + len(u_base)) if i not in fixed_base and i != 6 + k_turn]
     gamma_rows = list(SPIRAL_GAMMA_ROWS)
     reached = False
@@ -304,6 +304,7 @@ def solve_steady_spiral(
             radius_now = h_speed / abs(w_prev[5]) if abs(w_prev[5]) > 1e-12 else math.inf
             path.append((frac, w_prev, 1.0 / radius_now))
             if not inside:  # a step beyond an actuator's range (a start only): on to the next, unless
+                outside = w_prev
                 # it passes the target, whose root may lie on the limits (then one Newton solve there)
                 if (turn_radius is not None and radius_now <= turn_radius) or (
                     yaw_rate is not None and abs(w_prev[5]) >= abs(yaw_rate)
@@ -336,6 +337,18 @@ def solve_steady_spiral(
         if reached:
             break
     if not reached:
+        if best_radius == math.inf and outside is not None:  # every turning step beyond an actuator limit
+            limits = parameter_context(model, p).limits
+            beyond = ", ".join(
+                f"{n} = {outside[6 + i]:.4g} (range [{limits[n][0]:.4g}, {limits[n][1]:.4g}])"
+                for i, n in enumerate(model.input_names)
+                if not limits[n][0] - 1e-12 <= outside[6 + i] <= limits[n][1] + 1e-12
+            )
+            raise TrimInfeasibleError(
+                f"no steady spiral at flight-path angle {math.degrees(flight_path_angle):.4g} deg within the actuator "
+                f"limits with {describe_controls(model, held) or 'nominal controls'}: every turning step needs "
+                f"controls beyond their limits, e.g. {beyond} (SI units, angles in rad)"
+            )
         if turn_radius is not None:
             raise TrimInfeasibleError(
                 f"turn radius {turn_radius:.4g} m is tighter than the {turn_input} range allows: the tightest "
