@@ -25,6 +25,7 @@ from glider_casadi.cli_units import (
     constraint_in_si,
     design_bounds,
     lqr_weights,
+    metric_list,
     number,
     shown_parameter,
     sweep_value,
@@ -330,7 +331,7 @@ def _cmd_sweep(args) -> int:
     p = model.p.copy()
     for name in [k for k in op if k in model.param_names]:
         p[model.param_index(name)] = op.pop(name)
-    metrics = None if not args.metrics else [m.strip() for m in args.metrics.split(",") if m.strip()]
+    metrics = None if not args.metrics else metric_list(args.metrics)
     client, cluster = None, None
     if args.dask:
         try:

@@ -113,3 +113,25 @@ def lqr_weights(text: str | None, lin, which: str) -> np.ndarray:
 
 
 __all__ = ["UNITS_RULE", "constraint_in_si", "design_bounds", "lqr_weights", "number", "shown_parameter", "sweep_value"]
+
+
+def metric_list(text: str) -> list[str]:
+    """A --metrics list: names separated by commas outside brackets, so that pattern metrics
+    such as ``lqr_gain[elevator,theta]`` stay whole; ModelError for unbalanced brackets."""
+    names, depth, current = [], 0, []
+    for char in text:
+        if char == "[":
+            depth += 1
+        elif char == "]":
+            depth -= 1
+            if depth < 0:
+                raise ModelError(f"--metrics: unbalanced ']' in {text!r}")
+        if char == "," and depth == 0:
+            names.append("".join(current).strip())
+            current = []
+        else:
+            current.append(char)
+    if depth != 0:
+        raise ModelError(f"--metrics: unbalanced '[' in {text!r}")
+    names.append("".join(current).strip())
+    return [n for n in names if n]

@@ -83,6 +83,9 @@ class Metric:
         return self.expression is not None
 
 
+# names of a sweep's own Dataset variables and dimensions (a metric of that name would vanish)
+RESERVED_NAMES = frozenset({"failure", "failure_message", "failure_kind", "chunk_done", "chunk"})
+
 _REGISTRY: dict[str, Metric] = {}
 _LOCK = threading.Lock()
 _VERSION = [0]  # incremented when a metric is replaced: caches built from the registry key on it
@@ -106,6 +109,11 @@ def register_metric(
     ``unit``: SI, written as products with at most one '/' and powers as ``^`` (``"m/s"``,
     ``"kg m^2"``, ``"1/s"``, ``"-"`` for dimensionless), so that sweep files carry it in
     UDUNITS-2 spelling."""
+    if not isinstance(name, str) or not name or name in RESERVED_NAMES or not name.isprintable() or "," in name:
+        raise ModelError(
+            f"metric name must be a printable string without commas and not one of the names a sweep's Dataset "
+            f"uses itself {sorted(RESERVED_NAMES)}, got {name!r}"
+        )
     if (expression is None) == (evaluate is None):
         raise ModelError(f"metric {name!r} needs exactly one of expression= or evaluate=")
     if not kinds or any(k not in KINDS for k in kinds):

@@ -10,8 +10,11 @@ distributed and resumed sweeps compute exactly the same numbers.
 from __future__ import annotations
 
 import atexit
+import dataclasses
+import os
 import threading
 import time
+import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -23,7 +26,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from glider_casadi.design.metrics import evaluate_metrics, registry_state, resolve_metrics
+from glider_casadi.design.metrics import (
+    Metric,
+    evaluate_metrics,
+    registry_state,
+    resolve_metrics,
+    smooth_metric_function,
+)
 from glider_casadi.design.sweep_io import (
     PYTHON_COMMAND,
     failure_mask,
@@ -62,7 +71,7 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
     """Solve chunk ``k`` as one warm-start chain: (k, values (n x n_metrics), failure messages)."""
     indices = spec.chunk(k)
     base_p = np.array(spec.base_p)
-    metrics = resolve_metrics(model, spec.kind, spec.metrics)
+    metrics = guarded_metrics(model, resolve_metrics(model, spec.kind, spec.metrics))
     solve = spec.solve or SOLVERS[spec.kind]
     op = dict(spec.operating_point)
     points = []
@@ -94,6 +103,55 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
     for row, error in zip(rows, metric_errors, strict=True):
         failures[row] = error.rstrip("; ")
     return k, out, failures
+
+
+def guarded_metrics(model: GliderModel, metrics: tuple[Metric, ...]) -> tuple[Metric, ...]:
+    """The metrics of a sweep with user code kept from ending it: a numeric metric whose function
+    raises anything (KeyError, TypeError, RuntimeError ...) raises ModelError naming it instead, so
+    :func:`evaluate_metrics` marks the point with the reason and the sweep goes on; a smooth
+    metric whose expression cannot be built becomes one that fails so at every point."""
+    out = []
+    for metric in metrics:
+        if metric.evaluate is not None:
+            out.append(dataclasses.replace(metric, evaluate=_GuardedEvaluate(metric.name, metric.evaluate)))
+            continue
+        try:
+            smooth_metric_function(model, (metric.name,))
+        except GliderError as exc:
+            out.append(dataclasses.replace(metric, expression=None, evaluate=_Failing(f"{type(exc).__name__}: {exc}")))
+        except Exception as exc:  # (user code: anything it raises is its failure, reported per point)
+            reason = f"its expression raised {type(exc).__name__}: {exc}"
+            out.append(dataclasses.replace(metric, expression=None, evaluate=_Failing(reason)))
+        else:
+            out.append(metric)
+    return tuple(out)
+
+
+@dataclasses.dataclass(frozen=True)
+class _GuardedEvaluate:
+    """A numeric metric's function whose non-GliderError exceptions become ModelError (picklable)."""
+
+    name: str
+    evaluate: Any
+
+    def __call__(self, model: GliderModel, trim: TrimPoint) -> float:
+        try:
+            value = self.evaluate(model, trim)
+            return float(value)
+        except GliderError:
+            raise
+        except Exception as exc:  # (user code: reported at the point, the sweep goes on)
+            raise ModelError(f"raised {type(exc).__name__}: {exc}") from exc
+
+
+@dataclasses.dataclass(frozen=True)
+class _Failing:
+    """A metric function that fails at every point with ``reason``."""
+
+    reason: str
+
+    def __call__(self, model: GliderModel, trim: TrimPoint) -> float:
+        raise ModelError(self.reason)
 
 
 def _glide_chunk(model: GliderModel, points: list[tuple[np.ndarray, dict]]):
@@ -168,10 +226,30 @@ _FORKED: dict[str, Any] = {}  # the parent's model, inherited by forked workers 
 
 
 def _fork_init(key: int) -> None:
-    """Worker start-up: the model the pool was forked for (inherited, looked up by its key)."""
+    """Worker start-up: the model the pool was forked for (inherited, looked up by its key), and
+    a watchdog that ends the worker when its parent is gone (killed by any signal, even SIGKILL:
+    the worker is then re-parented, which it notices within PARENT_POLL_S)."""
     model = _POOL_MODELS[key]
     model.lock = threading.RLock()  # a lock held by another thread at fork time would never be released here
     _FORKED["model"] = model
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True, name="parent-watch").start()
+
+
+PARENT_POLL_S = 0.2  # [s] how often a forked worker checks that its parent is alive
+
+
+def _exit_with_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)  # (orphaned: nobody collects this worker's results)
+
+
+def available_cpus() -> int:
+    """CPUs this process may run on (its affinity mask where the OS has one), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
 
 
 def _forked_chunk(spec: SweepSpec, k: int):
@@ -229,6 +307,14 @@ def sweep(
         raise ModelError(f"workers must be a positive integer, got {workers!r}")
     if client is not None and workers != 1:
         raise ModelError("give workers (forked processes) or client (Dask), not both")
+    cpus = available_cpus()
+    if workers > cpus:
+        warnings.warn(
+            f"workers={workers} is more than the {cpus} CPUs this process may use: capped at {cpus}",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        workers = cpus
     metric_objs = resolve_metrics(model, spec.kind, spec.metrics)
     values = np.full((spec.n_points, len(metric_objs)), np.nan)
     failures = np.full(spec.n_points, "", dtype=object)
@@ -279,7 +365,7 @@ def sweep(
         if client is not None:
             _run_dask(client, spec, todo, record)
         elif workers > 1 and len(todo) > 1:
-            _run_forked(model, spec, todo, workers, record)
+            _run_forked(model, spec, todo, min(workers, len(todo)), record)
         else:
             for k in todo:
                 record(solve_chunk(model, spec, k))
