@@ -153,3 +153,23 @@ def test_kept_worker_pools_end_with_their_parent(sig):
     finally:
         proc.kill()
         proc.wait()
+
+
+@pytest.mark.slow  # a local Dask cluster of two processes (about 5 s)
+def test_user_metrics_travel_to_dask_workers(model_of):
+    """User metrics (a numeric lambda and a smooth expression) registered on the client only are
+    computed on the workers, equal to the serial sweep (before: unknown metric on the workers)."""
+    distributed = pytest.importorskip("distributed")
+    register_metric("test_user_twice_speed", "m/s", "2 V", evaluate=lambda model, trim: 2 * trim.speed, replace=True)
+    register_metric("test_user_sink_ratio", "-", "sink/V", expression=lambda s: s.sink / s.speed, replace=True)
+    model = model_of("slocum-like")
+    names = ["test_user_twice_speed", "test_user_sink_ratio", "alpha"]
+    serial = gc.sweep(model, GRID, operating_point=OP, metrics=names, progress=False, chunk_size=1)
+    with (
+        distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = gc.sweep(model, GRID, operating_point=OP, metrics=names, progress=False, chunk_size=1, client=client)
+    np.testing.assert_allclose(remote["test_user_twice_speed"].values, 0.6, rtol=1e-12)
+    np.testing.assert_allclose(remote["test_user_sink_ratio"].values, -np.sin(GRID["flight_path_angle"]), rtol=1e-9)
+    assert remote.identical(serial)

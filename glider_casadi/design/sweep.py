@@ -29,6 +29,8 @@ import numpy as np
 from glider_casadi.design.metrics import (
     Metric,
     evaluate_metrics,
+    get_metric,
+    register_metric,
     registry_state,
     resolve_metrics,
     smooth_metric_function,
@@ -217,8 +219,23 @@ def _worker_model(vehicle_toml: str, symbolic: str, viscous: bool, compiled: boo
     return build_model(loads_vehicle(vehicle_toml), symbolic=symbolic, viscous=viscous, compiled=compiled)
 
 
-def _remote_chunk(spec: SweepSpec, k: int):
-    """Dask task: solve chunk k on the worker's cached model."""
+def _remote_chunk(spec: SweepSpec, k: int, metrics: tuple[Metric, ...] = ()):
+    """Dask task: solve chunk k on the worker's cached model. ``metrics``: the sweep's metric
+    definitions as the client resolved them (pickled with the task, so user metrics registered
+    on the client exist on the worker too); those the worker's registry lacks are registered."""
+    for metric in metrics:
+        try:
+            get_metric(metric.name)  # (built-in, registered, or a pattern metric such as lqr_gain[...])
+        except ModelError:
+            register_metric(
+                metric.name,
+                metric.unit,
+                metric.description,
+                expression=metric.expression,
+                evaluate=metric.evaluate,
+                kinds=metric.kinds,
+                replace=True,
+            )
     return solve_chunk(_worker_model(spec.vehicle_toml, spec.symbolic, spec.viscous, spec.compiled), spec, k)
 
 
@@ -363,7 +380,7 @@ def sweep(
 
     try:
         if client is not None:
-            _run_dask(client, spec, todo, record)
+            _run_dask(client, spec, todo, record, metric_objs)
         elif workers > 1 and len(todo) > 1:
             _run_forked(model, spec, todo, min(workers, len(todo)), record)
         else:
@@ -459,14 +476,14 @@ def _start_methods() -> list[str]:
     return multiprocessing.get_all_start_methods()
 
 
-def _run_dask(client, spec: SweepSpec, todo: list[int], record) -> None:
+def _run_dask(client, spec: SweepSpec, todo: list[int], record, metrics: tuple[Metric, ...] = ()) -> None:
     """Chunks as Dask tasks; a lost worker's chunks are recomputed by the scheduler."""
     try:
         from distributed import as_completed as dask_completed
     except ImportError:
         raise ModelError("client= needs dask.distributed: pip install 'glider_casadi[dask]'") from None
     futures = [
-        client.submit(_remote_chunk, spec, k, key=f"glider-sweep-{spec.fingerprint()[:16]}-{k}", pure=True)
+        client.submit(_remote_chunk, spec, k, metrics, key=f"glider-sweep-{spec.fingerprint()[:16]}-{k}", pure=True)
         for k in todo
     ]
     try:
