@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 
 from glider_casadi.dynamics import OUTPUT_NAMES, STATE_NAMES, GliderModel, flight_outputs, synchronized
 from glider_casadi.errors import LinearizationError
-from glider_casadi.trim import TrimPoint, parameters_of_trim
+from glider_casadi.trim import RESIDUAL_TOL, TrimPoint, parameters_of_trim
 
 if TYPE_CHECKING:
     import control
@@ -195,6 +195,14 @@ def linearize(
     if reduce not in REDUCTIONS:
         raise LinearizationError(f"reduce must be one of {sorted(REDUCTIONS)}, got {reduce!r}")
     p = parameters_of_trim(model, trim, p, LinearizationError)
+    unbalanced = trim.extra.get("unbalanced_residual") or {}
+    worst = max((abs(float(v)) for v in unbalanced.values()), default=0.0)
+    if not worst <= RESIDUAL_TOL:  # (also NaN)
+        raise LinearizationError(
+            f"this glide balances surge and heave only (moment_balance=False): its scaled pitch-moment residual "
+            f"{worst:.3g} exceeds {RESIDUAL_TOL:g}, so it is no equilibrium and a linear model about it would "
+            "drift; linearize a trim with moment_balance=True"
+        )
     inputs = default_inputs(model, reduce) if inputs is None else tuple(inputs)
     unknown = [n for n in inputs if n not in model.input_names]
     if unknown:

@@ -188,6 +188,10 @@ def simulate(
     for name, value in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol)):
         if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
             raise SimulationError(f"{name} must be positive and finite, got {value!r}")
+    if isinstance(max_steps, bool) or not (
+        isinstance(max_steps, (int, float, np.number)) and math.isfinite(max_steps) and max_steps >= 1
+    ):
+        raise SimulationError(f"max_steps must be a finite number of output steps >= 1, got {max_steps!r}")
     if t_final < dt:
         raise SimulationError(f"t_final must be at least one step dt = {dt} s, got {t_final}")
     if t_final / dt > max_steps:
@@ -208,6 +212,7 @@ def simulate(
     n_u = len(model.input_names)
     try:
         p = model.check_p(p)
+        model.vehicle_at(p)  # the vehicle of p must be valid (e.g. a positive hull length)
     except GliderError as exc:
         raise SimulationError(str(exc)) from None
     full = int(math.floor(t_final / dt + 1e-9))

@@ -9,7 +9,7 @@ import math
 import pytest
 
 import glider_casadi as gc
-from glider_casadi.errors import ModelError, TrimInfeasibleError
+from glider_casadi.errors import LinearizationError, ModelError, SimulationError, TrimInfeasibleError
 
 GAMMA = math.radians(-25.0)
 
@@ -67,3 +67,36 @@ def test_a_laterally_asymmetric_vehicle_has_no_wings_level_glide_and_says_so(pre
         model, flight_path_angle=GAMMA, speed=0.3, p=model.parameters_of(presets["utp-tapered"])
     )
     assert symmetric.residual_norm <= gc.trim.RESIDUAL_TOL
+
+
+def test_simulate_refuses_the_p_of_an_invalid_vehicle(model_of):
+    """A p with a negative hull length is no vehicle: refused, not integrated."""
+    model = model_of("slocum-like")
+    trim = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
+    p = trim.p.copy()
+    p[model.param_index("hull.length")] = -1.0
+    with pytest.raises(SimulationError, match="hull.length must be positive"):
+        gc.simulate(model, trim.x, 10.0, u=trim.u, dt=1.0, p=p)
+
+
+@pytest.mark.parametrize("max_steps", [math.nan, math.inf, 0, -5, True, "100"])
+def test_simulate_refuses_a_max_steps_that_is_no_step_count(model_of, max_steps):
+    """max_steps = NaN used to switch the step guard off (NaN comparisons are false)."""
+    model = model_of("slocum-like")
+    trim = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
+    with pytest.raises(SimulationError, match="max_steps must be"):
+        gc.simulate(model, trim.x, 10.0, u=trim.u, dt=1.0, max_steps=max_steps)
+
+
+def test_linearize_refuses_a_surge_heave_glide_that_is_no_equilibrium(model_of):
+    """A moment_balance=False glide whose pitch moment does not balance is no equilibrium:
+    refused; the same form at the forward glide's own pitch (moment balanced) is linearised."""
+    model = model_of("slocum-like")
+    forward = gc.solve_steady_glide(model, net_buoyancy=0.1)
+    same = gc.solve_steady_glide(model, pitch=forward.theta, net_buoyancy=0.1, moment_balance=False)
+    lin = gc.linearize(model, same, "longitudinal")
+    reference = gc.linearize(model, forward, "longitudinal")
+    assert abs(lin.A - reference.A).max() <= 1e-6 * abs(reference.A).max()
+    other = gc.solve_steady_glide(model, pitch=forward.theta + 0.05, net_buoyancy=0.1, moment_balance=False)
+    with pytest.raises(LinearizationError, match="no equilibrium"):
+        gc.linearize(model, other)
