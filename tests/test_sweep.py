@@ -242,7 +242,9 @@ def test_resume_after_keyboard_interrupt_equals_clean_run(model_of, base_sweep, 
         resume=True,
         solve=interrupting,
     )
-    assert calls["n"] == 5 + 1 + 5  # chunk 0 was not recomputed: 5 points of chunks 1 and 2 after the retry
+    # chunk 0 was not recomputed for the sweep, only rechecked once (its 4 points, the resume's
+    # sample of finished chunks): then the 5 points of chunks 1 and 2
+    assert calls["n"] == 5 + 1 + 4 + 5
     clean = gc.sweep(
         model,
         GRID,

@@ -37,6 +37,7 @@ from glider_casadi.design.metrics import (
 )
 from glider_casadi.design.sweep_io import (
     PYTHON_COMMAND,
+    checkpoint_digest,
     failure_mask,
     failure_messages,
     history_line,
@@ -344,6 +345,7 @@ def sweep(
             raise ModelError(f"checkpoint {str(path)!r} exists: pass resume=True to continue it, or remove it")
         if path.exists():
             earlier = load_checkpoint(path, spec, values, failures, done)
+            _recheck_sample(model, spec, path, values, failures, done)
             provenance = {
                 "date_created": earlier["date_created"] or provenance["date_created"],
                 "history": "\n".join(h for h in (earlier["history"], history_line(command, resumed=True)) if h),
@@ -357,7 +359,7 @@ def sweep(
         assert path is not None
         finished = bool(done.all())  # a finished file keeps no internal variables
         ds = sweep_dataset(model, spec, metric_objs, values, failures, None if finished else done, command)
-        write_sweep(path, ds, **provenance)
+        write_sweep(path, ds.assign_attrs(checkpoint_digest=checkpoint_digest(values, failures, done)), **provenance)
 
     writes = {"last": time.monotonic(), "interval": CHECKPOINT_INTERVAL_S, "count": 0}
 
@@ -392,6 +394,32 @@ def sweep(
         if path is not None and todo:
             write()
     return sweep_dataset(model, spec, metric_objs, values, failures, None, command)
+
+
+RECHECKED_CHUNKS = 2  # finished chunks of a resumed checkpoint recomputed and compared
+RECHECK_RTOL = 1e-9  # relative agreement asked of them (compiled and interpreted kernels differ by ~1e-13)
+
+
+def _recheck_sample(model: GliderModel, spec: SweepSpec, path: Path, values, failures, done) -> None:
+    """Recompute RECHECKED_CHUNKS finished chunks of a resumed checkpoint, picked at random (so a
+    forger cannot know which), and refuse the file unless they agree: values to RECHECK_RTOL (NaN
+    where NaN), failed where failed."""
+    finished = np.flatnonzero(done)
+    if finished.size == 0:
+        return
+    rng = np.random.default_rng(int.from_bytes(os.urandom(8), "little"))
+    for k in rng.choice(finished, min(RECHECKED_CHUNKS, finished.size), replace=False):
+        _, fresh, fresh_failures = solve_chunk(model, spec, int(k))
+        rows = spec.chunk(int(k))
+        stored, stored_failures = values[rows.start : rows.stop], failures[rows.start : rows.stop]
+        same_nan = np.array_equal(np.isnan(fresh), np.isnan(stored))
+        close = np.allclose(fresh, stored, rtol=RECHECK_RTOL, atol=1e-12, equal_nan=True)
+        same_failed = [bool(m) for m in fresh_failures] == [bool(m) for m in stored_failures]
+        if not (same_nan and close and same_failed):
+            raise ModelError(
+                f"checkpoint {str(path)!r}: chunk {int(k)} recomputed does not match the stored values or failures "
+                "(the file was altered or written by other code); remove it and run the sweep again"
+            )
 
 
 def _run_forked(model: GliderModel, spec: SweepSpec, todo: list[int], workers: int, record) -> None:

@@ -10,10 +10,12 @@ codes do not depend on how many processes ran it or whether it was resumed.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -223,11 +225,22 @@ def history_line(command: str, resumed: bool = False) -> str:
 
 def write_sweep(path: str | Path, ds: xr.Dataset, date_created: str, history: str) -> None:
     """Write a sweep atomically (temporary file, then rename), so a kill never leaves a torn
-    file, with the time-stamped provenance ``date_created`` and ``history``."""
+    file, with the time-stamped provenance ``date_created`` and ``history``. The temporary file
+    lives in a folder created for it (``mkdtemp``: a new name, mode 0700, beside ``path``), so no
+    file or symlink planted beforehand is followed or overwritten; the rename replaces ``path``
+    itself, never the target of a symlink there."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    ds.assign_attrs(date_created=date_created, history=history).to_netcdf(tmp, engine="netcdf4")
-    os.replace(tmp, path)
+    try:
+        folder = tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent)
+    except OSError as exc:
+        raise ModelError(f"cannot write the sweep file {str(path)!r}: {exc}") from None
+    tmp = Path(folder) / "sweep.nc"
+    try:
+        ds.assign_attrs(date_created=date_created, history=history).to_netcdf(tmp, engine="netcdf4")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+        os.rmdir(folder)
 
 
 def load_checkpoint(path: Path, spec: SweepSpec, values, failures, done) -> dict[str, str]:
@@ -245,14 +258,37 @@ def load_checkpoint(path: Path, spec: SweepSpec, values, failures, done) -> dict
             f"checkpoint {str(path)!r} was written by a different sweep (vehicle, grid, operating "
             "point, metrics or chunk size differ); remove it or use another path"
         )
-    if "chunk_done" in ds:
-        done[:] = ds["chunk_done"].values.astype(bool)
-    else:
-        done[:] = True  # a finished sweep
-    for j, name in enumerate(spec.metrics):
-        values[:, j] = ds[name].values.reshape(-1)
-    failures[:] = failure_messages(ds).reshape(-1)
+    try:
+        if "chunk_done" in ds:
+            done[:] = ds["chunk_done"].values.astype(bool)
+        else:
+            done[:] = True  # a finished sweep
+        for j, name in enumerate(spec.metrics):
+            values[:, j] = ds[name].values.reshape(-1)
+        failures[:] = failure_messages(ds).reshape(-1)
+    except (KeyError, ValueError, TypeError, IndexError) as exc:
+        raise ModelError(f"checkpoint {str(path)!r} does not hold this sweep's variables: {exc}") from None
+    digest = ds.attrs.get("checkpoint_digest")
+    if digest is not None and digest != checkpoint_digest(values, failures, done):
+        raise ModelError(
+            f"checkpoint {str(path)!r} was altered after it was written (its values, failures or chunk flags do "
+            "not match its digest); remove it and run the sweep again"
+        )
+    if np.isinf(values).any():
+        raise ModelError(f"checkpoint {str(path)!r} holds infinite values, which no sweep writes; remove it")
     return {"date_created": str(ds.attrs.get("date_created", "")), "history": str(ds.attrs.get("history", ""))}
+
+
+def checkpoint_digest(values: np.ndarray, failures: np.ndarray, done: np.ndarray) -> str:
+    """SHA-256 of a sweep's values (NaN canonical), failure messages and chunk flags, stored in a
+    checkpoint and checked when it is resumed (against accidents and edits of the numbers; a
+    deliberate forger could recompute it, which the recomputed sample of :func:`sweep` catches)."""
+    h = hashlib.sha256()
+    v = np.ascontiguousarray(values, dtype=np.float64)
+    h.update(np.where(np.isnan(v), np.nan, v).tobytes())
+    h.update("\0".join(str(m) for m in np.asarray(failures).reshape(-1)).encode("utf-8", "surrogatepass"))
+    h.update(np.asarray(done, dtype=np.uint8).tobytes())
+    return h.hexdigest()
 
 
 def open_sweep(path: str | Path) -> xr.Dataset:
