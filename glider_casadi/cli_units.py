@@ -118,7 +118,9 @@ __all__ = ["UNITS_RULE", "constraint_in_si", "design_bounds", "lqr_weights", "nu
 def metric_list(text: str) -> list[str]:
     """A --metrics list: names separated by commas outside brackets, so that pattern metrics
     such as ``lqr_gain[elevator,theta]`` stay whole; ModelError for unbalanced brackets."""
-    names, depth, current = [], 0, []
+    names: list[str] = []
+    current: list[str] = []
+    depth = 0
     for char in text:
         if char == "[":
             depth += 1

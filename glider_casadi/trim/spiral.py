@@ -346,7 +346,7 @@ def solve_steady_spiral(
             )
             raise TrimInfeasibleError(
                 f"no steady spiral at flight-path angle {math.degrees(flight_path_angle):.4g} deg within the actuator "
-                f"limits with {describe_controls(model, held) or 'nominal controls'}: every turning step needs "
+                f"limits with {describe_controls(model, dict(held)) or 'nominal controls'}: every turning step needs "
                 f"controls beyond their limits, e.g. {beyond} (SI units, angles in rad)"
             )
         if turn_radius is not None:
