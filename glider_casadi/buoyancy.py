@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from glider_casadi.arguments import model_argument
 from glider_casadi.errors import ModelError
 
 
@@ -25,7 +26,7 @@ def net_buoyancy(model, buoyancy_drive, density=None, pressure=0.0, temperature=
     """Net buoyancy [kg] from the buoyancy engine's volume [cm^3, positive = more buoyant], the
     water density [kg/m^3] (default the parameter vector's), gauge pressure [Pa] and temperature
     [deg C] (default the model's reference), by the vehicle's ``[buoyancy]`` model."""
-    vehicle = model.vehicle_at(p)
+    vehicle = model_argument(model).vehicle_at(p)
     if vehicle.buoyancy is None:
         raise ModelError(
             f"vehicle '{vehicle.name}' has no [buoyancy] model (hull volume, compressibility); "

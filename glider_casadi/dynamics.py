@@ -428,6 +428,8 @@ def build_model(
     are kept. Models that share a lock serve one call at a time: for threads that solve at once,
     build their models with ``reuse=False`` (an independent build).
     """
+    if not isinstance(vehicle, Vehicle):
+        raise ModelError(f"build_model needs a Vehicle (gc.load_vehicle(...)), got {type(vehicle).__name__}")
     if not reuse:
         return GliderModel(vehicle, symbolic=symbolic, viscous=viscous, compiled=compiled)
     key = (parameters_mod.structure_key(vehicle), symbolic, viscous, compile_mode(compiled))

@@ -23,6 +23,11 @@ def synchronized(function):
     def locked(model, *args, **kwargs):
         lock = getattr(model, "lock", None)
         if lock is None:
+            if not isinstance(model, (Vehicle, NumericEvaluation)):
+                raise ModelError(
+                    f"{function.__name__}: the first argument must be a GliderModel (gc.build_model(vehicle)) or "
+                    f"a Vehicle, got {type(model).__name__}"
+                )
             return function(model, *args, **kwargs)
         with lock:
             return function(model, *args, **kwargs)

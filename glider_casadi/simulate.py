@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
+from glider_casadi.arguments import float_array, instance_argument, model_argument
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
 from glider_casadi.stability import LqrDesign
@@ -108,6 +109,7 @@ class FeedbackLaw:
 
 def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint | None = None) -> FeedbackLaw:
     """Closed-loop LQR law about ``trim`` (default the trim the design was linearised at)."""
+    instance_argument(design, LqrDesign, "design", "gc.design_lqr(...)", SimulationError)
     lin = design.linear_model
     trim = lin.trim if trim is None else trim
     parameters_of_trim(model, trim, None, SimulationError)
@@ -147,7 +149,14 @@ def input_schedule(
 ) -> InputSchedule:
     """Open-loop schedule: ``base_u`` until the first change; each ``(t, {name: value})`` sets the
     named inputs from time t [s] on (steps). Use as ``simulate(..., control=input_schedule(...))``."""
-    u = np.asarray(base_u, float).copy()
+    model_argument(model, error=SimulationError)
+    u = float_array(base_u, "base_u", SimulationError).copy()
+    if u.shape != (len(model.input_names),) or not np.all(np.isfinite(u)):
+        raise SimulationError(f"base_u must be {len(model.input_names)} finite inputs {model.input_names}, got {u}")
+    try:
+        changes = [(float(t), {str(k): float(v) for k, v in dict(values).items()}) for t, values in changes]
+    except (TypeError, ValueError):
+        raise SimulationError(f"changes must be (time [s], {{input: value}}) pairs, got {changes!r:.80}") from None
     times, inputs = [], []
     for t_step, values in sorted(changes, key=lambda c: c[0]):
         u = u.copy()

@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
+from glider_casadi.arguments import float_array, instance_argument
 from glider_casadi.dynamics import GliderModel, mass_properties, synchronized
 from glider_casadi.errors import ControlDesignError, LinearizationError
 from glider_casadi.linearize import LinearModel, linearize
@@ -75,6 +76,7 @@ def _mode_name(eig: complex, dominant: list[tuple[str, float]]) -> str:
 
 def modes(linear_model: LinearModel) -> list[Mode]:
     """Eigenmodes of a linear model, sorted slowest (largest real part) first."""
+    instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", LinearizationError)
     eigvals, eigvecs = np.linalg.eig(linear_model.A)
     scales = np.array([STATE_SCALES[s] for s in linear_model.state_names])
     # position and heading follow from the others kinematically; rank modes by the rest
@@ -176,6 +178,7 @@ def _residual_jacobian(model: GliderModel):
 def stability_margins(model: GliderModel, trim: TrimPoint, p: ArrayLike | None = None) -> StabilityMargins:
     """G_H, G_V (correct and as printed in the paper), Routh tests and the eigenvalue verdict;
     ``p`` defaults to ``trim.p`` (another p must keep the trim an equilibrium)."""
+    instance_argument(trim, TrimPoint, "trim", "gc.solve_steady_glide(...)", LinearizationError)
     if trim.kind != "glide":
         raise LinearizationError("straight-line margins are defined at a wings-level glide, got a spiral")
     p = parameters_of_trim(model, trim, p, LinearizationError)
@@ -262,6 +265,7 @@ class LqrDesign:
 
 def paper_weights(linear_model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
     """The seed paper's Q = I, R = I (mixed units, physics.md §11 item 9)."""
+    instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", ControlDesignError)
     return np.eye(len(linear_model.state_names)), np.eye(len(linear_model.input_names))
 
 
@@ -294,6 +298,7 @@ def bryson_weights(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Bryson's rule Q_ii = 1/x_i,max^2, R_jj = 1/u_j,max^2 from allowed excursions [SI]
     (defaults ``DEFAULT_MAX_STATE``/``DEFAULT_MAX_INPUT``, overridden entry by entry)."""
+    instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", ControlDesignError)
     max_state = {**DEFAULT_MAX_STATE, **(max_state or {})}
     max_input = {**DEFAULT_MAX_INPUT, **(max_input or {})}
     for name in linear_model.state_names:
@@ -324,10 +329,11 @@ def design_lqr(linear_model: LinearModel, Q: ArrayLike, R: ArrayLike) -> LqrDesi
     The Riccati equation is solved by SciPy's ``solve_continuous_are`` and K = R^-1 B^T P, which
     is what python-control's ``lqr`` computes without Slycot (the same numbers), without
     importing python-control (about 2.5 s of CPU on first use)."""
+    instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", ControlDesignError)
     a, b = linear_model.A, linear_model.B
     n, m = b.shape
-    Q = np.atleast_2d(np.asarray(Q, float))
-    R = np.atleast_2d(np.asarray(R, float))
+    Q = np.atleast_2d(float_array(Q, "Q", ControlDesignError))
+    R = np.atleast_2d(float_array(R, "R", ControlDesignError))
     if Q.shape != (n, n) or R.shape != (m, m):
         raise LinearizationError(
             f"Q must be {n}x{n} and R {m}x{m} for states {linear_model.state_names} "

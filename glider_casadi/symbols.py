@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
+from glider_casadi.arguments import model_argument
 from glider_casadi.errors import ModelError
 from glider_casadi.names import STATE_NAMES, ModelUnits
 
@@ -67,6 +68,7 @@ class ModelSymbols:
 
 def sx_model(model: GliderModel) -> GliderModel:
     """The model itself when SX-built, else its SX twin (same vehicle, same values)."""
+    model_argument(model)
     if model.symbolic == "SX":
         return model
     if "sx_twin" not in model.cache:

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from glider_casadi.arguments import float_array, path_argument
 from glider_casadi.errors import CalibrationError
 
 if TYPE_CHECKING:
@@ -49,7 +50,7 @@ def vertical_speed_from_pressure(time: ArrayLike, pressure: ArrayLike, density: 
     (P[i+1] - P[i-1]) / (t[i+1] - t[i-1]) (one-sided at the ends; no further smoothing; the
     filter gliderflight uses), with P gauge pressure [Pa],
     time [s] and rho [kg/m^3] a constant (gliderflight uses its rho0) or per sample."""
-    time, pressure = np.asarray(time, float), np.asarray(pressure, float)
+    time, pressure = float_array(time, "time", CalibrationError), float_array(pressure, "pressure", CalibrationError)
     if time.shape != pressure.shape or time.ndim != 1 or time.size < 3:
         raise CalibrationError(
             f"time and pressure must be series of the same length >= 3, got {time.shape} and {pressure.shape}"
@@ -69,7 +70,7 @@ def load_flight_data(path: str | Path, *, reference_density: float = 1004.0) -> 
     series names in SI."""
     import xarray as xr
 
-    path = Path(path)
+    path = path_argument(path, "flight data path", CalibrationError)
     if not path.exists():
         raise CalibrationError(f"flight data file {str(path)!r} does not exist")
     if path.suffix.lower() in (".nc", ".netcdf", ".h5"):

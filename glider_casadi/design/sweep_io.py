@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from glider_casadi.arguments import path_argument
 from glider_casadi.design.metrics import Metric
 from glider_casadi.design.sweep_spec import OPERATING_DESCRIPTIONS, OPERATING_QUANTITIES, SweepSpec
 from glider_casadi.dynamics import GliderModel
@@ -296,7 +297,7 @@ def open_sweep(path: str | Path) -> xr.Dataset:
     :func:`failure_messages` gives each point's reason."""
     import xarray as xr
 
-    path = Path(path)
+    path = path_argument(path, "sweep file")
     if not path.exists():
         raise ModelError(f"sweep file {str(path)!r} does not exist")
     try:

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from glider_casadi import io
+from glider_casadi.arguments import model_argument, path_argument
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ExportError
 from glider_casadi.interfaces.symbols import model_symbols, parameter_expression, select_parameters, sx_model
@@ -52,6 +53,7 @@ def to_do_mpc(
     '_', listed in ``model.glider_parameter_names``); a dict ``{name: values}`` also stores the
     scenario values in ``model.glider_uncertainty_values`` for ``mpc.set_uncertainty_values``.
     All other parameters are fixed at ``p``. Needs the ``mpc`` extra (do-mpc)."""
+    model_argument(model, error=ExportError)
     do_mpc = _import_do_mpc()
     values = dict(uncertain) if isinstance(uncertain, dict) else None
     names = select_parameters(model, tuple(uncertain))
@@ -94,6 +96,7 @@ def to_nlsys(
     'all' (both). ``p`` (default ``model.p``) is the system parameter ``params['p']``."""
     import control
 
+    model_argument(model, error=ExportError)
     if outputs not in ("states", "flight", "all"):
         raise ExportError(f"outputs must be 'states', 'flight' or 'all', got {outputs!r}")
     p0 = model.check_p(p)
@@ -258,7 +261,7 @@ def export_c(
         raise ExportError(
             f"check_points must be an integer in [1, 10000] (the compiled f is always checked), got {check_points!r}"
         )
-    directory = Path(directory)
+    directory = path_argument(directory, "directory", ExportError)
     prefix = _identifier(prefix)
     try:
         directory.mkdir(parents=True, exist_ok=True)

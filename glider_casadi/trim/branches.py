@@ -13,7 +13,7 @@ from glider_casadi.errors import ModelError, TrimInfeasibleError
 from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.point import TrimPoint
 from glider_casadi.trim.polar import glide_polar
-from glider_casadi.trim.request import as_model, checked_parameters, glide_request
+from glider_casadi.trim.request import as_model, check_arguments, checked_parameters, glide_request
 from glider_casadi.trim.solve import square_newton
 from glider_casadi.trim.start import inverse_guess_at_alpha
 from glider_casadi.trim.verify import verified_trim
@@ -87,6 +87,17 @@ def glide_branches(
     t0 = time.perf_counter()
     if not isinstance(samples, int) or samples < 3:
         raise ModelError(f"samples must be an integer >= 3 (angles of attack scanned for roots), got {samples!r}")
+    check_arguments(
+        {
+            "flight_path_angle": flight_path_angle,
+            "speed": speed,
+            "net_buoyancy": net_buoyancy,
+            "movable_mass_x": movable_mass_x,
+            "elevator": elevator,
+            "samples": samples,
+        },
+        free,
+    )
     model = as_model(vehicle_or_model)
     p = checked_parameters(model, p)
     req = glide_request(

@@ -11,13 +11,14 @@ import numpy as np
 
 from glider_casadi.buoyancy import given_net_buoyancy
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import TrimFailedError, TrimInfeasibleError
+from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.functions import trim_functions
 from glider_casadi.trim.point import SPEED_BOUNDS, STEADY_NAMES, TrimPoint, steady_variables
 from glider_casadi.trim.request import (
     GeneralGlideRequest,
     as_model,
+    check_arguments,
     check_controls,
     checked_parameters,
     describe_controls,
@@ -210,6 +211,23 @@ def solve_steady_glide(
         Solver failure (status and last iterate attached) or residual above tolerance.
     """
     t0 = time.perf_counter()
+    check_arguments(
+        {
+            "flight_path_angle": flight_path_angle,
+            "speed": speed,
+            "pitch": pitch,
+            "net_buoyancy": net_buoyancy,
+            "movable_mass_x": movable_mass_x,
+            "elevator": elevator,
+            "buoyancy_drive": buoyancy_drive,
+            "pressure": pressure,
+            "temperature": temperature,
+        },
+        free,
+        warm_start,
+    )
+    if not isinstance(moment_balance, bool):
+        raise ModelError(f"moment_balance must be True or False, got {moment_balance!r:.40}")
     checked: np.ndarray | None  # the check vector of a Newton root (None: evaluated by verified_trim)
     model = as_model(vehicle_or_model)
     p = checked_parameters(model, p)

@@ -18,7 +18,7 @@ from glider_casadi.dynamics import INPUT_UNITS, GliderModel, build_model
 from glider_casadi.errors import ModelError, TrimInfeasibleError
 from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.functions import RADIUS_ROW, SPIRAL_GAMMA_ROWS
-from glider_casadi.trim.point import SPEED_BOUNDS, YAW_RATE_MAX, pinned
+from glider_casadi.trim.point import SPEED_BOUNDS, YAW_RATE_MAX, TrimPoint, pinned
 from glider_casadi.vehicle import Vehicle
 
 
@@ -37,6 +37,24 @@ def checked_parameters(model: GliderModel, p) -> np.ndarray:
     p = model.check_p(p)
     model.vehicle_at(p)  # validates the vehicle (cached per p)
     return p
+
+
+def check_arguments(numbers: dict[str, Any], free=None, warm_start=None) -> None:
+    """The types of a trim request's arguments: each of ``numbers`` None or a real number (not a
+    bool; NumPy scalars and 0-d arrays too), ``free`` None or names, ``warm_start`` None or a
+    TrimPoint; ModelError otherwise."""
+    for name, value in numbers.items():
+        real = (isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)) or (
+            isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"
+        )
+        if value is not None and not real:
+            raise ModelError(f"{name} must be a real number (or None), got {type(value).__name__} {value!r:.40}")
+    if free is not None and (
+        isinstance(free, str) or not isinstance(free, (tuple, list)) or not all(isinstance(n, str) for n in free)
+    ):
+        raise ModelError(f"free must be a tuple of control names, got {free!r:.60}")
+    if warm_start is not None and not isinstance(warm_start, TrimPoint):
+        raise ModelError(f"warm_start must be a TrimPoint (or None), got {type(warm_start).__name__}")
 
 
 def check_limit(model: GliderModel, name: str, value: float, what: str, p: np.ndarray) -> None:

@@ -21,6 +21,7 @@ from glider_casadi.trim.relaxed import relaxed_glide_start, relaxed_newton
 from glider_casadi.trim.request import (
     PITCH_CONTROLS,
     as_model,
+    check_arguments,
     check_controls,
     checked_parameters,
     controls_dict,
@@ -129,6 +130,26 @@ def solve_steady_spiral(
     by Newton continuation from the glide at the same longitudinal targets.
     """
     t0 = time.perf_counter()
+    check_arguments(
+        {
+            "net_buoyancy": net_buoyancy,
+            "movable_mass_x": movable_mass_x,
+            "roll_mass_angle": roll_mass_angle,
+            "rudder": rudder,
+            "elevator": elevator,
+            "turn_radius": turn_radius,
+            "yaw_rate": yaw_rate,
+            "flight_path_angle": flight_path_angle,
+            "speed": speed,
+            "bank_angle": bank_angle,
+            "direction": direction,
+            "buoyancy_drive": buoyancy_drive,
+            "pressure": pressure,
+            "temperature": temperature,
+        },
+        free,
+        warm_start,
+    )
     model = as_model(vehicle_or_model)
     p = checked_parameters(model, p)
     net_buoyancy = given_net_buoyancy(model, p, net_buoyancy, buoyancy_drive, pressure, temperature)

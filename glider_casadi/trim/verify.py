@@ -11,6 +11,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from glider_casadi.arguments import model_argument
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
 from glider_casadi.trim.check import (
@@ -188,6 +189,7 @@ def trim_residual_norm(model: GliderModel, trim: TrimPoint, p=None) -> float:
 def parameters_of_trim(model: GliderModel, trim: TrimPoint, p=None, error=ModelError) -> np.ndarray:
     """The parameter vector to use at ``trim``: ``trim.p``, or ``p`` if it makes the trim's residual
     vanish too (scaled residual <= 10 RESIDUAL_TOL); otherwise raise ``error``."""
+    model_argument(model, error=error)
     if not isinstance(trim, TrimPoint):
         raise error(f"expected a TrimPoint, got {type(trim).__name__}")
     if tuple(trim.input_names) != tuple(model.input_names) or trim.p.shape != model.p.shape:

@@ -16,7 +16,8 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
+from glider_casadi.arguments import instance_argument, path_argument
+from glider_casadi.errors import ModelError, UnknownVehicleError, VehicleValidationError
 from glider_casadi.field_checks import is_number, require
 from glider_casadi.vehicle import (
     ANGLE_FIELDS,
@@ -313,8 +314,13 @@ def _nesting(text: str) -> int:
 
 def save_vehicle(vehicle: Vehicle, path: str | Path) -> Path:
     """Write a vehicle as TOML to ``path``; returns the path."""
-    path = Path(path)
-    path.write_text(dumps_vehicle(vehicle))
+    instance_argument(vehicle, Vehicle, "vehicle", "gc.load_vehicle(...)")
+    path = path_argument(path, "path")
+    text = dumps_vehicle(vehicle)
+    try:
+        path.write_text(text)
+    except OSError as exc:
+        raise ModelError(f"cannot write the vehicle file {str(path)!r}: {exc}") from None
     return path
 
 
@@ -330,7 +336,7 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
     displacement vs mass budget, CG above the CB, inertias that break the triangle inequality)
     into a VehicleValidationError; by default published vehicles with such small
     inconsistencies load."""
-    candidate = Path(name_or_path)
+    candidate = path_argument(name_or_path, "vehicle (a preset name or a TOML path)", UnknownVehicleError)
     if isinstance(name_or_path, str) and name_or_path in preset_names():
         candidate = PRESET_DIR / f"{name_or_path}.toml"
     if not candidate.is_file():

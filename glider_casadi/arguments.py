@@ -1,0 +1,47 @@
+"""Checks of the types of public functions' arguments, so that a wrong type (None, a string
+where a model belongs, a dict where numbers belong) is a GliderError naming what was expected
+and what was given instead of an AttributeError or TypeError from deep inside."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from glider_casadi.errors import GliderError, ModelError
+
+
+def model_argument(model: Any, what: str = "model", error: type[GliderError] = ModelError):
+    """``model`` when it is a GliderModel, else ``error``."""
+    from glider_casadi.dynamics import GliderModel
+
+    if not isinstance(model, GliderModel):
+        raise error(f"{what} must be a GliderModel (gc.build_model(vehicle)), got {type(model).__name__}")
+    return model
+
+
+def instance_argument(value: Any, cls: type, what: str, hint: str, error: type[GliderError] = ModelError):
+    """``value`` when it is a ``cls``, else ``error`` saying where one comes from (``hint``)."""
+    if not isinstance(value, cls):
+        raise error(f"{what} must be a {cls.__name__} ({hint}), got {type(value).__name__}")
+    return value
+
+
+def path_argument(value: Any, what: str, error: type[GliderError] = ModelError) -> Path:
+    """``value`` as a Path when it is a non-empty str or os.PathLike without NUL bytes."""
+    if not isinstance(value, (str, os.PathLike)) or isinstance(value, bytes):
+        raise error(f"{what} must be a file path (str or pathlib.Path), got {type(value).__name__}")
+    text = os.fspath(value)
+    if not isinstance(text, str) or not text or "\0" in text:
+        raise error(f"{what} must be a non-empty file path without NUL characters, got {text!r}")
+    return Path(text)
+
+
+def float_array(value: Any, what: str, error: type[GliderError] = ModelError) -> np.ndarray:
+    """``value`` as a float array; ``error`` when it holds no numbers."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{what} must be numbers (an array of floats), got {type(value).__name__}") from None
