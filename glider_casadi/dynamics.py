@@ -244,7 +244,7 @@ def flight_outputs(x):
 def compile_mode(compiled: bool | str) -> bool | str:
     """The trim kernels' compile mode: True, False or "auto" (False when the environment
     variable ``GLIDER_CASADI_COMPILE`` is 0, off or no)."""
-    if compiled not in (True, False, "auto"):
+    if not isinstance(compiled, (bool, str)) or compiled not in (True, False, "auto"):
         raise ModelError(f"compiled must be True, False or 'auto', got {compiled!r}")
     if compiled == "auto" and os.environ.get("GLIDER_CASADI_COMPILE", "auto").strip().lower() in ("0", "off", "no"):
         return False
@@ -430,6 +430,15 @@ def build_model(
     """
     if not isinstance(vehicle, Vehicle):
         raise ModelError(f"build_model needs a Vehicle (gc.load_vehicle(...)), got {type(vehicle).__name__}")
+    if (
+        not (isinstance(symbolic, str) and symbolic in ("SX", "MX"))
+        or not isinstance(viscous, bool)
+        or not isinstance(reuse, bool)
+    ):
+        raise ModelError(
+            "symbolic must be 'SX' or 'MX', viscous and reuse True or False, got "
+            f"{symbolic!r:.20}, {viscous!r:.20}, {reuse!r:.20}"
+        )
     if not reuse:
         return GliderModel(vehicle, symbolic=symbolic, viscous=viscous, compiled=compiled)
     key = (parameters_mod.structure_key(vehicle), symbolic, viscous, compile_mode(compiled))

@@ -192,7 +192,7 @@ def linearize(
     :func:`default_inputs`). ``p`` defaults to ``trim.p``; another ``p`` is refused unless the
     trim is an equilibrium under it too.
     """
-    if reduce not in REDUCTIONS:
+    if not isinstance(reduce, str) or reduce not in REDUCTIONS:
         raise LinearizationError(f"reduce must be one of {sorted(REDUCTIONS)}, got {reduce!r}")
     p = parameters_of_trim(model, trim, p, LinearizationError)
     unbalanced = trim.extra.get("unbalanced_residual") or {}
@@ -203,6 +203,8 @@ def linearize(
             f"{worst:.3g} exceeds {RESIDUAL_TOL:g}, so it is no equilibrium and a linear model about it would "
             "drift; linearize a trim with moment_balance=True"
         )
+    if inputs is not None and (isinstance(inputs, str) or not isinstance(inputs, (tuple, list))):
+        raise LinearizationError(f"inputs must be a tuple of input names, got {inputs!r:.40}")
     inputs = default_inputs(model, reduce) if inputs is None else tuple(inputs)
     unknown = [n for n in inputs if n not in model.input_names]
     if unknown:

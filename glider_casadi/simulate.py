@@ -194,6 +194,10 @@ def simulate(
     """
     if (u is None) == (control is None):
         raise SimulationError("give exactly one of u (constant input) or control(t, x)")
+    if control is not None and not callable(control):
+        raise SimulationError(f"control must be a function control(t, x) -> u, got {type(control).__name__}")
+    if u is not None:
+        u = float_array(u, "u", SimulationError)
     for name, value in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol)):
         if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
             raise SimulationError(f"{name} must be positive and finite, got {value!r}")

@@ -299,6 +299,11 @@ def bryson_weights(
     """Bryson's rule Q_ii = 1/x_i,max^2, R_jj = 1/u_j,max^2 from allowed excursions [SI]
     (defaults ``DEFAULT_MAX_STATE``/``DEFAULT_MAX_INPUT``, overridden entry by entry)."""
     instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", ControlDesignError)
+    if not all(isinstance(m, (dict, type(None))) for m in (max_state, max_input)):
+        raise ControlDesignError(
+            "max_state and max_input must be dicts {name: excursion} or None, got "
+            f"{max_state!r:.40}, {max_input!r:.40}"
+        )
     max_state = {**DEFAULT_MAX_STATE, **(max_state or {})}
     max_input = {**DEFAULT_MAX_INPUT, **(max_input or {})}
     for name in linear_model.state_names:

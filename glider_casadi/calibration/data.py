@@ -57,7 +57,12 @@ def vertical_speed_from_pressure(time: ArrayLike, pressure: ArrayLike, density: 
         )
     if np.any(np.diff(time) <= 0):
         raise CalibrationError("time must increase strictly (remove duplicate time stamps first)")
-    return -np.gradient(pressure) / np.gradient(time) / (np.asarray(density, float) * GRAVITY)
+    rho = float_array(density, "density", CalibrationError)
+    if rho.shape not in ((), (1,), time.shape):
+        raise CalibrationError(
+            f"density must be a constant or one value per sample {time.shape}, got shape {rho.shape}"
+        )
+    return -np.gradient(pressure) / np.gradient(time) / (rho * GRAVITY)
 
 
 def load_flight_data(path: str | Path, *, reference_density: float = 1004.0) -> xr.Dataset:

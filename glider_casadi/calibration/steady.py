@@ -19,6 +19,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
+from glider_casadi.arguments import float_array
 from glider_casadi.buoyancy import net_buoyancy_expression
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import CalibrationError
@@ -271,7 +272,7 @@ def sample_environment(
     env = np.zeros((7, n))
     names = ("pitch", "buoyancy_drive", "net_buoyancy", "density", "pressure", "temperature", "")
     for i, (name, value) in enumerate(zip(names, columns, strict=True)):
-        arr = np.asarray(value, float)
+        arr = float_array(value, name or "p", CalibrationError)
         if arr.ndim > 1 or arr.size not in (1, n):
             raise CalibrationError(f"{name} must be a scalar or a series of {n} samples, got shape {arr.shape}")
         if not np.all(np.isfinite(arr)):

@@ -97,6 +97,14 @@ def to_nlsys(
     import control
 
     model_argument(model, error=ExportError)
+    if (
+        not isinstance(outputs, str)
+        or outputs not in ("states", "flight", "all")
+        or not isinstance(name, (str, type(None)))
+    ):
+        raise ExportError(
+            f"outputs must be 'states', 'flight' or 'all' and name a str or None, got {outputs!r:.40}, {name!r:.40}"
+        )
     if outputs not in ("states", "flight", "all"):
         raise ExportError(f"outputs must be 'states', 'flight' or 'all', got {outputs!r}")
     p0 = model.check_p(p)
@@ -135,6 +143,8 @@ def nlsys_operating_point(model: GliderModel, trim: TrimPoint, outputs: str = "s
     import control
 
     p = parameters_of_trim(model, trim, None, ExportError)
+    if not isinstance(outputs, str):
+        raise ExportError(f"outputs must be 'states', 'flight' or 'all', got {outputs!r:.40}")
     y = np.array(model.outputs(trim.x, trim.u, p)).ravel()
     out = {"states": trim.x, "flight": y, "all": np.concatenate([trim.x, y])}.get(outputs)
     if out is None:

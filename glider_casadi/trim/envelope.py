@@ -7,12 +7,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
-from glider_casadi.errors import GliderError
+from glider_casadi.errors import GliderError, ModelError
 from glider_casadi.trim.context import parameter_context
 from glider_casadi.trim.glide import solve_steady_glide
 from glider_casadi.trim.point import SPEED_BOUNDS
 from glider_casadi.trim.polar import best_glide, glide_polar, small_alpha_branch
-from glider_casadi.trim.request import as_model, checked_parameters
+from glider_casadi.trim.request import as_model, check_arguments, checked_parameters
 from glider_casadi.vehicle import Vehicle
 
 
@@ -141,6 +141,9 @@ def glide_envelope(
     :func:`min_glide_speed`); ``p``: parameter vector of another vehicle."""
     model = as_model(vehicle_or_model)
     p = checked_parameters(model, p)
+    if isinstance(n_alpha, bool) or not isinstance(n_alpha, (int, np.integer)) or not 2 <= n_alpha <= 10_000:
+        raise ModelError(f"n_alpha must be an integer in [2, 10000], got {n_alpha!r:.40}")
+    check_arguments({"elevator": elevator})
     controls = {"elevator": elevator} if "elevator" in model.input_names else {}
     speed = parameter_context(model, p).reference_speed
     polar = glide_polar(model, controls, p=p, speed=speed)

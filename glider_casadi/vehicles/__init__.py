@@ -348,6 +348,8 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
     except (OSError, UnicodeDecodeError) as exc:
         raise UnknownVehicleError(f"vehicle file {str(candidate)!r} cannot be read as UTF-8 TOML: {exc}") from None
     vehicle = loads_vehicle(text)
+    if not isinstance(strict, bool):
+        raise UnknownVehicleError(f"strict must be True or False, got {strict!r:.40}")
     if strict:
         problems = vehicle_warnings(vehicle)
         if problems:
