@@ -58,6 +58,8 @@ def vertical_speed_from_pressure(time: ArrayLike, pressure: ArrayLike, density: 
     if np.any(np.diff(time) <= 0):
         raise CalibrationError("time must increase strictly (remove duplicate time stamps first)")
     rho = float_array(density, "density", CalibrationError)
+    if not np.all(np.isfinite(rho) & (rho > 0) & (rho < 1e5)):
+        raise CalibrationError(f"density must be positive and finite [kg/m^3], got {rho!r:.60}")
     if rho.shape not in ((), (1,), time.shape):
         raise CalibrationError(
             f"density must be a constant or one value per sample {time.shape}, got shape {rho.shape}"
