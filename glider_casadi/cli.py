@@ -28,6 +28,7 @@ from glider_casadi.cli_units import (
     metric_list,
     number,
     shown_parameter,
+    sweep_grid,
     sweep_value,
 )
 from glider_casadi.design.optimize import optimize_glide_design
@@ -289,24 +290,7 @@ def _cmd_sweep(args) -> int:
     from glider_casadi.design.sweep_io import failure_counts
 
     model = build_model(load_vehicle(args.vehicle))
-    grid: dict[str, np.ndarray] = {}
-    for item in args.grid:
-        name, _, spec = item.partition("=")
-        parts = spec.split(":")
-        if len(parts) != 3 or not name:
-            raise ModelError(f"--grid takes NAME=START:STOP:N (e.g. wing.taper=0.3:1:8), got {item!r}")
-        start, stop, count = parts
-        try:
-            n = int(count)
-        except ValueError:
-            raise ModelError(f"--grid {name}: N must be a whole number, got {count!r}") from None
-        base, start_si = sweep_value(model, name, start)
-        stop_si = sweep_value(model, name, stop)[1]
-        if base in grid:
-            raise ModelError(f"--grid names {base} twice")
-        if n < 1:
-            raise ModelError(f"--grid {base}: N must be at least 1, got {n}")
-        grid[base] = np.linspace(start_si, stop_si, n)
+    grid = sweep_grid(model, args.grid)
     op: dict[str, Any] = {"kind": args.kind}
     for item in args.set or []:
         name, sep, text = item.partition("=")
@@ -344,7 +328,10 @@ def _cmd_sweep(args) -> int:
             )
             client = Client(cluster)
         else:
-            client = Client(args.dask)
+            try:
+                client = Client(args.dask, timeout="10s")
+            except (OSError, ValueError, TypeError) as exc:  # (a malformed address, no scheduler there)
+                raise ModelError(f"--dask: cannot connect to the scheduler {args.dask!r}: {exc}") from None
     t0 = time.perf_counter()
     try:
         ds = sweep(

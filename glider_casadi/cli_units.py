@@ -137,3 +137,34 @@ def metric_list(text: str) -> list[str]:
         raise ModelError(f"--metrics: unbalanced '[' in {text!r}")
     names.append("".join(current).strip())
     return [n for n in names if n]
+
+
+MAX_GRID_POINTS = 5_000_000  # points a --grid may ask for (the sweep holds every point's metrics in memory)
+
+
+def sweep_grid(model: GliderModel, items: Sequence[str]) -> dict[str, np.ndarray]:
+    """--grid NAME=START:STOP:N entries in SI (angles given in degrees), at most MAX_GRID_POINTS
+    points in all (checked before any array is made)."""
+    grid: dict[str, np.ndarray] = {}
+    total = 1
+    for item in items:
+        name, _, spec = item.partition("=")
+        parts = spec.split(":")
+        if len(parts) != 3 or not name:
+            raise ModelError(f"--grid takes NAME=START:STOP:N (e.g. wing.taper=0.3:1:8), got {item!r}")
+        start, stop, count = parts
+        try:
+            n = int(count)
+        except ValueError:
+            raise ModelError(f"--grid {name}: N must be a whole number, got {count!r}") from None
+        base, start_si = sweep_value(model, name, start)
+        stop_si = sweep_value(model, name, stop)[1]
+        if base in grid:
+            raise ModelError(f"--grid names {base} twice")
+        if n < 1:
+            raise ModelError(f"--grid {base}: N must be at least 1, got {n}")
+        total *= n
+        if total > MAX_GRID_POINTS:
+            raise ModelError(f"--grid asks for {total:.3g} points or more, above the limit of {MAX_GRID_POINTS:,}")
+        grid[base] = np.linspace(start_si, stop_si, n)
+    return grid

@@ -104,10 +104,14 @@ def plot_spirals(path: str | Path, spirals: dict[str, TrimPoint], turns: float =
 def save_figure(fig: Figure, path: str | Path) -> Path:
     """Lay out ``fig``, write it to ``path`` (folders created) and close it."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+    except (OSError, ValueError) as exc:  # (no such folder, not writable, a format matplotlib lacks)
+        raise ModelError(f"cannot write the figure {str(path)!r}: {exc}") from None
+    finally:
+        plt.close(fig)
     return path
 
 

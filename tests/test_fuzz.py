@@ -427,3 +427,200 @@ def test_envelope_speed_range_claims_only_trimmable_speeds(models):
             gc.solve_steady_glide(model, flight_path_angle=gamma, speed=speed)
         checked += 1
     assert checked >= 25
+
+
+# ----------------------------------------------------------------------------- hostile command lines
+# Every command line, however hostile, ends with a result (exit 0) or one line on stderr and an
+# exit code of 2 (usage), 3 (infeasible) or 4 (solver failure), never a traceback (issue 26, item
+# 2; the codes as the docs helper assigns them, so the test holds before and after that change).
+
+HOSTILE_NUMBERS = ["nan", "inf", "-inf", "1e308", "-1e308", "-1", "0", "abc", "", "1e-320", "0x10", "1,2"]
+
+
+@pytest.fixture(scope="module")
+def hostile_files(tmp_path_factory):
+    """A small valid sweep file and hostile vehicle, mission and data files."""
+    folder = tmp_path_factory.mktemp("hostile-cli")
+    sweep_file = folder / "sweep.nc"
+    code = cli_main(
+        ["sweep", "--vehicle", "slocum-like", "--kind", "glide", "--grid", "speed=0.2:0.4:2", "--grid",
+         "flight_path_angle=-25:-35:2", "--metrics", "alpha,net_buoyancy", "--out", str(sweep_file)]
+    )  # fmt: skip
+    assert code == 0
+    text = (gc.vehicles.PRESET_DIR / "utp-tapered.toml").read_text()
+    files = {
+        "sweep": str(sweep_file),
+        "nested": folder / "nested.toml",
+        "naca-space": folder / "naca-space.toml",
+        "latin1": folder / "latin1.toml",
+        "mission-bad": folder / "mission-bad.toml",
+        "mission-types": folder / "mission-types.toml",
+        "data-bad": folder / "data.csv",
+        "data-empty": folder / "empty.csv",
+    }
+    files["nested"].write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    files["naca-space"].write_text(text.replace('"NACA0016"', '"NACA 0016"'))
+    files["latin1"].write_bytes(text.encode("utf-8") + "# caf\xe9\n".encode("latin-1"))
+    files["mission-bad"].write_text("[[point\nflight_path_angle_deg = ")
+    files["mission-types"].write_text('[[point]]\nflight_path_angle_deg = "steep"\nweight = [1, 2]\n')
+    files["data-bad"].write_text("time_s,pressure_Pa\nx,y\n1,2\n")
+    files["data-empty"].write_text("")
+    return {k: str(v) for k, v in files.items()}
+
+
+def _hostile_command(draw, files, out_dir):
+    vehicle = draw(
+        st.sampled_from(
+            [
+                "slocum-like",
+                "utp-tapered",
+                "no-such",
+                files["nested"],
+                files["naca-space"],
+                files["latin1"],
+                files["sweep"],
+                str(out_dir),
+            ]
+        )
+    )
+    number = draw(st.sampled_from(HOSTILE_NUMBERS + ["-25", "0.3", "0.1"]))
+    out = draw(
+        st.sampled_from(
+            [
+                str(out_dir / "o.nc"),
+                str(out_dir / "o.png"),
+                "/no/such/dir/o.nc",
+                str(out_dir),
+                str(out_dir / "caf\udce9.nc"),
+                "",
+                files["sweep"] + "/x.png",
+            ]
+        )
+    )
+    kind = draw(st.sampled_from(["trim", "sweep", "plot-sweep", "lqr", "optimize-wing", "show", "calibrate"]))
+    if kind == "trim":
+        return [
+            "trim",
+            draw(st.sampled_from(["glide", "spiral"])),
+            "--vehicle",
+            vehicle,
+            draw(st.sampled_from(["--flight-path-angle", "--speed", "--net-buoyancy", "--turn-radius"])),
+            number,
+        ]
+    if kind == "sweep":
+        grid = draw(
+            st.sampled_from(
+                [
+                    "speed=0.2:0.4:2",
+                    "speed=0.2:0.4:1000000000",
+                    "wing.taper=0.3:1:nan",
+                    "nosuch=1:2:3",
+                    "speed=",
+                    "speed=0.2:0.4",
+                    f"flight_path_angle={number}:-30:2",
+                ]
+            )
+        )
+        extra = draw(
+            st.sampled_from(
+                [
+                    [],
+                    ["--dask", "not a url"],
+                    ["--workers", number],
+                    ["--metrics", "lqr_gain[x"],
+                    ["--metrics", "failure"],
+                    ["--set", f"speed={number}"],
+                    ["--resume"],
+                ]
+            )
+        )
+        return [
+            "sweep",
+            "--vehicle",
+            vehicle,
+            "--kind",
+            "glide",
+            "--grid",
+            grid,
+            "--set",
+            "flight_path_angle=-25",
+            "--out",
+            out,
+            *extra,
+        ]
+    if kind == "plot-sweep":
+        source = draw(st.sampled_from([files["sweep"], files["nested"], "/no/such.nc", str(out_dir)]))
+        extra = draw(
+            st.sampled_from(
+                [
+                    [],
+                    ["--y", "speed"],
+                    ["--y", "nosuch"],
+                    ["--at", f"speed={number}"],
+                    ["--at", "nosuch=1"],
+                    ["--at", "speed"],
+                ]
+            )
+        )
+        x = draw(st.sampled_from(["flight_path_angle", "speed", "nosuch", ""]))
+        return [
+            "plot-sweep",
+            source,
+            "--x",
+            x,
+            "--var",
+            draw(st.sampled_from(["alpha", "nosuch"])),
+            "--out",
+            out,
+            *extra,
+        ]
+    if kind == "lqr":
+        return [
+            "lqr",
+            "--vehicle",
+            vehicle,
+            "--flight-path-angle",
+            "-25",
+            "--speed",
+            "0.3",
+            draw(st.sampled_from(["--Q", "--R"])),
+            draw(st.sampled_from([number, "bryson", "1,2", "1e308,1,1,1"])),
+        ]
+    if kind == "optimize-wing":
+        mission = draw(st.sampled_from([files["mission-bad"], files["mission-types"], files["nested"], "/no/such"]))
+        return ["optimize-wing", "--vehicle", vehicle, "--mission", mission, "--design", f"wing.taper=0.3:{number}"]
+    if kind == "show":
+        return ["show", vehicle, "--json"]
+    data = draw(st.sampled_from([files["data-bad"], files["data-empty"], files["nested"], "/no/such.csv"]))
+    return ["calibrate-study", "--data", data, "--out", str(out_dir / "cal"), "--quick"]
+
+
+def _run_hostile_command(files, out_dir, draw):
+    argv = _hostile_command(draw, files, out_dir)
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        try:
+            code = cli_main(argv)
+        except SystemExit as exc:  # argparse's own usage errors
+            code = exc.code
+    text = err.getvalue()
+    assert "Traceback" not in text, (argv, text)
+    if code != 0:
+        lines = [line for line in text.splitlines() if line.strip() and not line.startswith("usage:")]
+        assert code in (2, 3, 4), (argv, code, text)
+        assert len(lines) == 1, (argv, text)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(data=st.data())
+def test_hostile_command_lines_end_in_one_line_and_a_known_code(hostile_files, tmp_path_factory, data):
+    """40 hostile command lines (before: a 1e9-point grid ran out of memory, '--dask "not a url"',
+    an empty flight record and a figure format matplotlib lacks ended in internal errors)."""
+    _run_hostile_command(hostile_files, tmp_path_factory.mktemp("out"), data.draw)
+
+
+@pytest.mark.slow  # 200 hostile command lines (seeded by the test name: other examples than the 40)
+@settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(data=st.data())
+def test_hostile_command_line_campaign(hostile_files, tmp_path_factory, data):
+    _run_hostile_command(hostile_files, tmp_path_factory.mktemp("out"), data.draw)

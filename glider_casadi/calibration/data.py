@@ -81,11 +81,19 @@ def load_flight_data(path: str | Path, *, reference_density: float = 1004.0) -> 
     if not path.exists():
         raise CalibrationError(f"flight data file {str(path)!r} does not exist")
     if path.suffix.lower() in (".nc", ".netcdf", ".h5"):
-        ds = xr.load_dataset(path)
+        try:
+            ds = xr.load_dataset(path)
+        except (OSError, ValueError) as exc:
+            raise CalibrationError(f"{path.name} cannot be read as NetCDF: {exc}") from None
         if "time" not in ds.coords and "time" in ds:
             ds = ds.set_coords("time")
     elif path.suffix.lower() == ".csv":
-        table = np.genfromtxt(path, delimiter=",", names=True)
+        try:
+            table = np.genfromtxt(path, delimiter=",", names=True)
+        except (OSError, ValueError, IndexError, UnicodeDecodeError) as exc:  # (IndexError: an empty file)
+            raise CalibrationError(
+                f"{path.name} cannot be read as a CSV flight record: {exc or 'empty file'}"
+            ) from None
         columns = table.dtype.names
         if columns is None:
             raise CalibrationError(f"{path.name}: no header row with column names")

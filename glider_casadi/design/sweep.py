@@ -65,6 +65,7 @@ DEFAULT_CHUNK = 64
 PROGRESS_MIN_POINTS = 50
 CHECKPOINT_INTERVAL_S = 1.0  # at least this long between checkpoint writes [s] ...
 CHECKPOINT_COST_FACTOR = 10.0  # ... and at least this many times the last write's duration
+MAX_SWEEP_VALUES = 100_000_000  # points x metrics of one sweep (800 MB of float64 in memory)
 SOLVERS = {"glide": solve_steady_glide, "spiral": solve_steady_spiral}
 
 
@@ -334,6 +335,11 @@ def sweep(
         )
         workers = cpus
     metric_objs = resolve_metrics(model, spec.kind, spec.metrics)
+    if spec.n_points * max(1, len(metric_objs)) > MAX_SWEEP_VALUES:
+        raise ModelError(
+            f"this sweep has {spec.n_points:,} points x {len(metric_objs)} metrics, above the limit of "
+            f"{MAX_SWEEP_VALUES:,} values held in memory: split the grid"
+        )
     values = np.full((spec.n_points, len(metric_objs)), np.nan)
     failures = np.full(spec.n_points, "", dtype=object)
     done = np.zeros(spec.n_chunks, dtype=bool)
