@@ -104,6 +104,9 @@ def plot_spirals(path: str | Path, spirals: dict[str, TrimPoint], turns: float =
 def save_figure(fig: Figure, path: str | Path) -> Path:
     """Lay out ``fig``, write it to ``path`` (folders created) and close it."""
     path = Path(path)
+    if path.is_dir():  # (also "" and ".": the current folder)
+        plt.close(fig)
+        raise ModelError(f"cannot write the figure {str(path)!r}: it is a folder, give a file name such as plot.png")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.tight_layout()

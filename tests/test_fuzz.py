@@ -11,6 +11,7 @@ import copy
 import io
 import json
 import math
+import os
 from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
@@ -598,11 +599,16 @@ def _hostile_command(draw, files, out_dir):
 def _run_hostile_command(files, out_dir, draw):
     argv = _hostile_command(draw, files, out_dir)
     out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        try:
-            code = cli_main(argv)
-        except SystemExit as exc:  # argparse's own usage errors
-            code = exc.code
+    here = os.getcwd()
+    os.chdir(out_dir)  # (relative outputs land there)
+    try:
+        with redirect_stdout(out), redirect_stderr(err):
+            try:
+                code = cli_main(argv)
+            except SystemExit as exc:  # argparse's own usage errors
+                code = exc.code
+    finally:
+        os.chdir(here)
     text = err.getvalue()
     assert "Traceback" not in text, (argv, text)
     if code != 0:
