@@ -4,13 +4,16 @@ chunks recomputed."""
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
+import struct
 
 import numpy as np
 import pytest
 
 import glider_casadi as gc
+from glider_casadi.design.chunk_log import chunk_log_path
 from glider_casadi.design.sweep_io import checkpoint_digest, failure_messages
 from glider_casadi.errors import ModelError
 from glider_casadi.trim import solve_steady_glide
@@ -20,8 +23,9 @@ OP = {"kind": "glide", "speed": 0.3}
 METRICS = ("alpha", "net_buoyancy")
 
 
-def _interrupted(model, path, after: int):
-    """A checkpoint of a sweep interrupted at solver call ``after`` (chunks of 2 points)."""
+def _interrupted(model, path, after: int, grid=None):
+    """A checkpoint of a sweep interrupted at solver call ``after`` (chunks of 2 points); the
+    solver returned counts its calls in ``.calls["n"]``."""
     calls = {"n": 0}
 
     def interrupting(model, **kwargs):
@@ -30,10 +34,11 @@ def _interrupted(model, path, after: int):
             raise KeyboardInterrupt
         return solve_steady_glide(model, **kwargs)
 
+    interrupting.calls = calls  # type: ignore[attr-defined]
     with pytest.raises(KeyboardInterrupt):
         gc.sweep(
             model,
-            GRID,
+            grid or GRID,
             operating_point=OP,
             metrics=METRICS,
             progress=False,
@@ -94,9 +99,68 @@ def test_an_edit_with_a_forged_digest_is_refused_by_the_recomputed_sample(model_
     model = model_of("slocum-like")
     path = tmp_path / "forged.nc"
     solve = _interrupted(model, path, after=5)  # chunks 0 and 1 finished: both are recomputed
+    chunk_log_path(path).unlink()  # (else its records, replayed over the file, would undo the edit)
     _rewrite(path, lambda ds: ds["net_buoyancy"].values.__setitem__(2, 0.05), keep_digest=False)
     with pytest.raises(ModelError, match="recomputed does not match"):
         _resume(model, path, solve)
+
+
+def _forge_log_record(log, k, row, metric, value):
+    """Rewrite record k of the chunk log with one value changed and its digest recomputed."""
+    blob = bytearray(log.read_bytes())
+    header_end = blob.index(b"\n") + 1
+    position = header_end
+    while True:
+        (length,) = struct.unpack_from("<Q", blob, position)
+        body = bytes(blob[position + 8 : position + 8 + length - 32])
+        index, n_payload, n_data = struct.unpack_from("<QQQ", body)
+        if index == k:
+            data = np.frombuffer(body[24 + n_payload :], dtype="<f8").copy().reshape(-1, len(METRICS))
+            data[row, metric] = value
+            body = body[: 24 + n_payload] + data.tobytes()
+            blob[position + 8 : position + 8 + length] = body + hashlib.sha256(body).digest()
+            log.write_bytes(bytes(blob))
+            return
+        position += 8 + length
+
+
+def test_a_forged_chunk_log_record_is_refused_by_the_recomputed_sample(model_of, tmp_path):
+    model = model_of("slocum-like")
+    path = tmp_path / "log.nc"
+    solve = _interrupted(model, path, after=5)
+    path.unlink()  # as if killed before any NetCDF write: the log alone holds chunks 0 and 1
+    _forge_log_record(chunk_log_path(path), 1, 0, 0, 0.2)
+    with pytest.raises(ModelError, match="recomputed does not match"):
+        _resume(model, path, solve)
+
+
+def test_a_killed_sweep_resumes_from_its_chunk_log_alone(model_of, tmp_path):
+    """Only the log survives (killed before the first NetCDF rewrite): the finished chunks are
+    taken from it (rechecked, not recomputed for the sweep) and the result equals a clean run."""
+    model = model_of("slocum-like")
+    path = tmp_path / "alone.nc"
+    solve = _interrupted(model, path, after=5)
+    path.unlink()
+    before = solve.calls["n"]
+    resumed = _resume(model, path, solve)
+    assert solve.calls["n"] - before == 4 + 1  # the recheck of chunks 0 and 1 (2 points each), then chunk 2
+    clean = gc.sweep(model, GRID, operating_point=OP, metrics=METRICS, progress=False, chunk_size=2, solve=solve)
+    for name in METRICS:
+        np.testing.assert_array_equal(resumed[name].values, clean[name].values)
+    assert not chunk_log_path(path).exists()  # a finished sweep keeps no log
+
+
+def test_a_chunk_record_costs_the_chunk_not_the_sweep(model_of, tmp_path):
+    """The log grows by the same number of bytes per chunk in a sweep of 5 and of 15 points (the
+    NetCDF rewrite of the whole sweep is no longer the per-chunk checkpoint)."""
+    model = model_of("slocum-like")
+    sizes = []
+    for n in (5, 15):
+        grid = {"flight_path_angle": np.radians(np.linspace(-20.0, -36.0, n))}
+        path = tmp_path / f"size{n}.nc"
+        _interrupted(model, path, after=5, grid=grid)
+        sizes.append(chunk_log_path(path).stat().st_size)
+    assert sizes[0] == sizes[1]  # (two chunks of two points each in both)
 
 
 def test_planted_symlinks_beside_the_checkpoint_are_not_followed(model_of, tmp_path):
@@ -116,7 +180,7 @@ def test_planted_symlinks_beside_the_checkpoint_are_not_followed(model_of, tmp_p
 
 
 def test_a_checkpoint_in_a_missing_folder_is_a_glider_error(model_of, tmp_path):
-    with pytest.raises(ModelError, match="cannot write the sweep file"):
+    with pytest.raises(ModelError, match="cannot (write the sweep file|open the chunk log)"):
         gc.sweep(
             model_of("slocum-like"),
             GRID,

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from glider_casadi.design.chunk_log import ChunkLog, chunk_log_path, replay_chunk_log
 from glider_casadi.design.metrics import (
     Metric,
     evaluate_metrics,
@@ -63,7 +64,8 @@ if TYPE_CHECKING:
 
 DEFAULT_CHUNK = 64
 PROGRESS_MIN_POINTS = 50
-CHECKPOINT_INTERVAL_S = 1.0  # at least this long between checkpoint writes [s] ...
+CHECKPOINT_INTERVAL_S = 30.0  # at least this long between NetCDF checkpoint rewrites [s] (every chunk is
+# appended to the chunk log at once, see design/chunk_log.py) ...
 CHECKPOINT_COST_FACTOR = 10.0  # ... and at least this many times the last write's duration
 MAX_SWEEP_VALUES = 100_000_000  # points x metrics of one sweep (800 MB of float64 in memory)
 SOLVERS = {"glide": solve_steady_glide, "spiral": solve_steady_spiral}
@@ -308,8 +310,12 @@ def sweep(
         control, glide performance, surface sizes, slowest mode, and G_H, G_V for glides).
     workers : forked processes (each solving whole chunks); ``client``: a
         ``dask.distributed.Client`` instead (models rebuilt once per worker).
-    checkpoint, resume : NetCDF file written as chunks finish; ``resume=True`` continues it
-        without recomputing a finished chunk.
+    checkpoint, resume : NetCDF file of the sweep; each finished chunk is appended at once to its
+        chunk log ``<checkpoint>.chunks`` (cost of the chunk, not of the sweep; see
+        :mod:`glider_casadi.design.chunk_log`), the NetCDF file rewritten every
+        CHECKPOINT_INTERVAL_S at most and at the end (the log then removed). ``resume=True``
+        continues from both without recomputing a finished chunk (two of them, at random, are
+        recomputed to check the files).
     solve : optional ``solve(model, p=..., warm_start=..., **targets) -> TrimPoint``.
     p : base parameter vector (default ``model.p``); chunk_size : points per warm-start chain.
     command : what ran the sweep, for the provenance attributes (``command``, and ``history``
@@ -346,20 +352,25 @@ def sweep(
     command = command or PYTHON_COMMAND
     path = None if checkpoint is None else Path(checkpoint)
     provenance = {"date_created": utc_now(), "history": history_line(command)}
-    if path is not None:
-        if path.exists() and not resume:
+    log_file = None if path is None else chunk_log_path(path)
+    if path is not None and log_file is not None:
+        if (path.exists() or log_file.exists()) and not resume:
             raise ModelError(f"checkpoint {str(path)!r} exists: pass resume=True to continue it, or remove it")
         if path.exists():
             earlier = load_checkpoint(path, spec, values, failures, done)
-            _recheck_sample(model, spec, path, values, failures, done)
             provenance = {
                 "date_created": earlier["date_created"] or provenance["date_created"],
                 "history": "\n".join(h for h in (earlier["history"], history_line(command, resumed=True)) if h),
             }
+        if log_file.exists() or log_file.is_symlink():
+            replay_chunk_log(log_file, spec, values, failures, done)
+        if done.any():
+            _recheck_sample(model, spec, path, values, failures, done)
     elif resume:
         raise ModelError("resume=True needs checkpoint= the file of the interrupted sweep")
     todo = [k for k in range(spec.n_chunks) if not done[k]]
     bar = _progress_bar(progress, spec, done)
+    chunk_log = ChunkLog(log_file, spec) if log_file is not None and todo else None
 
     def write() -> None:
         assert path is not None
@@ -375,6 +386,8 @@ def sweep(
         values[rows.start : rows.stop] = chunk_values
         failures[rows.start : rows.stop] = chunk_failures
         done[k] = True
+        if chunk_log is not None:
+            chunk_log.append(k, chunk_values, chunk_failures)
         if bar is not None:
             bar.update(len(rows))
         if path is not None and time.monotonic() - writes["last"] >= writes["interval"]:
@@ -397,8 +410,12 @@ def sweep(
     finally:
         if bar is not None:
             bar.close()
+        if chunk_log is not None:
+            chunk_log.close()
         if path is not None and todo:
             write()
+        if log_file is not None and done.all():
+            log_file.unlink(missing_ok=True)  # (the finished file holds every chunk)
     return sweep_dataset(model, spec, metric_objs, values, failures, None, command)
 
 
