@@ -11,13 +11,13 @@ from typing import Any
 import numpy as np
 
 from glider_casadi.errors import GliderError, ModelError
+from glider_casadi.model_evaluation import NumericEvaluation
 
 
 def model_argument(model: Any, what: str = "model", error: type[GliderError] = ModelError):
-    """``model`` when it is a GliderModel, else ``error``."""
-    from glider_casadi.dynamics import GliderModel
-
-    if not isinstance(model, GliderModel):
+    """``model`` when it is a GliderModel (its numeric-evaluation base class: no import of the
+    dynamics module, which imports this one), else ``error``."""
+    if not isinstance(model, NumericEvaluation):
         raise error(f"{what} must be a GliderModel (gc.build_model(vehicle)), got {type(model).__name__}")
     return model
 
