@@ -62,7 +62,7 @@ class GlideEnvelope:
         return g[order], vmax[order], vmin[order]
 
 
-MIN_SPEED_BISECTIONS = 14  # halvings of the bracket of the slowest glide (to ~6e-5 of the maximum speed)
+MIN_SPEED_BISECTIONS = 10  # halvings of the bracket of the slowest glide (to ~1e-3 of the maximum speed)
 
 
 def min_glide_speed(
