@@ -3,40 +3,11 @@ expansion) and the buoyancy engine's pumped volume."""
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 
+from glider_casadi.arguments import model_argument
+from glider_casadi.buoyancy_forms import net_buoyancy_expression
 from glider_casadi.errors import ModelError
-
-
-def volume_factor(buoyancy, pressure, temperature):
-    """The hull's volume factor f(P, T) of a ``[buoyancy]`` model: 1 - kappa P + a_T (T - T_ref)
-    ("linear") or exp(-kappa P + a_T (T - T_ref)) ("exponential"); P gauge [Pa], T [deg C]
-    (numbers, arrays or CasADi expressions)."""
-    argument = -buoyancy.compressibility * pressure + buoyancy.thermal_expansion * (
-        temperature - buoyancy.reference_temperature
-    )
-    if buoyancy.compression != "exponential":
-        return 1 + argument
-    return ca.exp(argument) if isinstance(argument, (ca.SX, ca.MX, ca.DM)) else np.exp(argument)
-
-
-def displaced_volume(buoyancy, drive_cc, pressure, temperature):
-    """Displaced volume [m^3] of a ``[buoyancy]`` model: V_h f(P, T) + V_bp, with V_bp =
-    drive_cc 1e-6 m^3 multiplied by f(P, T) too when ``compress_pumped_volume``."""
-    factor = volume_factor(buoyancy, pressure, temperature)
-    pumped = drive_cc * 1e-6
-    if buoyancy.compress_pumped_volume:
-        return (buoyancy.hull_volume + pumped) * factor
-    return buoyancy.hull_volume * factor + pumped
-
-
-def net_buoyancy_expression(vehicle, drive_cc, density, pressure, temperature):
-    """Net buoyancy m0 [kg] (heavy positive) of a vehicle with a ``[buoyancy]`` model:
-    m - rho V(P, T) with V of :func:`displaced_volume`, P gauge [Pa], T [deg C], m the vehicle's
-    mass (numbers or CasADi expressions)."""
-    volume = displaced_volume(vehicle.buoyancy, drive_cc, pressure, temperature)
-    return vehicle.mass.neutral_mass - density * volume
 
 
 def net_buoyancy(model, buoyancy_drive, density=None, pressure=0.0, temperature=None, p=None) -> np.ndarray:
@@ -63,7 +34,7 @@ def net_buoyancy(model, buoyancy_drive, density=None, pressure=0.0, temperature=
 
     buoyancy_drive: engine volume V_bp [cm^3]; p: parameter vector [SI] (default the model's).
     """
-    vehicle = model.vehicle_at(p)
+    vehicle = model_argument(model).vehicle_at(p)
     if vehicle.buoyancy is None:
         raise ModelError(
             f"vehicle '{vehicle.name}' has no [buoyancy] model (hull volume, compressibility); "

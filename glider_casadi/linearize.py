@@ -21,7 +21,7 @@ from glider_casadi.errors import LinearizationError
 from glider_casadi.names import SYMBOL_OF_LABEL as LABELS_TO_SYMBOLS
 from glider_casadi.names import state_symbol
 from glider_casadi.steady_vehicle import require_moment_model
-from glider_casadi.trim import TrimPoint, parameters_of_trim
+from glider_casadi.trim import RESIDUAL_TOL, TrimPoint, parameters_of_trim
 
 if TYPE_CHECKING:
     import control
@@ -215,10 +215,20 @@ def linearize(
     :func:`default_inputs`). ``p`` defaults to ``trim.p``; another ``p`` is refused unless the
     trim is an equilibrium under it too.
     """
-    if reduce not in REDUCTIONS:
+    if not isinstance(reduce, str) or reduce not in REDUCTIONS:
         raise LinearizationError(f"reduce must be one of {sorted(REDUCTIONS)}, got {reduce!r}")
     require_moment_model(model.vehicle, "a linearisation")
     p = parameters_of_trim(model, trim, p, LinearizationError)
+    unbalanced = trim.extra.get("unbalanced_residual") or {}
+    worst = max((abs(float(v)) for v in unbalanced.values()), default=0.0)
+    if not worst <= RESIDUAL_TOL:  # (also NaN)
+        raise LinearizationError(
+            f"this glide balances surge and heave only (moment_balance=False): its scaled pitch-moment residual "
+            f"{worst:.3g} exceeds {RESIDUAL_TOL:g}, so it is no equilibrium and a linear model about it would "
+            "drift; linearize a trim with moment_balance=True"
+        )
+    if inputs is not None and (isinstance(inputs, str) or not isinstance(inputs, (tuple, list))):
+        raise LinearizationError(f"inputs must be a tuple of input names, got {inputs!r:.40}")
     inputs = default_inputs(model, reduce) if inputs is None else tuple(inputs)
     unknown = [n for n in inputs if n not in model.input_names]
     if unknown:

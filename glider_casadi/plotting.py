@@ -130,12 +130,20 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
     """Lay out ``fig``, write it to ``path`` (folders created; PNG at :data:`FIGURE_DPI`, or SVG
     or PDF by the suffix) and close it."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    if path.is_dir():  # (also "" and ".": the current folder)
+        plt.close(fig)
+        raise ModelError(f"cannot write the figure {str(path)!r}: it is a folder, give a file name such as plot.png")
     if path.suffix.lower().lstrip(".") not in FIGURE_FORMATS:
+        plt.close(fig)
         raise ModelError(f"figure files are {', '.join(FIGURE_FORMATS)}; got {str(path)!r}")
-    fig.savefig(path, dpi=FIGURE_DPI)
-    plt.close(fig)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.tight_layout()
+        fig.savefig(path, dpi=FIGURE_DPI)
+    except (OSError, ValueError) as exc:  # (no such folder, not writable, a format matplotlib lacks)
+        raise ModelError(f"cannot write the figure {str(path)!r}: {exc}") from None
+    finally:
+        plt.close(fig)
     return path
 
 

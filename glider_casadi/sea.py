@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from glider_casadi.buoyancy import volume_factor
+from glider_casadi.buoyancy_forms import volume_factor
 from glider_casadi.field_checks import check_interval
 
 

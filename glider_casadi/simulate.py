@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
+from glider_casadi.arguments import float_array, instance_argument, model_argument
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import GliderError, SimulationError
 from glider_casadi.names import state_symbol
@@ -128,6 +129,7 @@ def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint | None = None
     """Closed-loop LQR law about ``trim`` (default the trim the design was linearised at).
 
     model: the GliderModel the law drives."""
+    instance_argument(design, LqrDesign, "design", "gc.design_lqr(...)", SimulationError)
     lin = design.linear_model
     trim = lin.trim if trim is None else trim
     parameters_of_trim(model, trim, None, SimulationError)
@@ -170,7 +172,14 @@ def input_schedule(
 
     model: the GliderModel; changes: ``{time [s]: {input name: value [SI]}}``, each change held
     until the next."""
-    u = np.asarray(base_u, float).copy()
+    model_argument(model, error=SimulationError)
+    u = float_array(base_u, "base_u", SimulationError).copy()
+    if u.shape != (len(model.input_names),) or not np.all(np.isfinite(u)):
+        raise SimulationError(f"base_u must be {len(model.input_names)} finite inputs {model.input_names}, got {u}")
+    try:
+        changes = [(float(t), {str(k): float(v) for k, v in dict(values).items()}) for t, values in changes]
+    except (TypeError, ValueError):
+        raise SimulationError(f"changes must be (time [s], {{input: value}}) pairs, got {changes!r:.80}") from None
     times, inputs = [], []
     for t_step, values in sorted(changes, key=lambda c: c[0]):
         u = u.copy()
@@ -219,9 +228,17 @@ def simulate(
     require_moment_model(model.vehicle, "a simulation")
     if (u is None) == (control is None):
         raise SimulationError("give exactly one of u (constant input) or control(t, x)")
+    if control is not None and not callable(control):
+        raise SimulationError(f"control must be a function control(t, x) -> u, got {type(control).__name__}")
+    if u is not None:
+        u = float_array(u, "u", SimulationError)
     for name, value in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol)):
         if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
             raise SimulationError(f"{name} must be positive and finite, got {value!r}")
+    if isinstance(max_steps, bool) or not (
+        isinstance(max_steps, (int, float, np.number)) and math.isfinite(max_steps) and max_steps >= 1
+    ):
+        raise SimulationError(f"max_steps must be a finite number of output steps >= 1, got {max_steps!r}")
     if t_final < dt:
         raise SimulationError(f"t_final must be at least one step dt = {dt} s, got {t_final}")
     if t_final / dt > max_steps:
@@ -242,6 +259,7 @@ def simulate(
     n_u = len(model.input_names)
     try:
         p = model.check_p(p)
+        model.vehicle_at(p)  # the vehicle of p must be valid (e.g. a positive hull length)
     except GliderError as exc:
         raise SimulationError(str(exc)) from None
     full = int(math.floor(t_final / dt + 1e-9))

@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
+from glider_casadi.arguments import float_array, instance_argument
 from glider_casadi.dynamics import GliderModel, mass_properties, synchronized
 from glider_casadi.errors import ControlDesignError, LinearizationError
 from glider_casadi.linearize import LinearModel, linearize
@@ -88,6 +89,7 @@ def modes(linear_model: LinearModel) -> list[Mode]:
     """Eigenmodes of a linear model, sorted slowest (largest real part) first.
 
     linear_model: the LinearModel whose eigenmodes are returned."""
+    instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", LinearizationError)
     eigvals, eigvecs = np.linalg.eig(linear_model.A)
     scales = np.array([STATE_SCALES[s] for s in linear_model.state_names])
     # position and heading follow from the others kinematically; rank modes by the rest
@@ -191,6 +193,7 @@ def stability_margins(model: GliderModel, trim: TrimPoint, p: ArrayLike | None =
     ``p`` defaults to ``trim.p`` (another p must keep the trim an equilibrium).
 
     model: the GliderModel of the trim."""
+    instance_argument(trim, TrimPoint, "trim", "gc.solve_steady_glide(...)", LinearizationError)
     if trim.kind != "glide":
         raise LinearizationError("straight-line margins are defined at a wings-level glide, got a spiral")
     p = parameters_of_trim(model, trim, p, LinearizationError)
@@ -291,6 +294,7 @@ def paper_weights(linear_model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
     """The seed paper's Q = I, R = I (mixed units, theory §11 item 9).
 
     linear_model: the LinearModel (sizes Q and R)."""
+    instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", ControlDesignError)
     return np.eye(len(linear_model.state_names)), np.eye(len(linear_model.input_names))
 
 
@@ -326,6 +330,12 @@ def bryson_weights(
 
     linear_model: the LinearModel; max_state, max_input: largest admissible deviations by state and
     input name [SI units of each]."""
+    instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", ControlDesignError)
+    if not all(isinstance(m, (dict, type(None))) for m in (max_state, max_input)):
+        raise ControlDesignError(
+            "max_state and max_input must be dicts {name: excursion} or None, got "
+            f"{max_state!r:.40}, {max_input!r:.40}"
+        )
     # states by either label (Fossen symbol or descriptive name)
     given = {state_symbol(name, LinearizationError): value for name, value in (max_state or {}).items()}
     max_state = {**DEFAULT_MAX_STATE, **given}
@@ -361,10 +371,11 @@ def design_lqr(linear_model: LinearModel, Q: ArrayLike, R: ArrayLike) -> LqrDesi
 
     linear_model: the LinearModel; Q, R: state and input weights (n x n, m x m, symmetric, Q >= 0, R
     > 0) [1/SI^2]."""
+    instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", ControlDesignError)
     a, b = linear_model.A, linear_model.B
     n, m = b.shape
-    Q = np.atleast_2d(np.asarray(Q, float))
-    R = np.atleast_2d(np.asarray(R, float))
+    Q = np.atleast_2d(float_array(Q, "Q", ControlDesignError))
+    R = np.atleast_2d(float_array(R, "R", ControlDesignError))
     if Q.shape != (n, n) or R.shape != (m, m):
         raise LinearizationError(
             f"Q must be {n}x{n} and R {m}x{m} for states {linear_model.state_names} "

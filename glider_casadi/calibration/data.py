@@ -5,6 +5,7 @@ pressure record (never across a dive boundary or a time gap)."""
 from __future__ import annotations
 
 import glob
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -12,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from glider_casadi.arguments import float_array, path_argument
 from glider_casadi.calibration.groups import time_gaps
 from glider_casadi.calibration.readers import read_og1, read_seaglider, read_slocum
 from glider_casadi.calibration.units import QUANTITY, SI_UNITS, gravity_from_latitude, to_si
@@ -55,13 +57,20 @@ def vertical_speed_from_pressure(
     own (a piece of fewer than 2 samples gets NaN).
 
     density: water density rho0 [kg/m^3] (default 1004); gravity: g [m/s^2] (default 9.81)."""
-    time, pressure = np.asarray(time, float), np.asarray(pressure, float)
+    time, pressure = float_array(time, "time", CalibrationError), float_array(pressure, "pressure", CalibrationError)
     if time.shape != pressure.shape or time.ndim != 1 or time.size < 3:
         raise CalibrationError(
             f"time and pressure must be series of the same length >= 3, got {time.shape} and {pressure.shape}"
         )
     if np.any(np.diff(time) <= 0):
         raise CalibrationError("time must increase strictly (remove duplicate time stamps first)")
+    rho = float_array(density, "density", CalibrationError)
+    if not np.all(np.isfinite(rho) & (rho > 0) & (rho < 1e5)):
+        raise CalibrationError(f"density must be positive and finite [kg/m^3], got {rho!r:.60}")
+    if rho.shape not in ((), (1,), time.shape):
+        raise CalibrationError(
+            f"density must be a constant or one value per sample {time.shape}, got shape {rho.shape}"
+        )
     start = time_gaps(time)
     if segments is not None:
         labels = np.asarray(segments)
@@ -73,7 +82,7 @@ def vertical_speed_from_pressure(
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         if b - a >= 2:
             dpdt[a:b] = np.gradient(pressure[a:b]) / np.gradient(time[a:b])  # the secant
-    return -dpdt / (np.asarray(density, float) * gravity)
+    return -dpdt / (rho * gravity)
 
 
 def _paths(source: Any) -> list[Path]:
@@ -90,7 +99,7 @@ def _paths(source: Any) -> list[Path]:
         items = source
     else:
         raise CalibrationError(f"flight data must be a path, a list of paths or a glob pattern, got {source!r}")
-    paths = [Path(p) for p in items]
+    paths = [path_argument(p, "flight data path", CalibrationError) for p in items]
     for path in paths:
         if not path.exists():
             raise CalibrationError(f"flight data file {str(path)!r} does not exist")
@@ -106,8 +115,11 @@ def _detect(path: Path) -> str:
     if suffix in (".nc", ".netcdf", ".h5", ".cdf"):
         import xarray as xr
 
-        with xr.open_dataset(path, decode_times=False) as ds:
-            names = set(map(str, ds.variables))
+        try:
+            with xr.open_dataset(path, decode_times=False) as ds:
+                names = set(map(str, ds.variables))
+        except (OSError, ValueError) as exc:
+            raise CalibrationError(f"{path.name} cannot be read as NetCDF: {exc}") from None
         if "eng_pitchAng" in names:
             return "seaglider"
         if {"TIME", "PITCH"} <= names:
@@ -120,7 +132,12 @@ def _detect(path: Path) -> str:
 
 
 def _read_csv(path: Path) -> dict[str, np.ndarray]:
-    table = np.genfromtxt(path, delimiter=",", names=True)
+    try:
+        with warnings.catch_warnings():  # an empty file: numpy warns, then fails (the error says it)
+            warnings.simplefilter("ignore", UserWarning)
+            table = np.genfromtxt(path, delimiter=",", names=True)
+    except (OSError, ValueError, IndexError, UnicodeDecodeError) as exc:  # (IndexError: an empty file)
+        raise CalibrationError(f"{path.name} cannot be read as a CSV flight record: {exc or 'empty file'}") from None
     columns = table.dtype.names
     if columns is None:
         raise CalibrationError(f"{path.name}: no header row with column names")

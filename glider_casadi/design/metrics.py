@@ -95,6 +95,9 @@ class Metric:
         return self.expression is not None
 
 
+# names of a sweep's own Dataset variables and dimensions (a metric of that name would vanish)
+RESERVED_NAMES = frozenset({"failure", "failure_message", "failure_kind", "chunk_done", "chunk"})
+
 _REGISTRY: dict[str, Metric] = {}
 _LOCK = threading.Lock()
 _VERSION = [0]  # incremented when a metric is replaced: caches built from the registry key on it
@@ -123,6 +126,11 @@ def register_metric(
 
     ``batch``: optional with ``evaluate``, the same quantity for a :class:`TrimBatch` of trims
     at once (an array of one value per trim; NaN entries are evaluated one by one)."""
+    if not isinstance(name, str) or not name or name in RESERVED_NAMES or not name.isprintable() or "," in name:
+        raise ModelError(
+            f"metric name must be a printable string without commas and not one of the names a sweep's Dataset "
+            f"uses itself {sorted(RESERVED_NAMES)}, got {name!r}"
+        )
     if (expression is None) == (evaluate is None):
         raise ModelError(f"metric {name!r} needs exactly one of expression= or evaluate=")
     if batch is not None and evaluate is None:

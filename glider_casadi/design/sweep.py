@@ -10,8 +10,11 @@ distributed and resumed sweeps compute exactly the same numbers.
 from __future__ import annotations
 
 import atexit
+import dataclasses
+import os
 import threading
 import time
+import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -23,9 +26,19 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from glider_casadi.design.metrics import evaluate_metrics, registry_state, resolve_metrics
+from glider_casadi.design.chunk_log import ChunkLog, chunk_log_path, replay_chunk_log
+from glider_casadi.design.metrics import (
+    Metric,
+    evaluate_metrics,
+    get_metric,
+    register_metric,
+    registry_state,
+    resolve_metrics,
+    smooth_metric_function,
+)
 from glider_casadi.design.sweep_io import (
     PYTHON_COMMAND,
+    checkpoint_digest,
     failure_mask,
     failure_messages,
     history_line,
@@ -58,8 +71,10 @@ if TYPE_CHECKING:
 
 DEFAULT_CHUNK = 64
 PROGRESS_MIN_POINTS = 50
-CHECKPOINT_INTERVAL_S = 1.0  # at least this long between checkpoint writes [s] ...
+CHECKPOINT_INTERVAL_S = 30.0  # at least this long between NetCDF checkpoint rewrites [s] (every chunk is
+# appended to the chunk log at once, see design/chunk_log.py) ...
 CHECKPOINT_COST_FACTOR = 10.0  # ... and at least this many times the last write's duration
+MAX_SWEEP_VALUES = 100_000_000  # points x metrics of one sweep (800 MB of float64 in memory)
 SOLVERS = {"glide": solve_steady_glide, "spiral": solve_steady_spiral}
 
 
@@ -69,7 +84,7 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
     """Solve chunk ``k`` as one warm-start chain: (k, values (n x n_metrics), failure messages)."""
     indices = spec.chunk(k)
     base_p = np.array(spec.base_p)
-    metrics = resolve_metrics(model, spec.kind, spec.metrics)
+    metrics = guarded_metrics(model, resolve_metrics(model, spec.kind, spec.metrics))
     solve = spec.solve or SOLVERS[spec.kind]
     op = dict(spec.operating_point)
     points = []
@@ -101,6 +116,55 @@ def solve_chunk(model: GliderModel, spec: SweepSpec, k: int) -> tuple[int, np.nd
     for row, error in zip(rows, metric_errors, strict=True):
         failures[row] = error.rstrip("; ")
     return k, out, failures
+
+
+def guarded_metrics(model: GliderModel, metrics: tuple[Metric, ...]) -> tuple[Metric, ...]:
+    """The metrics of a sweep with user code kept from ending it: a numeric metric whose function
+    raises anything (KeyError, TypeError, RuntimeError ...) raises ModelError naming it instead, so
+    :func:`evaluate_metrics` marks the point with the reason and the sweep goes on; a smooth
+    metric whose expression cannot be built becomes one that fails so at every point."""
+    out = []
+    for metric in metrics:
+        if metric.evaluate is not None:
+            out.append(dataclasses.replace(metric, evaluate=_GuardedEvaluate(metric.name, metric.evaluate)))
+            continue
+        try:
+            smooth_metric_function(model, (metric.name,))
+        except GliderError as exc:
+            out.append(dataclasses.replace(metric, expression=None, evaluate=_Failing(f"{type(exc).__name__}: {exc}")))
+        except Exception as exc:  # (user code: anything it raises is its failure, reported per point)
+            reason = f"its expression raised {type(exc).__name__}: {exc}"
+            out.append(dataclasses.replace(metric, expression=None, evaluate=_Failing(reason)))
+        else:
+            out.append(metric)
+    return tuple(out)
+
+
+@dataclasses.dataclass(frozen=True)
+class _GuardedEvaluate:
+    """A numeric metric's function whose non-GliderError exceptions become ModelError (picklable)."""
+
+    name: str
+    evaluate: Any
+
+    def __call__(self, model: GliderModel, trim: TrimPoint) -> float:
+        try:
+            value = self.evaluate(model, trim)
+            return float(value)
+        except GliderError:
+            raise
+        except Exception as exc:  # (user code: reported at the point, the sweep goes on)
+            raise ModelError(f"raised {type(exc).__name__}: {exc}") from exc
+
+
+@dataclasses.dataclass(frozen=True)
+class _Failing:
+    """A metric function that fails at every point with ``reason``."""
+
+    reason: str
+
+    def __call__(self, model: GliderModel, trim: TrimPoint) -> float:
+        raise ModelError(self.reason)
 
 
 def _glide_chunk(model: GliderModel, points: list[tuple[np.ndarray, dict]]):
@@ -166,8 +230,23 @@ def _worker_model(vehicle_toml: str, symbolic: str, viscous: bool, compiled: boo
     return build_model(loads_vehicle(vehicle_toml), symbolic=symbolic, viscous=viscous, compiled=compiled)
 
 
-def _remote_chunk(spec: SweepSpec, k: int):
-    """Dask task: solve chunk k on the worker's cached model."""
+def _remote_chunk(spec: SweepSpec, k: int, metrics: tuple[Metric, ...] = ()):
+    """Dask task: solve chunk k on the worker's cached model. ``metrics``: the sweep's metric
+    definitions as the client resolved them (pickled with the task, so user metrics registered
+    on the client exist on the worker too); those the worker's registry lacks are registered."""
+    for metric in metrics:
+        try:
+            get_metric(metric.name)  # (built-in, registered, or a pattern metric such as lqr_gain[...])
+        except ModelError:
+            register_metric(
+                metric.name,
+                metric.unit,
+                metric.description,
+                expression=metric.expression,
+                evaluate=metric.evaluate,
+                kinds=metric.kinds,
+                replace=True,
+            )
     return solve_chunk(_worker_model(spec.vehicle_toml, spec.symbolic, spec.viscous, spec.compiled), spec, k)
 
 
@@ -175,10 +254,30 @@ _FORKED: dict[str, Any] = {}  # the parent's model, inherited by forked workers 
 
 
 def _fork_init(key: int) -> None:
-    """Worker start-up: the model the pool was forked for (inherited, looked up by its key)."""
+    """Worker start-up: the model the pool was forked for (inherited, looked up by its key), and
+    a watchdog that ends the worker when its parent is gone (killed by any signal, even SIGKILL:
+    the worker is then re-parented, which it notices within PARENT_POLL_S)."""
     model = _POOL_MODELS[key]
     model.lock = threading.RLock()  # a lock held by another thread at fork time would never be released here
     _FORKED["model"] = model
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True, name="parent-watch").start()
+
+
+PARENT_POLL_S = 0.2  # [s] how often a forked worker checks that its parent is alive
+
+
+def _exit_with_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)  # (orphaned: nobody collects this worker's results)
+
+
+def available_cpus() -> int:
+    """CPUs this process may run on (its affinity mask where the OS has one), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
 
 
 def _forked_chunk(spec: SweepSpec, k: int):
@@ -222,8 +321,12 @@ def sweep(
         control, glide performance, surface sizes, slowest mode, and G_H, G_V for glides).
     workers : forked processes (each solving whole chunks); ``client``: a
         ``dask.distributed.Client`` instead (models rebuilt once per worker).
-    checkpoint, resume : NetCDF file written as chunks finish; ``resume=True`` continues it
-        without recomputing a finished chunk.
+    checkpoint, resume : NetCDF file of the sweep; each finished chunk is appended at once to its
+        chunk log ``<checkpoint>.chunks`` (cost of the chunk, not of the sweep; see
+        :mod:`glider_casadi.design.chunk_log`), the NetCDF file rewritten every
+        CHECKPOINT_INTERVAL_S at most and at the end (the log then removed). ``resume=True``
+        continues from both without recomputing a finished chunk (two of them, at random, are
+        recomputed to check the files).
     solve : optional ``solve(model, p=..., warm_start=..., **targets) -> TrimPoint``.
     p : base parameter vector (default ``model.p``); chunk_size : points per warm-start chain.
     command : what ran the sweep, for the provenance attributes (``command``, and ``history``
@@ -240,15 +343,29 @@ def sweep(
         raise ModelError(f"workers must be a positive integer, got {workers!r}")
     if client is not None and workers != 1:
         raise ModelError("give workers (forked processes) or client (Dask), not both")
+    cpus = available_cpus()
+    if workers > cpus:
+        warnings.warn(
+            f"workers={workers} is more than the {cpus} CPUs this process may use: capped at {cpus}",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        workers = cpus
     metric_objs = resolve_metrics(model, spec.kind, spec.metrics)
+    if spec.n_points * max(1, len(metric_objs)) > MAX_SWEEP_VALUES:
+        raise ModelError(
+            f"this sweep has {spec.n_points:,} points x {len(metric_objs)} metrics, above the limit of "
+            f"{MAX_SWEEP_VALUES:,} values held in memory: split the grid"
+        )
     values = np.full((spec.n_points, len(metric_objs)), np.nan)
     failures = np.full(spec.n_points, "", dtype=object)
     done = np.zeros(spec.n_chunks, dtype=bool)
     command = command or PYTHON_COMMAND
     path = None if checkpoint is None else Path(checkpoint)
     provenance = {"date_created": utc_now(), "history": history_line(command)}
-    if path is not None:
-        if path.exists() and not resume:
+    log_file = None if path is None else chunk_log_path(path)
+    if path is not None and log_file is not None:
+        if (path.exists() or log_file.exists()) and not resume:
             raise ModelError(f"checkpoint {str(path)!r} exists: pass resume=True to continue it, or remove it")
         if path.exists():
             earlier = load_checkpoint(path, spec, values, failures, done)
@@ -256,16 +373,21 @@ def sweep(
                 "date_created": earlier["date_created"] or provenance["date_created"],
                 "history": "\n".join(h for h in (earlier["history"], history_line(command, resumed=True)) if h),
             }
+        if log_file.exists() or log_file.is_symlink():
+            replay_chunk_log(log_file, spec, values, failures, done)
+        if done.any():
+            _recheck_sample(model, spec, path, values, failures, done)
     elif resume:
         raise ModelError("resume=True needs checkpoint= the file of the interrupted sweep")
     todo = [k for k in range(spec.n_chunks) if not done[k]]
     bar = _progress_bar(progress, spec, done)
+    chunk_log = ChunkLog(log_file, spec) if log_file is not None and todo else None
 
     def write() -> None:
         assert path is not None
         finished = bool(done.all())  # a finished file keeps no internal variables
         ds = sweep_dataset(model, spec, metric_objs, values, failures, None if finished else done, command)
-        write_sweep(path, ds, **provenance)
+        write_sweep(path, ds.assign_attrs(checkpoint_digest=checkpoint_digest(values, failures, done)), **provenance)
 
     writes = {"last": time.monotonic(), "interval": CHECKPOINT_INTERVAL_S, "count": 0}
 
@@ -275,6 +397,8 @@ def sweep(
         values[rows.start : rows.stop] = chunk_values
         failures[rows.start : rows.stop] = chunk_failures
         done[k] = True
+        if chunk_log is not None:
+            chunk_log.append(k, chunk_values, chunk_failures)
         if bar is not None:
             bar.update(len(rows))
         if path is not None and time.monotonic() - writes["last"] >= writes["interval"]:
@@ -288,18 +412,48 @@ def sweep(
 
     try:
         if client is not None:
-            _run_dask(client, spec, todo, record)
+            _run_dask(client, spec, todo, record, metric_objs)
         elif workers > 1 and len(todo) > 1:
-            _run_forked(model, spec, todo, workers, record)
+            _run_forked(model, spec, todo, min(workers, len(todo)), record)
         else:
             for k in todo:
                 record(solve_chunk(model, spec, k))
     finally:
         if bar is not None:
             bar.close()
+        if chunk_log is not None:
+            chunk_log.close()
         if path is not None and todo:
             write()
+        if log_file is not None and done.all():
+            log_file.unlink(missing_ok=True)  # (the finished file holds every chunk)
     return sweep_dataset(model, spec, metric_objs, values, failures, None, command)
+
+
+RECHECKED_CHUNKS = 2  # finished chunks of a resumed checkpoint recomputed and compared
+RECHECK_RTOL = 1e-9  # relative agreement asked of them (compiled and interpreted kernels differ by ~1e-13)
+
+
+def _recheck_sample(model: GliderModel, spec: SweepSpec, path: Path, values, failures, done) -> None:
+    """Recompute RECHECKED_CHUNKS finished chunks of a resumed checkpoint, picked at random (so a
+    forger cannot know which), and refuse the file unless they agree: values to RECHECK_RTOL (NaN
+    where NaN), failed where failed."""
+    finished = np.flatnonzero(done)
+    if finished.size == 0:
+        return
+    rng = np.random.default_rng(int.from_bytes(os.urandom(8), "little"))
+    for k in rng.choice(finished, min(RECHECKED_CHUNKS, finished.size), replace=False):
+        _, fresh, fresh_failures = solve_chunk(model, spec, int(k))
+        rows = spec.chunk(int(k))
+        stored, stored_failures = values[rows.start : rows.stop], failures[rows.start : rows.stop]
+        same_nan = np.array_equal(np.isnan(fresh), np.isnan(stored))
+        close = np.allclose(fresh, stored, rtol=RECHECK_RTOL, atol=1e-12, equal_nan=True)
+        same_failed = [bool(m) for m in fresh_failures] == [bool(m) for m in stored_failures]
+        if not (same_nan and close and same_failed):
+            raise ModelError(
+                f"checkpoint {str(path)!r}: chunk {int(k)} recomputed does not match the stored values or failures "
+                "(the file was altered or written by other code); remove it and run the sweep again"
+            )
 
 
 def _run_forked(model: GliderModel, spec: SweepSpec, todo: list[int], workers: int, record) -> None:
@@ -384,14 +538,14 @@ def _start_methods() -> list[str]:
     return multiprocessing.get_all_start_methods()
 
 
-def _run_dask(client, spec: SweepSpec, todo: list[int], record) -> None:
+def _run_dask(client, spec: SweepSpec, todo: list[int], record, metrics: tuple[Metric, ...] = ()) -> None:
     """Chunks as Dask tasks; a lost worker's chunks are recomputed by the scheduler."""
     try:
         from distributed import as_completed as dask_completed
     except ImportError:
         raise ModelError("client= needs dask.distributed: pip install 'glider_casadi[dask]'") from None
     futures = [
-        client.submit(_remote_chunk, spec, k, key=f"glider-sweep-{spec.fingerprint()[:16]}-{k}", pure=True)
+        client.submit(_remote_chunk, spec, k, metrics, key=f"glider-sweep-{spec.fingerprint()[:16]}-{k}", pure=True)
         for k in todo
     ]
     try:

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from glider_casadi import io
+from glider_casadi.arguments import model_argument, path_argument
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ExportError
 from glider_casadi.interfaces.symbols import model_symbols, parameter_expression, select_parameters, sx_model
@@ -56,6 +57,7 @@ def to_do_mpc(
     '_', listed in ``model.glider_parameter_names``); a dict ``{name: values}`` also stores the
     scenario values in ``model.glider_uncertainty_values`` for ``mpc.set_uncertainty_values``.
     All other parameters are fixed at ``p``. Needs the ``mpc`` extra (do-mpc)."""
+    model_argument(model, error=ExportError)
     do_mpc = _import_do_mpc()
     values = dict(uncertain) if isinstance(uncertain, dict) else None
     names = select_parameters(model, tuple(uncertain))
@@ -100,6 +102,15 @@ def to_nlsys(
     name: the system name (default from the vehicle)."""
     import control
 
+    model_argument(model, error=ExportError)
+    if (
+        not isinstance(outputs, str)
+        or outputs not in ("states", "flight", "all")
+        or not isinstance(name, (str, type(None)))
+    ):
+        raise ExportError(
+            f"outputs must be 'states', 'flight' or 'all' and name a str or None, got {outputs!r:.40}, {name!r:.40}"
+        )
     if outputs not in ("states", "flight", "all"):
         raise ExportError(f"outputs must be 'states', 'flight' or 'all', got {outputs!r}")
     p0 = model.check_p(p)
@@ -140,6 +151,8 @@ def nlsys_operating_point(model: GliderModel, trim: TrimPoint, outputs: str = "s
     import control
 
     p = parameters_of_trim(model, trim, None, ExportError)
+    if not isinstance(outputs, str):
+        raise ExportError(f"outputs must be 'states', 'flight' or 'all', got {outputs!r:.40}")
     y = np.array(model.outputs(trim.x, trim.u, p)).ravel()
     out = {"states": trim.x, "flight": y, "all": np.concatenate([trim.x, y])}.get(outputs)
     if out is None:
@@ -292,7 +305,7 @@ def export_c(
         raise ExportError(
             f"check_points must be an integer in [1, 10000] (the compiled f is always checked), got {check_points!r}"
         )
-    directory = Path(directory)
+    directory = path_argument(directory, "directory", ExportError)
     prefix = _identifier(prefix)
     try:
         directory.mkdir(parents=True, exist_ok=True)

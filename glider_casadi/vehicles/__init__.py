@@ -16,7 +16,8 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-from glider_casadi.errors import UnknownVehicleError, VehicleValidationError
+from glider_casadi.arguments import instance_argument, path_argument
+from glider_casadi.errors import ModelError, UnknownVehicleError, VehicleValidationError
 from glider_casadi.field_checks import is_number, require
 from glider_casadi.sea import SeaState
 from glider_casadi.steady_vehicle import complete_steady_flight, declared_only
@@ -328,8 +329,13 @@ def _nesting(text: str) -> int:
 
 def save_vehicle(vehicle: Vehicle, path: str | Path) -> Path:
     """Write a vehicle as TOML to ``path``; returns the path."""
-    path = Path(path)
-    path.write_text(dumps_vehicle(vehicle))
+    instance_argument(vehicle, Vehicle, "vehicle", "gc.load_vehicle(...)")
+    path = path_argument(path, "path")
+    text = dumps_vehicle(vehicle)
+    try:
+        path.write_text(text)
+    except OSError as exc:
+        raise ModelError(f"cannot write the vehicle file {str(path)!r}: {exc}") from None
     return path
 
 
@@ -348,7 +354,7 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
     ``[coefficients]`` table (its forces do not use the envelope): no fictitious hull is needed.
 
     name_or_path: a preset name (``gc.preset_names()``) or the path of a TOML file."""
-    candidate = Path(name_or_path)
+    candidate = path_argument(name_or_path, "vehicle (a preset name or a TOML path)", UnknownVehicleError)
     if isinstance(name_or_path, str) and name_or_path in preset_names():
         candidate = PRESET_DIR / f"{name_or_path}.toml"
     if not candidate.is_file():
@@ -360,6 +366,8 @@ def load_vehicle(name_or_path: str | Path, strict: bool = False) -> Vehicle:
     except (OSError, UnicodeDecodeError) as exc:
         raise UnknownVehicleError(f"vehicle file {str(candidate)!r} cannot be read as UTF-8 TOML: {exc}") from None
     vehicle = loads_vehicle(text)
+    if not isinstance(strict, bool):
+        raise UnknownVehicleError(f"strict must be True or False, got {strict!r:.40}")
     if strict:
         problems = vehicle_warnings(vehicle)
         if vehicle.coefficients is not None:  # the force model does not use the envelope: a warning only
