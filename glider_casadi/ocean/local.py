@@ -83,6 +83,19 @@ def ballast_for(model: GliderModel, net_buoyancy: float, p: Any = None, u: Any =
     return (float(net_buoyancy) - a) / (b - a)
 
 
+def _water_number(name: str, value: Any, unit: str) -> float | None:
+    """A water argument of a trim as a float (None stays None), or a ModelError naming it."""
+    if value is None:
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not math.isfinite(number) or isinstance(value, (bool, str)):
+        raise ModelError(f"{name} must be a number (finite) [{unit}], got {value!r}")
+    return number
+
+
 def trim_water(
     model: GliderModel,
     p: np.ndarray,
@@ -100,6 +113,15 @@ def trim_water(
     ``net_buoyancy`` input: the given ballast setting [kg], or that of the engine volume
     ``buoyancy_drive`` [cm^3], whose local net buoyancy is the ``[buoyancy]`` model's in that
     water."""
+    depth, density, pressure, temperature = (
+        _water_number(name, value, unit)
+        for name, value, unit in (
+            ("depth", depth, "m"),
+            ("density", density, "kg/m^3"),
+            ("pressure", pressure, "Pa"),
+            ("temperature", temperature, "deg C"),
+        )
+    )
     if (ocean is None) != (depth is None):
         raise ModelError(
             f"give ocean (a profile) and depth [m] together, got ocean={type(ocean).__name__} and depth={depth!r}"

@@ -34,6 +34,26 @@ def _column(name: str, values: Any, n: int | None, lo: float, hi: float, unit: s
     return arr
 
 
+# a profile file's units: the profile's unit of each role, in the flight-data loader's SI
+PROFILE_UNITS = {"depth": 1.0, "density": 1.0, "temperature": 1.0, "salinity": 1.0, "pressure": DBAR}
+
+
+def _to_profile_units(values: Any, unit: Any, role: str, where: str) -> np.ndarray:
+    """``values`` of a profile ``role`` in ``unit`` (a NetCDF ``units`` attribute; None: already
+    in the profile's unit) in the profile's units (m, kg/m^3, deg C, PSU, dbar)."""
+    from glider_casadi.calibration.units import to_si
+    from glider_casadi.errors import CalibrationError
+
+    arr = np.asarray(values, float).ravel()
+    if unit is None:
+        return arr
+    try:
+        si = to_si(arr, str(unit), role, where)
+    except CalibrationError as exc:
+        raise OceanProfileError(str(exc)) from None
+    return si / PROFILE_UNITS[role]
+
+
 def _log_cosh(x, symbolic: bool):
     """log cosh x, overflow-free: |x| + log(1 + exp(-2|x|)) - log 2."""
     if symbolic:
@@ -49,8 +69,12 @@ class OceanProfile:
 
     Either a table (``depth`` strictly increasing from the surface, with ``density`` [kg/m^3],
     ``temperature`` [deg C], ``salinity`` [g/kg or PSU, informative] and gauge ``pressure`` [Pa]
-    at each depth; linear in between, constant beyond the ends) or the analytic pycnocline of
-    :meth:`pycnocline`. Build with the class methods. ``source``: where the profile came from (free text).
+    at each depth; linear in between) or the analytic pycnocline of :meth:`pycnocline`. Beyond a
+    table's ends density and temperature are held at the end values and the pressure continues
+    hydrostatically in that held density: P(D) = P_end + g rho_end (D - D_end) below the last
+    depth, P(D) = P_0 + g rho_0 (D - D_0) above the first (= g rho_0 D for the default hydrostatic
+    pressure), with ``gravity`` g [m/s^2]. Build with the class methods. ``source``: where the
+    profile came from (free text).
     """
 
     depth: tuple[float, ...] = ()
@@ -60,6 +84,7 @@ class OceanProfile:
     pressure: tuple[float, ...] = ()
     analytic: tuple[float, ...] = ()  # (rho_top, rho_bottom, T_top, T_bottom, depth, thickness, g)
     source: str = ""
+    gravity: float = STANDARD_GRAVITY  # [m/s^2] of a table's hydrostatic extension beyond its ends
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -74,7 +99,9 @@ class OceanProfile:
         source: str = "table",
     ) -> OceanProfile:
         """A tabulated profile. ``pressure`` [Pa gauge] default: hydrostatic, g times the
-        trapezoidal integral of the density over depth; ``temperature`` default 10 deg C."""
+        trapezoidal integral of the density over depth (from the surface, rho_0 above the first
+        depth); ``temperature`` default 10 deg C. Beyond the table's ends density and temperature
+        are held and the pressure continues hydrostatically (class docstring)."""
         d = _column("depth", depth, None, 0.0, 12000.0, "m")
         if d.size < 2 or np.any(np.diff(d) <= 0):
             raise OceanProfileError(f"depth must hold at least 2 strictly increasing values [m], got {d.tolist()[:6]}")
@@ -87,7 +114,9 @@ class OceanProfile:
             pres = gravity * (rho[0] * d[0] + np.concatenate([[0.0], np.cumsum(layers)]))
         else:
             pres = _column("pressure", pressure, d.size, -1e5, 1.2e8, "Pa")
-        return cls(tuple(d), tuple(rho), tuple(temp), tuple(sal), tuple(pres), (), source)
+        if not (math.isfinite(gravity) and gravity > 0):
+            raise OceanProfileError(f"gravity must be positive [m/s^2], got {gravity!r}")
+        return cls(tuple(d), tuple(rho), tuple(temp), tuple(sal), tuple(pres), (), source, float(gravity))
 
     @classmethod
     def uniform(cls, density: float, temperature: float = 10.0, max_depth: float = 12000.0) -> OceanProfile:
@@ -135,14 +164,20 @@ class OceanProfile:
         sa = gsw.SA_from_SP(sp, p_dbar, longitude, latitude)
         ct = gsw.CT_from_t(sa, t, p_dbar)
         rho = gsw.rho(sa, ct, p_dbar)
-        return cls.from_table(d, rho, t, sa, np.asarray(p_dbar) * DBAR, source="TEOS-10 (gsw)")
+        gravity = float(gsw.grav(latitude, 0.0))  # of the hydrostatic extension beyond the ends
+        return cls.from_table(d, rho, t, sa, np.asarray(p_dbar) * DBAR, gravity=gravity, source="TEOS-10 (gsw)")
 
     @classmethod
     def from_file(cls, path: str | Path, **names: str) -> OceanProfile:
         """A profile from a CSV (header row) or NetCDF file with variables ``depth`` [m] (or
         ``pressure`` [dbar] to convert), ``density`` [kg/m^3] (or ``salinity`` [PSU] with
         ``temperature`` for TEOS-10), ``temperature`` [deg C], optional ``salinity``.
-        ``names`` maps these roles to the file's own names, e.g. ``density="sigma0"``."""
+        ``names`` maps these roles to the file's own names, e.g. ``density="sigma0"``.
+
+        A NetCDF variable's ``units`` attribute is honoured: converted to these units by the
+        flight-data loader's table (e.g. ``bar``, ``Pa``, ``cm``, ``g/cm^3``, ``K``); an unknown
+        unit raises :class:`OceanProfileError` naming it. CSV columns (no units) and NetCDF
+        variables without ``units`` are read in the units above."""
         path = Path(path)
         if not path.exists():
             raise OceanProfileError(f"profile file {str(path)!r} does not exist")
@@ -151,7 +186,11 @@ class OceanProfile:
             import xarray as xr
 
             with xr.open_dataset(path) as ds:
-                columns = {k: np.asarray(ds[v].values, float).ravel() for k, v in role.items() if v in ds}
+                columns = {
+                    k: _to_profile_units(ds[v].values, ds[v].attrs.get("units"), k, f"{path.name}: {v}")
+                    for k, v in role.items()
+                    if v in ds
+                }
         else:
             table = np.genfromtxt(path, delimiter=",", names=True, dtype=float, encoding="utf-8")
             header = table.dtype.names or ()
@@ -189,12 +228,18 @@ class OceanProfile:
             )
             return rho, g * integral, temp
         d = list(self.depth)
+        g, rho_0, rho_end = self.gravity, self.density[0], self.density[-1]
         if symbolic:
             clipped = ca.fmin(ca.fmax(depth, d[0]), d[-1])
-            return tuple(
+            rho, pres, temp = (
                 ca.pw_lin(clipped, ca.DM(d), ca.DM(list(v))) for v in (self.density, self.pressure, self.temperature)
             )
-        return tuple(np.interp(depth, d, v) for v in (self.density, self.pressure, self.temperature))
+            beyond, above = ca.fmax(depth - d[-1], 0.0), ca.fmin(depth - d[0], 0.0)
+        else:
+            rho, pres, temp = (np.interp(depth, d, v) for v in (self.density, self.pressure, self.temperature))
+            beyond, above = np.maximum(depth - d[-1], 0.0), np.minimum(depth - d[0], 0.0)
+        # hydrostatic beyond the ends, in the held end densities
+        return rho, pres + g * rho_end * beyond + g * rho_0 * above, temp
 
     def at(self, depth: Any) -> dict[str, np.ndarray]:
         """Density [kg/m^3], gauge pressure [Pa] and temperature [deg C] at ``depth`` [m]."""
@@ -222,7 +267,7 @@ class OceanProfile:
 
     def key(self) -> tuple:
         """Hashable identity of the profile (for caches)."""
-        return (self.depth, self.density, self.temperature, self.pressure, self.analytic)
+        return (self.depth, self.density, self.temperature, self.pressure, self.analytic, self.gravity)
 
 
 __all__ = ["OceanProfile", "OceanProfileError"]
