@@ -19,18 +19,25 @@ def energy_model(s: Any, metric: str):
     return s.vehicle.energy
 
 
+def local_net_buoyancy(s: Any):
+    """Net buoyancy [kg, heavy positive] in the trim's water, m - rho V (the ``net_buoyancy``
+    input is the ballast setting at ``reference_density``; they differ by (rho_ref - rho) V)."""
+    props = mass_properties_at(s)
+    return props.mass - s.vehicle.water_density * props.displaced_volume
+
+
 def mean_power(s: Any):
     """|m0| g |sink| / pump efficiency + hotel power [W] (ideal pump, no hotel load without an
-    energy model)."""
-    pumping = ca.fabs(s.control("net_buoyancy")) * s.vehicle.gravity * ca.fabs(s.sink)
+    energy model), m0 the local net buoyancy m - rho V in the trim's water."""
+    pumping = ca.fabs(local_net_buoyancy(s)) * s.vehicle.gravity * ca.fabs(s.sink)
     energy = s.vehicle.energy
     return pumping if energy is None else pumping / energy.pump_efficiency + energy.hotel_power
 
 
 def range_per_energy(s: Any):
-    """Horizontal distance per joule [m/J]."""
-    if s.vehicle.energy is None:  # (today's expression, the same numbers)
-        return s.horizontal_speed / ca.fabs(s.sink) / (ca.fabs(s.control("net_buoyancy")) * s.vehicle.gravity)
+    """Horizontal distance per joule [m/J], with the local net buoyancy m - rho V."""
+    if s.vehicle.energy is None:  # glide_ratio / (|m0| g)
+        return s.horizontal_speed / ca.fabs(s.sink) / (ca.fabs(local_net_buoyancy(s)) * s.vehicle.gravity)
     return s.horizontal_speed / mean_power(s)
 
 
@@ -82,4 +89,12 @@ LAYOUT_METRICS = (
 )
 
 
-__all__ = ["LAYOUT_METRICS", "MASS_METRICS", "energy_model", "mass_properties_at", "mean_power", "range_per_energy"]
+__all__ = [
+    "LAYOUT_METRICS",
+    "MASS_METRICS",
+    "energy_model",
+    "local_net_buoyancy",
+    "mass_properties_at",
+    "mean_power",
+    "range_per_energy",
+]

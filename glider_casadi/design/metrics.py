@@ -251,7 +251,7 @@ def _register_builtin() -> None:
         ("yaw_rate", "rad/s", "yaw rate about the vertical, positive turning to starboard", lambda s: s.w[5]),
         ("flight_path_angle", "rad", "flight-path angle, negative descending", lambda s: ca.asin(-s.sink / s.w[0])),
         ("sink_rate", "m/s", "depth rate, positive down", lambda s: s.sink),
-        ("horizontal_speed", "m/s", "speed over ground in the horizontal plane", lambda s: s.horizontal_speed),
+        ("horizontal_speed", "m/s", "speed through the water in the horizontal plane", lambda s: s.horizontal_speed),
         (
             "lift_to_drag",
             "-",
@@ -293,13 +293,14 @@ def _register_builtin() -> None:
         "horizontal distance per unit energy: horizontal_speed / mean_power, pumping |m0|/rho of "
         "volume against the pressure rho g z at the bottom of each dive of depth z (|m0| g z per half "
         "cycle, i.e. |m0| g |sink_rate| on average) at the pump efficiency, plus the hotel load "
-        "(vehicle.energy; without it an ideal pump and no hotel load: glide_ratio / (|m0| g))",
+        "(vehicle.energy; without it an ideal pump and no hotel load: glide_ratio / (|m0| g)); m0 the "
+        "local net buoyancy m - rho V in the trim's water",
         expression=budget.range_per_energy,
     )
     register_metric(
         "mean_power",
         "W",
-        "mean electric power: |m0| g |sink_rate| / pump_efficiency + hotel_power (vehicle.energy)",
+        "mean electric power: |m0| g |sink_rate| / pump_efficiency + hotel_power (vehicle.energy), m0 local",
         expression=budget.mean_power,
     )
     register_metric(
