@@ -15,6 +15,7 @@ from typing import Any
 
 from glider_casadi import io
 from glider_casadi.calibration import calibrate, load_flight_data
+from glider_casadi.calibration.data import RECORD_DENSITY_FORMATS
 from glider_casadi.calibration.readers import SG_CAL_TO_P, record_parameters
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import CalibrationError
@@ -22,6 +23,7 @@ from glider_casadi.vehicle import FlightCoefficients
 from glider_casadi.vehicles import load_vehicle
 
 SOURCE_NAMES = {target: f"sg_cal {name}" for name, (target, _) in SG_CAL_TO_P.items()}
+SOURCE_NAMES["vbd_bias"] = "sg_cal vbdbias"  # the start of the fit (calibrate reads the record's vbd_bias)
 
 
 def source_unit(model, name: str) -> tuple[str, float]:
@@ -62,7 +64,10 @@ def run(
 ) -> dict[str, Any]:
     model = build_model(load_vehicle(vehicle))
     rho_ref = model.value("water_density")
-    ds = load_flight_data(data, format=fmt, reference_density=rho_ref)
+    # Seaglider and OG1 records: the vertical speed in their own in-situ density; others at the model's
+    ds = load_flight_data(data, format=fmt)
+    if ds.attrs["format"] not in RECORD_DENSITY_FORMATS:
+        ds = load_flight_data(data, format=fmt, reference_density=rho_ref)
     p = record_parameters(model, ds)
     mask = None
     if pressure_range_dbar is not None:

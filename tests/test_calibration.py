@@ -94,7 +94,8 @@ def test_batch_glides_equal_single_trims(slocum):
     rho = np.array([1004.0, 1006.0, 1025.0, 1004.0, 1010.0, 1004.0, 1004.0, 1004.0])
     ds = gc.steady_glides(slocum, pitch=pitch, net_buoyancy=m0, density=rho)
     assert ds.feasible.values.tolist() == [True] * 5 + [False] * 3
-    assert "shallower" in ds.reason.values[5] and "shallower" in ds.reason.values[6]
+    assert "heavy glider" in ds.reason.values[5] and "got pitch -4 deg" in ds.reason.values[5]
+    assert "light glider" in ds.reason.values[6] and "got pitch +3 deg" in ds.reason.values[6]
     assert "zero net buoyancy" in ds.reason.values[7]
     for i in range(5):
         p = slocum.p.copy()

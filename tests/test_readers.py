@@ -93,7 +93,8 @@ def test_og1(tmp_path):
     assert ds.pitch.values == pytest.approx(np.radians(-25.0)) and (ds.dive.values == 7).all()
     sa = gsw.SA_from_SP(35.0, dbar, 0.0, 60.0)
     assert ds.density.values == pytest.approx(gsw.rho(sa, gsw.CT_from_t(sa, 10.0, dbar), dbar), rel=1e-12)
-    assert ds.vertical_speed.values == pytest.approx(np.full(t.size, -0.1e4 / (1004.0 * _g(60.0))), rel=1e-9)
+    rho = gsw.rho(sa, gsw.CT_from_t(sa, 10.0, dbar), dbar)  # the record's own density (default of OG1)
+    assert ds.vertical_speed.values == pytest.approx(-0.1e4 / (rho * _g(60.0)), rel=1e-9)
 
 
 @pytest.mark.skipif(importlib.util.find_spec("dbdreader") is None, reason="dbdreader (the readers extra) absent")

@@ -159,10 +159,35 @@ def _read_netcdf(path: Path) -> dict[str, np.ndarray]:
     return out
 
 
+RECORD_DENSITY_FORMATS = ("seaglider", "og1")  # the vertical speed in the record's own density by default
+DEFAULT_REFERENCE_DENSITY = 1004.0  # [kg/m^3] of the other formats (gliderflight's rho0)
+
+
+def _pressure_density(reference_density: float | None, kind: str, density: np.ndarray, where: str):
+    """The rho of dP = rho g dz (a number or a series per sample) and its description."""
+    if reference_density is not None:
+        try:
+            value = float(reference_density)
+        except (TypeError, ValueError):
+            value = float("nan")
+        if not (np.isfinite(value) and 900.0 <= value <= 1100.0):
+            raise CalibrationError(f"reference_density must be in [900, 1100] [kg/m^3], got {reference_density!r}")
+        return value, f"rho = {value:g} kg/m^3"
+    if kind not in RECORD_DENSITY_FORMATS:
+        return DEFAULT_REFERENCE_DENSITY, f"rho = {DEFAULT_REFERENCE_DENSITY:g} kg/m^3"
+    rho = np.asarray(density, float)
+    ok = np.isfinite(rho) & (rho >= 900.0) & (rho <= 1100.0)
+    if not ok.any():
+        raise CalibrationError(
+            f"{where}: no in-situ density in [900, 1100] kg/m^3 for the vertical speed; give reference_density"
+        )
+    return np.where(ok, rho, np.median(rho[ok])), "rho = the record's in-situ density per sample"
+
+
 def load_flight_data(
     source: str | Path | Sequence[str | Path],
     *,
-    reference_density: float = 1004.0,
+    reference_density: float | None = None,
     format: str | None = None,
     gravity: float | None = None,
     latitude: float | None = None,
@@ -172,8 +197,16 @@ def load_flight_data(
     ``pitch`` [rad], ``buoyancy_drive`` [cm^3] or ``net_buoyancy`` [kg], ``density`` [kg/m^3],
     optionally ``temperature`` [deg C], ``salinity``, ``roll`` [rad], ``dive``,
     ``speed_through_water`` [m/s], and ``vertical_speed`` [m/s, up] from the pressure
-    (:func:`vertical_speed_from_pressure` with ``reference_density`` [kg/m^3], per dive and time-gap piece)
-    unless the file has it.
+    (:func:`vertical_speed_from_pressure`, per dive and time-gap piece) unless the file has it.
+
+    ``reference_density`` [kg/m^3]: the rho of -dP/dt / (rho g) (and of depth -> pressure for a
+    record with depth only). Default (None): for the ocean formats that carry the water
+    ("seaglider", "og1") the record's own in-situ ``density`` series, sample by sample (where a
+    sample's density is missing, the record's median), so the vertical speed is that of the
+    hydrostatic dz = -dP / (rho g) in the water measured (within 0.2 % of TEOS-10's
+    ``gsw.z_from_p``); for the others ("csv", "netcdf", "slocum") 1004 kg/m^3, gliderflight's
+    rho0. A number is used as given for every format. A record with depth only converts it with
+    one density (the given one, or the record's median) so the vertical speed is -dD/dt exactly.
 
     ``source``: a file, a list of files or a glob pattern (files concatenated in time). ``format``
     (default from the suffix and content): "csv" (columns ``<series>_<unit>``, e.g.
@@ -228,11 +261,16 @@ def load_flight_data(
     where = paths[0].name if len(paths) == 1 else f"{len(paths)} files ({paths[0].name} ...)"
     lat = latitude if latitude is not None else attrs.get("latitude")
     g = float(gravity) if gravity is not None else (gravity_from_latitude(lat) if lat is not None else GRAVITY)
-    if "pressure" not in columns and "depth" in columns:
-        columns["pressure"] = columns["depth"] * reference_density * g  # hydrostatic, at the reference density
-    absent = [n for n in ("pressure", "pitch", "density") if n not in columns]
+    absent = [n for n in ("pitch", "density") if n not in columns]
+    if "pressure" not in columns and "depth" not in columns:
+        absent.insert(0, "pressure")
     if absent:
         raise CalibrationError(f"{where}: missing series {absent} (have {sorted(columns)})")
+    rho, rho_text = _pressure_density(reference_density, kind, columns["density"], where)
+    if "pressure" not in columns:  # depth only: one density, so that the vertical speed is -dD/dt
+        rho = rho if np.ndim(rho) == 0 else float(np.median(rho))
+        rho_text = f"rho = {rho:.6g} kg/m^3 (depth -> pressure and back)"
+        columns["pressure"] = columns["depth"] * rho * g  # hydrostatic
     time = columns.pop("time")
     data = {k: ("time", v, {"units": SI_UNITS[QUANTITY[k]]} if k in QUANTITY else {}) for k, v in columns.items()}
     ds = xr.Dataset(data, coords={"time": ("time", time, {"units": "s"})})
@@ -240,12 +278,12 @@ def load_flight_data(
         dive = columns.get("dive")
         ds["vertical_speed"] = (
             "time",
-            vertical_speed_from_pressure(time, columns["pressure"], reference_density, g, segments=dive),
+            vertical_speed_from_pressure(time, columns["pressure"], rho, g, segments=dive),
             {"units": "m/s"},
         )
         ds["vertical_speed"].attrs["filter"] = (
             f"-dP/dt / (rho g), central secant over two steps within each dive and time-gap piece, "
-            f"rho = {reference_density} kg/m^3, g = {g:.6g} m/s^2"
+            f"{rho_text}, g = {g:.6g} m/s^2"
         )
     ds.attrs.update({k: v for k, v in attrs.items() if isinstance(v, (int, float, str))})
     ds.attrs["gravity"] = g

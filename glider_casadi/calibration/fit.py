@@ -55,6 +55,19 @@ def _series(data, name: str):
     raise CalibrationError(f"data must be an xarray.Dataset or a pandas.DataFrame, got {type(data).__name__}")
 
 
+def _bias_start(data) -> float:
+    """The start of vbd_bias [cm^3]: the data's ``vbd_bias`` attribute (sg_cal_vbdbias of a
+    Seaglider record, see load_flight_data), else 0."""
+    value = getattr(data, "attrs", {}).get("vbd_bias", 0.0)
+    try:
+        bias = float(value)
+    except (TypeError, ValueError):
+        raise CalibrationError(f"the data's vbd_bias attribute must be a number [cm^3], got {value!r}") from None
+    if not math.isfinite(bias):
+        raise CalibrationError(f"the data's vbd_bias attribute must be finite [cm^3], got {value!r}")
+    return bias
+
+
 def _targets(targets) -> dict[str, float]:
     weights = (
         dict(targets)
@@ -129,12 +142,16 @@ def calibrate(
     measured ``targets`` ({name: weight} or names: 'vertical_speed' [m/s, up],
     'speed_through_water') of ``data`` (xarray Dataset or pandas DataFrame with series pitch
     [rad], buoyancy_drive [cm^3] or net_buoyancy [kg], density [kg/m^3], pressure [Pa gauge],
-    optionally temperature [deg C], time [s] and dive; see ``load_flight_data``).
+    optionally temperature [deg C], time [s] and dive; see ``load_flight_data``). A
+    ``net_buoyancy`` series is the LOCAL net buoyancy m - rho V of each sample in its own water
+    (as in :func:`steady_glides`), not the model's ballast setting at ``reference_density``
+    (m0_local = m0_setting + (rho_ref - rho) V_ref for a pumped hull without compression).
     ``per`` {name: "dive" | "profile" | "segment"}: parameters fitted once per group (names not
     in ``fit`` are added), the rest once for the record. ``mask``: boolean series of the samples
     to use (default all); samples without inputs or without a steady glide are left out and
     counted. ``bounds`` {name: (lo, hi)} keep the iteration inside; ``p`` the starting parameter
-    vector (default the model's; vbd_bias starts at 0). Returns a :class:`CalibrationResult`.
+    vector (default the model's; vbd_bias starts at the data's ``vbd_bias`` attribute, a Seaglider
+    record's sg_cal_vbdbias [cm^3], else 0). Returns a :class:`CalibrationResult`.
 
     max_iterations: Levenberg-Marquardt iteration budget."""
     began = clock.process_time()
@@ -209,7 +226,8 @@ def calibrate(
             members.append(np.ones(m, bool))
     k = len(index)
     local = [kernel_names.index(name) if name in kernel_names else k for name, _ in columns]
-    start = np.array([0.0 if name in DATA_PARAMETERS else p0[model.param_index(name)] for name, _ in columns])
+    bias0 = _bias_start(data)
+    start = np.array([bias0 if name in DATA_PARAMETERS else p0[model.param_index(name)] for name, _ in columns])
     names = [name if g is None else f"{name}[{per[name]} {g}]" for name, g in columns]
     lo, hi = _column_bounds(bounds, fit, columns, start)
     grouped_kernel = any(g is not None and name in kernel_names for name, g in columns)

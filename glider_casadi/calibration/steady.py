@@ -139,6 +139,18 @@ def _kernel(model: GliderModel, p: np.ndarray, index: tuple[int, ...] | None) ->
     return kernel
 
 
+def _pitch_reason(heavy: bool, theta: float, limit: float) -> str:
+    """Why a sample's pitch has no steady glide: what the net buoyancy needs and what was given."""
+    if heavy:
+        need = f"pitch {math.degrees(limit):+.3g} deg or below (descending)"
+    else:
+        need = f"pitch {math.degrees(limit):+.3g} deg or above (climbing)"
+    return (
+        f"a {'heavy' if heavy else 'light'} glider (net buoyancy {'> 0' if heavy else '< 0'}) glides steadily "
+        f"within max_angle_of_attack only at {need}, got pitch {math.degrees(theta):+.3g} deg"
+    )
+
+
 def _branch_start(model: GliderModel, kernel: SteadyKernel, theta, m0, rho, p, arg):
     """Start (V, alpha) on the small-angle branch for each sample, and the reason where none exists."""
     a_max = model.value("max_angle_of_attack", p)
@@ -162,17 +174,11 @@ def _branch_start(model: GliderModel, kernel: SteadyKernel, theta, m0, rho, p, a
         if heavy:
             ok = sel & (theta <= limit)
             alpha0[ok] = np.interp(theta[ok], t_branch, a_branch)
-            reason[sel & ~ok] = (
-                f"pitch shallower than {math.degrees(limit):.3g} deg, the shallowest steady pitch "
-                "of a heavy glider within max_angle_of_attack"
-            )
         else:
             ok = sel & (theta >= limit)
             alpha0[ok] = np.interp(-theta[ok], -t_branch, a_branch)
-            reason[sel & ~ok] = (
-                f"pitch shallower than {math.degrees(limit):.3g} deg, the shallowest steady pitch "
-                "of a light glider within max_angle_of_attack"
-            )
+        for i in np.nonzero(sel & ~ok)[0]:
+            reason[i] = _pitch_reason(heavy, float(theta[i]), float(limit))
     reason[m0 == 0] = "zero net buoyancy: no steady glide"
     force = np.hypot(np.interp(alpha0, alphas, fx), np.interp(alpha0, alphas, fz))
     rho_ref = model.value("water_density", p)
@@ -379,6 +385,15 @@ def steady_glides(
     ``[buoyancy]`` model with gauge ``pressure`` [Pa] and ``temperature`` [deg C]; ``density``
     [kg/m^3] per sample (default the vehicle's). Surge and heave balance only (the sliding mass
     is free), the steady-flight model of glider operators.
+
+    ``net_buoyancy`` here (given, and the output series) is the LOCAL net buoyancy m - rho V of
+    each sample in its own water, as measured or computed from the engine volume: the kernel sets
+    ``reference_density`` to the sample's density, so the model adds no density change to it.
+    This differs from the ``net_buoyancy`` input of :func:`glider_casadi.solve_steady_glide` and
+    the model, a ballast setting stated at ``reference_density`` rho_ref: in water of density rho
+    the two are related by m0_local = m0_setting + (rho_ref - rho) V_ref (a pumped hull without
+    compression; :func:`glider_casadi.ocean.local_net_buoyancy` and
+    :func:`glider_casadi.ocean.ballast_for` convert in general). At rho = rho_ref they agree.
 
     p: parameter vector [SI] (default the model's; e.g. ``fit.p`` of a calibration)."""
     import xarray as xr
