@@ -98,7 +98,7 @@ def test_bad_water_arguments_of_a_trim_raise_a_glider_error(model_of, name):
     kwargs = {name: "abc"}
     if name == "depth":
         kwargs["ocean"] = OceanProfile.uniform(1025.0)
-    with pytest.raises(GliderError, match=f"{name} must be a (real )?number .*got 'abc'"):
+    with pytest.raises(GliderError, match=f"{name} must be a (real )?number .*got (str )?'abc'"):
         gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3, **kwargs)
     with pytest.raises(GliderError, match=f"{name} must be a (real )?number"):
         gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3, **{**kwargs, name: [1.0, 2.0]})
