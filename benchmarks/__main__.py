@@ -25,6 +25,7 @@ CASE_MODULES = (
     "cases_sweep",
     "cases_peer",
     "cases_calibration",
+    "cases_cold",
     "cases_import",
     "cases_main",
 )

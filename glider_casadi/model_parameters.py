@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 
 from glider_casadi import parameters as parameters_mod
-from glider_casadi.errors import ModelError
+from glider_casadi.errors import ModelError, VehicleValidationError
 from glider_casadi.names import INPUT_UNITS, OUTPUT_UNITS, STATE_UNITS, ModelUnits
 from glider_casadi.vehicle import Vehicle
 from glider_casadi.vehicle_checks import check_layout
@@ -67,6 +67,8 @@ class ParameterVector:
         """``p`` as a float vector of this model's length with finite entries (default ``self.p``)."""
         if p is None:
             return self.p
+        if type(p) is np.ndarray and p.dtype == np.float64 and p.shape == self.p.shape and np.isfinite(p).all():
+            return p  # the common case: a valid float vector, checked without conversions
         try:
             arr = np.asarray(p, dtype=float)
         except (TypeError, ValueError):
@@ -79,7 +81,11 @@ class ParameterVector:
         return arr
 
     def vehicle_at(self, p=None) -> Vehicle:
-        """The validated numeric vehicle of parameter vector ``p`` (cached for the last few p)."""
+        """The validated numeric vehicle of parameter vector ``p`` (cached for the last few p).
+
+        Only what ``p`` changes is rebuilt and re-validated: the changed sub-structures run their
+        own checks, and of the layout checks (:func:`~glider_casadi.vehicle_checks.check_layout`)
+        those that read a changed part, when the model's own vehicle passes them all (else all)."""
         p = self.check_p(p)
         if p is self.p:
             return self.vehicle
@@ -87,13 +93,35 @@ class ParameterVector:
         cache = self.cache.setdefault("vehicle_at", {})
         vehicle = cache.get(key)
         if vehicle is None:  # rebuild (and validate) only what p changes
-            vehicle = check_layout(
-                parameters_mod.with_changed_leaves(self.vehicle, self.changed_parameters(p)), numeric=True
-            )
+            names, tops = self.param_names, self._param_tops()
+            changed = (p != self.p).nonzero()[0].tolist()
+            vehicle = parameters_mod.with_changed_leaves(self.vehicle, {names[i]: float(p[i]) for i in changed})
+            parts = {tops[i] for i in changed} if self._layout_ok() else None
+            vehicle = check_layout(vehicle, numeric=True, changed=parts)
             if len(cache) > 64:
                 cache.clear()
             cache[key] = vehicle
         return vehicle
+
+    def _param_tops(self) -> tuple[str, ...]:
+        """The top-level vehicle field of every entry of ``p`` ('wing' of 'wing.span')."""
+        tops = self.cache.get("param_tops")
+        if tops is None:
+            tops = self.cache["param_tops"] = tuple(n.split(".")[0].split("[")[0] for n in self.param_names)
+        return tops
+
+    def _layout_ok(self) -> bool:
+        """Whether the model's own vehicle passes every layout check (then a new p re-runs only
+        the checks that read what it changes)."""
+        ok = self.cache.get("layout_ok")
+        if ok is None:
+            try:
+                check_layout(self.vehicle)
+                ok = True
+            except VehicleValidationError:
+                ok = False
+            self.cache["layout_ok"] = ok
+        return ok
 
     def changed_parameters(self, p) -> dict[str, float]:
         """Entries of ``p`` that differ from the model's own vehicle, by dotted name."""

@@ -7,6 +7,7 @@ import copy
 import dataclasses
 import re
 from dataclasses import fields
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -210,10 +211,20 @@ def _apply_changes(obj: Any, changes: dict[tuple[str, ...], float]) -> Any:
 def _replaced(obj: Any, fields: dict[str, Any]) -> Any:
     """``dataclasses.replace(obj, **fields)`` for the frozen vehicle dataclasses (no InitVar or
     init=False fields) without the generic ``__init__``: a copy with the fields set, validated by
-    its ``__post_init__`` as replace would."""
-    new = copy.copy(obj)
-    for name, value in fields.items():
-        object.__setattr__(new, name, value)
+    its ``__post_init__`` as replace would (or by its ``check_changed_parts`` when only present
+    parts were replaced, e.g. a vehicle whose wing changed re-validates just the wing)."""
+    if hasattr(obj, "__dict__"):  # a shallow copy without copy.copy's generic protocol
+        new = object.__new__(type(obj))
+        new.__dict__.update(obj.__dict__)
+        new.__dict__.update(fields)
+    else:
+        new = copy.copy(obj)
+        for name, value in fields.items():
+            object.__setattr__(new, name, value)
+    partial = getattr(type(new), "check_changed_parts", None)
+    if partial is not None and all(getattr(obj, k) is not None and v is not None for k, v in fields.items()):
+        partial(new, fields.keys())  # parts replaced by parts, each validated when rebuilt
+        return new
     post_init = getattr(type(new), "__post_init__", None)
     if post_init is not None:
         post_init(new)
@@ -224,7 +235,13 @@ def with_changed_leaves(vehicle: Vehicle, changes: dict[str, float]) -> Vehicle:
     """Copy of ``vehicle`` with the named parameter entries changed, validated: only the
     sub-structures that hold a change (and their parents) are rebuilt, so this costs a fraction
     of :func:`with_parameters` when a few entries change. Names must be parameter names."""
-    return _apply_changes(vehicle, {tuple(_TOKEN.findall(name)): float(value) for name, value in changes.items()})
+    return _apply_changes(vehicle, {_tokens(name): float(value) for name, value in changes.items()})
+
+
+@lru_cache(maxsize=4096)
+def _tokens(name: str) -> tuple[str, ...]:
+    """The path of a dotted parameter name: 'mass.static_cg[2]' -> ('mass', 'static_cg', '[2]')."""
+    return tuple(_TOKEN.findall(name))
 
 
 def with_changes(vehicle: Vehicle, **dotted: float) -> Vehicle:

@@ -18,7 +18,9 @@ import math
 import re
 import unicodedata
 import weakref
+from collections.abc import Collection
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -44,11 +46,13 @@ def canonical_section(section: str) -> str:
     return section.strip().upper().replace(" ", "").replace("-", "")
 
 
+@lru_cache(maxsize=128)
 def section_thickness(section: str, name: str = "section") -> float:
     """Thickness ratio t/c [-] of a symmetric or cambered NACA 4-digit section name.
 
     ``"NACA0016"`` gives 0.16. Only the thickness is used by the build-up; camber is rejected
-    because the coefficient model assumes symmetric sections.
+    because the coefficient model assumes symmetric sections. (Cached: every rebuilt surface
+    checks its section.)
     """
     match = re.fullmatch(r"NACA(\d)(\d)(\d\d)", canonical_section(section))
     if not match:
@@ -195,20 +199,26 @@ class LiftingSurface:
 
 
 _VALID_SURFACES: weakref.WeakSet[LiftingSurface] = weakref.WeakSet()
+_VALID_SURFACE_IDS: weakref.WeakValueDictionary[int, LiftingSurface] = weakref.WeakValueDictionary()
 
 
 def _validate_surface(surface: LiftingSurface, name: str) -> None:
     """``surface.validate(name)``, skipped for a surface equal to one already found valid (the
     checks depend on its fields only), so a vehicle rebuilt with one changed surface (sweeps)
-    validates just that one."""
+    validates just that one. The very objects found valid are recognised by identity first (a
+    rebuild keeps its unchanged surfaces), without hashing and comparing their fields."""
+    if _VALID_SURFACE_IDS.get(id(surface)) is surface:
+        return
     try:
         if surface in _VALID_SURFACES:
+            _VALID_SURFACE_IDS[id(surface)] = surface
             return
     except TypeError:  # unhashable field values: validate every time
         surface.validate(name)
         return
     surface.validate(name)
     _VALID_SURFACES.add(surface)
+    _VALID_SURFACE_IDS[id(surface)] = surface
 
 
 @dataclass(frozen=True)
@@ -508,6 +518,19 @@ class Buoyancy:
         check_interval("buoyancy.reference_temperature", self.reference_temperature, -5.0, 40.0, "deg C")
 
 
+@lru_cache(maxsize=64)
+def _printable_name(name: str) -> bool:
+    """Whether a vehicle name has 1 to 200 characters, none a control character or line break
+    (cached: a vehicle rebuilt for a new p keeps its name)."""
+    return 0 < len(name) <= 200 and not any(unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") for ch in name)
+
+
+@lru_cache(maxsize=64)
+def _printable_description(text: str) -> bool:
+    """Whether a description has no control characters other than newline and tab (cached)."""
+    return not any(unicodedata.category(ch) in ("Cc", "Cf") and ch not in "\n\t" for ch in text)
+
+
 @dataclass(frozen=True)
 class Vehicle:
     """A complete glider. With ``coefficients`` given, the K-coefficient hydrodynamic model is
@@ -552,16 +575,13 @@ class Vehicle:
 
     def __post_init__(self):
         require(
-            isinstance(self.name, str)
-            and 0 < len(self.name) <= 200
-            and not any(unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") for ch in self.name),
+            isinstance(self.name, str) and _printable_name(self.name),
             "name",
             "a string of 1 to 200 printable characters (no control characters or line breaks)",
             self.name,
         )
         require(
-            isinstance(self.description, str)
-            and not any(unicodedata.category(ch) in ("Cc", "Cf") and ch not in "\n\t" for ch in self.description),
+            isinstance(self.description, str) and _printable_description(self.description),
             "description",
             "a string without control characters other than newline and tab",
             self.description,
@@ -602,6 +622,19 @@ class Vehicle:
                 f"geometry of {[s for s in SURFACE_NAMES if getattr(self, s) is not None]}): give one of them"
             )
 
+    def check_changed_parts(self, names: Collection[str]) -> None:
+        """The checks of :meth:`__post_init__` for a copy of a validated vehicle in which only the
+        parts ``names`` (dataclass fields such as 'wing' or 'mass', present before and after) were
+        replaced by new parts of their own, which validated themselves when built: only changed
+        lifting surfaces are validated here, as every other check reads the vehicle's own fields
+        and which parts exist, both unchanged. Any other name runs every check."""
+        if not _PART_FIELDS.issuperset(names):
+            self.__post_init__()
+            return
+        for name in SURFACE_NAMES:
+            if name in names:
+                _validate_surface(getattr(self, name), name)
+
     @property
     def hydro_kind(self) -> str:
         """'k-coefficients' or 'geometry'."""
@@ -613,6 +646,7 @@ class Vehicle:
 
 
 SURFACE_NAMES = ("wing", "horizontal_tail", "vertical_tail")
+_PART_FIELDS = frozenset(("mass", "hull", "coefficients", "buoyancy", *SURFACE_NAMES))  # Vehicle's dataclass fields
 INPUT_ORDER = ("net_buoyancy", "movable_mass_x", "roll_mass_angle", "elevator", "rudder")  # model inputs
 ANGLE_INPUTS = ("roll_mass_angle", "elevator", "rudder")
 METADATA_FIELDS = ("sources", "rate_limits", "undeclared")  # Vehicle fields that are not parameters

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Collection
 from dataclasses import fields
 from functools import lru_cache
 from typing import Any
@@ -18,6 +19,8 @@ from glider_casadi.vehicle import METADATA_FIELDS, SURFACE_NAMES, Hull, Mat3, Ve
 ENVELOPE_TOL = 0.05  # positions may lie this fraction of the hull's semi-axes outside its envelope
 DISPLACEMENT_RANGE = (0.5, 2.0)  # hull-envelope displacement over the mass budget, outside: an error
 SPAN_PER_LENGTH = 10.0  # largest surface span over hull length
+# the top-level vehicle fields check_layout reads (besides which parts exist)
+_LAYOUT_FIELDS = frozenset(("hull", "mass", "water_density", *SURFACE_NAMES))
 
 
 def _numeric(obj: Any) -> bool:
@@ -49,66 +52,74 @@ def _largest_moment(inertia: Mat3) -> float:
     return float(np.linalg.eigvalsh(np.array(inertia, float)).max())
 
 
-def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
+def check_layout(vehicle: Vehicle, numeric: bool | None = None, changed: Collection[str] | None = None) -> Vehicle:
     """Errors a naval architect would not let pass: masses and parts outside the hull, surfaces
     larger than any glider, displacement and inertias impossible for the mass and size. Applied
     to every vehicle file and to every parameter vector a model solves with; vehicles assembled
     in code (idealised test bodies) are checked only when passed here. ``numeric``: whether every
-    leaf is a number, when the caller knows (None: inspected). Returns the vehicle."""
+    leaf is a number, when the caller knows (None: inspected). ``changed``: the top-level fields
+    (e.g. 'wing', 'mass', 'water_density') in which ``vehicle`` differs from one that passed
+    this check; only the checks that read one of them run (None: all). Returns the vehicle."""
     if not (_numeric(vehicle) if numeric is None else numeric):  # symbolic vehicles: nothing to check
         return vehicle
     if "hull" in vehicle.undeclared:  # a steady-flight vehicle: no envelope, no layout to check
         return vehicle
+    if changed is not None and not _LAYOUT_FIELDS.intersection(changed):
+        return vehicle
+    body = changed is None or "hull" in changed or "mass" in changed  # every check reads these
     hull, mass = vehicle.hull, vehicle.mass
-    where = (
-        f"the hull envelope (length {hull.length:g} m, diameter {hull.diameter:g} m, centre x = {hull.x_center:g} m)"
-    )
-    points = {
-        "mass.static_cg": mass.static_cg,
-        "mass.buoyancy_center": mass.buoyancy_center,
-        "mass.ballast.position": mass.ballast.position,
-        "mass.free_flooding_center": mass.free_flooding_center,
-    }
+    # messages are formatted on failure only (this runs for every new p of a sweep)
+
+    def where() -> str:
+        return (
+            f"the hull envelope (length {hull.length:g} m, diameter {hull.diameter:g} m, "
+            f"centre x = {hull.x_center:g} m)"
+        )
+
     movable = mass.movable
-    if movable is not None:
-        for end, x in zip(("min", "max"), movable.x_range, strict=True):
-            points[f"mass.movable.x_range ({end})"] = (x, 0.0, movable.axis_z + movable.eccentric_radius)
-    for name, point in points.items():
-        require(_inside_hull(hull, point), name, f"inside {where}", list(point))
+    if body:
+        points = [
+            ("mass.static_cg", mass.static_cg),
+            ("mass.buoyancy_center", mass.buoyancy_center),
+            ("mass.ballast.position", mass.ballast.position),
+            ("mass.free_flooding_center", mass.free_flooding_center),
+        ]
+        if movable is not None:
+            for end, x in zip(("min", "max"), movable.x_range, strict=True):
+                points.append((f"mass.movable.x_range ({end})", (x, 0.0, movable.axis_z + movable.eccentric_radius)))
+        for name, point in points:
+            if not _inside_hull(hull, point):
+                require(False, name, f"inside {where()}", list(point))
     for name in SURFACE_NAMES:
         surf = getattr(vehicle, name)
-        if surf is None:
+        if surf is None or not (body or name in changed):  # type: ignore[operator]
             continue
-        require(
-            _inside_hull(hull, (surf.x, 0.0, surf.z), tol=0.25),
-            f"{name}.x, {name}.z",
-            f"a root near {where}",
-            [surf.x, surf.z],
-        )
-        require(
-            surf.span <= SPAN_PER_LENGTH * hull.length,
-            f"{name}.span",
-            f"at most {SPAN_PER_LENGTH:g} hull lengths ({SPAN_PER_LENGTH * hull.length:g} m)",
-            surf.span,
-        )
-        require(
-            surf.root_chord <= hull.length,
-            f"{name}.root_chord",
-            f"at most the hull length {hull.length:g} m",
-            surf.root_chord,
-        )
+        if not _inside_hull(hull, (surf.x, 0.0, surf.z), tol=0.25):
+            require(False, f"{name}.x, {name}.z", f"a root near {where()}", [surf.x, surf.z])
+        if not surf.span <= SPAN_PER_LENGTH * hull.length:
+            require(
+                False,
+                f"{name}.span",
+                f"at most {SPAN_PER_LENGTH:g} hull lengths ({SPAN_PER_LENGTH * hull.length:g} m)",
+                surf.span,
+            )
+        if not surf.root_chord <= hull.length:
+            require(False, f"{name}.root_chord", f"at most the hull length {hull.length:g} m", surf.root_chord)
+    if not (body or "water_density" in changed):  # type: ignore[operator]
+        return vehicle
     try:
         volume = math.pi / 6 * hull.length * hull.diameter**2
         ratio = volume * vehicle.water_density / (mass.neutral_mass + vehicle.water_density * mass.free_flooding_volume)
     except OverflowError:
         volume, ratio = math.inf, math.inf
-    require(
-        DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1] or vehicle.coefficients is not None,
-        "mass",
-        f"a mass budget the hull can carry: its envelope displaces {volume * vehicle.water_density:.4g} kg, "
-        f"the budget must lie within x{1 / DISPLACEMENT_RANGE[1]:g} to x{1 / DISPLACEMENT_RANGE[0]:g} of that",
-        f"{mass.neutral_mass:.4g} kg",
-    )
+    if not (DISPLACEMENT_RANGE[0] <= ratio <= DISPLACEMENT_RANGE[1] or vehicle.coefficients is not None):
+        require(
+            False,
+            "mass",
+            f"a mass budget the hull can carry: its envelope displaces {volume * vehicle.water_density:.4g} kg, "
+            f"the budget must lie within x{1 / DISPLACEMENT_RANGE[1]:g} to x{1 / DISPLACEMENT_RANGE[0]:g} of that",
+            f"{mass.neutral_mass:.4g} kg",
+        )
     try:
         reach = (hull.length / 2) ** 2 + (hull.diameter / 2) ** 2
     except OverflowError:
@@ -120,12 +131,13 @@ def check_layout(vehicle: Vehicle, numeric: bool | None = None) -> Vehicle:
         if value is None:
             continue
         largest = _largest_moment(value)
-        require(
-            largest <= m * reach * (1 + 1e-9),
-            name,
-            f"at most m (L^2 + D^2)/4 = {m * reach:.4g} kg m^2 (no mass inside the hull has more)",
-            f"largest principal moment {largest:.4g}",
-        )
+        if not largest <= m * reach * (1 + 1e-9):
+            require(
+                False,
+                name,
+                f"at most m (L^2 + D^2)/4 = {m * reach:.4g} kg m^2 (no mass inside the hull has more)",
+                f"largest principal moment {largest:.4g}",
+            )
     return vehicle
 
 
