@@ -412,9 +412,10 @@ def build_model(
     ``viscous=False`` gives the ideal-fluid model (no lift, drag or damping). ``compiled``: the
     trim solvers' Newton kernels as C (see :mod:`glider_casadi.trim.newton`), generated and
     compiled once (0.6-15 s each here; native code on x86-64 Linux) and cached on disk by a hash of
-    the function: ``"auto"`` (default) compiles a kernel once it is hot (16 evaluations:
-    repeated trims, any sweep) in a background process when a C compiler exists, solving with
-    the interpreted kernel until the library is ready (a cached library is used from then on;
+    the function: ``"auto"`` (default) compiles a kernel in a background process when a C
+    compiler exists, once its interpreted calls so far would have repaid the compiler's CPU time
+    (a cost model from measured times, :mod:`glider_casadi.trim.compile_cost`), solving with
+    the interpreted kernel until the library is ready (a cached library is used at once;
     the environment variable ``GLIDER_CASADI_COMPILE=0`` turns this off,
     ``gc.trim.wait_compiled(model)`` compiles every kernel now); ``True`` compiles on first use
     and waits; ``False`` never compiles. Compiled and interpreted kernels agree to 1e-12.

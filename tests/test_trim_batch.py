@@ -154,11 +154,12 @@ def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng,
 
 @pytest.mark.skipif(compiler() is None, reason="no C compiler on this machine: the compiled path is not available")
 def test_auto_mode_compiles_in_the_background_then_switches(presets, tmp_path, monkeypatch):
-    """compiled="auto": a kernel is compiled in the background once it is hot, the trims use the
-    interpreted kernel meanwhile; after wait_compiled they use the compiled library (cached on
-    disk), same trims to 1e-12; GLIDER_CASADI_COMPILE=0 turns auto off."""
-    from glider_casadi.trim import wait_compiled
-    from glider_casadi.trim.newton import HOT_CALLS
+    """compiled="auto": a kernel is compiled in the background once its interpreted calls would
+    have repaid the compiler (the cost model, here with a compile cost made small), the trims
+    use the interpreted kernel meanwhile; after wait_compiled they use the compiled library
+    (cached on disk), same trims to 1e-12; a new model takes the cached library at its first
+    call; GLIDER_CASADI_COMPILE=0 turns auto off."""
+    from glider_casadi.trim import compile_cost, wait_compiled
 
     monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))
     monkeypatch.setenv("GLIDER_CASADI_COMPILE", "auto")
@@ -166,22 +167,48 @@ def test_auto_mode_compiles_in_the_background_then_switches(presets, tmp_path, m
     assert model.compiled == "auto"
     first = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
     kernel = model.shared["trim"].kernel("glide", 4)
-    assert not kernel.function.is_a("External") and kernel.single.pending is None  # one trim: not hot
-    for _ in range(HOT_CALLS):
+    budget = kernel.single.budget
+    assert budget.compile_cost == pytest.approx(
+        compile_cost.COMPILE_SECONDS_PER_BYTE * len(kernel.function.serialize()), rel=1e-12
+    )
+    assert not kernel.function.is_a("External") and kernel.single.pending is None  # one trim: not worth it
+    assert budget.calls >= 1 and 0 < budget.spent < budget.compile_cost
+    # the break-even count by hand: C / (t_i (1 - 1/speedup)) with t_i the mean call so far
+    t_i = budget.spent / budget.calls
+    assert budget.break_even_calls == pytest.approx(
+        budget.compile_cost / (t_i * (1 - 1 / compile_cost.COMPILED_SPEEDUP)), rel=1e-12
+    )
+    budget.compile_cost = budget.savings + 1.5 * t_i  # two more calls repay it (at the mean time)
+    for _ in range(50):
         gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3, warm_start=first)
-    assert kernel.single.pending is not None or kernel.function.is_a("External")  # hot: compiling
+        if kernel.single.pending is not None or kernel.function.is_a("External"):
+            break
+    assert kernel.single.pending is not None or kernel.function.is_a("External")  # repaid: compiling
     wait_compiled(model, timeout=120)
     assert kernel.function.is_a("External") and "compiled_fallback" not in model.shared
     assert any(p.suffix == ".so" for p in tmp_path.iterdir())
     again = gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3)
     np.testing.assert_allclose(again.u, first.u, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(again.x, first.x, rtol=1e-12, atol=1e-15)
-    reused = build_model(presets["slocum-like"], reuse=False)  # a hot kernel takes the cached library at once
-    for _ in range(HOT_CALLS + 1):
-        gc.solve_steady_glide(reused, flight_path_angle=GAMMA, speed=0.3)
+    reused = build_model(presets["slocum-like"], reuse=False)  # the cached library at once
+    gc.solve_steady_glide(reused, flight_path_angle=GAMMA, speed=0.3)
     assert reused.shared["trim"].kernel("glide", 4).function.is_a("External")
     monkeypatch.setenv("GLIDER_CASADI_COMPILE", "0")
     assert build_model(presets["slocum-like"]).compiled is False
+
+
+def test_the_compile_budget_pays_after_the_break_even_calls():
+    """The rule by hand: compile cost 1 s, speedup 2, calls of 2^-10 s save 2^-11 s each (exact in
+    binary): compiling pays from the 2048th call on, not before."""
+    from glider_casadi.trim.compile_cost import CompileBudget
+
+    budget = CompileBudget(compile_cost=1.0, speedup=2.0)
+    assert budget.break_even_calls is None and not budget.pays
+    paid = [budget.record(2.0**-10) for _ in range(2100)]
+    assert paid.index(True) == 2047 and all(paid[2047:])
+    assert budget.break_even_calls == pytest.approx(2048.0, rel=1e-12)
+    batch = CompileBudget(compile_cost=1.0, speedup=5.0)
+    assert not batch.record(0.5, calls=500) and batch.record(0.75, calls=750)  # a batch counts its time
 
 
 def test_failed_background_compilation_falls_back_to_the_interpreted_kernel(presets, tmp_path, monkeypatch):

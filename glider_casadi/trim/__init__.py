@@ -14,7 +14,7 @@ Every trim goes one way through one module per step:
    small-angle glide.
 3. ``solve``: Newton kernels for square problems (CasADi ``fast_newton``; for the inverse spiral
    a quasi-Newton solve with its branch test; the acceptance check fused in, compiled to C in
-   the background once hot, see ``newton``), IPOPT where bounds or free choices make it an
+   the background once it pays, see ``compile_cost``), IPOPT where bounds or free choices make it an
    optimisation or the root leaves the admissible box.
 4. ``verify``: the acceptance test (scaled residual below ``RESIDUAL_TOL``, targets to
    ``SPEC_TOL``, limits) and the :class:`TrimPoint` (``point``).

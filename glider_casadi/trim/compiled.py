@@ -202,6 +202,16 @@ def compile_function(function: ca.Function) -> ca.Function:
     return _load(function, name, library)
 
 
+def load_cached(function: ca.Function) -> ca.Function | None:
+    """The compiled ``function`` when its verified library is already in the kernel cache (no
+    compiler runs), else None; ModelError when the cache folder is not private or loading fails."""
+    name = _library_name(function)
+    library = private_cache_dir() / f"{name}.so"
+    if _verified_bytes(library) is None:
+        return None
+    return _load(function, name, library)
+
+
 MAX_BACKGROUND_COMPILES = 1  # compiler processes at a time (the other core keeps solving)
 # one lock for the queue and every job (reentrant: polling may start the next job)
 _LOCK = threading.RLock()

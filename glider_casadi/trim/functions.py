@@ -13,7 +13,7 @@ import numpy as np
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.check import check_function, glide_path_angle, straight_flight_drag_lift
-from glider_casadi.trim.compiled import BackgroundCompile, compile_function, compiler
+from glider_casadi.trim.compiled import BackgroundCompile, compile_function, compiler, load_cached
 from glider_casadi.trim.context import scale_expression
 from glider_casadi.trim.newton import (
     ROUND_ITER,
@@ -238,9 +238,10 @@ class TrimFunctions:
 
     def _compiled(self, function: ca.Function) -> tuple[ca.Function, object, object]:
         """(function to use now, starter of its background compilation or None, failure callback)
-        by the model's ``compiled`` mode: True compiles now, "auto" in the background once the
-        function is hot (HOT_CALLS evaluations), False never; failures keep the interpreted
-        function and say why in ``model.shared['compiled_fallback']``."""
+        by the model's ``compiled`` mode: True compiles now, "auto" takes a library already in
+        the kernel cache at once and otherwise compiles in the background once the calls made
+        would have repaid the compiler (:mod:`glider_casadi.trim.compile_cost`), False never;
+        failures keep the interpreted function and say why in ``model.shared['compiled_fallback']``."""
 
         def failed(exc: GliderError) -> None:
             self.model.shared["compiled_fallback"] = str(exc)
@@ -254,6 +255,10 @@ class TrimFunctions:
         try:
             if mode is True:
                 return compile_function(function), None, failed
+            if mode == "auto" and compiler() is not None:
+                cached = load_cached(function)
+                if cached is not None:
+                    return cached, None, failed
         except GliderError as exc:
             failed(exc)
         return function, (compile_later if mode == "auto" and compiler() is not None else None), failed
@@ -356,6 +361,6 @@ def trim_functions(model: GliderModel) -> TrimFunctions:
 @synchronized
 def wait_compiled(model: GliderModel, timeout: float | None = None) -> None:
     """Compile the model's trim kernels built so far (``compiled="auto"`` compiles a kernel by
-    itself only once it is hot) and block until they are built (at most ``timeout`` s each), so
-    that its trims use the compiled kernels from now on."""
+    itself only once its calls would have repaid the compiler) and block until they are built
+    (at most ``timeout`` s each), so that its trims use the compiled kernels from now on."""
     trim_functions(model).wait_compiled(timeout)

@@ -20,11 +20,13 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 
 import casadi as ca
 import numpy as np
 
 from glider_casadi.errors import ModelError
+from glider_casadi.trim.compile_cost import CompileBudget, compile_seconds
 from glider_casadi.trim.compiled import BackgroundCompile
 
 RESIDUAL_STOP = 1e-13  # ||r||_inf of the scaled equations at which Newton stops
@@ -140,31 +142,30 @@ def quasi_newton_solve_function(
     return ca.Function(name, [z0, given], [z_k, ca.norm_2(r_k)], ["z0", "fixed"], ["z", "newton_residual"])
 
 
-HOT_CALLS = 16  # evaluations (points) after which an "auto" kernel is compiled in the background
-
-
 class BufferedFunction:
     """Low-overhead calls of a dense CasADi Function through its evaluation buffer (a few
     microseconds instead of tens per call); one buffer per thread, so it is safe to share.
     ``compile_later``: starts a :class:`BackgroundCompile` of the same function, called once the
-    function has been evaluated HOT_CALLS times (or by :meth:`start_compile`); the compiled
-    function is used from the first call after it is built (``on_error(exc)`` is told when the
-    compilation fails)."""
+    interpreted calls so far would have repaid the compilation (``budget``, a
+    :class:`~glider_casadi.trim.compile_cost.CompileBudget` fed with the measured CPU time of each
+    call) or by :meth:`start_compile`; the compiled function is used from the first call after
+    it is built (``on_error(exc)`` is told when the compilation fails)."""
 
     def __init__(self, function: ca.Function, compile_later=None, on_error=None):
         self.function = function
         self.version = 0
         self.pending: BackgroundCompile | None = None
-        self._compile_later, self._calls = compile_later, 0
+        self._compile_later = compile_later
+        self.budget = CompileBudget(compile_seconds(function)) if compile_later is not None else None
         self._on_error = on_error
         self._local = threading.local()
 
-    def count(self, n: int = 1) -> None:
-        """Count n evaluations; start the background compilation once the function is hot."""
-        if self._compile_later is not None:
-            self._calls += n
-            if self._calls >= HOT_CALLS:
-                self.start_compile()
+    def spend(self, seconds: float, n: int = 1) -> None:
+        """Account n interpreted evaluations that took ``seconds`` [CPU s]; start the background
+        compilation once they would have repaid it."""
+        budget = self.budget
+        if self._compile_later is not None and budget is not None and budget.record(seconds, n):
+            self.start_compile()
 
     def start_compile(self) -> None:
         """Start the background compilation now (if there is one and it has not started)."""
@@ -217,15 +218,17 @@ class BufferedFunction:
     def __call__(self, *inputs) -> list[np.ndarray]:
         """Outputs (flattened column-major; fresh arrays, views of one copy of the buffer) for
         dense column inputs (1-D, any sequence)."""
-        if self._compile_later is not None:
-            self.count()
         if self.pending is not None:
             self.refresh()
+        timed = self._compile_later is not None  # (interpreted calls are timed until compiling pays)
+        began = time.thread_time() if timed else 0.0
         _, evaluate, args, (flat, bounds), _ = self._state()
         for arg, value in zip(args, inputs, strict=True):
             arg[:] = value  # dense column inputs
         evaluate()
         out = flat.copy()
+        if timed:
+            self.spend(time.thread_time() - began)
         return [out[start:end] for start, end in bounds]
 
 
@@ -234,7 +237,8 @@ class NewtonKernel:
     or :func:`quasi_newton_solve_function`, or the trim solvers' form of it in the whole steady
     motion w; interpreted or compiled): single
     columns through its evaluation buffer, batches through maps cached per batch size;
-    ``compile_later``/``on_error`` as for :class:`BufferedFunction` (a batch counts its columns)."""
+    ``compile_later``/``on_error`` as for :class:`BufferedFunction` (a batch counts its columns
+    and its CPU time)."""
 
     def __init__(self, solve: ca.Function, compile_later=None, on_error=None):
         self.single = BufferedFunction(solve, compile_later, on_error)
@@ -247,7 +251,6 @@ class NewtonKernel:
         return self.single.function
 
     def _mapped(self, n: int) -> ca.Function:
-        self.single.count(n)
         self.single.refresh()
         key = (n, self.single.version)
         with self._lock:
@@ -281,10 +284,10 @@ class NewtonKernel:
         extra: list[np.ndarray] | None = None
         active = np.arange(n)
         for _ in range(MAX_ROUNDS):
-            out = [
-                np.array(v, dtype=float).reshape(-1, active.size)
-                for v in self._mapped(active.size)(z[:, active], fixed[:, active])
-            ]
+            mapped, start = self._mapped(active.size), time.thread_time()
+            values = mapped(z[:, active], fixed[:, active])
+            self.single.spend(time.thread_time() - start, active.size)  # (until compiling pays)
+            out = [np.array(v, dtype=float).reshape(-1, active.size) for v in values]
             if extra is None:
                 extra = [np.full((v.shape[0], n), np.nan) for v in out[2:]]
             z[:, active] = out[0]
