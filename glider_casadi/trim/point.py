@@ -147,8 +147,12 @@ def horizontal_speed_of(speed, sink) -> Any:
 
 
 def steady_variables(trim: TrimPoint) -> np.ndarray:
-    """Steady-motion variables [V, alpha, beta, phi, theta, Omega, u] of a trim."""
-    return np.concatenate([[trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate], trim.u])
+    """Steady-motion variables [V, alpha, beta, phi, theta, Omega, u] of a trim (a fresh array)."""
+    u = trim.u
+    w = np.empty(6 + len(u))
+    w[:6] = (trim.speed, trim.alpha, trim.beta, trim.phi, trim.theta, trim.yaw_rate)
+    w[6:] = u
+    return w
 
 
 def pinned(w: np.ndarray, fixed: dict[int, float]) -> np.ndarray:

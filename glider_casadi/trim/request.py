@@ -116,8 +116,13 @@ class GlideRequest:
 
     def start(self, w0: np.ndarray) -> np.ndarray:
         """Newton start from guess w0: its free entries with the request's speed and controls."""
-        start = np.concatenate([[self.speed if self.inverse else w0[0]], w0[1:6], self.u_ref])
-        start[list(self.free_vars)] = np.asarray(w0)[list(self.free_vars)]
+        w0 = np.asarray(w0, dtype=float)
+        start = np.empty(6 + len(self.u_ref))
+        start[0] = self.speed if self.inverse else w0[0]
+        start[1:6] = w0[1:6]
+        start[6:] = self.u_ref
+        free = list(self.free_vars)
+        start[free] = w0[free]
         return start
 
 
