@@ -242,7 +242,7 @@ class NewtonKernel:
 
     def __init__(self, solve: ca.Function, compile_later=None, on_error=None):
         self.single = BufferedFunction(solve, compile_later, on_error)
-        self._maps: dict[tuple[int, int], ca.Function] = {}
+        self._maps: dict[tuple[int, int], BufferedFunction] = {}
         self._lock = threading.Lock()
 
     @property
@@ -250,14 +250,16 @@ class NewtonKernel:
         """The solve Function in use (the compiled one once it is ready)."""
         return self.single.function
 
-    def _mapped(self, n: int) -> ca.Function:
+    def _mapped(self, n: int) -> BufferedFunction:
+        """The solve mapped over n columns, called through its evaluation buffer (no DM
+        conversions of the inputs and outputs)."""
         self.single.refresh()
         key = (n, self.single.version)
         with self._lock:
             if key not in self._maps:
                 if len(self._maps) > 16:
                     self._maps.clear()
-                self._maps[key] = self.function.map(n)
+                self._maps[key] = BufferedFunction(self.function.map(n))
             return self._maps[key]
 
     def solve_one(
@@ -285,9 +287,9 @@ class NewtonKernel:
         active = np.arange(n)
         for _ in range(MAX_ROUNDS):
             mapped, start = self._mapped(active.size), time.thread_time()
-            values = mapped(z[:, active], fixed[:, active])
+            values = mapped(z[:, active].ravel(order="F"), fixed[:, active].ravel(order="F"))
             self.single.spend(time.thread_time() - start, active.size)  # (until compiling pays)
-            out = [np.array(v, dtype=float).reshape(-1, active.size) for v in values]
+            out = [v.reshape((-1, active.size), order="F") for v in values]  # (column-major k x n)
             if extra is None:
                 extra = [np.full((v.shape[0], n), np.nan) for v in out[2:]]
             z[:, active] = out[0]
