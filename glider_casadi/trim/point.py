@@ -64,12 +64,18 @@ class TrimPoint:
         """A TrimPoint of every field by name, set without the frozen dataclass's per-field
         ``object.__setattr__`` (1.3 instead of 2.3 us: the trim solvers build one per solve; valid
         while the class has no ``__post_init__`` and no slots)."""
+        return cls.of_dict(values)
+
+    @classmethod
+    def of_dict(cls, values: dict[str, Any]) -> TrimPoint:
+        """:meth:`of_fields` of a dict, which becomes the TrimPoint's own (not copied: pass a fresh
+        one) without the keyword-argument unpacking (the trim solvers build one per solve)."""
         if values.keys() != _TRIM_FIELDS:
             raise TypeError(
                 f"TrimPoint.of_fields needs exactly the fields {sorted(_TRIM_FIELDS)}, got {sorted(values)}"
             )
         trim = object.__new__(cls)
-        trim.__dict__.update(values)
+        object.__setattr__(trim, "__dict__", values)
         return trim
 
     @property
