@@ -121,9 +121,16 @@ class GlideRequest:
         start[0] = self.speed if self.inverse else w0[0]
         start[1:6] = w0[1:6]
         start[6:] = self.u_ref
-        free = list(self.free_vars)
+        free = self.free_index
         start[free] = w0[free]
         return start
+
+    @functools.cached_property
+    def free_index(self) -> np.ndarray:
+        """``free_vars`` as an index array (read-only)."""
+        index = np.array(self.free_vars, dtype=np.intp)
+        index.flags.writeable = False
+        return index
 
 
 def glide_request(

@@ -123,10 +123,15 @@ def newton_fixed(
     w0's speed."""
     w0 = np.asarray(w0, float)
     selection, goal = _selection(kind, len(w0), tuple(free), tuple(rows))
+    n_p, n_s = len(p), len(selection)
+    fixed = np.empty(n_p + 3 + n_s + len(goal))  # [p, (v_scale, radius, direction), selection, goal]
+    fixed[:n_p] = p
+    fixed[n_p : n_p + 3] = (w0[0], radius, direction)
+    fixed[n_p + 3 : n_p + 3 + n_s] = selection
+    fixed[n_p + 3 + n_s :] = goal
     if sin_gamma:
-        goal = goal.copy()
-        goal[SIN_GAMMA_ROW[kind]] = sin_gamma
-    return w0, np.concatenate([p, (w0[0], radius, direction), selection, goal])
+        fixed[n_p + 3 + n_s + SIN_GAMMA_ROW[kind]] = sin_gamma
+    return w0, fixed
 
 
 @functools.lru_cache(maxsize=256)
