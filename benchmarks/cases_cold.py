@@ -132,11 +132,12 @@ def kernel_compile_row(preset: str, settings: Settings) -> dict:
     budget = 0.2 if settings.quick else 1.0
     t_i = _per_call(lambda: interpreted(*args), budget)
     t_c = _per_call(lambda: native(*args), budget)
-    break_even = compile_cpu / (t_i - t_c) if t_i > t_c else math.inf
+    break_even = compile_cpu / (t_i - t_c) if t_i > t_c else None
     note = (
         f"{c_kb:.0f} kB of C, {len(function.serialize()) / 1e3:.0f} kB serialized; compiler {compile_cpu:.2f} s CPU "
         f"(cost model {estimate:.2f} s); call {format_time(t_i)} interpreted, {format_time(t_c)} compiled "
-        f"({t_i / t_c:.1f}x); break-even {break_even:,.0f} calls"
+        f"({t_i / t_c:.1f}x); break-even "
+        + (f"{break_even:,.0f} calls" if break_even is not None else "never (compiled is not faster)")
     )
     row = project_only(f"compile glide kernel ({preset})", settings, compile_cpu, "process_time", note)
     row.update(c_kb=c_kb, compile_estimate_s=estimate, call_interpreted_s=t_i, call_compiled_s=t_c)
