@@ -5,6 +5,7 @@ pass unchecked, so the model builder can rebuild vehicles with symbols."""
 from __future__ import annotations
 
 import math
+import unicodedata
 from functools import lru_cache
 from typing import Any
 
@@ -81,3 +82,16 @@ def check_inertia(name: str, inertia: Any) -> None:
             require(False, name, problem, inertia)
         # the triangle inequality I1 + I2 >= I3 is a warning (vehicle_warnings): published
         # data sets break it
+
+
+@lru_cache(maxsize=64)
+def printable_name(name: str) -> bool:
+    """Whether a name has 1 to 200 characters, none a control character or line break (cached:
+    a vehicle rebuilt for a new p keeps its name)."""
+    return 0 < len(name) <= 200 and not any(unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") for ch in name)
+
+
+@lru_cache(maxsize=64)
+def printable_description(text: str) -> bool:
+    """Whether a text has no control characters other than newline and tab (cached)."""
+    return not any(unicodedata.category(ch) in ("Cc", "Cf") and ch not in "\n\t" for ch in text)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 import re
-import unicodedata
 import weakref
 from collections.abc import Collection
 from dataclasses import dataclass
@@ -34,6 +33,8 @@ from glider_casadi.field_checks import (
     check_positive,
     check_range,
     is_number,
+    printable_description,
+    printable_name,
     require,
 )
 
@@ -518,19 +519,6 @@ class Buoyancy:
         check_interval("buoyancy.reference_temperature", self.reference_temperature, -5.0, 40.0, "deg C")
 
 
-@lru_cache(maxsize=64)
-def _printable_name(name: str) -> bool:
-    """Whether a vehicle name has 1 to 200 characters, none a control character or line break
-    (cached: a vehicle rebuilt for a new p keeps its name)."""
-    return 0 < len(name) <= 200 and not any(unicodedata.category(ch) in ("Cc", "Cf", "Zl", "Zp") for ch in name)
-
-
-@lru_cache(maxsize=64)
-def _printable_description(text: str) -> bool:
-    """Whether a description has no control characters other than newline and tab (cached)."""
-    return not any(unicodedata.category(ch) in ("Cc", "Cf") and ch not in "\n\t" for ch in text)
-
-
 @dataclass(frozen=True)
 class Vehicle:
     """A complete glider. With ``coefficients`` given, the K-coefficient hydrodynamic model is
@@ -575,13 +563,13 @@ class Vehicle:
 
     def __post_init__(self):
         require(
-            isinstance(self.name, str) and _printable_name(self.name),
+            isinstance(self.name, str) and printable_name(self.name),
             "name",
             "a string of 1 to 200 printable characters (no control characters or line breaks)",
             self.name,
         )
         require(
-            isinstance(self.description, str) and _printable_description(self.description),
+            isinstance(self.description, str) and printable_description(self.description),
             "description",
             "a string without control characters other than newline and tab",
             self.description,
