@@ -620,8 +620,8 @@ class Vehicle:
             self.__post_init__()
             return
         for name in SURFACE_NAMES:
-            if name in names:
-                _validate_surface(getattr(self, name), name)
+            if name in names:  # (new values: validated without the caches of _validate_surface)
+                getattr(self, name).validate(name)
 
     @property
     def hydro_kind(self) -> str:
