@@ -31,9 +31,10 @@ COMPILE_SECONDS_PER_BYTE = 2.3e-6  # [CPU s per byte of Function.serialize()] me
 COMPILED_SPEEDUP = 5.0  # [-] interpreted / compiled call time, a lower bound of the measured 6.5-13
 
 
-def compile_seconds(function: ca.Function) -> float:
-    """Estimated compiler CPU time [s] of ``function`` (from the size of its serialized graph)."""
-    return COMPILE_SECONDS_PER_BYTE * len(function.serialize())
+def compile_seconds(function: ca.Function, serialized: str | None = None) -> float:
+    """Estimated compiler CPU time [s] of ``function`` (from the size of its serialized graph;
+    ``serialized``: ``function.serialize()`` when the caller has it)."""
+    return COMPILE_SECONDS_PER_BYTE * len(function.serialize() if serialized is None else serialized)
 
 
 @dataclass

@@ -107,13 +107,15 @@ def _accepts(cc: str, flag: str) -> bool:
     return probe.returncode == 0
 
 
-def _library_name(function: ca.Function) -> str:
+def _library_name(function: ca.Function, serialized: str | None = None) -> str:
     """File stem of the compiled library of ``function``: its name and a hash of it, of CasADi's
     version, of the machine's architecture (and CPU, for native code), of the compiler and its
-    flags (a shared home folder may serve several machines)."""
+    flags (a shared home folder may serve several machines). ``serialized``: ``function.serialize()``
+    when the caller has it (tens of ms for a large kernel)."""
     flags, cpu = compile_flags()
     version = ca.__version__  # type: ignore[attr-defined]  # (missing from CasADi's stubs)
-    key = "\n".join([version, platform.machine(), cpu, compiler() or "", flags, function.serialize()])
+    text = function.serialize() if serialized is None else serialized
+    key = "\n".join([version, platform.machine(), cpu, compiler() or "", flags, text])
     return f"gc_{function.name()}_{hashlib.sha256(key.encode()).hexdigest()[:24]}"
 
 
@@ -202,10 +204,11 @@ def compile_function(function: ca.Function) -> ca.Function:
     return _load(function, name, library)
 
 
-def load_cached(function: ca.Function) -> ca.Function | None:
+def load_cached(function: ca.Function, serialized: str | None = None) -> ca.Function | None:
     """The compiled ``function`` when its verified library is already in the kernel cache (no
-    compiler runs), else None; ModelError when the cache folder is not private or loading fails."""
-    name = _library_name(function)
+    compiler runs), else None; ModelError when the cache folder is not private or loading fails.
+    ``serialized`` as for :func:`_library_name`."""
+    name = _library_name(function, serialized)
     library = private_cache_dir() / f"{name}.so"
     if _verified_bytes(library) is None:
         return None

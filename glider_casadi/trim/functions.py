@@ -13,6 +13,7 @@ import numpy as np
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import GliderError
 from glider_casadi.trim.check import check_function, glide_path_angle, straight_flight_drag_lift
+from glider_casadi.trim.compile_cost import compile_seconds
 from glider_casadi.trim.compiled import BackgroundCompile, compile_function, compiler, load_cached
 from glider_casadi.trim.context import scale_expression
 from glider_casadi.trim.newton import (
@@ -236,12 +237,13 @@ class TrimFunctions:
         goal[SIN_GAMMA_ROW["spiral"]] = sin_gamma
         return ca.Function(name, [z, ca.vertcat(p, head, sin_gamma, base)], [(g - goal)[list(rows)]])
 
-    def _compiled(self, function: ca.Function) -> tuple[ca.Function, object, object]:
+    def _compiled(self, function: ca.Function) -> tuple[ca.Function, object, object, float | None]:
         """(function to use now, starter of its background compilation or None, failure callback)
         by the model's ``compiled`` mode: True compiles now, "auto" takes a library already in
         the kernel cache at once and otherwise compiles in the background once the calls made
         would have repaid the compiler (:mod:`glider_casadi.trim.compile_cost`), False never;
-        failures keep the interpreted function and say why in ``model.shared['compiled_fallback']``."""
+        failures keep the interpreted function and say why in ``model.shared['compiled_fallback']``.
+        The fourth item: the estimated compiler CPU time [s] (auto mode; None otherwise)."""
 
         def failed(exc: GliderError) -> None:
             self.model.shared["compiled_fallback"] = str(exc)
@@ -252,16 +254,20 @@ class TrimFunctions:
             return pending
 
         mode = self.model.compiled
+        auto = mode == "auto" and compiler() is not None
+        serialized = function.serialize() if auto else None  # (once: the library name and the compile cost)
         try:
             if mode is True:
-                return compile_function(function), None, failed
-            if mode == "auto" and compiler() is not None:
-                cached = load_cached(function)
+                return compile_function(function), None, failed, None
+            if auto:
+                cached = load_cached(function, serialized)
                 if cached is not None:
-                    return cached, None, failed
+                    return cached, None, failed, None
         except GliderError as exc:
             failed(exc)
-        return function, (compile_later if mode == "auto" and compiler() is not None else None), failed
+        if not auto:
+            return function, None, failed, None
+        return function, compile_later, failed, compile_seconds(function, serialized)
 
     def wait_compiled(self, timeout: float | None = None) -> None:
         """Start the background compilation of every kernel built so far (hot or not), block

@@ -151,12 +151,14 @@ class BufferedFunction:
     call) or by :meth:`start_compile`; the compiled function is used from the first call after
     it is built (``on_error(exc)`` is told when the compilation fails)."""
 
-    def __init__(self, function: ca.Function, compile_later=None, on_error=None):
+    def __init__(self, function: ca.Function, compile_later=None, on_error=None, compile_cost: float | None = None):
         self.function = function
         self.version = 0
         self.pending: BackgroundCompile | None = None
         self._compile_later = compile_later
-        self.budget = CompileBudget(compile_seconds(function)) if compile_later is not None else None
+        self.budget = None  # (compile_cost: the estimated compiler CPU [s] when the caller has it)
+        if compile_later is not None:
+            self.budget = CompileBudget(compile_seconds(function) if compile_cost is None else compile_cost)
         self._on_error = on_error
         self._local = threading.local()
 
@@ -237,11 +239,11 @@ class NewtonKernel:
     or :func:`quasi_newton_solve_function`, or the trim solvers' form of it in the whole steady
     motion w; interpreted or compiled): single
     columns through its evaluation buffer, batches through maps cached per batch size;
-    ``compile_later``/``on_error`` as for :class:`BufferedFunction` (a batch counts its columns
-    and its CPU time)."""
+    ``compile_later``/``on_error``/``compile_cost`` as for :class:`BufferedFunction` (a batch
+    counts its columns and its CPU time)."""
 
-    def __init__(self, solve: ca.Function, compile_later=None, on_error=None):
-        self.single = BufferedFunction(solve, compile_later, on_error)
+    def __init__(self, solve: ca.Function, compile_later=None, on_error=None, compile_cost: float | None = None):
+        self.single = BufferedFunction(solve, compile_later, on_error, compile_cost)
         self._maps: dict[tuple[int, int], BufferedFunction] = {}
         self._lock = threading.Lock()
 
