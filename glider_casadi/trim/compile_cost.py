@@ -5,11 +5,11 @@ Costs (CPU seconds):
 
 - compiling a kernel costs C = COMPILE_SECONDS_PER_BYTE x (size of its serialized CasADi graph),
   measured on this project's kernels (gcc -O2 -march=native, x86-64): the slocum-like glide
-  kernel, 344 kB serialized (107 kB of C), compiles in 0.78 s; the utp-tapered one, 1536 kB
-  (415 kB of C), in 3.5 s, both 2.3 us per serialized byte;
+  kernel, 356 kB serialized (94 kB of C), compiles in 0.74 s; the utp-tapered one, 1548 kB
+  (352 kB of C), in 3.1 s, both 2.0-2.1 us per serialized byte;
 - an interpreted call costs t_i, measured on the calls themselves (CPU time of the calling
-  thread); a compiled call t_i / COMPILED_SPEEDUP (measured 6.5x and 13x on the kernels above;
-  the bound used is the lower, rounded down), so each compiled call saves
+  thread); a compiled call t_i / COMPILED_SPEEDUP (measured 6.5x to 16x on the kernels above;
+  the bound used is below the lowest), so each compiled call saves
   s = t_i (1 - 1 / COMPILED_SPEEDUP).
 
 Rule: start the compilation once the calls made so far would have repaid it, n s >= C, that
@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
-COMPILE_SECONDS_PER_BYTE = 2.3e-6  # [CPU s per byte of Function.serialize()] measured, see above
-COMPILED_SPEEDUP = 5.0  # [-] interpreted / compiled call time, a lower bound of the measured 6.5-13
+COMPILE_SECONDS_PER_BYTE = 2.0e-6  # [CPU s per byte of Function.serialize()] measured, see above
+COMPILED_SPEEDUP = 5.0  # [-] interpreted / compiled call time, below the measured 6.5-16
 
 
 def compile_seconds(function: ca.Function, serialized: str | None = None) -> float:
