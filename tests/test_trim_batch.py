@@ -395,3 +395,19 @@ def test_a_nan_start_never_counts_as_converged(model_of):
     w0, fixed = newton_fixed(model, "spiral", w, range(6), range(6), model.p)
     z, converged, _ = trim_functions(model).kernel("spiral", 6).solve_one(w0, fixed)
     assert not converged and not np.isfinite(z).all()
+
+
+def test_the_nearest_solved_point_by_bisection_is_the_nearest_by_scan():
+    """The batch's start choice (bisection in the sorted solved points) equals the scan of them
+    all, ties to the earlier point, on random sets."""
+    import random
+
+    from glider_casadi.trim import batch
+
+    rng = random.Random(7)
+    for _ in range(3000):
+        solved = dict.fromkeys(rng.sample(range(200), rng.randint(1, 120)))
+        i = rng.choice([j for j in range(200) if j not in solved])
+        assert batch._nearest_in(i, sorted(solved)) == min(solved, key=lambda j: (abs(j - i), j > i))
+    assert batch._nearest_in(5, []) is None
+    assert batch._nearest_in(5, [3, 7]) == 3 and batch._nearest_in(5, [4, 6]) == 4  # ties: the earlier

@@ -11,6 +11,7 @@ their order, never on how many processes run them.
 
 from __future__ import annotations
 
+import bisect
 import time
 
 import numpy as np
@@ -54,7 +55,8 @@ def solve_glide_batch(
 
     single(pending.pop(0), None)  # the seed: one ordinary cold solve
     while pending:
-        starts = {i: _nearest(i, solved) for i in pending}
+        ordered = sorted(solved)
+        starts = {i: _nearest_in(i, ordered) for i in pending}
         batch = [i for i in pending if starts[i] is not None]
         if not batch:
             break
@@ -80,6 +82,19 @@ def _nearest(i: int, solved: dict[int, np.ndarray]) -> int | None:
     if not solved:
         return None
     return min(solved, key=lambda j: (abs(j - i), j > i))
+
+
+def _nearest_in(i: int, ordered: list[int]) -> int | None:
+    """:func:`_nearest` of i among the sorted solved points ``ordered`` (a bisection instead of a
+    scan of them all)."""
+    if not ordered:
+        return None
+    at = bisect.bisect_left(ordered, i)
+    below = ordered[at - 1] if at > 0 else None
+    above = ordered[at] if at < len(ordered) else None
+    if above is None or (below is not None and i - below <= above - i):
+        return below
+    return above
 
 
 def _newton_round(model: GliderModel, requests, ps, batch, starts, solved) -> dict[int, TrimPoint]:
