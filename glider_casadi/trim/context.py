@@ -50,6 +50,21 @@ class ParameterContext:
         return [hi for _, hi in self.limits.values()]
 
     @functools.cached_property
+    def local_water(self) -> bool:
+        """Whether the water of p is not the reference state its ballast setting is stated at
+        (another density, or pressure/temperature that compress a ``[buoyancy]`` hull): the
+        trim's local net buoyancy then differs from its ``net_buoyancy`` input."""
+        names, values = self.model.param_names, self.p
+        if self.density != values[names.index("reference_density")]:
+            return True
+        if "buoyancy.hull_volume" not in names:
+            return False
+        return bool(
+            values[names.index("sea.pressure")] != 0.0
+            or values[names.index("sea.temperature")] != values[names.index("buoyancy.reference_temperature")]
+        )
+
+    @functools.cached_property
     def vehicle_name(self) -> str:
         """``model.describe_vehicle(p)``."""
         return self.model.describe_vehicle(self.p)

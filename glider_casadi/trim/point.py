@@ -115,6 +115,14 @@ class TrimPoint:
         """Control value by name; 0 for actuators the vehicle does not have (flaps, roll mass)."""
         return self.controls.get(name, 0.0)
 
+    @property
+    def local_net_buoyancy(self) -> float:
+        """Net buoyancy [kg, heavy positive] in the water the trim was solved in: the
+        ``net_buoyancy`` input is the ballast setting at the vehicle's reference state, and the two
+        differ in other water (``extra["local_net_buoyancy_kg"]``, see
+        :func:`glider_casadi.ocean.local_net_buoyancy`)."""
+        return float(self.extra.get("local_net_buoyancy_kg", self.control("net_buoyancy")))
+
     def to_json(self) -> dict[str, Any]:
         """The trim as JSON-ready data with the documented keys (angles in degrees)."""
         deg = math.degrees
@@ -133,6 +141,7 @@ class TrimPoint:
             "horizontal_speed_m_s": self.horizontal_speed,
             "sink_rate_m_s": self.sink_rate,
             "net_buoyancy_kg": self.control("net_buoyancy"),
+            "local_net_buoyancy_kg": self.local_net_buoyancy,
             "movable_mass_x_m": self.controls.get("movable_mass_x", None),
             "roll_mass_angle_deg": deg(self.control("roll_mass_angle")),
             "elevator_deg": deg(self.control("elevator")),

@@ -14,6 +14,7 @@ import numpy as np
 from glider_casadi.arguments import model_argument
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
+from glider_casadi.ocean.local import local_net_buoyancy
 from glider_casadi.trim.check import (
     CHECK_BRANCH,
     CHECK_H_SPEED,
@@ -114,6 +115,9 @@ def verified_trim(
         )
     radius = None if kind == "glide" else h_speed / abs(yaw)
     c = parameter_context(model, p)
+    if c.local_water:  # the ballast setting is stated at the reference water: say what it gives here
+        extra["local_net_buoyancy_kg"] = local_net_buoyancy(model, values[6:], p)
+        extra["water_density_kg_m3"] = c.density
     controls = dict(zip(model.input_names, values[6:], strict=True))
     if check[CHECK_INSIDE] != 1.0:  # outside the solvers' box: within the limits (1e-9) all the same?
         outside = [
