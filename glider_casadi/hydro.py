@@ -75,15 +75,11 @@ def _polar_lift_area(polar_info, v_x, v_n, shift, speed):
     """Lift, profile-drag and pitching-moment areas of a strip with a section polar: C_l, C_d
     [m^2] and C_m c [m^3] (about the quarter chord) at the effective angle factor x (alpha +
     shift) and the strip's chord Reynolds number, times c ds."""
-    polar, chord_area, factor, reynolds, drag_factor, chord = polar_info
+    polar, chord_area, factor, reynolds, drag_factor, chord, n_crit = polar_info
     alpha_eff = factor * (ca.atan2(v_n, v_x) + shift)
-    la = polar.cl(alpha_eff, reynolds) * chord_area
-    return (
-        la,
-        la * speed,
-        drag_factor * polar.cd(alpha_eff, reynolds) * chord_area,
-        polar.cm(alpha_eff, reynolds) * chord_area * chord,
-    )
+    cl, cd, cm = polar.coefficients(alpha_eff, reynolds, n_crit)
+    la = cl * chord_area
+    return la, la * speed, drag_factor * cd * chord_area, cm * chord_area * chord
 
 
 def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shift):
@@ -92,7 +88,7 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
     ``elements``: list of (r, n, velocity, slope x area [m^2/rad], profile-drag area C_d0 dS
     [m^2], polar) with mirror elements adjacent; ``polar`` (or None for the thin-airfoil lift
     a sin(a) cos(a)) is (SectionPolar, c ds [m^2], effective angle factor, chord Reynolds number,
-    profile-drag factor), and then lift and profile drag come from the section's C_l and C_d.
+    profile-drag factor, chord [m], n_crit), and then lift and profile drag come from the section's C_l and C_d.
     Lift of each element is normal to its in-plane velocity (chord and normal components;
     spanwise flow ignored), drag along it. Induced drag of the surface is
     q S C_L^2/(pi e A) with C_L referred to the reference area, shared out in proportion to each
@@ -262,6 +258,7 @@ class GeometryHydrodynamics(Hydrodynamics):
                     re_speed * chord / v.kinematic_viscosity,
                     surf.profile_drag_factor,
                     chord,
+                    surf.n_crit,
                 )
             )
             elements.append(

@@ -5,6 +5,8 @@ with C_L = 0 or C_D < 0 is refused with the reason, never used)."""
 from __future__ import annotations
 
 import copy
+import gzip
+import hashlib
 import json
 import os
 
@@ -23,7 +25,7 @@ def cache(tmp_path, monkeypatch):
     """A fresh cache folder and a stand-in generator (the shipped NACA0012 table renamed), which
     counts its calls, so no test needs NeuralFoil."""
     monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path / "cache"))
-    source = json.loads((sections.TABLE_DIR / "NACA0012.json").read_text())
+    source = sections.read_shipped_table("NACA0012")
     calls = []
 
     def generate(name, *args, **kwargs):
@@ -49,10 +51,10 @@ def test_a_tampered_cache_entry_is_made_anew(cache):
     sections.load_table(SECTION)
     path = folder / f"{SECTION}.json"
     table = json.loads(path.read_text())
-    table["CL"][30][5] += 0.3  # plausible, but not what was generated
+    table["CL"][30][5][2] += 0.3  # plausible, but not what was generated
     path.write_text(json.dumps(table))
     reloaded = sections.load_table(SECTION)
-    assert calls == [SECTION, SECTION] and reloaded["CL"][30][5] != table["CL"][30][5]
+    assert calls == [SECTION, SECTION] and reloaded["CL"][30][5][2] != table["CL"][30][5][2]
 
 
 @pytest.mark.parametrize(
@@ -93,6 +95,27 @@ def test_a_cache_others_can_write_is_refused(cache):
     assert calls == []
 
 
-def test_the_shipped_tables_pass_the_physical_check():
-    for name in ("NACA0012", "NACA0016"):
-        assert sections.check_table(json.loads((sections.TABLE_DIR / f"{name}.json").read_text()), name)
+def test_the_shipped_tables_pass_their_hash_and_the_physical_check():
+    for name in sections.SHIPPED:
+        data = sections.shipped_table_path(name).read_bytes()
+        assert hashlib.sha256(data).hexdigest() in (sections.TABLE_DIR / "SHA256SUMS").read_text()
+        assert sections.check_table(json.loads(gzip.decompress(data)), name)
+
+
+def test_a_damaged_shipped_table_is_an_error(tmp_path, monkeypatch):
+    folder = tmp_path / "tables"
+    folder.mkdir()
+    source = sections.shipped_table_path("NACA0016").read_bytes()
+    (folder / "SHA256SUMS").write_text((sections.TABLE_DIR / "SHA256SUMS").read_text())
+    (folder / "NACA0016.json.gz").write_bytes(source[:-1] + bytes([source[-1] ^ 1]))
+    monkeypatch.setattr(sections, "TABLE_DIR", folder)
+    with pytest.raises(VehicleValidationError, match="SHA256SUMS"):
+        sections.load_table("NACA0016")
+
+
+def test_an_older_format_cache_entry_is_made_anew(cache):
+    folder, calls, source = cache
+    old = {key: value for key, value in source.items() if key not in ("format", "n_crit")}
+    folder.mkdir(parents=True, mode=0o700)
+    write_private(folder / f"{SECTION}.json", json.dumps({**old, "section": SECTION}).encode())
+    assert sections.load_table(SECTION)["format"] == sections.TABLE_FORMAT and calls == [SECTION]

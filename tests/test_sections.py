@@ -12,7 +12,7 @@ import pytest
 import glider_casadi as gc
 from glider_casadi import hydro
 from glider_casadi.errors import VehicleValidationError
-from glider_casadi.sections import load_table, naca4_coordinates, section_polar
+from glider_casadi.sections import load_table, neuralfoil_coefficients, section_polar
 from glider_casadi.trim import steady_state
 
 
@@ -20,23 +20,64 @@ def test_interpolants_reproduce_the_table_at_its_nodes():
     table = load_table("NACA0016")
     polar = section_polar("NACA0016")
     alpha = np.radians(table["alpha_deg"])
-    for i in np.where(np.abs(alpha) <= math.radians(16.0))[0][::3]:  # below the flat-plate blend
-        for j in range(0, len(table["log10_re"]), 3):
-            re = 10 ** table["log10_re"][j]
-            assert float(polar.cl(alpha[i], re)) == pytest.approx(table["CL"][i][j], abs=1e-9)
-            assert float(polar.cd(alpha[i], re)) == pytest.approx(table["CD"][i][j], abs=1e-9)
+    inside = [k for k, n in enumerate(table["n_crit"]) if 1.5 <= n <= 11.5]  # beyond: the C1 run-out
+    for i in np.where(np.abs(alpha) <= math.radians(16.0))[0][::5]:  # below the flat-plate blend
+        for j in range(4, len(table["log10_re"]) - 4, 5):
+            for k in inside[::3]:
+                re, n_crit = 10 ** table["log10_re"][j], table["n_crit"][k]
+                assert float(polar.cl(alpha[i], re, n_crit)) == pytest.approx(table["CL"][i][j][k], abs=1e-9)
+                assert float(polar.cd(alpha[i], re, n_crit)) == pytest.approx(table["CD"][i][j][k], abs=1e-9)
 
 
-def test_interpolants_between_nodes_follow_neuralfoil():
-    neuralfoil = pytest.importorskip("neuralfoil")
-    polar = section_polar("NACA0012")
-    alphas, reynolds = np.array([2.5, 5.5]), np.array([1.5e5, 7e5])
-    out = neuralfoil.get_aero_from_coordinates(
-        naca4_coordinates("NACA0012"), alpha=np.repeat(alphas, 2), Re=np.tile(reynolds, 2), model_size="xlarge"
-    )
-    for k, (a, re) in enumerate(zip(np.repeat(alphas, 2), np.tile(reynolds, 2), strict=True)):
-        assert float(polar.cl(math.radians(a), re)) == pytest.approx(out["CL"][k], rel=0.03)
-        assert float(polar.cd(math.radians(a), re)) == pytest.approx(out["CD"][k], rel=0.05)
+@pytest.mark.parametrize("section", ["NACA0012", "NACA0016"])
+def test_interpolants_between_nodes_follow_neuralfoil(section):
+    """Off-node error against NeuralFoil itself (same network, xlarge) at random points of
+    alpha -12...12 deg, Re 5e3...2e5, for the band's n_crit 2, 5, 9 and off-node n_crit 4 and 7:
+    <= 0.02 in C_l and <= 3 % in C_d (issue 24; measured: 0.006 and 0.4 %)."""
+    pytest.importorskip("neuralfoil")
+    polar = section_polar(section)
+    rng = np.random.default_rng(24)
+    n = 400
+    x = ca.MX.sym("x", 3)
+    batch = ca.Function("polar", [x], [ca.vertcat(*polar.coefficients(x[0], x[1], x[2]))]).map(n)
+    for n_crit in (2.0, 5.0, 9.0, 4.0, 7.0):
+        alpha = rng.uniform(-12.0, 12.0, n)
+        reynolds = 10 ** rng.uniform(math.log10(5e3), math.log10(2e5), n)
+        truth = neuralfoil_coefficients(section, alpha, reynolds, n_crit)
+        ours = np.array(batch(np.vstack([np.radians(alpha), reynolds, np.full(n, n_crit)])))
+        assert np.abs(ours[0] - truth["CL"]).max() <= 0.02, n_crit
+        assert np.abs(ours[1] / truth["CD"] - 1).max() <= 0.03, n_crit
+
+
+def test_no_kink_along_reynolds_number():
+    """C_l and C_d are C1 in Re across the old table clamp at 1e4 and through the new floor's
+    run-out (10^2.25 ... 10^2.75): the AD derivative along log10 Re is continuous (left and right
+    one-sided finite differences agree with it) and matches central differences everywhere."""
+    polar = section_polar("NACA0016")
+    log_re = ca.SX.sym("log_re")
+    alpha = math.radians(4.0)
+    values = ca.vertcat(*polar.coefficients(alpha, 10**log_re, 9.0)[:2])
+    f = ca.Function("f", [log_re], [values, ca.jacobian(values, log_re)])
+    for x0 in (4.0, 2.25, 2.5, 2.75, 6.25, 6.5):
+        h = 1e-5
+        left = (np.array(f(x0)[0]) - np.array(f(x0 - h)[0])).ravel() / h
+        right = (np.array(f(x0 + h)[0]) - np.array(f(x0)[0])).ravel() / h
+        exact = np.array(f(x0)[1]).ravel()
+        np.testing.assert_allclose(left, right, rtol=1e-3, atol=1e-5 * (1 + np.abs(exact).max()))
+        np.testing.assert_allclose(exact, 0.5 * (left + right), rtol=1e-3, atol=1e-5)
+    # below the floor: constant (saturated), not extrapolated
+    below = np.array(f(1.5)[0]).ravel()
+    np.testing.assert_allclose(np.array(f(1.0)[0]).ravel(), below, rtol=0, atol=0)
+    assert float(np.abs(np.array(f(1.0)[1])).max()) == 0.0
+
+
+def test_n_crit_changes_the_low_reynolds_lift():
+    """NeuralFoil's NACA 0016 at Re 3e4, alpha 2 deg (issue 24): C_l 0.025 at n_crit 9, 0.439 at 5,
+    0.240 at 2 (the laminar-bubble lift loss only in quiet water)."""
+    polar = section_polar("NACA0016")
+    a = math.radians(2.0)
+    for n_crit, expected in ((9.0, 0.025), (5.0, 0.439), (2.0, 0.240)):
+        assert float(polar.cl(a, 3e4, n_crit)) == pytest.approx(expected, abs=0.01)
 
 
 def test_naca0012_at_re_1e6_matches_published_ranges():
@@ -121,3 +162,32 @@ def test_bad_section_model_is_refused(presets):
     base = presets["utp-tapered"]
     with pytest.raises(VehicleValidationError, match="section_model"):
         dataclasses.replace(base, wing=dataclasses.replace(base.wing, section_model="xfoil"))
+
+
+@pytest.mark.slow  # a polar model build and three trims (about 6 s)
+def test_n_crit_is_a_parameter_of_p(presets):
+    """wing.n_crit is an entry of p: a trim of one polar model with n_crit 5 set through p equals
+    the trim of the vehicle built with n_crit 5 (same graph, no rebuild), and differs from n_crit 9."""
+    base = presets["utp-tapered"]
+    polar_wing = dataclasses.replace(base.wing, section_model="polar")
+    vehicle = dataclasses.replace(base, wing=polar_wing)
+    model = gc.build_model(vehicle)
+    assert "wing.n_crit" in model.param_names
+    p = np.array(model.p, float)
+    p[model.param_index("wing.n_crit")] = 5.0
+    gamma = math.radians(-25)
+    through_p = gc.solve_steady_glide(model, flight_path_angle=gamma, speed=0.3, p=p)
+    rebuilt = gc.solve_steady_glide(
+        dataclasses.replace(vehicle, wing=dataclasses.replace(polar_wing, n_crit=5.0)), flight_path_angle=gamma, speed=0.3
+    )
+    default = gc.solve_steady_glide(model, flight_path_angle=gamma, speed=0.3)
+    assert through_p.alpha == pytest.approx(rebuilt.alpha, rel=1e-9, abs=1e-12)
+    assert abs(through_p.alpha - default.alpha) > 1e-3
+
+
+def test_bad_n_crit_and_span_model_are_refused(presets):
+    base = presets["utp-tapered"]
+    with pytest.raises(VehicleValidationError, match="n_crit"):
+        dataclasses.replace(base, wing=dataclasses.replace(base.wing, n_crit=20.0))
+    with pytest.raises(VehicleValidationError, match="span_model"):
+        dataclasses.replace(base, wing=dataclasses.replace(base.wing, span_model="vlm"))
