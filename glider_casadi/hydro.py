@@ -71,15 +71,22 @@ def _lift_area(panel_slope_area, v_x, v_n, shift, speed):
     return la_v / speed, la_v
 
 
-def _polar_lift_area(polar_info, v_x, v_n, shift, speed):
-    """Lift, profile-drag and pitching-moment areas of a strip with a section polar: C_l, C_d
-    [m^2] and C_m c [m^3] (about the quarter chord) at the effective angle factor x (alpha +
-    shift) and the strip's chord Reynolds number, times c ds."""
-    polar, chord_area, factor, reynolds, drag_factor, chord, n_crit = polar_info
-    alpha_eff = factor * (ca.atan2(v_n, v_x) + shift)
-    cl, cd, cm = polar.coefficients(alpha_eff, reynolds, n_crit)
-    la = cl * chord_area
-    return la, la * speed, drag_factor * cd * chord_area, cm * chord_area * chord
+def _polar_lift_areas(strips, shift):
+    """Lift, profile-drag and pitching-moment areas of the strips of one surface with a section
+    polar: C_l, C_d [m^2] and C_m c [m^3] (about the quarter chord) at the effective angle factor
+    x (alpha + shift) and each strip's chord Reynolds number, times c ds; ``strips``: (polar info,
+    v_x, v_n, speed) of each. One batched polar call for the whole surface (a CasADi graph
+    holds one call of the tables per surface, not one per strip)."""
+    polar = strips[0][0][0]
+    args = []
+    for (_, _, factor, reynolds, _, _, n_crit), v_x, v_n, _ in strips:
+        args.append((factor * (ca.atan2(v_n, v_x) + shift), reynolds, n_crit))
+    values = polar.coefficients_batch(args)
+    out = []
+    for ((_, chord_area, _, _, drag_factor, chord, _), _, _, speed), (cl, cd, cm) in zip(strips, values, strict=True):
+        la = cl * chord_area
+        out.append((la, la * speed, drag_factor * cd * chord_area, cm * chord_area * chord))
+    return out
 
 
 def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shift):
@@ -97,14 +104,24 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
     e1 = ca.DM([1, 0, 0])
     local = []
     total_lift_area = 0
-    for r, n, vel, slope_area, profile_drag_area, polar in elements:
+    kinematics = []
+    for _, n, vel, _, _, _ in elements:
         v_x, v_n = vel[0], ca.dot(vel, n)
-        speed = ca.sqrt(v_x**2 + v_n**2 + SPEED_EPS**2)
-        if polar is None:
+        kinematics.append((v_x, v_n, ca.sqrt(v_x**2 + v_n**2 + SPEED_EPS**2)))
+    polar_rows = [i for i, element in enumerate(elements) if element[5] is not None]
+    polar_areas = dict(
+        zip(polar_rows, _polar_lift_areas([(elements[i][5], *kinematics[i]) for i in polar_rows], shift), strict=True)
+        if polar_rows
+        else ()
+    )
+    for i, ((r, n, _, slope_area, profile_drag_area, _), (v_x, v_n, speed)) in enumerate(
+        zip(elements, kinematics, strict=True)
+    ):
+        if i in polar_areas:
+            la, la_v, profile_drag_area, moment_area = polar_areas[i]
+        else:
             la, la_v = _lift_area(slope_area, v_x, v_n, shift, speed)
             moment_area = 0.0  # thin symmetric section: no moment about the quarter chord
-        else:
-            la, la_v, profile_drag_area, moment_area = _polar_lift_area(polar, v_x, v_n, shift, speed)
         local.append((r, n, v_x, v_n, speed, la, la_v, profile_drag_area, moment_area))
         total_lift_area = total_lift_area + la
     cl_ref = total_lift_area / coeffs.area

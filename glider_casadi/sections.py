@@ -43,23 +43,26 @@ TABLE_DIR = Path(__file__).parent / "section_tables"
 SHIPPED = ("NACA0012", "NACA0016")  # the presets' sections
 TABLE_FORMAT = 2  # 2: (alpha, log10 Re, n_crit) tables; 1 (no key): (alpha, log10 Re) at n_crit 9
 # table angles [deg]: 0.25 deg for 6 < |alpha| <= 12.5 (where the bubble moves and bursts), 0.5 deg
-# within +-6, 1 deg to 16 (blend start), 2 deg beyond
+# within +-6, 1 deg to 16 (blend start), 2 deg to 26 (beyond it the flat plate's values hold)
 _FINE = np.arange(6.25, 12.75, 0.25)
 ALPHA_DEG = np.concatenate(
-    [np.arange(-30.0, -16.0, 2.0), np.arange(-16.0, -12.5, 1.0), -_FINE[::-1], np.arange(-6.0, 6.25, 0.5), _FINE]
-    + [np.arange(13.0, 16.5, 1.0), np.arange(18.0, 30.5, 2.0)]
+    [np.arange(-26.0, -16.0, 2.0), np.arange(-16.0, -12.5, 1.0), -_FINE[::-1], np.arange(-6.0, 6.25, 0.5), _FINE]
+    + [np.arange(13.0, 16.5, 1.0), np.arange(18.0, 26.5, 2.0)]
 )
-# table Reynolds numbers 316 ... 3.2e6: 1/48 decade across the bubble-bursting range 1.6e4 ... 1.3e5
+# table Reynolds numbers 316 ... 1e6: 1/48 decade across the bubble-bursting range 1.6e4 ... 1.3e5
 LOG10_RE = np.unique(
     np.round(
         np.concatenate(
-            [np.arange(2.5, 3.7, 1 / 12), np.arange(3.7, 4.2, 1 / 24), np.arange(4.2, 5.1, 1 / 48)]
-            + [np.arange(5.1, 6.51, 1 / 12)]
+            [np.arange(2.5, 3.7, 1 / 8), np.arange(3.7, 4.2, 1 / 24), np.arange(4.2, 5.1, 1 / 48)]
+            + [np.linspace(5.1, 6.0, 12)]
         ),
         6,
     )
 )
-N_CRIT = np.array([1.0, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12])  # table n_crit [-] (XFOIL's e^n amplification)
+N_CRIT = np.array([1.0, 2, 3, 4, 5, 6, 7, 9, 12])  # table n_crit [-] (XFOIL's e^n amplification)
+# C_m is smoother and enters only the pitching couple: its spline uses every other angle and every
+# third Reynolds number of the table (fewer coefficients in every model graph)
+CM_STRIDE = (2, 3)
 RE_RUNOUT = 0.25  # [decades] C1 run-out of log10 Re into the table's end values
 N_CRIT_RUNOUT = 0.5  # [-] the same for n_crit
 BLEND_FROM = math.radians(16.0)  # [rad] |alpha| where the blend into flat-plate values begins
@@ -99,7 +102,9 @@ def neuralfoil_coefficients(
             f"section {section!r} has no shipped polar table and NeuralFoil is not installed: "
             "pip install 'glider_casadi[neuralfoil]'"
         ) from None
-    a, re, nc = np.broadcast_arrays(np.asarray(alpha_deg, float), np.asarray(reynolds, float), np.asarray(n_crit, float))
+    a, re, nc = np.broadcast_arrays(
+        np.asarray(alpha_deg, float), np.asarray(reynolds, float), np.asarray(n_crit, float)
+    )
     out = neuralfoil.get_aero_from_coordinates(
         naca4_coordinates(section), alpha=a.ravel(), Re=re.ravel(), n_crit=nc.ravel(), model_size=model_size
     )
@@ -292,6 +297,11 @@ def saturate(x: Any, lo: float, hi: float, runout: float) -> Any:
     return -floor(-floor(x, lo), -hi)
 
 
+def _thinned(n: int, stride: int) -> np.ndarray:
+    """Every ``stride``-th of n node indices, the last one always kept."""
+    return np.unique(np.r_[np.arange(0, n, stride), n - 1])
+
+
 @dataclass(frozen=True)
 class SectionPolar:
     """Smooth C_l, C_d, C_m [-] of one section at angle of attack ``alpha`` [rad], chord Reynolds
@@ -319,7 +329,13 @@ class SectionPolar:
                     "array"
                 )
             values.append(value)
-        splines = [spline_function(f"{table['section']}_{key}", grids, v) for key, v in zip(COEFFICIENTS, values)]
+        splines = [
+            spline_function(f"{table['section']}_{key}", grids, v)
+            for key, v in zip(COEFFICIENTS[:2], values[:2], strict=True)
+        ]
+        rows = [_thinned(grids[0].size, CM_STRIDE[0]), _thinned(grids[1].size, CM_STRIDE[1])]
+        coarse = [grids[0][rows[0]], grids[1][rows[1]], grids[2]]
+        splines.append(spline_function(f"{table['section']}_CM", coarse, values[2][np.ix_(rows[0], rows[1])]))
         x = ca.MX.sym("x", 3)
         tables = ca.Function(f"{table['section']}_polar", [x], [ca.vertcat(*(s(x) for s in splines))])
         inner = np.abs(grids[0]) <= BLEND_TO
@@ -347,6 +363,25 @@ class SectionPolar:
         flat = (ca.sin(2 * alpha), self.cd_min + 2 * ca.sin(alpha) ** 2, -0.5 * ca.sin(alpha))
         # flat plate: C_N = 2 sin a at mid-chord
         return tuple((1 - blend) * values[k] + blend * flat[k] for k in range(3))  # type: ignore[return-value]
+
+    def coefficients_batch(self, points: list[tuple[Any, Any, Any]]) -> list[tuple[Any, Any, Any]]:
+        """(C_l, C_d, C_m) at each (alpha [rad], reynolds, n_crit) of ``points`` from one call of the
+        tables mapped over the points (as :meth:`coefficients`, which it equals)."""
+        args, blends = zip(*(self._arguments(*point) for point in points), strict=True)
+        values = self._mapped(len(points))(ca.horzcat(*args))
+        out = []
+        for k, ((alpha, _, _), blend) in enumerate(zip(points, blends, strict=True)):
+            flat = (ca.sin(2 * alpha), self.cd_min + 2 * ca.sin(alpha) ** 2, -0.5 * ca.sin(alpha))
+            out.append(tuple((1 - blend) * values[i, k] + blend * flat[i] for i in range(3)))
+        return out  # type: ignore[return-value]
+
+    def _mapped(self, n: int) -> ca.Function:
+        """The tables mapped over n points (3 x n -> 3 x n), one never-inlined call, built once per n."""
+        cache = self.__dict__.setdefault("_maps", {})
+        if n not in cache:
+            x = ca.MX.sym("x", 3, n)
+            cache[n] = ca.Function(f"{self.section}_polar_{n}", [x], [self.tables.map(n)(x)], {"never_inline": True})
+        return cache[n]
 
     def cl(self, alpha: Any, reynolds: Any, n_crit: Any = DEFAULT_N_CRIT) -> Any:
         """Lift coefficient [-]."""

@@ -32,8 +32,8 @@ def test_interpolants_reproduce_the_table_at_its_nodes():
 @pytest.mark.parametrize("section", ["NACA0012", "NACA0016"])
 def test_interpolants_between_nodes_follow_neuralfoil(section):
     """Off-node error against NeuralFoil itself (same network, xlarge) at random points of
-    alpha -12...12 deg, Re 5e3...2e5, for the band's n_crit 2, 5, 9 and off-node n_crit 4 and 7:
-    <= 0.02 in C_l and <= 3 % in C_d (issue 24; measured: 0.006 and 0.4 %)."""
+    alpha -12...12 deg, Re 5e3...2e5, for the band's n_crit 2, 5, 9 and n_crit 4 and 7:
+    <= 0.02 in C_l and <= 3 % in C_d (issue 24; measured: 0.006 in C_l and 0.4 % in C_d at worst)."""
     pytest.importorskip("neuralfoil")
     polar = section_polar(section)
     rng = np.random.default_rng(24)
@@ -178,7 +178,9 @@ def test_n_crit_is_a_parameter_of_p(presets):
     gamma = math.radians(-25)
     through_p = gc.solve_steady_glide(model, flight_path_angle=gamma, speed=0.3, p=p)
     rebuilt = gc.solve_steady_glide(
-        dataclasses.replace(vehicle, wing=dataclasses.replace(polar_wing, n_crit=5.0)), flight_path_angle=gamma, speed=0.3
+        dataclasses.replace(vehicle, wing=dataclasses.replace(polar_wing, n_crit=5.0)),
+        flight_path_angle=gamma,
+        speed=0.3,
     )
     default = gc.solve_steady_glide(model, flight_path_angle=gamma, speed=0.3)
     assert through_p.alpha == pytest.approx(rebuilt.alpha, rel=1e-9, abs=1e-12)
