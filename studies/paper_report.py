@@ -63,6 +63,7 @@ def write_report(results: dict[str, Any], out_dir: Path) -> Path:
             f"{_fmt(tr['same_controls']['tapered'][key])} | {_fmt(tr['own_operating_point']['tapered'][key])} |"
         )
     lines += _decisive_lines(results)
+    lines += _map_lines(results)
     lines += [
         "",
         "## The paper's claims in detail (paper comparison, thin-airfoil sections)",
@@ -291,4 +292,66 @@ def _decisive_lines(results: dict[str, Any]) -> list[str]:
                 + f" | {v['spiral_radius_constant_gamma_rectangular_m']:.2f} / "
                 f"{v['spiral_radius_constant_gamma_tapered_m']:.2f} |"
             )
+    return lines
+
+
+def _map_lines(results: dict[str, Any]) -> list[str]:
+    """The verdicts over the operating point (verdicts.nc): each claim's regions of validity."""
+    maps = results.get("verdict_maps")
+    if not maps:
+        return []
+    from studies.paper_verdicts import COMPARISONS as MAP_COMPARISONS
+
+    gammas = ", ".join(f"{g:g}" for g in maps["flight_path_angle_deg"])
+    rolls = ", ".join(f"{r:g}" for r in maps["roll_mass_angle_deg"])
+    lines = [
+        "",
+        "## Verdicts over the operating point (verdicts.nc)",
+        "",
+        f"Every claim at flight-path angles {gammas} deg (the spiral also at roll-mass angles {rolls} deg), for "
+        f"every band member ({len(maps['members'])}: "
+        + ", ".join(maps["members"])
+        + "), in three comparisons: "
+        + "; ".join(f"{k}: {v}" for k, v in MAP_COMPARISONS.items())
+        + ". At each flight-path angle a claim **holds** or **does not hold** when every member agrees, else it is "
+        "**unresolved**; a spiral below " + maps["other_branch"] + " is on another branch and flagged, not counted. "
+        "The spiral here is at equal controls (the rectangular glider's ballast and sliding mass of its glide at "
+        "that flight-path angle); a flight-path angle whose roll-mass angles disagree is unresolved. "
+        "Headline: the study's single operating point (-25 deg, roll-mass 45 deg, baseline member). Spiral radii "
+        f"of the rectangular glider over the map: {maps['spiral_radius_range_m'][0]:.2f} ... "
+        f"{maps['spiral_radius_range_m'][1]:.2f} m.",
+        "",
+        "| comparison | claim | headline (baseline) | holds | does not hold | unresolved | other branch / failed |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for comparison, rows in maps["regions"].items():
+        for claim, row in rows.items():
+            regions = row["regions"]
+            rest = "; ".join(regions[k] for k in ("other branch", "failed") if k in regions) or "-"
+            lines.append(
+                f"| {comparison} | {CLAIM_TEXT[claim]} | {row['headline_baseline']} | {regions.get('holds', '-')} | "
+                f"{regions.get('does not hold', '-')} | {regions.get('unresolved', '-')} | {rest} |"
+            )
+    lines += [
+        "",
+        "Heave: the paper's 'heave velocity' (Figs. 11-12) is the body-axis velocity w, plotted beside the surge "
+        "velocity u of Figs. 9-10 from the same 6-DOF states, so its verdict is on w; the sink rate (the vertical "
+        "speed, which a reader may take 'heave' to mean) is shown beside it (baseline member, paper comparison):",
+        "",
+        "| flight-path angle [deg] | w rect [mm/s] | w tapered [mm/s] | w: tapered vs rect [%] | sink rate: tapered vs "
+        "rect [%] |",
+        "|---|---|---|---|---|",
+    ]
+    for row in maps["heave"]:
+        lines.append(
+            f"| {row['flight_path_angle_deg']:g} | {1000 * row['w_rectangular_m_s']:.1f} | "
+            f"{1000 * row['w_tapered_m_s']:.1f} | {row['w_tapered_pct']:+.1f} | {row['sink_rate_tapered_pct']:+.1f} |"
+        )
+    exposed = maps["wing"]
+    lines += [
+        "",
+        "Exposed wing area (outside the hull) [m^2]: "
+        + "; ".join(f"{c}: rect {v['rectangular']:.4f}, tapered {v['tapered']:.4f}" for c, v in exposed.items())
+        + " (the 'fair' comparison equals the gross areas, the 'exposed' one the exposed areas).",
+    ]
     return lines

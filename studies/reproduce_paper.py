@@ -10,6 +10,7 @@ metrics per glider and pair, the verdict rules, the claims table), ``paper_dynam
 models, LQR, simulations, the spiral check), ``paper_sweeps`` (sliding-mass sweeps and the glide
 polar), ``paper_errors`` (the paper's printed forms vs corrected), ``paper_sensitivity`` (the
 assumed parameters +-30 %), ``paper_decisive`` (the two comparisons and the uncertainty band)
+``paper_verdicts`` (the claims as maps over the operating point and the band, ``verdicts.nc``)
 and ``paper_report`` (report.md).
 
 Operating point. The paper's "steady forward speed 0.3 m/s" is not an equilibrium of a
@@ -46,8 +47,9 @@ from studies.paper_errors import paper_error_rows, paper_form_gain, paper_longit
 from studies.paper_report import write_report
 from studies.paper_sensitivity import sensitivity
 from studies.paper_sweeps import glide_sweeps
+from studies.paper_verdicts import run_verdict_maps
 
-STAGES = 8
+STAGES = 9
 
 
 def _progress(step: int, text: str, t0: float) -> None:
@@ -118,6 +120,10 @@ def run_study(out_dir: Path, quick: bool = False) -> dict[str, Any]:
     _progress(8, "decisive comparisons: paper vs fair pair, uncertainty band; report", t0)
     results["decisive"] = decisive_claims(vehicles, quick, base)
     figures.append(section_polar_figure(out_dir, vehicles).name)
+
+    _progress(9, "verdict maps over the operating point and the band (verdicts.nc)", t0)
+    results["verdict_maps"], shown = run_verdict_maps(out_dir, vehicles, quick)
+    figures += shown
     results["claim_values"] = values
     results["figures"] = figures
     results["assumptions"] = {k: dict(v.sources) for k, v in vehicles.items()}
