@@ -314,7 +314,7 @@ def _map_lines(results: dict[str, Any]) -> list[str]:
         + "), in three comparisons: "
         + "; ".join(f"{k}: {v}" for k, v in MAP_COMPARISONS.items())
         + ". At each flight-path angle a claim **holds** or **does not hold** when every member agrees, else it is "
-        "**unresolved**; a spiral below " + maps["other_branch"] + " is on another branch and flagged, not counted. "
+        "**unresolved**; a spiral with a " + maps["other_branch"] + " is on another branch and flagged, not counted. "
         "The spiral here is at equal controls (the rectangular glider's ballast and sliding mass of its glide at "
         "that flight-path angle); a flight-path angle whose roll-mass angles disagree is unresolved. "
         "Headline: the study's single operating point (-25 deg, roll-mass 45 deg, baseline member). Spiral radii "
@@ -327,9 +327,10 @@ def _map_lines(results: dict[str, Any]) -> list[str]:
     for comparison, rows in maps["regions"].items():
         for claim, row in rows.items():
             regions = row["regions"]
-            rest = "; ".join(regions[k] for k in ("other branch", "failed") if k in regions) or "-"
+            rest = "; ".join(f"{k}: {regions[k]}" for k in ("other branch", "failed") if k in regions) or "-"
+            text = CLAIM_TEXT[claim].replace("(constant flight-path angle)", "(equal controls)")
             lines.append(
-                f"| {comparison} | {CLAIM_TEXT[claim]} | {row['headline_baseline']} | {regions.get('holds', '-')} | "
+                f"| {comparison} | {text} | {row['headline_baseline']} | {regions.get('holds', '-')} | "
                 f"{regions.get('does not hold', '-')} | {regions.get('unresolved', '-')} | {rest} |"
             )
     lines += [

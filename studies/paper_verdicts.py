@@ -121,11 +121,10 @@ def band_members(quick: bool) -> dict[str, Any]:
     """Members of the band: label -> function of a vehicle giving the variant; the NeuralFoil
     polar at n_crit 9 (XFOIL's average tunnel), 5 and 2 (more turbulent water), combined with the
     fin size x0.7 and x1.3 (polar x fin size), and one at a time the other assumptions; quick: the
-    baseline, the polar at n_crit 2 and that combined with the fin x0.7."""
+    baseline and the polar at n_crit 2."""
     members: dict[str, Any] = {"baseline (thin-airfoil)": lambda v: v}
-    if quick:  # a smoke test of the maps: one polar member, alone and combined with the fin size
+    if quick:  # a smoke test of the maps (the combined members only in the full run)
         members["polar n_crit 2"] = lambda v: _polar(v, 2.0)
-        members["polar n_crit 2 x fin x0.7"] = lambda v: _fin(_polar(v, 2.0), 0.7)
         return members
     n_crits, fins = (9.0, 5.0, 2.0), (0.7, 1.3)
     for n_crit in n_crits:
@@ -231,15 +230,16 @@ def _spirals(model: GliderModel, gammas: np.ndarray, rolls: np.ndarray, controls
             warm_start=warm_start,
         )
 
+    # one warm-start chain per roll-mass angle along the flight-path angles
     return sweep(
         model,
-        {"flight_path_angle": gammas, "roll_mass_angle": rolls},
+        {"roll_mass_angle": rolls, "flight_path_angle": gammas},
         operating_point={"kind": "spiral"},
         metrics=["turn_radius_magnitude"],
         solve=solve,
         progress=False,
-        chunk_size=len(rolls),
-    )
+        chunk_size=len(gammas),
+    ).transpose("flight_path_angle", "roll_mass_angle", ...)
 
 
 def raise_failed(why: str) -> None:
