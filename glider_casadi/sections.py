@@ -362,7 +362,7 @@ class SectionPolar:
         values = self.tables(args)
         flat = (ca.sin(2 * alpha), self.cd_min + 2 * ca.sin(alpha) ** 2, -0.5 * ca.sin(alpha))
         # flat plate: C_N = 2 sin a at mid-chord
-        return tuple((1 - blend) * values[k] + blend * flat[k] for k in range(3))  # type: ignore[return-value]
+        return tuple((1 - blend) * values[k] + blend * flat[k] for k in range(3))
 
     def coefficients_batch(self, points: list[tuple[Any, Any, Any]]) -> list[tuple[Any, Any, Any]]:
         """(C_l, C_d, C_m) at each (alpha [rad], reynolds, n_crit) of ``points`` from one call of the
@@ -373,7 +373,7 @@ class SectionPolar:
         for k, ((alpha, _, _), blend) in enumerate(zip(points, blends, strict=True)):
             flat = (ca.sin(2 * alpha), self.cd_min + 2 * ca.sin(alpha) ** 2, -0.5 * ca.sin(alpha))
             out.append(tuple((1 - blend) * values[i, k] + blend * flat[i] for i in range(3)))
-        return out  # type: ignore[return-value]
+        return out
 
     def _mapped(self, n: int) -> ca.Function:
         """The tables mapped over n points (3 x n -> 3 x n), one never-inlined call, built once per n."""
