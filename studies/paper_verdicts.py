@@ -42,8 +42,8 @@ from studies.paper_claims import (
     wing_of,
 )
 
-GAMMA_DEG = {False: (-15.0, -20.0, -25.0, -30.0, -35.0, -40.0, -45.0), True: (-15.0, -25.0, -45.0)}
-ROLL_DEG = {False: (15.0, 30.0, 45.0, 60.0), True: (45.0,)}
+GAMMA_DEG = {False: (-15.0, -25.0, -35.0, -45.0), True: (-15.0, -25.0, -45.0)}
+ROLL_DEG = {False: (15.0, 45.0, 60.0), True: (45.0,)}
 COMPARISONS = {
     "paper": "same span and root chord (the paper's)",
     "fair": "same span and wing area",
@@ -119,36 +119,27 @@ def _polar(vehicle: Vehicle, n_crit: float) -> Vehicle:
 
 def band_members(quick: bool) -> dict[str, Any]:
     """Members of the band: label -> function of a vehicle giving the variant; the NeuralFoil
-    polar at n_crit 9 (XFOIL's average tunnel), 5 and 2 (more turbulent water), combined with the
-    fin size x0.7 and x1.3 (polar x fin size), and one at a time the other assumptions; quick: the
-    baseline and the polar at n_crit 2."""
+    polar at n_crit 9 (XFOIL's average tunnel), 5 and 2 (more turbulent water), the fin size x0.7
+    and x1.3, polar n_crit 9 and 2 x fin x1.3, and the far-wake downwash; quick: the
+    baseline and the polar at n_crit 2. (The members that do not move the maps at the study's point,
+    section lift slope, hull friction and viscous lift, downwash lag, stay in the single-point
+    band of :mod:`studies.paper_decisive`: each map member costs about a CPU-second.)"""
     members: dict[str, Any] = {"baseline (thin-airfoil)": lambda v: v}
     if quick:  # a smoke test of the maps (the combined members only in the full run)
         members["polar n_crit 2"] = lambda v: _polar(v, 2.0)
         return members
-    n_crits, fins = (9.0, 5.0, 2.0), (0.7, 1.3)
-    for n_crit in n_crits:
+    for n_crit in (9.0, 5.0, 2.0):
         members[f"polar n_crit {n_crit:g}"] = lambda v, n=n_crit: _polar(v, n)
-    for factor in fins:
+    for factor in (0.7, 1.3):
         members[f"fin size x{factor:g}"] = lambda v, f=factor: _fin(v, f)
-    for n_crit in n_crits:
-        for factor in fins:
-            members[f"polar n_crit {n_crit:g} x fin x{factor:g}"] = lambda v, n=n_crit, f=factor: _fin(_polar(v, n), f)
+    # combined: the transition assumption with the fin size (the two members that move the
+    # spiral most): both ends of n_crit with the larger fin (with the x0.7 fin most spirals of
+    # the polar model have no forward solution and cost an IPOPT fallback each, 3.5 CPU-s a pair)
+    for n_crit, factor in ((9.0, 1.3), (2.0, 1.3)):
+        members[f"polar n_crit {n_crit:g} x fin x{factor:g}"] = lambda v, n=n_crit, f=factor: _fin(_polar(v, n), f)
     members["far-wake downwash"] = lambda v: dataclasses.replace(
         v, downwash="far-wake" if v.downwash != "far-wake" else "datcom"
     )
-    for label, factor in {0.7: 0.7, 1.3: 1.3}.items():
-        members[f"section lift slope x{label:g}"] = lambda v, f=factor: _surfaces(
-            v, section_lift_slope_factor=min(1.2, f * wing_of(v).section_lift_slope_factor)
-        )
-    members["hull friction laminar"] = lambda v: dataclasses.replace(
-        v,
-        hull=dataclasses.replace(v.hull, skin_friction="laminar" if v.hull.skin_friction != "laminar" else "turbulent"),
-    )
-    members["hull viscous lift (Prestero c = 1.2)"] = lambda v: dataclasses.replace(
-        v, hull=dataclasses.replace(v.hull, viscous_lift_coefficient=1.2)
-    )
-    members["no downwash lag"] = lambda v: dataclasses.replace(v, downwash_lag=not v.downwash_lag)
     return members
 
 
