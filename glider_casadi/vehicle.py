@@ -42,7 +42,6 @@ Mat3 = tuple[Vec3, Vec3, Vec3]
 # wind tunnel" (Drela & Youngren, XFOIL 6.9 User Primer, 2001); the sea is taken as more turbulent
 # (lower n_crit), hence the band members 2 and 5 beside it
 DEFAULT_N_CRIT = 9.0
-SPAN_MODELS = ("strip", "lifting-line")
 
 
 def canonical_section(section: str) -> str:
@@ -139,10 +138,7 @@ class LiftingSurface:
     chord Reynolds number from :mod:`glider_casadi.sections`; the profile-drag factor still
     applies, the lift-slope factor and the friction law do not). n_crit [-]: transition
     amplification factor of the polar (e^n method; default 9, XFOIL's "average wind tunnel"; 1-12,
-    lower for more turbulent water). span_model: "strip" (each strip reads its polar at
-    the finite-wing effective angle factor times its angle) or "lifting-line" (a spanwise
-    circulation solution with the section polar, :mod:`glider_casadi.lifting_line`; polar sections
-    of horizontal surfaces only).
+    lower for more turbulent water; a parameter in p).
     """
 
     span: float
@@ -161,15 +157,8 @@ class LiftingSurface:
     skin_friction: str = "laminar"
     section_model: str = "thin-airfoil"
     n_crit: float = DEFAULT_N_CRIT
-    span_model: str = "strip"
 
     def validate(self, name: str) -> None:
-        require(
-            self.span_model in SPAN_MODELS,
-            f"{name}.span_model",
-            "'strip' (strip theory) or 'lifting-line' (spanwise circulation solution with the section polar)",
-            self.span_model,
-        )
         check_interval(f"{name}.n_crit", self.n_crit, 1.0, 12.0, "-")
         require(
             self.section_model in ("thin-airfoil", "polar"),

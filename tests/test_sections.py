@@ -187,9 +187,7 @@ def test_n_crit_is_a_parameter_of_p(presets):
     assert abs(through_p.alpha - default.alpha) > 1e-3
 
 
-def test_bad_n_crit_and_span_model_are_refused(presets):
+def test_bad_n_crit_is_refused(presets):
     base = presets["utp-tapered"]
-    with pytest.raises(VehicleValidationError, match="n_crit"):
+    with pytest.raises(VehicleValidationError, match=r"wing.n_crit.*\[1, 12\]"):
         dataclasses.replace(base, wing=dataclasses.replace(base.wing, n_crit=20.0))
-    with pytest.raises(VehicleValidationError, match="span_model"):
-        dataclasses.replace(base, wing=dataclasses.replace(base.wing, span_model="vlm"))
