@@ -257,7 +257,8 @@ def decisive_claims(
 def section_polar_figure(out_dir: Path, vehicles: dict[str, Vehicle]) -> Path:
     """C_l and C_d of the wing section at each glider's MAC Reynolds number at the operating
     speed: the thin-airfoil model (lift slope with the viscous factor, Hoerner drag) and the
-    NeuralFoil polar."""
+    NeuralFoil polar (at n_crit 9, 5 and 2 for the rectangular wing: the band's transition
+    assumptions)."""
     alphas = np.radians(np.linspace(-12, 12, 97))
     lift: dict[str, tuple[np.ndarray, np.ndarray | list[float]]] = {}
     drag: dict[str, tuple[np.ndarray, np.ndarray | list[float]]] = {}
@@ -270,8 +271,10 @@ def section_polar_figure(out_dir: Path, vehicles: dict[str, Vehicle]) -> Path:
         a0 = section_lift_slope(t, wing.section_lift_slope_factor)
         cd_thin = float(profile_drag(mac, t, OPERATING_SPEED, vehicle.kinematic_viscosity, wing.skin_friction))
         deg = np.degrees(alphas)
-        lift[f"{k}: polar, Re {re:.2g}"] = (deg, [float(polar.cl(a, re)) for a in alphas])
-        drag[f"{k}: polar, Re {re:.2g}"] = (deg, [float(polar.cd(a, re)) for a in alphas])
+        for n_crit in (9.0, 5.0, 2.0) if k == "rectangular" else (wing.n_crit,):
+            label = f"{k}: polar n_crit {n_crit:g}, Re {re:.2g}"
+            lift[label] = (deg, [float(polar.cl(a, re, n_crit)) for a in alphas])
+            drag[label] = (deg, [float(polar.cd(a, re, n_crit)) for a in alphas])
         lift[f"{k}: thin airfoil"] = (deg, a0 * alphas)
         drag[f"{k}: thin airfoil"] = (deg, np.full_like(alphas, cd_thin))
     return plotting.plot_panels(
