@@ -26,7 +26,7 @@ def polar_model(presets):
     return gc.build_model(vehicle)
 
 
-@pytest.mark.parametrize("gamma_deg", [-12.0, 12.0])
+@pytest.mark.parametrize("gamma_deg", [-13.0, 13.0])  # the polar (n_crit 9) glides no shallower than 12.1 deg
 def test_both_roots_of_the_polar_are_found_and_verified(polar_model, gamma_deg):
     gamma, speed = math.radians(gamma_deg), 0.3
     trims = gc.glide_branches(polar_model, flight_path_angle=gamma, speed=speed)
@@ -76,8 +76,8 @@ def test_no_root_and_non_square_requests_are_refused(polar_model):
 
 def test_a_spiral_beyond_a_fold_of_the_roll_continuation(presets):
     """With polar sections the spiral branch from the glide folds back in the roll-mass angle
-    near 44.6 deg (utp-rectangular, -25 deg): the 45 deg spiral is found on the other branch
-    through a bank-angle scan, verified, and named as such."""
+    near 46 deg (utp-rectangular, -25 deg; 44.6 deg with the coarser tables before issue 24): the
+    50 deg spiral is found on the other branch through a bank-angle scan, verified, and named as such."""
     from glider_casadi.trim import trim_residual_norm
 
     v = presets["utp-rectangular"]
@@ -95,9 +95,9 @@ def test_a_spiral_beyond_a_fold_of_the_roll_continuation(presets):
         flight_path_angle=math.radians(-25),
         elevator=0.0,
         net_buoyancy=glide.control("net_buoyancy"),
-        roll_mass_angle=math.radians(45),
+        roll_mass_angle=math.radians(50),
     )
     assert "fold" in spiral.extra["branch"]
     assert spiral.flight_path_angle == pytest.approx(math.radians(-25), abs=1e-9)
-    assert spiral.control("roll_mass_angle") == pytest.approx(math.radians(45), abs=1e-12)
+    assert spiral.control("roll_mass_angle") == pytest.approx(math.radians(50), abs=1e-12)
     assert trim_residual_norm(model, spiral) < RESIDUAL_TOL
