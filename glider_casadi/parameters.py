@@ -100,6 +100,7 @@ _FIELD_UNITS = {
     "efficiency": "-",
     "section_lift_slope_factor": "-",
     "profile_drag_factor": "-",
+    "n_crit": "-",
     "length": "m",
     "diameter": "m",
     "x_center": "m",
