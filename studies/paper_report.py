@@ -313,21 +313,26 @@ def _map_lines(results: dict[str, Any]) -> list[str]:
         + ", ".join(maps["members"])
         + "), in three comparisons: "
         + "; ".join(f"{k}: {v}" for k, v in MAP_COMPARISONS.items())
-        + ". At each flight-path angle a claim **holds** or **does not hold** when every member agrees, else it is "
-        "**unresolved**; a spiral with a " + maps["other_branch"] + " is on another branch and flagged, not counted. "
+        + ". At each flight-path angle a claim **holds** or **does not hold** when every member that has the trims "
+        "agrees, else it is **unresolved** (members without a glide or spiral there are named); a spiral with a "
+        + maps["other_branch"]
+        + " is on another branch and flagged, not counted. "
         "The spiral here is at equal controls (the rectangular glider's ballast and sliding mass of its glide at "
         "that flight-path angle); a flight-path angle whose roll-mass angles disagree is unresolved. "
         "Headline: the study's single operating point (-25 deg, roll-mass 45 deg, baseline member). Spiral radii "
         f"of the rectangular glider over the map: {maps['spiral_radius_range_m'][0]:.2f} ... "
         f"{maps['spiral_radius_range_m'][1]:.2f} m.",
         "",
-        "| comparison | claim | headline (baseline) | holds | does not hold | unresolved | other branch / failed |",
+        "| comparison | claim | headline (baseline) | holds | does not hold | unresolved | "
+        "other branch, members without a trim |",
         "|---|---|---|---|---|---|---|",
     ]
     for comparison, rows in maps["regions"].items():
         for claim, row in rows.items():
             regions = row["regions"]
-            rest = "; ".join(f"{k}: {regions[k]}" for k in ("other branch", "failed") if k in regions) or "-"
+            rest = "; ".join(f"{k}: {regions[k]}" for k in ("other branch", "failed") if k in regions)
+            missing = "; ".join(f"{g} deg: {', '.join(m)}" for g, m in row.get("members_without_trim", {}).items())
+            rest = "; ".join(x for x in (rest, f"no trim ({missing})" if missing else "") if x) or "-"
             text = CLAIM_TEXT[claim].replace("(constant flight-path angle)", "(equal controls)")
             lines.append(
                 f"| {comparison} | {text} | {row['headline_baseline']} | {regions.get('holds', '-')} | "

@@ -354,14 +354,17 @@ def _dataset(results: dict, members: list[str], gammas, rolls, vehicles) -> xr.D
 
 # ----------------------------------------------------------------------------- summaries and figure
 def band_verdict(codes: np.ndarray) -> str:
-    """One grid point over the band: every member the same verdict, else "unresolved"; a point
-    where any member is on another spiral branch is "other branch", where any failed "failed"."""
+    """One grid point over the band: every member that has the trims the same verdict, else
+    "unresolved"; a point where any member is on another spiral branch is "other branch"; members
+    without a trim there (no glide or spiral at those controls) are left out ("failed" only when
+    none has one; :func:`verdict_regions` names them)."""
     codes = np.asarray(codes).ravel()
     if np.any(codes == CODES["other branch"]):
         return "other branch"
-    if np.any(codes == CODES["failed"]):
+    solved = codes[codes != CODES["failed"]]
+    if solved.size == 0:
         return "failed"
-    return "holds" if np.all(codes == 1) else "does not hold" if np.all(codes == 0) else "unresolved"
+    return "holds" if np.all(solved == 1) else "does not hold" if np.all(solved == 0) else "unresolved"
 
 
 def _ranges(gammas_deg: np.ndarray, labels: list[str]) -> dict[str, str]:
@@ -394,8 +397,14 @@ def verdict_regions(ds: xr.Dataset) -> dict[str, dict[str, Any]]:
                 head_code = baseline[head, int(np.argmin(np.abs(rolls - math.degrees(SPIRAL_ROLL))))]
             else:
                 head_code = baseline[head]
+            members = list(ds.member.values)
+            failed = {
+                f"{gammas[k]:g}": [members[m] for m in range(len(members)) if np.any(codes[m, k] == CODES["failed"])]
+                for k in range(len(gammas))
+            }
             rows[claim] = {
                 "per_gamma": per_gamma,
+                "members_without_trim": {g: m for g, m in failed.items() if m},
                 "regions": _ranges(gammas, per_gamma),
                 "headline_baseline": {v: k for k, v in CODES.items()}[int(head_code)],
             }

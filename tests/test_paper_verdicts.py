@@ -65,6 +65,8 @@ def test_band_verdicts_and_regions():
     assert pv.band_verdict(np.array([1, 0])) == "unresolved"
     assert pv.band_verdict(np.array([1, 3])) == "other branch"
     assert pv.band_verdict(np.array([[1, 1], [1, 0]])) == "unresolved"  # rolls disagree
+    assert pv.band_verdict(np.array([1, 2, 1])) == "holds"  # a member without the trim is left out
+    assert pv.band_verdict(np.array([2, 2])) == "failed"
     labels = ["holds", "holds", "unresolved", "does not hold", "does not hold"]
     assert pv._ranges(np.array([-15.0, -20, -25, -30, -35]), labels) == {
         "holds": "-15 ... -20 deg",
