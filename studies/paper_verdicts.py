@@ -5,7 +5,8 @@ paper's same span and root chord, equal wing area, equal exposed wing area); one
 ``verdicts.nc``, computed through :func:`glider_casadi.sweep`.
 
 At each grid point the rules of :mod:`studies.paper_claims` give a verdict; over the band a point
-is "holds" / "does not hold" when every member agrees, "unresolved" otherwise. Spirals whose
+is "holds" / "does not hold" when every member that has the trims agrees, "unresolved" otherwise
+(members without a glide or spiral there are left out and named). Spirals whose
 radius is below two hull lengths are on another branch (a tight, near-stalled corkscrew, not the
 wide helix the paper compares): they are flagged, and a point where any member is flagged is
 "other branch", never mixed into a verdict.
