@@ -81,19 +81,22 @@ def _lift_area(panel_slope_area, v_x, v_n, shift, speed):
     return la_v / speed, la_v
 
 
-def _polar_lift_area(polar_info, v_x, v_n, shift, speed):
-    """Lift, profile-drag and pitching-moment areas of a strip with a section polar: C_l, C_d
-    [m^2] and C_m c [m^3] (about the quarter chord) at the effective angle factor x (alpha +
-    shift) and the strip's chord Reynolds number, times c ds."""
-    polar, chord_area, factor, reynolds, drag_factor, chord = polar_info
-    alpha_eff = factor * (ca.atan2(v_n, v_x) + shift)
-    la = polar.cl(alpha_eff, reynolds) * chord_area
-    return (
-        la,
-        la * speed,
-        drag_factor * polar.cd(alpha_eff, reynolds) * chord_area,
-        polar.cm(alpha_eff, reynolds) * chord_area * chord,
-    )
+def _polar_lift_areas(strips, shift):
+    """Lift, profile-drag and pitching-moment areas of the strips of one surface with a section
+    polar: C_l, C_d [m^2] and C_m c [m^3] (about the quarter chord) at the effective angle factor
+    x (alpha + shift) and each strip's chord Reynolds number, times c ds; ``strips``: (polar info,
+    v_x, v_n, speed) of each. One batched polar call for the whole surface (a CasADi graph
+    holds one call of the tables per surface, not one per strip)."""
+    polar = strips[0][0][0]
+    args = []
+    for (_, _, factor, reynolds, _, _, n_crit), v_x, v_n, _ in strips:
+        args.append((factor * (ca.atan2(v_n, v_x) + shift), reynolds, n_crit))
+    values = polar.coefficients_batch(args)
+    out = []
+    for ((_, chord_area, _, _, drag_factor, chord, _), _, _, speed), (cl, cd, cm) in zip(strips, values, strict=True):
+        la = cl * chord_area
+        out.append((la, la * speed, drag_factor * cd * chord_area, cm * chord_area * chord))
+    return out
 
 
 def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shift):
@@ -102,7 +105,7 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
     ``elements``: list of (r, n, velocity, slope x area [m^2/rad], profile-drag area C_d0 dS
     [m^2], polar) with mirror elements adjacent; ``polar`` (or None for the thin-airfoil lift
     a sin(a) cos(a)) is (SectionPolar, c ds [m^2], effective angle factor, chord Reynolds number,
-    profile-drag factor), and then lift and profile drag come from the section's C_l and C_d.
+    profile-drag factor, chord [m], n_crit), and then lift and profile drag come from the section's C_l and C_d.
     Lift of each element is normal to its in-plane velocity (chord and normal components;
     spanwise flow ignored), drag along it. Induced drag of the surface is
     q S C_L^2/(pi e A) with C_L referred to the reference area, shared out in proportion to each
@@ -111,14 +114,24 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
     e1 = ca.DM([1, 0, 0])
     local = []
     total_lift_area = 0
-    for r, n, vel, slope_area, profile_drag_area, polar in elements:
+    kinematics = []
+    for _, n, vel, _, _, _ in elements:
         v_x, v_n = vel[0], ca.dot(vel, n)
-        speed = ca.sqrt(v_x**2 + v_n**2 + SPEED_EPS**2)
-        if polar is None:
+        kinematics.append((v_x, v_n, ca.sqrt(v_x**2 + v_n**2 + SPEED_EPS**2)))
+    polar_rows = [i for i, element in enumerate(elements) if element[5] is not None]
+    polar_areas = dict(
+        zip(polar_rows, _polar_lift_areas([(elements[i][5], *kinematics[i]) for i in polar_rows], shift), strict=True)
+        if polar_rows
+        else ()
+    )
+    for i, ((r, n, _, slope_area, profile_drag_area, _), (v_x, v_n, speed)) in enumerate(
+        zip(elements, kinematics, strict=True)
+    ):
+        if i in polar_areas:
+            la, la_v, profile_drag_area, moment_area = polar_areas[i]
+        else:
             la, la_v = _lift_area(slope_area, v_x, v_n, shift, speed)
             moment_area = 0.0  # thin symmetric section: no moment about the quarter chord
-        else:
-            la, la_v, profile_drag_area, moment_area = _polar_lift_area(polar, v_x, v_n, shift, speed)
         local.append((r, n, v_x, v_n, speed, la, la_v, profile_drag_area, moment_area))
         total_lift_area = total_lift_area + la
     cl_ref = total_lift_area / coeffs.area
@@ -272,6 +285,7 @@ class GeometryHydrodynamics(Hydrodynamics):
                     re_speed * chord / v.kinematic_viscosity,
                     surf.profile_drag_factor,
                     chord,
+                    surf.n_crit,
                 )
             )
             elements.append(

@@ -44,6 +44,12 @@ Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 
 
+# transition amplification factor of the e^n method (XFOIL's Ncrit): 9, XFOIL's default, "average
+# wind tunnel" (Drela & Youngren, XFOIL 6.9 User Primer, 2001); the sea is taken as more turbulent
+# (lower n_crit), hence the band members 2 and 5 beside it
+DEFAULT_N_CRIT = 9.0
+
+
 def canonical_section(section: str) -> str:
     """The section's name as the tables know it: 'naca 0016', 'NACA-0016' -> 'NACA0016'."""
     return section.strip().upper().replace(" ", "").replace("-", "")
@@ -138,7 +144,9 @@ class LiftingSurface:
     are 1e4-1e5), "turbulent" or "ittc". section_model: "thin-airfoil" (lift slope a0 times the
     viscous factor, Hoerner profile drag) or "polar" (the section's C_l and C_d over angle and
     chord Reynolds number from :mod:`glider_casadi.sections`; the profile-drag factor still
-    applies, the lift-slope factor and the friction law do not). unsteady_lift: "quasi-steady"
+    applies, the lift-slope factor and the friction law do not). n_crit [-]: transition
+    amplification factor of the polar (e^n method; default 9, XFOIL's "average wind tunnel"; 1-12,
+    lower for more turbulent water; a parameter in p). unsteady_lift: "quasi-steady"
     (default) or "indicial" (R.T. Jones' two-state circulatory lift, model states of
     :mod:`glider_casadi.unsteady_lift`; trims unchanged).
     """
@@ -160,8 +168,10 @@ class LiftingSurface:
     section_model: str = "thin-airfoil"
     unsteady_lift: str = "quasi-steady"
     structure: SurfaceStructure | None = None
+    n_crit: float = DEFAULT_N_CRIT
 
     def validate(self, name: str) -> None:
+        check_interval(f"{name}.n_crit", self.n_crit, 1.0, 12.0, "-")
         kinds = ("quasi-steady", "indicial")
         require(
             self.unsteady_lift in kinds, f"{name}.unsteady_lift", "'quasi-steady' or 'indicial'", self.unsteady_lift
