@@ -159,7 +159,9 @@ def surface_mass_budget(vehicle: Vehicle) -> SurfaceMass | None:
     inertia = sum((p.inertia for p in parts), ca.DM.zeros(3, 3))
     volume = sum(p.volume for p in parts)
     vol_first = sum((p.volume_moment for p in parts), ca.DM.zeros(3))
-    ballast = vehicle.reference_density * volume - mass  # trim ballast at the static CG (neutral at rho_ref)
+    rho_ref = vehicle.reference_density  # (filled with water_density when a file leaves it out)
+    assert rho_ref is not None
+    ballast = rho_ref * volume - mass  # trim ballast at the static CG (neutral at rho_ref)
     r_s = ca.vertcat(*vehicle.mass.static_cg)
     inertia = inertia + ballast * (ca.dot(r_s, r_s) * ca.DM.eye(3) - r_s @ r_s.T)
     return SurfaceMass(mass + ballast, first + ballast * r_s, inertia, volume, vol_first)

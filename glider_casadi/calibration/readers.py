@@ -83,7 +83,7 @@ def insitu_density(salinity_psu, temperature_c, pressure_dbar, latitude=None, lo
     """In-situ density [kg/m^3] by TEOS-10 (gsw) from practical salinity, in-situ temperature
     and sea pressure."""
     try:
-        import gsw  # type: ignore[import-untyped]
+        import gsw
     except ImportError:
         raise CalibrationError(
             "density from salinity needs TEOS-10: pip install gsw (the 'readers' extra), or give a density series"
