@@ -287,8 +287,10 @@ def sweep(
             writes.update(last=time.monotonic(), interval=max(CHECKPOINT_INTERVAL_S, CHECKPOINT_COST_FACTOR * took))
 
     try:
-        if client is not None:
-            _run_dask(client, spec, todo, record)
+        if client is not None:  # (the spec shipped once per worker, chunks grouped into measured tasks)
+            from glider_casadi.design.sweep_dask import run_dask
+
+            run_dask(client, spec, todo, record, _remote_chunk)
         elif workers > 1 and len(todo) > 1:
             _run_forked(model, spec, todo, workers, record)
         else:
