@@ -23,6 +23,7 @@ CASE_MODULES = (
     "cases_linear",
     "cases_simulate",
     "cases_sweep",
+    "cases_dask",
     "cases_design",
     "cases_peer",
     "cases_calibration",

@@ -22,6 +22,9 @@ from benchmarks.harness import Settings, case, project_only
 GAMMA = math.radians(-25.0)
 OPERATING_POINT = {"kind": "glide", "flight_path_angle": GAMMA, "speed": 0.3}
 METRICS = ("net_buoyancy", "movable_mass_x", "lift_to_drag", "glide_ratio")
+# the workers' statistical profiler (a thread sampling every 10 ms) costs them ~10 % CPU; off, as
+# notes/scale.md recommends for sweeps
+PROFILER = False
 
 
 def _grid(n_chord: int, n_taper: int) -> dict[str, np.ndarray]:
@@ -34,6 +37,7 @@ def _worker_cpu(client) -> dict[str, float]:
 
 def measure_dask_sweep(n_chord: int, n_taper: int, n_workers: int = 2) -> dict[str, float]:
     """Serial and Dask timings of one sweep (see the module docstring): seconds, speed-ups, costs."""
+    import dask
     import distributed
 
     from glider_casadi.design.sweep_dask import plan_tasks, task_overhead
@@ -50,14 +54,18 @@ def measure_dask_sweep(n_chord: int, n_taper: int, n_workers: int = 2) -> dict[s
     serial = run()
     serial_wall, serial_cpu = time.perf_counter() - w0, time.process_time() - c0
     with (
+        dask.config.set({"distributed.worker.profile.enabled": PROFILER}),
         distributed.LocalCluster(
             n_workers=n_workers, processes=True, threads_per_worker=1, dashboard_address=None
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
+        client.wait_for_workers(n_workers, timeout=60)
+        w0 = time.perf_counter()
         gc.sweep(
             model, _grid(16, 16), operating_point=OPERATING_POINT, metrics=METRICS, progress=False, client=client
         )  # the workers build their models (kept for the next sweeps)
+        first_wall = time.perf_counter() - w0
         before = _worker_cpu(client)
         w0, c0 = time.perf_counter(), time.process_time()
         remote = run(client=client)
@@ -65,7 +73,12 @@ def measure_dask_sweep(n_chord: int, n_taper: int, n_workers: int = 2) -> dict[s
         after = _worker_cpu(client)
         overhead = task_overhead(client)
     if not remote.identical(serial):
-        raise RuntimeError("the Dask sweep differs from the serial one")
+        differ = {
+            name: int(np.count_nonzero(~((serial[name].values == remote[name].values) | serial[name].isnull().values)))
+            for name in serial.data_vars
+        }
+        attrs = sorted(k for k in serial.attrs if serial.attrs[k] != remote.attrs.get(k))
+        raise RuntimeError(f"the Dask sweep differs from the serial one: points by variable {differ}, attrs {attrs}")
     if serial.attrs["n_failed"]:
         raise RuntimeError(f"{serial.attrs['n_failed']} points of the benchmark sweep failed")
     workers = [after[w] - before[w] for w in after]
@@ -84,6 +97,7 @@ def measure_dask_sweep(n_chord: int, n_taper: int, n_workers: int = 2) -> dict[s
         "point_s_serial": serial_cpu / n,
         "point_s_worker": sum(workers) / n,
         "task_overhead_s": overhead,
+        "first_sweep_wall": first_wall,
         "chunks_per_task": plan_tasks(n_chunks, n_workers, overhead, chunk_s).chunks_per_task,
     }
 
@@ -102,7 +116,8 @@ def sweep_dask(settings: Settings) -> list[dict]:
         f"({r['speedup_cpu_normalised']:.2f}x CPU-normalised: serial CPU {r['serial_cpu']:.3g} s / "
         f"max(busiest worker, all CPU / 2)); {1e6 * r['point_s_serial']:.0f} us/point serial, "
         f"{1e6 * r['point_s_worker']:.0f} us/point in a worker; task overhead {1e3 * r['task_overhead_s']:.1f} ms, "
-        f"{r['chunks_per_task']} chunks of 64 per task",
+        f"{r['chunks_per_task']} chunks of 64 per task; a first 256-point sweep on the fresh cluster "
+        f"(the workers build their models) {r['first_sweep_wall']:.2g} s wall",
     )
     row.update({k: r[k] for k in ("speedup_wall", "speedup_cpu_normalised", "task_overhead_s", "chunks_per_task")})
     return [row]

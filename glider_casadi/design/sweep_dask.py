@@ -27,6 +27,7 @@ Measured numbers and the scaling model: notes/scale.md.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -41,6 +42,8 @@ OVERHEAD_FACTOR = 50.0  # ... and at least this many times the cluster's per-tas
 TASKS_PER_THREAD = 3  # at least this many tasks per worker thread (load balance of the tail)
 OVERHEAD_PROBES = 8  # empty tasks timed for the per-task overhead
 PROBE_CHUNKS = 2  # chunks per probe task (the first one also builds the worker's model)
+
+log = logging.getLogger("glider_casadi")
 
 ChunkTask = Callable[[SweepSpec, int], tuple]  # (spec, k) -> (k, values, failures), on a worker
 
@@ -141,6 +144,16 @@ def run_dask(client: Any, spec: SweepSpec, todo: list[int], record: Callable[[tu
                 record(result)
             if rest:  # the first probe back: size the other tasks by its chunk's cost
                 plan = plan_tasks(len(rest), threads, overhead, min(costs))
+                log.info(
+                    "Dask sweep: %d chunks left in tasks of %d (%.2g s each; a chunk %.3g s, a task's overhead "
+                    "%.2g s, %d worker threads)",
+                    len(rest),
+                    plan.chunks_per_task,
+                    plan.task_s,
+                    plan.chunk_s,
+                    overhead,
+                    threads,
+                )
                 for group in batches(rest, plan.chunks_per_task):
                     future = client.submit(
                         solve_chunks, chunk_task, shipped, group, key=f"{prefix}-{group[0]}-{group[-1]}", pure=False
