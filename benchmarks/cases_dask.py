@@ -1,6 +1,7 @@
 """Dask case: a 10^5-point (quick: 2,000-point) inverse-glide sweep (root chord x taper of
 utp-tapered at -25 deg, 0.3 m/s, compiled kernels) serially and on a 2-process ``LocalCluster``
-(one thread each, loopback), after one warm-up sweep that builds the workers' models.
+(one thread each, loopback), each after the same 2,000-point warm-up sweep (the workers build
+their models and fill their per-process caches, as the serial process does).
 
 Reported: the wall-clock speed-up over the serial sweep, and a CPU-normalised speed-up for a
 loaded machine: serial CPU time / the wall time the Dask run would take on two idle cores,
@@ -49,7 +50,8 @@ def measure_dask_sweep(n_chord: int, n_taper: int, n_workers: int = 2) -> dict[s
     def run(**kw):
         return gc.sweep(model, grid, operating_point=OPERATING_POINT, metrics=METRICS, progress=False, **kw)
 
-    gc.sweep(model, _grid(8, 8), operating_point=OPERATING_POINT, metrics=METRICS, progress=False)  # warm
+    warm = _grid(40, 50)  # the same warm-up sweep serially and on the cluster (per-process caches)
+    gc.sweep(model, warm, operating_point=OPERATING_POINT, metrics=METRICS, progress=False)
     w0, c0 = time.perf_counter(), time.process_time()
     serial = run()
     serial_wall, serial_cpu = time.perf_counter() - w0, time.process_time() - c0
@@ -66,6 +68,7 @@ def measure_dask_sweep(n_chord: int, n_taper: int, n_workers: int = 2) -> dict[s
             model, _grid(16, 16), operating_point=OPERATING_POINT, metrics=METRICS, progress=False, client=client
         )  # the workers build their models (kept for the next sweeps)
         first_wall = time.perf_counter() - w0
+        gc.sweep(model, warm, operating_point=OPERATING_POINT, metrics=METRICS, progress=False, client=client)
         before = _worker_cpu(client)
         w0, c0 = time.perf_counter(), time.process_time()
         remote = run(client=client)
