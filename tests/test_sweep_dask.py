@@ -96,7 +96,19 @@ def test_run_dask_cancels_and_raises_when_a_task_fails(client, model_of):
         run_dask(client, spec, list(range(12)), lambda result: None, failing_chunk)
 
 
-def run_recipe(client, model: gc.GliderModel, checkpoint) -> gc.GliderModel:
+def test_run_dask_refuses_a_missing_chunk(client, model_of):
+    """A chunk task that answers for another chunk leaves a gap: an error, never silent NaN."""
+    model = model_of("utp-tapered")
+    spec = make_spec(model, {"wing.taper": np.linspace(0.4, 1.0, 4)}, GLIDE, METRICS[:1], None, None, 1)
+
+    def wrong_chunk(spec, k):
+        return min(k, 2), np.zeros((1, 1)), [""]
+
+    with pytest.raises(ModelError, match=r"missed 1 of the 4 chunks asked for \(first: \[3\]\)"):
+        run_dask(client, spec, list(range(4)), lambda result: None, wrong_chunk)
+
+
+def run_recipe(client, model: gc.GliderModel, checkpoint) -> tuple:
     """The recipe of notes/scale.md after its cluster line: a sweep on the cluster, checkpointed
     as its tasks finish, and read back from its file."""
     grid = {"wing.root_chord": np.linspace(0.08, 0.16, 12), "wing.taper": np.linspace(0.4, 1.0, 10)}

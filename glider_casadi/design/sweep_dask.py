@@ -137,11 +137,13 @@ def run_dask(client: Any, spec: SweepSpec, todo: list[int], record: Callable[[tu
     ]
     plan = TaskPlan(1, overhead, math.nan, threads)
     gathered = as_completed(futures)
+    recorded: set[int] = set()
     try:
         for future in gathered:
             results, costs = future.result()
             for result in results:
                 record(result)
+                recorded.add(int(result[0]))
             if rest:  # the first probe back: size the other tasks by its chunk's cost
                 plan = plan_tasks(len(rest), threads, overhead, min(costs))
                 log.info(
@@ -166,6 +168,12 @@ def run_dask(client: Any, spec: SweepSpec, todo: list[int], record: Callable[[tu
         raise
     finally:
         client.cancel(shipped)
+    if recorded != set(todo):  # (never a silent gap of NaN in the sweep)
+        missing = sorted(set(todo) - recorded)
+        raise ModelError(
+            f"the Dask sweep returned chunks {sorted(recorded - set(todo))[:5]} not asked for and missed "
+            f"{len(missing)} of the {len(todo)} chunks asked for (first: {missing[:5]})"
+        )
     return plan
 
 
