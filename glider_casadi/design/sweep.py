@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import atexit
 import dataclasses
+import functools
 import os
 import threading
 import time
@@ -411,8 +412,10 @@ def sweep(
             writes.update(last=time.monotonic(), interval=max(CHECKPOINT_INTERVAL_S, CHECKPOINT_COST_FACTOR * took))
 
     try:
-        if client is not None:
-            _run_dask(client, spec, todo, record, metric_objs)
+        if client is not None:  # (the spec shipped once per worker, chunks grouped into measured tasks)
+            from glider_casadi.design.sweep_dask import run_dask
+
+            run_dask(client, spec, todo, record, functools.partial(_remote_chunk, metrics=metric_objs))
         elif workers > 1 and len(todo) > 1:
             _run_forked(model, spec, todo, min(workers, len(todo)), record)
         else:
@@ -536,24 +539,6 @@ def _start_methods() -> list[str]:
     import multiprocessing
 
     return multiprocessing.get_all_start_methods()
-
-
-def _run_dask(client, spec: SweepSpec, todo: list[int], record, metrics: tuple[Metric, ...] = ()) -> None:
-    """Chunks as Dask tasks; a lost worker's chunks are recomputed by the scheduler."""
-    try:
-        from distributed import as_completed as dask_completed
-    except ImportError:
-        raise ModelError("client= needs dask.distributed: pip install 'glider_casadi[dask]'") from None
-    futures = [
-        client.submit(_remote_chunk, spec, k, metrics, key=f"glider-sweep-{spec.fingerprint()[:16]}-{k}", pure=True)
-        for k in todo
-    ]
-    try:
-        for future in dask_completed(futures):
-            record(future.result())
-    except BaseException:
-        client.cancel(futures)
-        raise
 
 
 def _progress_bar(progress: bool, spec: SweepSpec, done: np.ndarray):
