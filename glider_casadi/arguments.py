@@ -4,6 +4,7 @@ and what was given instead of an AttributeError or TypeError from deep inside.""
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -45,3 +46,42 @@ def float_array(value: Any, what: str, error: type[GliderError] = ModelError) ->
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise error(f"{what} must be numbers (an array of floats), got {type(value).__name__}") from None
+
+
+def real_number(
+    value: Any,
+    what: str,
+    error: type[GliderError] = ModelError,
+    *,
+    lower: float = -math.inf,
+    upper: float = math.inf,
+    unit: str = "",
+) -> float:
+    """``value`` as a finite float in [``lower``, ``upper``] (a bool, a string, an array of
+    another size than one: ``error`` naming ``what``, the range and its ``unit``)."""
+    bracket = f" [{unit}]" if unit else ""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise error(f"{what} must be a real number{bracket}, got {value!r}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise error(f"{what} must be a real number{bracket}, got {type(value).__name__} {value!r:.40}") from None
+    if not (math.isfinite(number) and lower <= number <= upper):
+        raise error(f"{what} must be finite and in [{lower:g}, {upper:g}]{bracket}, got {number!r}")
+    return number
+
+
+def seed_argument(value: Any, what: str = "seed", error: type[GliderError] = ModelError) -> int | None:
+    """``value`` when it is None (fresh randomness) or a non-negative integer, else ``error``."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise error(f"{what} must be None or a non-negative integer, got {value!r:.40}")
+    return int(value)
+
+
+def choice_argument(value: Any, choices: tuple[str, ...], what: str, error: type[GliderError] = ModelError) -> str:
+    """``value`` when it is one of the strings ``choices``, else ``error`` listing them."""
+    if not isinstance(value, str) or value not in choices:
+        raise error(f"{what} must be one of {choices}, got {value!r:.40}")
+    return value

@@ -19,7 +19,17 @@ HOSTILE = [None, "x", "", math.nan, math.inf, -1, 0, -1e308, 1e308, [], {}, [mat
 # arguments only; their keyword options have tests of their own
 EXPENSIVE = {"calibrate", "optimize_design", "optimize_glide_design", "pareto", "sweep", "optimal_manoeuvre"}
 EXPENSIVE_KEYWORDS = EXPENSIVE | {"export_c", "to_do_mpc", "to_acados_model", "glide_envelope"}
-KEYWORD_ONLY = {"glide_branches": {"flight_path_angle": -0.4, "speed": 0.3}, "steady_glides": {"pitch": [-0.35, -0.44]}}
+KEYWORD_ONLY = {
+    "glide_branches": {"flight_path_angle": -0.4, "speed": 0.3},
+    "steady_glides": {"pitch": [-0.35, -0.44]},
+    # (n: 8 base points, not the default 256, for the calls whose hostile value is another option)
+    "global_sensitivity": {
+        "n": 8,
+        "operating_point": {"kind": "glide", "speed": 0.3},
+        "metrics": ["sink_rate"],
+        "progress": False,
+    },
+}
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +38,9 @@ def valid(models, tmp_path_factory):
     trim = gc.solve_steady_glide(model, flight_path_angle=-0.4, speed=0.3)
     lin = gc.linearize(model, trim, "longitudinal")
     folder = tmp_path_factory.mktemp("hostile")
+    record = folder / "record.csv"  # a valid flight record: 20 samples of a dive at 0.1 m/s
+    rows = [f"{t:.1f},{0.01 * t:.4f},-25.0,-200.0,1025.0" for t in np.arange(0.0, 200.0, 10.0)]
+    record.write_text("time_s,pressure_dbar,pitch_deg,buoyancy_drive_cc,density_kg_m3\n" + "\n".join(rows) + "\n")
     return {
         "model": model,
         "vehicle_or_model": model,
@@ -54,6 +67,9 @@ def valid(models, tmp_path_factory):
         "unit": "-",
         "description": "probe",
         "data": None,
+        "source": record,
+        "bounds": {"flight_path_angle": (-0.5, -0.3)},
+        "n": 8,
     }
 
 

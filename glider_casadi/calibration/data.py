@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from glider_casadi.arguments import float_array, path_argument
+from glider_casadi.arguments import choice_argument, float_array, path_argument, real_number
 from glider_casadi.calibration.groups import time_gaps
 from glider_casadi.calibration.readers import read_og1, read_seaglider, read_slocum
 from glider_casadi.calibration.units import QUANTITY, SI_UNITS, gravity_from_latitude, to_si
@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     import xarray as xr
 
 GRAVITY = 9.81  # [m/s^2] for pressure -> depth when neither gravity nor a latitude is known (gliderflight's)
+GRAVITY_RANGE = (0.1, 100.0)  # [m/s^2] accepted for a gravity argument
 SERIES = (
     "time",
     "pressure",
@@ -64,6 +65,7 @@ def vertical_speed_from_pressure(
         )
     if np.any(np.diff(time) <= 0):
         raise CalibrationError("time must increase strictly (remove duplicate time stamps first)")
+    g = real_number(gravity, "gravity", CalibrationError, lower=GRAVITY_RANGE[0], upper=GRAVITY_RANGE[1], unit="m/s^2")
     rho = float_array(density, "density", CalibrationError)
     if not np.all(np.isfinite(rho) & (rho > 0) & (rho < 1e5)):
         raise CalibrationError(f"density must be positive and finite [kg/m^3], got {rho!r:.60}")
@@ -82,7 +84,7 @@ def vertical_speed_from_pressure(
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         if b - a >= 2:
             dpdt[a:b] = np.gradient(pressure[a:b]) / np.gradient(time[a:b])  # the secant
-    return -dpdt / (rho * gravity)
+    return -dpdt / (rho * g)
 
 
 def _paths(source: Any) -> list[Path]:
@@ -205,8 +207,17 @@ def load_flight_data(
     import xarray as xr
 
     paths = _paths(source)
-    if format is not None and format not in FORMATS:
-        raise CalibrationError(f"format must be one of {FORMATS}, got {format!r}")
+    if format is not None:
+        choice_argument(format, FORMATS, "format", CalibrationError)
+    reference_density = real_number(
+        reference_density, "reference_density", CalibrationError, lower=500.0, upper=2000.0, unit="kg/m^3"
+    )
+    if gravity is not None:
+        gravity = real_number(gravity, "gravity", CalibrationError, lower=GRAVITY_RANGE[0], upper=GRAVITY_RANGE[1])
+    if latitude is not None:
+        latitude = real_number(latitude, "latitude", CalibrationError, lower=-90.0, upper=90.0, unit="deg")
+    if cache_dir is not None:
+        cache_dir = path_argument(cache_dir, "cache_dir", CalibrationError)
     kinds = {path: format or _detect(path) for path in paths}
     if len(set(kinds.values())) > 1:
         raise CalibrationError(f"the files are of different formats: {sorted(set(kinds.values()))}")

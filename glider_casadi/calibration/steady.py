@@ -385,14 +385,17 @@ def steady_glides(
     import xarray as xr
 
     p = model.check_p(p)
-    pitch_arr = np.atleast_1d(np.asarray(pitch, float))
+    pitch_arr = np.atleast_1d(float_array(pitch, "pitch", CalibrationError))
     n = pitch_arr.size
     given = {
-        "net_buoyancy": net_buoyancy,
-        "buoyancy_drive": buoyancy_drive,
-        "density": density,
-        "pressure": pressure,
-        "temperature": temperature,
+        name: None if value is None else float_array(value, name, CalibrationError)
+        for name, value in {
+            "net_buoyancy": net_buoyancy,
+            "buoyancy_drive": buoyancy_drive,
+            "density": density,
+            "pressure": pressure,
+            "temperature": temperature,
+        }.items()
     }
     for name, value in given.items():
         if value is not None and (np.ndim(value) > 1 or np.size(value) not in (1, n)):

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from glider_casadi.arguments import choice_argument, seed_argument
 from glider_casadi.design.sweep import sweep
 from glider_casadi.design.sweep_spec import PointList
 from glider_casadi.dynamics import GliderModel
@@ -60,10 +61,10 @@ def unit_sample(n: int, dimension: int, method: str = "sobol", seed: int | None 
     the n equal slices of every axis) or "halton" (scrambled); ``seed`` fixes the scrambling."""
     from scipy.stats import qmc
 
-    if not (isinstance(n, (int, np.integer)) and n >= 1):
-        raise ModelError(f"n must be a positive integer, got {n!r}")
-    if method not in METHODS:
-        raise ModelError(f"method must be one of {METHODS}, got {method!r}")
+    if isinstance(n, (bool, np.bool_)) or not (isinstance(n, (int, np.integer)) and n >= 1):
+        raise ModelError(f"n must be a positive integer, got {n!r:.40}")
+    choice_argument(method, METHODS, "method")
+    seed = seed_argument(seed)
     if method == "sobol":
         if n & (n - 1):
             lower = 1 << (int(n).bit_length() - 1)
