@@ -85,3 +85,18 @@ def choice_argument(value: Any, choices: tuple[str, ...], what: str, error: type
     if not isinstance(value, str) or value not in choices:
         raise error(f"{what} must be one of {choices}, got {value!r:.40}")
     return value
+
+
+def names_argument(value: Any, what: str, error: type[GliderError] = ModelError) -> tuple[str, ...]:
+    """``value`` as a tuple of names when it is a list or tuple of strings (a single string is
+    refused: it would be read letter by letter), else ``error``."""
+    if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+        raise error(f"{what} must be a list or tuple of names (strings), got {type(value).__name__} {value!r:.40}")
+    return tuple(value)
+
+
+def name_argument(value: Any, what: str, error: type[GliderError] = ModelError) -> str:
+    """``value`` when it is a string, else ``error`` (before any lookup by it)."""
+    if not isinstance(value, str):
+        raise error(f"{what} must be a name (a string), got {type(value).__name__} {value!r:.40}")
+    return value

@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
+from glider_casadi.arguments import names_argument
 from glider_casadi.dynamics import OUTPUT_NAMES, STATE_NAMES, GliderModel, flight_outputs, synchronized
 from glider_casadi.errors import LinearizationError
 from glider_casadi.names import SYMBOL_OF_LABEL as LABELS_TO_SYMBOLS
@@ -88,6 +89,8 @@ class LinearModel:
         import control  # imported on use: python-control takes about a second to import
 
         # states may be named by either label (Fossen symbol or descriptive name)
+        if outputs is not None:
+            outputs = names_argument(outputs, "outputs", LinearizationError)
         outputs = list(self.state_names) if outputs is None else [LABELS_TO_SYMBOLS.get(o, o) for o in outputs]
         known = list(self.state_names) + list(OUTPUT_NAMES)
         bad = [o for o in outputs if o not in known]

@@ -36,6 +36,8 @@ def state_symbol(name: str, error: type[Exception] = ModelError) -> str:
     """Fossen's symbol of a state given by either of its two labels: the symbol itself (``'u'``)
     or the descriptive name the exporters use (``'surge_velocity'``); ``error`` is raised for
     anything else, listing both vocabularies."""
+    if not isinstance(name, str):
+        raise error(f"state must be named by a string, got {type(name).__name__} {name!r:.40}")
     if name in LABEL_OF_SYMBOL:
         return name
     if name in SYMBOL_OF_LABEL:

@@ -55,12 +55,14 @@ class SimulationResult:
     def wrapped(self, name: str) -> np.ndarray:
         """An Euler angle (phi, theta, psi) wrapped to (-pi, pi] [rad]; ``state`` keeps the
         unwrapped integration state (continuous heading of a spiral)."""
-        if name not in ("phi", "theta", "psi"):
+        if not isinstance(name, str) or name not in ("phi", "theta", "psi"):
             raise SimulationError(f"wrapped angles are phi, theta, psi, got {name!r}")
         return -((-self.state(name) + math.pi) % (2 * math.pi) - math.pi)
 
     def input(self, name: str) -> np.ndarray:
         """Time history of one input by name."""
+        if not isinstance(name, str) or name not in self.input_names:
+            raise SimulationError(f"input must be one of {self.input_names}, got {name!r:.40}")
         return self.u[:, self.input_names.index(name)]
 
     @property

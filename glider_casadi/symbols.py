@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
-from glider_casadi.arguments import model_argument
+from glider_casadi.arguments import model_argument, names_argument
 from glider_casadi.errors import ModelError
 from glider_casadi.names import STATE_NAMES, ModelUnits
 
@@ -59,6 +59,9 @@ class ModelSymbols:
     def function(self, name: str, outputs: tuple[str, ...] = ("f",)) -> ca.Function:
         """A CasADi Function ``name(x, u, p) -> outputs`` (``xdot`` is an input too when
         ``f_impl`` is among the outputs)."""
+        if not (isinstance(name, str) and name.isidentifier()):
+            raise ModelError(f"name must be a function name (letters, digits, underscores), got {name!r:.40}")
+        outputs = names_argument(outputs, "outputs")
         known = ("f", "f_impl", "force", "acceleration_matrix", "y")
         bad = [o for o in outputs if o not in known]
         if bad:
@@ -80,13 +83,15 @@ def sx_model(model: GliderModel) -> GliderModel:
 
 def select_parameters(model: GliderModel, parameters: str | tuple[str, ...]) -> tuple[str, ...]:
     """Parameter names for 'dynamic' (those entering f), 'all' or an explicit list."""
+    if not isinstance(parameters, str):
+        names_argument(parameters, "parameters")
     if parameters == "dynamic":
         return model.dynamic_parameter_names
     if parameters == "all":
         return model.param_names
     if isinstance(parameters, str):
         raise ModelError(f"parameters must be 'dynamic', 'all' or a list of parameter names, got {parameters!r}")
-    names = tuple(parameters)
+    names = names_argument(parameters, "parameters")
     for name in names:
         model.param_index(name)
     if len(set(names)) != len(names):
@@ -109,7 +114,7 @@ def model_symbols(
     """Named symbols (``kind`` 'SX' or 'MX') and the model's expressions of them; the
     parameters not chosen by ``parameters`` ('dynamic', 'all' or names) take the values of
     ``p`` (default ``model.p``)."""
-    if kind not in ("SX", "MX"):
+    if not isinstance(kind, str) or kind not in ("SX", "MX"):
         raise ModelError(f"kind must be 'SX' or 'MX', got {kind!r}")
     sym = getattr(ca, kind)
     base = sx_model(model)

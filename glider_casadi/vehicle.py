@@ -637,6 +637,8 @@ class Vehicle:
 
     def source(self, key: str) -> str:
         """Provenance note of a dotted field name, '' when none is recorded."""
+        if not isinstance(key, str):
+            raise VehicleValidationError(f"key must be a dotted field name (a string), got {key!r:.40}")
         return dict(self.sources).get(key, "")
 
 

@@ -122,3 +122,106 @@ def test_hostile_keyword_arguments_raise_glider_errors(valid, name, function, tm
     for option in options:
         for value in HOSTILE:
             _call(function, [valid[n] for n in required], {**KEYWORD_ONLY.get(name, {}), option: value})
+
+
+# The public classes' constructors and methods: each entry (a label, a callable, its valid
+# arguments by name) is driven with every hostile value in each argument in turn. Result
+# dataclasses that only the package builds (TrimPoint, LinearModel, RobustDesignResult, ...) are
+# covered through their methods; their ``to_json`` take no arguments.
+def _methods(valid):
+    model, trim, lin = valid["model"], valid["trim"], valid["linear_model"]
+    result = gc.simulate(model, trim, 1.0, u=trim.u)
+    symbols = model.symbols()
+    return [
+        ("PointList", gc.PointList, {"columns": {"flight_path_angle": [-0.4, -0.3]}}),
+        ("TrimPoint.track", trim.track, {"t": [0.0, 1.0]}),
+        ("TrimPoint.control", trim.control, {"name": trim.input_names[0]}),
+        ("LinearModel.state_index", lin.state_index, {"name": lin.state_names[0]}),
+        ("LinearModel.to_statespace", lin.to_statespace, {"outputs": None}),
+        ("SimulationResult.state", result.state, {"name": "theta"}),
+        ("SimulationResult.wrapped", result.wrapped, {"name": "psi"}),
+        ("SimulationResult.input", result.input, {"name": result.input_names[0]}),
+        ("GliderModel.symbols", model.symbols, {"kind": "SX", "parameters": "dynamic", "p": None}),
+        ("ModelSymbols.function", symbols.function, {"name": "probe", "outputs": ("f",)}),
+        ("Vehicle.source", model.vehicle.source, {"key": "mass.hull"}),
+    ]
+
+
+def _ocean_methods(valid, folder):
+    model = valid["model"]
+    profile = gc.OceanProfile.from_table([0.0, 100.0, 500.0], [1024.0, 1026.0, 1027.5])
+    table = folder / "profile.csv"
+    table.write_text("depth,density,temperature\n0,1024,15\n100,1026,10\n500,1027.5,5\n")
+    depths, densities = [0.0, 100.0], [1025.0, 1026.0]
+    return [
+        ("OceanProfile.from_table", gc.OceanProfile.from_table, {"depth": depths, "density": densities}),
+        (
+            "OceanProfile.from_table(options)",
+            gc.OceanProfile.from_table,
+            dict(
+                depth=depths,
+                density=densities,
+                temperature=[12.0, 8.0],
+                salinity=[35.0, 35.0],
+                pressure=[0.0, 1.0e6],
+                gravity=9.81,
+                source="probe",
+            ),
+        ),
+        ("OceanProfile.uniform", gc.OceanProfile.uniform, {"density": 1025.0, "temperature": 10.0, "max_depth": 1e3}),
+        (
+            "OceanProfile.pycnocline",
+            gc.OceanProfile.pycnocline,
+            dict(
+                density_top=1024.0,
+                density_bottom=1027.0,
+                depth=50.0,
+                thickness=10.0,
+                temperature_top=15.0,
+                temperature_bottom=5.0,
+                gravity=9.81,
+            ),
+        ),
+        # (latitude and longitude are left out: gsw 3.6 crashes the interpreter (SIGSEGV) on
+        # longitude=inf; OceanProfile.from_teos10 must refuse them before calling gsw)
+        (
+            "OceanProfile.from_teos10",
+            gc.OceanProfile.from_teos10,
+            dict(depth=depths, practical_salinity=[35.0, 35.0], temperature=[12.0, 8.0]),
+        ),
+        ("OceanProfile.from_file", gc.OceanProfile.from_file, {"path": table}),
+        ("OceanProfile.at", profile.at, {"depth": 50.0}),
+        ("OceanProfile.parameters", profile.parameters, {"model": model, "depth": 50.0, "p": model.p}),
+    ]
+
+
+def _campaign(entries) -> list[str]:
+    failures = []
+    for label, method, arguments in entries:
+        method(**arguments)  # the valid call works (else the table is wrong)
+        for name in arguments:
+            for value in HOSTILE:
+                try:
+                    method(**{**arguments, name: value})
+                except GliderError as exc:
+                    assert str(exc), (label, name, value)
+                except Exception as exc:  # noqa: BLE001 (every failure is listed)
+                    failures.append(f"{label}({name}={value!r:.30}): {type(exc).__name__}: {str(exc):.80}")
+    return failures
+
+
+def test_hostile_class_arguments_raise_glider_errors(valid, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    failures = _campaign(_methods(valid))
+    assert not failures, f"{len(failures)} calls raised no GliderError:\n" + "\n".join(failures)
+
+
+@pytest.mark.xfail(
+    reason="glider_casadi/ocean/profile.py checks no argument types yet (about 140 calls raise "
+    "TypeError/ValueError/AttributeError); owned by another branch today, see notes/hostile.md",
+    strict=False,
+)
+def test_hostile_ocean_profile_arguments_raise_glider_errors(valid, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    failures = _campaign(_ocean_methods(valid, tmp_path))
+    assert not failures, f"{len(failures)} calls raised no GliderError:\n" + "\n".join(failures)

@@ -209,9 +209,10 @@ def load_flight_data(
     paths = _paths(source)
     if format is not None:
         choice_argument(format, FORMATS, "format", CalibrationError)
-    reference_density = real_number(
-        reference_density, "reference_density", CalibrationError, lower=500.0, upper=2000.0, unit="kg/m^3"
-    )
+    if reference_density is not None:  # (the range of sea water, as the samples' density)
+        reference_density = real_number(
+            reference_density, "reference_density", CalibrationError, lower=900.0, upper=1100.0, unit="kg/m^3"
+        )
     if gravity is not None:
         gravity = real_number(gravity, "gravity", CalibrationError, lower=GRAVITY_RANGE[0], upper=GRAVITY_RANGE[1])
     if latitude is not None:

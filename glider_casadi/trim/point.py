@@ -9,7 +9,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from glider_casadi.arguments import float_array, name_argument
+from glider_casadi.errors import ModelError
 from glider_casadi.frames import gravity_direction, rot_zyx
+from glider_casadi.vehicle import INPUT_ORDER
 
 RESIDUAL_TOL = 1e-9
 SPEC_TOL = 1e-9
@@ -98,7 +101,9 @@ class TrimPoint:
     def track(self, t) -> np.ndarray:
         """Position [N, E, D] [m] of the CO at times t [s] along the steady motion, starting
         at the origin with heading 0 (a helix for a spiral, a straight line for a glide)."""
-        t = np.atleast_1d(np.asarray(t, float))
+        t = np.atleast_1d(float_array(t, "t"))
+        if not np.all(np.isfinite(t) & (np.abs(t) <= 1e9)):
+            raise ModelError(f"t must be finite times within 1e9 s [s], got {t.ravel()[:3].tolist()}")
         v_ned = np.array(rot_zyx(self.phi, self.theta, 0.0) @ ca.DM(self.x[6:9])).ravel()
         z0 = v_ned[0] + 1j * v_ned[1]
         r = self.yaw_rate
@@ -107,6 +112,9 @@ class TrimPoint:
 
     def control(self, name: str) -> float:
         """Control value by name; 0 for actuators the vehicle does not have (flaps, roll mass)."""
+        name_argument(name, "control name")
+        if name not in self.controls and name not in INPUT_ORDER:
+            raise ModelError(f"control must be one of {INPUT_ORDER}, got {name!r}")
         return self.controls.get(name, 0.0)
 
     def to_json(self) -> dict[str, Any]:
