@@ -458,6 +458,7 @@ def hostile_files(tmp_path_factory):
         "mission-types": folder / "mission-types.toml",
         "data-bad": folder / "data.csv",
         "data-empty": folder / "empty.csv",
+        "data-record": folder / "record.csv",
     }
     files["nested"].write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
     files["naca-space"].write_text(text.replace('"NACA0016"', '"NACA 0016"'))
@@ -466,6 +467,9 @@ def hostile_files(tmp_path_factory):
     files["mission-types"].write_text('[[point]]\nflight_path_angle_deg = "steep"\nweight = [1, 2]\n')
     files["data-bad"].write_text("time_s,pressure_Pa\nx,y\n1,2\n")
     files["data-empty"].write_text("")
+    rows = [f"{t:.0f},{0.01 * t:.2f},-25,-200,1025" for t in range(0, 400, 10)]  # a readable 40-sample dive
+    header = "time_s,pressure_dbar,pitch_deg,buoyancy_drive_cc,density_kg_m3\n"
+    files["data-record"].write_text(header + "\n".join(rows) + "\n")
     return {k: str(v) for k, v in files.items()}
 
 
@@ -592,8 +596,22 @@ def _hostile_command(draw, files, out_dir):
         return ["optimize-wing", "--vehicle", vehicle, "--mission", mission, "--design", f"wing.taper=0.3:{number}"]
     if kind == "show":
         return ["show", vehicle, "--json"]
-    data = draw(st.sampled_from([files["data-bad"], files["data-empty"], files["nested"], "/no/such.csv"]))
-    return ["calibrate-study", "--data", data, "--out", str(out_dir / "cal"), "--quick"]
+    data = draw(
+        st.sampled_from([files["data-bad"], files["data-empty"], files["nested"], "/no/such.csv", files["data-record"]])
+    )
+    extra = draw(
+        st.sampled_from(
+            [
+                [],
+                ["--format", draw(st.sampled_from(["netcdf", "seaglider", "og1", "slocum"]))],
+                ["--fit", draw(st.sampled_from(["nosuch", "coefficients.C_D0,coefficients.C_D0", ",", number]))],
+                ["--per", draw(st.sampled_from(["x", "=", "coefficients.C_D0=nosuch", "nosuch=dive"]))],
+                ["--pressure-range", draw(st.sampled_from([number, f"{number},1", "5,1", "x,y", "1e308,inf"]))],
+                ["--vehicle", vehicle],
+            ]
+        )
+    )
+    return ["calibrate-study", "--data", data, "--out", str(out_dir / "cal"), "--quick", *extra]
 
 
 def _run_hostile_command(files, out_dir, draw):

@@ -108,6 +108,17 @@ def _paths(source: Any) -> list[Path]:
     return paths
 
 
+def _netcdf_names(path: Path) -> set[str]:
+    """The variable names of a NetCDF file, or a CalibrationError when it is none."""
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path, decode_times=False) as ds:
+            return set(map(str, ds.variables))
+    except (OSError, ValueError) as exc:
+        raise CalibrationError(f"{path.name} cannot be read as NetCDF: {exc}") from None
+
+
 def _detect(path: Path) -> str:
     suffix = path.suffix.lower()
     if suffix == ".csv":
@@ -115,13 +126,7 @@ def _detect(path: Path) -> str:
     if suffix in SLOCUM_SUFFIXES:
         return "slocum"
     if suffix in (".nc", ".netcdf", ".h5", ".cdf"):
-        import xarray as xr
-
-        try:
-            with xr.open_dataset(path, decode_times=False) as ds:
-                names = set(map(str, ds.variables))
-        except (OSError, ValueError) as exc:
-            raise CalibrationError(f"{path.name} cannot be read as NetCDF: {exc}") from None
+        names = _netcdf_names(path)
         if "eng_pitchAng" in names:
             return "seaglider"
         if {"TIME", "PITCH"} <= names:
@@ -223,6 +228,9 @@ def load_flight_data(
     if len(set(kinds.values())) > 1:
         raise CalibrationError(f"the files are of different formats: {sorted(set(kinds.values()))}")
     kind = next(iter(kinds.values()))
+    if format in ("netcdf", "seaglider", "og1"):  # a forced NetCDF format: files that are none refused
+        for path in paths:
+            _netcdf_names(path)
     pieces: list[dict[str, np.ndarray]] = []
     attrs: dict[str, Any] = {}
     if kind == "slocum":
