@@ -60,14 +60,19 @@ def real_number(
     """``value`` as a finite float in [``lower``, ``upper``] (a bool, a string, an array of
     another size than one: ``error`` naming ``what``, the range and its ``unit``)."""
     bracket = f" [{unit}]" if unit else ""
+    expected = (
+        f"must be in [{lower:g}, {upper:g}]{bracket} (a finite number)"
+        if math.isfinite(lower) or math.isfinite(upper)
+        else f"must be a finite number{bracket}"
+    )
     if isinstance(value, (bool, np.bool_, str, bytes)):
-        raise error(f"{what} must be a real number{bracket}, got {value!r}")
+        raise error(f"{what} {expected}, got {value!r:.40}")
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise error(f"{what} must be a real number{bracket}, got {type(value).__name__} {value!r:.40}") from None
+        raise error(f"{what} {expected}, got {type(value).__name__} {value!r:.40}") from None
     if not (math.isfinite(number) and lower <= number <= upper):
-        raise error(f"{what} must be finite and in [{lower:g}, {upper:g}]{bracket}, got {number!r}")
+        raise error(f"{what} {expected}, got {number!r}")
     return number
 
 

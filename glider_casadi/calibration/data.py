@@ -219,7 +219,9 @@ def load_flight_data(
             reference_density, "reference_density", CalibrationError, lower=900.0, upper=1100.0, unit="kg/m^3"
         )
     if gravity is not None:
-        gravity = real_number(gravity, "gravity", CalibrationError, lower=GRAVITY_RANGE[0], upper=GRAVITY_RANGE[1])
+        gravity = real_number(
+            gravity, "gravity", CalibrationError, lower=GRAVITY_RANGE[0], upper=GRAVITY_RANGE[1], unit="m/s^2"
+        )
     if latitude is not None:
         latitude = real_number(latitude, "latitude", CalibrationError, lower=-90.0, upper=90.0, unit="deg")
     if cache_dir is not None:
