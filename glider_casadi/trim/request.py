@@ -48,7 +48,7 @@ def check_arguments(numbers: dict[str, Any], free=None, warm_start=None) -> None
             isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"
         )
         if value is not None and not real:
-            raise ModelError(f"{name} must be a real number (or None), got {type(value).__name__} {value!r:.40}")
+            raise ModelError(f"{name} must be a number (real, or None), got {value!r:.40} ({type(value).__name__})")
     if free is not None and (
         isinstance(free, str) or not isinstance(free, (tuple, list)) or not all(isinstance(n, str) for n in free)
     ):
