@@ -182,12 +182,12 @@ def _ocean_methods(valid, folder):
                 gravity=9.81,
             ),
         ),
-        # (latitude and longitude are left out: gsw 3.6 crashes the interpreter (SIGSEGV) on
-        # longitude=inf; OceanProfile.from_teos10 must refuse them before calling gsw)
         (
             "OceanProfile.from_teos10",
             gc.OceanProfile.from_teos10,
-            dict(depth=depths, practical_salinity=[35.0, 35.0], temperature=[12.0, 8.0]),
+            dict(
+                depth=depths, practical_salinity=[35.0, 35.0], temperature=[12.0, 8.0], latitude=45.0, longitude=-30.0
+            ),
         ),
         ("OceanProfile.from_file", gc.OceanProfile.from_file, {"path": table}),
         ("OceanProfile.at", profile.at, {"depth": 50.0}),
@@ -216,11 +216,6 @@ def test_hostile_class_arguments_raise_glider_errors(valid, tmp_path, monkeypatc
     assert not failures, f"{len(failures)} calls raised no GliderError:\n" + "\n".join(failures)
 
 
-@pytest.mark.xfail(
-    reason="glider_casadi/ocean/profile.py checks no argument types yet (about 140 calls raise "
-    "TypeError/ValueError/AttributeError); owned by another branch today, see notes/hostile.md",
-    strict=False,
-)
 def test_hostile_ocean_profile_arguments_raise_glider_errors(valid, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     failures = _campaign(_ocean_methods(valid, tmp_path))

@@ -17,6 +17,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from glider_casadi.arguments import model_argument, path_argument, real_number
 from glider_casadi.errors import ModelError, OceanProfileError
 from glider_casadi.ocean.local import with_sea
 
@@ -25,7 +26,12 @@ DBAR = 1e4  # Pa
 
 
 def _column(name: str, values: Any, n: int | None, lo: float, hi: float, unit: str) -> np.ndarray:
-    arr = np.asarray(values, float).ravel()
+    try:
+        arr = np.asarray(values, float).ravel()
+    except (TypeError, ValueError):
+        raise OceanProfileError(
+            f"{name} must be numbers [{unit}], got {type(values).__name__} {values!r:.40}"
+        ) from None
     if n is not None and arr.size != n:
         raise OceanProfileError(f"{name} must have one value per depth ({n}), got {arr.size}")
     if not np.all(np.isfinite(arr)) or np.any(arr < lo) or np.any(arr > hi):
@@ -102,6 +108,7 @@ class OceanProfile:
         trapezoidal integral of the density over depth (from the surface, rho_0 above the first
         depth); ``temperature`` default 10 deg C. Beyond the table's ends density and temperature
         are held and the pressure continues hydrostatically (class docstring)."""
+        gravity = real_number(gravity, "gravity", OceanProfileError, lower=0.1, upper=100.0, unit="m/s^2")
         d = _column("depth", depth, None, 0.0, 12000.0, "m")
         if d.size < 2 or np.any(np.diff(d) <= 0):
             raise OceanProfileError(f"depth must hold at least 2 strictly increasing values [m], got {d.tolist()[:6]}")
@@ -140,8 +147,10 @@ class OceanProfile:
         _column("density", [density_top, density_bottom], 2, 900.0, 1100.0, "kg/m^3")
         _column("temperature", [temperature_top, temperature_bottom], 2, -5.0, 40.0, "deg C")
         _column("depth", [depth], 1, 0.0, 12000.0, "m")
-        if not (math.isfinite(thickness) and thickness > 0):
+        thickness = real_number(thickness, "thickness", OceanProfileError, lower=0.0, unit="m")
+        if thickness <= 0:
             raise OceanProfileError(f"thickness must be positive [m], got {thickness!r}")
+        gravity = real_number(gravity, "gravity", OceanProfileError, lower=0.1, upper=100.0, unit="m/s^2")
         values = (density_top, density_bottom, temperature_top, temperature_bottom, depth, thickness, gravity)
         return cls(analytic=tuple(float(v) for v in values), source="tanh pycnocline")
 
@@ -157,6 +166,8 @@ class OceanProfile:
             raise OceanProfileError(
                 "OceanProfile.from_teos10 needs the gsw package: pip install 'glider_casadi[ocean]'"
             ) from None
+        latitude = real_number(latitude, "latitude", OceanProfileError, lower=-90.0, upper=90.0, unit="deg")
+        longitude = real_number(longitude, "longitude", OceanProfileError, lower=-360.0, upper=360.0, unit="deg")
         d = _column("depth", depth, None, 0.0, 12000.0, "m")
         sp = _column("practical_salinity", practical_salinity, d.size, 0.0, 50.0, "PSU")
         t = _column("temperature", temperature, d.size, -5.0, 40.0, "deg C")
@@ -178,9 +189,9 @@ class OceanProfile:
         flight-data loader's table (e.g. ``bar``, ``Pa``, ``cm``, ``g/cm^3``, ``K``); an unknown
         unit raises :class:`OceanProfileError` naming it. CSV columns (no units) and NetCDF
         variables without ``units`` are read in the units above."""
-        path = Path(path)
-        if not path.exists():
-            raise OceanProfileError(f"profile file {str(path)!r} does not exist")
+        path = path_argument(path, "profile path", OceanProfileError)
+        if not path.is_file():
+            raise OceanProfileError(f"profile file {str(path)!r} does not exist or is no file")
         role = {k: names.get(k, k) for k in ("depth", "density", "temperature", "salinity", "pressure")}
         if path.suffix.lower() in (".nc", ".nc4", ".netcdf", ".cdf"):
             import xarray as xr
@@ -243,7 +254,10 @@ class OceanProfile:
 
     def at(self, depth: Any) -> dict[str, np.ndarray]:
         """Density [kg/m^3], gauge pressure [Pa] and temperature [deg C] at ``depth`` [m]."""
-        d = np.asarray(depth, float)
+        try:
+            d = np.asarray(depth, float)
+        except (TypeError, ValueError):
+            raise ModelError(f"depth must be numbers [m] (positive down), got {type(depth).__name__}") from None
         if not np.all(np.isfinite(d)) or np.any(d < -1.0):
             raise ModelError(f"depth must be finite and >= 0 [m] (positive down), got {d.ravel()[:3].tolist()}")
         rho, pres, temp = self._expressions(np.maximum(d, 0.0), symbolic=False)
@@ -251,7 +265,8 @@ class OceanProfile:
 
     def parameters(self, model, depth: float, p: Any = None) -> np.ndarray:
         """The parameter vector ``p`` (default the model's) in the water at ``depth`` [m]."""
-        w = self.at(float(depth))
+        model_argument(model)
+        w = self.at(real_number(depth, "depth", ModelError, lower=-1.0, upper=12000.0, unit="m"))
         return with_sea(
             model, p, density=float(w["density"]), pressure=float(w["pressure"]), temperature=float(w["temperature"])
         )
