@@ -159,7 +159,7 @@ def main(out_dir: str | Path, data, vehicle: str, fit, per=None, fmt=None, press
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = run(data, vehicle, tuple(fit), per, fmt, pressure_range_dbar)
-    (out / "results.json").write_text(io.dumps(results) + "\n")
+    (out / "results.json").write_text(io.dumps({**results, "provenance": io.provenance()}) + "\n")
     write_report(results, out)
     return results
 

@@ -255,7 +255,7 @@ def main(
     out.mkdir(parents=True, exist_ok=True)
     results = run_study(data_path, quick)
     public = {k: v for k, v in results.items() if not k.startswith("_")}
-    (out / "results.json").write_text(io.dumps(public) + "\n")
+    (out / "results.json").write_text(io.dumps({**public, "provenance": io.provenance()}) + "\n")
     write_series(results, out / "results.nc")
     plot(results, out)
     write_report(public, out)

@@ -172,7 +172,7 @@ def main(out_dir: str | Path = "results/inflection", quick: bool = False) -> dic
     results = run_study(quick)
     plot(results, results["_model"], out)
     public = {k: v for k, v in results.items() if not k.startswith("_")}
-    (out / "results.json").write_text(io.dumps(public) + "\n")
+    (out / "results.json").write_text(io.dumps({**public, "provenance": io.provenance()}) + "\n")
     write_report(public, out)
     print(f"wrote {out / 'report.md'}, {out / 'results.json'} and 3 figures", file=sys.stderr)
     return public

@@ -190,7 +190,7 @@ def main(out_dir: str | Path = "results/mpc_glide_change", quick: bool = False) 
         return None
     results = run_study(quick)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(io.dumps(results) + "\n")
+    (out / "results.json").write_text(io.dumps({**results, "provenance": io.provenance()}) + "\n")
     plot(results, out / "mpc_glide_change.png")
     write_report(results, out)
     print(f"wrote {out / 'report.md'}, {out / 'results.json'} and mpc_glide_change.png", file=sys.stderr)

@@ -31,6 +31,7 @@ from glider_casadi.design.optimum import PointMetrics
 from glider_casadi.dynamics import GliderModel, build_model
 from glider_casadi.errors import GliderError
 from glider_casadi.io import dumps as strict_json
+from glider_casadi.io import provenance
 from glider_casadi.trim import solve_steady_glide, solve_steady_spiral
 from glider_casadi.vehicles import load_vehicle
 
@@ -246,7 +247,7 @@ def main(out_dir: str | Path = "results/wing_design", quick: bool = False) -> di
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = run_study(quick)
-    (out / "results.json").write_text(strict_json(results))
+    (out / "results.json").write_text(strict_json({**results, "provenance": provenance()}))
     plot_front(results, out / "wing_design_front.png")
     write_report(results, out)
     print(f"wrote {out / 'report.md'}, {out / 'results.json'} and wing_design_front.png", file=sys.stderr)

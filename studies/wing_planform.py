@@ -27,6 +27,7 @@ from glider_casadi.design.sweep import failure_messages, sweep
 from glider_casadi.dynamics import build_model
 from glider_casadi.errors import ModelError
 from glider_casadi.geometry import planform_area
+from glider_casadi.io import provenance
 from glider_casadi.trim import best_glide, solve_steady_glide
 from glider_casadi.vehicles import load_vehicle
 
@@ -125,7 +126,7 @@ def main(out_dir: str | Path = "results/wing_planform", quick: bool = False) -> 
         ],
         "taper ratio (tip/root chord; 1 = rectangular) [-]",
     )
-    (out_dir / "wing_planform.json").write_text(json.dumps(results, indent=2))
+    (out_dir / "wing_planform.json").write_text(json.dumps({**results, "provenance": provenance()}, indent=2))
     lines = [
         "# Wing planform: rectangular to tapered",
         "",
