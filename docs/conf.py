@@ -24,6 +24,7 @@ example and every study runs in quick mode.
 from __future__ import annotations
 
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -115,3 +116,18 @@ sphinx_gallery_conf = {
     "min_reported_time": 10**6,
     "capture_repr": ("_repr_html_", "__repr__"),  # the studies' reports render as HTML
 }
+
+
+def _escape_bars(app, what, name, obj, options, lines):
+    """Docstrings write absolute values as |x| (|r|^2, |m - rho V|, ...): outside inline literals
+    every bar is escaped, so reST never reads one as a substitution (the list above covers the
+    reST pages; this covers every docstring, new ones included)."""
+    for i, line in enumerate(lines):
+        if "|" in line:
+            parts = line.split("``")
+            parts[::2] = [re.sub(r"(?<!\\)\|", r"\\|", part) for part in parts[::2]]
+            lines[i] = "``".join(parts)
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _escape_bars, priority=400)  # before numpydoc (500)
