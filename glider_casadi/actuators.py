@@ -1,6 +1,6 @@
 """The sliding mass as a moving body: position and velocity states driven by a force or a
 rate-limited position command, with its reaction on the hull (Leonard & Graver 2001, IEEE JOE
-26(4), the moving point mass of their glider model; notes/ocean.md).
+26(4), the moving point mass of their glider model; theory §13).
 
 The 6-DOF model freezes the internal masses at their commanded positions (exact at trims). Here
 the sliding mass m_p at r_p = (x_p, -e sin gamma, z_p + e cos gamma) moves along the body x axis

@@ -1,5 +1,5 @@
 """The water at the vehicle (``[sea]``): gauge pressure and temperature beside the density
-``water_density``, and the change of displaced volume they cause (issue 25, physics: notes/ocean.md).
+``water_density``, and the change of displaced volume they cause (theory §13, the ocean).
 
 The model's ``net_buoyancy`` input is the ballast setting: the net buoyancy at the reference
 state (``reference_density``, zero gauge pressure, the ``[buoyancy]`` reference temperature),

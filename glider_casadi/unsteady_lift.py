@@ -1,5 +1,5 @@
 """Unsteady circulatory lift of the lifting surfaces: R.T. Jones' two-state indicial model
-(``unsteady_lift = "indicial"`` per surface; notes/ocean.md).
+(``unsteady_lift = "indicial"`` per surface; theory §13).
 
 Theodorsen's lift of a surface oscillating at reduced frequency k = omega c / (2 V) is the
 non-circulatory (added-mass) part, already in M_A, plus C(k) times the quasi-steady circulatory

@@ -22,7 +22,7 @@ tasks is chosen here:
 * results are gathered as tasks finish (``distributed.as_completed``) and each chunk goes to
   the sweep's ``record`` (its progress bar and checkpoint file) at once.
 
-Measured numbers and the scaling model: notes/scale.md.
+Measured numbers and the scaling model: the sweeps guide (clusters).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """The ocean the glider flies in: water that changes with depth (density, pressure,
-temperature) and its effect on net buoyancy, and horizontal currents (notes/ocean.md)."""
+temperature) and its effect on net buoyancy, and horizontal currents (theory §13)."""
 
 from glider_casadi.ocean.current import (
     CURRENT_PARAMETERS,
