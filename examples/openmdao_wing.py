@@ -1,4 +1,8 @@
-"""A glider wing designed in OpenMDAO (SLSQP on the exact partials of glider_casadi's
+"""
+A glider wing designed in OpenMDAO
+==================================
+
+A glider wing designed in OpenMDAO (SLSQP on the exact partials of glider_casadi's
 MissionComponent), against ``gc.optimize_design`` on the same problem.
 
 Two problems on utp-rectangular, both maximising the mean horizontal speed of the glides:

@@ -149,6 +149,8 @@ _FIELD_UNITS = {
     "reference_area": "m^2",
     "reference_length": "m",
     "C_D0": "-",
+    "drag_exponent": "-",
+    "drag_reference": "Pa or -",
     "C_D": "1/rad^2",
     "C_L0": "-",
     "C_L": "1/rad",
