@@ -101,27 +101,20 @@ def _chromium() -> str | None:
 
 
 def _browse(binary: str, page: Path, tmp_path: Path, name: str, screenshot: bool = True) -> tuple[str, np.ndarray]:
+    """(DOM, screenshot pixels) of ``page`` from one headless chromium run (``--dump-dom`` and
+    ``--screenshot`` together: one browser start per page, about 1 CPU-s each)."""
     shot = tmp_path / f"{name}.png"
-    common = [binary, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--window-size=1280,3000"]
-    dom = subprocess.run(
-        [*common, "--virtual-time-budget=5000", "--dump-dom", page.as_uri()],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert dom.returncode == 0, dom.stderr[-2000:]
+    command = [binary, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--window-size=1280,3000"]
+    command += ["--virtual-time-budget=5000", "--dump-dom", *([f"--screenshot={shot}"] if screenshot else [])]
+    done = subprocess.run([*command, page.as_uri()], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "</html>" in done.stdout, done.stdout[-2000:] + done.stderr[-2000:]  # the whole DOM was dumped
     if not screenshot:
-        return dom.stdout, np.zeros((1, 1, 3))
-    done = subprocess.run(
-        [*common, "--virtual-time-budget=5000", f"--screenshot={shot}", page.as_uri()],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert done.returncode == 0 and shot.exists(), done.stderr[-2000:]
+        return done.stdout, np.zeros((1, 1, 3))
+    assert shot.exists(), done.stderr[-2000:]
     import matplotlib.image as mpimg
 
-    return dom.stdout, mpimg.imread(shot)[..., :3]
+    return done.stdout, mpimg.imread(shot)[..., :3]
 
 
 def test_pages_render_in_a_headless_browser(built_docs, tmp_path):

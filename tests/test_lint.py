@@ -28,6 +28,11 @@ def test_ruff_format_changes_nothing():
 
 
 @pytest.mark.slow
-def test_mypy_finds_nothing(tmp_path):
-    result = _run("mypy", "--cache-dir", str(tmp_path / "mypy_cache"))
+def test_mypy_finds_nothing(request, tmp_path):
+    """mypy's incremental cache is kept in pytest's cache folder (``.pytest_cache/d/mypy``, cleared
+    by ``pytest --cache-clear``): a first run checks every file (about 9 CPU-s), later runs only
+    the changed files and their dependents (mypy's own invalidation), about 2 CPU-s."""
+    cache = getattr(request.config, "cache", None)
+    folder = cache.mkdir("mypy") if cache is not None else tmp_path / "mypy_cache"
+    result = _run("mypy", "--cache-dir", str(folder))
     assert result.returncode == 0, result.stdout + result.stderr
