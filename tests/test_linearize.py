@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import casadi as ca
-import control
 import numpy as np
 import pytest
 
@@ -108,6 +107,8 @@ def test_jacobians_equal_central_differences(model_of, trim_of, name, kind):
 @pytest.mark.parametrize("name,kind", CASES)
 def test_jacobians_agree_with_python_control_linearize(model_of, trim_of, name, kind):
     model, trim = model_of(name), trim_of(name, kind)
+    import control  # (here, not at collection: importing python-control takes about 1 CPU-s)
+
     m = len(model.input_names)
     sys = control.nlsys(updfcn=lambda t, x, u, params: model.xdot(x, u), states=12, inputs=m, outputs=12)
     ref = control.linearize(sys, trim.x, trim.u)
@@ -279,6 +280,8 @@ def test_dynamic_rows_are_mass_matrix_inverse_times_force_jacobian(model_of, tri
 def test_to_statespace_is_labelled(model_of, trim_of):
     model, trim = model_of("utp-rectangular"), trim_of("utp-rectangular", "glide")
     lin = linearize(model, trim, "longitudinal", inputs=("elevator",))
+    import control  # (here, not at collection: importing python-control takes about 1 CPU-s)
+
     sys = lin.to_statespace()
     assert isinstance(sys, control.StateSpace)
     assert list(sys.state_labels) == ["u", "w", "q", "theta"]

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 
-import control
 import numpy as np
 import pytest
 
@@ -144,6 +143,8 @@ def test_small_perturbation_follows_the_linear_closed_loop(utp, utp_glide, utp_l
     x0 = trim.x.copy()
     x0[lon] += dx0
     res = simulate(utp, x0, 20.0, control=lqr_law(utp_lqr, utp, trim), dt=dt)
+    import control  # (here, not at collection: importing python-control takes about 1 CPU-s)
+
     disc = control.c2d(utp_lqr.linear_model.to_statespace(), dt, method="zoh")
     phi = np.asarray(disc.A) - np.asarray(disc.B) @ utp_lqr.K
     dx = dx0.copy()
