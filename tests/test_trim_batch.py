@@ -127,9 +127,10 @@ def test_batch_equals_single_solves_including_failures(model_of, rng):
 @pytest.mark.slow
 @pytest.mark.skipif(compiler() is None, reason="no C compiler on this machine: the compiled path is not available")
 @pytest.mark.parametrize("kind", ["inverse", "forward"])  # (their kernels compile in parallel tests)
-def test_compiled_kernel_equals_interpreted(presets, tmp_path, monkeypatch, rng, kind):
+def test_compiled_kernel_equals_interpreted(models, presets, tmp_path, monkeypatch, rng, kind):
     monkeypatch.setenv("GLIDER_CASADI_CACHE", str(tmp_path))
-    interpreted = build_model(presets["utp-tapered"], reuse=False)
+    interpreted = models["utp-tapered"]  # the session's (interpreted: GLIDER_CASADI_COMPILE=0 in the tests)
+    assert interpreted.compiled is False, interpreted.compiled
     compiled = build_model(presets["utp-tapered"], compiled=True, reuse=False)
     ps, args = _points(interpreted, rng, n=6)
     keep = [k for k, a in enumerate(args) if ("flight_path_angle" in a) == (kind == "inverse")]
