@@ -28,6 +28,7 @@ folder, then renamed), so two workers compiling the same kernel at once only cos
 from __future__ import annotations
 
 import contextlib
+import gc
 import io
 import os
 import subprocess
@@ -88,11 +89,33 @@ class LazyModels(Mapping):
     def __len__(self):
         return len(self._presets)
 
+    def built(self) -> list:
+        """The models built so far."""
+        with self._lock:
+            return list(self._built.values())
+
 
 @pytest.fixture(scope="session")
 def models(presets):
     """Compiled SX models (viscous) of every preset by name."""
     return LazyModels(presets)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _module_caches_released(models, ideal_models, mx_models):
+    """What a test module adds to a session model's ``cache`` (the design optimiser's built
+    problems, 0.1-0.4 GB each, kept per model) is dropped when the module ends, so that a worker's
+    memory peaks with its largest module instead of growing with every module it runs (1.8 GB
+    for the whole suite in one process). Within a module the entries stay (its tests share them);
+    ``model.shared`` (trim kernels, Jacobians, integrators) stays for the session."""
+    built = [model for lazy in (models, ideal_models, mx_models) for model in lazy.built()]
+    before = {id(model): set(model.cache) for model in built}
+    yield
+    for lazy in (models, ideal_models, mx_models):
+        for model in lazy.built():
+            for key in set(model.cache) - before.get(id(model), set()):
+                model.cache.pop(key, None)
+    gc.collect()
 
 
 @pytest.fixture(scope="session")
