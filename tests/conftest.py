@@ -28,7 +28,6 @@ folder, then renamed), so two workers compiling the same kernel at once only cos
 from __future__ import annotations
 
 import contextlib
-import gc
 import io
 import os
 import subprocess
@@ -101,21 +100,24 @@ def models(presets):
     return LazyModels(presets)
 
 
+# the design optimiser's caches of built problems on a model (design/problem.py, design/robust.py)
+PROBLEM_CACHES = ("design_problems", "robust_problems")
+
+
 @pytest.fixture(autouse=True, scope="module")
 def _module_caches_released(models, ideal_models, mx_models):
-    """What a test module adds to a session model's ``cache`` (the design optimiser's built
-    problems, 0.1-0.4 GB each, kept per model) is dropped when the module ends, so that a worker's
-    memory peaks with its largest module instead of growing with every module it runs (1.8 GB
-    for the whole suite in one process). Within a module the entries stay (its tests share them);
-    ``model.shared`` (trim kernels, Jacobians, integrators) stays for the session."""
-    built = [model for lazy in (models, ideal_models, mx_models) for model in lazy.built()]
-    before = {id(model): set(model.cache) for model in built}
+    """The design problems a test module built on a session model (``model.cache`` entries
+    PROBLEM_CACHES: 0.1-0.4 GB each, up to 16 kept per model) are dropped when the module ends,
+    so that a worker's memory peaks with its largest module instead of growing with every module
+    it runs (the design modules in one process: 1.55 GB before, 0.74 GB after). Within a module
+    they stay (its tests share them); the model's other caches and ``model.shared`` (trim
+    kernels, Jacobians, integrators, metric functions) stay for the session. (Freed by reference
+    counting: the problems hold no cycles, so no ``gc.collect`` is needed.)"""
     yield
     for lazy in (models, ideal_models, mx_models):
         for model in lazy.built():
-            for key in set(model.cache) - before.get(id(model), set()):
+            for key in PROBLEM_CACHES:
                 model.cache.pop(key, None)
-    gc.collect()
 
 
 @pytest.fixture(scope="session")
