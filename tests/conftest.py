@@ -88,11 +88,36 @@ class LazyModels(Mapping):
     def __len__(self):
         return len(self._presets)
 
+    def built(self) -> list:
+        """The models built so far."""
+        with self._lock:
+            return list(self._built.values())
+
 
 @pytest.fixture(scope="session")
 def models(presets):
     """Compiled SX models (viscous) of every preset by name."""
     return LazyModels(presets)
+
+
+# the design optimiser's caches of built problems on a model (design/problem.py, design/robust.py)
+PROBLEM_CACHES = ("design_problems", "robust_problems")
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _module_caches_released(models, ideal_models, mx_models):
+    """The design problems a test module built on a session model (``model.cache`` entries
+    PROBLEM_CACHES: 0.1-0.4 GB each, up to 16 kept per model) are dropped when the module ends,
+    so that a worker's memory peaks with its largest module instead of growing with every module
+    it runs (the design modules in one process: 1.55 GB before, 0.74 GB after). Within a module
+    they stay (its tests share them); the model's other caches and ``model.shared`` (trim
+    kernels, Jacobians, integrators, metric functions) stay for the session. (Freed by reference
+    counting: the problems hold no cycles, so no ``gc.collect`` is needed.)"""
+    yield
+    for lazy in (models, ideal_models, mx_models):
+        for model in lazy.built():
+            for key in PROBLEM_CACHES:
+                model.cache.pop(key, None)
 
 
 @pytest.fixture(scope="session")
