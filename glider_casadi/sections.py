@@ -33,7 +33,6 @@ from typing import Any
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import BSpline
 
 from glider_casadi.errors import VehicleValidationError
 from glider_casadi.private_cache import cache_root, private_folder, verified_bytes, write_private
@@ -273,6 +272,8 @@ def spline_function(name: str, grids: list[np.ndarray], values: np.ndarray) -> c
     interpolates ``values`` (shape of the grids) at the grid nodes; its coefficients come from one
     1-D collocation solve per axis (milliseconds, where CasADi's own bspline interpolant takes
     tens of seconds on these grids). Callable with SX and MX (a call node, not inlined)."""
+    from scipy.interpolate import BSpline  # (here: importing glider_casadi stays light)
+
     coefficients = np.asarray(values, float)
     for axis, nodes in enumerate(grids):
         collocation = BSpline.design_matrix(nodes, _not_a_knot(nodes), 3).toarray()

@@ -123,7 +123,9 @@ def guarded_metrics(model: GliderModel, metrics: tuple[Metric, ...]) -> tuple[Me
     """The metrics of a sweep with user code kept from ending it: a numeric metric whose function
     raises anything (KeyError, TypeError, RuntimeError ...) raises ModelError naming it instead, so
     :func:`evaluate_metrics` marks the point with the reason and the sweep goes on; a smooth
-    metric whose expression cannot be built becomes one that fails so at every point."""
+    metric whose user expression raises becomes one that fails so at every point, while one the
+    vehicle cannot have (a GliderError, e.g. ``endurance`` without an energy model) refuses the
+    sweep before it starts."""
     out = []
     for metric in metrics:
         if metric.evaluate is not None:
@@ -131,8 +133,8 @@ def guarded_metrics(model: GliderModel, metrics: tuple[Metric, ...]) -> tuple[Me
             continue
         try:
             smooth_metric_function(model, (metric.name,))
-        except GliderError as exc:
-            out.append(dataclasses.replace(metric, expression=None, evaluate=_Failing(f"{type(exc).__name__}: {exc}")))
+        except GliderError:  # the metric does not exist for this vehicle (e.g. no energy model): no point has it
+            raise
         except Exception as exc:  # (user code: anything it raises is its failure, reported per point)
             reason = f"its expression raised {type(exc).__name__}: {exc}"
             out.append(dataclasses.replace(metric, expression=None, evaluate=_Failing(reason)))
