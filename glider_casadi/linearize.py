@@ -6,25 +6,16 @@ reduced to the requested state set. Never finite differences.
 
 from __future__ import annotations
 
-import functools
-import math
-from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
-from glider_casadi.dynamics import OUTPUT_NAMES, STATE_NAMES, GliderModel, flight_outputs, synchronized
+from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import LinearizationError
-from glider_casadi.names import SYMBOL_OF_LABEL as LABELS_TO_SYMBOLS
-from glider_casadi.names import state_symbol
+from glider_casadi.linear_model import LinearModel
 from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim import RESIDUAL_TOL, TrimPoint, parameters_of_trim
-
-if TYPE_CHECKING:
-    import control
+from glider_casadi.unsteady_lift import indicial_surfaces, unsteady_model_of
 
 REDUCTIONS = {
     "full": STATE_NAMES,
@@ -36,114 +27,6 @@ LONGITUDINAL = REDUCTIONS["longitudinal"]
 LATERAL = REDUCTIONS["lateral"]
 # relative size of the longitudinal/lateral coupling below which a glide counts as decoupled
 DECOUPLING_TOL = 1e-9
-
-
-@dataclass(frozen=True)
-class LinearModel:
-    """xdot = A x + B u about a trim, in deviation variables.
-
-    A (n x n), B (n x m) [SI]; state_names, input_names label rows/columns; reduction is one of
-    ``REDUCTIONS``; trim is the equilibrium it was taken at.
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    state_names: tuple[str, ...]
-    input_names: tuple[str, ...]
-    reduction: str
-    trim: TrimPoint
-
-    def __repr__(self) -> str:
-        """One line: size, names and the trim it was taken at (no matrices)."""
-        return (
-            f"LinearModel({self.reduction}, {len(self.state_names)} states {list(self.state_names)}, "
-            f"inputs {list(self.input_names)}, at {self.name}; max Re(eig) {self.eigenvalues().real.max():.4g} 1/s)"
-        )
-
-    @property
-    def name(self) -> str:
-        """The vehicle and trim, e.g. 'utp-tapered glide gamma=-25.00deg V=0.3000m/s'."""
-        t = self.trim
-        turn = f" R={t.turn_radius:.4g}m" if t.turn_radius is not None else ""
-        return f"{t.vehicle_name} {t.kind} gamma={math.degrees(t.flight_path_angle):.2f}deg V={t.speed:.4f}m/s{turn}"
-
-    @property
-    def system_name(self) -> str:
-        """:attr:`name` without '.' (python-control reserves it for subsystem signals): the
-        flight-path angle in degrees and arc minutes, the speed in mm/s and the turn radius in
-        mm, e.g. 'utp-tapered glide gamma=-25deg V=300mm/s' or 'gamma=-25deg30min'."""
-        t = self.trim
-        minutes = round(abs(math.degrees(t.flight_path_angle)) * 60)
-        sign = "-" if t.flight_path_angle < 0 and minutes else ""
-        angle = f"{sign}{minutes // 60}deg" + (f"{minutes % 60:02d}min" if minutes % 60 else "")
-        turn = f" R={round(1000 * t.turn_radius)}mm" if t.turn_radius is not None else ""
-        return f"{t.vehicle_name} {t.kind} gamma={angle} V={round(1000 * t.speed)}mm/s{turn}".replace(".", "_")
-
-    def to_statespace(self, outputs: Sequence[str] | None = None) -> control.StateSpace:
-        """python-control StateSpace in deviation variables: x - x_trim, u - u_trim and
-        y - y_trim, named :attr:`system_name` (python-control names take no '.'), with states and inputs
-        named. ``outputs``: names among the states and the flight outputs ``OUTPUT_NAMES``
-        (default: the states). The trim is kept as ``sys.operating_point``
-        (``control.OperatingPoint`` of absolute x, u, y) and ``sys.trim``."""
-        import control  # imported on use: python-control takes about a second to import
-
-        # states may be named by either label (Fossen symbol or descriptive name)
-        outputs = list(self.state_names) if outputs is None else [LABELS_TO_SYMBOLS.get(o, o) for o in outputs]
-        known = list(self.state_names) + list(OUTPUT_NAMES)
-        bad = [o for o in outputs if o not in known]
-        if bad or not outputs or len(set(outputs)) != len(outputs):
-            raise LinearizationError(f"outputs must be distinct names among {known}, got {outputs}")
-        idx = [STATE_NAMES.index(s) for s in self.state_names]
-        y_full, jac = (np.array(v) for v in _output_jacobian()(self.trim.x))
-        rows, values = [], []
-        for name in outputs:
-            if name in self.state_names:
-                rows.append(np.eye(len(idx))[self.state_names.index(name)])
-                values.append(self.trim.x[STATE_NAMES.index(name)])
-            else:
-                k = OUTPUT_NAMES.index(name)
-                missing = [STATE_NAMES[j] for j in np.nonzero(jac[k])[0] if j not in idx]
-                if missing:
-                    raise LinearizationError(
-                        f"output {name!r} depends on {missing}, which the {self.reduction} "
-                        f"model does not have; use reduce='full' or 'reduced'"
-                    )
-                rows.append(jac[k, idx])
-                values.append(y_full[k, 0])
-        sys = control.ss(
-            self.A,
-            self.B,
-            np.array(rows),
-            np.zeros((len(outputs), len(self.input_names))),
-            states=list(self.state_names),
-            inputs=list(self.input_names),
-            outputs=outputs,
-            name=self.system_name,
-        )
-        sys.operating_point = control.OperatingPoint(
-            self.trim.x[idx], self.trim.u[[self.trim.input_names.index(n) for n in self.input_names]], np.array(values)
-        )
-        sys.trim = self.trim
-        return sys
-
-    def eigenvalues(self) -> np.ndarray:
-        """Eigenvalues of A [1/s]."""
-        return np.linalg.eigvals(self.A)
-
-    def state_index(self, name: str) -> int:
-        """Row of a state named by Fossen symbol (``'q'``) or descriptive name (``'pitch_rate'``)."""
-        symbol = state_symbol(name, LinearizationError)
-        if symbol not in self.state_names:
-            raise LinearizationError(f"state must be one of {self.state_names}, got {name!r}")
-        return self.state_names.index(symbol)
-
-
-@functools.cache
-def _output_jacobian() -> ca.Function:
-    """x -> (y, dy/dx) of the flight outputs (they depend on the state only)."""
-    x = ca.SX.sym("x", 12)
-    y = flight_outputs(x)
-    return ca.Function("output_jacobian", [x], [y, ca.jacobian(y, x)])
 
 
 def jacobian_expressions(model: GliderModel, x, u, p) -> tuple:
@@ -235,19 +118,24 @@ def linearize(
         raise LinearizationError(f"inputs must be among {model.input_names}, got {unknown}")
     if len(set(inputs)) != len(inputs):
         raise LinearizationError(f"inputs must not repeat, got {list(inputs)}")
-    a, b = full_jacobians(model, trim.x, trim.u, p)
+    a, b, extra = _system_jacobians(model, trim, p)
+    names = STATE_NAMES + tuple(n for n, _ in extra)
+    # the indicial lift states of the surfaces acting in a reduction's plane
+    planar = {"longitudinal": ("wing", "horizontal_tail"), "lateral": ("vertical_tail",)}
+    lift = {r: tuple(n for n, _ in extra if n.split(".")[0] in planar.get(r, SURFACE_ALL)) for r in REDUCTIONS}
+    states = REDUCTIONS[reduce] + lift[reduce]
     if reduce in ("longitudinal", "lateral"):
         if trim.kind != "glide":
             raise LinearizationError(f"the {reduce} block exists only at a wings-level glide, got a {trim.kind}")
-        lon = [STATE_NAMES.index(s) for s in LONGITUDINAL]
-        lat = [STATE_NAMES.index(s) for s in LATERAL]
+        lon = [names.index(s) for s in LONGITUDINAL + lift["longitudinal"]]
+        lat = [names.index(s) for s in LATERAL + lift["lateral"]]
         coupling = max(np.abs(a[np.ix_(lon, lat)]).max(), np.abs(a[np.ix_(lat, lon)]).max())
         if coupling > DECOUPLING_TOL * max(1.0, np.abs(a).max()):
             raise LinearizationError(
                 f"longitudinal and lateral dynamics are coupled at this trim (largest coupling {coupling:.3g}); "
                 "use reduce='reduced' or 'full'"
             )
-    idx = [STATE_NAMES.index(s) for s in REDUCTIONS[reduce]]
+    idx = [names.index(s) for s in states]
     cols = [model.input_names.index(n) for n in inputs]
     inert = [n for n, c in zip(inputs, cols, strict=True) if not np.any(b[np.ix_(idx, [c])])]
     if inert:
@@ -255,4 +143,20 @@ def linearize(
             f"input(s) {inert} do not act on the {reduce} states at this trim; "
             f"use inputs from {default_inputs(model, reduce)}"
         )
-    return LinearModel(a[np.ix_(idx, idx)], b[np.ix_(idx, cols)], REDUCTIONS[reduce], inputs, reduce, trim)
+    return LinearModel(a[np.ix_(idx, idx)], b[np.ix_(idx, cols)], states, inputs, reduce, trim, extra)
+
+
+SURFACE_ALL = ("wing", "horizontal_tail", "vertical_tail")
+
+
+def _system_jacobians(model: GliderModel, trim: TrimPoint, p) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """(A, B, extra states) of the model :func:`linearize` linearises: the 12-state model, or,
+    when a surface has ``unsteady_lift = "indicial"``, the model with its lift states appended
+    (:class:`glider_casadi.unsteady_lift.UnsteadyModel`, at their steady values)."""
+    if not indicial_surfaces(model.vehicle):
+        a, b = full_jacobians(model, trim.x, trim.u, p)
+        return a, b, ()
+    unsteady = unsteady_model_of(model)
+    a, b, x_full = unsteady.jacobians_at(trim, p)
+    extra = tuple((n, float(v)) for n, v in zip(unsteady.state_names[12:], x_full[12:], strict=True))
+    return a, b, extra

@@ -24,12 +24,14 @@ from glider_casadi.ocean import Current, OceanProfile, water_ode
 from glider_casadi.stability import LqrDesign
 from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim import TrimPoint, parameters_of_trim
+from glider_casadi.unsteady_lift import indicial_surfaces, unsteady_model_of
 
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """Time history: t [s] (N), x (N x 12) states, u (N x m) inputs applied from t[i] to t[i+1];
-    p: the parameter vector simulated.
+    """Time history: t [s] (N), x (N x n) states (the 12 of ``STATE_NAMES``, then the indicial
+    lift states of ``unsteady_lift = "indicial"`` surfaces if any), u (N x m) inputs applied from
+    t[i] to t[i+1]; p: the parameter vector simulated.
 
     state_names, input_names: the names of the columns of x and u.
     """
@@ -50,6 +52,8 @@ class SimulationResult:
 
     def state(self, name: str) -> np.ndarray:
         """Time history of one state by Fossen symbol (``'w'``) or descriptive name (``'heave_velocity'``)."""
+        if name in self.state_names:  # (also the lift states, e.g. 'wing.z1')
+            return self.x[:, self.state_names.index(name)]
         return self.x[:, self.state_names.index(state_symbol(name, SimulationError))]
 
     def wrapped(self, name: str) -> np.ndarray:
@@ -93,10 +97,11 @@ def _integrator(
         if len(cache) > 32:
             cache.clear()
         sym = getattr(ca, model.symbolic)  # f of an MX model holds a linear solve SX cannot call
-        x = sym.sym("x", 12)
+        f = unsteady_model_of(model).f if indicial_surfaces(model.vehicle) else model.f  # (the lift states)
+        x = sym.sym("x", f.size1_in(0))
         u = sym.sym("u", len(model.input_names))
         p = sym.sym("p", len(model.param_names))
-        ode = model.f(x, u, p) if ocean is None and current is None else water_ode(model, x, u, p, ocean, current)
+        ode = f(x, u, p) if ocean is None and current is None else water_ode(model, x, u, p, ocean, current, f)
         dae = {"x": x, "p": ca.vertcat(u, p), "ode": ode}
         cache[key] = ca.integrator(
             "simulate", "cvodes", dae, 0.0, list(grid), {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
@@ -138,7 +143,7 @@ def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint | None = None
     return FeedbackLaw(
         np.asarray(design.K, float),
         trim,
-        tuple(STATE_NAMES.index(s) for s in lin.state_names),
+        tuple(lin.operating_state[0].index(s) for s in lin.state_names),
         tuple(model.input_names.index(n) for n in lin.input_names),
     )
 
@@ -249,11 +254,15 @@ def simulate(
     if p is None:
         source = x0 if isinstance(x0, TrimPoint) else control
         p = getattr(source, "p", None)
+    # with indicial lift the state has the lift states appended; x0 of 12 states (or a trim) starts
+    # them at their steady values for its flow
+    names = unsteady_model_of(model).state_names if indicial_surfaces(model.vehicle) else STATE_NAMES
+    u_start = x0.u if isinstance(x0, TrimPoint) else u
     if isinstance(x0, TrimPoint):
         x0 = x0.x
     x0 = np.asarray(x0, float)
-    if x0.shape != (12,):
-        raise SimulationError(f"x0 must have the 12 states {STATE_NAMES}, got shape {x0.shape}")
+    if x0.shape not in ((12,), (len(names),)):
+        raise SimulationError(f"x0 must have the {len(names)} states {names}, got shape {x0.shape}")
     if not np.all(np.isfinite(x0)):
         raise SimulationError(f"x0 must be finite, got {x0.tolist()}")
     n_u = len(model.input_names)
@@ -262,13 +271,17 @@ def simulate(
         model.vehicle_at(p)  # the vehicle of p must be valid (e.g. a positive hull length)
     except GliderError as exc:
         raise SimulationError(str(exc)) from None
+    if x0.shape != (len(names),):
+        if u_start is None:
+            u_start = np.asarray(control(0.0, x0), float)  # type: ignore[misc]
+        x0 = unsteady_model_of(model).steady_states(x0, u_start, p)
     full = int(math.floor(t_final / dt + 1e-9))
     times = np.arange(full + 1) * dt
     if t_final - times[-1] > 1e-9 * dt:
         times = np.append(times, t_final)  # a last, shorter step ends exactly at t_final
     steps = len(times) - 1
     lo, hi = model.input_bounds(p)
-    xs = np.zeros((steps + 1, 12))
+    xs = np.zeros((steps + 1, len(names)))
     us = np.zeros((steps + 1, len(model.input_names)))
     xs[0] = x0
 
@@ -310,4 +323,4 @@ def simulate(
             bad = start + 1 + int(np.argmax(~np.all(np.isfinite(out), axis=1)))
             raise SimulationError(f"non-finite state at t = {times[bad]:.3g} s")
     us[steps] = schedule_inputs(control, steps) if isinstance(control, InputSchedule) else inputs_at(steps)
-    return SimulationResult(times, xs, us, STATE_NAMES, tuple(model.input_names), p)
+    return SimulationResult(times, xs, us, names, tuple(model.input_names), p)

@@ -35,7 +35,7 @@ from glider_casadi.added_mass import surface_frames
 from glider_casadi.dynamics import STATE_NAMES, GliderModel, synchronized
 from glider_casadi.errors import LinearizationError, ModelError, SimulationError
 from glider_casadi.hydro import GeometryHydrodynamics, hydrodynamics_for
-from glider_casadi.linearize import LinearModel
+from glider_casadi.linear_model import LinearModel
 from glider_casadi.parameters import with_parameters
 from glider_casadi.trim import TrimPoint
 
@@ -70,9 +70,16 @@ def indicial_surfaces(vehicle) -> tuple[str, ...]:
 
 
 def _three_quarter_chord(surface, vertical: bool):
-    """Position [m] of the MAC station's three-quarter-chord point, its plate normal and the MAC [m]."""
+    """Position [m] of the MAC station's three-quarter-chord point, its plate normal and the MAC [m].
+
+    A horizontal surface's point is the mean of its two MAC stations (y = 0): the velocity is
+    linear in position, so the state filters the symmetric part of the angle (plunge, pitch),
+    and roll rate, whose angles are antisymmetric, does not drive it (it stays quasi-steady; the
+    longitudinal and lateral dynamics of a symmetric glide stay decoupled)."""
     s_mac = geometry.mac_spanwise_position(surface.span, surface.taper)
-    r, n, _ = surface_frames(surface, vertical, s_mac * (1 if vertical else 1), 1.0)
+    r, n, _ = surface_frames(surface, vertical, s_mac, 1.0)
+    if not vertical:
+        r = ca.vertcat(r[0], 0, r[2])
     mac = geometry.mean_aerodynamic_chord(surface.root_chord, surface.taper)
     return r - ca.vertcat(mac / 2, 0, 0), n, mac
 
@@ -149,6 +156,8 @@ class UnsteadyModel:
         self.surface_forces = ca.Function(
             "indicial_surface_forces", [x, u, p], [ca.vertcat(*per_surface)], ["x", "u", "p"], ["delta_tau"]
         )  # per indicial surface: the change of its force and moment [N, N m] from the lift states
+        jac_x, jac_u = ca.jacobian(xdot, x), ca.jacobian(xdot, u)
+        self._jacobians = ca.Function("indicial_jacobians", [x, u, p], [jac_x, jac_u, xdot])
         self._alpha = ca.Function("alpha34", [x, u, p], [ca.vertcat(*terms.alpha.values(), *terms.rate_scale.values())])
         self._n = n
 
@@ -167,21 +176,25 @@ class UnsteadyModel:
         z = np.ravel(np.column_stack([alpha / (b1 * omega0), alpha / (b2 * omega0)]))
         return np.concatenate([x12, z])
 
-    def linearize(self, trim: TrimPoint, p: Any = None) -> LinearModel:
-        """xdot = A x + B u about a trim (deviation variables) with the lift states."""
+    def jacobians_at(self, trim: TrimPoint, p: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, x) of the augmented model at a trim: the Jacobians (n x n, n x m) at the full
+        state x with the lift states at their steady values (refused if that is no equilibrium)."""
         if not isinstance(trim, TrimPoint) or trim.p.shape != self.model.p.shape:
             raise LinearizationError(f"expected a TrimPoint of '{self.model.vehicle.name}', got {type(trim).__name__}")
         p = trim.p if p is None else self.model.check_p(p)
         x0 = self.steady_states(trim.x, trim.u, p)
-        xs, us = ca.SX.sym("x", self._n), ca.SX.sym("u", len(self.input_names))
-        jac = ca.Function(
-            "indicial_jacobians", [xs, us], [ca.jacobian(self.f(xs, us, p), xs), ca.jacobian(self.f(xs, us, p), us)]
-        )
-        a, b = (np.array(m) for m in jac(x0, trim.u))
-        residual = np.abs(np.array(self.f(x0, trim.u, p)).ravel()[6:]).max()
+        a, b, xdot = (np.array(m) for m in self._jacobians(x0, trim.u, p))
+        residual = np.abs(xdot.ravel()[6:]).max()
         if not residual < 1e-8:
             raise LinearizationError(f"the trim is not an equilibrium of the indicial model: |xdot| = {residual:.3g}")
-        return LinearModel(a, b, self.state_names, tuple(self.input_names), "indicial", trim)
+        return a, b, x0
+
+    def linearize(self, trim: TrimPoint, p: Any = None) -> LinearModel:
+        """xdot = A x + B u about a trim (deviation variables) with the lift states (all states
+        and inputs; ``gc.linearize`` gives the same with its reductions and input selection)."""
+        a, b, x0 = self.jacobians_at(trim, p)
+        extra = tuple((n, float(v)) for n, v in zip(self.state_names[12:], x0[12:], strict=True))
+        return LinearModel(a, b, self.state_names, tuple(self.input_names), "indicial", trim, extra)
 
     @synchronized
     def simulate(
@@ -221,10 +234,23 @@ def build_unsteady_model(
     return UnsteadyModel(model, constants)
 
 
-def lift_deficiency(unsteady: UnsteadyModel, trim: TrimPoint, surface: str, k: Any) -> np.ndarray:
+def unsteady_model_of(model: GliderModel) -> UnsteadyModel:
+    """The model's :class:`UnsteadyModel` (built once per model; what ``gc.linearize`` and
+    ``gc.simulate`` use when a surface has ``unsteady_lift = "indicial"``)."""
+    if "unsteady_model" not in model.cache:
+        model.cache["unsteady_model"] = UnsteadyModel(model)
+    return model.cache["unsteady_model"]
+
+
+def lift_deficiency(
+    unsteady: UnsteadyModel, trim: TrimPoint, surface: str, k: Any, linear_model: LinearModel | None = None
+) -> np.ndarray:
     """C(k) of ``surface`` from the linearised model: the frequency response of the surface's
     normal force to a plunge (heave velocity w, the vehicle held: Theodorsen's captive
-    oscillation) over its quasi-steady value, at reduced frequencies k = omega c / (2 V)."""
+    oscillation) over its quasi-steady value, at reduced frequencies k = omega c / (2 V).
+    ``linear_model``: a linearisation at ``trim`` holding the surface's lift states and the
+    plunge velocity (e.g. ``gc.linearize(model, trim)``); the lift states' dynamics are then
+    taken from its A (else from the model's own Jacobian)."""
     if surface not in unsteady.surfaces:
         raise ModelError(f"surface must be one of the indicial surfaces {unsteady.surfaces}, got {surface!r}")
     model = unsteady.model
@@ -258,6 +284,17 @@ def lift_deficiency(unsteady: UnsteadyModel, trim: TrimPoint, surface: str, k: A
         ],
     )
     d, c, a, b = (np.array(m, float) for m in fun(x0))
+    if linear_model is not None:
+        names = [f"{surface}.z1", f"{surface}.z2"]
+        plunge = STATE_NAMES[w_index]
+        if linear_model.trim is not trim or not set(names + [plunge]) <= set(linear_model.state_names):
+            raise ModelError(
+                f"linear_model must be a linearisation at this trim with the states {names + [plunge]}, got "
+                f"{list(linear_model.state_names)}"
+            )
+        rows = [linear_model.state_names.index(n) for n in names]
+        a = linear_model.A[np.ix_(rows, rows)]
+        b = linear_model.A[np.ix_(rows, [linear_model.state_names.index(plunge)])]
     speed = float(np.linalg.norm(trim.x[6:9]))
     omega = 2 * speed / float(mac) * np.asarray(k, float)
     response = np.array([(d + c @ np.linalg.solve(1j * w * np.eye(2) - a, b)).item() for w in np.ravel(omega)])
@@ -276,4 +313,5 @@ __all__ = [
     "jones_approximation",
     "lift_deficiency",
     "theodorsen",
+    "unsteady_model_of",
 ]

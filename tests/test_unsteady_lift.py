@@ -17,6 +17,7 @@ import pytest
 
 import glider_casadi as gc
 from glider_casadi import unsteady_lift as ul
+from glider_casadi.dynamics import STATE_NAMES
 from glider_casadi.errors import ModelError, VehicleValidationError
 
 K = np.array([0.05, 0.1, 0.2, 0.5])
@@ -33,6 +34,13 @@ def indicial(presets):
     model = gc.build_model(v)
     trim = gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3)
     return model, ul.build_unsteady_model(model), trim
+
+
+@pytest.fixture(scope="module")
+def quasi(presets):
+    """The same vehicle with quasi-steady lift and its trim (the 12-state model)."""
+    model = gc.build_model(presets["utp-tapered"])
+    return model, gc.solve_steady_glide(model, flight_path_angle=math.radians(-25), speed=0.3)
 
 
 def test_theodorsen_function_equals_published_values():
@@ -54,7 +62,7 @@ def test_linearised_indicial_lift_matches_theodorsen(indicial, surface):
     assert ul.lift_deficiency(unsteady, trim, surface, [1e-6]) == pytest.approx(1.0, abs=1e-4)  # quasi-steady
 
 
-def test_trims_are_equilibria_and_the_heave_pitch_mode_changes(indicial):
+def test_trims_are_equilibria_and_the_heave_pitch_mode_changes(indicial, quasi):
     model, unsteady, trim = indicial
     x0 = unsteady.steady_states(trim)
     xdot = np.array(unsteady.f(x0, trim.u, trim.p)).ravel()
@@ -69,19 +77,19 @@ def test_trims_are_equilibria_and_the_heave_pitch_mode_changes(indicial):
         "horizontal_tail.z1",
         "horizontal_tail.z2",
     )
-    quasi = np.linalg.eigvals(gc.linearize(model, trim).A)
+    quasi_eig = np.linalg.eigvals(gc.linearize(quasi[0], quasi[1]).A)
     unsteady_eig = np.linalg.eigvals(lin.A)
-    pitch_qs = quasi[np.argmax(np.abs(quasi.imag))]
+    pitch_qs = quasi_eig[np.argmax(np.abs(quasi_eig.imag))]
     pitch_u = unsteady_eig[np.argmax(np.abs(unsteady_eig.imag))]
     assert abs(pitch_u.real) < abs(pitch_qs.real)  # the lift lag takes damping from the heave-pitch mode
 
 
-def test_zero_indicial_gains_give_the_quasi_steady_model(indicial):
+def test_zero_indicial_gains_give_the_quasi_steady_model(indicial, quasi):
     model, _, trim = indicial
     a1, b1, a2, b2 = ul.JONES_FITTED
     zero = ul.build_unsteady_model(model, (0.0, b1, 0.0, b2))
     lin = zero.linearize(trim)
-    quasi = np.linalg.eigvals(gc.linearize(model, trim).A)
+    quasi = np.linalg.eigvals(gc.linearize(*quasi).A)
     mac = {
         s: ul.geometry.mean_aerodynamic_chord(getattr(model.vehicle, s).root_chord, getattr(model.vehicle, s).taper)
         for s in zero.surfaces
@@ -98,3 +106,58 @@ def test_bad_options_are_refused(presets, model_of):
         dataclasses.replace(v, wing=dataclasses.replace(v.wing, unsteady_lift="wagner"))
     with pytest.raises(ModelError, match="no lifting surface with unsteady_lift"):
         ul.build_unsteady_model(model_of("utp-tapered"))
+
+
+@pytest.mark.parametrize("surface", ["wing", "horizontal_tail"])
+def test_gc_linearize_carries_the_lift_states_and_matches_theodorsen(indicial, surface):
+    model, unsteady, trim = indicial
+    lin = gc.linearize(model, trim)
+    assert lin.state_names == STATE_NAMES + unsteady.state_names[12:] and lin.A.shape == (16, 16)
+    np.testing.assert_array_equal(lin.A, unsteady.linearize(trim).A)
+    names, x_op = lin.operating_state
+    np.testing.assert_array_equal(x_op, unsteady.steady_states(trim))
+    # the lift states' dynamics from gc.linearize's A, the force's gradients from the model
+    c = ul.lift_deficiency(unsteady, trim, surface, K, linear_model=lin)
+    exact = ul.theodorsen(K)
+    np.testing.assert_array_less(np.abs(np.abs(c) / np.abs(exact) - 1), 0.02)
+    np.testing.assert_array_less(np.abs(np.degrees(np.angle(c / exact))), 1.0)
+    # the longitudinal block keeps the wing's and tail's lift states; its modes are the full model's
+    lon = gc.linearize(model, trim, reduce="longitudinal")
+    assert lon.state_names == ("u", "w", "q", "theta") + unsteady.state_names[12:]
+    full_eig = np.linalg.eigvals(lin.A)
+    for e in np.linalg.eigvals(lon.A):
+        assert np.min(np.abs(full_eig - e)) < 1e-8 * max(1.0, abs(e))
+    sys = lon.to_statespace(outputs=["theta", f"{surface}.z1", "angle_of_attack"])
+    assert sys.nstates == 8 and sys.operating_point.outputs[1] == pytest.approx(x_op[names.index(f"{surface}.z1")])
+
+
+def test_gc_simulate_from_a_trim_holds_it_with_the_lift_states(indicial):
+    model, unsteady, trim = indicial
+    sim = gc.simulate(model, trim, 30.0, u=trim.u, dt=1.0)
+    assert sim.x.shape == (31, 16) and sim.state_names == unsteady.state_names
+    np.testing.assert_allclose(sim.x[0], unsteady.steady_states(trim), rtol=0, atol=0)
+    np.testing.assert_allclose(sim.x[:, 3:], np.tile(sim.x[0, 3:], (31, 1)), rtol=0, atol=1e-8)
+    assert sim.state("wing.z1")[-1] == pytest.approx(sim.x[0, 12], abs=1e-8)
+    # an elevator step: the 12 states and lift states follow the augmented model's own integration
+    u = trim.u.copy()
+    u[model.input_index("elevator")] += math.radians(2)
+    step = gc.simulate(model, trim, 10.0, u=u, dt=0.5)
+    _, x = unsteady.simulate(trim, 10.0, u, dt=0.5)
+    np.testing.assert_allclose(step.x, x, rtol=0, atol=1e-6)
+    assert np.abs(step.x[-1, 12:] - step.x[0, 12:]).max() > 1e-3  # the lift states moved
+
+
+def test_quasi_steady_vehicles_are_unchanged(quasi):
+    from glider_casadi.linearize import REDUCTIONS, full_jacobians
+
+    model, trim = quasi
+    a, b = full_jacobians(model, trim.x, trim.u, trim.p)
+    for reduce in ("full", "reduced", "longitudinal"):
+        lin = gc.linearize(model, trim, reduce=reduce)
+        idx = [STATE_NAMES.index(s) for s in REDUCTIONS[reduce]]
+        cols = [model.input_index(n) for n in lin.input_names]
+        assert lin.state_names == REDUCTIONS[reduce] and lin.extra_states == ()
+        np.testing.assert_array_equal(lin.A, a[np.ix_(idx, idx)])
+        np.testing.assert_array_equal(lin.B, b[np.ix_(idx, cols)])
+    sim = gc.simulate(model, trim, 2.0, u=trim.u, dt=1.0)
+    assert sim.x.shape == (3, 12) and sim.state_names == STATE_NAMES

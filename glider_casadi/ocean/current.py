@@ -112,28 +112,31 @@ def _rigid_body_function(model: GliderModel) -> ca.Function:
     return model.shared["rigid_body_mass"]
 
 
-def water_ode(model: GliderModel, x, u, p, ocean=None, current: Current | None = None):
+def water_ode(model: GliderModel, x, u, p, ocean=None, current: Current | None = None, f=None):
     """xdot of the model in the water of an ``ocean`` profile and a ``current`` (symbols x, u, p):
     the water's entries of p follow the depth x[2]; a current that varies with depth adds the
-    inertial force of the water's acceleration along the path (module docstring)."""
+    inertial force of the water's acceleration along the path (module docstring). ``f``: the
+    model's right-hand side f(x, u, p) (default ``model.f``; an augmented model's, whose states
+    begin with the 12 of the model, e.g. the indicial lift model)."""
+    f = model.f if f is None else f
     depth = x[2]
     p_local = p if ocean is None else ocean.local_parameters(model, p, depth)
     if current is None:
-        return model.f(x, u, p_local)
+        return f(x, u, p_local)
     north, east = current.expressions(ca.fmax(depth, 0.0))
     entries = ca.vertsplit(p_local)
     entries[model.param_index("sea.current_north")] = north
     entries[model.param_index("sea.current_east")] = east
     p_local = ca.vertcat(*entries)
-    xdot = model.f(x, u, p_local)
+    xdot = f(x, u, p_local)
     if current.is_uniform:
         return xdot
     depth_rate = xdot[2]
     a_ned = ca.vertcat(ca.jacobian(north, depth), ca.jacobian(east, depth), 0.0) * depth_rate
     a_body = rot_zyx(x[3], x[4], x[5]).T @ a_ned
     force = _rigid_body_function(model)(u, p_local) @ ca.vertcat(a_body, ca.DM.zeros(3, 1))
-    correction = ca.solve(model.M_acc(x, u, p_local), force)
-    return ca.vertcat(xdot[0:6], xdot[6:12] - correction)
+    correction = ca.solve(model.M_acc(x[0:12], u, p_local), force)
+    return ca.vertcat(xdot[0:6], xdot[6:12] - correction, xdot[12:])
 
 
 @dataclass(frozen=True)
