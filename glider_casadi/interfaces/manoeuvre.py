@@ -27,24 +27,22 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from glider_casadi.dynamics import GliderModel, synchronized
 from glider_casadi.errors import ManoeuvreError, SimulationError
+from glider_casadi.interfaces.manoeuvre_result import END_STATES, STATE_SCALE, ManoeuvreResult, pump_energy
+from glider_casadi.interfaces.manoeuvre_result import radau_collocation as _radau
+from glider_casadi.interfaces.moving_mass_manoeuvre import moving_mass_manoeuvre
 from glider_casadi.interfaces.symbols import sx_model
 from glider_casadi.linearize import full_jacobians
 from glider_casadi.ocean import Current
-from glider_casadi.simulate import SimulationResult, input_schedule, simulate
+from glider_casadi.simulate import input_schedule, simulate
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 OBJECTIVES = ("time", "energy")
-# typical magnitudes of the 12 states for scaling and for the verification error [SI]
-STATE_SCALE = np.array([10.0, 10.0, 10.0, 0.5, 0.5, 0.5, 0.3, 0.05, 0.05, 0.05, 0.05, 0.05])
-# steady variables that the end trim fixes (position and heading are free at the end)
-END_STATES = (3, 4, 6, 7, 8, 9, 10, 11)
 SMOOTHING = 1e-1  # weight of the input-step penalty against the scaled objective
 ELEMENT_S = 1.0  # [s] default collocation element length
 MAX_SUBSTEPS = 16
@@ -56,70 +54,6 @@ VERIFY_TOL_MIN = (
 # other presets' inflections and a glide-to-spiral entry in up to about 100; a failing solve stops within tens
 # of seconds instead of grinding on
 MAX_ITERATIONS = 200
-
-
-@dataclass(frozen=True)
-class ManoeuvreResult:
-    """An optimal manoeuvre from ``start`` to ``end``.
-
-    t (N+1) interval boundaries [s]; x (N+1 x 12) collocation states there; u (N x m) the input
-    held over each interval; duration [s]; objective 'time' or 'energy' and its value (s or J);
-    pump_energy_J, the hydraulic work of the buoyancy pump g (D0 + D) dm (pumping to the lighter
-    side); simulation: ``simulate`` of the inputs from start.x; max_deviation: the largest scaled
-    difference between simulation and collocation at the interval boundaries (scales
-    ``STATE_SCALE``); end_deviation: the same for the end trim's steady states; rate_limits
-    applied [SI/s]; substeps: collocation elements per interval; p; solver status, iterations and solve_time_s.
-
-    input_names: names of the columns of u; objective_value: the optimal objective (duration [s] or
-    pump work [J]).
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    input_names: tuple[str, ...]
-    duration: float
-    objective: str
-    objective_value: float
-    pump_energy_J: float
-    simulation: SimulationResult
-    max_deviation: float
-    end_deviation: float
-    rate_limits: dict[str, float]
-    substeps: int
-    start: TrimPoint
-    end: TrimPoint
-    p: np.ndarray
-    status: str
-    iterations: int
-    solve_time_s: float
-
-    def __repr__(self) -> str:
-        """One line: duration, objective, intervals and the re-simulation check (no arrays)."""
-        return (
-            f"ManoeuvreResult({self.objective}: {self.objective_value:.6g}, duration {self.duration:.4g} s, "
-            f"{len(self.u)} intervals, pump work {self.pump_energy_J:.4g} J, max scaled deviation "
-            f"{self.max_deviation:.2g}; {self.status}, {self.iterations} iterations)"
-        )
-
-    def input(self, name: str) -> np.ndarray:
-        """The held inputs of one actuator over the N intervals."""
-        return self.u[:, self.input_names.index(name)]
-
-
-def _radau(degree: int) -> tuple[np.ndarray, np.ndarray]:
-    """Collocation points tau (0 and the Radau points) and the derivative matrix C[r, j]:
-    d/dtau of Lagrange polynomial r at point j (j >= 1)."""
-    tau = np.append(0.0, ca.collocation_points(degree, "radau"))
-    c = np.zeros((degree + 1, degree + 1))
-    for r in range(degree + 1):
-        basis = np.poly1d([1.0])
-        for s in range(degree + 1):
-            if s != r:
-                basis *= np.poly1d([1.0, -tau[s]]) / (tau[r] - tau[s])
-        derivative = np.polyder(basis)
-        c[r] = derivative(tau)
-    return tau, c
 
 
 def _rates(model: GliderModel, rate_limits: dict[str, float] | None) -> dict[str, float]:
@@ -151,6 +85,8 @@ def optimal_manoeuvre(
     verify_tol: float = 5e-3,
     p=None,
     current: Current | None = None,
+    moving_mass: bool | str = False,
+    max_force: float | None = None,
 ) -> ManoeuvreResult:
     """Optimal inputs taking the glider from the steady motion ``start`` to ``end``.
 
@@ -171,6 +107,12 @@ def optimal_manoeuvre(
     ``current``: a uniform :class:`glider_casadi.ocean.Current` (the trims are in the water
     frame, unchanged by it; the positions N, E move over ground with it); a current that varies
     with depth is refused (simulate it with ``simulate(..., current=...)``).
+    ``moving_mass``: the sliding mass as a moving body (:class:`glider_casadi.actuators.MovingMassModel`,
+    states x_p, v_p, its reaction on the hull): True or ``"position"``: ``movable_mass_x`` is the
+    command of a servo with the mass's rate limit (needed), the command rate-limited as usual;
+    ``"force"``: the input ``movable_mass_force`` [N] in its place, |f| <= ``max_force`` (default
+    m_p g), the rate limit bounding v_p. The result's x has 14 columns; verified against that
+    model's integration (:mod:`glider_casadi.interfaces.moving_mass_manoeuvre`).
 
     model: the GliderModel; p: parameter vector [SI] (default the start trim's).
     """
@@ -204,6 +146,34 @@ def optimal_manoeuvre(
         p = current.parameters(model, p)
     rates = _rates(model, rate_limits)
     free = _free_inputs(model, start, end, inputs)
+    if moving_mass not in (False, True, "position", "force"):
+        raise ManoeuvreError(f"moving_mass must be False, True (= 'position') or 'force', got {moving_mass!r}")
+    if moving_mass:
+        if "movable_mass_x" not in model.input_names:
+            raise ManoeuvreError(
+                f"moving_mass=True needs a sliding mass (input movable_mass_x), got inputs {model.input_names}"
+            )
+        return moving_mass_manoeuvre(
+            model,
+            start,
+            end,
+            objective=objective,
+            N=N,
+            rates=rates,
+            degree=degree,
+            substeps=substeps,
+            refine=refine,
+            duration=duration,
+            max_duration=max_duration,
+            start_depth=start_depth,
+            free=free,
+            verify_tol=verify_tol,
+            p=p,
+            max_force=max_force,
+            drive="force" if moving_mass == "force" else "position",
+        )
+    if max_force is not None:
+        raise ManoeuvreError(f"max_force applies to moving_mass='force' only, got max_force={max_force!r}")
     if objective == "energy" and duration is None:
         fastest = optimal_manoeuvre(
             model,
@@ -242,7 +212,7 @@ def optimal_manoeuvre(
             f"expected <= {verify_tol:g}; raise N or substeps"
         )
     t = np.linspace(0.0, T, N + 1)
-    energy = _pump_energy(model, x, u, start, start_depth, p)
+    energy = pump_energy(model, x, u, start, start_depth, p)
     value = T if objective == "time" else energy
     return ManoeuvreResult(
         t,
@@ -303,14 +273,6 @@ def _free_inputs(model: GliderModel, start: TrimPoint, end: TrimPoint, inputs) -
             f"free inputs, got inputs={list(inputs)}"
         )
     return inputs
-
-
-def _pump_energy(model: GliderModel, x, u, start: TrimPoint, start_depth: float, p) -> float:
-    """Hydraulic work of the pump [J]: g (D0 + D_k) times each decrease of net buoyancy."""
-    k = model.input_index("net_buoyancy")
-    levels = np.concatenate([[start.u[k]], u[:, k]])
-    lighter = np.maximum(0.0, -np.diff(levels))
-    return float(np.sum(model.value("gravity", p) * (start_depth + x[:-1, 2]) * lighter))
 
 
 def _pinned_end_states(model: GliderModel, start: TrimPoint, end: TrimPoint, free, p) -> list[int]:
