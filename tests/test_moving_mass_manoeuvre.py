@@ -88,9 +88,7 @@ def test_moving_mass_off_changes_nothing(setup, moving):
 
 def test_bad_moving_mass_options_are_refused(setup):
     model, a, b, rates = setup
-    with pytest.raises(ManoeuvreError, match="moving_mass must be False, True"):
+    with pytest.raises(ManoeuvreError, match="moving_mass must be True or False"):
         gc.optimal_manoeuvre(model, a, b, N=4, moving_mass="servo")
-    with pytest.raises(ManoeuvreError, match="max_force applies to moving_mass='force' only"):
-        gc.optimal_manoeuvre(model, a, b, N=4, max_force=10.0)
     with pytest.raises(ManoeuvreError, match="needs the sliding mass's rate limit"):
         gc.optimal_manoeuvre(model, a, b, N=4, moving_mass=True, rate_limits={"net_buoyancy": 0.01})

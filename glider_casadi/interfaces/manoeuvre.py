@@ -85,8 +85,7 @@ def optimal_manoeuvre(
     verify_tol: float = 5e-3,
     p=None,
     current: Current | None = None,
-    moving_mass: bool | str = False,
-    max_force: float | None = None,
+    moving_mass: bool = False,
 ) -> ManoeuvreResult:
     """Optimal inputs taking the glider from the steady motion ``start`` to ``end``.
 
@@ -108,11 +107,10 @@ def optimal_manoeuvre(
     frame, unchanged by it; the positions N, E move over ground with it); a current that varies
     with depth is refused (simulate it with ``simulate(..., current=...)``).
     ``moving_mass``: the sliding mass as a moving body (:class:`glider_casadi.actuators.MovingMassModel`,
-    states x_p, v_p, its reaction on the hull): True or ``"position"``: ``movable_mass_x`` is the
-    command of a servo with the mass's rate limit (needed), the command rate-limited as usual;
-    ``"force"``: the input ``movable_mass_force`` [N] in its place, |f| <= ``max_force`` (default
-    m_p g), the rate limit bounding v_p. The result's x has 14 columns; verified against that
-    model's integration (:mod:`glider_casadi.interfaces.moving_mass_manoeuvre`).
+    states x_p, v_p, its reaction on the hull): ``movable_mass_x`` is then the command of a servo
+    with the mass's rate limit (needed), the command rate-limited as usual. The result's x has 14
+    columns; verified against that model's integration
+    (:mod:`glider_casadi.interfaces.moving_mass_manoeuvre`).
 
     model: the GliderModel; p: parameter vector [SI] (default the start trim's).
     """
@@ -146,8 +144,8 @@ def optimal_manoeuvre(
         p = current.parameters(model, p)
     rates = _rates(model, rate_limits)
     free = _free_inputs(model, start, end, inputs)
-    if moving_mass not in (False, True, "position", "force"):
-        raise ManoeuvreError(f"moving_mass must be False, True (= 'position') or 'force', got {moving_mass!r}")
+    if not isinstance(moving_mass, bool):
+        raise ManoeuvreError(f"moving_mass must be True or False, got {moving_mass!r}")
     if moving_mass:
         if "movable_mass_x" not in model.input_names:
             raise ManoeuvreError(
@@ -169,11 +167,7 @@ def optimal_manoeuvre(
             free=free,
             verify_tol=verify_tol,
             p=p,
-            max_force=max_force,
-            drive="force" if moving_mass == "force" else "position",
         )
-    if max_force is not None:
-        raise ManoeuvreError(f"max_force applies to moving_mass='force' only, got max_force={max_force!r}")
     if objective == "energy" and duration is None:
         fastest = optimal_manoeuvre(
             model,

@@ -1,12 +1,18 @@
 """Optimal manoeuvres with the sliding mass as a moving body: ``optimal_manoeuvre(...,
 moving_mass=True)`` (issue 25 item 5; notes/ocean.md).
 
-The model is :class:`glider_casadi.actuators.MovingMassModel` with the "force" drive: 14 states
-(the 12 and the mass's position x_p [m] and rate v_p [m/s]) and the input ``movable_mass_force``
-f_p [N] in place of ``movable_mass_x``; its reaction acts on the hull (Leonard & Graver). The
-sliding mass's rate limit bounds the state, |v_p| <= rate, its rail range bounds x_p, and
-|f_p| <= ``max_force`` (default m_p g: the actuator can hold the mass at any pitch). The start
-and end are the trims with the mass at rest at their positions and the force holding it there.
+The model is :class:`glider_casadi.actuators.MovingMassModel` with the "position" drive: 14
+states (the 12 and the mass's position x_p [m] and rate v_p [m/s]); the input
+``movable_mass_x`` is the command of the servo that moves the mass (rate limit r = the sliding
+mass's rate limit, position and velocity bandwidths), whose force reacts on the hull
+(Leonard & Graver). The command is rate-limited between intervals as in the 12-state NLP. The
+start and end are the trims with the mass at rest at their positions.
+
+Not the "force" drive: a force held over an interval cannot follow the holding force
+m_p g sin(theta), which changes with pitch during a manoeuvre (about 5 N between -25 and -30 deg
+for a 6 kg mass), so the mass accelerates away within a fraction of an interval and a
+rate-bounded mass has no feasible held-force schedule (IPOPT reported infeasibility for N = 12
+over 20 s); moving a mass under a rate bound takes the fast feedback a servo gives.
 
 Direct collocation (Radau, ``degree``, ``substeps`` elements per interval of held inputs) of the
 explicit ODE x' = f(x, u) with IPOPT; the NLP is built in MX from the mapped model function and
@@ -24,9 +30,9 @@ import time
 import casadi as ca
 import numpy as np
 
-from glider_casadi.actuators import DRIVES, MovingMassModel
+from glider_casadi.actuators import MovingMassModel
 from glider_casadi.dynamics import GliderModel
-from glider_casadi.errors import ManoeuvreError
+from glider_casadi.errors import ManoeuvreError, ModelError
 from glider_casadi.interfaces.manoeuvre_result import (
     END_STATES,
     STATE_SCALE,
@@ -103,26 +109,21 @@ def moving_mass_manoeuvre(
     free: tuple[str, ...],
     verify_tol: float,
     p: np.ndarray,
-    max_force: float | None = None,
-    drive: str = "position",
+    bandwidths: tuple[float, float] = (1.0, 10.0),
 ) -> ManoeuvreResult:
     """The optimal manoeuvre of the moving-mass model (arguments checked by ``optimal_manoeuvre``;
-    ``free`` are model input names, ``movable_mass_x`` standing for the mass's command or force)."""
-    if drive not in DRIVES:
-        raise ManoeuvreError(f"the moving mass's drive must be one of {DRIVES}, got {drive!r}")
+    ``free`` are model input names, ``movable_mass_x`` the servo's command; ``bandwidths`` the
+    servo's position and velocity bandwidths [rad/s])."""
     rate = rates.get("movable_mass_x")
-    if drive == "position" and rate is None:
+    if rate is None:
         raise ManoeuvreError(
             "moving_mass='position' needs the sliding mass's rate limit [m/s] (rate_limits={'movable_mass_x': ...} "
             "or the vehicle's rate_limits), got none"
         )
-    mm = MovingMassModel(model, drive, rate_limit=rate)
-    mass = model.value("mass.movable.mass", p)
-    force = mass * model.value("gravity", p) if max_force is None else max_force
-    if drive == "position" and max_force is not None:
-        raise ManoeuvreError(f"max_force applies to moving_mass='force' only, got max_force={max_force!r}")
-    if not (isinstance(force, (int, float)) and math.isfinite(force) and force > 0):
-        raise ManoeuvreError(f"max_force must be a positive force [N], got {max_force!r}")
+    try:
+        mm = MovingMassModel(model, "position", rate, *bandwidths)
+    except ModelError as exc:
+        raise ManoeuvreError(str(exc)) from None
     if objective == "energy" and duration is None:
         fastest = moving_mass_manoeuvre(
             model,
@@ -140,8 +141,7 @@ def moving_mass_manoeuvre(
             free=free,
             verify_tol=verify_tol,
             p=p,
-            max_force=max_force,
-            drive=drive,
+            bandwidths=bandwidths,
         )
         duration = 2.0 * fastest.duration
     if duration is not None and not (isinstance(duration, (int, float)) and 0 < duration <= 1e5):
@@ -151,7 +151,7 @@ def moving_mass_manoeuvre(
         substeps = max(1, math.ceil((duration or 60.0) / N))
     while True:
         solution = _solve(
-            mm, start, end, objective, N, rates, degree, substeps, duration, max_duration, start_depth, free, p, force
+            mm, start, end, objective, N, rates, degree, substeps, duration, max_duration, start_depth, free, p
         )
         solution = _with_check(mm, start, end, p, solution)
         x, u, T, stats, deviation, end_deviation, sim = solution
@@ -222,7 +222,6 @@ def _solve(
     depth0,
     free,
     p,
-    force,
 ):
     """One collocation NLP solved: (x (N+1 x 14) at the interval boundaries, u (N x m), T [s], IPOPT stats)."""
     model = mm.model
@@ -230,12 +229,7 @@ def _solve(
     n_u = len(mm.input_names)
     K = N * substeps
     M = K * degree
-    i_f = model.input_index("movable_mass_x")  # the command's or force's column
     lo, hi = model.input_bounds(p)
-    rail = (lo[i_f], hi[i_f])
-    lo, hi = lo.copy(), hi.copy()
-    if mm.drive == "force":
-        lo[i_f], hi[i_f] = -force, force
     u_scale = np.maximum(hi - lo, 1e-9) / 2
     x_scale = np.concatenate([STATE_SCALE, MASS_SCALE])
     # unknowns: scaled states at the points, scaled held inputs, T (, the pumped-lighter amounts)
@@ -259,7 +253,7 @@ def _solve(
     x0, u0 = mm.steady_state(start)
     x_end, u_end = mm.steady_state(end)
     steps = Us - ca.horzcat(ca.DM(u0), Us[:, :-1])
-    rated = [n for n in sorted(rates) if n != "movable_mass_x" or mm.drive == "position"]
+    rated = sorted(rates)
     for name in rated:
         i = model.input_index(name)
         rest += [steps[i, :] - rates[name] * h, steps[i, :] + rates[name] * h]
@@ -298,16 +292,13 @@ def _solve(
         ubg.append(np.full(N, np.inf))
     # bounds
     x_lo, x_hi = model.state_bounds()
-    rate_x = rates.get("movable_mass_x", np.inf) if mm.drive == "force" else np.inf  # (the servo keeps its own)
-    x_lo = np.concatenate([x_lo, [rail[0], -rate_x]])
-    x_hi = np.concatenate([x_hi, [rail[1], rate_x]])
-    if "movable_mass_x" not in free and mm.drive == "force":  # the mass held where it is
-        x_lo[12] = x_hi[12] = x0[12]
+    x_lo = np.concatenate([x_lo, [-np.inf, -np.inf]])  # (the servo keeps the mass on its rail and rate)
+    x_hi = np.concatenate([x_hi, [np.inf, np.inf]])
     X_lo = np.tile((x_lo / x_scale)[:, None], (1, M + 1))
     X_hi = np.tile((x_hi / x_scale)[:, None], (1, M + 1))
     X_lo[2, 1:] = -depth0 / x_scale[2]
     X_lo[:, 0] = X_hi[:, 0] = x0 / x_scale
-    free_cols = sorted({model.input_index(n) for n in free} | {i_f})
+    free_cols = sorted(model.input_index(n) for n in free)
     differ = np.abs(x_end - x0) > 1e-12 * x_scale
     pinned = _pinned(mm, [(x0, u0), (x_end, u_end)], free_cols, p, differ)
     X_lo[pinned, -1] = X_hi[pinned, -1] = x_end[pinned] / x_scale[pinned]
@@ -326,7 +317,7 @@ def _solve(
     else:
         T_lo, T_hi = 1e-2, max_duration
         T0 = max(1e-2, min(2.0 * ramp if ramp > 0 else 60.0, max_duration))
-    X0, U0 = _guess(mm, start, end, T0, ramp, N, K, tau, rates, p, u_end, lo, hi)
+    X0, U0 = _guess(mm, start, end, T0, ramp, N, K, tau, p)
     n_l = N if objective == "energy" else 0
     lbx = np.concatenate([X_lo.T.ravel(), U_lo.T.ravel(), [T_lo], np.zeros(n_l)])
     ubx = np.concatenate([X_hi.T.ravel(), U_hi.T.ravel(), [T_hi], np.full(n_l, np.inf)])
@@ -349,31 +340,16 @@ def _solve(
     return Xv[:, :: degree * substeps].T, Uv, float(wv[n_x + n_u * N]), stats
 
 
-def _guess(mm, start, end, T, ramp, N, K, tau, rates, p, u_end, lo, hi):
-    """States (14 x M+1) and held inputs (N x m) to start IPOPT from: the servo-driven model
-    (:class:`MovingMassModel` "position" drive) simulated with the inputs ramped from the start
-    trim's to the end trim's as fast as the rate limits allow; the force the servo applies,
-    averaged over each interval, is the force guess (so the states nearly satisfy the force model)."""
-    model = mm.model
+def _guess(mm, start, end, T, ramp, N, K, tau, p):
+    """States (14 x M+1) and held inputs (N x m) to start IPOPT from: the model simulated with
+    the inputs ramped from the start trim's to the end trim's as fast as the rate limits allow."""
     h = T / N
     s = np.clip(np.arange(1, N + 1) * h / max(ramp, h), 0.0, 1.0)
     commands = (1 - s)[:, None] * start.u[None, :] + s[:, None] * end.u[None, :]
-    rail = np.asarray(model.input_bounds(p)[1] - model.input_bounds(p)[0])[model.input_index("movable_mass_x")]
-    rate = rates.get("movable_mass_x", rail / 10.0)
-    servo = mm if mm.drive == "position" else MovingMassModel(model, "position", rate_limit=rate)
     substeps = K // N
     grid = tuple(((np.arange(substeps)[:, None] + tau[None, 1:]).ravel()) * (h / substeps))
-    x0, _ = servo.steady_state(start)
-    states = _held(_integrator(servo, p, grid), x0, commands)
-    i_f = model.input_index("movable_mass_x")
-    inputs = commands.copy()
-    per = len(grid)
-    for k in range(N if mm.drive == "force" else 0):
-        pts = states[1 + k * per : 1 + (k + 1) * per]
-        inputs[k, i_f] = float(np.mean([float(servo.actuator_force(x, commands[k], p)) for x in pts]))
-    if mm.drive == "force":
-        inputs[-1] = u_end
-    return states.T, np.clip(inputs, lo, hi)
+    x0, _ = mm.steady_state(start)
+    return _held(_integrator(mm, p, grid), x0, commands).T, commands
 
 
 __all__ = ["MASS_SCALE", "moving_mass_manoeuvre"]
