@@ -112,12 +112,16 @@ def _integrator(
 @dataclass(frozen=True)
 class FeedbackLaw:
     """u(t, x) = u_trim - K (x_s - x_trim,s) on the design's states and inputs; ``p`` is the
-    trim's parameter vector, which :func:`simulate` uses unless told otherwise."""
+    trim's parameter vector, which :func:`simulate` uses unless told otherwise. ``reference``:
+    the full state about which the law acts (the trim's, with the indicial lift states' steady
+    values when the model has them; default ``trim.x``); a state x of only the 12 states is
+    taken at the reference's lift states."""
 
     K: np.ndarray
     trim: TrimPoint
     state_index: tuple[int, ...]
     input_index: tuple[int, ...]
+    reference: np.ndarray | None = None
 
     @property
     def p(self) -> np.ndarray:
@@ -125,8 +129,12 @@ class FeedbackLaw:
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         s_idx, u_idx = list(self.state_index), list(self.input_index)
+        ref = self.trim.x if self.reference is None else self.reference
+        x = np.asarray(x, float)
+        if len(x) < len(ref):
+            x = np.concatenate([x, ref[len(x) :]])
         u = self.trim.u.copy()
-        u[u_idx] = self.trim.u[u_idx] - self.K @ (x[s_idx] - self.trim.x[s_idx])
+        u[u_idx] = self.trim.u[u_idx] - self.K @ (x[s_idx] - ref[s_idx])
         return u
 
 
@@ -145,6 +153,7 @@ def lqr_law(design: LqrDesign, model: GliderModel, trim: TrimPoint | None = None
         trim,
         tuple(lin.operating_state[0].index(s) for s in lin.state_names),
         tuple(model.input_names.index(n) for n in lin.input_names),
+        unsteady_model_of(model).steady_states(trim) if indicial_surfaces(model.vehicle) else None,
     )
 
 

@@ -161,3 +161,25 @@ def test_quasi_steady_vehicles_are_unchanged(quasi):
         np.testing.assert_array_equal(lin.B, b[np.ix_(idx, cols)])
     sim = gc.simulate(model, trim, 2.0, u=trim.u, dt=1.0)
     assert sim.x.shape == (3, 12) and sim.state_names == STATE_NAMES
+
+
+def test_simulation_and_linearisation_agree_with_the_lift_states_and_lqr_runs(indicial):
+    from scipy.linalg import expm
+
+    model, unsteady, trim = indicial
+    lin = gc.linearize(model, trim)
+    x_ref = unsteady.steady_states(trim)
+    dx0 = np.zeros(16)
+    dx0[STATE_NAMES.index("q")] = 1e-4
+    dx0[13] = 1e-4  # a lift state off its steady value too
+    sim = gc.simulate(model, x_ref + dx0, 6.0, u=trim.u, dt=1.0)
+    for t, x in zip(sim.t, sim.x, strict=True):
+        predicted = expm(lin.A * t) @ dx0
+        np.testing.assert_allclose(x[3:] - x_ref[3:], predicted[3:], rtol=0, atol=2e-3 * 1e-4)
+    # an LQR law on the longitudinal block with its lift states, closing the loop in gc.simulate
+    lon = gc.linearize(model, trim, reduce="longitudinal")
+    law = gc.lqr_law(gc.design_lqr(lon, np.eye(8), 100 * np.eye(3)), model)
+    x0 = trim.x.copy()
+    x0[STATE_NAMES.index("q")] += 0.02  # (12 states: the lift states start steady for this flow)
+    closed = gc.simulate(model, x0, 20.0, control=law, dt=0.5)
+    assert closed.x.shape[1] == 16 and abs(closed.state("q")[-1]) < 1e-3
