@@ -21,6 +21,7 @@ from glider_casadi.names import state_symbol
 from glider_casadi.trim import TrimPoint, parameters_of_trim
 
 # typical excursions used to compare eigenvector components of mixed units
+LIFT_STATE_SCALE = 0.3  # [rad s] typical indicial lift state z ~ alpha / (b 2V/c) (unsteady_lift)
 STATE_SCALES = {
     "N": 1.0,
     "E": 1.0,
@@ -72,6 +73,8 @@ def _mode_name(eig: complex, dominant: list[tuple[str, float]]) -> str:
     if abs(eig) < ZERO_EIG:
         return "cyclic (position/heading)"
     oscillatory = abs(eig.imag) > 1e-9
+    if all("." in s for s in top):  # the indicial lift states ('wing.z1')
+        return "unsteady lift lag"
     lon = set(top) <= {"u", "w", "q", "theta", "D", "N"}
     lat = set(top) <= {"v", "p", "r", "phi", "psi", "E"}
     if lon:
@@ -91,7 +94,7 @@ def modes(linear_model: LinearModel) -> list[Mode]:
     linear_model: the LinearModel whose eigenmodes are returned."""
     instance_argument(linear_model, LinearModel, "linear_model", "gc.linearize(...)", LinearizationError)
     eigvals, eigvecs = np.linalg.eig(linear_model.A)
-    scales = np.array([STATE_SCALES[s] for s in linear_model.state_names])
+    scales = np.array([STATE_SCALES.get(s, LIFT_STATE_SCALE) for s in linear_model.state_names])
     # position and heading follow from the others kinematically; rank modes by the rest
     weight = np.array([0.0 if s in CYCLIC else 1.0 for s in linear_model.state_names])
     out = []

@@ -127,6 +127,8 @@ def test_gc_linearize_carries_the_lift_states_and_matches_theodorsen(indicial, s
     full_eig = np.linalg.eigvals(lin.A)
     for e in np.linalg.eigvals(lon.A):
         assert np.min(np.abs(full_eig - e)) < 1e-8 * max(1.0, abs(e))
+    names_of_modes = [m.name for m in gc.modes(lon)]
+    assert "unsteady lift lag" in names_of_modes and "heave-pitch oscillation" in names_of_modes
     sys = lon.to_statespace(outputs=["theta", f"{surface}.z1", "angle_of_attack"])
     assert sys.nstates == 8 and sys.operating_point.outputs[1] == pytest.approx(x_op[names.index(f"{surface}.z1")])
 
