@@ -185,3 +185,18 @@ def test_simulation_and_linearisation_agree_with_the_lift_states_and_lqr_runs(in
     x0[STATE_NAMES.index("q")] += 0.02  # (12 states: the lift states start steady for this flow)
     closed = gc.simulate(model, x0, 20.0, control=law, dt=0.5)
     assert closed.x.shape[1] == 16 and abs(closed.state("q")[-1]) < 1e-3
+
+
+def test_currents_move_the_indicial_model_like_the_quasi_steady_one(indicial):
+    model, unsteady, trim = indicial
+    still = gc.simulate(model, trim, 20.0, u=trim.u, dt=2.0)
+    current = gc.ocean.Current.uniform(north=0.1, east=-0.05)
+    moved = gc.simulate(model, trim, 20.0, u=trim.u, dt=2.0, current=current)
+    assert moved.x.shape == still.x.shape == (11, 16)
+    np.testing.assert_allclose(moved.state("N") - still.state("N"), 0.1 * still.t, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(moved.state("E") - still.state("E"), -0.05 * still.t, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(moved.x[:, 2:], still.x[:, 2:], rtol=0, atol=1e-9)  # water frame: unchanged
+    # a shear: the water's acceleration along the path disturbs the glide and so the lift states
+    shear = gc.ocean.Current.from_table([0.0, 100.0], [0.0, 0.5])
+    sheared = gc.simulate(model, trim, 20.0, u=trim.u, dt=2.0, current=shear)
+    assert np.all(np.isfinite(sheared.x)) and np.abs(sheared.x[-1, 12:] - still.x[-1, 12:]).max() > 1e-6
