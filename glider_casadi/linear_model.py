@@ -133,7 +133,7 @@ class LinearModel:
     def state_index(self, name: str) -> int:
         """Row of a state named by Fossen symbol (``'q'``) or descriptive name (``'pitch_rate'``),
         or an extra state's name (``'wing.z1'``)."""
-        if name in self.state_names:
+        if isinstance(name, str) and name in self.state_names:
             return self.state_names.index(name)
         symbol = state_symbol(name, LinearizationError)
         if symbol not in self.state_names:

@@ -52,7 +52,7 @@ class SimulationResult:
 
     def state(self, name: str) -> np.ndarray:
         """Time history of one state by Fossen symbol (``'w'``) or descriptive name (``'heave_velocity'``)."""
-        if name in self.state_names:  # (also the lift states, e.g. 'wing.z1')
+        if isinstance(name, str) and name in self.state_names:  # (also the lift states, e.g. 'wing.z1')
             return self.x[:, self.state_names.index(name)]
         return self.x[:, self.state_names.index(state_symbol(name, SimulationError))]
 
