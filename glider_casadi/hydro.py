@@ -27,7 +27,7 @@ from typing import Any, TypeAlias
 import casadi as ca
 import numpy as np
 
-from glider_casadi import geometry
+from glider_casadi import geometry, lifting_line
 from glider_casadi.added_mass import hull_added_mass, surface_added_mass, surface_frames, surface_munk_couple
 from glider_casadi.coefficient_forms import angle_in_unit, drag_speed_factor, force_density
 from glider_casadi.errors import ModelError
@@ -111,7 +111,6 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
     q S C_L^2/(pi e A) with C_L referred to the reference area, shared out in proportion to each
     element's lift, so carried-over lift and local rates are counted consistently.
     """
-    e1 = ca.DM([1, 0, 0])
     local = []
     total_lift_area = 0
     kinematics = []
@@ -136,11 +135,17 @@ def _surface_forces(rho, efficiency, coeffs: SurfaceCoefficients, elements, shif
         total_lift_area = total_lift_area + la
     cl_ref = total_lift_area / coeffs.area
     induced = cl_ref / (np.pi * coeffs.oswald * coeffs.aspect_ratio)
+    return _element_forces(rho, efficiency, [(*e[:7], e[7] + e[5] * induced, e[8]) for e in local])
+
+
+def _element_forces(rho, efficiency, local):
+    """Force and moment [N, N m] of elements (r, n, v_x, v_n, speed, lift area, lift area x speed,
+    drag area, moment area), mirror elements adjacent (summed in pairs so symmetric flow cancels exactly)."""
+    e1 = ca.DM([1, 0, 0])
     force, moment = ca.DM.zeros(3, 1), ca.DM.zeros(3, 1)
     for k in range(0, len(local), 2):
         f_pair, m_pair = ca.DM.zeros(3, 1), ca.DM.zeros(3, 1)
-        for r, n, v_x, v_n, speed, la, la_v, profile_drag_area, moment_area in local[k : k + 2]:
-            drag_area = profile_drag_area + la * induced
+        for r, n, v_x, v_n, speed, _, la_v, drag_area, moment_area in local[k : k + 2]:
             f = 0.5 * rho * efficiency * (la_v * (v_n * e1 - v_x * n) - drag_area * speed * (v_x * e1 + v_n * n))
             f_pair = f_pair + f
             # section couple about n x e1, the axis whose rotation raises the section's angle of attack
@@ -266,6 +271,9 @@ class GeometryHydrodynamics(Hydrodynamics):
         nu1, nu2 = nu[0:3], nu[3:6]
         c = self.coefficients()[name]
         re_speed = self.reynolds_speed(nu1)
+        if getattr(self.structure, name).span_model == "lifting-line":
+            local, _ = lifting_line.surface_elements(v, getattr(self.structure, name), surf, vert, nu, shift, re_speed)
+            return _element_forces(v.water_density, surf.efficiency, local)
         elements = []
         thickness = section_thickness(surf.section, "section")
         polar = section_polar(surf.section) if getattr(self.structure, name).section_model == "polar" else None

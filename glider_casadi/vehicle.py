@@ -148,7 +148,9 @@ class LiftingSurface:
     amplification factor of the polar (e^n method; default 9, XFOIL's "average wind tunnel"; 1-12,
     lower for more turbulent water; a parameter in p). unsteady_lift: "quasi-steady"
     (default) or "indicial" (R.T. Jones' two-state circulatory lift, model states of
-    :mod:`glider_casadi.unsteady_lift`; trims unchanged).
+    :mod:`glider_casadi.unsteady_lift`; trims unchanged). span_model: "strip" (default: each strip
+    at the finite-wing slope, induced drag from the Oswald factor) or "lifting-line" (spanwise
+    circulation solved with the section's lift, :mod:`glider_casadi.lifting_line`).
     """
 
     span: float
@@ -169,8 +171,15 @@ class LiftingSurface:
     unsteady_lift: str = "quasi-steady"
     structure: SurfaceStructure | None = None
     n_crit: float = DEFAULT_N_CRIT
+    span_model: str = "strip"
 
     def validate(self, name: str) -> None:
+        require(
+            self.span_model in ("strip", "lifting-line"),
+            f"{name}.span_model",
+            "'strip' (strips at the finite-wing slope) or 'lifting-line' (spanwise circulation solution)",
+            self.span_model,
+        )
         check_interval(f"{name}.n_crit", self.n_crit, 1.0, 12.0, "-")
         kinds = ("quasi-steady", "indicial")
         require(

@@ -14,6 +14,8 @@ import numpy as np
 from glider_casadi.arguments import model_argument
 from glider_casadi.dynamics import GliderModel
 from glider_casadi.errors import ModelError, TrimFailedError, TrimInfeasibleError
+from glider_casadi.lifting_line import NEWTON_STEPS
+from glider_casadi.lifting_line import RESIDUAL_TOLERANCE as LIFTING_LINE_TOLERANCE
 from glider_casadi.ocean.local import local_net_buoyancy
 from glider_casadi.trim.check import (
     CHECK_BRANCH,
@@ -27,6 +29,7 @@ from glider_casadi.trim.check import (
     CHECK_SINK,
     CHECK_X,
 )
+from glider_casadi.trim.circulation import circulation_residual, iterated_surfaces
 from glider_casadi.trim.context import parameter_context, residual_scales
 from glider_casadi.trim.functions import trim_functions
 from glider_casadi.trim.point import MIN_YAW_RATE, RESIDUAL_TOL, SPEC_TOL, STEADY_NAMES, TrimPoint
@@ -106,6 +109,16 @@ def verified_trim(
             status=status,
             last_iterate=dict(zip(STEADY_NAMES + model.input_names, values, strict=True)),
         )
+    if iterated_surfaces(model):  # the lifting line's unrolled iteration converged here?
+        circulation = circulation_residual(model, checked[CHECK_X], w[6:], p)
+        extra["lifting_line_residual"] = circulation
+        if not circulation <= LIFTING_LINE_TOLERANCE:
+            raise TrimFailedError(
+                f"{kind} trim rejected: the lifting line's circulation residual {circulation:.3g} exceeds "
+                f"{LIFTING_LINE_TOLERANCE:g} (C_l units) after its {NEWTON_STEPS} fixed iterations",
+                status=status,
+                last_iterate=dict(zip(STEADY_NAMES + model.input_names, values, strict=True)),
+            )
     sink, h_speed, sin_gamma = check[CHECK_SINK], check[CHECK_H_SPEED], check[CHECK_SIN_GAMMA]
     speed, alpha, beta, phi, theta, yaw = values[:6]
     if kind == "spiral" and abs(yaw) < MIN_YAW_RATE:
