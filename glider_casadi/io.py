@@ -158,3 +158,18 @@ def provenance(vehicle: Any = None, command: str | None = None) -> dict[str, str
         out["vehicle"] = vehicle.name
         out["vehicle_sha256"] = vehicle_hash(dumps_vehicle(vehicle))
     return out
+
+
+def provenance_line(record: dict[str, str]) -> str:
+    """A Markdown report's closing line stating its :func:`provenance` (``record``)."""
+    parts = [f"{key} {value}" for key, value in record.items() if key != "command"]
+    command = record.get("command", "").replace("`", "'")
+    return f"*Provenance: {'; '.join(parts)}; command `{command}`.*"
+
+
+def write_report(path: str | Path, lines: list[str], vehicle: Any = None) -> Path:
+    """Write a Markdown report (``lines``) closed by its provenance line (:func:`provenance` of
+    ``vehicle``): package version, git commit, date, command. Returns the path."""
+    path = Path(path)
+    path.write_text("\n".join([*lines, "", provenance_line(provenance(vehicle))]) + "\n")
+    return path

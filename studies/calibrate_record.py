@@ -150,7 +150,7 @@ def write_report(results: dict[str, Any], out: Path) -> None:
         "|---|---|",
     ]
     lines += [f"| {k} | {v:.5f} |" for k, v in results["rms_by_dive_m_s"].items()]
-    (out / "report.md").write_text("\n".join(lines) + "\n")
+    io.write_report(out / "report.md", lines)
 
 
 def main(out_dir: str | Path, data, vehicle: str, fit, per=None, fmt=None, pressure_range_dbar=None) -> dict[str, Any]:

@@ -238,7 +238,7 @@ def write_report(results: dict[str, Any], out: Path) -> None:
         "",
         "![angle of attack](angle_of_attack.png)",
     ]
-    (out / "report.md").write_text("\n".join(lines) + "\n")
+    io.write_report(out / "report.md", lines)
 
 
 def main(

@@ -163,7 +163,7 @@ def write_report(results: dict[str, Any], out: Path) -> None:
         "Both optima are local (IPOPT on a non-convex problem). The pump work only counts pumping to the "
         "lighter side (against the sea pressure); the sliding mass's work is not modelled.",
     ]
-    (out / "report.md").write_text("\n".join(lines) + "\n")
+    io.write_report(out / "report.md", lines)
 
 
 def main(out_dir: str | Path = "results/inflection", quick: bool = False) -> dict[str, Any]:

@@ -180,7 +180,7 @@ def write_report(results: dict[str, Any], out: Path) -> None:
         "",
         "![closed loop](mpc_glide_change.png)",
     ]
-    (out / "report.md").write_text("\n".join(lines) + "\n")
+    io.write_report(out / "report.md", lines)
 
 
 def main(out_dir: str | Path = "results/mpc_glide_change", quick: bool = False) -> dict[str, Any] | None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from glider_casadi import io
 from studies.paper_claims import MATERIAL, NO_DIFFERENCE_PCT, PAPER, SENSITIVITY, SENSITIVITY_BAND
 from studies.paper_decisive import CLAIMS, COMPARISONS
 
@@ -195,9 +196,7 @@ def write_report(results: dict[str, Any], out_dir: Path) -> Path:
             "wings-level glide within max_angle_of_attack) are recorded in results.json (sweeps.failures), "
             "not plotted.",
         ]
-    path = out_dir / "report.md"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return io.write_report(out_dir / "report.md", lines)
 
 
 CLAIM_TEXT = {

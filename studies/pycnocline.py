@@ -152,7 +152,7 @@ def write_report(results: dict[str, Any], out: Path) -> None:
         f"Largest settled deviation {r['max_settled_speed_deviation'] * 100:.3f} % (tolerance {TOLERANCE * 100:g} %); "
         f"inside the pycnocline and its transient {r['max_speed_deviation_in_pycnocline'] * 100:.2f} %.",
     ]
-    (out / "report.md").write_text("\n".join(lines) + "\n")
+    io.write_report(out / "report.md", lines)
 
 
 def main(out_dir: str | Path = "results/pycnocline", quick: bool = False) -> dict[str, Any]:

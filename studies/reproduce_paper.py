@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from glider_casadi.io import dumps as strict_json
+from glider_casadi.io import provenance
 from glider_casadi.vehicles import load_vehicle
 from studies.paper_claims import (
     GLIDERS,
@@ -136,7 +137,7 @@ def main(out_dir: str | Path = "results/paper", quick: bool = False) -> dict[str
     out_dir = Path(out_dir)
     results = run_study(out_dir, quick=quick)
     write_report(results, out_dir)
-    (out_dir / "results.json").write_text(strict_json(results))
+    (out_dir / "results.json").write_text(strict_json({**results, "provenance": provenance()}))
     print(
         f"wrote {out_dir / 'report.md'}, {out_dir / 'results.json'} and {len(results['figures'])} figures",
         file=sys.stderr,

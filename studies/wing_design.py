@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from glider_casadi import plotting
+from glider_casadi import io, plotting
 from glider_casadi.design import optimize_design, pareto
 from glider_casadi.design.metrics import evaluate_metrics, resolve_metrics
 from glider_casadi.design.optimum import PointMetrics
@@ -240,7 +240,7 @@ def write_report(results: dict[str, Any], out_dir: Path) -> None:
         "smaller chords always have less drag, so the chord runs to the Reynolds-number constraint; "
         'with `section_model = "polar"` the low-Reynolds penalty enters the optimum itself.',
     ]
-    (out_dir / "report.md").write_text("\n".join(lines) + "\n")
+    io.write_report(out_dir / "report.md", lines)
 
 
 def main(out_dir: str | Path = "results/wing_design", quick: bool = False) -> dict[str, Any]:
