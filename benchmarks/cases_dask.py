@@ -24,7 +24,7 @@ GAMMA = math.radians(-25.0)
 OPERATING_POINT = {"kind": "glide", "flight_path_angle": GAMMA, "speed": 0.3}
 METRICS = ("net_buoyancy", "movable_mass_x", "lift_to_drag", "glide_ratio")
 # the workers' statistical profiler (a thread sampling every 10 ms) costs them ~10 % CPU; off, as
-# notes/scale.md recommends for sweeps
+# docs/guide/clusters.md recommends for sweeps
 PROFILER = False
 
 

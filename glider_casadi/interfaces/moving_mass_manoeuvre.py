@@ -1,5 +1,5 @@
 """Optimal manoeuvres with the sliding mass as a moving body: ``optimal_manoeuvre(...,
-moving_mass=True)`` (issue 25 item 5; notes/ocean.md).
+moving_mass=True)`` (theory §13).
 
 The model is :class:`glider_casadi.actuators.MovingMassModel` with the "position" drive: 14
 states (the 12 and the mass's position x_p [m] and rate v_p [m/s]); the input
