@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from glider_casadi.cli_output import metrics_table, print_json_or_table, print_tree, vehicle_summary
-from glider_casadi.cli_run import EXIT_CODES, run, study
+from glider_casadi.cli_run import EXIT_CODES, run, study, with_figure_copies
 from glider_casadi.cli_units import (
     UNITS_RULE,
     constraint_in_si,
@@ -545,6 +545,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("design-study", help="the UTP wing-design study: mission optimum, Pareto front, report")
     p.add_argument("--out", default="results/wing_design", help="output folder (default results/wing_design)")
     p.add_argument("--quick", action="store_true", help="reduced study for a smoke test")
+    _add_figure_format(p)
     p.set_defaults(func=_cmd_design_study)
     p = sub.add_parser("calibrate-study", help="calibrate the Slocum steady-flight model on a flight record")
     p.add_argument(
@@ -562,13 +563,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--per", action="append", default=None, help="NAME=dive|profile|segment, fitted per group")
     p.add_argument("--pressure-range", default=None, help="MIN,MAX [dbar]: the samples used (default all)")
+    _add_figure_format(p)
     p.set_defaults(func=_cmd_calibrate_study)
     p = sub.add_parser("reproduce-paper", help="the seed-paper study: report, figures, JSON")
     p.add_argument("--out", default="results/paper", help="output folder (default results/paper)")
     p.add_argument("--quick", action="store_true", help="short runs for a smoke test (< 60 s)")
+    _add_figure_format(p)
     p.set_defaults(func=_cmd_reproduce)
     _describe(parser)
     return parser
+
+
+def _add_figure_format(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--figure-format",
+        action="append",
+        choices=("svg", "pdf"),
+        default=None,
+        help="also write every figure in this vector format beside its PNG (repeatable)",
+    )
 
 
 def _describe(parser: argparse.ArgumentParser) -> None:
@@ -586,7 +599,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (:data:`glider_casadi.cli_run.EXIT_CODES`)."""
     args = build_parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # (the provenance of written files)
-    return run(args.func, args)
+    return run(with_figure_copies(args.func), args)
 
 
 if __name__ == "__main__":  # pragma: no cover

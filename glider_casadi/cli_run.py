@@ -114,6 +114,21 @@ def _log_to(stream) -> logging.Handler:
     return handler
 
 
+def with_figure_copies(func: Callable[[Any], int]) -> Callable[[Any], int]:
+    """``func`` run inside :func:`glider_casadi.plotting.figure_copies` of a study's --figure-format."""
+
+    def run_command(args) -> int:
+        formats = getattr(args, "figure_format", None)
+        if not formats:
+            return func(args)
+        from glider_casadi.plotting import figure_copies
+
+        with figure_copies(*formats):
+            return func(args)
+
+    return run_command
+
+
 def run(func: Callable[[Any], int], args: Any) -> int:
     """Run ``func(args)`` under the command line's contract (module docstring); returns the status."""
     stderr = sys.stderr

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -103,6 +105,22 @@ def plot_spirals(path: str | Path, spirals: dict[str, TrimPoint], turns: float =
 
 FIGURE_DPI = 150  # raster figures (PNG); SVG and PDF are vector
 FIGURE_FORMATS = ("png", "svg", "pdf")
+# formats every saved figure is also written in (a study's --figure-format), see figure_copies
+_COPY_FORMATS: ContextVar[tuple[str, ...]] = ContextVar("figure_copy_formats", default=())
+
+
+@contextmanager
+def figure_copies(*formats: str) -> Iterator[None]:
+    """Within the block, :func:`save_figure` writes each figure also in ``formats`` ("svg",
+    "pdf": vector copies beside the PNG, same name and folder)."""
+    bad = [f for f in formats if f not in FIGURE_FORMATS]
+    if bad:
+        raise ModelError(f"figure formats are {', '.join(FIGURE_FORMATS)}; got {bad}")
+    token = _COPY_FORMATS.set(tuple(formats))
+    try:
+        yield
+    finally:
+        _COPY_FORMATS.reset(token)
 
 
 def readable_unit(unit: str) -> str:
@@ -128,7 +146,7 @@ def readable_name(name: str) -> str:
 
 def save_figure(fig: Figure, path: str | Path) -> Path:
     """Lay out ``fig``, write it to ``path`` (folders created; PNG at :data:`FIGURE_DPI`, or SVG
-    or PDF by the suffix) and close it."""
+    or PDF by the suffix), and in the formats of an enclosing :func:`figure_copies`, and close it."""
     path = Path(path)
     if path.is_dir():  # (also "" and ".": the current folder)
         plt.close(fig)
@@ -140,6 +158,9 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.tight_layout()
         fig.savefig(path, dpi=FIGURE_DPI)
+        for fmt in _COPY_FORMATS.get():  # (vector copies asked for by a study's --figure-format)
+            if fmt != path.suffix.lower().lstrip("."):
+                fig.savefig(path.with_suffix(f".{fmt}"), dpi=FIGURE_DPI)
     except (OSError, ValueError) as exc:  # (no such folder, not writable, a format matplotlib lacks)
         raise ModelError(f"cannot write the figure {str(path)!r}: {exc}") from None
     finally:

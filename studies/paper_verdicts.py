@@ -24,6 +24,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.colors import ListedColormap
 
+from glider_casadi import plotting
 from glider_casadi.design import sweep
 from glider_casadi.design.metrics import metric_names, register_metric
 from glider_casadi.dynamics import GliderModel
@@ -449,9 +450,7 @@ def verdict_map_figure(out_dir: Path, ds: xr.Dataset, comparison: str = "paper")
     fig.legend(handles, list(CODES), loc="lower right", fontsize=8)
     fig.suptitle(f"Verdict maps, {COMPARISONS[comparison]} (circle: the study's headline point)")
     path = out_dir / f"verdict_map_{comparison}.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return plotting.save_figure(fig, path)
 
 
 def heave_rows(ds: xr.Dataset) -> list[dict[str, Any]]:
