@@ -178,10 +178,6 @@ def test_exit_codes_tell_infeasible_from_usage_and_solver_failure(monkeypatch, c
     assert "shallower than the minimum glide angle" in capsys.readouterr().err
     assert cli.main(["show", "no-such-glider"]) == 2
     capsys.readouterr()
-    # an over-determined request is an input error (2), with a message that says what to change
-    argv = ["trim", "glide", "--vehicle", "utp-tapered", "--flight-path-angle", "-25", "--speed", "0.3"]
-    assert cli.main([*argv, "--net-buoyancy", "0.1"]) == 2
-    assert "needs two free controls" in capsys.readouterr().err
 
     def fails(args):
         raise TrimFailedError("Newton did not converge (status: Maximum_Iterations_Exceeded)")

@@ -43,7 +43,7 @@ def test_a_control_both_given_and_free_is_refused(model_of):
 
 def test_an_underdetermined_glide_names_the_held_controls(model_of):
     model = model_of("utp-tapered")
-    with pytest.raises(ModelError, match=r"with \['net_buoyancy'\] held") as info:
+    with pytest.raises(TrimInfeasibleError, match=r"with \['net_buoyancy'\] held") as info:
         gc.solve_steady_glide(model, flight_path_angle=GAMMA, speed=0.3, net_buoyancy=0.1)
     assert "free=('movable_mass_x', 'elevator')" in str(info.value)
     # ... and that suggestion solves

@@ -241,7 +241,7 @@ def _resolve_glide_request(
         )
     if len(free_set) < 2:
         open_controls = [n for n in pitch_controls if n not in given]
-        raise ModelError(  # an over-determined request (an input error), not a motion that does not exist
+        raise TrimInfeasibleError(
             f"an inverse glide with flight path and speed given needs two free controls of {pitch_controls}, "
             f"got {sorted(free_set)} with {sorted(given)} held: hold fewer controls"
             + (f", or free two others (free={tuple(open_controls[:2])})" if len(open_controls) >= 2 else "")
