@@ -156,7 +156,8 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
         raise ModelError(f"figure files are {', '.join(FIGURE_FORMATS)}; got {str(path)!r}")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fig.tight_layout()
+        if fig.get_layout_engine() is None:  # (a figure with its own layout engine keeps it)
+            fig.tight_layout()
         fig.savefig(path, dpi=FIGURE_DPI)
         for fmt in _COPY_FORMATS.get():  # (vector copies asked for by a study's --figure-format)
             if fmt != path.suffix.lower().lstrip("."):
