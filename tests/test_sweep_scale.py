@@ -307,7 +307,7 @@ def test_written_sweep_file_carries_cf_attributes_and_provenance(angle_sweep_fil
         assert attrs["source"] == f"glider_casadi {gc.__version__} (git commit {commit or 'unknown'})"
         assert set(nc.variables) == {
             "flight_path_angle",
-            "wing.taper",
+            "wing_taper",  # (CF names: wing.taper is stored as wing_taper, see sweep_io.cf_named)
             "net_buoyancy",
             "alpha",
             "failure",
@@ -321,12 +321,12 @@ def test_written_sweep_file_carries_cf_attributes_and_provenance(angle_sweep_fil
                 assert UDUNITS.match(units[name]), (name, units[name])
         assert units == {
             "flight_path_angle": "rad",
-            "wing.taper": "1",
+            "wing_taper": "1",
             "net_buoyancy": "kg",
             "alpha": "rad",
             "failure": "1",
         }
-        for name in ("flight_path_angle", "wing.taper"):
+        for name in ("flight_path_angle", "wing_taper"):
             assert "_FillValue" not in nc[name].ncattrs()
     ds = gc.open_sweep(angle_sweep_file)
     assert plotting._axis(ds, "flight_path_angle")[1] == "flight path angle [deg]"  # readers keep 'rad'

@@ -225,6 +225,48 @@ def history_line(command: str, resumed: bool = False) -> str:
     return f"{utc_now()} {what} [glider_casadi {info['glider_casadi_version']}, git {info['git_commit']}]"
 
 
+CF_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")  # CF-1.10 section 2.3: letters, digits, underscores
+
+
+def cf_named(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with every variable and dimension name that CF does not allow (the dotted and
+    bracketed names of parameters and metrics, e.g. ``wing.root_chord``, ``lqr_gain[elevator,theta]``)
+    renamed to one it allows (``wing_root_chord``), the original kept in the attribute
+    ``glider_casadi_name`` (:func:`own_named` undoes it)."""
+    taken = set(map(str, ds.variables)) | set(map(str, ds.dims))
+    renames: dict[str, str] = {}
+    for name in sorted(taken):
+        if CF_NAME.match(name):
+            continue
+        base = re.sub(r"[^A-Za-z0-9_]+", "_", name).strip("_") or "variable"
+        base = base if base[0].isalpha() else f"v_{base}"
+        new, k = base, 1
+        while new in taken or new in renames.values():
+            k += 1
+            new = f"{base}_{k}"
+        renames[name] = new
+    if not renames:
+        return ds
+    out = ds.rename(renames)
+    for old, new in renames.items():
+        if new in out.variables:
+            out[new].attrs["glider_casadi_name"] = old
+    return out
+
+
+def own_named(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with the names :func:`cf_named` changed given back (from ``glider_casadi_name``)."""
+    renames = {
+        str(n): str(v.attrs["glider_casadi_name"]) for n, v in ds.variables.items() if "glider_casadi_name" in v.attrs
+    }
+    if not renames:
+        return ds
+    out = ds.rename(renames)
+    for name in renames.values():
+        out[name].attrs.pop("glider_casadi_name", None)
+    return out
+
+
 def write_sweep(path: str | Path, ds: xr.Dataset, date_created: str, history: str) -> None:
     """Write a sweep atomically (temporary file, then rename), so a kill never leaves a torn
     file, with the time-stamped provenance ``date_created`` and ``history``. The temporary file
@@ -238,7 +280,7 @@ def write_sweep(path: str | Path, ds: xr.Dataset, date_created: str, history: st
         raise ModelError(f"cannot write the sweep file {str(path)!r}: {exc}") from None
     tmp = Path(folder) / "sweep.nc"
     try:
-        ds.assign_attrs(date_created=date_created, history=history).to_netcdf(tmp, engine="netcdf4")
+        cf_named(ds.assign_attrs(date_created=date_created, history=history)).to_netcdf(tmp, engine="netcdf4")
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
@@ -251,8 +293,8 @@ def load_checkpoint(path: Path, spec: SweepSpec, values, failures, done) -> dict
     import xarray as xr
 
     try:
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            ds.load()
+        with xr.open_dataset(path, engine="netcdf4") as opened:
+            ds = own_named(opened.load())
     except (OSError, ValueError) as exc:
         raise ModelError(f"checkpoint {str(path)!r} cannot be read as NetCDF: {exc}") from None
     if ds.attrs.get("fingerprint") != spec.fingerprint():
@@ -305,7 +347,7 @@ def open_sweep(path: str | Path) -> xr.Dataset:
         raise ModelError(f"sweep file {str(path)!r} does not exist")
     try:
         with xr.open_dataset(path, engine="netcdf4") as ds:
-            return ds.load()
+            return own_named(ds.load())
     except (OSError, ValueError) as exc:
         raise ModelError(f"{str(path)!r} cannot be read as a NetCDF sweep: {exc}") from None
 
