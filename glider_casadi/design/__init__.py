@@ -1,5 +1,6 @@
 """Design loop: one metric registry, sweeps over parameters and operating points, optimisation."""
 
+from glider_casadi.design import builtin_metrics  # noqa: F401  (registers the built-in metrics)
 from glider_casadi.design.metrics import Metric, default_metrics, get_metric, metric_names, register_metric
 from glider_casadi.design.optimize import GlideDesign, optimize_glide_design
 from glider_casadi.design.optimum import DesignResult, optimize_design
