@@ -16,16 +16,20 @@ SURFACES = ("wing", "horizontal_tail", "vertical_tail")
 
 
 def iterated_surfaces(model: GliderModel) -> tuple[str, ...]:
-    """Names of the surfaces whose circulation is iterated (lifting line with a section polar)."""
-    v = model.vehicle
-    return tuple(
-        name
-        for name in SURFACES
-        if getattr(v, name) is not None
-        and getattr(v, name).span_model == "lifting-line"
-        and getattr(v, name).section_model == "polar"
-        and v.coefficients is None
-    )
+    """Names of the surfaces whose circulation is iterated (lifting line with a section polar);
+    structural, so kept in ``model.shared`` (asked on every verified trim)."""
+    names = model.shared.get("iterated_surfaces")
+    if names is None:
+        v = model.vehicle
+        names = model.shared["iterated_surfaces"] = tuple(
+            name
+            for name in SURFACES
+            if getattr(v, name) is not None
+            and getattr(v, name).span_model == "lifting-line"
+            and getattr(v, name).section_model == "polar"
+            and v.coefficients is None
+        )
+    return names
 
 
 def circulation_residual_function(model: GliderModel) -> ca.Function | None:
