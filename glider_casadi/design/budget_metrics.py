@@ -10,6 +10,7 @@ import casadi as ca
 
 from glider_casadi.dynamics import mass_properties
 from glider_casadi.errors import ModelError
+from glider_casadi.steady_vehicle import require_moment_model
 
 
 def energy_model(s: Any, metric: str):
@@ -45,6 +46,13 @@ def mass_properties_at(s: Any):
     """Mass properties with the internal masses at the trim's positions (dynamics.mass_properties)."""
     movable_x = s.control("movable_mass_x") if "movable_mass_x" in s.model.input_names else None
     return mass_properties(s.vehicle, s.control("net_buoyancy"), movable_x, s.control("roll_mass_angle"))
+
+
+def declared_mass_properties(s: Any):
+    """:func:`mass_properties_at` for the mass-budget metrics: a steady-flight vehicle's CG,
+    inertia and layout are placeholders (``Vehicle.undeclared``), so they are refused (ModelError)."""
+    require_moment_model(s.vehicle, "a mass-budget metric (CG, CB, inertia, mass, volume)")
+    return mass_properties_at(s)
 
 
 MASS_METRICS = (

@@ -162,7 +162,7 @@ def register_builtin() -> None:
     )
     register_metric("min_chord", "m", "smallest chord of the lifting surfaces (a tip chord)", expression=_min_chord)
     for name, unit, desc, part in budget.MASS_METRICS:  # at the trim's ballast and internal-mass positions
-        register_metric(name, unit, desc, expression=(lambda f: lambda s: f(budget.mass_properties_at(s)))(part))
+        register_metric(name, unit, desc, expression=(lambda f: lambda s: f(budget.declared_mass_properties(s)))(part))
     for name, unit, desc, expr in budget.LAYOUT_METRICS:
         register_metric(name, unit, desc, expression=expr)
     register_metric(

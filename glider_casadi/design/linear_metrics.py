@@ -19,6 +19,7 @@ import numpy as np
 from glider_casadi.dynamics import STATE_NAMES, GliderModel
 from glider_casadi.errors import LinearizationError
 from glider_casadi.linearize import REDUCTIONS, jacobian_expressions
+from glider_casadi.steady_vehicle import require_moment_model
 from glider_casadi.trim import TrimPoint
 
 REDUCED = [STATE_NAMES.index(s) for s in REDUCTIONS["reduced"]]
@@ -29,7 +30,8 @@ _U, _V, _W, _P, _Q, _R = range(6)  # columns of dF/dnu
 def linear_kernel(model: GliderModel) -> ca.Function:
     """``(x, u, p) -> (A, dF)``: the reduced 8-state A (states ``REDUCTIONS["reduced"]``) and
     the Jacobian dF/dnu (6 x 6) of the force vector F of M nu_dot = F; built once per model
-    structure."""
+    structure. A steady-flight vehicle (no moment model) has none: ModelError, as ``linearize``."""
+    require_moment_model(model.vehicle, "a linear (eigenvalue or stability-margin) metric")
     kernel = model.shared.get("linear_metric_kernel")
     if kernel is None:
         sym = getattr(ca, model.symbolic)
